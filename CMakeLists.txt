@@ -1,0 +1,105 @@
+cmake_minimum_required(VERSION 3.25)
+project(slung VERSION 0.1.0 DESCRIPTION "Multirotor UAV with suspended load: model, control, simulation"
+        LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(SLUNG_WERROR "Treat warnings as errors" OFF)
+option(SLUNG_SANITIZE "Build with address and undefined-behaviour sanitizers" OFF)
+option(SLUNG_BUILD_TESTS "Build the test suite" ON)
+option(SLUNG_BUILD_BENCH "Build the benchmarks" ON)
+option(SLUNG_BUILD_APPS "Build the slung command-line tool" ON)
+
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+
+add_library(slung_warnings INTERFACE)
+target_compile_options(slung_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+                       -Wno-sign-conversion $<$<BOOL:${SLUNG_WERROR}>:-Werror>)
+if(SLUNG_SANITIZE)
+  target_compile_options(slung_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_link_options(slung_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+# the library proper: model, guidance, control, simulation, analysis (no file I/O)
+add_library(slung
+  src/model/kane.cpp
+  src/model/plant.cpp
+  src/guidance/reference_model.cpp
+  src/guidance/route.cpp
+  src/control/backstepping.cpp
+  src/control/force_to_attitude.cpp
+  src/sim/simulator.cpp
+  src/analysis/metrics.cpp
+)
+add_library(slung::slung ALIAS slung)
+target_include_directories(slung PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(slung PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:slung_warnings>)
+target_compile_features(slung PUBLIC cxx_std_20)
+set_target_properties(slung PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
+# the io layer: YAML scenarios, CSV logs, JSON summaries
+if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
+  find_package(yaml-cpp REQUIRED)
+  find_package(nlohmann_json 3 REQUIRED)
+  add_library(slung_io
+    src/io/scenario_yaml.cpp
+    src/io/log_csv.cpp
+    src/io/summary_json.cpp
+    src/io/run_job.cpp
+  )
+  add_library(slung::io ALIAS slung_io)
+  target_include_directories(slung_io PUBLIC
+    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+  target_link_libraries(slung_io PUBLIC slung PRIVATE yaml-cpp nlohmann_json::nlohmann_json
+                        $<BUILD_INTERFACE:slung_warnings>)
+  target_compile_definitions(slung_io PRIVATE SLUNG_VERSION="${PROJECT_VERSION}")
+endif()
+
+if(SLUNG_BUILD_APPS)
+  find_package(CLI11 REQUIRED)
+  add_executable(slung_cli apps/slung/main.cpp)
+  set_target_properties(slung_cli PROPERTIES OUTPUT_NAME slung RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+  target_link_libraries(slung_cli PRIVATE slung_io CLI11::CLI11 slung_warnings)
+  target_compile_definitions(slung_cli PRIVATE SLUNG_VERSION="${PROJECT_VERSION}")
+endif()
+
+if(SLUNG_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+if(SLUNG_BUILD_BENCH)
+  find_package(benchmark REQUIRED)
+  add_subdirectory(bench)
+endif()
+
+# install and export: find_package(slung) then link slung::slung
+install(TARGETS slung EXPORT slungTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY include/slung DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+        PATTERN "io" EXCLUDE)
+install(EXPORT slungTargets NAMESPACE slung:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/slung)
+configure_package_config_file(cmake/slungConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/slungConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/slung)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/slungConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/slungConfig.cmake ${CMAKE_CURRENT_BINARY_DIR}/slungConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/slung)
+if(SLUNG_BUILD_APPS)
+  install(TARGETS slung_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()

@@ -1,0 +1,39 @@
+#pragma once
+// Physical parameters of the UAV + suspended-load system (paper Sec. 3, Table 1).
+
+namespace slung {
+
+/// How the swing damping d acts in the simulated plant.
+enum class SwingDampingModel {
+  /// The paper's D = diag(0,0,0,d,d) of eq. (12): generalized forces -d*dphi_L, -d*dtheta_L.
+  /// Its phi_L part is a torque about the inertial x axis and grows as 1/cos^2(theta_L); the
+  /// plant caps that factor at 100 (|theta_L| > 84.3 deg) so it stays regular everywhere.
+  kAngles,
+  /// Isotropic drag on the cable's rotation: torque -d * omega_cable. Equals kAngles for small
+  /// swings; in eq. (12) coordinates it is D = diag(0,0,0,d cos^2(theta_L), d).
+  kIsotropic,
+};
+
+/// The multirotor (paper: m_c). Table 1: 2.5 kg.
+struct VehicleParams {
+  double mass = 2.5;  ///< m_c [kg]
+};
+
+/// The suspended load: point mass on a rigid massless cable (paper Sec. 3). Table 1.
+struct LoadParams {
+  double mass = 0.25;    ///< m_L [kg]
+  double length = 4.2;   ///< L [m]
+  double damping = 0.05; ///< d [N m s/rad], swing damping (NOTES.md starting value)
+  SwingDampingModel damping_model = SwingDampingModel::kAngles;
+};
+
+/// Everything eqs. (12)-(19) need.
+struct SlungParams {
+  VehicleParams vehicle;
+  LoadParams load;
+  double gravity = 9.81;  ///< g [m/s^2], acting along +z (down) in NED
+
+  double total_mass() const { return vehicle.mass + load.mass; }
+};
+
+}  // namespace slung

@@ -1,0 +1,46 @@
+#pragma once
+// Everything one closed-loop simulation needs, as plain data. The io layer fills it from
+// YAML (validating every field); the defaults are the paper's Table 1 vehicle and the
+// starting gains of NOTES.md.
+
+#include <string>
+
+#include "slung/control/backstepping.hpp"
+#include "slung/control/force_to_attitude.hpp"
+#include "slung/guidance/reference_model.hpp"
+#include "slung/guidance/route.hpp"
+#include "slung/model/params.hpp"
+#include "slung/model/plant.hpp"
+
+namespace slung {
+
+struct InitialState {
+  Vec3 position_N = Vec3::Zero();  ///< UAV position [m]
+  Vec3 velocity_N = Vec3::Zero();  ///< UAV velocity [m/s]
+  LoadAngles load;                 ///< initial swing: phi_L, theta_L [rad] and rates [rad/s]
+};
+
+struct SimulationParams {
+  double duration = 60.0;       ///< [s]
+  double control_rate = 50.0;   ///< controller and reference-model rate [Hz]
+  double plant_rate = 1000.0;   ///< RK4 plant rate [Hz]; an integer multiple of control_rate
+};
+
+struct Scenario {
+  std::string name = "scenario";
+  SlungParams system;                 ///< the plant, and the controller's model of it
+  Vec3 wind_N = Vec3::Zero();         ///< w: constant wind force on the UAV [N], unknown to F
+  BacksteppingGains gains;
+  ReferenceModelParams reference;
+  AttitudeLimits attitude;            ///< hover_force is set from `system` by finalize()
+  AttitudeMapping attitude_mapping = AttitudeMapping::kExact;
+  double yaw = 0.0;                   ///< psi_d [rad], held constant
+  RouteParams route;                  ///< waypoints (a step is a one-leg route)
+  InitialState initial;
+  SimulationParams simulation;
+};
+
+/// Derived fields: the thrust scaling that makes hover_thrust hold (m_c + m_L) g.
+void finalize(Scenario& scenario);
+
+}  // namespace slung

@@ -1,0 +1,60 @@
+#pragma once
+// The closed loop of Fig. 16 (without swing damping): waypoint route -> reference model ->
+// backstepping controller -> force F held over the control period (zero-order hold) ->
+// unit-vector plant integrated by RK4 at the plant rate. Deterministic; step() never
+// allocates.
+
+#include <cstddef>
+
+#include "slung/control/backstepping.hpp"
+#include "slung/control/force_to_attitude.hpp"
+#include "slung/guidance/reference_model.hpp"
+#include "slung/guidance/route.hpp"
+#include "slung/model/plant.hpp"
+#include "slung/sim/scenario.hpp"
+
+namespace slung {
+
+/// One row of the log: the loop at control step k, time t_k = k / control_rate.
+struct StepRecord {
+  std::size_t k = 0;
+  double t = 0.0;                  ///< [s]
+  PlantState plant;                ///< true state at t_k
+  LoadAngles load;                 ///< phi_L, theta_L and rates at t_k
+  Vec3 target_N = Vec3::Zero();    ///< active waypoint [m]
+  std::size_t waypoint_index = 0;
+  ReferenceSample reference;       ///< r, dr, ddr, dddr given to the controller
+  ControllerOutput control;        ///< F, w_hat, alpha_4:5, errors, status
+  AttitudeSetpoint attitude;       ///< Appendix A set-point for F
+};
+
+class Simulator {
+ public:
+  explicit Simulator(const Scenario& scenario);
+
+  void reset();
+  /// True once the record at t = duration has been produced.
+  bool done() const { return k_ > steps_; }
+  /// Compute and return the record for t_k, then advance the plant to t_{k+1}.
+  const StepRecord& step();
+
+  const Scenario& scenario() const { return scenario_; }
+  const WaypointRoute& route() const { return route_; }
+  std::size_t control_steps() const { return steps_; }
+  double control_period() const { return dt_control_; }
+
+ private:
+  Scenario scenario_;
+  ReferenceModel reference_;
+  WaypointRoute route_;
+  BacksteppingController controller_;
+  PlantState plant_;
+  StepRecord record_;
+  std::size_t k_ = 0;
+  std::size_t steps_ = 0;
+  int substeps_ = 1;
+  double dt_control_ = 0.02;
+  double dt_plant_ = 0.001;
+};
+
+}  // namespace slung

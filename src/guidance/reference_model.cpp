@@ -1,0 +1,97 @@
+#include "slung/guidance/reference_model.hpp"
+
+#include <cmath>
+
+namespace slung {
+
+ReferenceGains reference_gains(double omega0, double zeta) {
+  ReferenceGains g{};
+  g.k4 = 4.0 * zeta * omega0;
+  g.k3 = (2.0 + 4.0 * zeta * zeta) * omega0 * omega0 / g.k4;
+  g.k2 = 4.0 * zeta * omega0 * omega0 * omega0 / (g.k4 * g.k3);
+  g.k1 = omega0 * omega0 * omega0 * omega0 / (g.k4 * g.k3 * g.k2);
+  return g;
+}
+
+Vec3 saturate_norm(const Vec3& vec, double limit) {
+  const double norm = vec.norm();
+  if (norm <= limit) return vec;
+  return vec * (limit / norm);
+}
+
+ReferenceModel::ReferenceModel(const ReferenceModelParams& params)
+    : params_(params), gains_(reference_gains(params.omega0, params.zeta)) {}
+
+void ReferenceModel::reset(const Vec3& position) {
+  state_ = ReferenceSample{};
+  state_.r = position;
+}
+
+void ReferenceModel::reset(const ReferenceSample& sample) { state_ = sample; }
+
+Vec3 ReferenceModel::snap(const ReferenceSample& s, const Vec3& target) const {
+  const Vec3 tau1 = saturate_norm(gains_.k1 * (target - s.r), params_.v_max);   // (55)
+  const Vec3 tau2 = saturate_norm(gains_.k2 * (tau1 - s.dr), params_.a_max);    // (56)
+  const Vec3 tau3 = saturate_norm(gains_.k3 * (tau2 - s.ddr), params_.j_max);   // (57)
+  return gains_.k4 * (tau3 - s.dddr);                                           // (58)
+}
+
+namespace {
+
+// clamp |x| to limit; at the boundary remove the outward parts of the higher derivatives
+void clamp_level(Vec3& x, Vec3* higher1, Vec3* higher2, double limit) {
+  const double norm = x.norm();
+  if (norm <= limit) return;
+  const Vec3 dir = x / norm;
+  x = limit * dir;
+  for (Vec3* h : {higher1, higher2}) {
+    if (h == nullptr) continue;
+    const double outward = h->dot(dir);
+    if (outward > 0.0) *h -= outward * dir;
+  }
+}
+
+}  // namespace
+
+void ReferenceModel::enforce_limits(ReferenceSample& s) const {
+  clamp_level(s.dddr, nullptr, nullptr, params_.j_max);
+  clamp_level(s.ddr, &s.dddr, nullptr, params_.a_max);
+  clamp_level(s.dr, &s.ddr, &s.dddr, params_.v_max);
+}
+
+const ReferenceSample& ReferenceModel::update(const Vec3& target, double dt) {
+  if (!(dt > 0.0) || !std::isfinite(dt) || !target.allFinite()) return state_;
+  const int n = static_cast<int>(std::ceil(dt / kMaxSubstep - 1e-9));
+  const double h = dt / n;
+  // RK4 on the chain x' = dr, dr' = ddr, ddr' = dddr, dddr' = u
+  auto deriv = [&](const ReferenceSample& s) {
+    ReferenceSample d;
+    d.r = s.dr;
+    d.dr = s.ddr;
+    d.ddr = s.dddr;
+    d.dddr = snap(s, target);
+    return d;
+  };
+  auto add = [](const ReferenceSample& s, const ReferenceSample& d, double k) {
+    ReferenceSample o;
+    o.r = s.r + k * d.r;
+    o.dr = s.dr + k * d.dr;
+    o.ddr = s.ddr + k * d.ddr;
+    o.dddr = s.dddr + k * d.dddr;
+    return o;
+  };
+  for (int i = 0; i < n; ++i) {
+    const ReferenceSample k1 = deriv(state_);
+    const ReferenceSample k2 = deriv(add(state_, k1, 0.5 * h));
+    const ReferenceSample k3 = deriv(add(state_, k2, 0.5 * h));
+    const ReferenceSample k4 = deriv(add(state_, k3, h));
+    state_.r += h / 6.0 * (k1.r + 2.0 * k2.r + 2.0 * k3.r + k4.r);
+    state_.dr += h / 6.0 * (k1.dr + 2.0 * k2.dr + 2.0 * k3.dr + k4.dr);
+    state_.ddr += h / 6.0 * (k1.ddr + 2.0 * k2.ddr + 2.0 * k3.ddr + k4.ddr);
+    state_.dddr += h / 6.0 * (k1.dddr + 2.0 * k2.dddr + 2.0 * k3.dddr + k4.dddr);
+    if (params_.strict_limits) enforce_limits(state_);
+  }
+  return state_;
+}
+
+}  // namespace slung

@@ -1,0 +1,151 @@
+#include "slung/model/plant.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace slung {
+namespace {
+
+// cap on 1/cos^2(theta_L) in the paper-angle damping (|theta_L| > 84.3 deg)
+constexpr double kMinCos2 = 0.01;
+
+// swing damping force on the load [N], tangent to the sphere
+Vec3 damping_force(const Vec3& n, const Vec3& n_dot, const SlungParams& params) {
+  const double d = params.load.damping;
+  const double L = params.load.length;
+  if (d == 0.0) return Vec3::Zero();
+  // isotropic: torque -d omega on the cable, i.e. force -(d / L^2) * (L n_dot) on the load
+  Vec3 f = -(d / L) * n_dot;
+  if (params.load.damping_model == SwingDampingModel::kIsotropic) return f;
+  // paper angles: generalized forces -d [dphi, dtheta]; u = x x n spans the phi direction
+  const Vec3 u(0.0, -n.z(), n.y());
+  const double c2 = u.squaredNorm();  // cos^2(theta_L)
+  if (c2 <= 1e-300) return f;
+  const double extra = (1.0 / std::max(c2, kMinCos2) - 1.0) / c2;
+  return f - (d / L) * extra * u.dot(n_dot) * u;
+}
+
+}  // namespace
+
+Vec3 cable_direction(double phi, double theta) {
+  return {std::sin(theta), -std::sin(phi) * std::cos(theta), std::cos(phi) * std::cos(theta)};
+}
+
+LoadAngles load_angles(const PlantState& s) {
+  const Vec3& n = s.n_N;
+  LoadAngles a;
+  a.theta = std::asin(std::clamp(n.x(), -1.0, 1.0));
+  a.phi = std::atan2(-n.y(), n.z());
+  const double cth = std::cos(a.theta);
+  const double sph = std::sin(a.phi), cph = std::cos(a.phi), sth = std::sin(a.theta);
+  // n_dot = dn/dphi * phi_dot + dn/dtheta * theta_dot; the two partials are orthogonal
+  const Vec3 dn_dphi(0.0, -cph * cth, -sph * cth);
+  const Vec3 dn_dtheta(cth, sph * sth, -cph * sth);
+  a.theta_dot = s.n_dot_N.dot(dn_dtheta);
+  a.phi_dot = cth * cth > 1e-24 ? s.n_dot_N.dot(dn_dphi) / (cth * cth) : 0.0;
+  return a;
+}
+
+PlantState plant_state_from_angles(const Vec3& p_N, const Vec3& v_N, const LoadAngles& a) {
+  PlantState s;
+  s.p_N = p_N;
+  s.v_N = v_N;
+  const double sph = std::sin(a.phi), cph = std::cos(a.phi);
+  const double sth = std::sin(a.theta), cth = std::cos(a.theta);
+  s.n_N = cable_direction(a.phi, a.theta);
+  s.n_dot_N = Vec3(0.0, -cph * cth, -sph * cth) * a.phi_dot +
+              Vec3(cth, sph * sth, -cph * sth) * a.theta_dot;
+  return s;
+}
+
+void generalized_coordinates(const PlantState& s, Vec5& eta, Vec5& nu) {
+  const LoadAngles a = load_angles(s);
+  eta << s.p_N, a.phi, a.theta;
+  nu << s.v_N, a.phi_dot, a.theta_dot;
+}
+
+double swing_angle(const PlantState& s) { return std::acos(std::clamp(s.n_N.z(), -1.0, 1.0)); }
+
+Vec3 load_position(const PlantState& s, const SlungParams& params) {
+  return s.p_N + params.load.length * s.n_N;
+}
+
+namespace {
+
+// UAV acceleration and tension from the closed-form constraint elimination
+void solve_accelerations(const PlantState& s, const PlantInput& in, const SlungParams& params,
+                         Vec3& a_uav, double& tension, Vec3& n_ddot) {
+  const double mc = params.vehicle.mass;
+  const double mL = params.load.mass;
+  const double L = params.load.length;
+  const Vec3 g(0.0, 0.0, params.gravity);
+  const Vec3& n = s.n_N;
+  const Vec3 f_d = damping_force(n, s.n_dot_N, params);
+
+  // (m_c I + m_L n n^T) a = m_c g + F + w + m_L (g.n + L |n_dot|^2) n
+  const double centripetal = L * s.n_dot_N.squaredNorm();
+  const Vec3 rhs = mc * g + in.force_N + in.wind_N + mL * (g.dot(n) + centripetal) * n;
+  a_uav = (rhs - (mL / (mc + mL)) * n.dot(rhs) * n) / mc;
+  // load: m_L (a + L n'') = m_L g - T n + f_d, with n . n'' = -|n_dot|^2
+  tension = mL * (g.dot(n) + centripetal - n.dot(a_uav));
+  n_ddot = (g - a_uav - (tension / mL) * n + f_d / mL) / L;
+}
+
+}  // namespace
+
+double cable_tension(const PlantState& s, const PlantInput& in, const SlungParams& params) {
+  Vec3 a, n_ddot;
+  double T = 0.0;
+  solve_accelerations(s, in, params, a, T, n_ddot);
+  return T;
+}
+
+double total_energy(const PlantState& s, const SlungParams& params) {
+  const double mc = params.vehicle.mass;
+  const double mL = params.load.mass;
+  const double g = params.gravity;
+  const Vec3 v_load = s.v_N + params.load.length * s.n_dot_N;
+  const Vec3 p_load = load_position(s, params);
+  return 0.5 * mc * s.v_N.squaredNorm() + 0.5 * mL * v_load.squaredNorm() - mc * g * s.p_N.z() -
+         mL * g * p_load.z();
+}
+
+PlantDerivative plant_derivative(const PlantState& s, const PlantInput& in,
+                                 const SlungParams& params) {
+  PlantDerivative d;
+  double T = 0.0;
+  solve_accelerations(s, in, params, d.v_dot, T, d.n_ddot);
+  d.p_dot = s.v_N;
+  d.n_dot = s.n_dot_N;
+  return d;
+}
+
+namespace {
+
+PlantState advanced(const PlantState& s, const PlantDerivative& k, double h) {
+  PlantState out;
+  out.p_N = s.p_N + h * k.p_dot;
+  out.v_N = s.v_N + h * k.v_dot;
+  out.n_N = s.n_N + h * k.n_dot;
+  out.n_dot_N = s.n_dot_N + h * k.n_ddot;
+  return out;
+}
+
+}  // namespace
+
+void plant_rk4_step(PlantState& s, const PlantInput& in, const SlungParams& params, double dt) {
+  const PlantDerivative k1 = plant_derivative(s, in, params);
+  const PlantDerivative k2 = plant_derivative(advanced(s, k1, 0.5 * dt), in, params);
+  const PlantDerivative k3 = plant_derivative(advanced(s, k2, 0.5 * dt), in, params);
+  const PlantDerivative k4 = plant_derivative(advanced(s, k3, dt), in, params);
+  const double w = dt / 6.0;
+  s.p_N += w * (k1.p_dot + 2.0 * k2.p_dot + 2.0 * k3.p_dot + k4.p_dot);
+  s.v_N += w * (k1.v_dot + 2.0 * k2.v_dot + 2.0 * k3.v_dot + k4.v_dot);
+  s.n_N += w * (k1.n_dot + 2.0 * k2.n_dot + 2.0 * k3.n_dot + k4.n_dot);
+  s.n_dot_N += w * (k1.n_ddot + 2.0 * k2.n_ddot + 2.0 * k3.n_ddot + k4.n_ddot);
+  // back onto the constraint manifold: |n| = 1, n . n_dot = 0
+  s.n_N.normalize();
+  s.n_dot_N -= s.n_N.dot(s.n_dot_N) * s.n_N;
+}
+
+}  // namespace slung

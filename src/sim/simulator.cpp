@@ -1,0 +1,69 @@
+#include "slung/sim/simulator.hpp"
+
+#include <cmath>
+
+namespace slung {
+
+void finalize(Scenario& s) {
+  s.attitude.hover_force = s.system.total_mass() * s.system.gravity;
+}
+
+Simulator::Simulator(const Scenario& scenario)
+    : scenario_(scenario),
+      reference_(scenario.reference),
+      route_(scenario.route),
+      controller_(scenario.system, scenario.gains) {
+  finalize(scenario_);
+  const SimulationParams& sim = scenario_.simulation;
+  dt_control_ = 1.0 / sim.control_rate;
+  substeps_ = static_cast<int>(std::lround(sim.plant_rate / sim.control_rate));
+  if (substeps_ < 1) substeps_ = 1;
+  dt_plant_ = dt_control_ / substeps_;
+  steps_ = static_cast<std::size_t>(std::llround(sim.duration * sim.control_rate));
+  reset();
+}
+
+void Simulator::reset() {
+  const InitialState& init = scenario_.initial;
+  plant_ = plant_state_from_angles(init.position_N, init.velocity_N, init.load);
+  reference_.reset(init.position_N);
+  route_.reset();
+  // alpha_4:5 starts at the measured load rates so that z2 = 0 at t = 0
+  controller_.reset(Vec3::Zero(), Vec2(init.load.phi_dot, init.load.theta_dot));
+  k_ = 0;
+}
+
+const StepRecord& Simulator::step() {
+  StepRecord& rec = record_;
+  rec.k = k_;
+  rec.t = static_cast<double>(k_) * dt_control_;
+
+  // measure (the paper's full-state feedback)
+  rec.plant = plant_;
+  rec.load = load_angles(plant_);
+  ControllerInput in;
+  in.eta << plant_.p_N, rec.load.phi, rec.load.theta;
+  in.nu << plant_.v_N, rec.load.phi_dot, rec.load.theta_dot;
+
+  // guidance: route target, then the reference sample at t_k
+  rec.target_N = route_.update(plant_.p_N, dt_control_);
+  rec.waypoint_index = route_.active_index();
+  in.reference = reference_.sample();
+  rec.reference = in.reference;
+
+  // control and the autopilot set-point
+  controller_.update(in, dt_control_, rec.control);
+  rec.attitude = force_to_attitude(rec.control.force_N, scenario_.yaw, scenario_.attitude,
+                                   scenario_.attitude_mapping);
+
+  // advance to t_{k+1}: F held over the control period
+  if (k_ < steps_) {
+    const PlantInput u{rec.control.force_N, scenario_.wind_N};
+    for (int i = 0; i < substeps_; ++i) plant_rk4_step(plant_, u, scenario_.system, dt_plant_);
+    reference_.update(rec.target_N, dt_control_);
+  }
+  ++k_;
+  return rec;
+}
+
+}  // namespace slung
