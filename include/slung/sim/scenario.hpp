@@ -15,7 +15,7 @@
 namespace slung {
 
 struct InitialState {
-  Vec3 position_N = Vec3::Zero();  ///< UAV position [m]
+  Vec3 position_N = Vec3(0.0, 0.0, -10.0);  ///< UAV position [m] (10 m up)
   Vec3 velocity_N = Vec3::Zero();  ///< UAV velocity [m/s]
   LoadAngles load;                 ///< initial swing: phi_L, theta_L [rad] and rates [rad/s]
 };
@@ -28,6 +28,7 @@ struct SimulationParams {
 
 struct Scenario {
   std::string name = "scenario";
+  std::string description;
   SlungParams system;                 ///< the plant, and the controller's model of it
   Vec3 wind_N = Vec3::Zero();         ///< w: constant wind force on the UAV [N], unknown to F
   BacksteppingGains gains;
@@ -35,7 +36,7 @@ struct Scenario {
   AttitudeLimits attitude;            ///< hover_force is set from `system` by finalize()
   AttitudeMapping attitude_mapping = AttitudeMapping::kExact;
   double yaw = 0.0;                   ///< psi_d [rad], held constant
-  RouteParams route;                  ///< waypoints (a step is a one-leg route)
+  RouteParams route{{Vec3(20.0, 0.0, -10.0)}};  ///< waypoints; default: the 20 m step of Sec. 5.2
   InitialState initial;
   SimulationParams simulation;
 };

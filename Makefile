@@ -1,0 +1,40 @@
+# slung: `make demo` and `make test` are the whole set-up on a fresh Debian 12 machine (root).
+# Each installs the Debian packages that are missing, configures and builds.
+
+BUILD     ?= build
+PRESET    ?= default
+JOBS      ?= $(shell nproc)
+PACKAGES  := build-essential cmake ninja-build libeigen3-dev libyaml-cpp-dev libcli11-dev \
+             nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev python3-sympy python3-numpy
+SUDO      := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
+
+.PHONY: all deps configure build demo test bench clean
+
+all: build
+
+deps:
+	@missing=""; for p in $(PACKAGES); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; \
+	fi
+
+configure: deps
+	@[ -f $(BUILD)/build.ninja ] || cmake --preset $(PRESET) -DSLUNG_WERROR=ON
+
+build: configure
+	cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	$(BUILD)/slung run scenarios/step.yaml scenarios/step_paper20hz.yaml --out results
+
+test: build
+	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)
+
+bench: build
+	$(BUILD)/bench/slung_bench --benchmark_repetitions=5 --benchmark_report_aggregates_only=true
+
+clean:
+	rm -rf $(BUILD) results

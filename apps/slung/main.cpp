@@ -1,0 +1,152 @@
+// slung: the command-line tool. Thin: parse arguments, call the io layer, print.
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "slung/io/log_csv.hpp"
+#include "slung/io/run_job.hpp"
+#include "slung/io/scenario_yaml.hpp"
+
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr const char* kRunFooter = R"(Outputs (under --out DIR; with several scenarios, under DIR/<scenario name>/):
+  log.csv       one row per control step: time, UAV position and velocity, load angles and
+                rates, the reference r/dr/ddr given to the controller, the force F, the
+                attitude and thrust set-point, the wind estimate, alpha_4:5, status.
+                Columns and units: `slung columns` and docs/outputs.md.
+  summary.json  tracking_error_mean_m / _max_m / _rms_m (|p - r|), final_position_error_m
+                (to the last waypoint), swing_peak_deg, swing_rms_deg, wind_estimate_error_N
+                (|w - w_hat| at the end), wall_time_s, realtime_factor, ...
+  scenario.yaml the effective scenario after --set, readable by `slung run`.
+A metrics table is printed to stdout.
+
+--set overrides any scenario field by its dotted YAML path; the value is YAML:
+  --set wind.mean=[1.5,-1,0] --set load.length=3.8 --set controller.K2=[5,5,5,1,1]
+All fields with units, ranges and defaults: `slung fields` and docs/scenarios.md.
+
+Exit status: 0 on success; 2 on bad input (unknown key, wrong type, value out of range,
+unreadable file, output directory not writable), with a one-line message naming the
+field, the value and the allowed range, and no output written.)";
+
+int cmd_run(const std::vector<std::string>& files, const std::vector<std::string>& sets,
+            const std::string& out, bool no_log) {
+  // validate everything before writing anything
+  std::vector<slung::Scenario> scenarios;
+  for (const auto& f : files) scenarios.push_back(slung::io::load_scenario(f, sets));
+  std::vector<fs::path> dirs;
+  std::set<std::string> names;
+  for (const auto& s : scenarios) {
+    if (scenarios.size() > 1 && !names.insert(s.name).second)
+      throw slung::io::OutputError("two scenarios are named '" + s.name +
+                                   "': give each a distinct name (their outputs go to DIR/<name>/)");
+    dirs.push_back(scenarios.size() == 1 ? fs::path(out) : fs::path(out) / s.name);
+  }
+  for (const auto& d : dirs) slung::io::prepare_output_directory(d);
+
+  std::vector<std::pair<std::string, slung::RunMetrics>> rows;
+  for (std::size_t i = 0; i < scenarios.size(); ++i)
+    rows.emplace_back(scenarios[i].name, slung::io::run_to_directory(scenarios[i], dirs[i], !no_log));
+  std::fputs(slung::io::metrics_table(rows).c_str(), stdout);
+  for (std::size_t i = 0; i < dirs.size(); ++i)
+    std::printf("wrote %s/{%ssummary.json,scenario.yaml}\n", dirs[i].string().c_str(), no_log ? "" : "log.csv,");
+  return 0;
+}
+
+int cmd_fields(bool markdown) {
+  const auto& fields = slung::io::scenario_fields();
+  if (markdown) {
+    std::puts("| field | type | unit | allowed | default | meaning |");
+    std::puts("|---|---|---|---|---|---|");
+    for (const auto& f : fields)
+      std::printf("| `%s` | %s | %s | %s | `%s` | %s |\n", f.path.c_str(), f.type.c_str(), f.unit.c_str(),
+                  f.range.c_str(), f.default_text.c_str(), f.description.c_str());
+    return 0;
+  }
+  for (const auto& f : fields)
+    std::printf("%-38s %-8s %-10s default %-28s %s; allowed %s\n", f.path.c_str(), f.type.c_str(),
+                ("[" + f.unit + "]").c_str(), f.default_text.c_str(), f.description.c_str(), f.range.c_str());
+  return 0;
+}
+
+int cmd_columns(bool markdown) {
+  if (markdown) {
+    std::puts("| column | unit | meaning |");
+    std::puts("|---|---|---|");
+  }
+  for (const auto& c : slung::io::log_columns()) {
+    if (markdown)
+      std::printf("| `%s` | %s | %s |\n", c.name.c_str(), c.unit.c_str(), c.description.c_str());
+    else
+      std::printf("%-16s %-7s %s\n", c.name.c_str(), c.unit.c_str(), c.description.c_str());
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{
+      "slung " SLUNG_VERSION
+      ": simulate and tune the backstepping controller (with wind estimation) of a multirotor UAV\n"
+      "carrying a suspended load (Klausen, Fossen, Johansen). NED frame, SI units.",
+      "slung"};
+  app.set_version_flag("--version", SLUNG_VERSION);
+  app.require_subcommand(1);
+  app.footer(
+      "Commands:\n"
+      "  slung run scenarios/step.yaml --out results/step     run a scenario, write log and summary\n"
+      "  slung fields                                         every scenario field, with defaults\n"
+      "  slung columns                                        the columns of log.csv\n"
+      "Run `slung <command> --help` for details.");
+
+  std::vector<std::string> files, sets;
+  std::string out;
+  bool no_log = false;
+  auto* run = app.add_subcommand("run", "Run one or more scenarios in closed loop and write their outputs");
+  run->add_option("scenario", files, "Scenario YAML file(s)")->required();
+  run->add_option("--set", sets, "Override a field: --set path=value (repeatable)")->type_name("PATH=VALUE");
+  run->add_option("--out", out, "Output directory (created if missing)")->required()->type_name("DIR");
+  run->add_flag("--no-log", no_log, "Skip log.csv (summary.json and scenario.yaml only)");
+  run->footer(kRunFooter);
+
+  bool md_fields = false, md_columns = false;
+  auto* fields = app.add_subcommand("fields", "List every scenario field: type, unit, allowed range, default");
+  fields->add_flag("--markdown", md_fields, "Print as a Markdown table");
+  auto* cols = app.add_subcommand("columns", "List the columns of log.csv with units");
+  cols->add_flag("--markdown", md_columns, "Print as a Markdown table");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForVersion& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    app.exit(e);
+    return 2;
+  }
+
+  try {
+    if (*run) return cmd_run(files, sets, out, no_log);
+    if (*fields) return cmd_fields(md_fields);
+    if (*cols) return cmd_columns(md_columns);
+  } catch (const slung::io::ScenarioError& e) {
+    std::fprintf(stderr, "slung: error: %s\n", e.what());
+    return 2;
+  } catch (const slung::io::OutputError& e) {
+    std::fprintf(stderr, "slung: error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "slung: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

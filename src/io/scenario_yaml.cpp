@@ -1,0 +1,588 @@
+#include "slung/io/scenario_yaml.hpp"
+
+#include <yaml-cpp/yaml.h>
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <map>
+#include <numbers>
+#include <sstream>
+
+namespace slung::io {
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+// loader state: the scenario plus the mission as written (turned into a route at the end)
+struct Spec {
+  Scenario s;
+  std::string mission_type = "step";
+  Vec3 step = Vec3(20.0, 0.0, 0.0);
+  std::vector<Vec3> waypoints;
+  bool step_set = false;
+  bool waypoints_set = false;
+};
+
+[[noreturn]] void fail(const std::string& msg) { throw ScenarioError(msg); }
+
+std::string node_text(const YAML::Node& node) {
+  YAML::Emitter e;
+  e << YAML::Flow << node;
+  std::string out = e.c_str();
+  std::replace(out.begin(), out.end(), '\n', ' ');
+  return out;
+}
+
+std::string num_text(double v) {
+  if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
+  if (std::isnan(v)) return ".nan";
+  char buf[32];
+  auto res = std::to_chars(buf, buf + sizeof buf, v);
+  std::string s(buf, res.ptr);
+  if (s.find_first_of(".eE") == std::string::npos) s += ".0";
+  return s;
+}
+
+template <typename V>
+std::string vec_text(const V& v) {
+  std::string out = "[";
+  for (int i = 0; i < v.size(); ++i) out += (i ? ", " : "") + num_text(v(i));
+  return out + "]";
+}
+
+// ---- value readers: each names the field and the value in its error --------------------
+
+double read_number(const YAML::Node& node, const std::string& path) {
+  if (!node.IsScalar()) fail(path + " = " + node_text(node) + ": expected a number");
+  double v = 0.0;
+  try {
+    v = node.as<double>();
+  } catch (const YAML::Exception&) {
+    fail(path + " = " + node_text(node) + ": expected a number");
+  }
+  if (std::isnan(v)) fail(path + " = " + node_text(node) + ": must be a finite number, not NaN");
+  return v;
+}
+
+struct Range {
+  double lo = -kInf, hi = kInf;
+  bool lo_open = true, hi_open = true;
+  bool allow_inf = false;  // +inf accepted as a value (e.g. "no limit")
+  std::string text() const {
+    return std::string(lo_open ? "(" : "[") + (std::isinf(lo) ? "-inf" : num_text(lo)) + ", " +
+           (std::isinf(hi) ? "inf" : num_text(hi)) + (hi_open ? ")" : "]");
+  }
+  bool contains(double v) const {
+    if (std::isinf(v)) return allow_inf && v > 0 && std::isinf(hi);
+    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  }
+};
+
+Range positive() { return {0.0, kInf, true, true}; }
+Range non_negative() { return {0.0, kInf, false, true}; }
+Range finite() { return {}; }
+
+double read_ranged(const YAML::Node& node, const std::string& path, const Range& r,
+                   const std::string& unit) {
+  const double v = read_number(node, path);
+  if (!r.contains(v))
+    fail(path + " = " + node_text(node) + " is outside the allowed range " + r.text() +
+         (unit == "-" ? "" : " " + unit) + (std::isinf(v) && !r.allow_inf ? " (must be finite)" : ""));
+  return v;
+}
+
+template <int N>
+Eigen::Matrix<double, N, 1> read_vector(const YAML::Node& node, const std::string& path,
+                                        const Range& r, const std::string& unit) {
+  if (!node.IsSequence() || node.size() != static_cast<std::size_t>(N))
+    fail(path + " = " + node_text(node) + ": expected a list of " + std::to_string(N) + " numbers");
+  Eigen::Matrix<double, N, 1> v;
+  for (int i = 0; i < N; ++i)
+    v(i) = read_ranged(node[i], path + "[" + std::to_string(i) + "]", r, unit);
+  return v;
+}
+
+// a gain: N positive numbers (the diagonal) or an N x N symmetric positive-definite matrix
+template <int N>
+Eigen::Matrix<double, N, N> read_gain(const YAML::Node& node, const std::string& path) {
+  using Mat = Eigen::Matrix<double, N, N>;
+  const std::string expect = ": expected " + std::to_string(N) + " positive numbers (the diagonal) or an " +
+                             std::to_string(N) + "x" + std::to_string(N) +
+                             " symmetric positive-definite matrix";
+  if (!node.IsSequence() || node.size() != static_cast<std::size_t>(N)) fail(path + " = " + node_text(node) + expect);
+  if (node[0].IsScalar()) {
+    const auto diag = read_vector<N>(node, path, positive(), "");
+    return diag.asDiagonal();
+  }
+  Mat K;
+  for (int i = 0; i < N; ++i) {
+    if (!node[i].IsSequence() || node[i].size() != static_cast<std::size_t>(N))
+      fail(path + " = " + node_text(node) + expect);
+    for (int j = 0; j < N; ++j)
+      K(i, j) = read_ranged(node[i][j], path + "[" + std::to_string(i) + "][" + std::to_string(j) + "]",
+                            finite(), "");
+  }
+  if ((K - K.transpose()).cwiseAbs().maxCoeff() > 1e-12 * K.cwiseAbs().maxCoeff())
+    fail(path + " = " + node_text(node) + ": the matrix must be symmetric");
+  Eigen::LLT<Mat> llt(K);
+  if (llt.info() != Eigen::Success) fail(path + " = " + node_text(node) + ": the matrix must be positive definite");
+  return K;
+}
+
+template <int N>
+std::string gain_text(const Eigen::Matrix<double, N, N>& K) {
+  const bool diagonal = (K - Eigen::Matrix<double, N, N>(K.diagonal().asDiagonal())).cwiseAbs().maxCoeff() == 0.0;
+  if (diagonal) return vec_text(Eigen::Matrix<double, N, 1>(K.diagonal()));
+  std::string out = "[";
+  for (int i = 0; i < N; ++i) out += (i ? ", " : "") + vec_text(Eigen::Matrix<double, N, 1>(K.row(i).transpose()));
+  return out + "]";
+}
+
+std::string read_choice(const YAML::Node& node, const std::string& path,
+                        const std::vector<std::string>& choices) {
+  std::string all;
+  for (const auto& c : choices) all += (all.empty() ? "" : ", ") + c;
+  if (!node.IsScalar()) fail(path + " = " + node_text(node) + ": expected one of " + all);
+  const std::string v = node.Scalar();
+  if (std::find(choices.begin(), choices.end(), v) == choices.end())
+    fail(path + " = " + v + ": expected one of " + all);
+  return v;
+}
+
+bool read_bool(const YAML::Node& node, const std::string& path) {
+  bool v = false;
+  if (!node.IsScalar() || !YAML::convert<bool>::decode(node, v))
+    fail(path + " = " + node_text(node) + ": expected true or false");
+  return v;
+}
+
+std::string read_string(const YAML::Node& node, const std::string& path) {
+  if (!node.IsScalar()) fail(path + " = " + node_text(node) + ": expected a string");
+  return node.Scalar();
+}
+
+// ---- the field registry ----------------------------------------------------------------
+
+struct Field {
+  FieldInfo info;
+  std::function<void(const YAML::Node&, Spec&)> apply;
+  std::function<std::string(const Spec&)> emit;  // YAML text of the current value
+};
+
+// a scalar field bound to a member of Spec through an accessor
+template <typename Get>
+Field scalar(std::string path, std::string unit, Range range, std::string description, Get get,
+             double scale = 1.0) {
+  Field f;
+  f.info = {path, "number", unit, range.text(), "", std::move(description)};
+  f.apply = [path, unit, range, get, scale](const YAML::Node& n, Spec& s) {
+    get(s) = read_ranged(n, path, range, unit) * scale;
+  };
+  f.emit = [get, scale](const Spec& s) { return num_text(get(const_cast<Spec&>(s)) / scale); };
+  return f;
+}
+
+template <int N, typename Get>
+Field vector(std::string path, std::string unit, Range range, std::string description, Get get,
+             double scale = 1.0) {
+  Field f;
+  f.info = {path, std::to_string(N) + "-vector", unit, "each " + range.text(), "",
+            std::move(description)};
+  f.apply = [path, unit, range, get, scale](const YAML::Node& n, Spec& s) {
+    get(s) = read_vector<N>(n, path, range, unit) * scale;
+  };
+  f.emit = [get, scale](const Spec& s) {
+    return vec_text(Eigen::Matrix<double, N, 1>(get(const_cast<Spec&>(s)) / scale));
+  };
+  return f;
+}
+
+Field choice(std::string path, std::vector<std::string> choices, std::string description,
+             std::function<void(Spec&, const std::string&)> set,
+             std::function<std::string(const Spec&)> get) {
+  Field f;
+  std::string all;
+  for (const auto& c : choices) all += (all.empty() ? "" : " | ") + c;
+  f.info = {path, "string", "-", all, "", std::move(description)};
+  f.apply = [path, choices, set](const YAML::Node& n, Spec& s) { set(s, read_choice(n, path, choices)); };
+  f.emit = std::move(get);
+  return f;
+}
+
+const std::vector<Field>& registry() {
+  static const std::vector<Field> fields = [] {
+    std::vector<Field> v;
+    // identity
+    {
+      Field f;
+      f.info = {"name", "string", "-", "any", "", "Scenario name used in tables and summary.json (default: the file's stem)"};
+      f.apply = [](const YAML::Node& n, Spec& s) { s.s.name = read_string(n, "name"); };
+      f.emit = [](const Spec& s) { return s.s.name; };
+      v.push_back(f);
+      f.info = {"description", "string", "-", "any", "", "Free text, copied to summary.json"};
+      f.apply = [](const YAML::Node& n, Spec& s) { s.s.description = read_string(n, "description"); };
+      f.emit = [](const Spec& s) { return s.s.description; };
+      v.push_back(f);
+    }
+    // the physical system (Table 1)
+    v.push_back(scalar("vehicle.mass", "kg", positive(), "UAV mass m_c (Table 1: 2.5)",
+                       [](Spec& s) -> double& { return s.s.system.vehicle.mass; }));
+    v.push_back(scalar("load.mass", "kg", positive(), "Payload mass m_L (Table 1: 0.25)",
+                       [](Spec& s) -> double& { return s.s.system.load.mass; }));
+    v.push_back(scalar("load.length", "m", positive(), "Cable length L (Table 1: 4.2)",
+                       [](Spec& s) -> double& { return s.s.system.load.length; }));
+    v.push_back(scalar("load.damping", "N m s/rad", non_negative(),
+                       "Swing damping d of D = diag(0,0,0,d,d), eq. (12)",
+                       [](Spec& s) -> double& { return s.s.system.load.damping; }));
+    v.push_back(choice(
+        "load.damping_model", {"angles", "isotropic"},
+        "How d acts in the plant: 'angles' = the paper's D on (dphi_L, dtheta_L); 'isotropic' = torque -d*omega on the cable",
+        [](Spec& s, const std::string& c) {
+          s.s.system.load.damping_model = c == "angles" ? SwingDampingModel::kAngles : SwingDampingModel::kIsotropic;
+        },
+        [](const Spec& s) {
+          return std::string(s.s.system.load.damping_model == SwingDampingModel::kAngles ? "angles" : "isotropic");
+        }));
+    v.push_back(scalar("environment.gravity", "m/s^2", Range{0.0, 100.0, true, false},
+                       "Gravitational acceleration g, along +z (down)",
+                       [](Spec& s) -> double& { return s.s.system.gravity; }));
+    v.push_back(vector<3>("wind.mean", "N", finite(),
+                          "Constant wind force w on the UAV (NED), unknown to the controller",
+                          [](Spec& s) -> Vec3& { return s.s.wind_N; }));
+    // controller (Theorem 1)
+    {
+      Field f;
+      f.info = {"controller.K1", "3 numbers or 3x3", "1/s", "diagonal > 0, or symmetric positive definite", "",
+                "K1 of eq. (27): alpha_1:3 = dr - K1 z1"};
+      f.apply = [](const YAML::Node& n, Spec& s) { s.s.gains.K1 = read_gain<3>(n, "controller.K1"); };
+      f.emit = [](const Spec& s) { return gain_text<3>(s.s.gains.K1); };
+      v.push_back(f);
+      f.info = {"controller.K2", "5 numbers or 5x5", "-", "diagonal > 0, or symmetric positive definite", "",
+                "K2 of eqs. (30)-(42), acting on z2 = nu - alpha"};
+      f.apply = [](const YAML::Node& n, Spec& s) { s.s.gains.K2 = read_gain<5>(n, "controller.K2"); };
+      f.emit = [](const Spec& s) { return gain_text<5>(s.s.gains.K2); };
+      v.push_back(f);
+    }
+    v.push_back(scalar("controller.rho", "-", non_negative(), "Wind-estimate gain rho of eq. (32) (0 = no integral action)",
+                       [](Spec& s) -> double& { return s.s.gains.rho; }));
+    v.push_back(scalar("controller.epsilon", "kg m^2", positive(), "Singularity-avoidance epsilon of eqs. (18)-(19)",
+                       [](Spec& s) -> double& { return s.s.gains.epsilon; }));
+    v.push_back(scalar("controller.force_limit", "N", Range{0.0, kInf, true, true, true},
+                       "Cap on |F| (.inf = none, the paper's ideal force actuation)",
+                       [](Spec& s) -> double& { return s.s.gains.force_limit; }));
+    v.push_back(scalar("controller.yaw_deg", "deg", Range{-360.0, 360.0, false, false}, "Yaw set-point psi_d (Appendix A)",
+                       [](Spec& s) -> double& { return s.s.yaw; }, kDeg));
+    v.push_back(choice(
+        "controller.attitude.mapping", {"exact", "approximate"},
+        "Force-to-attitude mapping of Appendix A: exact solution of (69)-(71), or (72)-(73)",
+        [](Spec& s, const std::string& c) {
+          s.s.attitude_mapping = c == "exact" ? AttitudeMapping::kExact : AttitudeMapping::kApproximate;
+        },
+        [](const Spec& s) { return std::string(s.s.attitude_mapping == AttitudeMapping::kExact ? "exact" : "approximate"); }));
+    v.push_back(scalar("controller.attitude.max_tilt_deg", "deg", Range{0.0, 90.0, true, true},
+                       "Largest tilt of the thrust axis from vertical",
+                       [](Spec& s) -> double& { return s.s.attitude.max_tilt; }, kDeg));
+    v.push_back(scalar("controller.attitude.thrust_min", "-", Range{0.0, 1.0, false, true},
+                       "Normalized thrust lower limit",
+                       [](Spec& s) -> double& { return s.s.attitude.thrust_min; }));
+    v.push_back(scalar("controller.attitude.thrust_max", "-", Range{0.0, 1.0, true, false},
+                       "Normalized thrust upper limit",
+                       [](Spec& s) -> double& { return s.s.attitude.thrust_max; }));
+    v.push_back(scalar("controller.attitude.hover_thrust", "-", Range{0.0, 1.0, true, true},
+                       "Normalized thrust that holds (m_c + m_L) g (paper: 0.5)",
+                       [](Spec& s) -> double& { return s.s.attitude.hover_thrust; }));
+    // reference model (53)-(58)
+    v.push_back(scalar("reference.omega0", "rad/s", positive(), "omega_0 of the reference model (53)",
+                       [](Spec& s) -> double& { return s.s.reference.omega0; }));
+    v.push_back(scalar("reference.zeta", "-", positive(), "zeta of the reference model (53)",
+                       [](Spec& s) -> double& { return s.s.reference.zeta; }));
+    v.push_back(scalar("reference.v_max", "m/s", positive(), "Speed limit of (55) (Table 1: 4)",
+                       [](Spec& s) -> double& { return s.s.reference.v_max; }));
+    v.push_back(scalar("reference.a_max", "m/s^2", positive(), "Acceleration limit of (56) (Table 1: 7)",
+                       [](Spec& s) -> double& { return s.s.reference.a_max; }));
+    v.push_back(scalar("reference.j_max", "m/s^3", positive(), "Jerk limit of (57)",
+                       [](Spec& s) -> double& { return s.s.reference.j_max; }));
+    {
+      Field f;
+      f.info = {"reference.strict_limits", "bool", "-", "true | false", "",
+                "Project the reference onto the v/a/j limits (hard limits; the paper's cascade overshoots them by ~1 %)"};
+      f.apply = [](const YAML::Node& n, Spec& s) { s.s.reference.strict_limits = read_bool(n, "reference.strict_limits"); };
+      f.emit = [](const Spec& s) { return std::string(s.s.reference.strict_limits ? "true" : "false"); };
+      v.push_back(f);
+    }
+    // mission
+    v.push_back(choice(
+        "mission.type", {"step", "waypoints"}, "A single step from the initial position, or a waypoint route",
+        [](Spec& s, const std::string& c) { s.mission_type = c; },
+        [](const Spec& s) { return s.mission_type; }));
+    {
+      Field f = vector<3>("mission.step", "m", finite(), "Step displacement from simulation.initial.position (type step; Sec. 5.2: 20 m)",
+                          [](Spec& s) -> Vec3& { return s.step; });
+      auto apply = f.apply;
+      f.apply = [apply](const YAML::Node& n, Spec& s) {
+        apply(n, s);
+        s.step_set = true;
+      };
+      v.push_back(f);
+    }
+    {
+      Field f;
+      f.info = {"mission.waypoints", "list of 3-vectors", "m", "at least one, finite", "",
+                "NED waypoints visited in order (type waypoints)"};
+      f.apply = [](const YAML::Node& n, Spec& s) {
+        if (!n.IsSequence() || n.size() == 0)
+          fail("mission.waypoints = " + node_text(n) + ": expected a non-empty list of [north, east, down] points");
+        s.waypoints.clear();
+        for (std::size_t i = 0; i < n.size(); ++i)
+          s.waypoints.push_back(read_vector<3>(n[i], "mission.waypoints[" + std::to_string(i) + "]", finite(), "m"));
+        s.waypoints_set = true;
+      };
+      f.emit = [](const Spec& s) {
+        std::string out = "[";
+        for (std::size_t i = 0; i < s.waypoints.size(); ++i) out += (i ? ", " : "") + vec_text(s.waypoints[i]);
+        return out + "]";
+      };
+      v.push_back(f);
+    }
+    v.push_back(scalar("mission.acceptance_radius", "m", positive(), "Distance to a waypoint that counts as reached",
+                       [](Spec& s) -> double& { return s.s.route.acceptance_radius; }));
+    v.push_back(scalar("mission.hold_time", "s", non_negative(), "Time to stay within the radius before the next waypoint",
+                       [](Spec& s) -> double& { return s.s.route.hold_time; }));
+    // simulation
+    v.push_back(scalar("simulation.duration", "s", Range{0.0, 1e6, true, false}, "Simulated time",
+                       [](Spec& s) -> double& { return s.s.simulation.duration; }));
+    v.push_back(scalar("simulation.control_rate", "Hz", Range{0.0, 1e5, true, false},
+                       "Controller and reference-model rate (paper: 20; default 50)",
+                       [](Spec& s) -> double& { return s.s.simulation.control_rate; }));
+    v.push_back(scalar("simulation.plant_rate", "Hz", Range{0.0, 1e6, true, false},
+                       "RK4 plant rate, an integer multiple of control_rate (paper: 20; default 1000)",
+                       [](Spec& s) -> double& { return s.s.simulation.plant_rate; }));
+    v.push_back(vector<3>("simulation.initial.position", "m", finite(), "Initial UAV position (NED)",
+                          [](Spec& s) -> Vec3& { return s.s.initial.position_N; }));
+    v.push_back(vector<3>("simulation.initial.velocity", "m/s", finite(), "Initial UAV velocity (NED)",
+                          [](Spec& s) -> Vec3& { return s.s.initial.velocity_N; }));
+    {
+      Field f;
+      f.info = {"simulation.initial.load_angles_deg", "2-vector", "deg", "each (-90, 90)", "",
+                "Initial swing [phi_L, theta_L] (theta_L > 0: load north, phi_L > 0: load west)"};
+      f.apply = [](const YAML::Node& n, Spec& s) {
+        const Vec2 a = read_vector<2>(n, "simulation.initial.load_angles_deg", Range{-90.0, 90.0, true, true}, "deg");
+        s.s.initial.load.phi = a(0) * kDeg;
+        s.s.initial.load.theta = a(1) * kDeg;
+      };
+      f.emit = [](const Spec& s) { return vec_text(Vec2(s.s.initial.load.phi / kDeg, s.s.initial.load.theta / kDeg)); };
+      v.push_back(f);
+      f.info = {"simulation.initial.load_rates_deg_s", "2-vector", "deg/s", "each finite", "",
+                "Initial [dphi_L, dtheta_L]"};
+      f.apply = [](const YAML::Node& n, Spec& s) {
+        const Vec2 a = read_vector<2>(n, "simulation.initial.load_rates_deg_s", finite(), "deg/s");
+        s.s.initial.load.phi_dot = a(0) * kDeg;
+        s.s.initial.load.theta_dot = a(1) * kDeg;
+      };
+      f.emit = [](const Spec& s) {
+        return vec_text(Vec2(s.s.initial.load.phi_dot / kDeg, s.s.initial.load.theta_dot / kDeg));
+      };
+      v.push_back(f);
+    }
+    // defaults as text
+    const Spec defaults;
+    for (auto& f : v) f.info.default_text = f.emit(defaults);
+    return v;
+  }();
+  return fields;
+}
+
+const Field* find_field(const std::string& path) {
+  for (const auto& f : registry())
+    if (f.info.path == path) return &f;
+  return nullptr;
+}
+
+bool is_section(const std::string& path) {
+  const std::string prefix = path + ".";
+  for (const auto& f : registry())
+    if (f.info.path.compare(0, prefix.size(), prefix) == 0) return true;
+  return false;
+}
+
+std::string known_keys(const std::string& section) {
+  const std::string prefix = section.empty() ? "" : section + ".";
+  std::vector<std::string> keys;
+  for (const auto& f : registry()) {
+    if (f.info.path.compare(0, prefix.size(), prefix) != 0) continue;
+    std::string rest = f.info.path.substr(prefix.size());
+    rest = rest.substr(0, rest.find('.'));
+    if (std::find(keys.begin(), keys.end(), rest) == keys.end()) keys.push_back(rest);
+  }
+  std::string out;
+  for (const auto& k : keys) out += (out.empty() ? "" : ", ") + k;
+  return out;
+}
+
+void walk(const YAML::Node& node, const std::string& section, Spec& spec) {
+  if (!node.IsMap())
+    fail((section.empty() ? std::string("the scenario") : section) + " = " + node_text(node) +
+         ": expected a map of fields (" + known_keys(section) + ")");
+  for (const auto& kv : node) {
+    const std::string key = kv.first.as<std::string>();
+    const std::string path = section.empty() ? key : section + "." + key;
+    if (const Field* f = find_field(path)) {
+      f->apply(kv.second, spec);
+    } else if (is_section(path)) {
+      walk(kv.second, path, spec);
+    } else {
+      fail("unknown key '" + path + "'" + " (allowed" + (section.empty() ? "" : " in '" + section + "'") +
+           ": " + known_keys(section) + ")");
+    }
+  }
+}
+
+void apply_override(const std::string& text, Spec& spec) {
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0)
+    fail("--set " + text + ": expected path=value, e.g. --set load.length=3.8");
+  const std::string path = text.substr(0, eq);
+  const std::string value = text.substr(eq + 1);
+  const Field* f = find_field(path);
+  if (f == nullptr) {
+    const auto dot = path.rfind('.');
+    const std::string section = dot == std::string::npos ? "" : path.substr(0, dot);
+    fail("--set " + text + ": unknown key '" + path + "'" +
+         (is_section(section) || section.empty() ? " (allowed" + (section.empty() ? "" : " in '" + section + "'") + ": " +
+                                                       known_keys(section) + ")"
+                                                 : ""));
+  }
+  YAML::Node node;
+  try {
+    node = YAML::Load(value);
+  } catch (const YAML::Exception& e) {
+    fail("--set " + text + ": value is not valid YAML (" + e.msg + ")");
+  }
+  f->apply(node, spec);
+}
+
+void check_cross_fields(Spec& spec) {
+  Scenario& s = spec.s;
+  const AttitudeLimits& a = s.attitude;
+  if (!(a.thrust_min < a.thrust_max))
+    fail("controller.attitude.thrust_min = " + num_text(a.thrust_min) +
+         " must be below controller.attitude.thrust_max = " + num_text(a.thrust_max));
+  if (!(a.hover_thrust > a.thrust_min && a.hover_thrust < a.thrust_max))
+    fail("controller.attitude.hover_thrust = " + num_text(a.hover_thrust) + " is outside the allowed range (" +
+         num_text(a.thrust_min) + ", " + num_text(a.thrust_max) + ") (between thrust_min and thrust_max)");
+  const SimulationParams& sim = s.simulation;
+  const double ratio = sim.plant_rate / sim.control_rate;
+  const double rounded = std::round(ratio);
+  if (rounded < 1.0 || std::abs(ratio - rounded) > 1e-9 * ratio)
+    fail("simulation.plant_rate = " + num_text(sim.plant_rate) +
+         " must be an integer multiple (1, 2, 3, ...) of simulation.control_rate = " + num_text(sim.control_rate) + " Hz");
+  if (sim.duration * sim.control_rate < 1.0)
+    fail("simulation.duration = " + num_text(sim.duration) + " is outside the allowed range [" +
+         num_text(1.0 / sim.control_rate) + ", 1e6] s (at least one control period)");
+  if (spec.mission_type == "step") {
+    if (spec.waypoints_set)
+      fail("mission.waypoints is set but mission.type = step (use mission.type: waypoints, or mission.step)");
+    s.route.waypoints = {s.initial.position_N + spec.step};
+  } else {
+    if (spec.step_set) fail("mission.step is set but mission.type = waypoints (use mission.waypoints)");
+    if (spec.waypoints.empty())
+      fail("mission.waypoints is missing: mission.type = waypoints needs at least one waypoint");
+    s.route.waypoints = spec.waypoints;
+  }
+  finalize(s);
+}
+
+}  // namespace
+
+const std::vector<FieldInfo>& scenario_fields() {
+  static const std::vector<FieldInfo> infos = [] {
+    std::vector<FieldInfo> out;
+    for (const auto& f : registry()) out.push_back(f.info);
+    return out;
+  }();
+  return infos;
+}
+
+Scenario parse_scenario(const std::string& yaml_text, const std::vector<std::string>& overrides,
+                        const std::string& source, const std::string& default_name) {
+  Spec spec;
+  spec.s.name = default_name;
+  try {
+    YAML::Node root;
+    try {
+      root = YAML::Load(yaml_text);
+    } catch (const YAML::Exception& e) {
+      fail("not valid YAML: " + e.msg + " (line " + std::to_string(e.mark.line + 1) + ")");
+    }
+    if (root.IsDefined() && !root.IsNull()) walk(root, "", spec);
+    for (const auto& o : overrides) apply_override(o, spec);
+    check_cross_fields(spec);
+  } catch (const ScenarioError& e) {
+    throw ScenarioError(source + ": " + e.what());
+  }
+  return spec.s;
+}
+
+Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    throw ScenarioError(file.string() + ": cannot read the scenario file (" +
+                        (std::filesystem::exists(file, ec) ? "not a regular file" : "no such file") + ")");
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (!in.is_open() || in.bad()) throw ScenarioError(file.string() + ": cannot read the scenario file");
+  return parse_scenario(text.str(), overrides, file.string(), file.stem().string());
+}
+
+std::string scenario_to_yaml(const Scenario& scenario) {
+  Spec spec;
+  spec.s = scenario;
+  spec.mission_type = "waypoints";
+  spec.waypoints = scenario.route.waypoints;
+  std::string out = "# effective scenario written by slung " + std::string(SLUNG_VERSION) + "\n";
+  std::string section;
+  for (const auto& f : registry()) {
+    const std::string& path = f.info.path;
+    if (path == "mission.step") continue;
+    const auto dot = path.rfind('.');
+    const std::string sec = dot == std::string::npos ? "" : path.substr(0, dot);
+    const std::string key = dot == std::string::npos ? path : path.substr(dot + 1);
+    // open the nested maps this field lives in
+    if (sec != section) {
+      std::vector<std::string> old_parts, new_parts;
+      auto split = [](const std::string& s) {
+        std::vector<std::string> parts;
+        std::stringstream ss(s);
+        for (std::string p; std::getline(ss, p, '.');) parts.push_back(p);
+        return parts;
+      };
+      old_parts = split(section);
+      new_parts = split(sec);
+      std::size_t common = 0;
+      while (common < old_parts.size() && common < new_parts.size() && old_parts[common] == new_parts[common])
+        ++common;
+      for (std::size_t i = common; i < new_parts.size(); ++i)
+        out += std::string(2 * i, ' ') + new_parts[i] + ":\n";
+      section = sec;
+    }
+    const std::size_t depth = sec.empty() ? 0 : static_cast<std::size_t>(std::count(sec.begin(), sec.end(), '.') + 1);
+    std::string value = f.emit(spec);
+    if (f.info.type == "string" && (path == "name" || path == "description")) {
+      YAML::Emitter e;
+      e << (path == "name" ? scenario.name : scenario.description);
+      value = e.c_str();
+      if (value.empty()) value = "\"\"";
+    }
+    out += std::string(2 * depth, ' ') + key + ": " + value + "\n";
+  }
+  return out;
+}
+
+}  // namespace slung::io

@@ -1,0 +1,37 @@
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+
+#include "slung/io/run_job.hpp"
+
+namespace slung::io {
+
+const char* version() { return SLUNG_VERSION; }
+
+std::string summary_json(const Scenario& s, const RunMetrics& m) {
+  auto finite_or_null = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  nlohmann::json j;
+  j["slung_version"] = SLUNG_VERSION;
+  j["scenario"] = s.name;
+  j["description"] = s.description;
+  j["tracking_error_mean_m"] = m.tracking_error_mean_m;
+  j["tracking_error_max_m"] = m.tracking_error_max_m;
+  j["tracking_error_rms_m"] = m.tracking_error_rms_m;
+  j["final_position_error_m"] = m.final_position_error_m;
+  j["swing_peak_deg"] = m.swing_peak_deg;
+  j["swing_rms_deg"] = m.swing_rms_deg;
+  j["wind_estimate_error_N"] = m.wind_estimate_error_N;
+  j["controller_faults"] = m.controller_faults;
+  j["samples"] = m.samples;
+  j["wall_time_s"] = m.wall_time_s;
+  j["realtime_factor"] = finite_or_null(m.realtime_factor);
+  j["duration_s"] = s.simulation.duration;
+  j["control_rate_hz"] = s.simulation.control_rate;
+  j["plant_rate_hz"] = s.simulation.plant_rate;
+  j["final_waypoint_m"] = {s.route.waypoints.back().x(), s.route.waypoints.back().y(),
+                           s.route.waypoints.back().z()};
+  j["wind_mean_N"] = {s.wind_N.x(), s.wind_N.y(), s.wind_N.z()};
+  return j.dump(2) + "\n";
+}
+
+}  // namespace slung::io
