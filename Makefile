@@ -5,7 +5,7 @@ BUILD     ?= build
 PRESET    ?= default
 JOBS      ?= $(shell nproc)
 PACKAGES  := build-essential cmake ninja-build libeigen3-dev libyaml-cpp-dev libcli11-dev \
-             nlohmann-json3-dev libgtest-dev libgmock-dev libbenchmark-dev python3-sympy python3-numpy
+             nlohmann-json3-dev libgtest-dev libbenchmark-dev python3-sympy python3-numpy
 SUDO      := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: all deps configure build demo test bench clean

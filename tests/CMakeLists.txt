@@ -1,1 +1,39 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+function(slung_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main slung_warnings)
+  target_compile_definitions(${name} PRIVATE
+    SLUNG_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    SLUNG_CLI="$<$<TARGET_EXISTS:slung_cli>:$<TARGET_FILE:slung_cli>>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+slung_test(model_test SOURCES unit/model_test.cpp LIBS slung::slung)
+slung_test(plant_test SOURCES unit/plant_test.cpp LIBS slung::slung)
+slung_test(reference_test SOURCES unit/reference_test.cpp LIBS slung::slung)
+slung_test(controller_test SOURCES unit/controller_test.cpp LIBS slung::slung)
+slung_test(attitude_test SOURCES unit/attitude_test.cpp LIBS slung::slung)
+slung_test(no_alloc_test SOURCES unit/no_alloc_test.cpp LIBS slung::slung)
+slung_test(closed_loop_test SOURCES integration/closed_loop_test.cpp LIBS slung::slung)
+slung_test(scenario_test SOURCES integration/scenario_test.cpp LIBS slung::io)
+if(TARGET slung_cli)
+  slung_test(cli_test SOURCES integration/cli_test.cpp LIBS nlohmann_json::nlohmann_json)
+  add_dependencies(cli_test slung_cli)
+endif()
+
+# the sympy reference data is reproducible from its generator
+find_program(SLUNG_DEBIAN_PYTHON /usr/bin/python3)
+if(SLUNG_DEBIAN_PYTHON)
+  add_test(NAME kane_reference_is_reproducible
+    COMMAND ${CMAKE_COMMAND} -DPYTHON=${SLUNG_DEBIAN_PYTHON} -DSRC=${PROJECT_SOURCE_DIR}
+            -DWORK=${CMAKE_CURRENT_BINARY_DIR}/kane_regen -P ${CMAKE_CURRENT_SOURCE_DIR}/validation/regen_kane.cmake)
+endif()
+
+# another CMake project can find_package(slung) after cmake --install
+add_test(NAME install_and_find_package
+  COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DBUILD=${PROJECT_BINARY_DIR}
+          -DWORK=${CMAKE_CURRENT_BINARY_DIR}/install_check -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/install_check.cmake)
+set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 300)

@@ -1,0 +1,125 @@
+// The slung CLI end to end: a scenario runs and writes its outputs; every bad input is
+// rejected with exit code 2, a one-line message, and no output written.
+
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <array>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Result {
+  int code;
+  std::string output;
+};
+
+Result run(const std::string& args) {
+  const std::string cmd = std::string(SLUNG_CLI) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf{};
+  while (std::size_t n = std::fread(buf.data(), 1, buf.size(), p)) out.append(buf.data(), n);
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+fs::path scratch(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("slung_cli_test_" + std::to_string(getpid())) / name;
+  fs::remove_all(d);
+  return d;
+}
+
+const std::string kStep = std::string(SLUNG_SOURCE_DIR) + "/scenarios/step.yaml";
+
+TEST(Cli, StepScenarioRunsAndWritesItsOutputs) {
+  const fs::path out = scratch("step");
+  const Result r = run(kStep + " --out " + out.string() + " --set simulation.duration=20");
+  ASSERT_NE(run("run " + kStep + " --out " + out.string() + " --set simulation.duration=20").code, 2);
+  const Result ok = run("run " + kStep + " --out " + out.string() + " --set simulation.duration=20");
+  ASSERT_EQ(ok.code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("err_mean_m"), std::string::npos);
+  (void)r;
+  std::ifstream js(out / "summary.json");
+  const nlohmann::json j = nlohmann::json::parse(js);
+  for (const char* key : {"tracking_error_mean_m", "tracking_error_max_m", "tracking_error_rms_m",
+                          "final_position_error_m", "swing_peak_deg", "swing_rms_deg", "wind_estimate_error_N",
+                          "wall_time_s", "realtime_factor"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["samples"], 1001);
+  // the log: header plus one row per control step
+  std::ifstream log(out / "log.csv");
+  std::string line;
+  int rows = -1;
+  std::getline(log, line);
+  EXPECT_EQ(line.rfind("t_s,p_n_m,p_e_m,p_d_m", 0), 0u);
+  while (std::getline(log, line)) ++rows;
+  EXPECT_EQ(rows + 1, 1001);
+  EXPECT_TRUE(fs::exists(out / "scenario.yaml"));
+}
+
+TEST(Cli, SetOverridesReachTheEffectiveScenario) {
+  const fs::path out = scratch("set");
+  const Result r = run("run " + kStep + " --out " + out.string() +
+                       " --no-log --set simulation.duration=2 --set load.length=3.8 --set wind.mean=[2,0,0]");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_FALSE(fs::exists(out / "log.csv"));
+  std::ifstream in(out / "scenario.yaml");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_NE(ss.str().find("length: 3.8"), std::string::npos);
+  EXPECT_NE(ss.str().find("mean: [2.0, 0.0, 0.0]"), std::string::npos);
+}
+
+void expect_rejected(const std::string& args, const std::string& fragment, const fs::path& out) {
+  const Result r = run(args);
+  EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
+  EXPECT_NE(r.output.find(fragment), std::string::npos) << r.output;
+  EXPECT_EQ(std::count(r.output.begin(), r.output.end(), '\n'), 1) << r.output;
+  // no partial output
+  EXPECT_TRUE(!fs::exists(out) || fs::is_empty(out)) << args;
+}
+
+TEST(Cli, BadInputIsRejected) {
+  const fs::path out = scratch("bad");
+  const fs::path bad_yaml = scratch("yaml") / "bad.yaml";
+  fs::create_directories(bad_yaml.parent_path());
+  auto write = [&](const std::string& text) {
+    std::ofstream(bad_yaml) << text;
+    return "run " + bad_yaml.string() + " --out " + out.string();
+  };
+  expect_rejected(write("load: {colour: red}\n"), "unknown key 'load.colour'", out);
+  expect_rejected(write("load: {mass: [1]}\n"), "load.mass = [1]: expected a number", out);
+  expect_rejected(write("vehicle: {mass: 0}\n"), "vehicle.mass = 0 is outside the allowed range (0, inf) kg", out);
+  expect_rejected(write("load: {length: -4.2}\n"), "load.length = -4.2", out);
+  expect_rejected(write("wind: {mean: [1, .nan, 0]}\n"), "wind.mean[1] = .nan: must be a finite number, not NaN", out);
+  expect_rejected(write("simulation: {plant_rate: 1010}\n"), "must be an integer multiple", out);
+  expect_rejected("run " + kStep + " --out " + out.string() + " --set load.mass=nan", "load.mass", out);
+  expect_rejected("run /no/such/file.yaml --out " + out.string(), "/no/such/file.yaml: cannot read the scenario file", out);
+  expect_rejected("run " + bad_yaml.parent_path().string() + " --out " + out.string(), "not a regular file", out);
+  // an output path that cannot be a directory: below a regular file
+  expect_rejected("run " + kStep + " --out " + (bad_yaml / "sub").string(), "cannot create the output directory",
+                  bad_yaml / "sub");
+  EXPECT_EQ(run("run " + kStep).code, 2);  // --out is required
+}
+
+TEST(Cli, HelpExplainsTheOutputs) {
+  const Result top = run("--help");
+  EXPECT_EQ(top.code, 0);
+  EXPECT_NE(top.output.find("run"), std::string::npos);
+  const Result help = run("run --help");
+  EXPECT_EQ(help.code, 0);
+  for (const char* s : {"--set", "--out", "log.csv", "summary.json", "tracking_error_mean_m", "realtime_factor"})
+    EXPECT_NE(help.output.find(s), std::string::npos) << s;
+  EXPECT_EQ(run("fields").code, 0);
+  EXPECT_NE(run("fields").output.find("load.length"), std::string::npos);
+  EXPECT_NE(run("columns").output.find("w_hat_n_N"), std::string::npos);
+}
+
+}  // namespace

@@ -1,0 +1,56 @@
+// The real-time path never touches the heap: count operator new during control and plant
+// steps, and during whole Simulator::step() calls.
+
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include "slung/control/backstepping.hpp"
+#include "slung/control/force_to_attitude.hpp"
+#include "slung/model/plant.hpp"
+#include "slung/sim/simulator.hpp"
+
+namespace {
+std::atomic<long> g_allocations{0};
+}
+
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace slung {
+namespace {
+
+TEST(NoAllocation, ControllerPlantAndSimulatorSteps) {
+  Scenario s;
+  s.wind_N = Vec3(1.5, -1, 0);
+  Simulator sim(s);
+  BacksteppingController ctrl(s.system, s.gains);
+  PlantState plant;
+  ControllerInput in;
+  ControllerOutput out;
+  sim.step();  // warm
+
+  const long before = g_allocations.load();
+  for (int i = 0; i < 500; ++i) {
+    sim.step();
+    ctrl.update(in, 0.02, out);
+    plant_rk4_step(plant, PlantInput{out.force_N, Vec3::Zero()}, s.system, 1e-3);
+    const AttitudeSetpoint sp = force_to_attitude(out.force_N, 0.0, s.attitude);
+    ASSERT_TRUE(std::isfinite(sp.thrust));
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  // the counter itself works
+  int* volatile probe = new int(3);
+  EXPECT_EQ(g_allocations.load() - before, 1);
+  delete probe;
+}
+
+}  // namespace
+}  // namespace slung

@@ -1,0 +1,13 @@
+# Regenerate the sympy reference into a scratch copy and require it to equal tests/data.
+file(REMOVE_RECURSE ${WORK})
+file(MAKE_DIRECTORY ${WORK}/tools ${WORK}/tests/data)
+file(COPY ${SRC}/tools/gen_kane_reference.py DESTINATION ${WORK}/tools)
+execute_process(COMMAND ${PYTHON} ${WORK}/tools/gen_kane_reference.py RESULT_VARIABLE rc)
+if(NOT rc EQUAL 0)
+  message(FATAL_ERROR "gen_kane_reference.py failed (${rc})")
+endif()
+file(READ ${WORK}/tests/data/kane_reference.csv fresh)
+file(READ ${SRC}/tests/data/kane_reference.csv committed)
+if(NOT fresh STREQUAL committed)
+  message(FATAL_ERROR "tests/data/kane_reference.csv differs from a fresh run of tools/gen_kane_reference.py")
+endif()
