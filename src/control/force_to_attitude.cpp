@@ -60,13 +60,15 @@ AttitudeSetpoint force_to_attitude(const Vec3& force_N, double yaw, const Attitu
     sp.pitch = std::atan(-Fb.x() / mg);
     sp.roll = std::atan(Fb.y() * std::cos(sp.pitch) / mg);
     // the approximation can tilt past the limit when -F_z^b < m g: scale both angles back
-    for (int i = 0; i < 8; ++i) {
-      const double tilt = std::acos(std::clamp(std::cos(sp.roll) * std::cos(sp.pitch), -1.0, 1.0));
-      if (tilt <= limits.max_tilt) break;
+    auto tilt_of = [&](double k) {
+      return std::acos(std::clamp(std::cos(k * sp.roll) * std::cos(k * sp.pitch), -1.0, 1.0));
+    };
+    if (tilt_of(1.0) > limits.max_tilt) {
       sp.tilt_limited = true;
-      const double s = limits.max_tilt / tilt * (1.0 - 1e-12);
-      sp.roll *= s;
-      sp.pitch *= s;
+      double lo = 0.0, hi = 1.0;  // tilt grows monotonically with the scale k
+      for (int i = 0; i < 60; ++i) (tilt_of(0.5 * (lo + hi)) > limits.max_tilt ? hi : lo) = 0.5 * (lo + hi);
+      sp.roll *= lo;
+      sp.pitch *= lo;
     }
     // (71) for f: keep the requested vertical force
     const double thrust = -Fb.z() / (std::cos(sp.roll) * std::cos(sp.pitch));

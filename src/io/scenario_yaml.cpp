@@ -49,6 +49,13 @@ std::string num_text(double v) {
   return s;
 }
 
+// shortest text of a number for messages: 0, 4.2, 1e+06
+std::string short_text(double v) {
+  char buf[32];
+  auto res = std::to_chars(buf, buf + sizeof buf, v);
+  return std::string(buf, res.ptr);
+}
+
 template <typename V>
 std::string vec_text(const V& v) {
   std::string out = "[";
@@ -75,8 +82,8 @@ struct Range {
   bool lo_open = true, hi_open = true;
   bool allow_inf = false;  // +inf accepted as a value (e.g. "no limit")
   std::string text() const {
-    return std::string(lo_open ? "(" : "[") + (std::isinf(lo) ? "-inf" : num_text(lo)) + ", " +
-           (std::isinf(hi) ? "inf" : num_text(hi)) + (hi_open ? ")" : "]");
+    return std::string(lo_open ? "(" : "[") + (std::isinf(lo) ? "-inf" : short_text(lo)) + ", " +
+           (std::isinf(hi) ? "inf" : short_text(hi)) + (hi_open ? ")" : "]");
   }
   bool contains(double v) const {
     if (std::isinf(v)) return allow_inf && v > 0 && std::isinf(hi);

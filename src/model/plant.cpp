@@ -9,7 +9,7 @@ namespace {
 // cap on 1/cos^2(theta_L) in the paper-angle damping (|theta_L| > 84.3 deg)
 constexpr double kMinCos2 = 0.01;
 
-// swing damping force on the load [N], tangent to the sphere
+// swing damping force on the load [N], tangent to the sphere (its reaction acts on the UAV)
 Vec3 damping_force(const Vec3& n, const Vec3& n_dot, const SlungParams& params) {
   const double d = params.load.damping;
   const double L = params.load.length;
@@ -82,9 +82,11 @@ void solve_accelerations(const PlantState& s, const PlantInput& in, const SlungP
   const Vec3& n = s.n_N;
   const Vec3 f_d = damping_force(n, s.n_dot_N, params);
 
-  // (m_c I + m_L n n^T) a = m_c g + F + w + m_L (g.n + L |n_dot|^2) n
+  // the damping is a torque at the suspension point: +f_d on the load, -f_d on the UAV
+  // (zero generalized force on p, as D = diag(0,0,0,d,d) in eq. (12))
+  // (m_c I + m_L n n^T) a = m_c g + F + w - f_d + m_L (g.n + L |n_dot|^2) n
   const double centripetal = L * s.n_dot_N.squaredNorm();
-  const Vec3 rhs = mc * g + in.force_N + in.wind_N + mL * (g.dot(n) + centripetal) * n;
+  const Vec3 rhs = mc * g + in.force_N + in.wind_N - f_d + mL * (g.dot(n) + centripetal) * n;
   a_uav = (rhs - (mL / (mc + mL)) * n.dot(rhs) * n) / mc;
   // load: m_L (a + L n'') = m_L g - T n + f_d, with n . n'' = -|n_dot|^2
   tension = mL * (g.dot(n) + centripetal - n.dot(a_uav));

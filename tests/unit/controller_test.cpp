@@ -87,7 +87,7 @@ TEST(Controller, OutputsStayFiniteOverRandomAndExtremeStates) {
         in.eta(4) = (i % 2 ? 1 : -1) * (M_PI / 2 - 1e-6 * std::abs(u(rng)));
         break;
       case 2:
-        in.eta.head<3>() *= std::pow(10.0, 6 + 300 * std::abs(u(rng)));
+        in.eta.head<3>() *= std::pow(10.0, 6 + 302 * std::abs(u(rng)));
         break;
       case 3:
         in.nu *= std::pow(10.0, 3 + 150 * std::abs(u(rng)));

@@ -75,14 +75,14 @@ Vec5 eta_of(const PlantState& s) {
   return eta;
 }
 
-// eq. (12) integrated by RK4 in the paper's coordinates
+// eq. (12) integrated by classical RK4 on x = [eta; nu] in the paper's coordinates
 void rk4_eq12(Vec5& eta, Vec5& nu, const Vec3& F, const Vec3& w, const SlungParams& p, double h) {
   auto f = [&](const Vec5& e, const Vec5& n) { return forward_dynamics(e, n, F, w, p); };
-  const Vec5 a1 = f(eta, nu);
-  const Vec5 a2 = f(eta + 0.5 * h * nu, nu + 0.5 * h * a1);
-  const Vec5 a3 = f(eta + 0.5 * h * (nu + 0.5 * h * a1), nu + 0.5 * h * a2);
-  const Vec5 a4 = f(eta + h * (nu + 0.5 * h * a2), nu + h * a3);
-  eta += h * nu + h * h / 6.0 * (a1 + a2 + a3);
+  const Vec5 e1 = nu, a1 = f(eta, nu);
+  const Vec5 e2 = nu + 0.5 * h * a1, a2 = f(eta + 0.5 * h * e1, e2);
+  const Vec5 e3 = nu + 0.5 * h * a2, a3 = f(eta + 0.5 * h * e2, e3);
+  const Vec5 e4 = nu + h * a3, a4 = f(eta + h * e3, e4);
+  eta += h / 6.0 * (e1 + 2 * e2 + 2 * e3 + e4);
   nu += h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4);
 }
 

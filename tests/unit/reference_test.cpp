@@ -12,7 +12,7 @@ namespace slung {
 namespace {
 
 ReferenceModelParams unsaturated(double omega0, double zeta) {
-  return ReferenceModelParams{omega0, zeta, 1e9, 1e9, 1e9, false};
+  return ReferenceModelParams{omega0, zeta, 1e9, 1e9, 1e9, true};
 }
 
 TEST(ReferenceModel, GainsReproduceTheFilterPolynomial) {
@@ -110,20 +110,18 @@ TEST(ReferenceModel, StrictLimitsAreNeverExceededAndTheTargetIsReached) {
   }
 }
 
-TEST(ReferenceModel, PaperCascadeStaysWithinOnePercentOfTheLimits) {
-  // without the projection the inner loops overshoot slightly (see ReferenceModelParams)
-  std::mt19937 rng(8);
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  double worst = 0.0;
-  for (int i = 0; i < 100; ++i) {
-    ReferenceModelParams p{0.5 + std::abs(u(rng)) * 2.0, 0.7 + std::abs(u(rng)), 1.0 + 4.0 * std::abs(u(rng)),
-                           0.5 + 6.0 * std::abs(u(rng)), 0.5 + 9.0 * std::abs(u(rng)), false};
-    const Vec3 target(40 * u(rng), 40 * u(rng), 10 * u(rng));
-    const Peaks peaks = run_saturated(p, target, 150.0);
-    worst = std::max({worst, peaks.v / p.v_max, peaks.a / p.a_max, peaks.j / p.j_max});
-    EXPECT_LT(peaks.final_error, 1e-3);
-  }
-  EXPECT_LT(worst, 1.01);
+TEST(ReferenceModel, PaperCascadeOvershootsWhereStrictLimitsHold) {
+  // without the projection the underdamped inner loops overshoot (see ReferenceModelParams);
+  // this is the case of the randomized set above with the largest speed overshoot (8 %)
+  ReferenceModelParams p{1.49, 0.71, 4.06, 3.89, 8.91, false};
+  const Vec3 target(30, -20, 5);
+  const Peaks paper = run_saturated(p, target, 100.0);
+  p.strict_limits = true;
+  const Peaks strict = run_saturated(p, target, 100.0);
+  EXPECT_GT(paper.v, 1.05 * p.v_max);
+  EXPECT_LE(strict.v, p.v_max);
+  EXPECT_LT(paper.final_error, 1e-3);
+  EXPECT_LT(strict.final_error, 1e-3);
 }
 
 TEST(ReferenceModel, SaturationKeepsAStraightLineStraight) {

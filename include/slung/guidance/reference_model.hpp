@@ -24,13 +24,14 @@ struct ReferenceModelParams {
   double v_max = 4.0;   ///< speed limit [m/s] (Table 1 speed set-point)
   double a_max = 7.0;   ///< acceleration limit [m/s^2] (Table 1)
   double j_max = 10.0;  ///< jerk limit [m/s^3]
-  /// The cascade (54)-(58) alone lets |dr| and |ddr| overshoot v_max and a_max by up to
-  /// about 1 % (its inner loops are underdamped; ddr and dddr stay continuous). With
-  /// strict_limits the state is projected back onto |dr| <= v_max, |ddr| <= a_max,
-  /// |dddr| <= j_max after every sub-step, the outward parts of the higher derivatives
-  /// removed at the boundary: hard limits, at the price of a small step in ddr when |dr|
-  /// reaches v_max. Default false: the paper's cascade unchanged.
-  bool strict_limits = false;
+  /// The cascade (54)-(58) alone does not honour its limits: its inner loops are
+  /// underdamped, so |dr| and |ddr| overshoot v_max and a_max (measured: 2 % at zeta = 1,
+  /// up to 12 % at zeta = 0.7), and with j_max small against a_max it can limit-cycle.
+  /// With strict_limits (default) the state is projected back onto |dr| <= v_max,
+  /// |ddr| <= a_max, |dddr| <= j_max after every sub-step, the outward parts of the higher
+  /// derivatives removed at the boundary: hard limits, at the price of a small step in ddr
+  /// when |dr| reaches v_max. false = the paper's cascade unchanged.
+  bool strict_limits = true;
 };
 
 /// The cascade gains k1..k4 (below eq. (58)).

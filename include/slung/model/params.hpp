@@ -3,7 +3,9 @@
 
 namespace slung {
 
-/// How the swing damping d acts in the simulated plant.
+/// How the swing damping d acts in the simulated plant. Either way it is a torque at the
+/// suspension point (a force pair on load and UAV, like hinge damping), so the generalized
+/// force on p is zero as in eq. (12).
 enum class SwingDampingModel {
   /// The paper's D = diag(0,0,0,d,d) of eq. (12): generalized forces -d*dphi_L, -d*dtheta_L.
   /// Its phi_L part is a torque about the inertial x axis and grows as 1/cos^2(theta_L); the
