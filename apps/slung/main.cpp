@@ -110,7 +110,9 @@ int main(int argc, char** argv) {
   bool no_log = false;
   auto* run = app.add_subcommand("run", "Run one or more scenarios in closed loop and write their outputs");
   run->add_option("scenario", files, "Scenario YAML file(s)")->required();
-  run->add_option("--set", sets, "Override a field: --set path=value (repeatable)")->type_name("PATH=VALUE");
+  run->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
+      ->type_name("PATH=VALUE")
+      ->allow_extra_args(false);
   run->add_option("--out", out, "Output directory (created if missing)")->required()->type_name("DIR");
   run->add_flag("--no-log", no_log, "Skip log.csv (summary.json and scenario.yaml only)");
   run->footer(kRunFooter);

@@ -1,0 +1,125 @@
+// slung_bench: timings of the real-time pieces and of whole scenarios. Not a test: run
+//   build/bench/slung_bench --benchmark_repetitions=5
+// and see docs/performance.md. Each benchmark reports mean, median, stddev and max.
+
+#include <benchmark/benchmark.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <random>
+
+#include "slung/analysis/metrics.hpp"
+#include "slung/control/backstepping.hpp"
+#include "slung/control/force_to_attitude.hpp"
+#include "slung/io/log_csv.hpp"
+#include "slung/model/kane.hpp"
+#include "slung/model/plant.hpp"
+
+namespace {
+
+using namespace slung;
+
+double max_of(const std::vector<double>& v) { return *std::max_element(v.begin(), v.end()); }
+
+Scenario step_scenario() {
+  Scenario s;  // the Sec. 5.2 step: Table 1 vehicle, 20 m, 60 s, 50 Hz control, 1 kHz plant
+  s.wind_N = Vec3(1.5, -1.0, 0.0);
+  return s;
+}
+
+void BM_PlantRk4Step(benchmark::State& state) {
+  const SlungParams p;
+  const PlantInput u{Vec3(1.0, -0.5, -27.0), Vec3(1.5, -1.0, 0.0)};
+  PlantState s = plant_state_from_angles(Vec3(0, 0, -10), Vec3(1, 0, 0), LoadAngles{0.2, -0.3, 0.1, 0.2});
+  for (auto _ : state) {
+    plant_rk4_step(s, u, p, 1e-3);
+    benchmark::DoNotOptimize(s);
+  }
+}
+BENCHMARK(BM_PlantRk4Step)->ComputeStatistics("max", max_of);
+
+void BM_Eq12Rk4Step(benchmark::State& state) {
+  // the same model in the paper's coordinates: M(eta) solved by LU at every stage
+  const SlungParams p;
+  Vec5 eta, nu;
+  eta << 0, 0, -10, 0.2, -0.3;
+  nu << 1, 0, 0, 0.1, 0.2;
+  const Vec3 F(1.0, -0.5, -27.0), w(1.5, -1.0, 0.0);
+  const double h = 1e-3;
+  for (auto _ : state) {
+    const Vec5 a1 = forward_dynamics(eta, nu, F, w, p);
+    const Vec5 a2 = forward_dynamics(eta + 0.5 * h * nu, nu + 0.5 * h * a1, F, w, p);
+    const Vec5 a3 = forward_dynamics(eta + 0.5 * h * (nu + 0.5 * h * a1), nu + 0.5 * h * a2, F, w, p);
+    const Vec5 a4 = forward_dynamics(eta + h * (nu + 0.5 * h * a2), nu + h * a3, F, w, p);
+    eta += h * nu + h * h / 6.0 * (a1 + a2 + a3);
+    nu += h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4);
+    benchmark::DoNotOptimize(eta);
+  }
+}
+BENCHMARK(BM_Eq12Rk4Step)->ComputeStatistics("max", max_of);
+
+void BM_ControllerUpdate(benchmark::State& state) {
+  const SlungParams p;
+  BacksteppingController ctrl(p, BacksteppingGains{});
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<ControllerInput> inputs(256);
+  for (auto& in : inputs) {
+    in.eta << u(rng), u(rng), -10 + u(rng), 0.3 * u(rng), 0.3 * u(rng);
+    in.nu << u(rng), u(rng), 0.2 * u(rng), 0.3 * u(rng), 0.3 * u(rng);
+    in.reference.r << u(rng), u(rng), -10;
+    in.reference.dr << u(rng), u(rng), 0;
+  }
+  ControllerOutput out;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    ctrl.update(inputs[i++ & 255], 0.02, out);
+    benchmark::DoNotOptimize(out);
+  }
+}
+BENCHMARK(BM_ControllerUpdate)->ComputeStatistics("max", max_of);
+
+void BM_ReferenceModelUpdate(benchmark::State& state) {
+  ReferenceModel ref(ReferenceModelParams{});
+  ref.reset(Vec3::Zero());
+  std::size_t k = 0;
+  for (auto _ : state) {
+    if (++k % 3000 == 0) ref.reset(Vec3::Zero());  // keep it moving
+    benchmark::DoNotOptimize(ref.update(Vec3(20, 0, -10), 0.02));
+  }
+}
+BENCHMARK(BM_ReferenceModelUpdate)->ComputeStatistics("max", max_of);
+
+void BM_ForceToAttitude(benchmark::State& state) {
+  const AttitudeLimits lim;
+  Vec3 F(2.0, -1.0, -27.0);
+  for (auto _ : state) {
+    F.x() = -F.x();
+    benchmark::DoNotOptimize(force_to_attitude(F, 0.3, lim));
+  }
+}
+BENCHMARK(BM_ForceToAttitude)->ComputeStatistics("max", max_of);
+
+void BM_StepScenario60s(benchmark::State& state) {
+  const Scenario s = step_scenario();
+  for (auto _ : state) benchmark::DoNotOptimize(run_scenario(s));
+  state.counters["sim_seconds_per_wall_second"] = benchmark::Counter(60.0 * static_cast<double>(state.iterations()),
+                                                         benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_StepScenario60s)->Unit(benchmark::kMillisecond)->ComputeStatistics("max", max_of);
+
+void BM_StepScenario60sWithCsvLog(benchmark::State& state) {
+  const Scenario s = step_scenario();
+  const auto file = std::filesystem::temp_directory_path() / "slung_bench_log.csv";
+  for (auto _ : state) {
+    io::CsvLogWriter log(file);
+    benchmark::DoNotOptimize(run_scenario(s, [&](const StepRecord& r) { log.write(r); }));
+    log.close();
+  }
+  std::filesystem::remove(file);
+}
+BENCHMARK(BM_StepScenario60sWithCsvLog)->Unit(benchmark::kMillisecond)->ComputeStatistics("max", max_of);
+
+}  // namespace
+
+BENCHMARK_MAIN();
