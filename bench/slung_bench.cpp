@@ -30,7 +30,8 @@ Scenario step_scenario() {
 void BM_PlantRk4Step(benchmark::State& state) {
   const SlungParams p;
   const PlantInput u{Vec3(1.0, -0.5, -27.0), Vec3(1.5, -1.0, 0.0)};
-  PlantState s = plant_state_from_angles(Vec3(0, 0, -10), Vec3(1, 0, 0), LoadAngles{0.2, -0.3, 0.1, 0.2});
+  PlantState s =
+      plant_state_from_angles(Vec3(0, 0, -10), Vec3(1, 0, 0), LoadAngles{0.2, -0.3, 0.1, 0.2});
   for (auto _ : state) {
     plant_rk4_step(s, u, p, 1e-3);
     benchmark::DoNotOptimize(s);
@@ -49,7 +50,8 @@ void BM_Eq12Rk4Step(benchmark::State& state) {
   for (auto _ : state) {
     const Vec5 a1 = forward_dynamics(eta, nu, F, w, p);
     const Vec5 a2 = forward_dynamics(eta + 0.5 * h * nu, nu + 0.5 * h * a1, F, w, p);
-    const Vec5 a3 = forward_dynamics(eta + 0.5 * h * (nu + 0.5 * h * a1), nu + 0.5 * h * a2, F, w, p);
+    const Vec5 a3 =
+        forward_dynamics(eta + 0.5 * h * (nu + 0.5 * h * a1), nu + 0.5 * h * a2, F, w, p);
     const Vec5 a4 = forward_dynamics(eta + h * (nu + 0.5 * h * a2), nu + h * a3, F, w, p);
     eta += h * nu + h * h / 6.0 * (a1 + a2 + a3);
     nu += h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4);
@@ -103,8 +105,8 @@ BENCHMARK(BM_ForceToAttitude)->ComputeStatistics("max", max_of);
 void BM_StepScenario60s(benchmark::State& state) {
   const Scenario s = step_scenario();
   for (auto _ : state) benchmark::DoNotOptimize(run_scenario(s));
-  state.counters["sim_seconds_per_wall_second"] = benchmark::Counter(60.0 * static_cast<double>(state.iterations()),
-                                                         benchmark::Counter::kIsRate);
+  state.counters["sim_seconds_per_wall_second"] = benchmark::Counter(
+      60.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_StepScenario60s)->Unit(benchmark::kMillisecond)->ComputeStatistics("max", max_of);
 
@@ -118,7 +120,9 @@ void BM_StepScenario60sWithCsvLog(benchmark::State& state) {
   }
   std::filesystem::remove(file);
 }
-BENCHMARK(BM_StepScenario60sWithCsvLog)->Unit(benchmark::kMillisecond)->ComputeStatistics("max", max_of);
+BENCHMARK(BM_StepScenario60sWithCsvLog)
+    ->Unit(benchmark::kMillisecond)
+    ->ComputeStatistics("max", max_of);
 
 }  // namespace
 

@@ -15,7 +15,8 @@ namespace fs = std::filesystem;
 
 namespace {
 
-constexpr const char* kRunFooter = R"(Outputs (under --out DIR; with several scenarios, under DIR/<scenario name>/):
+constexpr const char* kRunFooter =
+    R"(Outputs (under --out DIR; with several scenarios, under DIR/<scenario name>/):
   log.csv       one row per control step: time, UAV position and velocity, load angles and
                 rates, the reference r/dr/ddr given to the controller, the force F, the
                 attitude and thrust set-point, the wind estimate, alpha_4:5, status.
@@ -43,18 +44,21 @@ int cmd_run(const std::vector<std::string>& files, const std::vector<std::string
   std::set<std::string> names;
   for (const auto& s : scenarios) {
     if (scenarios.size() > 1 && !names.insert(s.name).second)
-      throw slung::io::OutputError("two scenarios are named '" + s.name +
-                                   "': give each a distinct name (their outputs go to DIR/<name>/)");
+      throw slung::io::OutputError(
+          "two scenarios are named '" + s.name +
+          "': give each a distinct name (their outputs go to DIR/<name>/)");
     dirs.push_back(scenarios.size() == 1 ? fs::path(out) : fs::path(out) / s.name);
   }
   for (const auto& d : dirs) slung::io::prepare_output_directory(d);
 
   std::vector<std::pair<std::string, slung::RunMetrics>> rows;
   for (std::size_t i = 0; i < scenarios.size(); ++i)
-    rows.emplace_back(scenarios[i].name, slung::io::run_to_directory(scenarios[i], dirs[i], !no_log));
+    rows.emplace_back(scenarios[i].name,
+                      slung::io::run_to_directory(scenarios[i], dirs[i], !no_log));
   std::fputs(slung::io::metrics_table(rows).c_str(), stdout);
   for (std::size_t i = 0; i < dirs.size(); ++i)
-    std::printf("wrote %s/{%ssummary.json,scenario.yaml}\n", dirs[i].string().c_str(), no_log ? "" : "log.csv,");
+    std::printf("wrote %s/{%ssummary.json,scenario.yaml}\n", dirs[i].string().c_str(),
+                no_log ? "" : "log.csv,");
   return 0;
 }
 
@@ -64,13 +68,14 @@ int cmd_fields(bool markdown) {
     std::puts("| field | type | unit | allowed | default | meaning |");
     std::puts("|---|---|---|---|---|---|");
     for (const auto& f : fields)
-      std::printf("| `%s` | %s | %s | %s | `%s` | %s |\n", f.path.c_str(), f.type.c_str(), f.unit.c_str(),
-                  f.range.c_str(), f.default_text.c_str(), f.description.c_str());
+      std::printf("| `%s` | %s | %s | %s | `%s` | %s |\n", f.path.c_str(), f.type.c_str(),
+                  f.unit.c_str(), f.range.c_str(), f.default_text.c_str(), f.description.c_str());
     return 0;
   }
   for (const auto& f : fields)
     std::printf("%-38s %-8s %-10s default %-28s %s; allowed %s\n", f.path.c_str(), f.type.c_str(),
-                ("[" + f.unit + "]").c_str(), f.default_text.c_str(), f.description.c_str(), f.range.c_str());
+                ("[" + f.unit + "]").c_str(), f.default_text.c_str(), f.description.c_str(),
+                f.range.c_str());
   return 0;
 }
 
@@ -100,7 +105,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.footer(
       "Commands:\n"
-      "  slung run scenarios/step.yaml --out results/step     run a scenario, write log and summary\n"
+      "  slung run scenarios/step.yaml --out results/step     run a scenario, write log and "
+      "summary\n"
       "  slung fields                                         every scenario field, with defaults\n"
       "  slung columns                                        the columns of log.csv\n"
       "Run `slung <command> --help` for details.");
@@ -108,17 +114,21 @@ int main(int argc, char** argv) {
   std::vector<std::string> files, sets;
   std::string out;
   bool no_log = false;
-  auto* run = app.add_subcommand("run", "Run one or more scenarios in closed loop and write their outputs");
+  auto* run =
+      app.add_subcommand("run", "Run one or more scenarios in closed loop and write their outputs");
   run->add_option("scenario", files, "Scenario YAML file(s)")->required();
   run->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
       ->type_name("PATH=VALUE")
       ->allow_extra_args(false);
-  run->add_option("--out", out, "Output directory (created if missing)")->required()->type_name("DIR");
+  run->add_option("--out", out, "Output directory (created if missing)")
+      ->required()
+      ->type_name("DIR");
   run->add_flag("--no-log", no_log, "Skip log.csv (summary.json and scenario.yaml only)");
   run->footer(kRunFooter);
 
   bool md_fields = false, md_columns = false;
-  auto* fields = app.add_subcommand("fields", "List every scenario field: type, unit, allowed range, default");
+  auto* fields =
+      app.add_subcommand("fields", "List every scenario field: type, unit, allowed range, default");
   fields->add_flag("--markdown", md_fields, "Print as a Markdown table");
   auto* cols = app.add_subcommand("columns", "List the columns of log.csv with units");
   cols->add_flag("--markdown", md_columns, "Print as a Markdown table");

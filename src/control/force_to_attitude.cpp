@@ -66,7 +66,8 @@ AttitudeSetpoint force_to_attitude(const Vec3& force_N, double yaw, const Attitu
     if (tilt_of(1.0) > limits.max_tilt) {
       sp.tilt_limited = true;
       double lo = 0.0, hi = 1.0;  // tilt grows monotonically with the scale k
-      for (int i = 0; i < 60; ++i) (tilt_of(0.5 * (lo + hi)) > limits.max_tilt ? hi : lo) = 0.5 * (lo + hi);
+      for (int i = 0; i < 60; ++i)
+        (tilt_of(0.5 * (lo + hi)) > limits.max_tilt ? hi : lo) = 0.5 * (lo + hi);
       sp.roll *= lo;
       sp.pitch *= lo;
     }

@@ -30,10 +30,10 @@ void ReferenceModel::reset(const Vec3& position) {
 void ReferenceModel::reset(const ReferenceSample& sample) { state_ = sample; }
 
 Vec3 ReferenceModel::snap(const ReferenceSample& s, const Vec3& target) const {
-  const Vec3 tau1 = saturate_norm(gains_.k1 * (target - s.r), params_.v_max);   // (55)
-  const Vec3 tau2 = saturate_norm(gains_.k2 * (tau1 - s.dr), params_.a_max);    // (56)
-  const Vec3 tau3 = saturate_norm(gains_.k3 * (tau2 - s.ddr), params_.j_max);   // (57)
-  return gains_.k4 * (tau3 - s.dddr);                                           // (58)
+  const Vec3 tau1 = saturate_norm(gains_.k1 * (target - s.r), params_.v_max);  // (55)
+  const Vec3 tau2 = saturate_norm(gains_.k2 * (tau1 - s.dr), params_.a_max);   // (56)
+  const Vec3 tau3 = saturate_norm(gains_.k3 * (tau2 - s.ddr), params_.j_max);  // (57)
+  return gains_.k4 * (tau3 - s.dddr);                                          // (58)
 }
 
 namespace {

@@ -16,7 +16,8 @@ struct Column {
 const std::vector<Column>& columns() {
   static const std::vector<Column> cols = [] {
     std::vector<Column> c;
-    auto add = [&](std::string name, std::string unit, std::string desc, std::function<double(const StepRecord&)> get) {
+    auto add = [&](std::string name, std::string unit, std::string desc,
+                   std::function<double(const StepRecord&)> get) {
       c.push_back({{std::move(name), std::move(unit), std::move(desc)}, std::move(get)});
     };
     const char* axes[3] = {"n", "e", "d"};
@@ -26,38 +27,54 @@ const std::vector<Column>& columns() {
       add(std::string("p_") + axes[i] + "_m", "m", std::string("UAV position p, ") + axis_words[i],
           [i](const StepRecord& r) { return r.plant.p_N(i); });
     for (int i = 0; i < 3; ++i)
-      add(std::string("v_") + axes[i] + "_mps", "m/s", std::string("UAV velocity v, ") + axis_words[i],
+      add(std::string("v_") + axes[i] + "_mps", "m/s",
+          std::string("UAV velocity v, ") + axis_words[i],
           [i](const StepRecord& r) { return r.plant.v_N(i); });
-    add("phi_L_rad", "rad", "load angle phi_L (about x; > 0 load west)", [](const StepRecord& r) { return r.load.phi; });
-    add("theta_L_rad", "rad", "load angle theta_L (about y; > 0 load north)", [](const StepRecord& r) { return r.load.theta; });
+    add("phi_L_rad", "rad", "load angle phi_L (about x; > 0 load west)",
+        [](const StepRecord& r) { return r.load.phi; });
+    add("theta_L_rad", "rad", "load angle theta_L (about y; > 0 load north)",
+        [](const StepRecord& r) { return r.load.theta; });
     add("dphi_L_radps", "rad/s", "d(phi_L)/dt", [](const StepRecord& r) { return r.load.phi_dot; });
-    add("dtheta_L_radps", "rad/s", "d(theta_L)/dt", [](const StepRecord& r) { return r.load.theta_dot; });
+    add("dtheta_L_radps", "rad/s", "d(theta_L)/dt",
+        [](const StepRecord& r) { return r.load.theta_dot; });
     add("swing_deg", "deg", "swing angle from the vertical, acos(n_z)",
         [](const StepRecord& r) { return swing_angle(r.plant) * 57.29577951308232; });
     for (int i = 0; i < 3; ++i)
-      add(std::string("r_") + axes[i] + "_m", "m", std::string("reference position r, ") + axis_words[i],
+      add(std::string("r_") + axes[i] + "_m", "m",
+          std::string("reference position r, ") + axis_words[i],
           [i](const StepRecord& r) { return r.reference.r(i); });
     for (int i = 0; i < 3; ++i)
-      add(std::string("dr_") + axes[i] + "_mps", "m/s", std::string("reference velocity dr/dt, ") + axis_words[i],
+      add(std::string("dr_") + axes[i] + "_mps", "m/s",
+          std::string("reference velocity dr/dt, ") + axis_words[i],
           [i](const StepRecord& r) { return r.reference.dr(i); });
     for (int i = 0; i < 3; ++i)
-      add(std::string("ddr_") + axes[i] + "_mps2", "m/s^2", std::string("reference acceleration, ") + axis_words[i],
+      add(std::string("ddr_") + axes[i] + "_mps2", "m/s^2",
+          std::string("reference acceleration, ") + axis_words[i],
           [i](const StepRecord& r) { return r.reference.ddr(i); });
     for (int i = 0; i < 3; ++i)
       add(std::string("F_") + axes[i] + "_N", "N", std::string("control force F, ") + axis_words[i],
           [i](const StepRecord& r) { return r.control.force_N(i); });
-    add("roll_sp_rad", "rad", "roll set-point phi_d (Appendix A)", [](const StepRecord& r) { return r.attitude.roll; });
-    add("pitch_sp_rad", "rad", "pitch set-point theta_d", [](const StepRecord& r) { return r.attitude.pitch; });
-    add("yaw_sp_rad", "rad", "yaw set-point psi_d", [](const StepRecord& r) { return r.attitude.yaw; });
-    add("thrust_sp", "-", "normalized thrust set-point f in [0, 1]", [](const StepRecord& r) { return r.attitude.thrust; });
+    add("roll_sp_rad", "rad", "roll set-point phi_d (Appendix A)",
+        [](const StepRecord& r) { return r.attitude.roll; });
+    add("pitch_sp_rad", "rad", "pitch set-point theta_d",
+        [](const StepRecord& r) { return r.attitude.pitch; });
+    add("yaw_sp_rad", "rad", "yaw set-point psi_d",
+        [](const StepRecord& r) { return r.attitude.yaw; });
+    add("thrust_sp", "-", "normalized thrust set-point f in [0, 1]",
+        [](const StepRecord& r) { return r.attitude.thrust; });
     for (int i = 0; i < 3; ++i)
-      add(std::string("w_hat_") + axes[i] + "_N", "N", std::string("wind estimate w_hat, ") + axis_words[i],
+      add(std::string("w_hat_") + axes[i] + "_N", "N",
+          std::string("wind estimate w_hat, ") + axis_words[i],
           [i](const StepRecord& r) { return r.control.wind_estimate_N(i); });
-    add("alpha4_radps", "rad/s", "controller state alpha_4 (tracks dphi_L)", [](const StepRecord& r) { return r.control.alpha45(0); });
-    add("alpha5_radps", "rad/s", "controller state alpha_5 (tracks dtheta_L)", [](const StepRecord& r) { return r.control.alpha45(1); });
+    add("alpha4_radps", "rad/s", "controller state alpha_4 (tracks dphi_L)",
+        [](const StepRecord& r) { return r.control.alpha45(0); });
+    add("alpha5_radps", "rad/s", "controller state alpha_5 (tracks dtheta_L)",
+        [](const StepRecord& r) { return r.control.alpha45(1); });
     add("waypoint", "-", "index of the active waypoint (0-based)",
         [](const StepRecord& r) { return static_cast<double>(r.waypoint_index); });
-    add("status", "-", "controller status: 0 ok, 1 force_limited, 2 invalid_input, 3 invalid_time_step, 4 numerical_failure",
+    add("status", "-",
+        "controller status: 0 ok, 1 force_limited, 2 invalid_input, 3 invalid_time_step, 4 "
+        "numerical_failure",
         [](const StepRecord& r) { return static_cast<double>(r.control.status); });
     return c;
   }();
@@ -78,7 +95,8 @@ const std::vector<ColumnInfo>& log_columns() {
 CsvLogWriter::CsvLogWriter(const std::filesystem::path& file) : path_(file) {
   file_ = std::fopen(file.c_str(), "wb");
   if (file_ == nullptr)
-    throw std::runtime_error(file.string() + ": cannot write the log (" + std::strerror(errno) + ")");
+    throw std::runtime_error(file.string() + ": cannot write the log (" + std::strerror(errno) +
+                             ")");
   buffer_.reserve(1 << 16);
   for (std::size_t i = 0; i < columns().size(); ++i) {
     if (i) buffer_ += ',';

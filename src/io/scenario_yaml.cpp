@@ -100,7 +100,8 @@ double read_ranged(const YAML::Node& node, const std::string& path, const Range&
   const double v = read_number(node, path);
   if (!r.contains(v))
     fail(path + " = " + node_text(node) + " is outside the allowed range " + r.text() +
-         (unit == "-" ? "" : " " + unit) + (std::isinf(v) && !r.allow_inf ? " (must be finite)" : ""));
+         (unit == "-" ? "" : " " + unit) +
+         (std::isinf(v) && !r.allow_inf ? " (must be finite)" : ""));
   return v;
 }
 
@@ -119,10 +120,11 @@ Eigen::Matrix<double, N, 1> read_vector(const YAML::Node& node, const std::strin
 template <int N>
 Eigen::Matrix<double, N, N> read_gain(const YAML::Node& node, const std::string& path) {
   using Mat = Eigen::Matrix<double, N, N>;
-  const std::string expect = ": expected " + std::to_string(N) + " positive numbers (the diagonal) or an " +
-                             std::to_string(N) + "x" + std::to_string(N) +
-                             " symmetric positive-definite matrix";
-  if (!node.IsSequence() || node.size() != static_cast<std::size_t>(N)) fail(path + " = " + node_text(node) + expect);
+  const std::string expect = ": expected " + std::to_string(N) +
+                             " positive numbers (the diagonal) or an " + std::to_string(N) + "x" +
+                             std::to_string(N) + " symmetric positive-definite matrix";
+  if (!node.IsSequence() || node.size() != static_cast<std::size_t>(N))
+    fail(path + " = " + node_text(node) + expect);
   if (node[0].IsScalar()) {
     const auto diag = read_vector<N>(node, path, positive(), "");
     return diag.asDiagonal();
@@ -132,22 +134,26 @@ Eigen::Matrix<double, N, N> read_gain(const YAML::Node& node, const std::string&
     if (!node[i].IsSequence() || node[i].size() != static_cast<std::size_t>(N))
       fail(path + " = " + node_text(node) + expect);
     for (int j = 0; j < N; ++j)
-      K(i, j) = read_ranged(node[i][j], path + "[" + std::to_string(i) + "][" + std::to_string(j) + "]",
-                            finite(), "");
+      K(i, j) =
+          read_ranged(node[i][j], path + "[" + std::to_string(i) + "][" + std::to_string(j) + "]",
+                      finite(), "");
   }
   if ((K - K.transpose()).cwiseAbs().maxCoeff() > 1e-12 * K.cwiseAbs().maxCoeff())
     fail(path + " = " + node_text(node) + ": the matrix must be symmetric");
   Eigen::LLT<Mat> llt(K);
-  if (llt.info() != Eigen::Success) fail(path + " = " + node_text(node) + ": the matrix must be positive definite");
+  if (llt.info() != Eigen::Success)
+    fail(path + " = " + node_text(node) + ": the matrix must be positive definite");
   return K;
 }
 
 template <int N>
 std::string gain_text(const Eigen::Matrix<double, N, N>& K) {
-  const bool diagonal = (K - Eigen::Matrix<double, N, N>(K.diagonal().asDiagonal())).cwiseAbs().maxCoeff() == 0.0;
+  const bool diagonal =
+      (K - Eigen::Matrix<double, N, N>(K.diagonal().asDiagonal())).cwiseAbs().maxCoeff() == 0.0;
   if (diagonal) return vec_text(Eigen::Matrix<double, N, 1>(K.diagonal()));
   std::string out = "[";
-  for (int i = 0; i < N; ++i) out += (i ? ", " : "") + vec_text(Eigen::Matrix<double, N, 1>(K.row(i).transpose()));
+  for (int i = 0; i < N; ++i)
+    out += (i ? ", " : "") + vec_text(Eigen::Matrix<double, N, 1>(K.row(i).transpose()));
   return out + "]";
 }
 
@@ -199,8 +205,8 @@ template <int N, typename Get>
 Field vector(std::string path, std::string unit, Range range, std::string description, Get get,
              double scale = 1.0) {
   Field f;
-  f.info = {path, std::to_string(N) + "-vector", unit, "each " + range.text(), "",
-            std::move(description)};
+  f.info = {path, std::to_string(N) + "-vector", unit, "each " + range.text(),
+            "",   std::move(description)};
   f.apply = [path, unit, range, get, scale](const YAML::Node& n, Spec& s) {
     get(s) = read_vector<N>(n, path, range, unit) * scale;
   };
@@ -217,7 +223,9 @@ Field choice(std::string path, std::vector<std::string> choices, std::string des
   std::string all;
   for (const auto& c : choices) all += (all.empty() ? "" : " | ") + c;
   f.info = {path, "string", "-", all, "", std::move(description)};
-  f.apply = [path, choices, set](const YAML::Node& n, Spec& s) { set(s, read_choice(n, path, choices)); };
+  f.apply = [path, choices, set](const YAML::Node& n, Spec& s) {
+    set(s, read_choice(n, path, choices));
+  };
   f.emit = std::move(get);
   return f;
 }
@@ -228,12 +236,16 @@ const std::vector<Field>& registry() {
     // identity
     {
       Field f;
-      f.info = {"name", "string", "-", "any", "", "Scenario name used in tables and summary.json (default: the file's stem)"};
+      f.info = {"name", "string",
+                "-",    "any",
+                "",     "Scenario name used in tables and summary.json (default: the file's stem)"};
       f.apply = [](const YAML::Node& n, Spec& s) { s.s.name = read_string(n, "name"); };
       f.emit = [](const Spec& s) { return s.s.name; };
       v.push_back(f);
       f.info = {"description", "string", "-", "any", "", "Free text, copied to summary.json"};
-      f.apply = [](const YAML::Node& n, Spec& s) { s.s.description = read_string(n, "description"); };
+      f.apply = [](const YAML::Node& n, Spec& s) {
+        s.s.description = read_string(n, "description");
+      };
       f.emit = [](const Spec& s) { return s.s.description; };
       v.push_back(f);
     }
@@ -249,12 +261,15 @@ const std::vector<Field>& registry() {
                        [](Spec& s) -> double& { return s.s.system.load.damping; }));
     v.push_back(choice(
         "load.damping_model", {"angles", "isotropic"},
-        "How d acts in the plant: 'angles' = the paper's D on (dphi_L, dtheta_L); 'isotropic' = torque -d*omega on the cable",
+        "How d acts in the plant: 'angles' = the paper's D on (dphi_L, dtheta_L); 'isotropic' = "
+        "torque -d*omega on the cable",
         [](Spec& s, const std::string& c) {
-          s.s.system.load.damping_model = c == "angles" ? SwingDampingModel::kAngles : SwingDampingModel::kIsotropic;
+          s.s.system.load.damping_model =
+              c == "angles" ? SwingDampingModel::kAngles : SwingDampingModel::kIsotropic;
         },
         [](const Spec& s) {
-          return std::string(s.s.system.load.damping_model == SwingDampingModel::kAngles ? "angles" : "isotropic");
+          return std::string(
+              s.s.system.load.damping_model == SwingDampingModel::kAngles ? "angles" : "isotropic");
         }));
     v.push_back(scalar("environment.gravity", "m/s^2", Range{0.0, 100.0, true, false},
                        "Gravitational acceleration g, along +z (down)",
@@ -265,36 +280,56 @@ const std::vector<Field>& registry() {
     // controller (Theorem 1)
     {
       Field f;
-      f.info = {"controller.K1", "3 numbers or 3x3", "1/s", "diagonal > 0, or symmetric positive definite", "",
+      f.info = {"controller.K1",
+                "3 numbers or 3x3",
+                "1/s",
+                "diagonal > 0, or symmetric positive definite",
+                "",
                 "K1 of eq. (27): alpha_1:3 = dr - K1 z1"};
-      f.apply = [](const YAML::Node& n, Spec& s) { s.s.gains.K1 = read_gain<3>(n, "controller.K1"); };
+      f.apply = [](const YAML::Node& n, Spec& s) {
+        s.s.gains.K1 = read_gain<3>(n, "controller.K1");
+      };
       f.emit = [](const Spec& s) { return gain_text<3>(s.s.gains.K1); };
       v.push_back(f);
-      f.info = {"controller.K2", "5 numbers or 5x5", "-", "diagonal > 0, or symmetric positive definite", "",
+      f.info = {"controller.K2",
+                "5 numbers or 5x5",
+                "-",
+                "diagonal > 0, or symmetric positive definite",
+                "",
                 "K2 of eqs. (30)-(42), acting on z2 = nu - alpha"};
-      f.apply = [](const YAML::Node& n, Spec& s) { s.s.gains.K2 = read_gain<5>(n, "controller.K2"); };
+      f.apply = [](const YAML::Node& n, Spec& s) {
+        s.s.gains.K2 = read_gain<5>(n, "controller.K2");
+      };
       f.emit = [](const Spec& s) { return gain_text<5>(s.s.gains.K2); };
       v.push_back(f);
     }
-    v.push_back(scalar("controller.rho", "-", non_negative(), "Wind-estimate gain rho of eq. (32) (0 = no integral action)",
+    v.push_back(scalar("controller.rho", "-", non_negative(),
+                       "Wind-estimate gain rho of eq. (32) (0 = no integral action)",
                        [](Spec& s) -> double& { return s.s.gains.rho; }));
-    v.push_back(scalar("controller.epsilon", "kg m^2", positive(), "Singularity-avoidance epsilon of eqs. (18)-(19)",
+    v.push_back(scalar("controller.epsilon", "kg m^2", positive(),
+                       "Singularity-avoidance epsilon of eqs. (18)-(19)",
                        [](Spec& s) -> double& { return s.s.gains.epsilon; }));
     v.push_back(scalar("controller.force_limit", "N", Range{0.0, kInf, true, true, true},
                        "Cap on |F| (.inf = none, the paper's ideal force actuation)",
                        [](Spec& s) -> double& { return s.s.gains.force_limit; }));
-    v.push_back(scalar("controller.yaw_deg", "deg", Range{-360.0, 360.0, false, false}, "Yaw set-point psi_d (Appendix A)",
-                       [](Spec& s) -> double& { return s.s.yaw; }, kDeg));
+    v.push_back(scalar(
+        "controller.yaw_deg", "deg", Range{-360.0, 360.0, false, false},
+        "Yaw set-point psi_d (Appendix A)", [](Spec& s) -> double& { return s.s.yaw; }, kDeg));
     v.push_back(choice(
         "controller.attitude.mapping", {"exact", "approximate"},
         "Force-to-attitude mapping of Appendix A: exact solution of (69)-(71), or (72)-(73)",
         [](Spec& s, const std::string& c) {
-          s.s.attitude_mapping = c == "exact" ? AttitudeMapping::kExact : AttitudeMapping::kApproximate;
+          s.s.attitude_mapping =
+              c == "exact" ? AttitudeMapping::kExact : AttitudeMapping::kApproximate;
         },
-        [](const Spec& s) { return std::string(s.s.attitude_mapping == AttitudeMapping::kExact ? "exact" : "approximate"); }));
-    v.push_back(scalar("controller.attitude.max_tilt_deg", "deg", Range{0.0, 90.0, true, true},
-                       "Largest tilt of the thrust axis from vertical",
-                       [](Spec& s) -> double& { return s.s.attitude.max_tilt; }, kDeg));
+        [](const Spec& s) {
+          return std::string(s.s.attitude_mapping == AttitudeMapping::kExact ? "exact"
+                                                                             : "approximate");
+        }));
+    v.push_back(scalar(
+        "controller.attitude.max_tilt_deg", "deg", Range{0.0, 90.0, true, true},
+        "Largest tilt of the thrust axis from vertical",
+        [](Spec& s) -> double& { return s.s.attitude.max_tilt; }, kDeg));
     v.push_back(scalar("controller.attitude.thrust_min", "-", Range{0.0, 1.0, false, true},
                        "Normalized thrust lower limit",
                        [](Spec& s) -> double& { return s.s.attitude.thrust_min; }));
@@ -305,32 +340,46 @@ const std::vector<Field>& registry() {
                        "Normalized thrust that holds (m_c + m_L) g (paper: 0.5)",
                        [](Spec& s) -> double& { return s.s.attitude.hover_thrust; }));
     // reference model (53)-(58)
-    v.push_back(scalar("reference.omega0", "rad/s", positive(), "omega_0 of the reference model (53)",
+    v.push_back(scalar("reference.omega0", "rad/s", positive(),
+                       "omega_0 of the reference model (53)",
                        [](Spec& s) -> double& { return s.s.reference.omega0; }));
     v.push_back(scalar("reference.zeta", "-", positive(), "zeta of the reference model (53)",
                        [](Spec& s) -> double& { return s.s.reference.zeta; }));
     v.push_back(scalar("reference.v_max", "m/s", positive(), "Speed limit of (55) (Table 1: 4)",
                        [](Spec& s) -> double& { return s.s.reference.v_max; }));
-    v.push_back(scalar("reference.a_max", "m/s^2", positive(), "Acceleration limit of (56) (Table 1: 7)",
+    v.push_back(scalar("reference.a_max", "m/s^2", positive(),
+                       "Acceleration limit of (56) (Table 1: 7)",
                        [](Spec& s) -> double& { return s.s.reference.a_max; }));
     v.push_back(scalar("reference.j_max", "m/s^3", positive(), "Jerk limit of (57)",
                        [](Spec& s) -> double& { return s.s.reference.j_max; }));
     {
       Field f;
-      f.info = {"reference.strict_limits", "bool", "-", "true | false", "",
-                "Project the reference onto the v/a/j limits (hard limits; the paper's cascade overshoots them by ~1 %)"};
-      f.apply = [](const YAML::Node& n, Spec& s) { s.s.reference.strict_limits = read_bool(n, "reference.strict_limits"); };
-      f.emit = [](const Spec& s) { return std::string(s.s.reference.strict_limits ? "true" : "false"); };
+      f.info = {"reference.strict_limits",
+                "bool",
+                "-",
+                "true | false",
+                "",
+                "Project the reference onto the v/a/j limits (hard limits; the paper's cascade "
+                "overshoots them by ~1 %)"};
+      f.apply = [](const YAML::Node& n, Spec& s) {
+        s.s.reference.strict_limits = read_bool(n, "reference.strict_limits");
+      };
+      f.emit = [](const Spec& s) {
+        return std::string(s.s.reference.strict_limits ? "true" : "false");
+      };
       v.push_back(f);
     }
     // mission
     v.push_back(choice(
-        "mission.type", {"step", "waypoints"}, "A single step from the initial position, or a waypoint route",
+        "mission.type", {"step", "waypoints"},
+        "A single step from the initial position, or a waypoint route",
         [](Spec& s, const std::string& c) { s.mission_type = c; },
         [](const Spec& s) { return s.mission_type; }));
     {
-      Field f = vector<3>("mission.step", "m", finite(), "Step displacement from simulation.initial.position (type step; Sec. 5.2: 20 m)",
-                          [](Spec& s) -> Vec3& { return s.step; });
+      Field f = vector<3>(
+          "mission.step", "m", finite(),
+          "Step displacement from simulation.initial.position (type step; Sec. 5.2: 20 m)",
+          [](Spec& s) -> Vec3& { return s.step; });
       auto apply = f.apply;
       f.apply = [apply](const YAML::Node& n, Spec& s) {
         apply(n, s);
@@ -340,26 +389,35 @@ const std::vector<Field>& registry() {
     }
     {
       Field f;
-      f.info = {"mission.waypoints", "list of 3-vectors", "m", "at least one, finite", "",
+      f.info = {"mission.waypoints",
+                "list of 3-vectors",
+                "m",
+                "at least one, finite",
+                "",
                 "NED waypoints visited in order (type waypoints)"};
       f.apply = [](const YAML::Node& n, Spec& s) {
         if (!n.IsSequence() || n.size() == 0)
-          fail("mission.waypoints = " + node_text(n) + ": expected a non-empty list of [north, east, down] points");
+          fail("mission.waypoints = " + node_text(n) +
+               ": expected a non-empty list of [north, east, down] points");
         s.waypoints.clear();
         for (std::size_t i = 0; i < n.size(); ++i)
-          s.waypoints.push_back(read_vector<3>(n[i], "mission.waypoints[" + std::to_string(i) + "]", finite(), "m"));
+          s.waypoints.push_back(
+              read_vector<3>(n[i], "mission.waypoints[" + std::to_string(i) + "]", finite(), "m"));
         s.waypoints_set = true;
       };
       f.emit = [](const Spec& s) {
         std::string out = "[";
-        for (std::size_t i = 0; i < s.waypoints.size(); ++i) out += (i ? ", " : "") + vec_text(s.waypoints[i]);
+        for (std::size_t i = 0; i < s.waypoints.size(); ++i)
+          out += (i ? ", " : "") + vec_text(s.waypoints[i]);
         return out + "]";
       };
       v.push_back(f);
     }
-    v.push_back(scalar("mission.acceptance_radius", "m", positive(), "Distance to a waypoint that counts as reached",
+    v.push_back(scalar("mission.acceptance_radius", "m", positive(),
+                       "Distance to a waypoint that counts as reached",
                        [](Spec& s) -> double& { return s.s.route.acceptance_radius; }));
-    v.push_back(scalar("mission.hold_time", "s", non_negative(), "Time to stay within the radius before the next waypoint",
+    v.push_back(scalar("mission.hold_time", "s", non_negative(),
+                       "Time to stay within the radius before the next waypoint",
                        [](Spec& s) -> double& { return s.s.route.hold_time; }));
     // simulation
     v.push_back(scalar("simulation.duration", "s", Range{0.0, 1e6, true, false}, "Simulated time",
@@ -367,23 +425,33 @@ const std::vector<Field>& registry() {
     v.push_back(scalar("simulation.control_rate", "Hz", Range{0.0, 1e5, true, false},
                        "Controller and reference-model rate (paper: 20; default 50)",
                        [](Spec& s) -> double& { return s.s.simulation.control_rate; }));
-    v.push_back(scalar("simulation.plant_rate", "Hz", Range{0.0, 1e6, true, false},
-                       "RK4 plant rate, an integer multiple of control_rate (paper: 20; default 1000)",
-                       [](Spec& s) -> double& { return s.s.simulation.plant_rate; }));
-    v.push_back(vector<3>("simulation.initial.position", "m", finite(), "Initial UAV position (NED)",
+    v.push_back(
+        scalar("simulation.plant_rate", "Hz", Range{0.0, 1e6, true, false},
+               "RK4 plant rate, an integer multiple of control_rate (paper: 20; default 1000)",
+               [](Spec& s) -> double& { return s.s.simulation.plant_rate; }));
+    v.push_back(vector<3>("simulation.initial.position", "m", finite(),
+                          "Initial UAV position (NED)",
                           [](Spec& s) -> Vec3& { return s.s.initial.position_N; }));
-    v.push_back(vector<3>("simulation.initial.velocity", "m/s", finite(), "Initial UAV velocity (NED)",
+    v.push_back(vector<3>("simulation.initial.velocity", "m/s", finite(),
+                          "Initial UAV velocity (NED)",
                           [](Spec& s) -> Vec3& { return s.s.initial.velocity_N; }));
     {
       Field f;
-      f.info = {"simulation.initial.load_angles_deg", "2-vector", "deg", "each (-90, 90)", "",
+      f.info = {"simulation.initial.load_angles_deg",
+                "2-vector",
+                "deg",
+                "each (-90, 90)",
+                "",
                 "Initial swing [phi_L, theta_L] (theta_L > 0: load north, phi_L > 0: load west)"};
       f.apply = [](const YAML::Node& n, Spec& s) {
-        const Vec2 a = read_vector<2>(n, "simulation.initial.load_angles_deg", Range{-90.0, 90.0, true, true}, "deg");
+        const Vec2 a = read_vector<2>(n, "simulation.initial.load_angles_deg",
+                                      Range{-90.0, 90.0, true, true}, "deg");
         s.s.initial.load.phi = a(0) * kDeg;
         s.s.initial.load.theta = a(1) * kDeg;
       };
-      f.emit = [](const Spec& s) { return vec_text(Vec2(s.s.initial.load.phi / kDeg, s.s.initial.load.theta / kDeg)); };
+      f.emit = [](const Spec& s) {
+        return vec_text(Vec2(s.s.initial.load.phi / kDeg, s.s.initial.load.theta / kDeg));
+      };
       v.push_back(f);
       f.info = {"simulation.initial.load_rates_deg_s", "2-vector", "deg/s", "each finite", "",
                 "Initial [dphi_L, dtheta_L]"};
@@ -444,8 +512,8 @@ void walk(const YAML::Node& node, const std::string& section, Spec& spec) {
     } else if (is_section(path)) {
       walk(kv.second, path, spec);
     } else {
-      fail("unknown key '" + path + "'" + " (allowed" + (section.empty() ? "" : " in '" + section + "'") +
-           ": " + known_keys(section) + ")");
+      fail("unknown key '" + path + "'" + " (allowed" +
+           (section.empty() ? "" : " in '" + section + "'") + ": " + known_keys(section) + ")");
     }
   }
 }
@@ -461,9 +529,10 @@ void apply_override(const std::string& text, Spec& spec) {
     const auto dot = path.rfind('.');
     const std::string section = dot == std::string::npos ? "" : path.substr(0, dot);
     fail("--set " + text + ": unknown key '" + path + "'" +
-         (is_section(section) || section.empty() ? " (allowed" + (section.empty() ? "" : " in '" + section + "'") + ": " +
-                                                       known_keys(section) + ")"
-                                                 : ""));
+         (is_section(section) || section.empty()
+              ? " (allowed" + (section.empty() ? "" : " in '" + section + "'") + ": " +
+                    known_keys(section) + ")"
+              : ""));
   }
   YAML::Node node;
   try {
@@ -481,23 +550,28 @@ void check_cross_fields(Spec& spec) {
     fail("controller.attitude.thrust_min = " + num_text(a.thrust_min) +
          " must be below controller.attitude.thrust_max = " + num_text(a.thrust_max));
   if (!(a.hover_thrust > a.thrust_min && a.hover_thrust < a.thrust_max))
-    fail("controller.attitude.hover_thrust = " + num_text(a.hover_thrust) + " is outside the allowed range (" +
-         num_text(a.thrust_min) + ", " + num_text(a.thrust_max) + ") (between thrust_min and thrust_max)");
+    fail("controller.attitude.hover_thrust = " + num_text(a.hover_thrust) +
+         " is outside the allowed range (" + num_text(a.thrust_min) + ", " +
+         num_text(a.thrust_max) + ") (between thrust_min and thrust_max)");
   const SimulationParams& sim = s.simulation;
   const double ratio = sim.plant_rate / sim.control_rate;
   const double rounded = std::round(ratio);
   if (rounded < 1.0 || std::abs(ratio - rounded) > 1e-9 * ratio)
     fail("simulation.plant_rate = " + num_text(sim.plant_rate) +
-         " must be an integer multiple (1, 2, 3, ...) of simulation.control_rate = " + num_text(sim.control_rate) + " Hz");
+         " must be an integer multiple (1, 2, 3, ...) of simulation.control_rate = " +
+         num_text(sim.control_rate) + " Hz");
   if (sim.duration * sim.control_rate < 1.0)
     fail("simulation.duration = " + num_text(sim.duration) + " is outside the allowed range [" +
          num_text(1.0 / sim.control_rate) + ", 1e6] s (at least one control period)");
   if (spec.mission_type == "step") {
     if (spec.waypoints_set)
-      fail("mission.waypoints is set but mission.type = step (use mission.type: waypoints, or mission.step)");
+      fail(
+          "mission.waypoints is set but mission.type = step (use mission.type: waypoints, or "
+          "mission.step)");
     s.route.waypoints = {s.initial.position_N + spec.step};
   } else {
-    if (spec.step_set) fail("mission.step is set but mission.type = waypoints (use mission.waypoints)");
+    if (spec.step_set)
+      fail("mission.step is set but mission.type = waypoints (use mission.waypoints)");
     if (spec.waypoints.empty())
       fail("mission.waypoints is missing: mission.type = waypoints needs at least one waypoint");
     s.route.waypoints = spec.waypoints;
@@ -536,15 +610,18 @@ Scenario parse_scenario(const std::string& yaml_text, const std::vector<std::str
   return spec.s;
 }
 
-Scenario load_scenario(const std::filesystem::path& file, const std::vector<std::string>& overrides) {
+Scenario load_scenario(const std::filesystem::path& file,
+                       const std::vector<std::string>& overrides) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec))
-    throw ScenarioError(file.string() + ": cannot read the scenario file (" +
-                        (std::filesystem::exists(file, ec) ? "not a regular file" : "no such file") + ")");
+    throw ScenarioError(
+        file.string() + ": cannot read the scenario file (" +
+        (std::filesystem::exists(file, ec) ? "not a regular file" : "no such file") + ")");
   std::ifstream in(file, std::ios::binary);
   std::ostringstream text;
   text << in.rdbuf();
-  if (!in.is_open() || in.bad()) throw ScenarioError(file.string() + ": cannot read the scenario file");
+  if (!in.is_open() || in.bad())
+    throw ScenarioError(file.string() + ": cannot read the scenario file");
   return parse_scenario(text.str(), overrides, file.string(), file.stem().string());
 }
 
@@ -573,13 +650,15 @@ std::string scenario_to_yaml(const Scenario& scenario) {
       old_parts = split(section);
       new_parts = split(sec);
       std::size_t common = 0;
-      while (common < old_parts.size() && common < new_parts.size() && old_parts[common] == new_parts[common])
+      while (common < old_parts.size() && common < new_parts.size() &&
+             old_parts[common] == new_parts[common])
         ++common;
       for (std::size_t i = common; i < new_parts.size(); ++i)
         out += std::string(2 * i, ' ') + new_parts[i] + ":\n";
       section = sec;
     }
-    const std::size_t depth = sec.empty() ? 0 : static_cast<std::size_t>(std::count(sec.begin(), sec.end(), '.') + 1);
+    const std::size_t depth =
+        sec.empty() ? 0 : static_cast<std::size_t>(std::count(sec.begin(), sec.end(), '.') + 1);
     std::string value = f.emit(spec);
     if (f.info.type == "string" && (path == "name" || path == "description")) {
       YAML::Emitter e;

@@ -1,6 +1,5 @@
-#include <nlohmann/json.hpp>
-
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "slung/io/run_job.hpp"
 
@@ -9,7 +8,9 @@ namespace slung::io {
 const char* version() { return SLUNG_VERSION; }
 
 std::string summary_json(const Scenario& s, const RunMetrics& m) {
-  auto finite_or_null = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
+  auto finite_or_null = [](double v) {
+    return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+  };
   nlohmann::json j;
   j["slung_version"] = SLUNG_VERSION;
   j["scenario"] = s.name;

@@ -84,7 +84,8 @@ Vec5 forward_dynamics(const Vec5& eta, const Vec5& nu, const Vec3& force_N, cons
   }
   Vec5 tau = Vec5::Zero();
   tau.head<3>() = force_N + wind_N;
-  const Vec5 rhs = tau - coriolis_matrix(eta, nu, params) * nu - gravity_vector(eta, params) - D * nu;
+  const Vec5 rhs =
+      tau - coriolis_matrix(eta, nu, params) * nu - gravity_vector(eta, params) - D * nu;
   return mass_matrix(eta, params).partialPivLu().solve(rhs);
 }
 

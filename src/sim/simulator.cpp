@@ -4,9 +4,7 @@
 
 namespace slung {
 
-void finalize(Scenario& s) {
-  s.attitude.hover_force = s.system.total_mass() * s.system.gravity;
-}
+void finalize(Scenario& s) { s.attitude.hover_force = s.system.total_mass() * s.system.gravity; }
 
 Simulator::Simulator(const Scenario& scenario)
     : scenario_(scenario),

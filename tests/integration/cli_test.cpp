@@ -31,7 +31,8 @@ Result run(const std::string& args) {
 }
 
 fs::path scratch(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / ("slung_cli_test_" + std::to_string(getpid())) / name;
+  const fs::path d =
+      fs::temp_directory_path() / ("slung_cli_test_" + std::to_string(getpid())) / name;
   fs::remove_all(d);
   return d;
 }
@@ -40,17 +41,15 @@ const std::string kStep = std::string(SLUNG_SOURCE_DIR) + "/scenarios/step.yaml"
 
 TEST(Cli, StepScenarioRunsAndWritesItsOutputs) {
   const fs::path out = scratch("step");
-  const Result r = run(kStep + " --out " + out.string() + " --set simulation.duration=20");
-  ASSERT_NE(run("run " + kStep + " --out " + out.string() + " --set simulation.duration=20").code, 2);
-  const Result ok = run("run " + kStep + " --out " + out.string() + " --set simulation.duration=20");
+  const Result ok =
+      run("run " + kStep + " --out " + out.string() + " --set simulation.duration=20");
   ASSERT_EQ(ok.code, 0) << ok.output;
   EXPECT_NE(ok.output.find("err_mean_m"), std::string::npos);
-  (void)r;
   std::ifstream js(out / "summary.json");
   const nlohmann::json j = nlohmann::json::parse(js);
   for (const char* key : {"tracking_error_mean_m", "tracking_error_max_m", "tracking_error_rms_m",
-                          "final_position_error_m", "swing_peak_deg", "swing_rms_deg", "wind_estimate_error_N",
-                          "wall_time_s", "realtime_factor"})
+                          "final_position_error_m", "swing_peak_deg", "swing_rms_deg",
+                          "wind_estimate_error_N", "wall_time_s", "realtime_factor"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["samples"], 1001);
   // the log: header plus one row per control step
@@ -66,8 +65,9 @@ TEST(Cli, StepScenarioRunsAndWritesItsOutputs) {
 
 TEST(Cli, SetOverridesReachTheEffectiveScenario) {
   const fs::path out = scratch("set");
-  const Result r = run("run " + kStep + " --out " + out.string() +
-                       " --no-log --set simulation.duration=2 --set load.length=3.8 --set wind.mean=[2,0,0]");
+  const Result r =
+      run("run " + kStep + " --out " + out.string() +
+          " --no-log --set simulation.duration=2 --set load.length=3.8 --set wind.mean=[2,0,0]");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_FALSE(fs::exists(out / "log.csv"));
   std::ifstream in(out / "scenario.yaml");
@@ -96,16 +96,21 @@ TEST(Cli, BadInputIsRejected) {
   };
   expect_rejected(write("load: {colour: red}\n"), "unknown key 'load.colour'", out);
   expect_rejected(write("load: {mass: [1]}\n"), "load.mass = [1]: expected a number", out);
-  expect_rejected(write("vehicle: {mass: 0}\n"), "vehicle.mass = 0 is outside the allowed range (0, inf) kg", out);
+  expect_rejected(write("vehicle: {mass: 0}\n"),
+                  "vehicle.mass = 0 is outside the allowed range (0, inf) kg", out);
   expect_rejected(write("load: {length: -4.2}\n"), "load.length = -4.2", out);
-  expect_rejected(write("wind: {mean: [1, .nan, 0]}\n"), "wind.mean[1] = .nan: must be a finite number, not NaN", out);
+  expect_rejected(write("wind: {mean: [1, .nan, 0]}\n"),
+                  "wind.mean[1] = .nan: must be a finite number, not NaN", out);
   expect_rejected(write("simulation: {plant_rate: 1010}\n"), "must be an integer multiple", out);
-  expect_rejected("run " + kStep + " --out " + out.string() + " --set load.mass=nan", "load.mass", out);
-  expect_rejected("run /no/such/file.yaml --out " + out.string(), "/no/such/file.yaml: cannot read the scenario file", out);
-  expect_rejected("run " + bad_yaml.parent_path().string() + " --out " + out.string(), "not a regular file", out);
+  expect_rejected("run " + kStep + " --out " + out.string() + " --set load.mass=nan", "load.mass",
+                  out);
+  expect_rejected("run /no/such/file.yaml --out " + out.string(),
+                  "/no/such/file.yaml: cannot read the scenario file", out);
+  expect_rejected("run " + bad_yaml.parent_path().string() + " --out " + out.string(),
+                  "not a regular file", out);
   // an output path that cannot be a directory: below a regular file
-  expect_rejected("run " + kStep + " --out " + (bad_yaml / "sub").string(), "cannot create the output directory",
-                  bad_yaml / "sub");
+  expect_rejected("run " + kStep + " --out " + (bad_yaml / "sub").string(),
+                  "cannot create the output directory", bad_yaml / "sub");
   EXPECT_EQ(run("run " + kStep).code, 2);  // --out is required
 }
 
@@ -115,7 +120,8 @@ TEST(Cli, HelpExplainsTheOutputs) {
   EXPECT_NE(top.output.find("run"), std::string::npos);
   const Result help = run("run --help");
   EXPECT_EQ(help.code, 0);
-  for (const char* s : {"--set", "--out", "log.csv", "summary.json", "tracking_error_mean_m", "realtime_factor"})
+  for (const char* s :
+       {"--set", "--out", "log.csv", "summary.json", "tracking_error_mean_m", "realtime_factor"})
     EXPECT_NE(help.output.find(s), std::string::npos) << s;
   EXPECT_EQ(run("fields").code, 0);
   EXPECT_NE(run("fields").output.find("load.length"), std::string::npos);

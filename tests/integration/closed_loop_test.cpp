@@ -90,8 +90,10 @@ TEST(ClosedLoop, PaperSingleRate20HzAgreesWithTheMultiRateLoop) {
 TEST(ClosedLoop, RunsAreDeterministic) {
   const Scenario s = step_scenario(Vec3(1.5, -1.0, 0.0));
   std::vector<double> a, b;
-  run_scenario(s, [&](const StepRecord& r) { a.push_back(r.control.force_N.x() + r.plant.n_N.y()); });
-  run_scenario(s, [&](const StepRecord& r) { b.push_back(r.control.force_N.x() + r.plant.n_N.y()); });
+  run_scenario(s,
+               [&](const StepRecord& r) { a.push_back(r.control.force_N.x() + r.plant.n_N.y()); });
+  run_scenario(s,
+               [&](const StepRecord& r) { b.push_back(r.control.force_N.x() + r.plant.n_N.y()); });
   ASSERT_EQ(a.size(), 3001u);
   EXPECT_EQ(a, b);
 }
@@ -102,7 +104,8 @@ TEST(ClosedLoop, WaypointRouteVisitsEveryWaypoint) {
   s.route.acceptance_radius = 0.5;
   s.simulation.duration = 80.0;
   std::size_t max_index = 0;
-  const RunMetrics m = run_scenario(s, [&](const StepRecord& r) { max_index = std::max(max_index, r.waypoint_index); });
+  const RunMetrics m = run_scenario(
+      s, [&](const StepRecord& r) { max_index = std::max(max_index, r.waypoint_index); });
   EXPECT_EQ(max_index, 2u);
   EXPECT_LT(m.final_position_error_m, 0.01);
 }

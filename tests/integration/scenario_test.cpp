@@ -25,7 +25,8 @@ void expect_error(const std::string& yaml, const std::vector<std::string>& parts
   const std::string msg = error_of(yaml, sets);
   ASSERT_FALSE(msg.empty()) << "accepted: " << yaml;
   EXPECT_EQ(msg.find('\n'), std::string::npos) << msg;
-  for (const auto& p : parts) EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
+  for (const auto& p : parts)
+    EXPECT_NE(msg.find(p), std::string::npos) << "'" << p << "' not in: " << msg;
 }
 
 TEST(Scenario, EmptyFileGivesTheDefaults) {
@@ -41,8 +42,9 @@ TEST(Scenario, EmptyFileGivesTheDefaults) {
 }
 
 TEST(Scenario, OverridesByDottedPath) {
-  const Scenario s = parse_scenario("load: {length: 4.2}\n", {"wind.mean=[1.5,-1,0]", "load.length=3.8",
-                                                               "controller.K2=[6,6,6,2,2]", "mission.step=[0,10,0]"},
+  const Scenario s = parse_scenario("load: {length: 4.2}\n",
+                                    {"wind.mean=[1.5,-1,0]", "load.length=3.8",
+                                     "controller.K2=[6,6,6,2,2]", "mission.step=[0,10,0]"},
                                     "t");
   EXPECT_EQ(s.wind_N, Vec3(1.5, -1, 0));
   EXPECT_DOUBLE_EQ(s.system.load.length, 3.8);
@@ -51,17 +53,21 @@ TEST(Scenario, OverridesByDottedPath) {
 }
 
 TEST(Scenario, FullGainMatricesAreAccepted) {
-  const Scenario s = parse_scenario("controller:\n  K1: [[1, 0.1, 0], [0.1, 1, 0], [0, 0, 1]]\n", {}, "t");
+  const Scenario s =
+      parse_scenario("controller:\n  K1: [[1, 0.1, 0], [0.1, 1, 0], [0, 0, 1]]\n", {}, "t");
   EXPECT_DOUBLE_EQ(s.gains.K1(0, 1), 0.1);
-  expect_error("controller:\n  K1: [[1, 0.1, 0], [0.2, 1, 0], [0, 0, 1]]\n", {"controller.K1", "symmetric"});
-  expect_error("controller:\n  K1: [[1, 2, 0], [2, 1, 0], [0, 0, 1]]\n", {"controller.K1", "positive definite"});
+  expect_error("controller:\n  K1: [[1, 0.1, 0], [0.2, 1, 0], [0, 0, 1]]\n",
+               {"controller.K1", "symmetric"});
+  expect_error("controller:\n  K1: [[1, 2, 0], [2, 1, 0], [0, 0, 1]]\n",
+               {"controller.K1", "positive definite"});
 }
 
 TEST(Scenario, EffectiveYamlReadsBackToTheSameScenario) {
-  const Scenario a = parse_scenario("name: rt\nmission: {type: waypoints, waypoints: [[1,2,-3],[4,5,-6]]}\n",
-                                    {"controller.K1=[[1,0.1,0],[0.1,1,0],[0,0,1]]", "load.damping_model=isotropic",
-                                     "controller.yaw_deg=12.5", "simulation.initial.load_angles_deg=[5,-7]"},
-                                    "t");
+  const Scenario a =
+      parse_scenario("name: rt\nmission: {type: waypoints, waypoints: [[1,2,-3],[4,5,-6]]}\n",
+                     {"controller.K1=[[1,0.1,0],[0.1,1,0],[0,0,1]]", "load.damping_model=isotropic",
+                      "controller.yaw_deg=12.5", "simulation.initial.load_angles_deg=[5,-7]"},
+                     "t");
   const Scenario b = parse_scenario(scenario_to_yaml(a), {}, "roundtrip");
   EXPECT_EQ(b.name, "rt");
   EXPECT_EQ(a.gains.K1, b.gains.K1);
@@ -86,7 +92,8 @@ TEST(Scenario, BadInputIsRejectedWithFieldValueAndRange) {
                {"simulation.plant_rate = 1234", "integer multiple", "control_rate = 50"});
   expect_error("reference: {v_max: 0}\n", {"reference.v_max", "(0, inf)"});
   expect_error("reference: {v_max: .inf}\n", {"reference.v_max", "must be finite"});
-  expect_error("load: {damping_model: viscous}\n", {"load.damping_model = viscous", "angles, isotropic"});
+  expect_error("load: {damping_model: viscous}\n",
+               {"load.damping_model = viscous", "angles, isotropic"});
   expect_error("mission: {type: waypoints}\n", {"mission.waypoints is missing"});
   expect_error("mission: {waypoints: [[1,2,3]]}\n", {"mission.type = step"});
   expect_error("controller: {attitude: {hover_thrust: 0.99}}\n", {"hover_thrust", "0.99"});
@@ -103,7 +110,8 @@ TEST(Scenario, MissingFileIsNamed) {
     load_scenario("/nonexistent/dir/x.yaml");
     FAIL();
   } catch (const ScenarioError& e) {
-    EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/x.yaml: cannot read the scenario file"), std::string::npos);
+    EXPECT_NE(std::string(e.what()).find("/nonexistent/dir/x.yaml: cannot read the scenario file"),
+              std::string::npos);
   }
 }
 
@@ -125,10 +133,12 @@ std::string read_file(const std::string& path) {
 TEST(Docs, EveryScenarioFieldAndLogColumnIsDocumented) {
   const std::string scen = read_file(std::string(SLUNG_SOURCE_DIR) + "/docs/scenarios.md");
   ASSERT_FALSE(scen.empty());
-  for (const auto& f : scenario_fields()) EXPECT_NE(scen.find("`" + f.path + "`"), std::string::npos) << f.path;
+  for (const auto& f : scenario_fields())
+    EXPECT_NE(scen.find("`" + f.path + "`"), std::string::npos) << f.path;
   const std::string outputs = read_file(std::string(SLUNG_SOURCE_DIR) + "/docs/outputs.md");
   ASSERT_FALSE(outputs.empty());
-  for (const auto& c : log_columns()) EXPECT_NE(outputs.find("`" + c.name + "`"), std::string::npos) << c.name;
+  for (const auto& c : log_columns())
+    EXPECT_NE(outputs.find("`" + c.name + "`"), std::string::npos) << c.name;
 }
 
 }  // namespace

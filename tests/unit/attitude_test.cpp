@@ -43,7 +43,8 @@ TEST(ForceToAttitude, ApproximationIsExactAtZeroVerticalAccelerationAndBoundedOt
     const Vec3 F(0.6 * mg * u(rng), 0.6 * mg * u(rng), -lambda * mg);
     const AttitudeSetpoint exact = force_to_attitude(F, 0.0, lim, AttitudeMapping::kExact);
     const AttitudeSetpoint approx = force_to_attitude(F, 0.0, lim, AttitudeMapping::kApproximate);
-    const double err = std::max(std::abs(exact.roll - approx.roll), std::abs(exact.pitch - approx.pitch));
+    const double err =
+        std::max(std::abs(exact.roll - approx.roll), std::abs(exact.pitch - approx.pitch));
     const double bound = approximation_error_bound(F.z(), mg);
     if (lambda == 1.0) {
       EXPECT_LT(err, 1e-12);

@@ -49,13 +49,14 @@ TEST(Controller, ForceIsRowsOneToThreeOfTheVectorLaw31AndRowsFourFiveVanish) {
     alpha << in.reference.dr - gains.K1 * z1, alpha45;
     const Vec5 z2 = in.nu - alpha;
     Vec5 alpha_dot;
-    alpha_dot << in.reference.ddr - gains.K1 * (in.nu.head<3>() - in.reference.dr), (out.alpha45 - alpha45) / dt;
+    alpha_dot << in.reference.ddr - gains.K1 * (in.nu.head<3>() - in.reference.dr),
+        (out.alpha45 - alpha45) / dt;
     const Mat5 M = mass_matrix(in.eta, model, gains.epsilon);
     const Mat5 C = coriolis_matrix(in.eta, in.nu, model, gains.epsilon);
     Eigen::Matrix<double, 3, 5> H = Eigen::Matrix<double, 3, 5>::Zero();
     H.leftCols<3>().setIdentity();
-    const Vec5 tau = C * alpha + gravity_vector(in.eta, model) + damping_matrix(model) * alpha - H.transpose() * z1 +
-                     M * alpha_dot - gains.K2 * z2 - H.transpose() * w_hat;
+    const Vec5 tau = C * alpha + gravity_vector(in.eta, model) + damping_matrix(model) * alpha -
+                     H.transpose() * z1 + M * alpha_dot - gains.K2 * z2 - H.transpose() * w_hat;
     EXPECT_LT((tau.head<3>() - out.force_N).norm(), 1e-5);
     EXPECT_LT(tau.tail<2>().norm(), 1e-5);
     EXPECT_LT((out.wind_estimate_N - (w_hat + dt * gains.rho * z2.head<3>())).norm(), 1e-15);

@@ -45,8 +45,11 @@ TEST(Model, DesignModelIsRegularAtTheSingularity) {
   // M* is singular at theta = pi/2 (eq. (13)); the epsilon term (18) keeps M invertible
   Vec5 eta;
   eta << 0, 0, 0, 0.3, M_PI / 2;
-  const double min_true = Eigen::SelfAdjointEigenSolver<Mat5>(mass_matrix(eta, table1(), 0.0)).eigenvalues().minCoeff();
-  const double min_design = Eigen::SelfAdjointEigenSolver<Mat5>(mass_matrix(eta, table1(), 1e-3)).eigenvalues().minCoeff();
+  const double min_true =
+      Eigen::SelfAdjointEigenSolver<Mat5>(mass_matrix(eta, table1(), 0.0)).eigenvalues().minCoeff();
+  const double min_design = Eigen::SelfAdjointEigenSolver<Mat5>(mass_matrix(eta, table1(), 1e-3))
+                                .eigenvalues()
+                                .minCoeff();
   EXPECT_LT(std::abs(min_true), 1e-12);
   EXPECT_GT(min_design, 1e-4);
 }
@@ -59,7 +62,9 @@ TEST(Model, MdotMinusTwoCIsSkewSymmetric) {
   for (double eps : {0.0, 1e-3, 0.5}) {
     for (int i = 0; i < 500; ++i) {
       const Sample s = random_sample(rng);
-      const Mat5 Mdot = (mass_matrix(s.eta + h * s.nu, table1(), eps) - mass_matrix(s.eta - h * s.nu, table1(), eps)) / (2 * h);
+      const Mat5 Mdot = (mass_matrix(s.eta + h * s.nu, table1(), eps) -
+                         mass_matrix(s.eta - h * s.nu, table1(), eps)) /
+                        (2 * h);
       const Mat5 N = Mdot - 2.0 * coriolis_matrix(s.eta, s.nu, table1(), eps);
       EXPECT_LT((N + N.transpose()).cwiseAbs().maxCoeff(), 1e-7) << "eps=" << eps;
     }
@@ -72,7 +77,8 @@ TEST(Model, SkewSymmetryFailsWithThePrintedRowOneOfC) {
   std::mt19937 rng(3);
   const Sample s = random_sample(rng);
   const double h = 1e-5;
-  const Mat5 Mdot = (mass_matrix(s.eta + h * s.nu, table1()) - mass_matrix(s.eta - h * s.nu, table1())) / (2 * h);
+  const Mat5 Mdot =
+      (mass_matrix(s.eta + h * s.nu, table1()) - mass_matrix(s.eta - h * s.nu, table1())) / (2 * h);
   Mat5 C = coriolis_matrix(s.eta, s.nu, table1());
   std::swap(C(0, 3), C(0, 4));
   const Mat5 N = Mdot - 2.0 * C;
@@ -97,7 +103,8 @@ TEST(Model, GravityIsTheGradientOfThePotential) {
     for (int j = 0; j < 5; ++j) {
       Vec5 e = Vec5::Zero();
       e(j) = h;
-      const double dV = (potential_energy(s.eta + e, table1()) - potential_energy(s.eta - e, table1())) / (2 * h);
+      const double dV =
+          (potential_energy(s.eta + e, table1()) - potential_energy(s.eta - e, table1())) / (2 * h);
       EXPECT_NEAR(G(j), dV, 1e-6);
     }
   }
@@ -112,9 +119,13 @@ TEST(Model, PowerBalanceWithoutDamping) {
   for (int i = 0; i < 100; ++i) {
     const Sample s = random_sample(rng, 1.2);
     const Vec3 F(3.0, -2.0, -20.0), w(1.0, 0.5, 0.0);
-    auto energy = [&](const Vec5& eta, const Vec5& nu) { return kinetic_energy(eta, nu, p) + potential_energy(eta, p); };
+    auto energy = [&](const Vec5& eta, const Vec5& nu) {
+      return kinetic_energy(eta, nu, p) + potential_energy(eta, p);
+    };
     const Vec5 acc = forward_dynamics(s.eta, s.nu, F, w, p);
-    const double dE = (energy(s.eta + h * s.nu, s.nu + h * acc) - energy(s.eta - h * s.nu, s.nu - h * acc)) / (2 * h);
+    const double dE =
+        (energy(s.eta + h * s.nu, s.nu + h * acc) - energy(s.eta - h * s.nu, s.nu - h * acc)) /
+        (2 * h);
     Vec5 tau = Vec5::Zero();
     tau.head<3>() = F + w;
     const double power = s.nu.dot(tau) - s.nu.dot(damping_matrix(p) * s.nu);

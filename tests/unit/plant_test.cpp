@@ -1,18 +1,21 @@
 // The unit-vector plant: energy, agreement with eq. (12), 4th-order convergence, and
 // regularity where eq. (12) is singular.
 
+#include "slung/model/plant.hpp"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <sstream>
 
 #include "slung/model/kane.hpp"
-#include "slung/model/plant.hpp"
 
 namespace slung {
 namespace {
 
 PlantState swinging(double phi, double theta, double dphi, double dtheta) {
-  return plant_state_from_angles(Vec3(1, 2, -10), Vec3(0.5, -0.3, 0.1), LoadAngles{phi, theta, dphi, dtheta});
+  return plant_state_from_angles(Vec3(1, 2, -10), Vec3(0.5, -0.3, 0.1),
+                                 LoadAngles{phi, theta, dphi, dtheta});
 }
 
 TEST(Plant, AnglesRoundTrip) {
@@ -33,22 +36,30 @@ TEST(Plant, AnglesRoundTrip) {
 }
 
 TEST(Plant, EnergyIsConservedWithoutDampingOrInput) {
-  // free flight plus gravity with F = -(m_c + m_L) g: no net work; 60 s at 1 kHz.
-  // RK4 with the manifold projection keeps |dE| below 1e-9 J here (measured ~1e-11 J);
-  // the bound is 1e-8 J against an energy of ~20 J of swing.
+  // d = 0, F = w = 0 (the pair falls freely while the load swings about the UAV), and
+  // F = hover force (E - F.p is then the invariant). 60 s at the default 1 kHz step.
+  // Measured drift: hover 5e-13 J; free fall 4e-9 J, which is round-off on the 4.8e5 J of
+  // kinetic energy after a 17 km fall (1e-14 relative). Bound: 1e-10 J + 1e-13 |E_kin|.
   SlungParams p;
   p.load.damping = 0.0;
-  PlantState s = swinging(0.4, -0.6, 0.5, 0.3);
-  const PlantInput u{Vec3(0, 0, -p.total_mass() * p.gravity), Vec3::Zero()};
-  // the hover force does work on the moving system: track E - F . p instead
-  auto invariant = [&](const PlantState& x) { return total_energy(x, p) - u.force_N.dot(x.p_N); };
-  const double e0 = invariant(s);
-  double worst = 0.0;
-  for (int i = 0; i < 60000; ++i) {
-    plant_rk4_step(s, u, p, 1e-3);
-    worst = std::max(worst, std::abs(invariant(s) - e0));
+  for (const Vec3& F : {Vec3(0, 0, 0), Vec3(0, 0, -p.total_mass() * p.gravity)}) {
+    PlantState s = swinging(0.4, -0.6, 0.5, 0.3);
+    const PlantInput u{F, Vec3::Zero()};
+    auto invariant = [&](const PlantState& x) { return total_energy(x, p) - u.force_N.dot(x.p_N); };
+    const double e0 = invariant(s);
+    double worst = 0.0;
+    for (int i = 0; i < 60000; ++i) {
+      plant_rk4_step(s, u, p, 1e-3);
+      const double kinetic =
+          total_energy(s, p) + p.total_mass() * p.gravity * s.p_N.z();  // approx. E_kin
+      const double drift = std::abs(invariant(s) - e0);
+      ASSERT_LT(drift, 1e-10 + 1e-13 * std::abs(kinetic)) << "F_z = " << F.z() << ", step " << i;
+      worst = std::max(worst, drift);
+    }
+    std::ostringstream text;
+    text << std::scientific << worst;
+    RecordProperty(F.isZero() ? "drift_free_fall_J" : "drift_hover_J", text.str());
   }
-  EXPECT_LT(worst, 1e-8);
 }
 
 TEST(Plant, DampingDissipates) {
@@ -100,7 +111,8 @@ TEST(Plant, AgreesWithEquation12WhereItIsRegular) {
     double worst = 0.0;
     for (int i = 0; i < 20000; ++i) {
       const double t = i * h;
-      const Vec3 F(2.0 * std::sin(0.7 * t), -1.5 * std::cos(0.4 * t), -p.total_mass() * p.gravity + std::sin(t));
+      const Vec3 F(2.0 * std::sin(0.7 * t), -1.5 * std::cos(0.4 * t),
+                   -p.total_mass() * p.gravity + std::sin(t));
       const Vec3 w(0.8, -0.5, 0.0);
       plant_rk4_step(s, PlantInput{F, w}, p, h);
       rk4_eq12(eta, nu, F, w, p, h);
@@ -154,7 +166,8 @@ TEST(Plant, RegularWithTheLoadStraightOutSideways) {
 TEST(Plant, TensionAtRestIsTheLoadWeight) {
   SlungParams p;
   PlantState s;
-  const double T = cable_tension(s, PlantInput{Vec3(0, 0, -p.total_mass() * p.gravity), Vec3::Zero()}, p);
+  const double T =
+      cable_tension(s, PlantInput{Vec3(0, 0, -p.total_mass() * p.gravity), Vec3::Zero()}, p);
   EXPECT_NEAR(T, p.load.mass * p.gravity, 1e-12);
 }
 

@@ -38,8 +38,8 @@ TEST(ReferenceModel, UnsaturatedStepMatchesTheAnalyticSolution) {
     const ReferenceSample& s = ref.update(xd, 0.02);
     const double t = 0.02 * k, a = w * t, e = std::exp(-a);
     const double x = 1 - e * (1 + a + a * a / 2 + a * a * a / 6);
-    const double v = w * e * a * a * a / 6;                       // dx/dt
-    const double acc = w * w * e * (a * a / 2 - a * a * a / 6);   // d2x/dt2
+    const double v = w * e * a * a * a / 6;                      // dx/dt
+    const double acc = w * w * e * (a * a / 2 - a * a * a / 6);  // d2x/dt2
     EXPECT_LT((s.r - x * xd).norm(), 1e-7) << t;
     EXPECT_LT((s.dr - v * xd).norm(), 1e-7) << t;
     EXPECT_LT((s.ddr - acc * xd).norm(), 1e-7) << t;
@@ -57,15 +57,16 @@ TEST(ReferenceModel, UnsaturatedMatchesTheLinearFilterForOtherDamping) {
     auto f = [&](const Eigen::Vector4d& s) {
       Eigen::Vector4d d;
       d << s(1), s(2), s(3),
-          std::pow(w, 4) * (xd - s(0)) - 4 * zeta * w * w * w * s(1) - (2 + 4 * zeta * zeta) * w * w * s(2) -
-              4 * zeta * w * s(3);
+          std::pow(w, 4) * (xd - s(0)) - 4 * zeta * w * w * w * s(1) -
+              (2 + 4 * zeta * zeta) * w * w * s(2) - 4 * zeta * w * s(3);
       return d;
     };
     const double h = 1e-4;
     for (int k = 1; k <= 500; ++k) {
       ref.update(Vec3(xd, 0, 0), 0.02);
       for (int i = 0; i < 200; ++i) {
-        const Eigen::Vector4d k1 = f(x), k2 = f(x + 0.5 * h * k1), k3 = f(x + 0.5 * h * k2), k4 = f(x + h * k3);
+        const Eigen::Vector4d k1 = f(x), k2 = f(x + 0.5 * h * k1), k3 = f(x + 0.5 * h * k2),
+                              k4 = f(x + h * k3);
         x += h / 6 * (k1 + 2 * k2 + 2 * k3 + k4);
       }
       const ReferenceSample& s = ref.sample();
@@ -99,8 +100,9 @@ TEST(ReferenceModel, StrictLimitsAreNeverExceededAndTheTargetIsReached) {
   std::mt19937 rng(7);
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int i = 0; i < 100; ++i) {
-    ReferenceModelParams p{0.5 + std::abs(u(rng)) * 2.0, 0.7 + std::abs(u(rng)), 1.0 + 4.0 * std::abs(u(rng)),
-                           0.5 + 6.0 * std::abs(u(rng)), 0.5 + 9.0 * std::abs(u(rng)), true};
+    ReferenceModelParams p{0.5 + std::abs(u(rng)) * 2.0, 0.7 + std::abs(u(rng)),
+                           1.0 + 4.0 * std::abs(u(rng)), 0.5 + 6.0 * std::abs(u(rng)),
+                           0.5 + 9.0 * std::abs(u(rng)), true};
     const Vec3 target(40 * u(rng), 40 * u(rng), 10 * u(rng));
     const Peaks peaks = run_saturated(p, target, 150.0);
     EXPECT_LE(peaks.v, p.v_max * (1 + 1e-12));
@@ -137,7 +139,8 @@ TEST(ReferenceModel, SaturationKeepsAStraightLineStraight) {
 
 TEST(ReferenceModel, Fig4StepHonoursTheSection45Limits) {
   // Sec. 4.5: 20 m step with 3 m/s, 1.5 m/s^2, 3 m/s^3: slower than the linear filter
-  const Peaks sat = run_saturated(ReferenceModelParams{1.0, 1.0, 3.0, 1.5, 3.0, true}, Vec3(20, 0, 0), 60.0);
+  const Peaks sat =
+      run_saturated(ReferenceModelParams{1.0, 1.0, 3.0, 1.5, 3.0, true}, Vec3(20, 0, 0), 60.0);
   const Peaks lin = run_saturated(unsaturated(1.0, 1.0), Vec3(20, 0, 0), 60.0);
   EXPECT_LE(sat.v, 3.0);
   EXPECT_GT(lin.v, 4.0);  // 20 * 27 e^-3 / 6 = 4.48 m/s unsaturated

@@ -10,17 +10,17 @@
 namespace slung {
 
 struct RunMetrics {
-  double tracking_error_mean_m = 0.0;  ///< mean over the log of |p - r| [m]
-  double tracking_error_max_m = 0.0;   ///< [m]
-  double tracking_error_rms_m = 0.0;   ///< [m]
-  double final_position_error_m = 0.0; ///< |p(T) - last waypoint| [m]
-  double swing_peak_deg = 0.0;         ///< max swing angle from the vertical [deg]
-  double swing_rms_deg = 0.0;          ///< RMS swing angle [deg]
-  double wind_estimate_error_N = 0.0;  ///< |w - w_hat| at the end [N]
-  std::size_t samples = 0;             ///< control steps in the log
-  std::size_t controller_faults = 0;   ///< steps whose status was not ok / force_limited
-  double wall_time_s = 0.0;            ///< time spent simulating [s]
-  double realtime_factor = 0.0;        ///< simulated time / wall time
+  double tracking_error_mean_m = 0.0;   ///< mean over the log of |p - r| [m]
+  double tracking_error_max_m = 0.0;    ///< [m]
+  double tracking_error_rms_m = 0.0;    ///< [m]
+  double final_position_error_m = 0.0;  ///< |p(T) - last waypoint| [m]
+  double swing_peak_deg = 0.0;          ///< max swing angle from the vertical [deg]
+  double swing_rms_deg = 0.0;           ///< RMS swing angle [deg]
+  double wind_estimate_error_N = 0.0;   ///< |w - w_hat| at the end [N]
+  std::size_t samples = 0;              ///< control steps in the log
+  std::size_t controller_faults = 0;    ///< steps whose status was not ok / force_limited
+  double wall_time_s = 0.0;             ///< time spent simulating [s]
+  double realtime_factor = 0.0;         ///< simulated time / wall time
 };
 
 /// Accumulates metrics record by record; no allocation.

@@ -24,7 +24,7 @@
 namespace slung {
 
 struct BacksteppingGains {
-  Mat3 K1 = Mat3::Identity();                               ///< (3x3) SPD [1/s]
+  Mat3 K1 = Mat3::Identity();                                   ///< (3x3) SPD [1/s]
   Mat5 K2 = (Vec5() << 5, 5, 5, 1, 1).finished().asDiagonal();  ///< (5x5) SPD
   double rho = 1.0;       ///< wind-estimate gain rho of eq. (32)
   double epsilon = 1e-3;  ///< singularity-avoidance epsilon of eqs. (18)-(19) [kg m^2]

@@ -11,9 +11,9 @@
 namespace slung {
 
 struct RouteParams {
-  std::vector<Vec3> waypoints;    ///< NED positions [m], visited in order (at least one)
-  double acceptance_radius = 0.5; ///< [m], vehicle distance that counts as reached
-  double hold_time = 0.0;         ///< [s], time to stay within the radius before advancing
+  std::vector<Vec3> waypoints;     ///< NED positions [m], visited in order (at least one)
+  double acceptance_radius = 0.5;  ///< [m], vehicle distance that counts as reached
+  double hold_time = 0.0;          ///< [s], time to stay within the radius before advancing
 };
 
 class WaypointRoute {

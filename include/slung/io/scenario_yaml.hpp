@@ -19,11 +19,11 @@ class ScenarioError : public std::runtime_error {
 
 /// One documented scenario field (for --help, `slung fields` and docs/scenarios.md).
 struct FieldInfo {
-  std::string path;         ///< dotted YAML path, e.g. "load.mass"
-  std::string type;         ///< "number", "3-vector", ...
-  std::string unit;         ///< SI unit or "-"
-  std::string range;        ///< allowed values, human readable
-  std::string default_text; ///< the built-in default
+  std::string path;          ///< dotted YAML path, e.g. "load.mass"
+  std::string type;          ///< "number", "3-vector", ...
+  std::string unit;          ///< SI unit or "-"
+  std::string range;         ///< allowed values, human readable
+  std::string default_text;  ///< the built-in default
   std::string description;
 };
 

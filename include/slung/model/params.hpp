@@ -23,9 +23,9 @@ struct VehicleParams {
 
 /// The suspended load: point mass on a rigid massless cable (paper Sec. 3). Table 1.
 struct LoadParams {
-  double mass = 0.25;    ///< m_L [kg]
-  double length = 4.2;   ///< L [m]
-  double damping = 0.05; ///< d [N m s/rad], swing damping (NOTES.md starting value)
+  double mass = 0.25;     ///< m_L [kg]
+  double length = 4.2;    ///< L [m]
+  double damping = 0.05;  ///< d [N m s/rad], swing damping (NOTES.md starting value)
   SwingDampingModel damping_model = SwingDampingModel::kAngles;
 };
 

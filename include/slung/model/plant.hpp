@@ -11,10 +11,10 @@ namespace slung {
 
 /// Plant state in {n} (NED). n_N is the unit vector from the UAV to the load.
 struct PlantState {
-  Vec3 p_N = Vec3::Zero();            ///< UAV position [m]
-  Vec3 v_N = Vec3::Zero();            ///< UAV velocity [m/s]
-  Vec3 n_N = Vec3::UnitZ();           ///< cable direction, unit, UAV -> load [-]
-  Vec3 n_dot_N = Vec3::Zero();        ///< d(n_N)/dt, orthogonal to n_N [1/s]
+  Vec3 p_N = Vec3::Zero();      ///< UAV position [m]
+  Vec3 v_N = Vec3::Zero();      ///< UAV velocity [m/s]
+  Vec3 n_N = Vec3::UnitZ();     ///< cable direction, unit, UAV -> load [-]
+  Vec3 n_dot_N = Vec3::Zero();  ///< d(n_N)/dt, orthogonal to n_N [1/s]
 };
 
 /// Forces acting on the plant during one step (held constant over the step).

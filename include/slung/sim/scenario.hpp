@@ -16,26 +16,26 @@ namespace slung {
 
 struct InitialState {
   Vec3 position_N = Vec3(0.0, 0.0, -10.0);  ///< UAV position [m] (10 m up)
-  Vec3 velocity_N = Vec3::Zero();  ///< UAV velocity [m/s]
-  LoadAngles load;                 ///< initial swing: phi_L, theta_L [rad] and rates [rad/s]
+  Vec3 velocity_N = Vec3::Zero();           ///< UAV velocity [m/s]
+  LoadAngles load;  ///< initial swing: phi_L, theta_L [rad] and rates [rad/s]
 };
 
 struct SimulationParams {
-  double duration = 60.0;       ///< [s]
-  double control_rate = 50.0;   ///< controller and reference-model rate [Hz]
-  double plant_rate = 1000.0;   ///< RK4 plant rate [Hz]; an integer multiple of control_rate
+  double duration = 60.0;      ///< [s]
+  double control_rate = 50.0;  ///< controller and reference-model rate [Hz]
+  double plant_rate = 1000.0;  ///< RK4 plant rate [Hz]; an integer multiple of control_rate
 };
 
 struct Scenario {
   std::string name = "scenario";
   std::string description;
-  SlungParams system;                 ///< the plant, and the controller's model of it
-  Vec3 wind_N = Vec3::Zero();         ///< w: constant wind force on the UAV [N], unknown to F
+  SlungParams system;          ///< the plant, and the controller's model of it
+  Vec3 wind_N = Vec3::Zero();  ///< w: constant wind force on the UAV [N], unknown to F
   BacksteppingGains gains;
   ReferenceModelParams reference;
-  AttitudeLimits attitude;            ///< hover_force is set from `system` by finalize()
+  AttitudeLimits attitude;  ///< hover_force is set from `system` by finalize()
   AttitudeMapping attitude_mapping = AttitudeMapping::kExact;
-  double yaw = 0.0;                   ///< psi_d [rad], held constant
+  double yaw = 0.0;                             ///< psi_d [rad], held constant
   RouteParams route{{Vec3(20.0, 0.0, -10.0)}};  ///< waypoints; default: the 20 m step of Sec. 5.2
   InitialState initial;
   SimulationParams simulation;

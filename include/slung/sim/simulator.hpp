@@ -18,14 +18,14 @@ namespace slung {
 /// One row of the log: the loop at control step k, time t_k = k / control_rate.
 struct StepRecord {
   std::size_t k = 0;
-  double t = 0.0;                  ///< [s]
-  PlantState plant;                ///< true state at t_k
-  LoadAngles load;                 ///< phi_L, theta_L and rates at t_k
-  Vec3 target_N = Vec3::Zero();    ///< active waypoint [m]
+  double t = 0.0;                ///< [s]
+  PlantState plant;              ///< true state at t_k
+  LoadAngles load;               ///< phi_L, theta_L and rates at t_k
+  Vec3 target_N = Vec3::Zero();  ///< active waypoint [m]
   std::size_t waypoint_index = 0;
-  ReferenceSample reference;       ///< r, dr, ddr, dddr given to the controller
-  ControllerOutput control;        ///< F, w_hat, alpha_4:5, errors, status
-  AttitudeSetpoint attitude;       ///< Appendix A set-point for F
+  ReferenceSample reference;  ///< r, dr, ddr, dddr given to the controller
+  ControllerOutput control;   ///< F, w_hat, alpha_4:5, errors, status
+  AttitudeSetpoint attitude;  ///< Appendix A set-point for F
 };
 
 class Simulator {

@@ -1,7 +1,6 @@
 // A downstream project: a 5 s step through the installed library.
-#include <slung/analysis/metrics.hpp>
-
 #include <cstdio>
+#include <slung/analysis/metrics.hpp>
 
 int main() {
   slung::Scenario s;
