@@ -39,6 +39,10 @@ add_library(slung
   src/control/backstepping.cpp
   src/control/force_to_attitude.cpp
   src/sim/simulator.cpp
+  src/shaping/input_shaper.cpp
+  src/shaping/delayed_feedback.cpp
+  src/shaping/sigmoid_schedule.cpp
+  src/shaping/swing_damping.cpp
   src/analysis/metrics.cpp
 )
 add_library(slung::slung ALIAS slung)

@@ -4,14 +4,36 @@
 
 namespace slung {
 
-void finalize(Scenario& s) { s.attitude.hover_force = s.system.total_mass() * s.system.gravity; }
+void finalize(Scenario& s) {
+  s.attitude.hover_force = s.system.total_mass() * s.system.gravity;
+  // the swing-damping tuning left at "auto": the plant's cable, w_n = sqrt(g / L), NOTES.md zeta
+  SwingDampingParams& d = s.damping;
+  if (!(d.tuning_length > 0.0)) d.tuning_length = s.system.load.length;
+  double omega_n = 0.0, zeta = 0.0;
+  swing_tuning(d.tuning_length, s.system.load.mass, s.system.load.damping, s.system.gravity,
+               omega_n, zeta);
+  if (!(d.omega_n > 0.0)) d.omega_n = omega_n;
+  if (d.zeta < 0.0)
+    d.zeta = s.system.load.damping /
+             (2.0 * s.system.load.mass * d.tuning_length * d.tuning_length * d.omega_n);
+  if (!(d.feedback_length > 0.0)) d.feedback_length = d.tuning_length;
+}
+
+namespace {
+
+Scenario finalized(Scenario s) {
+  finalize(s);
+  return s;
+}
+
+}  // namespace
 
 Simulator::Simulator(const Scenario& scenario)
-    : scenario_(scenario),
-      reference_(scenario.reference),
-      route_(scenario.route),
-      controller_(scenario.system, scenario.gains) {
-  finalize(scenario_);
+    : scenario_(finalized(scenario)),
+      reference_(scenario_.reference),
+      route_(scenario_.route),
+      controller_(scenario_.system, scenario_.gains),
+      damping_(scenario_.damping, 1.0 / scenario_.simulation.control_rate) {
   const SimulationParams& sim = scenario_.simulation;
   dt_control_ = 1.0 / sim.control_rate;
   substeps_ = static_cast<int>(std::lround(sim.plant_rate / sim.control_rate));
@@ -25,6 +47,7 @@ void Simulator::reset() {
   const InitialState& init = scenario_.initial;
   plant_ = plant_state_from_angles(init.position_N, init.velocity_N, init.load);
   reference_.reset(init.position_N);
+  damping_.reset(reference_.sample(), init.load.phi, init.load.theta);
   route_.reset();
   // alpha_4:5 starts at the measured load rates so that z2 = 0 at t = 0
   controller_.reset(Vec3::Zero(), Vec2(init.load.phi_dot, init.load.theta_dot));
@@ -46,8 +69,12 @@ const StepRecord& Simulator::step() {
   // guidance: route target, then the reference sample at t_k
   rec.target_N = route_.update(plant_.p_N, dt_control_);
   rec.waypoint_index = route_.active_index();
-  in.reference = reference_.sample();
+  rec.nominal = reference_.sample();
+  const Vec3 snap = reference_.snap(rec.nominal, rec.target_N);
+  in.reference = damping_.update(rec.nominal, snap, rec.load.phi, rec.load.theta);
   rec.reference = in.reference;
+  rec.schedule_gain = damping_.schedule_gain();
+  rec.feedback_offset_N = damping_.feedback().r;
 
   // control and the autopilot set-point
   controller_.update(in, dt_control_, rec.control);

@@ -11,6 +11,7 @@
 #include "slung/guidance/route.hpp"
 #include "slung/model/params.hpp"
 #include "slung/model/plant.hpp"
+#include "slung/shaping/swing_damping.hpp"
 
 namespace slung {
 
@@ -26,6 +27,18 @@ struct SimulationParams {
   double plant_rate = 1000.0;  ///< RK4 plant rate [Hz]; an integer multiple of control_rate
 };
 
+/// How the damping metrics choose their window (docs/outputs.md).
+enum class ResidualWindow : unsigned char {
+  kAfterArrival,  ///< from 10 s after the nominal reference reaches the goal, for 20 s
+  kRoute,         ///< from departure (nominal reference moving) to the end of the run
+};
+
+struct AnalysisParams {
+  ResidualWindow residual_window = ResidualWindow::kAfterArrival;
+  double arrival_tolerance = 0.1;  ///< [m] a reference has arrived within this of the goal
+  double settle_threshold = 1.0;   ///< [deg] swing amplitude of the settling time
+};
+
 struct Scenario {
   std::string name = "scenario";
   std::string description;
@@ -37,11 +50,14 @@ struct Scenario {
   AttitudeMapping attitude_mapping = AttitudeMapping::kExact;
   double yaw = 0.0;                             ///< psi_d [rad], held constant
   RouteParams route{{Vec3(20.0, 0.0, -10.0)}};  ///< waypoints; default: the 20 m step of Sec. 5.2
+  SwingDampingParams damping;         ///< Fig. 14 generator; mode none by default
   InitialState initial;
   SimulationParams simulation;
+  AnalysisParams analysis;
 };
 
-/// Derived fields: the thrust scaling that makes hover_thrust hold (m_c + m_L) g.
+/// Derived fields: the thrust scaling that makes hover_thrust hold (m_c + m_L) g, and the
+/// damping generator's tuning (length, w_n, zeta, feedback length) where left at "auto".
 void finalize(Scenario& scenario);
 
 }  // namespace slung

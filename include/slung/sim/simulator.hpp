@@ -1,6 +1,6 @@
 #pragma once
-// The closed loop of Fig. 16 (without swing damping): waypoint route -> reference model ->
-// backstepping controller -> force F held over the control period (zero-order hold) ->
+// The closed loop of Fig. 16: waypoint route -> reference model -> swing-damping generator
+// (Fig. 14) -> backstepping controller -> force F held over the control period (zero-order hold) ->
 // unit-vector plant integrated by RK4 at the plant rate. Deterministic; step() never
 // allocates.
 
@@ -11,6 +11,7 @@
 #include "slung/guidance/reference_model.hpp"
 #include "slung/guidance/route.hpp"
 #include "slung/model/plant.hpp"
+#include "slung/shaping/swing_damping.hpp"
 #include "slung/sim/scenario.hpp"
 
 namespace slung {
@@ -23,7 +24,10 @@ struct StepRecord {
   LoadAngles load;               ///< phi_L, theta_L and rates at t_k
   Vec3 target_N = Vec3::Zero();  ///< active waypoint [m]
   std::size_t waypoint_index = 0;
+  ReferenceSample nominal;    ///< the reference model's output, before swing damping
   ReferenceSample reference;  ///< r, dr, ddr, dddr given to the controller
+  double schedule_gain = 1.0;             ///< S(p_k) of the swing-damping generator
+  Vec3 feedback_offset_N = Vec3::Zero();  ///< xi_D position part [m] (before S)
   ControllerOutput control;   ///< F, w_hat, alpha_4:5, errors, status
   AttitudeSetpoint attitude;  ///< Appendix A set-point for F
 };
@@ -40,6 +44,7 @@ class Simulator {
 
   const Scenario& scenario() const { return scenario_; }
   const WaypointRoute& route() const { return route_; }
+  const SwingDampingGenerator& damping() const { return damping_; }
   std::size_t control_steps() const { return steps_; }
   double control_period() const { return dt_control_; }
 
@@ -48,6 +53,7 @@ class Simulator {
   ReferenceModel reference_;
   WaypointRoute route_;
   BacksteppingController controller_;
+  SwingDampingGenerator damping_;
   PlantState plant_;
   StepRecord record_;
   std::size_t k_ = 0;

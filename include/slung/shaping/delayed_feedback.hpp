@@ -1,0 +1,49 @@
+#pragma once
+// Delayed feedback of the measured load angles, paper eqs. (63)-(65):
+//
+//   x_r(t) =  G_d L sin(theta_L(t - tau_d)),  y_r(t) = -G_d L sin(phi_L(t - tau_d))   (63)
+//   G_d = 0.325,  tau_d = 0.325 * 2 pi / w_d                                           (64)
+//   xi_D = [x_r, y_r, 0, dx_r, dy_r, 0, ddx_r, ddy_r, 0]                               (65)
+//
+// Only the measured angles are used (no rates). The delay is a whole number D >= 1 of
+// control steps (tau_d rounded to the nearest step). Because the signal is delayed, its
+// derivatives at t - tau_d are taken by central differences around the delayed sample,
+// using the sample one step newer: dx = (x[k-D+1] - x[k-D-1]) / (2 dt),
+// ddx = (x[k-D+1] - 2 x[k-D] + x[k-D-1]) / dt^2 (second-order accurate, causal).
+
+#include <cstddef>
+#include <vector>
+
+#include "slung/core/types.hpp"
+#include "slung/guidance/reference_model.hpp"
+
+namespace slung {
+
+/// tau_d of eq. (64) [s] for a damped swing frequency w_d [rad/s].
+double default_feedback_delay(double omega_d);
+
+class DelayedFeedback {
+ public:
+  /// gain G_d [-], delay tau_d [s], cable length L [m] of (63), control period dt [s].
+  DelayedFeedback(double gain, double delay, double length, double dt);
+
+  /// Fill the angle history with constant angles (the load as it hangs at the start).
+  void reset(double phi, double theta);
+
+  /// Push the angles measured at t_k [rad]; returns xi_D at t_k (as r, dr, ddr offsets).
+  /// A non-finite measurement repeats the previous one.
+  const ReferenceSample& update(double phi, double theta);
+
+  const ReferenceSample& output() const { return out_; }
+  std::size_t delay_steps() const { return delay_steps_; }
+  double delay() const { return static_cast<double>(delay_steps_) * dt_; }
+
+ private:
+  double gain_, length_, dt_;
+  std::size_t delay_steps_;
+  std::vector<Vec2> ring_;  // (sin theta, -sin phi) history
+  std::size_t head_ = 0;
+  ReferenceSample out_;
+};
+
+}  // namespace slung

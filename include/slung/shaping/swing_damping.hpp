@@ -1,0 +1,85 @@
+#pragma once
+// The swing-damping reference generator of Fig. 14: the nominal reference xi (from the
+// reference model) is input-shaped, xi_I = xi * I (62), and the delayed feedback of the
+// measured load angles xi_D (63)-(65) is added through the sigmoid schedule (66)-(68):
+//
+//   xi = xi_I + S(p_k) xi_D
+//
+// Each part can be switched off: modes none, zv, zvd, ei, df, zv+df, zv+df+sigmoid, ...
+// The shaper and the feedback delay are tuned from a cable length and damping ratio that
+// may differ from the true plant's, so mistuning can be studied.
+
+#include <optional>
+#include <string>
+
+#include "slung/guidance/reference_model.hpp"
+#include "slung/shaping/delayed_feedback.hpp"
+#include "slung/shaping/input_shaper.hpp"
+#include "slung/shaping/sigmoid_schedule.hpp"
+
+namespace slung {
+
+/// Which parts of Fig. 14 are active.
+struct DampingMode {
+  std::optional<ShaperType> shaper;  ///< none = no input shaping
+  bool feedback = false;             ///< delayed feedback (63)-(65)
+  bool sigmoid = false;              ///< schedule S(p_k) on the feedback (66)-(68)
+
+  bool operator==(const DampingMode&) const = default;
+};
+
+/// "none", "zv", "zvd", "ei", "df", "zv+df", "zv+df+sigmoid", "df+sigmoid", ... (parts in
+/// any order, joined by '+'). Returns nullopt for an unknown or contradictory mode.
+std::optional<DampingMode> parse_damping_mode(const std::string& text);
+std::string to_string(const DampingMode& mode);
+
+struct SwingDampingParams {
+  DampingMode mode;
+  /// Cable length the generator is tuned for [m]; 0 = the plant's (resolved by finalize()).
+  double tuning_length = 0.0;
+  /// Swing natural frequency w_n the generator is tuned for [rad/s]; 0 = sqrt(g / L_tuning).
+  double omega_n = 0.0;
+  /// Swing damping ratio the shaper assumes [-]; < 0 = d / (2 m_L L^2 w_n) at L_tuning.
+  double zeta = -1.0;
+  double ei_tolerance = 0.05;     ///< V of the EI shaper [-]
+  double feedback_gain = 0.325;   ///< G_d of (64) [-]
+  double feedback_delay = 0.0;    ///< tau_d [s]; 0 = eq. (64) from omega_n, zeta
+  double feedback_length = 0.0;   ///< L in (63) [m]; 0 = L_tuning
+  SigmoidScheduleParams sigmoid;
+};
+
+/// w_n = sqrt(g / L) and zeta = d / (2 m_L L^2 w_n) (NOTES.md) for a cable length L [m],
+/// load mass m_L [kg], damping d [N m s/rad] and gravity g [m/s^2].
+void swing_tuning(double length, double load_mass, double damping, double gravity,
+                  double& omega_n, double& zeta);
+
+class SwingDampingGenerator {
+ public:
+  /// Allocates the delay lines once; dt is the control period [s].
+  SwingDampingGenerator(const SwingDampingParams& params, double dt);
+
+  /// Start at a constant reference with the load angles as they hang [rad].
+  void reset(const ReferenceSample& initial, double phi, double theta);
+
+  /// One control step: the nominal sample and its snap, the measured load angles [rad].
+  const ReferenceSample& update(const ReferenceSample& nominal, const Vec3& snap, double phi,
+                                double theta);
+
+  const ReferenceSample& output() const { return out_; }
+  const ReferenceSample& shaped() const { return shaped_; }      ///< xi_I
+  const ReferenceSample& feedback() const { return feedback_; }  ///< xi_D
+  double schedule_gain() const { return gain_; }                 ///< S(p_k) (1 without sigmoid)
+  const SwingDampingParams& params() const { return params_; }
+  const ShaperImpulses& impulses() const { return shaper_.impulses(); }
+  double feedback_delay() const { return feedback_filter_.delay(); }
+
+ private:
+  SwingDampingParams params_;
+  InputShaper shaper_;
+  DelayedFeedback feedback_filter_;
+  SigmoidSchedule schedule_;
+  ReferenceSample shaped_, feedback_, out_;
+  double gain_ = 1.0;
+};
+
+}  // namespace slung
