@@ -10,6 +10,7 @@
 #include "slung/io/log_csv.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
+#include "slung/shaping/swing_damping.hpp"
 
 namespace fs = std::filesystem;
 
@@ -62,6 +63,52 @@ int cmd_run(const std::vector<std::string>& files, const std::vector<std::string
   return 0;
 }
 
+constexpr const char* kCompareFooter = R"(Runs the scenario once per damping mode (the scenario's own damping.mode is replaced)
+and prints a table:
+  swing_pk    peak swing angle from the vertical [deg]
+  resid_rms   residual swing RMS [deg] and resid_max its maximum, over the residual window
+              (analysis.residual_window: after_arrival = from 10 s after the nominal
+              reference reaches the goal, for 20 s; route = from departure to the end)
+  settle_s    time after which the swing stays below analysis.settle_threshold (1 deg)
+  err_mean_m, err_max_m   tracking error |p - r|
+  v_ref_pk    peak speed of the reference given to the controller (the delayed-feedback
+              peaks of Fig. 12) [m/s]
+  lag_s       arrival lag of the controller's reference behind the nominal one (Fig. 18)
+  resid/none_%  resid_rms against mode none (when none is among the modes)
+Writes DIR/compare.csv, DIR/compare.json and each mode's run under DIR/<mode>/.
+
+Modes: none, zv, zvd, ei (input shapers), df (delayed feedback), df+sigmoid, zv+df,
+zvd+df, ei+df, zv+df+sigmoid, zvd+df+sigmoid, ei+df+sigmoid.)";
+
+std::vector<std::string> split_modes(const std::string& text) {
+  std::vector<std::string> modes;
+  std::string::size_type start = 0;
+  while (start <= text.size()) {
+    const auto comma = text.find(',', start);
+    const std::string m = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    if (!slung::parse_damping_mode(m))
+      throw slung::io::ScenarioError("--modes " + text + ": '" + m +
+                                     "' is not a damping mode (none, zv, zvd, ei, df, df+sigmoid, zv+df, "
+                                     "zvd+df, ei+df, zv+df+sigmoid, zvd+df+sigmoid, ei+df+sigmoid)");
+    modes.push_back(m);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return modes;
+}
+
+int cmd_compare(const std::string& file, const std::string& modes_text, const std::vector<std::string>& sets,
+                const std::string& out, bool no_log) {
+  const std::vector<std::string> modes = split_modes(modes_text);
+  const slung::Scenario scenario = slung::io::load_scenario(file, sets);
+  slung::io::prepare_output_directory(out);
+  const auto rows = slung::io::run_compare(scenario, modes, out, !no_log);
+  std::printf("%s: damping modes compared\n", scenario.name.c_str());
+  std::fputs(slung::io::compare_table(rows).c_str(), stdout);
+  std::printf("wrote %s/{compare.csv,compare.json} and %s/<mode>/\n", out.c_str(), out.c_str());
+  return 0;
+}
+
 int cmd_fields(bool markdown) {
   const auto& fields = slung::io::scenario_fields();
   if (markdown) {
@@ -105,10 +152,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.footer(
       "Commands:\n"
-      "  slung run scenarios/step.yaml --out results/step     run a scenario, write log and "
-      "summary\n"
-      "  slung fields                                         every scenario field, with defaults\n"
-      "  slung columns                                        the columns of log.csv\n"
+      "  slung run scenarios/step.yaml --out results/step          run a scenario, write its log and summary\n"
+      "  slung compare scenarios/step_damped.yaml --out results/c  swing-damping modes side by side\n"
+      "  slung fields                                              every scenario field, with defaults\n"
+      "  slung columns                                             the columns of log.csv\n"
       "Run `slung <command> --help` for details.");
 
   std::vector<std::string> files, sets;
@@ -125,6 +172,17 @@ int main(int argc, char** argv) {
       ->type_name("DIR");
   run->add_flag("--no-log", no_log, "Skip log.csv (summary.json and scenario.yaml only)");
   run->footer(kRunFooter);
+
+  std::string compare_file, modes = "none,zv,zvd,ei,df,zv+df,zv+df+sigmoid";
+  auto* compare = app.add_subcommand("compare", "Run one scenario under several swing-damping modes and compare them");
+  compare->add_option("scenario", compare_file, "Scenario YAML file")->required();
+  compare->add_option("--modes", modes, "Comma-separated damping modes")->capture_default_str();
+  compare->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
+      ->type_name("PATH=VALUE")
+      ->allow_extra_args(false);
+  compare->add_option("--out", out, "Output directory (created if missing)")->required()->type_name("DIR");
+  compare->add_flag("--no-log", no_log, "Skip the per-mode log.csv");
+  compare->footer(kCompareFooter);
 
   bool md_fields = false, md_columns = false;
   auto* fields =
@@ -148,6 +206,7 @@ int main(int argc, char** argv) {
 
   try {
     if (*run) return cmd_run(files, sets, out, no_log);
+    if (*compare) return cmd_compare(compare_file, modes, sets, out, no_log);
     if (*fields) return cmd_fields(md_fields);
     if (*cols) return cmd_columns(md_columns);
   } catch (const slung::io::ScenarioError& e) {

@@ -12,9 +12,24 @@ void WaypointRoute::reset() {
   index_ = 0;
   time_inside_ = 0.0;
   finished_ = false;
+  waiting_ = params_.start_delay > 0.0;
+  started_ = false;
+  elapsed_ = 0.0;
 }
 
 const Vec3& WaypointRoute::update(const Vec3& p_N, double dt) {
+  if (!started_) {
+    hover_ = p_N;
+    started_ = true;
+  }
+  if (waiting_) {
+    // hover until the start delay has passed (elapsed counts the calls before this one)
+    if (elapsed_ + 1e-9 < params_.start_delay) {
+      elapsed_ += dt;
+      return hover_;
+    }
+    waiting_ = false;
+  }
   if (finished_) return target();
   if ((p_N - target()).norm() <= params_.acceptance_radius) {
     time_inside_ += dt;

@@ -52,6 +52,20 @@ const std::vector<Column>& columns() {
           std::string("reference acceleration, ") + axis_words[i],
           [i](const StepRecord& r) { return r.reference.ddr(i); });
     for (int i = 0; i < 3; ++i)
+      add(std::string("r_nom_") + axes[i] + "_m", "m",
+          std::string("nominal reference (reference model, before swing damping), ") + axis_words[i],
+          [i](const StepRecord& r) { return r.nominal.r(i); });
+    for (int i = 0; i < 3; ++i)
+      add(std::string("dr_nom_") + axes[i] + "_mps", "m/s",
+          std::string("nominal reference velocity, ") + axis_words[i],
+          [i](const StepRecord& r) { return r.nominal.dr(i); });
+    add("df_x_m", "m", "delayed-feedback offset x_r of eq. (63) (before the schedule)",
+        [](const StepRecord& r) { return r.feedback_offset_N.x(); });
+    add("df_y_m", "m", "delayed-feedback offset y_r of eq. (63) (before the schedule)",
+        [](const StepRecord& r) { return r.feedback_offset_N.y(); });
+    add("schedule_S", "-", "sigmoid schedule S(p_k) of eq. (68) (1 without the schedule)",
+        [](const StepRecord& r) { return r.schedule_gain; });
+    for (int i = 0; i < 3; ++i)
       add(std::string("F_") + axes[i] + "_N", "N", std::string("control force F, ") + axis_words[i],
           [i](const StepRecord& r) { return r.control.force_N(i); });
     add("roll_sp_rad", "rad", "roll set-point phi_d (Appendix A)",

@@ -22,6 +22,14 @@ std::string summary_json(const Scenario& s, const RunMetrics& m) {
   j["swing_peak_deg"] = m.swing_peak_deg;
   j["swing_rms_deg"] = m.swing_rms_deg;
   j["wind_estimate_error_N"] = m.wind_estimate_error_N;
+  j["swing_residual_rms_deg"] = finite_or_null(m.swing_residual_rms_deg);
+  j["swing_residual_max_deg"] = finite_or_null(m.swing_residual_max_deg);
+  j["swing_settle_time_s"] = finite_or_null(m.swing_settle_time_s);
+  j["reference_speed_peak_mps"] = m.reference_speed_peak_mps;
+  j["arrival_time_nominal_s"] = finite_or_null(m.arrival_time_nominal_s);
+  j["arrival_time_reference_s"] = finite_or_null(m.arrival_time_reference_s);
+  j["arrival_lag_s"] = finite_or_null(m.arrival_lag_s);
+  j["damping_mode"] = to_string(s.damping.mode);
   j["controller_faults"] = m.controller_faults;
   j["samples"] = m.samples;
   j["wall_time_s"] = m.wall_time_s;

@@ -8,6 +8,7 @@ namespace slung {
 std::optional<DampingMode> parse_damping_mode(const std::string& text) {
   DampingMode m;
   if (text == "none") return m;
+  if (text.empty() || text.front() == '+' || text.back() == '+') return std::nullopt;
   std::stringstream ss(text);
   bool any = false;
   for (std::string part; std::getline(ss, part, '+');) {

@@ -28,6 +28,18 @@ RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::pat
 /// summary.json content.
 std::string summary_json(const Scenario& scenario, const RunMetrics& metrics);
 
+/// `slung compare`: the scenario once per damping mode, each into DIR/<mode>/ (log.csv when
+/// write_log, summary.json, scenario.yaml), plus DIR/compare.csv and DIR/compare.json.
+/// Returns (mode name, metrics) in the order given.
+std::vector<std::pair<std::string, RunMetrics>> run_compare(const Scenario& scenario,
+                                                            const std::vector<std::string>& modes,
+                                                            const std::filesystem::path& dir,
+                                                            bool write_log = true);
+
+/// The damping comparison table (swing peak, residual RMS/max, settling time, tracking
+/// error, reference-speed peak, arrival lag, residual against `none` when present).
+std::string compare_table(const std::vector<std::pair<std::string, RunMetrics>>& rows);
+
 /// A fixed-width metrics table, one row per (name, metrics).
 std::string metrics_table(const std::vector<std::pair<std::string, RunMetrics>>& rows);
 

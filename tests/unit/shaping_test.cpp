@@ -1,0 +1,235 @@
+// Swing damping pieces: input shapers (59)-(62), delayed feedback (63)-(65), the sigmoid
+// schedule (66)-(68) and the combined generator of Fig. 14.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "slung/analysis/metrics.hpp"
+#include "slung/shaping/swing_damping.hpp"
+
+namespace slung {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+TEST(Shaper, AmplitudesSumToOneAndTimesFollowTheDampedPeriod) {
+  for (ShaperType type : {ShaperType::kZV, ShaperType::kZVD, ShaperType::kEI})
+    for (double zeta : {0.0, 0.004, 0.05, 0.2}) {
+      const double wn = std::sqrt(9.81 / 4.2);
+      const ShaperImpulses s = design_shaper(type, wn, zeta);
+      double sum = 0.0;
+      for (int i = 0; i < s.count; ++i) {
+        sum += s.amplitude[i];
+        EXPECT_GT(s.amplitude[i], 0.0);
+      }
+      EXPECT_NEAR(sum, 1.0, 1e-15);
+      EXPECT_NEAR(s.time[1], kPi / (wn * std::sqrt(1 - zeta * zeta)), 1e-12);  // (59)
+    }
+  // ZV amplitudes of (60)-(61)
+  const double zeta = 0.1, K = std::exp(-zeta * kPi / std::sqrt(1 - zeta * zeta));
+  const ShaperImpulses zv = design_shaper(ShaperType::kZV, 2.0, zeta);
+  EXPECT_NEAR(zv.amplitude[0], 1 / (1 + K), 1e-15);
+  EXPECT_NEAR(zv.amplitude[1], K / (1 + K), 1e-15);
+}
+
+TEST(Shaper, ClosedFormResidualVibrationAtAndAroundTheDesignFrequency) {
+  for (double zeta : {0.0, 0.05}) {
+    const double wn = 1.5;
+    EXPECT_LT(residual_vibration(design_shaper(ShaperType::kZV, wn, zeta), wn, zeta), 1e-12);
+    const ShaperImpulses zvd = design_shaper(ShaperType::kZVD, wn, zeta);
+    EXPECT_LT(residual_vibration(zvd, wn, zeta), 1e-12);
+    // ZVD: zero derivative with respect to frequency at w_n (V ~ (dw)^2)
+    const double h = 1e-3;
+    EXPECT_LT(residual_vibration(zvd, wn * (1 + h), zeta), 1e-4);
+    // the unshaped move has V = 1
+    EXPECT_NEAR(residual_vibration(ShaperImpulses{}, wn, zeta), 1.0, 1e-15);
+  }
+  // EI: V at w_n equals the tolerance (undamped), and is 0 at two frequencies around it
+  const ShaperImpulses ei = design_shaper(ShaperType::kEI, 1.0, 0.0, 0.05);
+  EXPECT_NEAR(residual_vibration(ei, 1.0, 0.0), 0.05, 1e-12);
+  double min_low = 1.0, min_high = 1.0;
+  for (double w = 0.6; w <= 1.4; w += 1e-4) {
+    const double v = residual_vibration(ei, w, 0.0);
+    if (w < 1.0) min_low = std::min(min_low, v);
+    if (w > 1.0) min_high = std::min(min_high, v);
+  }
+  EXPECT_LT(min_low, 1e-3);
+  EXPECT_LT(min_high, 1e-3);
+  // EI stays under 5 % over a wider band than ZVD
+  auto band = [](const ShaperImpulses& s) {  // measure of w in [0.3, 1.7] with V <= 5 %
+    double width = 0.0;
+    for (double w = 0.3; w <= 1.7; w += 1e-4)
+      if (residual_vibration(s, w, 0.0) <= 0.05 + 1e-9) width += 1e-4;
+    return width;
+  };
+  EXPECT_GT(band(ei), 1.3 * band(design_shaper(ShaperType::kZVD, 1.0, 0.0)));
+}
+
+// an undamped linearized pendulum theta'' = -w^2 theta - a / L driven by a reference
+// acceleration (linear interpolation between control samples), RK4 at 1 ms
+struct Pendulum {
+  double w, L, theta = 0.0, rate = 0.0;
+  void step(double a0, double a1, double dt) {
+    const int n = 20;
+    const double h = dt / n;
+    for (int i = 0; i < n; ++i) {
+      auto acc = [&](double th, double s) { return -w * w * th - (a0 + (a1 - a0) * s) / L; };
+      const double s0 = static_cast<double>(i) / n, s1 = (i + 0.5) / n, s2 = (i + 1.0) / n;
+      const double k1t = rate, k1r = acc(theta, s0);
+      const double k2t = rate + 0.5 * h * k1r, k2r = acc(theta + 0.5 * h * k1t, s1);
+      const double k3t = rate + 0.5 * h * k2r, k3r = acc(theta + 0.5 * h * k2t, s1);
+      const double k4t = rate + h * k3r, k4r = acc(theta + h * k3t, s2);
+      theta += h / 6 * (k1t + 2 * k2t + 2 * k3t + k4t);
+      rate += h / 6 * (k1r + 2 * k2r + 2 * k3r + k4r);
+    }
+  }
+  double amplitude() const { return std::hypot(theta, rate / w); }
+};
+
+double residual_amplitude(const ShaperImpulses* shaper, double w_true) {
+  const double dt = 0.02;
+  ReferenceModel ref(ReferenceModelParams{1.0, 1.0, 4.0, 3.0, 5.0, true});
+  ref.reset(Vec3::Zero());
+  InputShaper shaping(shaper ? *shaper : ShaperImpulses{}, dt);
+  shaping.reset(ref.sample());
+  Pendulum p{w_true, 4.2};
+  const Vec3 target(20, 0, 0);
+  double a_prev = 0.0;
+  for (int k = 0; k < 3000; ++k) {
+    const ReferenceSample& nominal = ref.sample();
+    const double a = shaping.update(nominal, ref.snap(nominal, target)).ddr.x();
+    p.step(a_prev, a, dt);
+    a_prev = a;
+    ref.update(target, dt);
+  }
+  return p.amplitude();
+}
+
+TEST(Shaper, PendulumResidualMatchesTheSensitivityCurve) {
+  // the shaped move leaves V(w) times the unshaped residual; the sampled (50 Hz) input and
+  // the interpolation between samples cost about 1e-3 of the unshaped amplitude: 5e-3
+  const double wn = std::sqrt(9.81 / 4.2);
+  for (ShaperType type : {ShaperType::kZV, ShaperType::kZVD, ShaperType::kEI}) {
+    const ShaperImpulses s = design_shaper(type, wn, 0.0);
+    for (double ratio : {0.6, 0.8, 0.9, 1.0, 1.1, 1.25, 1.5}) {
+      const double w = ratio * wn;
+      const double unshaped = residual_amplitude(nullptr, w);
+      const double shaped = residual_amplitude(&s, w);
+      EXPECT_NEAR(shaped / unshaped, residual_vibration(s, w, 0.0), 5e-3)
+          << to_string(type) << " ratio " << ratio;
+    }
+  }
+}
+
+TEST(DelayedFeedback, MatchesEquation63SampleForSample) {
+  const double dt = 0.02, G = 0.325, L = 4.2;
+  const double wd = std::sqrt(9.81 / L);
+  const double tau = default_feedback_delay(wd);  // (64): 0.874 s
+  DelayedFeedback df(G, tau, L, dt);
+  EXPECT_EQ(df.delay_steps(), static_cast<std::size_t>(std::lround(tau / dt)));
+  EXPECT_LE(std::abs(df.delay() - tau), dt / 2);
+  df.reset(0.0, 0.0);
+  auto theta = [&](double t) { return 0.2 * std::sin(wd * t) * std::exp(-0.05 * t); };
+  auto phi = [&](double t) { return -0.1 * std::cos(0.8 * wd * t) + 0.1; };
+  const std::size_t D = df.delay_steps();
+  for (std::size_t k = 0; k < 1000; ++k) {
+    const double t = static_cast<double>(k) * dt;
+    const ReferenceSample& o = df.update(phi(t), theta(t));
+    const double td = t - static_cast<double>(D) * dt;
+    if (k < D + 1) continue;
+    EXPECT_NEAR(o.r.x(), G * L * std::sin(theta(td)), 1e-15);  // x_r of (63), to round-off
+    EXPECT_NEAR(o.r.y(), -G * L * std::sin(phi(td)), 1e-15);   // y_r
+    EXPECT_EQ(o.r.z(), 0.0);
+    // derivatives: central differences, error ~dt^2/6 |x'''| ~ 1e-4 m/s and dt^2/12 |x''''|
+    const double h = 1e-5;
+    auto xr = [&](double s) { return G * L * std::sin(theta(s)); };
+    const double dx = (xr(td + h) - xr(td - h)) / (2 * h);
+    const double ddx = (xr(td + h) - 2 * xr(td) + xr(td - h)) / (h * h);
+    EXPECT_NEAR(o.dr.x(), dx, 2e-4);
+    EXPECT_NEAR(o.ddr.x(), ddx, 2e-3);
+  }
+}
+
+TEST(DelayedFeedback, NonFiniteMeasurementsKeepTheOutputFinite) {
+  DelayedFeedback df(0.325, 0.1, 4.2, 0.02);
+  df.reset(0.1, 0.1);
+  for (int k = 0; k < 50; ++k) {
+    const ReferenceSample& o = df.update(k % 3 ? NAN : 0.1, 0.1);
+    ASSERT_TRUE(o.r.allFinite() && o.dr.allFinite() && o.ddr.allFinite());
+  }
+}
+
+TEST(Sigmoid, LogisticAndScheduleValues) {
+  EXPECT_DOUBLE_EQ(logistic(0.7, 30, 0.7), 0.5);
+  EXPECT_NEAR(logistic(1.0, 30, 0.7), 1 / (1 + std::exp(-9.0)), 1e-15);
+  EXPECT_NEAR(logistic(0.0, 30, 0.7), 1 / (1 + std::exp(21.0)), 1e-20);
+  SigmoidSchedule s(SigmoidScheduleParams{0.05, 2.0, 30, 0.7}, 0.02);
+  EXPECT_EQ(s.window_samples(), 101u);  // N = 100, N + 1 samples (NOTES.md)
+  // long hover: S = S(1)
+  for (int k = 0; k < 500; ++k) s.update(0.0);
+  EXPECT_NEAR(s.gain(), logistic(1.0, 30, 0.7), 1e-15);
+  // m samples above the threshold: p = (N + 1 - m) / (N + 1)
+  for (int m = 1; m <= 40; ++m) {
+    s.update(1.0);
+    EXPECT_NEAR(s.fraction(), (101.0 - m) / 101.0, 1e-15);
+  }
+  // sustained acceleration: S ~ 0
+  for (int k = 0; k < 200; ++k) s.update(1.0);
+  EXPECT_LT(s.gain(), 1e-9);
+  EXPECT_DOUBLE_EQ(s.fraction(), 0.0);
+}
+
+TEST(DampingMode, ParsesEveryCombination) {
+  EXPECT_EQ(to_string(*parse_damping_mode("none")), "none");
+  for (const char* m : {"zv", "zvd", "ei", "df", "df+sigmoid", "zv+df", "zvd+df", "ei+df", "zv+df+sigmoid",
+                        "zvd+df+sigmoid", "ei+df+sigmoid"})
+    EXPECT_EQ(to_string(*parse_damping_mode(m)), m);
+  EXPECT_EQ(to_string(*parse_damping_mode("df+zv")), "zv+df");
+  for (const char* bad : {"", "zv+zvd", "sigmoid", "zv+sigmoid", "foo", "zv+", "df+df"})
+    EXPECT_FALSE(parse_damping_mode(bad)) << bad;
+}
+
+Scenario damped_step(const char* mode) {
+  Scenario s;
+  s.wind_N = Vec3(1.5, -1.0, 0.0);
+  s.damping.mode = *parse_damping_mode(mode);
+  return s;
+}
+
+TEST(Generator, NoneIsTheNominalReference) {
+  run_scenario(damped_step("none"), [](const StepRecord& r) {
+    ASSERT_EQ(r.reference.r, r.nominal.r);
+    ASSERT_EQ(r.reference.dr, r.nominal.dr);
+    ASSERT_EQ(r.reference.ddr, r.nominal.ddr);
+  });
+}
+
+TEST(Generator, ReferenceNeverJumps) {
+  // r must be continuous: between control steps it moves by the trapezoid of dr up to
+  // O(dt^3 jerk), except where S(p_k) changes the feedback's weight. S changes by at most
+  // k / (4 (N + 1)) per step (the logistic's slope times one window sample), so the
+  // step defect is bounded by that times |x_r| (plus 1e-4 m of curvature and ddr).
+  for (const char* mode : {"zv", "df", "zv+df", "zv+df+sigmoid", "ei+df+sigmoid"}) {
+    const Scenario s = damped_step(mode);
+    const double dS = s.damping.sigmoid.k / (4.0 * 101.0);
+    bool first = true;
+    ReferenceSample prev;
+    double worst_excess = 0.0, max_xr = 0.0;
+    run_scenario(s, [&](const StepRecord& r) {
+      max_xr = std::max(max_xr, r.feedback_offset_N.norm());
+      if (!first) {
+        const double dt = 0.02;
+        const double defect = (r.reference.r - prev.r - 0.5 * dt * (r.reference.dr + prev.dr)).norm();
+        worst_excess = std::max(worst_excess, defect - dS * r.feedback_offset_N.norm());
+      }
+      prev = r.reference;
+      first = false;
+    });
+    EXPECT_LT(worst_excess, 1e-2) << mode;
+  }
+}
+
+}  // namespace
+}  // namespace slung
