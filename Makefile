@@ -29,6 +29,8 @@ build: configure
 
 demo: build
 	$(BUILD)/slung run scenarios/step.yaml scenarios/step_paper20hz.yaml --out results
+	$(BUILD)/slung compare scenarios/step_damped.yaml --modes none,zv,zvd,ei,df,zv+df,zv+df+sigmoid --out results/step_damped
+	$(BUILD)/slung compare scenarios/figure8.yaml --modes none,zv,df,zv+df,zv+df+sigmoid --out results/figure8
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)

@@ -14,6 +14,7 @@
 #include "slung/io/log_csv.hpp"
 #include "slung/model/kane.hpp"
 #include "slung/model/plant.hpp"
+#include "slung/shaping/swing_damping.hpp"
 
 namespace {
 
@@ -102,6 +103,32 @@ void BM_ForceToAttitude(benchmark::State& state) {
 }
 BENCHMARK(BM_ForceToAttitude)->ComputeStatistics("max", max_of);
 
+void BM_SwingDampingGenerator(benchmark::State& state) {
+  // the whole Fig. 14 generator (ZV shaper + delayed feedback + sigmoid), 50 Hz
+  Scenario s;
+  s.damping.mode = *parse_damping_mode("zv+df+sigmoid");
+  finalize(s);
+  SwingDampingGenerator gen(s.damping, 0.02);
+  ReferenceModel ref(s.reference);
+  ref.reset(Vec3::Zero());
+  gen.reset(ref.sample(), 0.0, 0.0);
+  // a precomputed nominal move, so that only the generator is timed
+  std::vector<ReferenceSample> nominal(3000);
+  std::vector<Vec3> snap(3000);
+  for (std::size_t k = 0; k < nominal.size(); ++k) {
+    nominal[k] = ref.sample();
+    snap[k] = ref.snap(nominal[k], Vec3(20, 0, 0));
+    ref.update(Vec3(20, 0, 0), 0.02);
+  }
+  std::size_t k = 0;
+  for (auto _ : state) {
+    const std::size_t i = k++ % nominal.size();
+    const double t = 0.02 * static_cast<double>(i);
+    benchmark::DoNotOptimize(gen.update(nominal[i], snap[i], 0.1 * std::sin(t), 0.1 * std::cos(t)));
+  }
+}
+BENCHMARK(BM_SwingDampingGenerator)->ComputeStatistics("max", max_of);
+
 void BM_StepScenario60s(benchmark::State& state) {
   const Scenario s = step_scenario();
   for (auto _ : state) benchmark::DoNotOptimize(run_scenario(s));
@@ -109,6 +136,13 @@ void BM_StepScenario60s(benchmark::State& state) {
       60.0 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_StepScenario60s)->Unit(benchmark::kMillisecond)->ComputeStatistics("max", max_of);
+
+void BM_StepDampedScenario60s(benchmark::State& state) {
+  Scenario s = step_scenario();
+  s.damping.mode = *parse_damping_mode("zv+df+sigmoid");
+  for (auto _ : state) benchmark::DoNotOptimize(run_scenario(s));
+}
+BENCHMARK(BM_StepDampedScenario60s)->Unit(benchmark::kMillisecond)->ComputeStatistics("max", max_of);
 
 void BM_StepScenario60sWithCsvLog(benchmark::State& state) {
   const Scenario s = step_scenario();
