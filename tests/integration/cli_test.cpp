@@ -114,6 +114,26 @@ TEST(Cli, BadInputIsRejected) {
   EXPECT_EQ(run("run " + kStep).code, 2);  // --out is required
 }
 
+TEST(Cli, CompareRunsEachModeAndWritesTheTable) {
+  const fs::path out = scratch("compare");
+  const std::string damped = std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_damped.yaml";
+  const Result r = run("compare " + damped + " --modes none,zv,zv+df+sigmoid --no-log --set simulation.duration=45 --out " +
+                       out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* s : {"resid_rms", "zv+df+sigmoid", "resid/none_%"}) EXPECT_NE(r.output.find(s), std::string::npos) << s;
+  std::ifstream js(out / "compare.json");
+  const nlohmann::json j = nlohmann::json::parse(js);
+  ASSERT_EQ(j["modes"].size(), 3u);
+  EXPECT_EQ(j["modes"][2]["mode"], "zv+df+sigmoid");
+  EXPECT_LT(j["modes"][2]["swing_residual_rms_deg"].get<double>(), j["modes"][0]["swing_residual_rms_deg"].get<double>());
+  EXPECT_TRUE(fs::exists(out / "compare.csv"));
+  std::ifstream summary(out / "zv" / "summary.json");
+  EXPECT_EQ(nlohmann::json::parse(summary)["damping_mode"], "zv");
+  // a bad mode is rejected before anything is written
+  const fs::path bad = scratch("compare_bad");
+  expect_rejected("compare " + damped + " --modes none,zv+foo --out " + bad.string(), "'zv+foo' is not a damping mode", bad);
+}
+
 TEST(Cli, HelpExplainsTheOutputs) {
   const Result top = run("--help");
   EXPECT_EQ(top.code, 0);
@@ -126,6 +146,10 @@ TEST(Cli, HelpExplainsTheOutputs) {
   EXPECT_EQ(run("fields").code, 0);
   EXPECT_NE(run("fields").output.find("load.length"), std::string::npos);
   EXPECT_NE(run("columns").output.find("w_hat_n_N"), std::string::npos);
+  const Result compare = run("compare --help");
+  EXPECT_EQ(compare.code, 0);
+  for (const char* s : {"--modes", "resid_rms", "v_ref_pk", "zv+df+sigmoid", "compare.csv"})
+    EXPECT_NE(compare.output.find(s), std::string::npos) << s;
 }
 
 }  // namespace

@@ -101,6 +101,9 @@ TEST(Scenario, BadInputIsRejectedWithFieldValueAndRange) {
   expect_error("", {"--set", "unknown key 'load.colour'"}, {"load.colour=red"});
   expect_error("", {"--set", "path=value"}, {"load.length"});
   expect_error("", {"load.length", "-2"}, {"load.length=-2"});
+  expect_error("damping: {mode: zv+foo}\n", {"damping.mode = zv+foo", "zv+df+sigmoid"});
+  expect_error("damping: {sigmoid: {p_c: 1.5}}\n", {"damping.sigmoid.p_c", "[0, 1]"});
+  expect_error("analysis: {residual_window: all}\n", {"analysis.residual_window = all", "after_arrival, route"});
   // the source is named
   expect_error("vehicle: {mass: -1}\n", {"test.yaml: "});
 }
@@ -116,11 +119,19 @@ TEST(Scenario, MissingFileIsNamed) {
 }
 
 TEST(Scenario, ShippedScenariosLoad) {
-  for (const char* f : {"step.yaml", "step_paper20hz.yaml"}) {
+  for (const char* f : {"step.yaml", "step_paper20hz.yaml", "step_damped.yaml"}) {
     const Scenario s = load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/" + f);
     EXPECT_EQ(s.route.waypoints[0], Vec3(20, 0, -10)) << f;
     EXPECT_EQ(s.wind_N, Vec3(1.5, -1, 0)) << f;
   }
+  const Scenario damped = load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_damped.yaml");
+  EXPECT_EQ(to_string(damped.damping.mode), "zv+df+sigmoid");
+  EXPECT_DOUBLE_EQ(damped.damping.tuning_length, 4.2);  // resolved from load.length
+  EXPECT_NEAR(damped.damping.omega_n, std::sqrt(9.81 / 4.2), 1e-15);
+  const Scenario f8 = load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/figure8.yaml");
+  EXPECT_EQ(f8.route.waypoints.size(), 16u);
+  EXPECT_DOUBLE_EQ(f8.route.start_delay, 20.0);
+  EXPECT_EQ(f8.analysis.residual_window, ResidualWindow::kRoute);
 }
 
 std::string read_file(const std::string& path) {
