@@ -142,7 +142,9 @@ void BM_StepDampedScenario60s(benchmark::State& state) {
   s.damping.mode = *parse_damping_mode("zv+df+sigmoid");
   for (auto _ : state) benchmark::DoNotOptimize(run_scenario(s));
 }
-BENCHMARK(BM_StepDampedScenario60s)->Unit(benchmark::kMillisecond)->ComputeStatistics("max", max_of);
+BENCHMARK(BM_StepDampedScenario60s)
+    ->Unit(benchmark::kMillisecond)
+    ->ComputeStatistics("max", max_of);
 
 void BM_StepScenario60sWithCsvLog(benchmark::State& state) {
   const Scenario s = step_scenario();

@@ -63,7 +63,8 @@ int cmd_run(const std::vector<std::string>& files, const std::vector<std::string
   return 0;
 }
 
-constexpr const char* kCompareFooter = R"(Runs the scenario once per damping mode (the scenario's own damping.mode is replaced)
+constexpr const char* kCompareFooter =
+    R"(Runs the scenario once per damping mode (the scenario's own damping.mode is replaced)
 and prints a table:
   swing_pk    peak swing angle from the vertical [deg]
   resid_rms   residual swing RMS [deg] and resid_max its maximum, over the residual window
@@ -85,11 +86,13 @@ std::vector<std::string> split_modes(const std::string& text) {
   std::string::size_type start = 0;
   while (start <= text.size()) {
     const auto comma = text.find(',', start);
-    const std::string m = text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const std::string m =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     if (!slung::parse_damping_mode(m))
-      throw slung::io::ScenarioError("--modes " + text + ": '" + m +
-                                     "' is not a damping mode (none, zv, zvd, ei, df, df+sigmoid, zv+df, "
-                                     "zvd+df, ei+df, zv+df+sigmoid, zvd+df+sigmoid, ei+df+sigmoid)");
+      throw slung::io::ScenarioError(
+          "--modes " + text + ": '" + m +
+          "' is not a damping mode (none, zv, zvd, ei, df, df+sigmoid, zv+df, "
+          "zvd+df, ei+df, zv+df+sigmoid, zvd+df+sigmoid, ei+df+sigmoid)");
     modes.push_back(m);
     if (comma == std::string::npos) break;
     start = comma + 1;
@@ -97,8 +100,8 @@ std::vector<std::string> split_modes(const std::string& text) {
   return modes;
 }
 
-int cmd_compare(const std::string& file, const std::string& modes_text, const std::vector<std::string>& sets,
-                const std::string& out, bool no_log) {
+int cmd_compare(const std::string& file, const std::string& modes_text,
+                const std::vector<std::string>& sets, const std::string& out, bool no_log) {
   const std::vector<std::string> modes = split_modes(modes_text);
   const slung::Scenario scenario = slung::io::load_scenario(file, sets);
   slung::io::prepare_output_directory(out);
@@ -152,9 +155,12 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.footer(
       "Commands:\n"
-      "  slung run scenarios/step.yaml --out results/step          run a scenario, write its log and summary\n"
-      "  slung compare scenarios/step_damped.yaml --out results/c  swing-damping modes side by side\n"
-      "  slung fields                                              every scenario field, with defaults\n"
+      "  slung run scenarios/step.yaml --out results/step          run a scenario, write its log "
+      "and summary\n"
+      "  slung compare scenarios/step_damped.yaml --out results/c  swing-damping modes side by "
+      "side\n"
+      "  slung fields                                              every scenario field, with "
+      "defaults\n"
       "  slung columns                                             the columns of log.csv\n"
       "Run `slung <command> --help` for details.");
 
@@ -174,13 +180,16 @@ int main(int argc, char** argv) {
   run->footer(kRunFooter);
 
   std::string compare_file, modes = "none,zv,zvd,ei,df,zv+df,zv+df+sigmoid";
-  auto* compare = app.add_subcommand("compare", "Run one scenario under several swing-damping modes and compare them");
+  auto* compare = app.add_subcommand(
+      "compare", "Run one scenario under several swing-damping modes and compare them");
   compare->add_option("scenario", compare_file, "Scenario YAML file")->required();
   compare->add_option("--modes", modes, "Comma-separated damping modes")->capture_default_str();
   compare->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
       ->type_name("PATH=VALUE")
       ->allow_extra_args(false);
-  compare->add_option("--out", out, "Output directory (created if missing)")->required()->type_name("DIR");
+  compare->add_option("--out", out, "Output directory (created if missing)")
+      ->required()
+      ->type_name("DIR");
   compare->add_flag("--no-log", no_log, "Skip the per-mode log.csv");
   compare->footer(kCompareFooter);
 

@@ -53,7 +53,8 @@ void MetricsAccumulator::add(const StepRecord& rec) {
     residual_max_ = std::max(residual_max_, swing);
   }
 
-  if (rec.control.status != ControlStatus::kOk && rec.control.status != ControlStatus::kForceLimited)
+  if (rec.control.status != ControlStatus::kOk &&
+      rec.control.status != ControlStatus::kForceLimited)
     ++faults_;
   last_p_ = rec.plant.p_N;
   last_w_hat_ = rec.control.wind_estimate_N;

@@ -53,7 +53,8 @@ const std::vector<Column>& columns() {
           [i](const StepRecord& r) { return r.reference.ddr(i); });
     for (int i = 0; i < 3; ++i)
       add(std::string("r_nom_") + axes[i] + "_m", "m",
-          std::string("nominal reference (reference model, before swing damping), ") + axis_words[i],
+          std::string("nominal reference (reference model, before swing damping), ") +
+              axis_words[i],
           [i](const StepRecord& r) { return r.nominal.r(i); });
     for (int i = 0; i < 3; ++i)
       add(std::string("dr_nom_") + axes[i] + "_mps", "m/s",

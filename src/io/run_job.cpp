@@ -1,10 +1,10 @@
 #include "slung/io/run_job.hpp"
 
 #include <cerrno>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
-#include <cmath>
 #include <nlohmann/json.hpp>
 #include <optional>
 
@@ -66,9 +66,10 @@ RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::pat
 namespace {
 
 const char* const kCompareKeys[] = {
-    "swing_peak_deg",           "swing_residual_rms_deg", "swing_residual_max_deg", "swing_settle_time_s",
-    "tracking_error_mean_m",    "tracking_error_max_m",   "tracking_error_rms_m",   "final_position_error_m",
-    "reference_speed_peak_mps", "arrival_lag_s",          "wind_estimate_error_N",  "swing_rms_deg"};
+    "swing_peak_deg",       "swing_residual_rms_deg", "swing_residual_max_deg",
+    "swing_settle_time_s",  "tracking_error_mean_m",  "tracking_error_max_m",
+    "tracking_error_rms_m", "final_position_error_m", "reference_speed_peak_mps",
+    "arrival_lag_s",        "wind_estimate_error_N",  "swing_rms_deg"};
 
 double metric(const RunMetrics& m, const std::string& key) {
   if (key == "swing_peak_deg") return m.swing_peak_deg;
@@ -132,9 +133,9 @@ std::string compare_table(const std::vector<std::pair<std::string, RunMetrics>>&
     if (name == "none") none = &m;
   std::string out;
   char line[512];
-  std::snprintf(line, sizeof line, "%-16s %9s %9s %9s %9s %10s %10s %9s %9s %12s\n", "mode", "swing_pk",
-                "resid_rms", "resid_max", "settle_s", "err_mean_m", "err_max_m", "v_ref_pk", "lag_s",
-                "resid/none_%");
+  std::snprintf(line, sizeof line, "%-16s %9s %9s %9s %9s %10s %10s %9s %9s %12s\n", "mode",
+                "swing_pk", "resid_rms", "resid_max", "settle_s", "err_mean_m", "err_max_m",
+                "v_ref_pk", "lag_s", "resid/none_%");
   out += line;
   auto num = [](double v, const char* fmt) {
     char b[32];
@@ -143,14 +144,16 @@ std::string compare_table(const std::vector<std::pair<std::string, RunMetrics>>&
     return std::string(b);
   };
   for (const auto& [name, m] : rows) {
-    const double ratio = none != nullptr ? 100.0 * m.swing_residual_rms_deg / none->swing_residual_rms_deg
-                                         : std::numeric_limits<double>::quiet_NaN();
-    std::snprintf(line, sizeof line, "%-16s %9s %9s %9s %9s %10s %10s %9s %9s %12s\n", name.c_str(),
-                  num(m.swing_peak_deg, "%.2f").c_str(), num(m.swing_residual_rms_deg, "%.3f").c_str(),
-                  num(m.swing_residual_max_deg, "%.3f").c_str(), num(m.swing_settle_time_s, "%.1f").c_str(),
-                  num(m.tracking_error_mean_m, "%.4f").c_str(), num(m.tracking_error_max_m, "%.4f").c_str(),
-                  num(m.reference_speed_peak_mps, "%.3f").c_str(), num(m.arrival_lag_s, "%.2f").c_str(),
-                  num(ratio, "%.2f").c_str());
+    const double ratio = none != nullptr
+                             ? 100.0 * m.swing_residual_rms_deg / none->swing_residual_rms_deg
+                             : std::numeric_limits<double>::quiet_NaN();
+    std::snprintf(
+        line, sizeof line, "%-16s %9s %9s %9s %9s %10s %10s %9s %9s %12s\n", name.c_str(),
+        num(m.swing_peak_deg, "%.2f").c_str(), num(m.swing_residual_rms_deg, "%.3f").c_str(),
+        num(m.swing_residual_max_deg, "%.3f").c_str(), num(m.swing_settle_time_s, "%.1f").c_str(),
+        num(m.tracking_error_mean_m, "%.4f").c_str(), num(m.tracking_error_max_m, "%.4f").c_str(),
+        num(m.reference_speed_peak_mps, "%.3f").c_str(), num(m.arrival_lag_s, "%.2f").c_str(),
+        num(ratio, "%.2f").c_str());
     out += line;
   }
   return out;

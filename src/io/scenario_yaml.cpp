@@ -374,37 +374,45 @@ const std::vector<Field>& registry() {
         "damping.mode",
         {"none", "zv", "zvd", "ei", "df", "df+sigmoid", "zv+df", "zvd+df", "ei+df", "zv+df+sigmoid",
          "zvd+df+sigmoid", "ei+df+sigmoid"},
-        "Swing-damping generator: input shaper (zv, zvd, ei), delayed feedback (df), sigmoid schedule",
+        "Swing-damping generator: input shaper (zv, zvd, ei), delayed feedback (df), sigmoid "
+        "schedule",
         [](Spec& s, const std::string& c) { s.s.damping.mode = *parse_damping_mode(c); },
         [](const Spec& s) { return to_string(s.s.damping.mode); }));
     v.push_back(scalar("damping.tuning_length", "m", non_negative(),
                        "Cable length the shaper and feedback are tuned for (0 = load.length)",
                        [](Spec& s) -> double& { return s.s.damping.tuning_length; }));
-    v.push_back(scalar("damping.frequency", "rad/s", non_negative(),
-                       "Swing natural frequency w_n the generator assumes (0 = sqrt(g / tuning_length))",
-                       [](Spec& s) -> double& { return s.s.damping.omega_n; }));
-    v.push_back(scalar("damping.zeta", "-", Range{-1.0, 1.0, false, true},
-                       "Swing damping ratio the shaper assumes (-1 = d / (2 m_L L^2 w_n), NOTES.md)",
-                       [](Spec& s) -> double& { return s.s.damping.zeta; }));
+    v.push_back(
+        scalar("damping.frequency", "rad/s", non_negative(),
+               "Swing natural frequency w_n the generator assumes (0 = sqrt(g / tuning_length))",
+               [](Spec& s) -> double& { return s.s.damping.omega_n; }));
+    v.push_back(
+        scalar("damping.zeta", "-", Range{-1.0, 1.0, false, true},
+               "Swing damping ratio the shaper assumes (-1 = d / (2 m_L L^2 w_n), NOTES.md)",
+               [](Spec& s) -> double& { return s.s.damping.zeta; }));
     v.push_back(scalar("damping.ei_tolerance", "-", Range{0.0, 1.0, true, true},
                        "Residual vibration V the EI shaper accepts at w_n",
                        [](Spec& s) -> double& { return s.s.damping.ei_tolerance; }));
-    v.push_back(scalar("damping.feedback_gain", "-", non_negative(), "G_d of eqs. (63)-(64) (paper: 0.325)",
+    v.push_back(scalar("damping.feedback_gain", "-", non_negative(),
+                       "G_d of eqs. (63)-(64) (paper: 0.325)",
                        [](Spec& s) -> double& { return s.s.damping.feedback_gain; }));
-    v.push_back(scalar("damping.feedback_delay", "s", non_negative(),
-                       "tau_d of eq. (63), rounded to whole control steps (0 = eq. (64): 0.325 * 2 pi / w_d)",
-                       [](Spec& s) -> double& { return s.s.damping.feedback_delay; }));
+    v.push_back(scalar(
+        "damping.feedback_delay", "s", non_negative(),
+        "tau_d of eq. (63), rounded to whole control steps (0 = eq. (64): 0.325 * 2 pi / w_d)",
+        [](Spec& s) -> double& { return s.s.damping.feedback_delay; }));
     v.push_back(scalar("damping.feedback_length", "m", non_negative(),
                        "L in eq. (63) (0 = tuning_length)",
                        [](Spec& s) -> double& { return s.s.damping.feedback_length; }));
-    v.push_back(scalar("damping.sigmoid.threshold", "m/s^2", positive(), "Acceleration threshold a_t of eq. (67)",
+    v.push_back(scalar("damping.sigmoid.threshold", "m/s^2", positive(),
+                       "Acceleration threshold a_t of eq. (67)",
                        [](Spec& s) -> double& { return s.s.damping.sigmoid.threshold; }));
     v.push_back(scalar("damping.sigmoid.window", "s", non_negative(),
                        "Length N dt of the acceleration window of eq. (66) (N + 1 samples)",
                        [](Spec& s) -> double& { return s.s.damping.sigmoid.window; }));
-    v.push_back(scalar("damping.sigmoid.k", "-", positive(), "Steepness k of the logistic (68) (paper: 30)",
+    v.push_back(scalar("damping.sigmoid.k", "-", positive(),
+                       "Steepness k of the logistic (68) (paper: 30)",
                        [](Spec& s) -> double& { return s.s.damping.sigmoid.k; }));
-    v.push_back(scalar("damping.sigmoid.p_c", "-", Range{0.0, 1.0, false, false}, "Centre p_c of the logistic (68) (paper: 0.7)",
+    v.push_back(scalar("damping.sigmoid.p_c", "-", Range{0.0, 1.0, false, false},
+                       "Centre p_c of the logistic (68) (paper: 0.7)",
                        [](Spec& s) -> double& { return s.s.damping.sigmoid.p_c; }));
     // mission
     v.push_back(choice(
@@ -456,9 +464,10 @@ const std::vector<Field>& registry() {
     v.push_back(scalar("mission.hold_time", "s", non_negative(),
                        "Time to stay within the radius before the next waypoint",
                        [](Spec& s) -> double& { return s.s.route.hold_time; }));
-    v.push_back(scalar("mission.start_delay", "s", non_negative(),
-                       "Hover at the initial position this long before the route starts (Sec. 7.2: 20 s)",
-                       [](Spec& s) -> double& { return s.s.route.start_delay; }));
+    v.push_back(
+        scalar("mission.start_delay", "s", non_negative(),
+               "Hover at the initial position this long before the route starts (Sec. 7.2: 20 s)",
+               [](Spec& s) -> double& { return s.s.route.start_delay; }));
     // simulation
     v.push_back(scalar("simulation.duration", "s", Range{0.0, 1e6, true, false}, "Simulated time",
                        [](Spec& s) -> double& { return s.s.simulation.duration; }));
@@ -508,12 +517,15 @@ const std::vector<Field>& registry() {
     // analysis windows
     v.push_back(choice(
         "analysis.residual_window", {"after_arrival", "route"},
-        "Window of the residual-swing metrics: 10 s to 30 s after the nominal reference arrives, or from departure to the end",
+        "Window of the residual-swing metrics: 10 s to 30 s after the nominal reference arrives, "
+        "or from departure to the end",
         [](Spec& s, const std::string& c) {
-          s.s.analysis.residual_window = c == "route" ? ResidualWindow::kRoute : ResidualWindow::kAfterArrival;
+          s.s.analysis.residual_window =
+              c == "route" ? ResidualWindow::kRoute : ResidualWindow::kAfterArrival;
         },
         [](const Spec& s) {
-          return std::string(s.s.analysis.residual_window == ResidualWindow::kRoute ? "route" : "after_arrival");
+          return std::string(
+              s.s.analysis.residual_window == ResidualWindow::kRoute ? "route" : "after_arrival");
         }));
     v.push_back(scalar("analysis.arrival_tolerance", "m", positive(),
                        "Distance to the last waypoint at which a reference counts as arrived",

@@ -28,13 +28,14 @@ const ReferenceSample& DelayedFeedback::update(double phi, double theta) {
   const Vec2 previous = ring_[head_];
   head_ = (head_ + 1) % n;
   // a non-finite measurement repeats the previous sample: the output stays finite
-  ring_[head_] = std::isfinite(phi) && std::isfinite(theta) ? Vec2(std::sin(theta), -std::sin(phi)) : previous;
+  ring_[head_] =
+      std::isfinite(phi) && std::isfinite(theta) ? Vec2(std::sin(theta), -std::sin(phi)) : previous;
   // samples at k-D+1, k-D, k-D-1
   const Vec2& newer = ring_[(head_ + n - (delay_steps_ - 1)) % n];
   const Vec2& mid = ring_[(head_ + n - delay_steps_) % n];
   const Vec2& older = ring_[(head_ + n - delay_steps_ - 1) % n];
   const double k = gain_ * length_;
-  out_.r << k * mid(0), k * mid(1), 0.0;                                            // (63)
+  out_.r << k * mid(0), k * mid(1), 0.0;  // (63)
   out_.dr << k * (newer(0) - older(0)) / (2.0 * dt_), k * (newer(1) - older(1)) / (2.0 * dt_), 0.0;
   out_.ddr << k * (newer(0) - 2.0 * mid(0) + older(0)) / (dt_ * dt_),
       k * (newer(1) - 2.0 * mid(1) + older(1)) / (dt_ * dt_), 0.0;

@@ -22,7 +22,7 @@ const char* to_string(ShaperType type) {
 ShaperImpulses design_shaper(ShaperType type, double omega_n, double zeta, double V) {
   zeta = std::clamp(zeta, 0.0, 0.99);
   const double wd = omega_n * std::sqrt(1.0 - zeta * zeta);
-  const double half = std::numbers::pi / wd;                                  // (59)
+  const double half = std::numbers::pi / wd;                                           // (59)
   const double K = std::exp(-zeta * std::numbers::pi / std::sqrt(1.0 - zeta * zeta));  // (61)
   ShaperImpulses s;
   switch (type) {

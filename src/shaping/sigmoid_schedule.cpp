@@ -27,7 +27,7 @@ double SigmoidSchedule::update(double a) {
   below_[head_] = a < params_.threshold ? 1 : 0;  // a NaN counts as not below
   count_ += below_[head_];
   p_ = static_cast<double>(count_) / static_cast<double>(below_.size());  // (67)
-  gain_ = logistic(p_, params_.k, params_.p_c);                            // (68)
+  gain_ = logistic(p_, params_.k, params_.p_c);                           // (68)
   return gain_;
 }
 

@@ -14,9 +14,12 @@ std::optional<DampingMode> parse_damping_mode(const std::string& text) {
   for (std::string part; std::getline(ss, part, '+');) {
     any = true;
     std::optional<ShaperType> shaper;
-    if (part == "zv") shaper = ShaperType::kZV;
-    else if (part == "zvd") shaper = ShaperType::kZVD;
-    else if (part == "ei") shaper = ShaperType::kEI;
+    if (part == "zv")
+      shaper = ShaperType::kZV;
+    else if (part == "zvd")
+      shaper = ShaperType::kZVD;
+    else if (part == "ei")
+      shaper = ShaperType::kEI;
     if (shaper) {
       if (m.shaper) return std::nullopt;  // two shapers
       m.shaper = shaper;
@@ -78,8 +81,7 @@ void SwingDampingGenerator::reset(const ReferenceSample& initial, double phi, do
 }
 
 const ReferenceSample& SwingDampingGenerator::update(const ReferenceSample& nominal,
-                                                     const Vec3& snap, double phi,
-                                                     double theta) {
+                                                     const Vec3& snap, double phi, double theta) {
   // xi_I = xi * I (62)
   shaped_ = params_.mode.shaper ? shaper_.update(nominal, snap) : nominal;
   out_ = shaped_;

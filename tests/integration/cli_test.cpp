@@ -117,21 +117,25 @@ TEST(Cli, BadInputIsRejected) {
 TEST(Cli, CompareRunsEachModeAndWritesTheTable) {
   const fs::path out = scratch("compare");
   const std::string damped = std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_damped.yaml";
-  const Result r = run("compare " + damped + " --modes none,zv,zv+df+sigmoid --no-log --set simulation.duration=45 --out " +
-                       out.string());
+  const Result r = run(
+      "compare " + damped +
+      " --modes none,zv,zv+df+sigmoid --no-log --set simulation.duration=45 --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
-  for (const char* s : {"resid_rms", "zv+df+sigmoid", "resid/none_%"}) EXPECT_NE(r.output.find(s), std::string::npos) << s;
+  for (const char* s : {"resid_rms", "zv+df+sigmoid", "resid/none_%"})
+    EXPECT_NE(r.output.find(s), std::string::npos) << s;
   std::ifstream js(out / "compare.json");
   const nlohmann::json j = nlohmann::json::parse(js);
   ASSERT_EQ(j["modes"].size(), 3u);
   EXPECT_EQ(j["modes"][2]["mode"], "zv+df+sigmoid");
-  EXPECT_LT(j["modes"][2]["swing_residual_rms_deg"].get<double>(), j["modes"][0]["swing_residual_rms_deg"].get<double>());
+  EXPECT_LT(j["modes"][2]["swing_residual_rms_deg"].get<double>(),
+            j["modes"][0]["swing_residual_rms_deg"].get<double>());
   EXPECT_TRUE(fs::exists(out / "compare.csv"));
   std::ifstream summary(out / "zv" / "summary.json");
   EXPECT_EQ(nlohmann::json::parse(summary)["damping_mode"], "zv");
   // a bad mode is rejected before anything is written
   const fs::path bad = scratch("compare_bad");
-  expect_rejected("compare " + damped + " --modes none,zv+foo --out " + bad.string(), "'zv+foo' is not a damping mode", bad);
+  expect_rejected("compare " + damped + " --modes none,zv+foo --out " + bad.string(),
+                  "'zv+foo' is not a damping mode", bad);
 }
 
 TEST(Cli, HelpExplainsTheOutputs) {

@@ -54,7 +54,8 @@ TEST(SwingDamping, MistunedCableStillCutsTheResidualSwing) {
     record(tag + "_none", none.swing_residual_rms_deg);
     record(tag + "_full", full.swing_residual_rms_deg);
     for (const char* shaper : {"zv", "zvd", "ei"})
-      record(tag + std::string("_") + shaper, run_scenario(step(shaper, L, 4.2)).swing_residual_rms_deg);
+      record(tag + std::string("_") + shaper,
+             run_scenario(step(shaper, L, 4.2)).swing_residual_rms_deg);
     // measured: 3.4 m: 0.64 vs 7.76 deg (-92 %); 5.0 m: 0.069 vs 10.9 deg (-99 %)
     EXPECT_LE(full.swing_residual_rms_deg, 0.2 * none.swing_residual_rms_deg) << L;
   }
@@ -77,7 +78,8 @@ TEST(SwingDamping, Figure8ReducesTheSwingOverTheRoute) {
   Scenario damped = s;
   damped.damping.mode = *parse_damping_mode("zv+df+sigmoid");
   std::size_t max_wp = 0;
-  const RunMetrics none = run_scenario(s, [&](const StepRecord& r) { max_wp = std::max(max_wp, r.waypoint_index); });
+  const RunMetrics none =
+      run_scenario(s, [&](const StepRecord& r) { max_wp = std::max(max_wp, r.waypoint_index); });
   const RunMetrics full = run_scenario(damped);
   record("figure8_none_rms_deg", none.swing_residual_rms_deg);
   record("figure8_full_rms_deg", full.swing_residual_rms_deg);

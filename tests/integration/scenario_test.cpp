@@ -103,7 +103,8 @@ TEST(Scenario, BadInputIsRejectedWithFieldValueAndRange) {
   expect_error("", {"load.length", "-2"}, {"load.length=-2"});
   expect_error("damping: {mode: zv+foo}\n", {"damping.mode = zv+foo", "zv+df+sigmoid"});
   expect_error("damping: {sigmoid: {p_c: 1.5}}\n", {"damping.sigmoid.p_c", "[0, 1]"});
-  expect_error("analysis: {residual_window: all}\n", {"analysis.residual_window = all", "after_arrival, route"});
+  expect_error("analysis: {residual_window: all}\n",
+               {"analysis.residual_window = all", "after_arrival, route"});
   // the source is named
   expect_error("vehicle: {mass: -1}\n", {"test.yaml: "});
 }
@@ -124,7 +125,8 @@ TEST(Scenario, ShippedScenariosLoad) {
     EXPECT_EQ(s.route.waypoints[0], Vec3(20, 0, -10)) << f;
     EXPECT_EQ(s.wind_N, Vec3(1.5, -1, 0)) << f;
   }
-  const Scenario damped = load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_damped.yaml");
+  const Scenario damped =
+      load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_damped.yaml");
   EXPECT_EQ(to_string(damped.damping.mode), "zv+df+sigmoid");
   EXPECT_DOUBLE_EQ(damped.damping.tuning_length, 4.2);  // resolved from load.length
   EXPECT_NEAR(damped.damping.omega_n, std::sqrt(9.81 / 4.2), 1e-15);

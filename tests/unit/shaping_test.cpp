@@ -183,8 +183,8 @@ TEST(Sigmoid, LogisticAndScheduleValues) {
 
 TEST(DampingMode, ParsesEveryCombination) {
   EXPECT_EQ(to_string(*parse_damping_mode("none")), "none");
-  for (const char* m : {"zv", "zvd", "ei", "df", "df+sigmoid", "zv+df", "zvd+df", "ei+df", "zv+df+sigmoid",
-                        "zvd+df+sigmoid", "ei+df+sigmoid"})
+  for (const char* m : {"zv", "zvd", "ei", "df", "df+sigmoid", "zv+df", "zvd+df", "ei+df",
+                        "zv+df+sigmoid", "zvd+df+sigmoid", "ei+df+sigmoid"})
     EXPECT_EQ(to_string(*parse_damping_mode(m)), m);
   EXPECT_EQ(to_string(*parse_damping_mode("df+zv")), "zv+df");
   for (const char* bad : {"", "zv+zvd", "sigmoid", "zv+sigmoid", "foo", "zv+", "df+df"})
@@ -221,7 +221,8 @@ TEST(Generator, ReferenceNeverJumps) {
       max_xr = std::max(max_xr, r.feedback_offset_N.norm());
       if (!first) {
         const double dt = 0.02;
-        const double defect = (r.reference.r - prev.r - 0.5 * dt * (r.reference.dr + prev.dr)).norm();
+        const double defect =
+            (r.reference.r - prev.r - 0.5 * dt * (r.reference.dr + prev.dr)).norm();
         worst_excess = std::max(worst_excess, defect - dS * r.feedback_offset_N.norm());
       }
       prev = r.reference;

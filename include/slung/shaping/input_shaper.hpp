@@ -3,8 +3,8 @@
 //
 //   xi_I(t) = sum_i A_i xi(t - t_i)                                                 (62)
 //
-// ZV of eqs. (59)-(61): t = [0, pi/w_d], A = [1, K] / (1 + K), K = exp(-zeta pi / sqrt(1 - zeta^2)).
-// ZVD: t = [0, pi/w_d, 2 pi/w_d], A = [1, 2K, K^2] / (1 + K)^2 (zero vibration and zero
+// ZV of eqs. (59)-(61): t = [0, pi/w_d], A = [1, K] / (1 + K), K = exp(-zeta pi / sqrt(1 -
+// zeta^2)). ZVD: t = [0, pi/w_d, 2 pi/w_d], A = [1, 2K, K^2] / (1 + K)^2 (zero vibration and zero
 // derivative with respect to frequency at w_d).
 // EI (extra-insensitive, tolerance V): t = [0, pi/w_d, 2 pi/w_d], A proportional to
 // [(1+V)/4, (1-V)/2 K, (1+V)/4 K^2]: the undamped EI shaper, weighted by the decay K like ZVD;
@@ -70,8 +70,8 @@ class InputShaper {
   ShaperImpulses impulses_;
   double dt_;
   std::vector<ReferenceHistorySample> ring_;
-  std::size_t head_ = 0;   // index of the newest sample
-  std::size_t filled_ = 0; // samples pushed since reset (saturates at ring size)
+  std::size_t head_ = 0;    // index of the newest sample
+  std::size_t filled_ = 0;  // samples pushed since reset (saturates at ring size)
   ReferenceHistorySample initial_;
   ReferenceSample out_;
 };

@@ -41,17 +41,17 @@ struct SwingDampingParams {
   double omega_n = 0.0;
   /// Swing damping ratio the shaper assumes [-]; < 0 = d / (2 m_L L^2 w_n) at L_tuning.
   double zeta = -1.0;
-  double ei_tolerance = 0.05;     ///< V of the EI shaper [-]
-  double feedback_gain = 0.325;   ///< G_d of (64) [-]
-  double feedback_delay = 0.0;    ///< tau_d [s]; 0 = eq. (64) from omega_n, zeta
-  double feedback_length = 0.0;   ///< L in (63) [m]; 0 = L_tuning
+  double ei_tolerance = 0.05;    ///< V of the EI shaper [-]
+  double feedback_gain = 0.325;  ///< G_d of (64) [-]
+  double feedback_delay = 0.0;   ///< tau_d [s]; 0 = eq. (64) from omega_n, zeta
+  double feedback_length = 0.0;  ///< L in (63) [m]; 0 = L_tuning
   SigmoidScheduleParams sigmoid;
 };
 
 /// w_n = sqrt(g / L) and zeta = d / (2 m_L L^2 w_n) (NOTES.md) for a cable length L [m],
 /// load mass m_L [kg], damping d [N m s/rad] and gravity g [m/s^2].
-void swing_tuning(double length, double load_mass, double damping, double gravity,
-                  double& omega_n, double& zeta);
+void swing_tuning(double length, double load_mass, double damping, double gravity, double& omega_n,
+                  double& zeta);
 
 class SwingDampingGenerator {
  public:

@@ -50,7 +50,7 @@ struct Scenario {
   AttitudeMapping attitude_mapping = AttitudeMapping::kExact;
   double yaw = 0.0;                             ///< psi_d [rad], held constant
   RouteParams route{{Vec3(20.0, 0.0, -10.0)}};  ///< waypoints; default: the 20 m step of Sec. 5.2
-  SwingDampingParams damping;         ///< Fig. 14 generator; mode none by default
+  SwingDampingParams damping;                   ///< Fig. 14 generator; mode none by default
   InitialState initial;
   SimulationParams simulation;
   AnalysisParams analysis;

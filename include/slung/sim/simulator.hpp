@@ -24,12 +24,12 @@ struct StepRecord {
   LoadAngles load;               ///< phi_L, theta_L and rates at t_k
   Vec3 target_N = Vec3::Zero();  ///< active waypoint [m]
   std::size_t waypoint_index = 0;
-  ReferenceSample nominal;    ///< the reference model's output, before swing damping
-  ReferenceSample reference;  ///< r, dr, ddr, dddr given to the controller
+  ReferenceSample nominal;                ///< the reference model's output, before swing damping
+  ReferenceSample reference;              ///< r, dr, ddr, dddr given to the controller
   double schedule_gain = 1.0;             ///< S(p_k) of the swing-damping generator
   Vec3 feedback_offset_N = Vec3::Zero();  ///< xi_D position part [m] (before S)
-  ControllerOutput control;   ///< F, w_hat, alpha_4:5, errors, status
-  AttitudeSetpoint attitude;  ///< Appendix A set-point for F
+  ControllerOutput control;               ///< F, w_hat, alpha_4:5, errors, status
+  AttitudeSetpoint attitude;              ///< Appendix A set-point for F
 };
 
 class Simulator {
