@@ -48,15 +48,8 @@ void BM_Eq12Rk4Step(benchmark::State& state) {
   nu << 1, 0, 0, 0.1, 0.2;
   const Vec3 F(1.0, -0.5, -27.0), w(1.5, -1.0, 0.0);
   const double h = 1e-3;
-  auto f = [&](const Vec5& e, const Vec5& n) { return forward_dynamics(e, n, F, w, p); };
   for (auto _ : state) {
-    // classical RK4 on x = [eta; nu]
-    const Vec5 e1 = nu, a1 = f(eta, nu);
-    const Vec5 e2 = nu + 0.5 * h * a1, a2 = f(eta + 0.5 * h * e1, e2);
-    const Vec5 e3 = nu + 0.5 * h * a2, a3 = f(eta + 0.5 * h * e2, e3);
-    const Vec5 e4 = nu + h * a3, a4 = f(eta + h * e3, e4);
-    eta += h / 6.0 * (e1 + 2 * e2 + 2 * e3 + e4);
-    nu += h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4);
+    eq12_rk4_step(eta, nu, F, w, p, h);
     benchmark::DoNotOptimize(eta);
   }
 }

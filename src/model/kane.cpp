@@ -89,4 +89,15 @@ Vec5 forward_dynamics(const Vec5& eta, const Vec5& nu, const Vec3& force_N, cons
   return mass_matrix(eta, params).partialPivLu().solve(rhs);
 }
 
+void eq12_rk4_step(Vec5& eta, Vec5& nu, const Vec3& F, const Vec3& w, const SlungParams& p,
+                   double h) {
+  auto f = [&](const Vec5& e, const Vec5& n) { return forward_dynamics(e, n, F, w, p); };
+  const Vec5 e1 = nu, a1 = f(eta, nu);
+  const Vec5 e2 = nu + 0.5 * h * a1, a2 = f(eta + 0.5 * h * e1, e2);
+  const Vec5 e3 = nu + 0.5 * h * a2, a3 = f(eta + 0.5 * h * e2, e3);
+  const Vec5 e4 = nu + h * a3, a4 = f(eta + h * e3, e4);
+  eta += h / 6.0 * (e1 + 2 * e2 + 2 * e3 + e4);
+  nu += h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4);
+}
+
 }  // namespace slung

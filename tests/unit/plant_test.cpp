@@ -86,17 +86,6 @@ Vec5 eta_of(const PlantState& s) {
   return eta;
 }
 
-// eq. (12) integrated by classical RK4 on x = [eta; nu] in the paper's coordinates
-void rk4_eq12(Vec5& eta, Vec5& nu, const Vec3& F, const Vec3& w, const SlungParams& p, double h) {
-  auto f = [&](const Vec5& e, const Vec5& n) { return forward_dynamics(e, n, F, w, p); };
-  const Vec5 e1 = nu, a1 = f(eta, nu);
-  const Vec5 e2 = nu + 0.5 * h * a1, a2 = f(eta + 0.5 * h * e1, e2);
-  const Vec5 e3 = nu + 0.5 * h * a2, a3 = f(eta + 0.5 * h * e2, e3);
-  const Vec5 e4 = nu + h * a3, a4 = f(eta + h * e3, e4);
-  eta += h / 6.0 * (e1 + 2 * e2 + 2 * e3 + e4);
-  nu += h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4);
-}
-
 TEST(Plant, AgreesWithEquation12WhereItIsRegular) {
   // 20 s with a time-varying force, both damping models, at 1 kHz. Both integrators are
   // 4th order with local error ~1e-15; the measured gap is ~1e-9 m, the bound 1e-6 m/rad.
@@ -115,7 +104,7 @@ TEST(Plant, AgreesWithEquation12WhereItIsRegular) {
                    -p.total_mass() * p.gravity + std::sin(t));
       const Vec3 w(0.8, -0.5, 0.0);
       plant_rk4_step(s, PlantInput{F, w}, p, h);
-      rk4_eq12(eta, nu, F, w, p, h);
+      eq12_rk4_step(eta, nu, F, w, p, h);
       worst = std::max(worst, (eta_of(s) - eta).cwiseAbs().maxCoeff());
     }
     EXPECT_LT(worst, 1e-6);

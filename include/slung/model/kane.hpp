@@ -37,4 +37,9 @@ double kinetic_energy(const Vec5& eta, const Vec5& nu, const SlungParams& params
 Vec5 forward_dynamics(const Vec5& eta, const Vec5& nu, const Vec3& force_N, const Vec3& wind_N,
                       const SlungParams& params);
 
+/// One classical RK4 step of eq. (12) in its own coordinates [eta; nu] with the forces held
+/// (for cross-checks against the plant; singular at theta_L = +-pi/2).
+void eq12_rk4_step(Vec5& eta, Vec5& nu, const Vec3& force_N, const Vec3& wind_N,
+                   const SlungParams& params, double dt);
+
 }  // namespace slung
