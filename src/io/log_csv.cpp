@@ -64,7 +64,9 @@ const std::vector<Column>& columns() {
         [](const StepRecord& r) { return r.feedback_offset_N.x(); });
     add("df_y_m", "m", "delayed-feedback offset y_r of eq. (63) (before the schedule)",
         [](const StepRecord& r) { return r.feedback_offset_N.y(); });
-    add("schedule_S", "-", "sigmoid schedule S(p_k) of eq. (68) (1 without the schedule)",
+    add("schedule_S", "-",
+        "weight of xi_D in the reference: S(p_k) of eq. (68) with the schedule, 1 without, 0 "
+        "without df",
         [](const StepRecord& r) { return r.schedule_gain; });
     for (int i = 0; i < 3; ++i)
       add(std::string("F_") + axes[i] + "_N", "N", std::string("control force F, ") + axis_words[i],

@@ -514,6 +514,9 @@ const std::vector<Field>& registry() {
       };
       v.push_back(f);
     }
+    v.push_back(scalar("damping.switch_time", "s", non_negative(),
+                       "Blend time of a damping-mode switch in flight (0 = at once)",
+                       [](Spec& s) -> double& { return s.s.damping.switch_time; }));
     // analysis windows
     v.push_back(choice(
         "analysis.residual_window", {"after_arrival", "route"},

@@ -56,39 +56,90 @@ double effective_delay(const SwingDampingParams& p) {
   return default_feedback_delay(p.omega_n * std::sqrt(1.0 - p.zeta * p.zeta));  // (64)
 }
 
-ShaperImpulses effective_shaper(const SwingDampingParams& p) {
-  if (!p.mode.shaper) return ShaperImpulses{};  // identity: one impulse of 1 at t = 0
-  return design_shaper(*p.mode.shaper, p.omega_n, p.zeta, p.ei_tolerance);
+ShaperImpulses shaper_for(const SwingDampingParams& p, ShaperType type) {
+  return design_shaper(type, p.omega_n, p.zeta, p.ei_tolerance);
+}
+
+int index_of(ShaperType type) { return static_cast<int>(type); }
+
+// smoothstep: zero slope at both ends of a blend
+double smooth(double x) { return x * x * (3.0 - 2.0 * x); }
+
+// move a blend progress towards its target by one step
+double ramp(double value, bool on, double step) {
+  return on ? std::min(1.0, value + step) : std::max(0.0, value - step);
 }
 
 }  // namespace
 
 SwingDampingGenerator::SwingDampingGenerator(const SwingDampingParams& params, double dt)
     : params_(params),
-      shaper_(effective_shaper(params), dt),
+      mode_(params.mode),
+      dt_(dt),
+      shapers_{InputShaper(shaper_for(params, ShaperType::kZV), dt),
+               InputShaper(shaper_for(params, ShaperType::kZVD), dt),
+               InputShaper(shaper_for(params, ShaperType::kEI), dt)},
       feedback_filter_(params.feedback_gain, effective_delay(params), params.feedback_length, dt),
       schedule_(params.sigmoid, dt) {}
 
+const ShaperImpulses& SwingDampingGenerator::impulses(ShaperType type) const {
+  return shapers_[index_of(type)].impulses();
+}
+
+void SwingDampingGenerator::set_mode(const DampingMode& mode) {
+  mode_ = mode;
+  if (params_.switch_time <= 0.0) finish_blends();
+}
+
+void SwingDampingGenerator::finish_blends() {
+  for (int i = 0; i < kShapers; ++i)
+    blend_shaper_[i] = mode_.shaper && index_of(*mode_.shaper) == i ? 1.0 : 0.0;
+  blend_feedback_ = mode_.feedback ? 1.0 : 0.0;
+  blend_sigmoid_ = mode_.sigmoid ? 1.0 : 0.0;
+}
+
 void SwingDampingGenerator::reset(const ReferenceSample& initial, double phi, double theta) {
-  shaper_.reset(initial);
+  for (auto& s : shapers_) s.reset(initial);
   feedback_filter_.reset(phi, theta);
   schedule_.reset();
+  // the configured mode is fully on from the start
+  mode_ = params_.mode;
+  finish_blends();
   shaped_ = initial;
-  feedback_ = params_.mode.feedback ? feedback_filter_.output() : ReferenceSample{};
-  gain_ = params_.mode.sigmoid ? schedule_.gain() : 1.0;
+  feedback_ = feedback_filter_.output();
+  const double g = blend_sigmoid_ * schedule_.gain() + (1.0 - blend_sigmoid_);
+  gain_ = blend_feedback_ * g;
   out_ = shaped_;
   out_.r += gain_ * feedback_.r;
 }
 
 const ReferenceSample& SwingDampingGenerator::update(const ReferenceSample& nominal,
                                                      const Vec3& snap, double phi, double theta) {
-  // xi_I = xi * I (62)
-  shaped_ = params_.mode.shaper ? shaper_.update(nominal, snap) : nominal;
-  out_ = shaped_;
-  if (!params_.mode.feedback) return out_;
+  // blend progress towards the current mode
+  const double step = params_.switch_time > 0.0 ? dt_ / params_.switch_time : 1.0;
+  for (int i = 0; i < kShapers; ++i)
+    blend_shaper_[i] = ramp(blend_shaper_[i], mode_.shaper && index_of(*mode_.shaper) == i, step);
+  blend_feedback_ = ramp(blend_feedback_, mode_.feedback, step);
+  blend_sigmoid_ = ramp(blend_sigmoid_, mode_.sigmoid, step);
+
+  // xi_I = xi * I (62); every shaper runs so that a switch finds its history full
+  shaped_ = nominal;
+  for (int i = 0; i < kShapers; ++i) {
+    const ReferenceSample& si = shapers_[i].update(nominal, snap);
+    const double w = smooth(blend_shaper_[i]);
+    if (w == 0.0) continue;
+    shaped_.r += w * (si.r - nominal.r);
+    shaped_.dr += w * (si.dr - nominal.dr);
+    shaped_.ddr += w * (si.ddr - nominal.ddr);
+    shaped_.dddr += w * (si.dddr - nominal.dddr);
+  }
   // xi_D (63)-(65) from the measured angles, scheduled by S(p_k) of the shaped reference
   feedback_ = feedback_filter_.update(phi, theta);
-  gain_ = params_.mode.sigmoid ? schedule_.update(shaped_.ddr.norm()) : 1.0;
+  const double S = schedule_.update(shaped_.ddr.norm());
+  const double ws = smooth(blend_sigmoid_);
+  gain_ = smooth(blend_feedback_) * (ws * S + (1.0 - ws));
+  out_ = shaped_;
+  if (gain_ == 0.0) return out_;
   out_.r += gain_ * feedback_.r;
   out_.dr += gain_ * feedback_.dr;
   out_.ddr += gain_ * feedback_.ddr;

@@ -232,5 +232,38 @@ TEST(Generator, ReferenceNeverJumps) {
   }
 }
 
+// largest step defect |r_k+1 - r_k - dt (dr_k + dr_k+1) / 2| over a flight with mode
+// switches: none -> zv+df+sigmoid at 4 s (at 4 m/s), -> ei at 9 s, -> none at 30 s
+double worst_step_defect(double switch_time) {
+  Scenario s = damped_step("none");
+  s.damping.switch_time = switch_time;
+  Simulator sim(s);
+  const double dt = 0.02;
+  ReferenceSample prev;
+  double worst = 0.0;
+  while (!sim.done()) {
+    const StepRecord& r = sim.step();
+    if (std::abs(r.t - 4.0) < 1e-9) sim.set_damping_mode(*parse_damping_mode("zv+df+sigmoid"));
+    if (std::abs(r.t - 9.0) < 1e-9) sim.set_damping_mode(*parse_damping_mode("ei"));
+    if (std::abs(r.t - 30.0) < 1e-9) sim.set_damping_mode(*parse_damping_mode("none"));
+    if (r.k > 0)
+      worst =
+          std::max(worst, (r.reference.r - prev.r - 0.5 * dt * (r.reference.dr + prev.dr)).norm());
+    prev = r.reference;
+  }
+  return worst;
+}
+
+TEST(Generator, ModeSwitchesInFlightAreBlended) {
+  // a blend over T moves r by at most 1.5 dt / T |xi_I,i - xi| per step and part beyond its
+  // own motion (smoothstep's peak slope); with T = 2 s that is 1.5 % of the shaper's lag
+  // (up to ~4 m here) per step. Measured worst defect: 0.057 m with T = 2 s, 3.8 m at once.
+  const double smooth = worst_step_defect(2.0);
+  const double abrupt = worst_step_defect(0.0);
+  EXPECT_LT(smooth, 0.1);
+  EXPECT_GT(abrupt, 1.0);  // switching at once jumps by the shaper's lag: the check can fail
+  EXPECT_LT(smooth, 0.05 * abrupt);
+}
+
 }  // namespace
 }  // namespace slung

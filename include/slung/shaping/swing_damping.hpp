@@ -46,6 +46,9 @@ struct SwingDampingParams {
   double feedback_delay = 0.0;   ///< tau_d [s]; 0 = eq. (64) from omega_n, zeta
   double feedback_length = 0.0;  ///< L in (63) [m]; 0 = L_tuning
   SigmoidScheduleParams sigmoid;
+  /// Time over which a mode switch in flight blends the parts in and out [s]
+  /// (smoothstep); 0 = switch at once.
+  double switch_time = 2.0;
 };
 
 /// w_n = sqrt(g / L) and zeta = d / (2 m_L L^2 w_n) (NOTES.md) for a cable length L [m],
@@ -61,25 +64,39 @@ class SwingDampingGenerator {
   /// Start at a constant reference with the load angles as they hang [rad].
   void reset(const ReferenceSample& initial, double phi, double theta);
 
+  /// Switch the mode in flight. All parts keep running, so each new part has its history;
+  /// the parts are blended in and out over switch_time, so r stays continuous.
+  void set_mode(const DampingMode& mode);
+
   /// One control step: the nominal sample and its snap, the measured load angles [rad].
   const ReferenceSample& update(const ReferenceSample& nominal, const Vec3& snap, double phi,
                                 double theta);
 
   const ReferenceSample& output() const { return out_; }
-  const ReferenceSample& shaped() const { return shaped_; }      ///< xi_I
-  const ReferenceSample& feedback() const { return feedback_; }  ///< xi_D
-  double schedule_gain() const { return gain_; }                 ///< S(p_k) (1 without sigmoid)
+  const ReferenceSample& shaped() const { return shaped_; }      ///< xi_I (blend of shapers)
+  const ReferenceSample& feedback() const { return feedback_; }  ///< xi_D (before weighting)
+  /// Weight of xi_D in the output: S(p_k) with the schedule, 1 without it, 0 without df.
+  double schedule_gain() const { return gain_; }
+  const DampingMode& mode() const { return mode_; }
   const SwingDampingParams& params() const { return params_; }
-  const ShaperImpulses& impulses() const { return shaper_.impulses(); }
+  const ShaperImpulses& impulses(ShaperType type) const;
   double feedback_delay() const { return feedback_filter_.delay(); }
 
  private:
+  void finish_blends();  // every part at its mode's target weight
+
+  static constexpr int kShapers = 3;  // ZV, ZVD, EI
   SwingDampingParams params_;
-  InputShaper shaper_;
+  DampingMode mode_;
+  double dt_;
+  InputShaper shapers_[kShapers];
   DelayedFeedback feedback_filter_;
   SigmoidSchedule schedule_;
+  // blend progress in [0, 1] of each shaper, of the feedback and of the schedule
+  double blend_shaper_[kShapers] = {0.0, 0.0, 0.0};
+  double blend_feedback_ = 0.0, blend_sigmoid_ = 0.0;
   ReferenceSample shaped_, feedback_, out_;
-  double gain_ = 1.0;
+  double gain_ = 0.0;
 };
 
 }  // namespace slung

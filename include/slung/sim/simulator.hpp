@@ -45,6 +45,8 @@ class Simulator {
   const Scenario& scenario() const { return scenario_; }
   const WaypointRoute& route() const { return route_; }
   const SwingDampingGenerator& damping() const { return damping_; }
+  /// Change the swing-damping mode in flight (blended over damping.switch_time).
+  void set_damping_mode(const DampingMode& mode) { damping_.set_mode(mode); }
   std::size_t control_steps() const { return steps_; }
   double control_period() const { return dt_control_; }
 
