@@ -11,13 +11,6 @@ using Vec5 = Eigen::Matrix<double, 5, 1>;
 using Mat2 = Eigen::Matrix<double, 2, 2>;
 using Mat3 = Eigen::Matrix<double, 3, 3>;
 using Mat5 = Eigen::Matrix<double, 5, 5>;
-using Mat32 = Eigen::Matrix<double, 3, 2>;
-using Mat23 = Eigen::Matrix<double, 2, 3>;
 
-/// True when every entry of a fixed-size Eigen object is finite.
-template <typename Derived>
-bool all_finite(const Eigen::MatrixBase<Derived>& m) {
-  return m.allFinite();
-}
 
 }  // namespace slung
