@@ -12,5 +12,4 @@ using Mat2 = Eigen::Matrix<double, 2, 2>;
 using Mat3 = Eigen::Matrix<double, 3, 3>;
 using Mat5 = Eigen::Matrix<double, 5, 5>;
 
-
 }  // namespace slung
