@@ -62,6 +62,8 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/log_csv.cpp
     src/io/summary_json.cpp
     src/io/run_job.cpp
+    src/io/log_mat.cpp
+    src/io/figure_data.cpp
   )
   add_library(slung::io ALIAS slung_io)
   target_include_directories(slung_io PUBLIC
@@ -70,6 +72,20 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
   target_link_libraries(slung_io PUBLIC slung PRIVATE yaml-cpp nlohmann_json::nlohmann_json
                         $<BUILD_INTERFACE:slung_warnings>)
   target_compile_definitions(slung_io PRIVATE SLUNG_VERSION="${PROJECT_VERSION}")
+  # MATLAB export through Debian's libmatio (optional)
+  option(SLUNG_WITH_MATIO "Build the .mat log export (libmatio)" ON)
+  if(SLUNG_WITH_MATIO)
+    find_package(PkgConfig)
+    if(PkgConfig_FOUND)
+      pkg_check_modules(MATIO IMPORTED_TARGET matio)
+    endif()
+    if(MATIO_FOUND)
+      target_link_libraries(slung_io PRIVATE PkgConfig::MATIO)
+      target_compile_definitions(slung_io PRIVATE SLUNG_HAVE_MATIO=1)
+    else()
+      message(WARNING "libmatio not found: slung run --format mat is disabled")
+    endif()
+  endif()
 endif()
 
 if(SLUNG_BUILD_APPS)
@@ -77,7 +93,8 @@ if(SLUNG_BUILD_APPS)
   add_executable(slung_cli apps/slung/main.cpp)
   set_target_properties(slung_cli PROPERTIES OUTPUT_NAME slung RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
   target_link_libraries(slung_cli PRIVATE slung_io CLI11::CLI11 slung_warnings)
-  target_compile_definitions(slung_cli PRIVATE SLUNG_VERSION="${PROJECT_VERSION}")
+  target_compile_definitions(slung_cli PRIVATE SLUNG_VERSION="${PROJECT_VERSION}"
+    SLUNG_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools" SLUNG_PYTHON="/usr/bin/python3")
 endif()
 
 if(SLUNG_BUILD_TESTS)

@@ -1,7 +1,12 @@
 // slung: the command-line tool. Thin: parse arguments, call the io layer, print.
 
+#include <sys/wait.h>
+
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 #include <filesystem>
 #include <set>
 #include <string>
@@ -36,8 +41,19 @@ Exit status: 0 on success; 2 on bad input (unknown key, wrong type, value out of
 unreadable file, output directory not writable), with a one-line message naming the
 field, the value and the allowed range, and no output written.)";
 
+slung::io::LogFormat parse_format(const std::string& f) {
+  if (f == "csv") return slung::io::LogFormat::kCsv;
+  if (f == "mat") return slung::io::LogFormat::kMat;
+  if (f == "both") return slung::io::LogFormat::kBoth;
+  throw slung::io::ScenarioError("--format " + f + ": expected csv, mat or both");
+}
+
 int cmd_run(const std::vector<std::string>& files, const std::vector<std::string>& sets,
-            const std::string& out, bool no_log) {
+            const std::string& out, bool no_log, const std::string& format_text) {
+  const slung::io::LogFormat format = parse_format(format_text);
+  if (format != slung::io::LogFormat::kCsv && !slung::io::mat_export_available())
+    throw slung::io::OutputError("--format " + format_text +
+                                 ": this slung was built without libmatio (install libmatio-dev and rebuild)");
   // validate everything before writing anything
   std::vector<slung::Scenario> scenarios;
   for (const auto& f : files) scenarios.push_back(slung::io::load_scenario(f, sets));
@@ -55,11 +71,14 @@ int cmd_run(const std::vector<std::string>& files, const std::vector<std::string
   std::vector<std::pair<std::string, slung::RunMetrics>> rows;
   for (std::size_t i = 0; i < scenarios.size(); ++i)
     rows.emplace_back(scenarios[i].name,
-                      slung::io::run_to_directory(scenarios[i], dirs[i], !no_log));
+                      slung::io::run_to_directory(scenarios[i], dirs[i], !no_log, format));
   std::fputs(slung::io::metrics_table(rows).c_str(), stdout);
   for (std::size_t i = 0; i < dirs.size(); ++i)
     std::printf("wrote %s/{%ssummary.json,scenario.yaml}\n", dirs[i].string().c_str(),
-                no_log ? "" : "log.csv,");
+                no_log ? ""
+                : format == slung::io::LogFormat::kCsv ? "log.csv,"
+                : format == slung::io::LogFormat::kMat ? "log.mat,"
+                                                       : "log.csv,log.mat,");
   return 0;
 }
 
@@ -112,6 +131,93 @@ int cmd_compare(const std::string& file, const std::string& modes_text,
   return 0;
 }
 
+// ---- slung plot ----------------------------------------------------------------------
+
+constexpr const char* kPlotFooter = R"(DIR is the --out directory of `slung run` (log.csv, summary.json, scenario.yaml), of
+`slung compare` (compare.json and one run per mode), or a folder holding several of them
+(such as results/ after `make demo`). For each it draws, with matplotlib:
+  run:      tracking error (Figs. 6, 20), wind estimate against the true wind (7, 21), load
+            angles with their Welch PSD and the pendulum frequency marked (8, 17, 22),
+            distance travelled (5, 18), north-east path (19), reference speed (12),
+            sigmoid schedule (15)
+  compare:  the same overlaid per damping mode, and the metrics table
+  static:   reference-model step with and without saturation (4), shaper impulses and
+            sensitivity (9), shaped step (10), the sigmoid (13)
+into OUT/<relative path>/figures/ (OUT defaults to DIR), and writes OUT/index.html: one
+self-contained page (images embedded) with every figure, the compare tables, the scenario
+parameters and the slung version.
+Needs /usr/bin/python3 with python3-matplotlib and python3-numpy (Debian).
+Exit status 2 when DIR holds no slung output or a run has no log.csv.)";
+
+struct PlotTarget {
+  fs::path dir;       // run or compare folder
+  fs::path scenario;  // scenario.yaml for the static figures
+  fs::path out;       // where its figures go
+};
+
+bool is_run(const fs::path& d) { return fs::is_regular_file(d / "summary.json") && fs::is_regular_file(d / "scenario.yaml"); }
+bool is_compare(const fs::path& d) { return fs::is_regular_file(d / "compare.json"); }
+
+fs::path tools_dir() {
+  if (const char* env = std::getenv("SLUNG_TOOLS_DIR")) return env;
+  return SLUNG_TOOLS_DIR;
+}
+
+int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf) {
+  const fs::path dir(dir_text);
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
+    throw slung::io::OutputError(dir_text + ": not a directory (give the --out folder of slung run or compare)");
+  const fs::path out = out_text.empty() ? dir : fs::path(out_text);
+  std::vector<fs::path> found;
+  if (is_run(dir) || is_compare(dir)) {
+    found.push_back(dir);
+  } else {
+    std::vector<fs::path> subs;
+    for (const auto& e : fs::directory_iterator(dir, ec))
+      if (e.is_directory() && (is_run(e.path()) || is_compare(e.path()))) subs.push_back(e.path());
+    std::sort(subs.begin(), subs.end());
+    found = subs;
+  }
+  if (found.empty())
+    throw slung::io::OutputError(dir_text +
+                                 ": no slung output found (expected summary.json + scenario.yaml of `slung run`, "
+                                 "compare.json of `slung compare`, or folders holding them)");
+  std::vector<PlotTarget> targets;
+  for (const auto& d : found) {
+    PlotTarget t{d, d / "scenario.yaml", out / fs::relative(d, dir) / "figures"};
+    std::vector<fs::path> runs;
+    if (is_compare(d)) {
+      for (const auto& e : fs::directory_iterator(d))
+        if (e.is_directory() && is_run(e.path())) runs.push_back(e.path());
+      std::sort(runs.begin(), runs.end());
+      if (runs.empty()) throw slung::io::OutputError(d.string() + ": compare.json without the per-mode runs");
+      t.scenario = runs.front() / "scenario.yaml";
+    } else {
+      runs.push_back(d);
+    }
+    for (const auto& r : runs)
+      if (!fs::is_regular_file(r / "log.csv"))
+        throw slung::io::OutputError(r.string() + ": no log.csv to plot (it was run with --no-log or --format mat)");
+    targets.push_back(t);
+  }
+  // the static figures' data, from the library
+  for (const auto& t : targets) {
+    slung::io::prepare_output_directory(t.out);
+    const slung::Scenario s = slung::io::load_scenario(t.scenario);
+    std::ofstream(t.out / "figdata.json") << slung::io::figure_data_json(s);
+  }
+  std::string cmd = std::string(SLUNG_PYTHON) + " '" + (tools_dir() / "slung_plot.py").string() + "' --out '" +
+                    out.string() + "' --version " + SLUNG_VERSION + (pdf ? " --pdf" : "");
+  for (const auto& t : targets) cmd += " '" + t.dir.string() + "=" + t.out.string() + "'";
+  const int rc = std::system(cmd.c_str());
+  if (rc != 0) {
+    std::fprintf(stderr, "slung: error: plotting failed (%s exited with %d)\n", "tools/slung_plot.py", rc);
+    return WIFEXITED(rc) && WEXITSTATUS(rc) == 2 ? 2 : 1;
+  }
+  return 0;
+}
+
 int cmd_fields(bool markdown) {
   const auto& fields = slung::io::scenario_fields();
   if (markdown) {
@@ -159,6 +265,7 @@ int main(int argc, char** argv) {
       "and summary\n"
       "  slung compare scenarios/step_damped.yaml --out results/c  swing-damping modes side by "
       "side\n"
+      "  slung plot results                                        figures and results/index.html\n"
       "  slung fields                                              every scenario field, with "
       "defaults\n"
       "  slung columns                                             the columns of log.csv\n"
@@ -176,7 +283,10 @@ int main(int argc, char** argv) {
   run->add_option("--out", out, "Output directory (created if missing)")
       ->required()
       ->type_name("DIR");
-  run->add_flag("--no-log", no_log, "Skip log.csv (summary.json and scenario.yaml only)");
+  run->add_flag("--no-log", no_log, "Skip the log (summary.json and scenario.yaml only)");
+  std::string format = "csv";
+  run->add_option("--format", format, "Log format: csv (log.csv), mat (log.mat, MATLAB v5: one variable per column), both")
+      ->capture_default_str();
   run->footer(kRunFooter);
 
   std::string compare_file, modes = "none,zv,zvd,ei,df,zv+df,zv+df+sigmoid";
@@ -192,6 +302,14 @@ int main(int argc, char** argv) {
       ->type_name("DIR");
   compare->add_flag("--no-log", no_log, "Skip the per-mode log.csv");
   compare->footer(kCompareFooter);
+
+  std::string plot_dir, plot_out;
+  bool pdf = false;
+  auto* plot = app.add_subcommand("plot", "Draw the paper's figures from run/compare outputs and write index.html");
+  plot->add_option("dir", plot_dir, "Output folder of slung run or compare, or a folder of them")->required();
+  plot->add_option("--out", plot_out, "Where figures and index.html go (default: DIR)")->type_name("DIR");
+  plot->add_flag("--pdf", pdf, "Also write each figure as PDF");
+  plot->footer(kPlotFooter);
 
   bool md_fields = false, md_columns = false;
   auto* fields =
@@ -214,7 +332,8 @@ int main(int argc, char** argv) {
   }
 
   try {
-    if (*run) return cmd_run(files, sets, out, no_log);
+    if (*run) return cmd_run(files, sets, out, no_log, format);
+    if (*plot) return cmd_plot(plot_dir, plot_out, pdf);
     if (*compare) return cmd_compare(compare_file, modes, sets, out, no_log);
     if (*fields) return cmd_fields(md_fields);
     if (*cols) return cmd_columns(md_columns);

@@ -109,6 +109,10 @@ const std::vector<ColumnInfo>& log_columns() {
   return infos;
 }
 
+void log_values(const StepRecord& record, std::vector<double>& out) {
+  for (const auto& c : columns()) out.push_back(c.get(record));
+}
+
 CsvLogWriter::CsvLogWriter(const std::filesystem::path& file) : path_(file) {
   file_ = std::fopen(file.c_str(), "wb");
   if (file_ == nullptr)

@@ -40,21 +40,31 @@ void prepare_output_directory(const std::filesystem::path& dir) {
 }
 
 RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::path& dir,
-                            bool write_log) {
+                            bool write_log, LogFormat format) {
+  const bool csv = write_log && format != LogFormat::kMat;
+  const bool mat = write_log && format != LogFormat::kCsv;
+  if (mat && !mat_export_available())
+    throw OutputError("--format mat: this slung was built without libmatio (install libmatio-dev and rebuild)");
   std::optional<CsvLogWriter> log;
   try {
-    if (write_log) log.emplace(dir / "log.csv");
+    if (csv) log.emplace(dir / "log.csv");
   } catch (const std::exception& e) {
     throw OutputError(e.what());
   }
+  std::vector<StepRecord> records;
+  if (mat) records.reserve(static_cast<std::size_t>(scenario.simulation.duration * scenario.simulation.control_rate) + 2);
   RunMetrics m;
-  if (log) {
-    m = run_scenario(scenario, [&](const StepRecord& r) { log->write(r); });
-    try {
-      log->close();
-    } catch (const std::exception& e) {
-      throw OutputError(e.what());
-    }
+  if (log || mat) {
+    m = run_scenario(scenario, [&](const StepRecord& r) {
+      if (log) log->write(r);
+      if (mat) records.push_back(r);
+    });
+    if (mat) write_mat_log(dir / "log.mat", records);
+    if (log) try {
+        log->close();
+      } catch (const std::exception& e) {
+        throw OutputError(e.what());
+      }
   } else {
     m = run_scenario(scenario);
   }

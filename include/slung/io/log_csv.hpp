@@ -20,6 +20,9 @@ struct ColumnInfo {
 /// The log's columns in order.
 const std::vector<ColumnInfo>& log_columns();
 
+/// The values of one record, one per column of log_columns(), appended to `out`.
+void log_values(const StepRecord& record, std::vector<double>& out);
+
 /// Buffered CSV writer. Throws std::runtime_error if the file cannot be opened or written.
 class CsvLogWriter {
  public:

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/sim/simulator.hpp"
 #include "slung/sim/scenario.hpp"
 
 namespace slung::io {
@@ -17,13 +18,16 @@ class OutputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+/// Log formats of `slung run --format`.
+enum class LogFormat { kCsv, kMat, kBoth };
+
 /// Create `dir` (and parents) and check that a file can be written there; throws OutputError.
 void prepare_output_directory(const std::filesystem::path& dir);
 
 /// Run one scenario, writing DIR/log.csv (when write_log), DIR/summary.json and
 /// DIR/scenario.yaml (the effective scenario). Returns the metrics.
 RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::path& dir,
-                            bool write_log = true);
+                            bool write_log = true, LogFormat format = LogFormat::kCsv);
 
 /// summary.json content.
 std::string summary_json(const Scenario& scenario, const RunMetrics& metrics);
@@ -42,6 +46,18 @@ std::string compare_table(const std::vector<std::pair<std::string, RunMetrics>>&
 
 /// A fixed-width metrics table, one row per (name, metrics).
 std::string metrics_table(const std::vector<std::pair<std::string, RunMetrics>>& rows);
+
+/// The data behind the figures that do not come from a run (Figs. 4, 9, 10, 13), computed
+/// with the library from a scenario's parameters, as JSON: the reference-model step with and
+/// without saturation, the shapers' impulses and their effect on that step, the sigmoid.
+std::string figure_data_json(const Scenario& scenario);
+
+/// Write the log as a MATLAB v5 .mat file, one double column vector per log column
+/// (names as in log.csv). Throws OutputError; false if slung was built without matio.
+bool write_mat_log(const std::filesystem::path& file, const std::vector<StepRecord>& records);
+
+/// True when slung was built with MATLAB export (libmatio).
+bool mat_export_available();
 
 /// The library version ("0.1.0").
 const char* version();
