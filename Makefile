@@ -5,7 +5,8 @@ BUILD     ?= build
 PRESET    ?= default
 JOBS      ?= $(shell nproc)
 PACKAGES  := build-essential cmake ninja-build libeigen3-dev libyaml-cpp-dev libcli11-dev \
-             nlohmann-json3-dev libgtest-dev libbenchmark-dev python3-sympy python3-numpy
+             nlohmann-json3-dev libgtest-dev libbenchmark-dev python3-sympy python3-numpy python3-scipy \
+             python3-matplotlib libmatio-dev chromium
 SUDO      := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: all deps configure build demo test bench clean
@@ -31,6 +32,8 @@ demo: build
 	$(BUILD)/slung run scenarios/step.yaml scenarios/step_paper20hz.yaml --out results
 	$(BUILD)/slung compare scenarios/step_damped.yaml --modes none,zv,zvd,ei,df,zv+df,zv+df+sigmoid --out results/step_damped
 	$(BUILD)/slung compare scenarios/figure8.yaml --modes none,zv,df,zv+df,zv+df+sigmoid --out results/figure8
+	$(BUILD)/slung plot results
+	@echo "open results/index.html"
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)

@@ -1,0 +1,407 @@
+#!/usr/bin/python3
+"""Draw the paper's figures from slung outputs and write a self-contained index.html.
+
+Called by `slung plot DIR` as
+    slung_plot.py --out OUT [--pdf] --version V  RUN_OR_COMPARE_DIR=FIGURE_DIR ...
+where each FIGURE_DIR already holds figdata.json (written by slung from the library).
+Uses only Debian's python3-matplotlib and python3-numpy. Exit status 2 on unusable input.
+"""
+import argparse
+import base64
+import html
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import psd  # noqa: E402
+
+import matplotlib  # noqa: E402
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+WIDE = (8.0, 4.5)   # inches at 100 dpi: 800 x 450 px
+TALL = (8.0, 7.0)   # 800 x 700 px
+DPI = 100
+DEG = 180.0 / math.pi
+
+
+class InputError(Exception):
+    pass
+
+
+def load_log(run_dir):
+    path = os.path.join(run_dir, "log.csv")
+    if not os.path.isfile(path):
+        raise InputError(f"{run_dir}: no log.csv")
+    try:
+        data = np.genfromtxt(path, delimiter=",", names=True)
+    except Exception as e:  # numpy raises several kinds
+        raise InputError(f"{path}: not a slung log ({e})")
+    if data.ndim == 0 or len(data) < 2 or "t_s" not in data.dtype.names:
+        raise InputError(f"{path}: not a slung log (no t_s column or fewer than 2 rows)")
+    return data
+
+
+def load_json(path):
+    try:
+        with open(path) as fh:
+            return json.load(fh)
+    except (OSError, ValueError) as e:
+        raise InputError(f"{path}: {e}")
+
+
+def vec(log, prefix, suffix):
+    return np.column_stack([log[f"{prefix}_{a}_{suffix}"] for a in "ned"])
+
+
+def save(fig, out_dir, name, pdf, written):
+    fig.tight_layout()
+    path = os.path.join(out_dir, name + ".png")
+    fig.savefig(path, dpi=DPI)
+    if pdf:
+        fig.savefig(os.path.join(out_dir, name + ".pdf"))
+    plt.close(fig)
+    written.append(path)
+
+
+def mode_label(summary):
+    return summary.get("damping_mode", "none")
+
+
+# ---- figures of one or several runs (overlaid) ----------------------------------------
+
+def fig_tracking_error(runs, out, pdf, written, name):
+    fig, ax = plt.subplots(figsize=WIDE)
+    for label, log, _ in runs:
+        err = np.linalg.norm(vec(log, "p", "m") - vec(log, "r", "m"), axis=1)
+        ax.plot(log["t_s"], err, label=label)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("tracking error |p - r| [m]")
+    ax.set_title("Tracking error (paper Figs. 6, 20)")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    save(fig, out, name, pdf, written)
+
+
+def fig_wind(runs, out, pdf, written, name):
+    fig, ax = plt.subplots(figsize=WIDE)
+    for label, log, summary in runs:
+        ax.plot(log["t_s"], np.linalg.norm(vec(log, "w_hat", "N"), axis=1), label=f"|w_hat| {label}")
+    w = np.linalg.norm(runs[0][2].get("wind_mean_N", [0, 0, 0]))
+    ax.axhline(w, color="k", ls="--", lw=1, label=f"true |w| = {w:.3g} N")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("wind force estimate [N]")
+    ax.set_title("Wind-estimate magnitude (paper Figs. 7, 21)")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    save(fig, out, name, pdf, written)
+
+
+def fig_load_angles(runs, figdata, out, pdf, written, name):
+    fig = plt.figure(figsize=TALL)
+    ax_phi = fig.add_subplot(3, 1, 1)
+    ax_th = fig.add_subplot(3, 1, 2, sharex=ax_phi)
+    ax_psd = fig.add_subplot(3, 2, 5)
+    ax_sw = fig.add_subplot(3, 2, 6)
+    fn = figdata["omega_n_true"] / (2 * math.pi)
+    for label, log, _ in runs:
+        t = log["t_s"]
+        ax_phi.plot(t, log["phi_L_rad"] * DEG, label=label)
+        ax_th.plot(t, log["theta_L_rad"] * DEG, label=label)
+        fs = 1.0 / (t[1] - t[0])
+        f, P = psd.welch(log["theta_L_rad"] * DEG, fs)
+        f2, P2 = psd.welch(log["phi_L_rad"] * DEG, fs)
+        ax_psd.semilogy(f, P + P2 + 1e-12, label=label)
+        ax_sw.plot(t, log["swing_deg"], label=label)
+    ax_phi.set_ylabel("phi_L [deg]")
+    ax_th.set_ylabel("theta_L [deg]")
+    ax_th.set_xlabel("time [s]")
+    ax_phi.set_title("Load angles (paper Figs. 8, 17, 22)")
+    ax_phi.legend(fontsize=8)
+    ax_psd.axvline(fn, color="k", ls="--", lw=1, label=f"sqrt(g/L)/2pi = {fn:.3f} Hz")
+    ax_psd.set_xlim(0, 4 * fn)
+    ax_psd.set_xlabel("frequency [Hz]")
+    ax_psd.set_ylabel("PSD phi+theta [deg^2/Hz]")
+    ax_psd.legend(fontsize=7)
+    ax_sw.set_xlabel("time [s]")
+    ax_sw.set_ylabel("swing from vertical [deg]")
+    for a in (ax_phi, ax_th, ax_psd, ax_sw):
+        a.grid(True, alpha=0.3)
+    save(fig, out, name, pdf, written)
+
+
+def fig_distance(runs, out, pdf, written, name):
+    fig, ax = plt.subplots(figsize=WIDE)
+    for i, (label, log, _) in enumerate(runs):
+        p = vec(log, "p", "m")
+        r = vec(log, "r", "m")
+        p0 = p[0]
+        line, = ax.plot(log["t_s"], np.linalg.norm(p - p0, axis=1), label=f"UAV {label}")
+        ax.plot(log["t_s"], np.linalg.norm(r - p0, axis=1), ls="--", color=line.get_color(), lw=1,
+                label=f"reference {label}")
+        if i == 0:
+            rn = np.column_stack([log[f"r_nom_{a}_m"] for a in "ned"])
+            ax.plot(log["t_s"], np.linalg.norm(rn - p0, axis=1), color="k", lw=0.8, ls=":",
+                    label="nominal reference (before shaping)")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("distance from start [m]")
+    ax.set_title("Distance travelled (paper Figs. 5, 18)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, out, name, pdf, written)
+
+
+def fig_path(runs, out, pdf, written, name):
+    fig, ax = plt.subplots(figsize=WIDE)
+    for label, log, _ in runs:
+        ax.plot(log["p_e_m"], log["p_n_m"], label=f"UAV {label}")
+    log0 = runs[0][1]
+    ax.plot(log0["r_nom_e_m"], log0["r_nom_n_m"], "k:", lw=0.8, label="nominal reference")
+    ax.set_xlabel("east [m]")
+    ax.set_ylabel("north [m]")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_title("North-east path (paper Fig. 19)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, out, name, pdf, written)
+
+
+def fig_reference_speed(runs, figdata, out, pdf, written, name):
+    fig, ax = plt.subplots(figsize=WIDE)
+    for label, log, _ in runs:
+        ax.plot(log["t_s"], np.linalg.norm(vec(log, "dr", "mps"), axis=1), label=label)
+    vmax = figdata["limits"]["v_max"]
+    ax.axhline(vmax, color="k", ls="--", lw=1, label=f"v_max = {vmax:g} m/s")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("reference speed |dr| [m/s]")
+    ax.set_title("Reference speed given to the controller (delayed-feedback peaks, paper Fig. 12)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, out, name, pdf, written)
+
+
+def fig_schedule(runs, out, pdf, written, name):
+    fig, (ax1, ax2) = plt.subplots(2, 1, figsize=WIDE, sharex=True)
+    for label, log, _ in runs:
+        ax1.plot(log["t_s"], log["schedule_S"], label=label)
+        ax2.plot(log["t_s"], log["swing_deg"], label=label)
+    ax1.set_ylabel("weight of xi_D, S(p_k)")
+    ax1.set_ylim(-0.05, 1.05)
+    ax1.set_title("Sigmoid-scheduled delayed feedback (paper Fig. 15)")
+    ax2.set_ylabel("swing [deg]")
+    ax2.set_xlabel("time [s]")
+    for a in (ax1, ax2):
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=8)
+    save(fig, out, name, pdf, written)
+
+
+# ---- figures from figdata.json (the library's reference model, shapers, sigmoid) -------
+
+def fig_reference_model(fd, out, pdf, written):
+    f4 = fd["fig4"]
+    lim = fd["limits"]
+    fig, axes = plt.subplots(4, 1, figsize=TALL, sharex=True)
+    rows = [("r", "position [m]", None), ("dr", "velocity [m/s]", lim["v_max"]),
+            ("ddr", "acceleration [m/s^2]", lim["a_max"]), ("dddr", "jerk [m/s^3]", lim["j_max"])]
+    for ax, (key, ylabel, limit) in zip(axes, rows):
+        ax.plot(f4["t"], f4[key + "_lin"], "--", label="linear filter (53)")
+        ax.plot(f4["t"], f4[key + "_sat"], label="saturated cascade (54)-(58)")
+        if limit is not None:
+            ax.axhline(limit, color="k", lw=0.8, ls=":")
+            ax.axhline(-limit, color="k", lw=0.8, ls=":", label="limit")
+        ax.set_ylabel(ylabel)
+        ax.grid(True, alpha=0.3)
+    axes[0].set_title(f"Reference-model step of {fd['step_distance_m']:.3g} m (paper Fig. 4)")
+    axes[0].legend(fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    save(fig, out, "fig04_reference_model", pdf, written)
+
+
+def fig_shapers(fd, out, pdf, written):
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=WIDE)
+    for i, (name, e) in enumerate(fd["shapers"].items()):
+        t = np.asarray(e["t"]) + 0.03 * i
+        ax1.stem(t, e["A"], linefmt=f"C{i}-", markerfmt=f"C{i}o", basefmt=" ", label=name.upper())
+        ax2.plot(e["ratio"], np.asarray(e["V"]) * 100, f"C{i}", label=name.upper())
+    ax1.set_xlabel("time [s]")
+    ax1.set_ylabel("impulse amplitude A_i")
+    ax1.set_title("Shaper impulses (paper Fig. 9)")
+    ax1.legend(fontsize=8)
+    ax2.axhline(5, color="k", lw=0.8, ls=":", label="5 %")
+    ax2.set_xlabel("frequency / design frequency")
+    ax2.set_ylabel("residual vibration [%]")
+    ax2.set_title("Sensitivity")
+    ax2.legend(fontsize=8)
+    for a in (ax1, ax2):
+        a.grid(True, alpha=0.3)
+    save(fig, out, "fig09_shaper_impulses", pdf, written)
+
+
+def fig_shaped_step(fd, out, pdf, written):
+    f10 = fd["fig10"]
+    fig, ax = plt.subplots(figsize=WIDE)
+    ax.plot(f10["t"], f10["nominal"], "k", label="nominal reference")
+    for name in ("zv", "zvd", "ei"):
+        ax.plot(f10["t"], f10[name], label=f"{name.upper()}-shaped")
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel("reference position along the step [m]")
+    ax.set_title("Input shaping of the reference (paper Fig. 10)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    save(fig, out, "fig10_shaped_step", pdf, written)
+
+
+def fig_sigmoid(fd, out, pdf, written):
+    s = fd["sigmoid"]
+    fig, ax = plt.subplots(figsize=WIDE)
+    ax.plot(s["p"], s["S"])
+    ax.axvline(s["p_c"], color="k", lw=0.8, ls=":", label=f"p_c = {s['p_c']:g}")
+    ax.set_xlabel("p_k: fraction of recent reference accelerations below a_t")
+    ax.set_ylabel("S(p_k)")
+    ax.set_title(f"Sigmoid gain schedule, k = {s['k']:g} (paper Fig. 13)")
+    ax.grid(True, alpha=0.3)
+    ax.legend()
+    save(fig, out, "fig13_sigmoid", pdf, written)
+
+
+# ---- per target ----------------------------------------------------------------------
+
+def plot_target(src, out, pdf):
+    fd = load_json(os.path.join(out, "figdata.json"))
+    written = []
+    if os.path.isfile(os.path.join(src, "compare.json")):
+        cmp = load_json(os.path.join(src, "compare.json"))
+        runs = []
+        for row in cmp.get("modes", []):
+            d = os.path.join(src, row["mode"])
+            runs.append((row["mode"], load_log(d), load_json(os.path.join(d, "summary.json"))))
+        if not runs:
+            raise InputError(f"{src}/compare.json: no modes")
+        kind, info = "compare", cmp
+        prefix = "compare_"
+    else:
+        summary = load_json(os.path.join(src, "summary.json"))
+        runs = [(mode_label(summary), load_log(src), summary)]
+        kind, info = "run", summary
+        prefix = ""
+    fig_distance(runs, out, pdf, written, prefix + "fig05_distance")
+    fig_tracking_error(runs, out, pdf, written, prefix + "fig06_tracking_error")
+    fig_wind(runs, out, pdf, written, prefix + "fig07_wind_estimate")
+    fig_load_angles(runs, fd, out, pdf, written, prefix + "fig08_load_angles")
+    fig_reference_speed(runs, fd, out, pdf, written, prefix + "fig12_reference_speed")
+    fig_schedule(runs, out, pdf, written, prefix + "fig15_schedule")
+    fig_path(runs, out, pdf, written, prefix + "fig19_path_ne")
+    fig_reference_model(fd, out, pdf, written)
+    fig_shapers(fd, out, pdf, written)
+    fig_shaped_step(fd, out, pdf, written)
+    fig_sigmoid(fd, out, pdf, written)
+    return {"kind": kind, "info": info, "figures": written, "src": src}
+
+
+# ---- the report ----------------------------------------------------------------------
+
+def fmt(v):
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.4g}"
+    return html.escape(str(v))
+
+
+def table(rows, keys):
+    head = "".join(f"<th>{html.escape(k)}</th>" for k in keys)
+    body = "".join("<tr>" + "".join(f"<td>{fmt(r.get(k))}</td>" for k in keys) + "</tr>" for r in rows)
+    return f"<table><tr>{head}</tr>{body}</table>"
+
+
+def write_index(out_root, results, version):
+    parts = []
+    for res in results:
+        rel = os.path.relpath(res["src"], out_root) if os.path.isabs(out_root) else res["src"]
+        title = html.escape(res["info"].get("scenario", rel))
+        parts.append(f'<section><h2>{title} <small>({res["kind"]}: {html.escape(res["src"])})</small></h2>')
+        if res["kind"] == "compare":
+            keys = ["mode"] + [k for k in res["info"]["modes"][0].keys() if k != "mode"]
+            parts.append(table(res["info"]["modes"], keys))
+            scen = os.path.join(res["src"], res["info"]["modes"][0]["mode"], "scenario.yaml")
+        else:
+            info = res["info"]
+            keys = [k for k in info.keys() if not isinstance(info[k], (list, dict))]
+            parts.append(table([info], keys))
+            scen = os.path.join(res["src"], "scenario.yaml")
+        try:
+            with open(scen) as fh:
+                parts.append("<details><summary>scenario parameters</summary><pre>" + html.escape(fh.read()) +
+                             "</pre></details>")
+        except OSError:
+            pass
+        parts.append('<div class="figs">')
+        for path in res["figures"]:
+            with open(path, "rb") as fh:
+                data = base64.b64encode(fh.read()).decode()
+            name = html.escape(os.path.basename(path))
+            parts.append(f'<figure><img alt="{name}" src="data:image/png;base64,{data}"><figcaption>{name}</figcaption></figure>')
+        parts.append("</div></section>")
+    page = f"""<!DOCTYPE html>
+<html lang="en"><head><meta charset="utf-8"><title>slung results</title>
+<style>
+body {{ font-family: sans-serif; margin: 1.5em; color: #222; }}
+table {{ border-collapse: collapse; margin: 0.5em 0; font-size: 0.85em; }}
+td, th {{ border: 1px solid #bbb; padding: 2px 6px; text-align: right; }}
+th {{ background: #eee; }}
+.figs {{ display: flex; flex-wrap: wrap; gap: 8px; }}
+figure {{ margin: 0; }} img {{ width: 560px; border: 1px solid #ddd; }}
+figcaption {{ font-size: 0.75em; color: #666; }}
+pre {{ background: #f6f6f6; padding: 0.5em; font-size: 0.8em; }}
+</style></head>
+<body data-images-loaded="pending">
+<h1>slung results</h1>
+<p>slung {html.escape(version)} &mdash; Klausen, Fossen, Johansen: <em>Nonlinear Control With Swing Damping of a
+Multirotor UAV with Suspended Load</em>. NED frame, SI units. Every figure is embedded in this page.</p>
+{''.join(parts)}
+<script>
+window.addEventListener('load', function () {{
+  var imgs = document.images, ok = 0;
+  for (var i = 0; i < imgs.length; i++) if (imgs[i].complete && imgs[i].naturalWidth > 0) ok++;
+  document.body.setAttribute('data-images-loaded', ok + '/' + imgs.length);
+}});
+</script>
+</body></html>
+"""
+    path = os.path.join(out_root, "index.html")
+    with open(path, "w") as fh:
+        fh.write(page)
+    return path
+
+
+def main(argv):
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--out", required=True)
+    ap.add_argument("--pdf", action="store_true")
+    ap.add_argument("--version", default="?")
+    ap.add_argument("targets", nargs="+", help="SRC=FIGURE_DIR")
+    args = ap.parse_args(argv)
+    results = []
+    try:
+        for t in args.targets:
+            src, _, out = t.partition("=")
+            if not out:
+                raise InputError(f"{t}: expected SRC=FIGURE_DIR")
+            results.append(plot_target(src, out, args.pdf))
+    except InputError as e:
+        print(f"slung plot: error: {e}", file=sys.stderr)
+        return 2
+    index = write_index(args.out, results, args.version)
+    n = sum(len(r["figures"]) for r in results)
+    print(f"wrote {n} figures and {index}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))
