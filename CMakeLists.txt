@@ -123,4 +123,6 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/slungConfig.cmake ${CMAKE_CURRENT_BINA
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/slung)
 if(SLUNG_BUILD_APPS)
   install(TARGETS slung_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+  install(PROGRAMS tools/slung_plot.py DESTINATION ${CMAKE_INSTALL_DATADIR}/slung/tools)
+  install(FILES tools/psd.py DESTINATION ${CMAKE_INSTALL_DATADIR}/slung/tools)
 endif()

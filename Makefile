@@ -9,7 +9,7 @@ PACKAGES  := build-essential cmake ninja-build libeigen3-dev libyaml-cpp-dev lib
              python3-matplotlib libmatio-dev chromium
 SUDO      := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
-.PHONY: all deps configure build demo test bench clean
+.PHONY: all deps configure build demo figures test bench clean
 
 all: build
 
@@ -34,6 +34,13 @@ demo: build
 	$(BUILD)/slung compare scenarios/figure8.yaml --modes none,zv,df,zv+df,zv+df+sigmoid --out results/figure8
 	$(BUILD)/slung plot results
 	@echo "open results/index.html"
+
+# the figures shown in README.md, regenerated from the demo's results
+figures: demo
+	mkdir -p docs/figures
+	cp results/step_damped/figures/compare_fig08_load_angles.png docs/figures/step_load_angles.png
+	cp results/step_damped/figures/compare_fig05_distance.png docs/figures/step_distance.png
+	cp results/figure8/figures/compare_fig19_path_ne.png docs/figures/figure8_path.png
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)

@@ -39,3 +39,15 @@ add_test(NAME install_and_find_package
   COMMAND ${CMAKE_COMMAND} -DSRC=${PROJECT_SOURCE_DIR} -DBUILD=${PROJECT_BINARY_DIR}
           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/install_check -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/install_check.cmake)
 set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 300)
+
+# figures, report (headless chromium), PSD helper, .mat export: tests/validation/test_plots.py
+if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
+  foreach(case PlotTest.test_run_figures PlotTest.test_compare_figures_and_report_in_a_browser
+          PlotTest.test_bad_directories PsdTest.test_welch_of_a_sine
+          PsdTest.test_pendulum_frequency_from_a_swing_log MatTest.test_mat_round_trip)
+    add_test(NAME plots.${case}
+      COMMAND ${SLUNG_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_plots.py ${case})
+    set_tests_properties(plots.${case} PROPERTIES
+      ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>;MPLBACKEND=Agg" TIMEOUT 300)
+  endforeach()
+endif()

@@ -30,7 +30,10 @@ constexpr const char* kRunFooter =
   summary.json  tracking_error_mean_m / _max_m / _rms_m (|p - r|), final_position_error_m
                 (to the last waypoint), swing_peak_deg, swing_rms_deg, wind_estimate_error_N
                 (|w - w_hat| at the end), wall_time_s, realtime_factor, ...
+  log.mat       with --format mat or both: the same log as a MATLAB v5 file, one double
+                column vector per log column (load('log.mat'); plot(t_s, p_n_m)).
   scenario.yaml the effective scenario after --set, readable by `slung run`.
+Figures and an HTML report of the outputs: `slung plot DIR`.
 A metrics table is printed to stdout.
 
 --set overrides any scenario field by its dotted YAML path; the value is YAML:
@@ -158,9 +161,14 @@ struct PlotTarget {
 bool is_run(const fs::path& d) { return fs::is_regular_file(d / "summary.json") && fs::is_regular_file(d / "scenario.yaml"); }
 bool is_compare(const fs::path& d) { return fs::is_regular_file(d / "compare.json"); }
 
+// the plotting scripts: $SLUNG_TOOLS_DIR, the source tree slung was built from, or the
+// installed share/slung/tools next to the binary
 fs::path tools_dir() {
   if (const char* env = std::getenv("SLUNG_TOOLS_DIR")) return env;
-  return SLUNG_TOOLS_DIR;
+  if (fs::is_regular_file(fs::path(SLUNG_TOOLS_DIR) / "slung_plot.py")) return SLUNG_TOOLS_DIR;
+  std::error_code ec;
+  const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
+  return exe.parent_path().parent_path() / "share" / "slung" / "tools";
 }
 
 int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf) {
