@@ -69,6 +69,17 @@ def save(fig, out_dir, name, pdf, written):
     written.append(path)
 
 
+def finish(ax, xlabel, ylabel, title=None, legend=8):
+    """Label, grid and legend of one axes."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    if legend:
+        ax.legend(fontsize=legend)
+
+
 def mode_label(summary):
     return summary.get("damping_mode", "none")
 
@@ -80,11 +91,7 @@ def fig_tracking_error(runs, out, pdf, written, name):
     for label, log, _ in runs:
         err = np.linalg.norm(vec(log, "p", "m") - vec(log, "r", "m"), axis=1)
         ax.plot(log["t_s"], err, label=label)
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("tracking error |p - r| [m]")
-    ax.set_title("Tracking error (paper Figs. 6, 20)")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
+    finish(ax, "time [s]", "tracking error |p - r| [m]", "Tracking error (paper Figs. 6, 20)")
     save(fig, out, name, pdf, written)
 
 
@@ -94,11 +101,7 @@ def fig_wind(runs, out, pdf, written, name):
         ax.plot(log["t_s"], np.linalg.norm(vec(log, "w_hat", "N"), axis=1), label=f"|w_hat| {label}")
     w = np.linalg.norm(runs[0][2].get("wind_mean_N", [0, 0, 0]))
     ax.axhline(w, color="k", ls="--", lw=1, label=f"true |w| = {w:.3g} N")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("wind force estimate [N]")
-    ax.set_title("Wind-estimate magnitude (paper Figs. 7, 21)")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
+    finish(ax, "time [s]", "wind force estimate [N]", "Wind-estimate magnitude (paper Figs. 7, 21)")
     save(fig, out, name, pdf, written)
 
 
@@ -148,11 +151,7 @@ def fig_distance(runs, out, pdf, written, name):
             rn = np.column_stack([log[f"r_nom_{a}_m"] for a in "ned"])
             ax.plot(log["t_s"], np.linalg.norm(rn - p0, axis=1), color="k", lw=0.8, ls=":",
                     label="nominal reference (before shaping)")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("distance from start [m]")
-    ax.set_title("Distance travelled (paper Figs. 5, 18)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    finish(ax, "time [s]", "distance from start [m]", "Distance travelled (paper Figs. 5, 18)")
     save(fig, out, name, pdf, written)
 
 
@@ -162,12 +161,8 @@ def fig_path(runs, out, pdf, written, name):
         ax.plot(log["p_e_m"], log["p_n_m"], label=f"UAV {label}")
     log0 = runs[0][1]
     ax.plot(log0["r_nom_e_m"], log0["r_nom_n_m"], "k:", lw=0.8, label="nominal reference")
-    ax.set_xlabel("east [m]")
-    ax.set_ylabel("north [m]")
     ax.set_aspect("equal", adjustable="datalim")
-    ax.set_title("North-east path (paper Fig. 19)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    finish(ax, "east [m]", "north [m]", "North-east path (paper Fig. 19)")
     save(fig, out, name, pdf, written)
 
 
@@ -177,11 +172,8 @@ def fig_reference_speed(runs, figdata, out, pdf, written, name):
         ax.plot(log["t_s"], np.linalg.norm(vec(log, "dr", "mps"), axis=1), label=label)
     vmax = figdata["limits"]["v_max"]
     ax.axhline(vmax, color="k", ls="--", lw=1, label=f"v_max = {vmax:g} m/s")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("reference speed |dr| [m/s]")
-    ax.set_title("Reference speed given to the controller (delayed-feedback peaks, paper Fig. 12)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    finish(ax, "time [s]", "reference speed |dr| [m/s]",
+           "Reference speed given to the controller (delayed-feedback peaks, paper Fig. 12)")
     save(fig, out, name, pdf, written)
 
 
@@ -249,11 +241,7 @@ def fig_shaped_step(fd, out, pdf, written):
     ax.plot(f10["t"], f10["nominal"], "k", label="nominal reference")
     for name in ("zv", "zvd", "ei"):
         ax.plot(f10["t"], f10[name], label=f"{name.upper()}-shaped")
-    ax.set_xlabel("time [s]")
-    ax.set_ylabel("reference position along the step [m]")
-    ax.set_title("Input shaping of the reference (paper Fig. 10)")
-    ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    finish(ax, "time [s]", "reference position along the step [m]", "Input shaping of the reference (paper Fig. 10)")
     save(fig, out, "fig10_shaped_step", pdf, written)
 
 
@@ -262,11 +250,8 @@ def fig_sigmoid(fd, out, pdf, written):
     fig, ax = plt.subplots(figsize=WIDE)
     ax.plot(s["p"], s["S"])
     ax.axvline(s["p_c"], color="k", lw=0.8, ls=":", label=f"p_c = {s['p_c']:g}")
-    ax.set_xlabel("p_k: fraction of recent reference accelerations below a_t")
-    ax.set_ylabel("S(p_k)")
-    ax.set_title(f"Sigmoid gain schedule, k = {s['k']:g} (paper Fig. 13)")
-    ax.grid(True, alpha=0.3)
-    ax.legend()
+    finish(ax, "p_k: fraction of recent reference accelerations below a_t", "S(p_k)",
+           f"Sigmoid gain schedule, k = {s['k']:g} (paper Fig. 13)")
     save(fig, out, "fig13_sigmoid", pdf, written)
 
 
