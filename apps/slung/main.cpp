@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
-#include <fstream>
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <string>
 #include <vector>
@@ -55,8 +55,9 @@ int cmd_run(const std::vector<std::string>& files, const std::vector<std::string
             const std::string& out, bool no_log, const std::string& format_text) {
   const slung::io::LogFormat format = parse_format(format_text);
   if (format != slung::io::LogFormat::kCsv && !slung::io::mat_export_available())
-    throw slung::io::OutputError("--format " + format_text +
-                                 ": this slung was built without libmatio (install libmatio-dev and rebuild)");
+    throw slung::io::OutputError(
+        "--format " + format_text +
+        ": this slung was built without libmatio (install libmatio-dev and rebuild)");
   // validate everything before writing anything
   std::vector<slung::Scenario> scenarios;
   for (const auto& f : files) scenarios.push_back(slung::io::load_scenario(f, sets));
@@ -78,7 +79,7 @@ int cmd_run(const std::vector<std::string>& files, const std::vector<std::string
   std::fputs(slung::io::metrics_table(rows).c_str(), stdout);
   for (std::size_t i = 0; i < dirs.size(); ++i)
     std::printf("wrote %s/{%ssummary.json,scenario.yaml}\n", dirs[i].string().c_str(),
-                no_log ? ""
+                no_log                                 ? ""
                 : format == slung::io::LogFormat::kCsv ? "log.csv,"
                 : format == slung::io::LogFormat::kMat ? "log.mat,"
                                                        : "log.csv,log.mat,");
@@ -136,7 +137,8 @@ int cmd_compare(const std::string& file, const std::string& modes_text,
 
 // ---- slung plot ----------------------------------------------------------------------
 
-constexpr const char* kPlotFooter = R"(DIR is the --out directory of `slung run` (log.csv, summary.json, scenario.yaml), of
+constexpr const char* kPlotFooter =
+    R"(DIR is the --out directory of `slung run` (log.csv, summary.json, scenario.yaml), of
 `slung compare` (compare.json and one run per mode), or a folder holding several of them
 (such as results/ after `make demo`). For each it draws, with matplotlib:
   run:      tracking error (Figs. 6, 20), wind estimate against the true wind (7, 21), load
@@ -158,7 +160,9 @@ struct PlotTarget {
   fs::path out;       // where its figures go
 };
 
-bool is_run(const fs::path& d) { return fs::is_regular_file(d / "summary.json") && fs::is_regular_file(d / "scenario.yaml"); }
+bool is_run(const fs::path& d) {
+  return fs::is_regular_file(d / "summary.json") && fs::is_regular_file(d / "scenario.yaml");
+}
 bool is_compare(const fs::path& d) { return fs::is_regular_file(d / "compare.json"); }
 
 // the plotting scripts: $SLUNG_TOOLS_DIR, the source tree slung was built from, or the
@@ -175,7 +179,8 @@ int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf)
   const fs::path dir(dir_text);
   std::error_code ec;
   if (!fs::is_directory(dir, ec))
-    throw slung::io::OutputError(dir_text + ": not a directory (give the --out folder of slung run or compare)");
+    throw slung::io::OutputError(
+        dir_text + ": not a directory (give the --out folder of slung run or compare)");
   const fs::path out = out_text.empty() ? dir : fs::path(out_text);
   std::vector<fs::path> found;
   if (is_run(dir) || is_compare(dir)) {
@@ -188,9 +193,10 @@ int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf)
     found = subs;
   }
   if (found.empty())
-    throw slung::io::OutputError(dir_text +
-                                 ": no slung output found (expected summary.json + scenario.yaml of `slung run`, "
-                                 "compare.json of `slung compare`, or folders holding them)");
+    throw slung::io::OutputError(
+        dir_text +
+        ": no slung output found (expected summary.json + scenario.yaml of `slung run`, "
+        "compare.json of `slung compare`, or folders holding them)");
   std::vector<PlotTarget> targets;
   for (const auto& d : found) {
     PlotTarget t{d, d / "scenario.yaml", out / fs::relative(d, dir) / "figures"};
@@ -199,14 +205,16 @@ int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf)
       for (const auto& e : fs::directory_iterator(d))
         if (e.is_directory() && is_run(e.path())) runs.push_back(e.path());
       std::sort(runs.begin(), runs.end());
-      if (runs.empty()) throw slung::io::OutputError(d.string() + ": compare.json without the per-mode runs");
+      if (runs.empty())
+        throw slung::io::OutputError(d.string() + ": compare.json without the per-mode runs");
       t.scenario = runs.front() / "scenario.yaml";
     } else {
       runs.push_back(d);
     }
     for (const auto& r : runs)
       if (!fs::is_regular_file(r / "log.csv"))
-        throw slung::io::OutputError(r.string() + ": no log.csv to plot (it was run with --no-log or --format mat)");
+        throw slung::io::OutputError(
+            r.string() + ": no log.csv to plot (it was run with --no-log or --format mat)");
     targets.push_back(t);
   }
   // the static figures' data, from the library
@@ -215,12 +223,14 @@ int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf)
     const slung::Scenario s = slung::io::load_scenario(t.scenario);
     std::ofstream(t.out / "figdata.json") << slung::io::figure_data_json(s);
   }
-  std::string cmd = std::string(SLUNG_PYTHON) + " '" + (tools_dir() / "slung_plot.py").string() + "' --out '" +
-                    out.string() + "' --version " + SLUNG_VERSION + (pdf ? " --pdf" : "");
+  std::string cmd = std::string(SLUNG_PYTHON) + " '" + (tools_dir() / "slung_plot.py").string() +
+                    "' --out '" + out.string() + "' --version " + SLUNG_VERSION +
+                    (pdf ? " --pdf" : "");
   for (const auto& t : targets) cmd += " '" + t.dir.string() + "=" + t.out.string() + "'";
   const int rc = std::system(cmd.c_str());
   if (rc != 0) {
-    std::fprintf(stderr, "slung: error: plotting failed (%s exited with %d)\n", "tools/slung_plot.py", rc);
+    std::fprintf(stderr, "slung: error: plotting failed (%s exited with %d)\n",
+                 "tools/slung_plot.py", rc);
     return WIFEXITED(rc) && WEXITSTATUS(rc) == 2 ? 2 : 1;
   }
   return 0;
@@ -293,7 +303,9 @@ int main(int argc, char** argv) {
       ->type_name("DIR");
   run->add_flag("--no-log", no_log, "Skip the log (summary.json and scenario.yaml only)");
   std::string format = "csv";
-  run->add_option("--format", format, "Log format: csv (log.csv), mat (log.mat, MATLAB v5: one variable per column), both")
+  run->add_option(
+         "--format", format,
+         "Log format: csv (log.csv), mat (log.mat, MATLAB v5: one variable per column), both")
       ->capture_default_str();
   run->footer(kRunFooter);
 
@@ -313,9 +325,12 @@ int main(int argc, char** argv) {
 
   std::string plot_dir, plot_out;
   bool pdf = false;
-  auto* plot = app.add_subcommand("plot", "Draw the paper's figures from run/compare outputs and write index.html");
-  plot->add_option("dir", plot_dir, "Output folder of slung run or compare, or a folder of them")->required();
-  plot->add_option("--out", plot_out, "Where figures and index.html go (default: DIR)")->type_name("DIR");
+  auto* plot = app.add_subcommand(
+      "plot", "Draw the paper's figures from run/compare outputs and write index.html");
+  plot->add_option("dir", plot_dir, "Output folder of slung run or compare, or a folder of them")
+      ->required();
+  plot->add_option("--out", plot_out, "Where figures and index.html go (default: DIR)")
+      ->type_name("DIR");
   plot->add_flag("--pdf", pdf, "Also write each figure as PDF");
   plot->footer(kPlotFooter);
 

@@ -1,9 +1,8 @@
 // Data for the figures that are not a run's log (Figs. 4, 9, 10, 13), computed with the
 // library itself so that the plots show what slung does.
 
-#include <nlohmann/json.hpp>
-
 #include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "slung/io/run_job.hpp"
 #include "slung/shaping/swing_damping.hpp"
@@ -32,7 +31,9 @@ std::string figure_data_json(const Scenario& input) {
   InputShaper shapers[3] = {
       InputShaper(design_shaper(ShaperType::kZV, s.damping.omega_n, s.damping.zeta), dt),
       InputShaper(design_shaper(ShaperType::kZVD, s.damping.omega_n, s.damping.zeta), dt),
-      InputShaper(design_shaper(ShaperType::kEI, s.damping.omega_n, s.damping.zeta, s.damping.ei_tolerance), dt)};
+      InputShaper(
+          design_shaper(ShaperType::kEI, s.damping.omega_n, s.damping.zeta, s.damping.ei_tolerance),
+          dt)};
   for (auto& sh : shapers) sh.reset(sat.sample());
   nlohmann::json j, f4, f10;
   const Vec3 target = start + leg;
@@ -52,18 +53,21 @@ std::string figure_data_json(const Scenario& input) {
     f10["nominal"].push_back((a.r - start).dot(u));
     const Vec3 snap = sat.snap(a, target);
     const char* names[3] = {"zv", "zvd", "ei"};
-    for (int i = 0; i < 3; ++i) f10[names[i]].push_back((shapers[i].update(a, snap).r - start).dot(u));
+    for (int i = 0; i < 3; ++i)
+      f10[names[i]].push_back((shapers[i].update(a, snap).r - start).dot(u));
     sat.update(target, dt);
     lin.update(target, dt);
   }
   j["fig4"] = f4;
   j["fig10"] = f10;
-  j["limits"] = {{"v_max", s.reference.v_max}, {"a_max", s.reference.a_max}, {"j_max", s.reference.j_max}};
+  j["limits"] = {
+      {"v_max", s.reference.v_max}, {"a_max", s.reference.a_max}, {"j_max", s.reference.j_max}};
   j["step_distance_m"] = distance;
 
   // Fig. 9: impulses
   for (ShaperType type : {ShaperType::kZV, ShaperType::kZVD, ShaperType::kEI}) {
-    const ShaperImpulses imp = design_shaper(type, s.damping.omega_n, s.damping.zeta, s.damping.ei_tolerance);
+    const ShaperImpulses imp =
+        design_shaper(type, s.damping.omega_n, s.damping.zeta, s.damping.ei_tolerance);
     nlohmann::json e;
     for (int i = 0; i < imp.count; ++i) {
       e["t"].push_back(imp.time[static_cast<std::size_t>(i)]);
@@ -89,9 +93,11 @@ std::string figure_data_json(const Scenario& input) {
   j["omega_n_true"] = std::sqrt(s.system.gravity / s.system.load.length);
   j["omega_n_tuned"] = s.damping.omega_n;
   j["zeta_tuned"] = s.damping.zeta;
-  j["feedback_delay_s"] = s.damping.feedback_delay > 0.0
-                              ? s.damping.feedback_delay
-                              : default_feedback_delay(s.damping.omega_n * std::sqrt(1.0 - s.damping.zeta * s.damping.zeta));
+  j["feedback_delay_s"] =
+      s.damping.feedback_delay > 0.0
+          ? s.damping.feedback_delay
+          : default_feedback_delay(s.damping.omega_n *
+                                   std::sqrt(1.0 - s.damping.zeta * s.damping.zeta));
   j["scenario"] = s.name;
   j["slung_version"] = SLUNG_VERSION;
   return j.dump() + "\n";

@@ -44,7 +44,8 @@ RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::pat
   const bool csv = write_log && format != LogFormat::kMat;
   const bool mat = write_log && format != LogFormat::kCsv;
   if (mat && !mat_export_available())
-    throw OutputError("--format mat: this slung was built without libmatio (install libmatio-dev and rebuild)");
+    throw OutputError(
+        "--format mat: this slung was built without libmatio (install libmatio-dev and rebuild)");
   std::optional<CsvLogWriter> log;
   try {
     if (csv) log.emplace(dir / "log.csv");
@@ -52,7 +53,10 @@ RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::pat
     throw OutputError(e.what());
   }
   std::vector<StepRecord> records;
-  if (mat) records.reserve(static_cast<std::size_t>(scenario.simulation.duration * scenario.simulation.control_rate) + 2);
+  if (mat)
+    records.reserve(
+        static_cast<std::size_t>(scenario.simulation.duration * scenario.simulation.control_rate) +
+        2);
   RunMetrics m;
   if (log || mat) {
     m = run_scenario(scenario, [&](const StepRecord& r) {

@@ -7,8 +7,8 @@
 #include <vector>
 
 #include "slung/analysis/metrics.hpp"
-#include "slung/sim/simulator.hpp"
 #include "slung/sim/scenario.hpp"
+#include "slung/sim/simulator.hpp"
 
 namespace slung::io {
 
