@@ -26,6 +26,17 @@ if(TARGET slung_cli)
   add_dependencies(cli_test slung_cli)
 endif()
 
+# independent validation against MuJoCo (Debian libmujoco-dev)
+# (the package's CMake config names a qhull include path it does not ship: find it directly)
+find_path(SLUNG_MUJOCO_INCLUDE mujoco/mujoco.h)
+find_library(SLUNG_MUJOCO_LIB mujoco)
+if(SLUNG_MUJOCO_INCLUDE AND SLUNG_MUJOCO_LIB)
+  slung_test(mujoco_test SOURCES validation/mujoco_test.cpp LIBS slung::slung ${SLUNG_MUJOCO_LIB})
+  target_include_directories(mujoco_test SYSTEM PRIVATE ${SLUNG_MUJOCO_INCLUDE})
+else()
+  message(WARNING "MuJoCo not found: the MuJoCo cross-check is not built (apt-get install libmujoco-dev)")
+endif()
+
 # the sympy reference data is reproducible from its generator
 find_program(SLUNG_DEBIAN_PYTHON /usr/bin/python3)
 if(SLUNG_DEBIAN_PYTHON)

@@ -1,0 +1,136 @@
+// Independent validation against a general multibody engine: the same UAV + load built as a
+// MuJoCo (2.2.2, Debian libmujoco-dev) model, both driven by one open-loop force history.
+
+#include <gtest/gtest.h>
+#include <mujoco/mujoco.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "slung/model/plant.hpp"
+
+namespace slung {
+namespace {
+
+// UAV: a body on three slide joints (mass m_c). Load: two hinges in the paper's order, about
+// x then about the rotated y (joints of one body compose in order), a point mass at L along
+// the body's z; hinge damping d = the paper's D. NED: gravity along +z. RK4 at dt.
+std::string mjcf(const SlungParams& p, double dt) {
+  std::ostringstream x;
+  x.precision(17);
+  x << "<mujoco model='slung'>\n"
+    << "  <option timestep='" << dt << "' integrator='RK4' gravity='0 0 " << p.gravity << "'>\n"
+    << "    <flag contact='disable'/>\n  </option>\n"
+    << "  <worldbody>\n    <body name='uav'>\n"
+    << "      <joint name='x' type='slide' axis='1 0 0'/>\n"
+    << "      <joint name='y' type='slide' axis='0 1 0'/>\n"
+    << "      <joint name='z' type='slide' axis='0 0 1'/>\n"
+    << "      <inertial pos='0 0 0' mass='" << p.vehicle.mass << "' diaginertia='1e-6 1e-6 1e-6'/>\n"
+    << "      <body name='load'>\n"
+    << "        <joint name='phi' type='hinge' axis='1 0 0' damping='" << p.load.damping << "'/>\n"
+    << "        <joint name='theta' type='hinge' axis='0 1 0' damping='" << p.load.damping << "'/>\n"
+    << "        <inertial pos='0 0 " << p.load.length << "' mass='" << p.load.mass
+    << "' diaginertia='1e-12 1e-12 1e-12'/>\n"
+    << "      </body>\n    </body>\n  </worldbody>\n</mujoco>\n";
+  return x.str();
+}
+
+struct MujocoModel {
+  mjModel* m = nullptr;
+  mjData* d = nullptr;
+  explicit MujocoModel(const std::string& xml) {
+    const auto file = std::filesystem::temp_directory_path() / ("slung_mjcf_" + std::to_string(getpid()) + ".xml");
+    std::ofstream(file) << xml;
+    char error[1000] = "";
+    m = mj_loadXML(file.c_str(), nullptr, error, sizeof error);
+    std::filesystem::remove(file);
+    if (m == nullptr) ADD_FAILURE() << "MuJoCo: " << error;
+    if (m != nullptr) d = mj_makeData(m);
+  }
+  ~MujocoModel() {
+    if (d != nullptr) mj_deleteData(d);
+    if (m != nullptr) mj_deleteModel(m);
+  }
+};
+
+Vec3 force_history(double t, double mg) {
+  return {2.0 * std::sin(0.7 * t) + 0.5 * std::sin(3.1 * t), -1.5 * std::cos(0.4 * t), -mg + std::sin(t)};
+}
+
+double max_gap(double damping, double duration, double dt, double* angle_gap) {
+  SlungParams p;
+  p.load.damping = damping;
+  MujocoModel mj(mjcf(p, dt));
+  if (mj.m == nullptr) return INFINITY;
+  EXPECT_EQ(mj.m->nq, 5);
+  const LoadAngles a0{0.3, -0.4, 0.2, 0.5};
+  PlantState s = plant_state_from_angles(Vec3(1, 2, -10), Vec3(0.5, -0.3, 0.1), a0);
+  const double q0[5] = {1, 2, -10, a0.phi, a0.theta}, v0[5] = {0.5, -0.3, 0.1, a0.phi_dot, a0.theta_dot};
+  for (int i = 0; i < 5; ++i) {
+    mj.d->qpos[i] = q0[i];
+    mj.d->qvel[i] = v0[i];
+  }
+  const Vec3 w(0.8, -0.5, 0.0);
+  double worst = 0.0, worst_angle = 0.0;
+  const int steps = static_cast<int>(std::lround(duration / dt));
+  for (int k = 0; k < steps; ++k) {
+    const Vec3 F = force_history(k * dt, p.total_mass() * p.gravity);
+    for (int i = 0; i < 3; ++i) mj.d->qfrc_applied[i] = F(i) + w(i);
+    mj_step(mj.m, mj.d);
+    plant_rk4_step(s, PlantInput{F, w}, p, dt);
+    const LoadAngles a = load_angles(s);
+    const Vec3 p_mj(mj.d->qpos[0], mj.d->qpos[1], mj.d->qpos[2]);
+    worst = std::max(worst, (s.p_N - p_mj).norm());
+    worst_angle = std::max({worst_angle, std::abs(a.phi - mj.d->qpos[3]), std::abs(a.theta - mj.d->qpos[4])});
+    // the load position, from MuJoCo's own kinematics (body 2's centre of mass)
+    if (k % 100 == 0) {
+      mj_kinematics(mj.m, mj.d);
+      const Vec3 load_now(mj.d->xipos[6], mj.d->xipos[7], mj.d->xipos[8]);
+      worst = std::max(worst, (load_position(s, p) - load_now).norm());
+    }
+  }
+  if (angle_gap != nullptr) *angle_gap = worst_angle;
+  return worst;
+}
+
+TEST(MuJoCo, UnitVectorPlantAgreesWithMuJoCoOver20s) {
+  // both integrate the same equations by RK4 at 1 kHz with the force held per step, so the
+  // gap is round-off: measured 1.6e-11 m and 2e-12 rad (d = 0.05); bound 1e-6 m
+  // (position of UAV and load) and 1e-6 rad.
+  for (double d : {0.05, 0.4}) {
+    double angle_gap = 0.0;
+    const double gap = max_gap(d, 20.0, 1e-3, &angle_gap);
+    std::ostringstream text;
+    text << std::scientific << gap << " m, " << angle_gap << " rad";
+    RecordProperty("gap_d" + std::to_string(static_cast<int>(d * 100)), text.str());
+    EXPECT_LT(gap, 1e-6) << "d = " << d;
+    EXPECT_LT(angle_gap, 1e-6) << "d = " << d;
+  }
+}
+
+TEST(MuJoCo, TheComparisonDetectsAModelError) {
+  // a 2 % heavier load in slung's plant only: the trajectories part well beyond the bound
+  SlungParams p;
+  MujocoModel mj(mjcf(p, 1e-3));
+  ASSERT_NE(mj.m, nullptr);
+  p.load.mass *= 1.02;
+  PlantState s = plant_state_from_angles(Vec3(0, 0, -10), Vec3::Zero(), LoadAngles{0.3, -0.4, 0, 0});
+  mj.d->qpos[2] = -10;
+  mj.d->qpos[3] = 0.3;
+  mj.d->qpos[4] = -0.4;
+  for (int k = 0; k < 5000; ++k) {
+    const Vec3 F = force_history(k * 1e-3, 2.75 * 9.81);
+    for (int i = 0; i < 3; ++i) mj.d->qfrc_applied[i] = F(i);
+    mj_step(mj.m, mj.d);
+    plant_rk4_step(s, PlantInput{F, Vec3::Zero()}, p, 1e-3);
+  }
+  // measured 2.7e-5 rad after 5 s: 27 times the agreement bound above
+  EXPECT_GT(std::abs(load_angles(s).theta - mj.d->qpos[4]), 1e-5);
+}
+
+}  // namespace
+}  // namespace slung
