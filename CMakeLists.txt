@@ -34,6 +34,7 @@ endif()
 add_library(slung
   src/model/kane.cpp
   src/model/plant.cpp
+  src/model/wind.cpp
   src/guidance/reference_model.cpp
   src/guidance/route.cpp
   src/control/backstepping.cpp

@@ -84,13 +84,16 @@ void solve_accelerations(const PlantState& s, const PlantInput& in, const SlungP
 
   // the damping is a torque at the suspension point: +f_d on the load, -f_d on the UAV
   // (zero generalized force on p, as D = diag(0,0,0,d,d) in eq. (12))
-  // (m_c I + m_L n n^T) a = m_c g + F + w - f_d + m_L (g.n + L |n_dot|^2) n
+  // with f_e the external force on the load:
+  // (m_c I + m_L n n^T) a = m_c g + F + w - f_d + (m_L (g.n + L |n_dot|^2) + f_e.n) n
   const double centripetal = L * s.n_dot_N.squaredNorm();
-  const Vec3 rhs = mc * g + in.force_N + in.wind_N - f_d + mL * (g.dot(n) + centripetal) * n;
+  const Vec3& f_e = in.load_force_N;
+  const Vec3 rhs =
+      mc * g + in.force_N + in.wind_N - f_d + (mL * (g.dot(n) + centripetal) + f_e.dot(n)) * n;
   a_uav = (rhs - (mL / (mc + mL)) * n.dot(rhs) * n) / mc;
-  // load: m_L (a + L n'') = m_L g - T n + f_d, with n . n'' = -|n_dot|^2
-  tension = mL * (g.dot(n) + centripetal - n.dot(a_uav));
-  n_ddot = (g - a_uav - (tension / mL) * n + f_d / mL) / L;
+  // load: m_L (a + L n'') = m_L g - T n + f_d + f_e, with n . n'' = -|n_dot|^2
+  tension = mL * (g.dot(n) + centripetal - n.dot(a_uav)) + f_e.dot(n);
+  n_ddot = (g - a_uav - (tension / mL) * n + (f_d + f_e) / mL) / L;
 }
 
 }  // namespace

@@ -61,7 +61,7 @@ Vec3 force_history(double t, double mg) {
   return {2.0 * std::sin(0.7 * t) + 0.5 * std::sin(3.1 * t), -1.5 * std::cos(0.4 * t), -mg + std::sin(t)};
 }
 
-double max_gap(double damping, double duration, double dt, double* angle_gap) {
+double max_gap(double damping, double duration, double dt, double* angle_gap, bool load_force = false) {
   SlungParams p;
   p.load.damping = damping;
   MujocoModel mj(mjcf(p, dt));
@@ -80,8 +80,11 @@ double max_gap(double damping, double duration, double dt, double* angle_gap) {
   for (int k = 0; k < steps; ++k) {
     const Vec3 F = force_history(k * dt, p.total_mass() * p.gravity);
     for (int i = 0; i < 3; ++i) mj.d->qfrc_applied[i] = F(i) + w(i);
+    // an external force on the load (its drag), applied at its centre of mass in MuJoCo
+    const Vec3 f_e = load_force ? Vec3(0.3 * std::sin(0.9 * k * dt), 0.2, -0.1 * std::cos(1.3 * k * dt)) : Vec3::Zero();
+    for (int i = 0; i < 3; ++i) mj.d->xfrc_applied[6 * 2 + i] = f_e(i);
     mj_step(mj.m, mj.d);
-    plant_rk4_step(s, PlantInput{F, w}, p, dt);
+    plant_rk4_step(s, PlantInput{F, w, f_e}, p, dt);
     const LoadAngles a = load_angles(s);
     const Vec3 p_mj(mj.d->qpos[0], mj.d->qpos[1], mj.d->qpos[2]);
     worst = std::max(worst, (s.p_N - p_mj).norm());
@@ -110,6 +113,12 @@ TEST(MuJoCo, UnitVectorPlantAgreesWithMuJoCoOver20s) {
     EXPECT_LT(gap, 1e-6) << "d = " << d;
     EXPECT_LT(angle_gap, 1e-6) << "d = " << d;
   }
+}
+
+TEST(MuJoCo, ExternalForceOnTheLoadAgrees) {
+  double angle_gap = 0.0;
+  EXPECT_LT(max_gap(0.05, 20.0, 1e-3, &angle_gap, true), 1e-6);
+  EXPECT_LT(angle_gap, 1e-6);
 }
 
 TEST(MuJoCo, TheComparisonDetectsAModelError) {
