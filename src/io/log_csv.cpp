@@ -87,6 +87,12 @@ const std::vector<Column>& columns() {
         [](const StepRecord& r) { return r.control.alpha45(0); });
     add("alpha5_radps", "rad/s", "controller state alpha_5 (tracks dtheta_L)",
         [](const StepRecord& r) { return r.control.alpha45(1); });
+    for (int i = 0; i < 3; ++i)
+      add(std::string("air_") + axes[i] + "_mps", "m/s", std::string("wind velocity (mean + gust), ") + axis_words[i],
+          [i](const StepRecord& r) { return r.air_N(i); });
+    for (int i = 0; i < 3; ++i)
+      add(std::string("w_") + axes[i] + "_N", "N", std::string("true wind force on the UAV, ") + axis_words[i],
+          [i](const StepRecord& r) { return r.wind_force_N(i); });
     add("waypoint", "-", "index of the active waypoint (0-based)",
         [](const StepRecord& r) { return static_cast<double>(r.waypoint_index); });
     add("status", "-",

@@ -275,8 +275,34 @@ const std::vector<Field>& registry() {
                        "Gravitational acceleration g, along +z (down)",
                        [](Spec& s) -> double& { return s.s.system.gravity; }));
     v.push_back(vector<3>("wind.mean", "N", finite(),
-                          "Constant wind force w on the UAV (NED), unknown to the controller",
+                          "Constant wind force w on the UAV (NED), unknown to the controller (added to any drag)",
                           [](Spec& s) -> Vec3& { return s.s.wind_N; }));
+    v.push_back(vector<3>("wind.velocity", "m/s", finite(),
+                          "Mean wind velocity (NED, where it blows to), acting through drag",
+                          [](Spec& s) -> Vec3& { return s.s.wind_field.velocity_N; }));
+    v.push_back(scalar("wind.drag_area", "m^2", non_negative(), "UAV drag coefficient times area Cd A (0 = no drag)",
+                       [](Spec& s) -> double& { return s.s.wind_field.drag_area; }));
+    v.push_back(scalar("wind.load_drag_area", "m^2", non_negative(), "Load Cd A (0 = no drag on the load)",
+                       [](Spec& s) -> double& { return s.s.wind_field.load_drag_area; }));
+    v.push_back(scalar("wind.air_density", "kg/m^3", positive(), "Air density rho",
+                       [](Spec& s) -> double& { return s.s.wind_field.air_density; }));
+    v.push_back(scalar("wind.turbulence.w20", "m/s", non_negative(),
+                       "Dryden (MIL-F-8785C low altitude) wind speed at 20 ft, W20; sigma_w = 0.1 W20 (0 = no gusts)",
+                       [](Spec& s) -> double& { return s.s.wind_field.turbulence.wind_speed_20ft; }));
+    v.push_back(scalar("wind.turbulence.altitude", "m", non_negative(),
+                       "Altitude for the Dryden scale lengths (0 = the initial altitude)",
+                       [](Spec& s) -> double& { return s.s.wind_field.turbulence.altitude; }));
+    {
+      Field f;
+      f.info = {"wind.turbulence.seed", "integer", "-", "[0, 2^53]", "", "Seed of the gust noise (same seed, same gusts)"};
+      f.apply = [](const YAML::Node& n, Spec& s) {
+        const double seed = read_ranged(n, "wind.turbulence.seed", Range{0.0, 9007199254740992.0, false, false}, "");
+        if (seed != std::floor(seed)) fail("wind.turbulence.seed = " + node_text(n) + ": expected a whole number");
+        s.s.wind_field.turbulence.seed = static_cast<std::uint64_t>(seed);
+      };
+      f.emit = [](const Spec& s) { return std::to_string(s.s.wind_field.turbulence.seed); };
+      v.push_back(f);
+    }
     // controller (Theorem 1)
     {
       Field f;

@@ -39,7 +39,8 @@ std::string summary_json(const Scenario& s, const RunMetrics& m) {
   j["plant_rate_hz"] = s.simulation.plant_rate;
   j["final_waypoint_m"] = {s.route.waypoints.back().x(), s.route.waypoints.back().y(),
                            s.route.waypoints.back().z()};
-  j["wind_mean_N"] = {s.wind_N.x(), s.wind_N.y(), s.wind_N.z()};
+  const Vec3 w = mean_wind_force(s);
+  j["wind_mean_N"] = {w.x(), w.y(), w.z()};
   return j.dump(2) + "\n";
 }
 

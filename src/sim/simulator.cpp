@@ -1,11 +1,23 @@
 #include "slung/sim/simulator.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace slung {
 
+Vec3 mean_wind_force(const Scenario& s) {
+  return s.wind_N + drag_force(s.wind_field.velocity_N, Vec3::Zero(), s.wind_field.drag_area,
+                               s.wind_field.air_density);
+}
+
 void finalize(Scenario& s) {
   s.attitude.hover_force = s.system.total_mass() * s.system.gravity;
+  // turbulence: frozen in the mean wind, scale lengths at the starting altitude
+  DrydenParams& t = s.wind_field.turbulence;
+  const Vec3& v = s.wind_field.velocity_N;
+  t.airspeed = std::max(0.5, std::hypot(v.x(), v.y()));
+  t.heading = std::atan2(v.y(), v.x());
+  if (!(t.altitude > 0.0)) t.altitude = std::max(3.048, -s.initial.position_N.z());
   // the swing-damping tuning left at "auto": the plant's cable, w_n = sqrt(g / L), NOTES.md zeta
   SwingDampingParams& d = s.damping;
   if (!(d.tuning_length > 0.0)) d.tuning_length = s.system.load.length;
@@ -33,7 +45,11 @@ Simulator::Simulator(const Scenario& scenario)
       reference_(scenario_.reference),
       route_(scenario_.route),
       controller_(scenario_.system, scenario_.gains),
-      damping_(scenario_.damping, 1.0 / scenario_.simulation.control_rate) {
+      damping_(scenario_.damping, 1.0 / scenario_.simulation.control_rate),
+      turbulence_(scenario_.wind_field.turbulence,
+                  1.0 / (scenario_.simulation.control_rate *
+                         std::max(1.0, std::round(scenario_.simulation.plant_rate /
+                                                  scenario_.simulation.control_rate)))) {
   const SimulationParams& sim = scenario_.simulation;
   dt_control_ = 1.0 / sim.control_rate;
   substeps_ = static_cast<int>(std::lround(sim.plant_rate / sim.control_rate));
@@ -49,9 +65,22 @@ void Simulator::reset() {
   reference_.reset(init.position_N);
   damping_.reset(reference_.sample(), init.load.phi, init.load.theta);
   route_.reset();
+  turbulence_.reset();
+  air_N_ = scenario_.wind_field.velocity_N + turbulence_.gust_N();
   // alpha_4:5 starts at the measured load rates so that z2 = 0 at t = 0
   controller_.reset(Vec3::Zero(), Vec2(init.load.phi_dot, init.load.theta_dot));
   k_ = 0;
+}
+
+PlantInput Simulator::wind_input(const Vec3& force_N) const {
+  const WindFieldParams& w = scenario_.wind_field;
+  PlantInput u{force_N, scenario_.wind_N, Vec3::Zero()};
+  if (w.drag_area > 0.0) u.wind_N += drag_force(air_N_, plant_.v_N, w.drag_area, w.air_density);
+  if (w.load_drag_area > 0.0) {
+    const Vec3 v_load = plant_.v_N + scenario_.system.load.length * plant_.n_dot_N;
+    u.load_force_N = drag_force(air_N_, v_load, w.load_drag_area, w.air_density);
+  }
+  return u;
 }
 
 const StepRecord& Simulator::step() {
@@ -81,10 +110,16 @@ const StepRecord& Simulator::step() {
   rec.attitude = force_to_attitude(rec.control.force_N, scenario_.yaw, scenario_.attitude,
                                    scenario_.attitude_mapping);
 
-  // advance to t_{k+1}: F held over the control period
+  // wind at t_k
+  rec.air_N = air_N_;
+  rec.wind_force_N = wind_input(rec.control.force_N).wind_N;
+
+  // advance to t_{k+1}: F held over the control period, the wind per plant step
   if (k_ < steps_) {
-    const PlantInput u{rec.control.force_N, scenario_.wind_N};
-    for (int i = 0; i < substeps_; ++i) plant_rk4_step(plant_, u, scenario_.system, dt_plant_);
+    for (int i = 0; i < substeps_; ++i) {
+      plant_rk4_step(plant_, wind_input(rec.control.force_N), scenario_.system, dt_plant_);
+      air_N_ = scenario_.wind_field.velocity_N + turbulence_.update();
+    }
     reference_.update(rec.target_N, dt_control_);
   }
   ++k_;

@@ -19,7 +19,7 @@ struct RunMetrics {
   double final_position_error_m = 0.0;  ///< |p(T) - last waypoint| [m]
   double swing_peak_deg = 0.0;          ///< max swing angle from the vertical [deg]
   double swing_rms_deg = 0.0;           ///< RMS swing angle over the run [deg]
-  double wind_estimate_error_N = 0.0;   ///< |w - w_hat| at the end [N]
+  double wind_estimate_error_N = 0.0;   ///< |w - w_hat| at the end [N] (w: mean wind force)
   /// RMS and max swing in the residual window (AnalysisParams); NaN if the window is empty
   double swing_residual_rms_deg = std::numeric_limits<double>::quiet_NaN();
   double swing_residual_max_deg = std::numeric_limits<double>::quiet_NaN();
@@ -77,7 +77,7 @@ RunMetrics run_scenario(const Scenario& scenario, Observer&& observer) {
     acc.add(rec);
     observer(rec);
   }
-  RunMetrics m = acc.finish(scenario.wind_N);
+  RunMetrics m = acc.finish(mean_wind_force(scenario));
   m.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   m.realtime_factor = m.wall_time_s > 0.0 ? scenario.simulation.duration / m.wall_time_s : 0.0;
   return m;

@@ -77,6 +77,15 @@ class DrydenTurbulence {
   bool enabled_ = false;
 };
 
+/// The air around the vehicle: a mean wind velocity plus turbulence, acting through drag.
+struct WindFieldParams {
+  Vec3 velocity_N = Vec3::Zero();  ///< mean wind velocity [m/s] (NED, the direction it blows to)
+  double drag_area = 0.0;          ///< UAV drag coefficient times area Cd A [m^2]
+  double load_drag_area = 0.0;     ///< load Cd A [m^2]
+  double air_density = 1.225;      ///< rho [kg/m^3]
+  DrydenParams turbulence;         ///< W20 = 0: no gusts; airspeed and heading from velocity_N
+};
+
 /// Quadratic drag force [N] of the air moving at air_N relative to a body moving at v_N:
 /// 0.5 rho CdA |air - v| (air - v).
 Vec3 drag_force(const Vec3& air_N, const Vec3& v_N, double drag_area, double air_density);

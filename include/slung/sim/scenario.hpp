@@ -11,6 +11,7 @@
 #include "slung/guidance/route.hpp"
 #include "slung/model/params.hpp"
 #include "slung/model/plant.hpp"
+#include "slung/model/wind.hpp"
 #include "slung/shaping/swing_damping.hpp"
 
 namespace slung {
@@ -44,6 +45,7 @@ struct Scenario {
   std::string description;
   SlungParams system;          ///< the plant, and the controller's model of it
   Vec3 wind_N = Vec3::Zero();  ///< w: constant wind force on the UAV [N], unknown to F
+  WindFieldParams wind_field;  ///< wind velocity, gusts and drag (on top of wind_N)
   BacksteppingGains gains;
   ReferenceModelParams reference;
   AttitudeLimits attitude;  ///< hover_force is set from `system` by finalize()
@@ -55,6 +57,9 @@ struct Scenario {
   SimulationParams simulation;
   AnalysisParams analysis;
 };
+
+/// The mean wind force on the UAV at rest [N]: wind_N plus the drag of the mean wind.
+Vec3 mean_wind_force(const Scenario& scenario);
 
 /// Derived fields: the thrust scaling that makes hover_thrust hold (m_c + m_L) g, and the
 /// damping generator's tuning (length, w_n, zeta, feedback length) where left at "auto".

@@ -11,6 +11,7 @@
 #include "slung/guidance/reference_model.hpp"
 #include "slung/guidance/route.hpp"
 #include "slung/model/plant.hpp"
+#include "slung/model/wind.hpp"
 #include "slung/shaping/swing_damping.hpp"
 #include "slung/sim/scenario.hpp"
 
@@ -30,6 +31,8 @@ struct StepRecord {
   Vec3 feedback_offset_N = Vec3::Zero();  ///< xi_D position part [m] (before S)
   ControllerOutput control;               ///< F, w_hat, alpha_4:5, errors, status
   AttitudeSetpoint attitude;              ///< Appendix A set-point for F
+  Vec3 air_N = Vec3::Zero();              ///< wind velocity (mean + gust) at t_k [m/s]
+  Vec3 wind_force_N = Vec3::Zero();       ///< total wind force on the UAV at t_k [N]
 };
 
 class Simulator {
@@ -51,11 +54,15 @@ class Simulator {
   double control_period() const { return dt_control_; }
 
  private:
+  PlantInput wind_input(const Vec3& force_N) const;  // F plus the wind forces now
+
   Scenario scenario_;
   ReferenceModel reference_;
   WaypointRoute route_;
   BacksteppingController controller_;
   SwingDampingGenerator damping_;
+  DrydenTurbulence turbulence_;
+  Vec3 air_N_ = Vec3::Zero();
   PlantState plant_;
   StepRecord record_;
   std::size_t k_ = 0;
