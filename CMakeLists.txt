@@ -40,6 +40,7 @@ add_library(slung
   src/control/backstepping.cpp
   src/control/force_to_attitude.cpp
   src/sim/simulator.cpp
+  src/sim/sensors.cpp
   src/shaping/input_shaper.cpp
   src/shaping/delayed_feedback.cpp
   src/shaping/sigmoid_schedule.cpp

@@ -93,6 +93,13 @@ const std::vector<Column>& columns() {
     for (int i = 0; i < 3; ++i)
       add(std::string("w_") + axes[i] + "_N", "N", std::string("true wind force on the UAV, ") + axis_words[i],
           [i](const StepRecord& r) { return r.wind_force_N(i); });
+    for (int i = 0; i < 3; ++i)
+      add(std::string("p_meas_") + axes[i] + "_m", "m", std::string("measured position (GNSS/INS), ") + axis_words[i],
+          [i](const StepRecord& r) { return r.measured.p_N(i); });
+    add("phi_L_meas_rad", "rad", "measured phi_L (encoder)", [](const StepRecord& r) { return r.measured.load.phi; });
+    add("theta_L_meas_rad", "rad", "measured theta_L (encoder)", [](const StepRecord& r) { return r.measured.load.theta; });
+    add("load_sensor_valid", "-", "1 while the load-angle encoders deliver, 0 during a dropout",
+        [](const StepRecord& r) { return r.measured.load_valid ? 1.0 : 0.0; });
     add("waypoint", "-", "index of the active waypoint (0-based)",
         [](const StepRecord& r) { return static_cast<double>(r.waypoint_index); });
     add("status", "-",

@@ -543,6 +543,48 @@ const std::vector<Field>& registry() {
     v.push_back(scalar("damping.switch_time", "s", non_negative(),
                        "Blend time of a damping-mode switch in flight (0 = at once)",
                        [](Spec& s) -> double& { return s.s.damping.switch_time; }));
+    // sensors (Sec. 5.1: GNSS/INS and two encoders)
+    {
+      Field f;
+      f.info = {"sensors.enabled", "bool", "-", "true | false", "", "Measure through the sensor models (false: the controller sees the true state)"};
+      f.apply = [](const YAML::Node& n, Spec& s) { s.s.sensors.enabled = read_bool(n, "sensors.enabled"); };
+      f.emit = [](const Spec& s) { return std::string(s.s.sensors.enabled ? "true" : "false"); };
+      v.push_back(f);
+      f.info = {"sensors.seed", "integer", "-", "[0, 2^53]", "", "Seed of the sensor noise"};
+      f.apply = [](const YAML::Node& n, Spec& s) {
+        const double seed = read_ranged(n, "sensors.seed", Range{0.0, 9007199254740992.0, false, false}, "");
+        if (seed != std::floor(seed)) fail("sensors.seed = " + node_text(n) + ": expected a whole number");
+        s.s.sensors.seed = static_cast<std::uint64_t>(seed);
+      };
+      f.emit = [](const Spec& s) { return std::to_string(s.s.sensors.seed); };
+      v.push_back(f);
+    }
+    v.push_back(scalar("sensors.gnss.position_noise", "m", non_negative(), "GNSS/INS position noise, 1-sigma per axis",
+                       [](Spec& s) -> double& { return s.s.sensors.gnss.position_noise; }));
+    v.push_back(scalar("sensors.gnss.velocity_noise", "m/s", non_negative(), "GNSS/INS velocity noise, 1-sigma per axis",
+                       [](Spec& s) -> double& { return s.s.sensors.gnss.velocity_noise; }));
+    v.push_back(scalar("sensors.gnss.rate", "Hz", non_negative(), "GNSS/INS sample rate, held between samples (0 = every control step)",
+                       [](Spec& s) -> double& { return s.s.sensors.gnss.rate; }));
+    v.push_back(scalar("sensors.gnss.latency", "s", Range{0.0, 10.0, false, false}, "GNSS/INS delay, rounded to whole control steps",
+                       [](Spec& s) -> double& { return s.s.sensors.gnss.latency; }));
+    v.push_back(scalar("sensors.encoders.noise_deg", "deg", non_negative(), "Load-angle encoder noise, 1-sigma",
+                       [](Spec& s) -> double& { return s.s.sensors.encoders.noise; }, kDeg));
+    v.push_back(scalar("sensors.encoders.resolution_deg", "deg", non_negative(),
+                       "Encoder quantization step (0 = none; 12 bit = 0.0879)",
+                       [](Spec& s) -> double& { return s.s.sensors.encoders.resolution; }, kDeg));
+    v.push_back(scalar("sensors.encoders.rate", "Hz", non_negative(), "Encoder sample rate (0 = every control step)",
+                       [](Spec& s) -> double& { return s.s.sensors.encoders.rate; }));
+    v.push_back(scalar("sensors.encoders.rate_filter_cutoff", "Hz", positive(),
+                       "Cut-off of the filtered differentiation that gives the angle rates",
+                       [](Spec& s) -> double& { return s.s.sensors.encoders.rate_filter_cutoff; }));
+    v.push_back(scalar("sensors.encoders.dropout_start", "s", Range{-1.0, kInf, false, true},
+                       "Start of an encoder dropout (-1 = none)",
+                       [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_start; }));
+    v.push_back(scalar("sensors.encoders.dropout_end", "s", Range{-1.0, kInf, false, true}, "End of the encoder dropout",
+                       [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_end; }));
+    v.push_back(scalar("sensors.encoders.dropout_fade", "s", non_negative(),
+                       "During a dropout the controller's angle estimate fades to hanging straight over this time",
+                       [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_fade; }));
     // analysis windows
     v.push_back(choice(
         "analysis.residual_window", {"after_arrival", "route"},
@@ -650,6 +692,10 @@ void check_cross_fields(Spec& spec) {
     fail("controller.attitude.hover_thrust = " + num_text(a.hover_thrust) +
          " is outside the allowed range (" + num_text(a.thrust_min) + ", " +
          num_text(a.thrust_max) + ") (between thrust_min and thrust_max)");
+  const EncoderParams& enc = s.sensors.encoders;
+  if (enc.dropout_start >= 0.0 && !(enc.dropout_end > enc.dropout_start))
+    fail("sensors.encoders.dropout_end = " + num_text(enc.dropout_end) +
+         " must be after sensors.encoders.dropout_start = " + num_text(enc.dropout_start));
   const SimulationParams& sim = s.simulation;
   const double ratio = sim.plant_rate / sim.control_rate;
   const double rounded = std::round(ratio);

@@ -104,6 +104,7 @@ void SwingDampingGenerator::reset(const ReferenceSample& initial, double phi, do
   schedule_.reset();
   // the configured mode is fully on from the start
   mode_ = params_.mode;
+  feedback_available_ = true;
   finish_blends();
   shaped_ = initial;
   feedback_ = feedback_filter_.output();
@@ -119,7 +120,7 @@ const ReferenceSample& SwingDampingGenerator::update(const ReferenceSample& nomi
   const double step = params_.switch_time > 0.0 ? dt_ / params_.switch_time : 1.0;
   for (int i = 0; i < kShapers; ++i)
     blend_shaper_[i] = ramp(blend_shaper_[i], mode_.shaper && index_of(*mode_.shaper) == i, step);
-  blend_feedback_ = ramp(blend_feedback_, mode_.feedback, step);
+  blend_feedback_ = ramp(blend_feedback_, mode_.feedback && feedback_available_, step);
   blend_sigmoid_ = ramp(blend_sigmoid_, mode_.sigmoid, step);
 
   // xi_I = xi * I (62); every shaper runs so that a switch finds its history full

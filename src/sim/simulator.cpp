@@ -49,7 +49,8 @@ Simulator::Simulator(const Scenario& scenario)
       turbulence_(scenario_.wind_field.turbulence,
                   1.0 / (scenario_.simulation.control_rate *
                          std::max(1.0, std::round(scenario_.simulation.plant_rate /
-                                                  scenario_.simulation.control_rate)))) {
+                                                  scenario_.simulation.control_rate)))),
+      sensors_(scenario_.sensors, 1.0 / scenario_.simulation.control_rate) {
   const SimulationParams& sim = scenario_.simulation;
   dt_control_ = 1.0 / sim.control_rate;
   substeps_ = static_cast<int>(std::lround(sim.plant_rate / sim.control_rate));
@@ -66,6 +67,7 @@ void Simulator::reset() {
   damping_.reset(reference_.sample(), init.load.phi, init.load.theta);
   route_.reset();
   turbulence_.reset();
+  sensors_.reset(plant_);
   air_N_ = scenario_.wind_field.velocity_N + turbulence_.gust_N();
   // alpha_4:5 starts at the measured load rates so that z2 = 0 at t = 0
   controller_.reset(Vec3::Zero(), Vec2(init.load.phi_dot, init.load.theta_dot));
@@ -88,19 +90,22 @@ const StepRecord& Simulator::step() {
   rec.k = k_;
   rec.t = static_cast<double>(k_) * dt_control_;
 
-  // measure (the paper's full-state feedback)
+  // the truth, and what the sensors make of it (the true state when sensors are off)
   rec.plant = plant_;
   rec.load = load_angles(plant_);
   ControllerInput in;
-  in.eta << plant_.p_N, rec.load.phi, rec.load.theta;
-  in.nu << plant_.v_N, rec.load.phi_dot, rec.load.theta_dot;
+  rec.measured = sensors_.measure(plant_, rec.t);
+  const Measurement& m = rec.measured;
+  in.eta << m.p_N, m.load.phi, m.load.theta;
+  in.nu << m.v_N, m.load.phi_dot, m.load.theta_dot;
 
   // guidance: route target, then the reference sample at t_k
-  rec.target_N = route_.update(plant_.p_N, dt_control_);
+  rec.target_N = route_.update(m.p_N, dt_control_);
   rec.waypoint_index = route_.active_index();
   rec.nominal = reference_.sample();
   const Vec3 snap = reference_.snap(rec.nominal, rec.target_N);
-  in.reference = damping_.update(rec.nominal, snap, rec.load.phi, rec.load.theta);
+  damping_.set_feedback_available(m.load_valid);
+  in.reference = damping_.update(rec.nominal, snap, m.load.phi, m.load.theta);
   rec.reference = in.reference;
   rec.schedule_gain = damping_.schedule_gain();
   rec.feedback_offset_N = damping_.feedback().r;

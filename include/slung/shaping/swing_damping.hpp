@@ -68,6 +68,10 @@ class SwingDampingGenerator {
   /// the parts are blended in and out over switch_time, so r stays continuous.
   void set_mode(const DampingMode& mode);
 
+  /// Whether the load angles are measured now. While they are not (a sensor dropout) the
+  /// delayed feedback fades out over switch_time, and back in once they return.
+  void set_feedback_available(bool available) { feedback_available_ = available; }
+
   /// One control step: the nominal sample and its snap, the measured load angles [rad].
   const ReferenceSample& update(const ReferenceSample& nominal, const Vec3& snap, double phi,
                                 double theta);
@@ -95,6 +99,7 @@ class SwingDampingGenerator {
   // blend progress in [0, 1] of each shaper, of the feedback and of the schedule
   double blend_shaper_[kShapers] = {0.0, 0.0, 0.0};
   double blend_feedback_ = 0.0, blend_sigmoid_ = 0.0;
+  bool feedback_available_ = true;
   ReferenceSample shaped_, feedback_, out_;
   double gain_ = 0.0;
 };

@@ -13,6 +13,7 @@
 #include "slung/model/plant.hpp"
 #include "slung/model/wind.hpp"
 #include "slung/shaping/swing_damping.hpp"
+#include "slung/sim/sensors.hpp"
 
 namespace slung {
 
@@ -53,6 +54,7 @@ struct Scenario {
   double yaw = 0.0;                             ///< psi_d [rad], held constant
   RouteParams route{{Vec3(20.0, 0.0, -10.0)}};  ///< waypoints; default: the 20 m step of Sec. 5.2
   SwingDampingParams damping;                   ///< Fig. 14 generator; mode none by default
+  SensorParams sensors;               ///< what the controller measures (off: the true state)
   InitialState initial;
   SimulationParams simulation;
   AnalysisParams analysis;

@@ -14,6 +14,7 @@
 #include "slung/model/wind.hpp"
 #include "slung/shaping/swing_damping.hpp"
 #include "slung/sim/scenario.hpp"
+#include "slung/sim/sensors.hpp"
 
 namespace slung {
 
@@ -31,6 +32,7 @@ struct StepRecord {
   Vec3 feedback_offset_N = Vec3::Zero();  ///< xi_D position part [m] (before S)
   ControllerOutput control;               ///< F, w_hat, alpha_4:5, errors, status
   AttitudeSetpoint attitude;              ///< Appendix A set-point for F
+  Measurement measured;                   ///< what the controller measured at t_k
   Vec3 air_N = Vec3::Zero();              ///< wind velocity (mean + gust) at t_k [m/s]
   Vec3 wind_force_N = Vec3::Zero();       ///< total wind force on the UAV at t_k [N]
 };
@@ -62,6 +64,7 @@ class Simulator {
   BacksteppingController controller_;
   SwingDampingGenerator damping_;
   DrydenTurbulence turbulence_;
+  SensorSuite sensors_;
   Vec3 air_N_ = Vec3::Zero();
   PlantState plant_;
   StepRecord record_;

@@ -1,0 +1,81 @@
+#pragma once
+// What the controller measures in flight (paper Sec. 5.1: GNSS/INS from the autopilot and two
+// magnetic encoders on the load's gimbal): noisy, sampled, delayed position and velocity,
+// noisy and quantized load angles, and angle rates by filtered differentiation of the
+// measured angles. With `enabled = false` the controller sees the true state (the paper's
+// simulation).
+
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+#include "slung/core/types.hpp"
+#include "slung/model/plant.hpp"
+#include "slung/model/wind.hpp"
+
+namespace slung {
+
+struct GnssInsParams {
+  double position_noise = 0.0;  ///< 1-sigma per axis [m]
+  double velocity_noise = 0.0;  ///< 1-sigma per axis [m/s]
+  double rate = 0.0;            ///< sample rate [Hz], held between samples (0 = every step)
+  double latency = 0.0;         ///< delay [s], rounded to whole control steps
+};
+
+struct EncoderParams {
+  double noise = 0.0;              ///< 1-sigma angle noise [rad]
+  double resolution = 0.0;         ///< quantization step [rad] (0 = none); 12 bit = 2 pi / 4096
+  double rate = 0.0;               ///< sample rate [Hz] (0 = every step)
+  double rate_filter_cutoff = 3.0; ///< cut-off of the filtered differentiation [Hz]
+  double dropout_start = -1.0;     ///< [s] the encoders give nothing from here ...
+  double dropout_end = -1.0;       ///< ... to here [s] (start < 0: no dropout)
+  double dropout_fade = 1.0;       ///< [s] the controller's angle estimate fades to 0 over this
+};
+
+struct SensorParams {
+  bool enabled = false;
+  GnssInsParams gnss;
+  EncoderParams encoders;
+  std::uint64_t seed = 1;
+};
+
+/// One measurement of the state as the controller gets it.
+struct Measurement {
+  Vec3 p_N = Vec3::Zero();  ///< [m]
+  Vec3 v_N = Vec3::Zero();  ///< [m/s]
+  LoadAngles load;          ///< angles [rad] and filtered rates [rad/s]
+  bool load_valid = true;   ///< false during an encoder dropout
+};
+
+class SensorSuite {
+ public:
+  /// dt: the control period [s]. Delay lines are allocated here, once.
+  SensorSuite(const SensorParams& params, double dt);
+
+  void reset(const PlantState& initial);
+
+  /// Measure the true state at control step k (time t [s]).
+  const Measurement& measure(const PlantState& truth, double t);
+
+  const Measurement& last() const { return out_; }
+  std::size_t gnss_delay_steps() const { return delay_; }
+
+ private:
+  SensorParams params_;
+  double dt_;
+  NormalRandom rng_;
+  std::size_t delay_ = 0;
+  std::vector<Vec3> p_line_, v_line_;  // delayed GNSS/INS samples (ring)
+  std::size_t head_ = 0;
+  double next_gnss_ = 0.0, next_encoder_ = 0.0;
+  Vec3 held_p_ = Vec3::Zero(), held_v_ = Vec3::Zero();
+  Vec2 held_angles_ = Vec2::Zero(), prev_angles_ = Vec2::Zero(), rates_ = Vec2::Zero();
+  Vec2 last_valid_ = Vec2::Zero();
+  double dropout_since_ = -1.0;
+  Measurement out_;
+};
+
+/// The quantizer of an encoder: round to the nearest multiple of the resolution.
+double quantize(double angle, double resolution);
+
+}  // namespace slung

@@ -1,0 +1,89 @@
+#include "slung/sim/sensors.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace slung {
+
+double quantize(double angle, double resolution) {
+  if (!(resolution > 0.0)) return angle;
+  return resolution * std::round(angle / resolution);
+}
+
+SensorSuite::SensorSuite(const SensorParams& params, double dt)
+    : params_(params), dt_(dt), rng_(params.seed) {
+  delay_ = static_cast<std::size_t>(std::max(0.0, std::round(params.gnss.latency / dt)));
+  p_line_.resize(delay_ + 1);
+  v_line_.resize(delay_ + 1);
+}
+
+void SensorSuite::reset(const PlantState& x) {
+  rng_.seed(params_.seed);
+  std::fill(p_line_.begin(), p_line_.end(), x.p_N);
+  std::fill(v_line_.begin(), v_line_.end(), x.v_N);
+  head_ = 0;
+  next_gnss_ = next_encoder_ = 0.0;
+  held_p_ = x.p_N;
+  held_v_ = x.v_N;
+  const LoadAngles a = load_angles(x);
+  held_angles_ = prev_angles_ = last_valid_ = Vec2(a.phi, a.theta);
+  rates_ = Vec2(a.phi_dot, a.theta_dot);
+  dropout_since_ = -1.0;
+  out_ = Measurement{x.p_N, x.v_N, a, true};
+}
+
+const Measurement& SensorSuite::measure(const PlantState& x, double t) {
+  if (!params_.enabled) {
+    out_ = Measurement{x.p_N, x.v_N, load_angles(x), true};
+    return out_;
+  }
+  const GnssInsParams& g = params_.gnss;
+  const EncoderParams& e = params_.encoders;
+  const double eps = 1e-9 * dt_;
+
+  // GNSS/INS: sample (with noise) at its rate, then the latency line
+  if (g.rate <= 0.0 || t + eps >= next_gnss_) {
+    held_p_ = x.p_N + g.position_noise * Vec3(rng_.normal(), rng_.normal(), rng_.normal());
+    held_v_ = x.v_N + g.velocity_noise * Vec3(rng_.normal(), rng_.normal(), rng_.normal());
+    if (g.rate > 0.0) next_gnss_ += 1.0 / g.rate;
+  }
+  head_ = (head_ + 1) % p_line_.size();
+  p_line_[head_] = held_p_;
+  v_line_[head_] = held_v_;
+  const std::size_t oldest = (head_ + 1) % p_line_.size();  // delay_ steps back
+  out_.p_N = p_line_[oldest];
+  out_.v_N = v_line_[oldest];
+
+  // encoders: noise and quantization at their rate; rates by filtered differentiation
+  const bool dropout = e.dropout_start >= 0.0 && t + eps >= e.dropout_start && t + eps < e.dropout_end;
+  if (!dropout) {
+    if (e.rate <= 0.0 || t + eps >= next_encoder_) {
+      const LoadAngles a = load_angles(x);
+      held_angles_ = Vec2(quantize(a.phi + e.noise * rng_.normal(), e.resolution),
+                          quantize(a.theta + e.noise * rng_.normal(), e.resolution));
+      if (e.rate > 0.0) next_encoder_ += 1.0 / e.rate;
+    }
+    const double alpha = std::exp(-2.0 * 3.141592653589793 * e.rate_filter_cutoff * dt_);
+    if (dropout_since_ >= 0.0) {
+      // back from a dropout: restart the differentiator at the new angles
+      prev_angles_ = held_angles_;
+      rates_.setZero();
+      dropout_since_ = -1.0;
+    }
+    rates_ = alpha * rates_ + (1.0 - alpha) * (held_angles_ - prev_angles_) / dt_;
+    prev_angles_ = held_angles_;
+    last_valid_ = held_angles_;
+    out_.load = LoadAngles{held_angles_(0), held_angles_(1), rates_(0), rates_(1)};
+    out_.load_valid = true;
+  } else {
+    // no data: the estimate fades from the last valid angles to the load hanging straight
+    if (dropout_since_ < 0.0) dropout_since_ = t;
+    const double fade = e.dropout_fade > 0.0 ? std::clamp(1.0 - (t - dropout_since_) / e.dropout_fade, 0.0, 1.0) : 0.0;
+    const double w = fade * fade * (3.0 - 2.0 * fade);
+    out_.load = LoadAngles{w * last_valid_(0), w * last_valid_(1), 0.0, 0.0};
+    out_.load_valid = false;
+  }
+  return out_;
+}
+
+}  // namespace slung
