@@ -35,6 +35,7 @@ add_library(slung
   src/model/kane.cpp
   src/model/plant.cpp
   src/model/wind.cpp
+  src/model/attitude.cpp
   src/guidance/reference_model.cpp
   src/guidance/route.cpp
   src/control/backstepping.cpp

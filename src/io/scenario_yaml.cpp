@@ -249,6 +249,27 @@ const std::vector<Field>& registry() {
       f.emit = [](const Spec& s) { return s.s.description; };
       v.push_back(f);
     }
+    // what turns F into motion
+    v.push_back(choice(
+        "plant.type", {"ideal_force", "attitude_loop"},
+        "ideal_force: F acts on the UAV (the paper's simulation); attitude_loop: F -> set-point -> autopilot -> thrust along body -z",
+        [](Spec& s, const std::string& c) {
+          s.s.plant_type = c == "attitude_loop" ? PlantType::kAttitudeLoop : PlantType::kIdealForce;
+        },
+        [](const Spec& s) { return std::string(s.s.plant_type == PlantType::kAttitudeLoop ? "attitude_loop" : "ideal_force"); }));
+    v.push_back(vector<3>("plant.attitude.inertia", "kg m^2", positive(),
+                          "Principal moments Ixx, Iyy, Izz of the UAV (a 2.5 kg hexacopter: 0.03, 0.03, 0.05)",
+                          [](Spec& s) -> Vec3& { return s.s.attitude_loop.inertia; }));
+    v.push_back(scalar("plant.attitude.time_constant", "s", positive(), "Attitude loop: rate command = angle error / time_constant",
+                       [](Spec& s) -> double& { return s.s.attitude_loop.time_constant; }));
+    v.push_back(scalar("plant.attitude.max_rate_deg_s", "deg/s", positive(), "Roll/pitch rate limit of the autopilot",
+                       [](Spec& s) -> double& { return s.s.attitude_loop.max_rate; }, kDeg));
+    v.push_back(scalar("plant.attitude.max_yaw_rate_deg_s", "deg/s", positive(), "Yaw rate limit",
+                       [](Spec& s) -> double& { return s.s.attitude_loop.max_yaw_rate; }, kDeg));
+    v.push_back(scalar("plant.attitude.rate_bandwidth", "rad/s", positive(), "Rate-loop bandwidth: torque = J bw (w_cmd - w) + w x J w",
+                       [](Spec& s) -> double& { return s.s.attitude_loop.rate_bandwidth; }));
+    v.push_back(scalar("plant.attitude.motor_time_constant", "s", non_negative(), "First-order motor lag of thrust and torque (0 = none)",
+                       [](Spec& s) -> double& { return s.s.attitude_loop.motor_time_constant; }));
     // the physical system (Table 1)
     v.push_back(scalar("vehicle.mass", "kg", positive(), "UAV mass m_c (Table 1: 2.5)",
                        [](Spec& s) -> double& { return s.s.system.vehicle.mass; }));

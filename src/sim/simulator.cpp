@@ -68,6 +68,10 @@ void Simulator::reset() {
   route_.reset();
   turbulence_.reset();
   sensors_.reset(plant_);
+  // level, at the desired yaw, holding the total weight
+  attitude_ = AttitudeState{};
+  attitude_.q_NB = quaternion_zyx(0.0, 0.0, scenario_.yaw);
+  attitude_.thrust = scenario_.system.total_mass() * scenario_.system.gravity;
   air_N_ = scenario_.wind_field.velocity_N + turbulence_.gust_N();
   // alpha_4:5 starts at the measured load rates so that z2 = 0 at t = 0
   controller_.reset(Vec3::Zero(), Vec2(init.load.phi_dot, init.load.theta_dot));
@@ -83,6 +87,24 @@ PlantInput Simulator::wind_input(const Vec3& force_N) const {
     u.load_force_N = drag_force(air_N_, v_load, w.load_drag_area, w.air_density);
   }
   return u;
+}
+
+void Simulator::advance_plant(const ControllerOutput& control, const AttitudeSetpoint& sp) {
+  for (int i = 0; i < substeps_; ++i) {
+    if (scenario_.plant_type == PlantType::kAttitudeLoop) {
+      // the autopilot at the plant rate: command, motors, then thrust and body together
+      double thrust = 0.0;
+      Vec3 torque_B;
+      attitude_command(attitude_, sp, scenario_.attitude_loop, thrust, torque_B);
+      motor_update(attitude_, thrust, torque_B, scenario_.attitude_loop, dt_plant_);
+      const Vec3 torque_N = attitude_.q_NB * attitude_.torque_B;
+      plant_rk4_step(plant_, wind_input(thrust_force(attitude_)), scenario_.system, dt_plant_);
+      attitude_rk4_step(attitude_, torque_N, scenario_.attitude_loop, dt_plant_);
+    } else {
+      plant_rk4_step(plant_, wind_input(control.force_N), scenario_.system, dt_plant_);
+    }
+    air_N_ = scenario_.wind_field.velocity_N + turbulence_.update();
+  }
 }
 
 const StepRecord& Simulator::step() {
@@ -119,12 +141,15 @@ const StepRecord& Simulator::step() {
   rec.air_N = air_N_;
   rec.wind_force_N = wind_input(rec.control.force_N).wind_N;
 
-  // advance to t_{k+1}: F held over the control period, the wind per plant step
+  rec.applied_force_N = scenario_.plant_type == PlantType::kAttitudeLoop ? thrust_force(attitude_)
+                                                                         : rec.control.force_N;
+  rec.attitude_rpy = scenario_.plant_type == PlantType::kAttitudeLoop
+                         ? euler_zyx(attitude_.q_NB)
+                         : Vec3(rec.attitude.roll, rec.attitude.pitch, rec.attitude.yaw);
+
+  // advance to t_{k+1}: F (or the set-point) held over the control period
   if (k_ < steps_) {
-    for (int i = 0; i < substeps_; ++i) {
-      plant_rk4_step(plant_, wind_input(rec.control.force_N), scenario_.system, dt_plant_);
-      air_N_ = scenario_.wind_field.velocity_N + turbulence_.update();
-    }
+    advance_plant(rec.control, rec.attitude);
     reference_.update(rec.target_N, dt_control_);
   }
   ++k_;

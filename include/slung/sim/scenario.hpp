@@ -9,6 +9,7 @@
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/guidance/reference_model.hpp"
 #include "slung/guidance/route.hpp"
+#include "slung/model/attitude.hpp"
 #include "slung/model/params.hpp"
 #include "slung/model/plant.hpp"
 #include "slung/model/wind.hpp"
@@ -41,6 +42,12 @@ struct AnalysisParams {
   double settle_threshold = 1.0;   ///< [deg] swing amplitude of the settling time
 };
 
+/// What turns the controller's force into motion.
+enum class PlantType : unsigned char {
+  kIdealForce,    ///< F acts on the UAV directly (the paper's simulation)
+  kAttitudeLoop,  ///< F -> Appendix A set-point -> autopilot attitude loop -> thrust along body -z
+};
+
 struct Scenario {
   std::string name = "scenario";
   std::string description;
@@ -53,6 +60,8 @@ struct Scenario {
   AttitudeMapping attitude_mapping = AttitudeMapping::kExact;
   double yaw = 0.0;                             ///< psi_d [rad], held constant
   RouteParams route{{Vec3(20.0, 0.0, -10.0)}};  ///< waypoints; default: the 20 m step of Sec. 5.2
+  PlantType plant_type = PlantType::kIdealForce;
+  AttitudeLoopParams attitude_loop;   ///< the rigid body and autopilot of kAttitudeLoop
   SwingDampingParams damping;                   ///< Fig. 14 generator; mode none by default
   SensorParams sensors;               ///< what the controller measures (off: the true state)
   InitialState initial;

@@ -10,6 +10,7 @@
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/guidance/reference_model.hpp"
 #include "slung/guidance/route.hpp"
+#include "slung/model/attitude.hpp"
 #include "slung/model/plant.hpp"
 #include "slung/model/wind.hpp"
 #include "slung/shaping/swing_damping.hpp"
@@ -34,6 +35,8 @@ struct StepRecord {
   AttitudeSetpoint attitude;              ///< Appendix A set-point for F
   Measurement measured;                   ///< what the controller measured at t_k
   Vec3 air_N = Vec3::Zero();              ///< wind velocity (mean + gust) at t_k [m/s]
+  Vec3 applied_force_N = Vec3::Zero();    ///< force the plant receives at t_k [N] (F, or the thrust)
+  Vec3 attitude_rpy = Vec3::Zero();       ///< actual roll, pitch, yaw at t_k [rad] (attitude loop)
   Vec3 wind_force_N = Vec3::Zero();       ///< total wind force on the UAV at t_k [N]
 };
 
@@ -57,6 +60,7 @@ class Simulator {
 
  private:
   PlantInput wind_input(const Vec3& force_N) const;  // F plus the wind forces now
+  void advance_plant(const ControllerOutput& control, const AttitudeSetpoint& setpoint);
 
   Scenario scenario_;
   ReferenceModel reference_;
@@ -67,6 +71,7 @@ class Simulator {
   SensorSuite sensors_;
   Vec3 air_N_ = Vec3::Zero();
   PlantState plant_;
+  AttitudeState attitude_;
   StepRecord record_;
   std::size_t k_ = 0;
   std::size_t steps_ = 0;

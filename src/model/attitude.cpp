@@ -1,0 +1,85 @@
+#include "slung/model/attitude.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace slung {
+
+Vec3 euler_zyx(const Eigen::Quaterniond& q) {
+  const Mat3 R = q.toRotationMatrix();
+  const double pitch = std::asin(std::clamp(-R(2, 0), -1.0, 1.0));
+  return {std::atan2(R(2, 1), R(2, 2)), pitch, std::atan2(R(1, 0), R(0, 0))};
+}
+
+Eigen::Quaterniond quaternion_zyx(double roll, double pitch, double yaw) {
+  return Eigen::AngleAxisd(yaw, Vec3::UnitZ()) * Eigen::AngleAxisd(pitch, Vec3::UnitY()) *
+         Eigen::AngleAxisd(roll, Vec3::UnitX());
+}
+
+Vec3 thrust_force(const AttitudeState& s) { return s.q_NB * Vec3(0.0, 0.0, -s.thrust); }
+
+void attitude_command(const AttitudeState& s, const AttitudeSetpoint& sp, const AttitudeLoopParams& p,
+                      double& thrust, Vec3& torque_B) {
+  thrust = sp.thrust_force;
+  // angle error as a body-frame rotation vector (shortest way)
+  Eigen::Quaterniond qe = s.q_NB.conjugate() * quaternion_zyx(sp.roll, sp.pitch, sp.yaw);
+  if (qe.w() < 0.0) qe.coeffs() = -qe.coeffs();
+  const double vn = qe.vec().norm();
+  const Vec3 error = vn > 1e-12 ? (2.0 * std::atan2(vn, qe.w()) / vn) * qe.vec() : Vec3(2.0 * qe.vec());
+  // rate command, limited like an autopilot's
+  Vec3 rate = error / p.time_constant;
+  const double xy = std::hypot(rate.x(), rate.y());
+  if (xy > p.max_rate) rate.head<2>() *= p.max_rate / xy;
+  rate.z() = std::clamp(rate.z(), -p.max_yaw_rate, p.max_yaw_rate);
+  // rate loop with gyroscopic feed-forward
+  const Vec3 J = p.inertia;
+  const Vec3 Jw = J.cwiseProduct(s.omega_B);
+  torque_B = J.cwiseProduct(p.rate_bandwidth * (rate - s.omega_B)) + s.omega_B.cross(Jw);
+}
+
+namespace {
+
+struct Derivative {
+  Eigen::Vector4d q_dot;  // (w, x, y, z)
+  Vec3 omega_dot;
+};
+
+Derivative derivative(const Eigen::Quaterniond& q, const Vec3& w, const Vec3& torque_N, const Vec3& J) {
+  // J w' = tau_B - w x J w, tau_B = R^T tau_N; q' = 0.5 q (0, w)
+  const Vec3 tau_B = q.conjugate() * torque_N;
+  Derivative d;
+  d.omega_dot = (tau_B - w.cross(J.cwiseProduct(w))).cwiseQuotient(J);
+  const Eigen::Quaterniond qw = q * Eigen::Quaterniond(0.0, w.x(), w.y(), w.z());
+  d.q_dot << 0.5 * qw.w(), 0.5 * qw.x(), 0.5 * qw.y(), 0.5 * qw.z();
+  return d;
+}
+
+Eigen::Quaterniond add(const Eigen::Quaterniond& q, const Eigen::Vector4d& dq, double h) {
+  return Eigen::Quaterniond(q.w() + h * dq(0), q.x() + h * dq(1), q.y() + h * dq(2), q.z() + h * dq(3));
+}
+
+}  // namespace
+
+void motor_update(AttitudeState& s, double thrust_cmd, const Vec3& torque_cmd_B, const AttitudeLoopParams& p,
+                  double dt) {
+  if (p.motor_time_constant > 0.0) {
+    const double a = std::exp(-dt / p.motor_time_constant);
+    s.thrust = a * s.thrust + (1.0 - a) * thrust_cmd;
+    s.torque_B = a * s.torque_B + (1.0 - a) * torque_cmd_B;
+  } else {
+    s.thrust = thrust_cmd;
+    s.torque_B = torque_cmd_B;
+  }
+}
+
+void attitude_rk4_step(AttitudeState& s, const Vec3& torque_N, const AttitudeLoopParams& p, double dt) {
+  const Vec3& J = p.inertia;
+  const Derivative k1 = derivative(s.q_NB, s.omega_B, torque_N, J);
+  const Derivative k2 = derivative(add(s.q_NB, k1.q_dot, 0.5 * dt), s.omega_B + 0.5 * dt * k1.omega_dot, torque_N, J);
+  const Derivative k3 = derivative(add(s.q_NB, k2.q_dot, 0.5 * dt), s.omega_B + 0.5 * dt * k2.omega_dot, torque_N, J);
+  const Derivative k4 = derivative(add(s.q_NB, k3.q_dot, dt), s.omega_B + dt * k3.omega_dot, torque_N, J);
+  s.q_NB = add(s.q_NB, k1.q_dot + 2.0 * k2.q_dot + 2.0 * k3.q_dot + k4.q_dot, dt / 6.0).normalized();
+  s.omega_B += dt / 6.0 * (k1.omega_dot + 2.0 * k2.omega_dot + 2.0 * k3.omega_dot + k4.omega_dot);
+}
+
+}  // namespace slung
