@@ -11,6 +11,7 @@
 #include <sstream>
 #include <string>
 
+#include "slung/model/attitude.hpp"
 #include "slung/model/plant.hpp"
 
 namespace slung {
@@ -119,6 +120,86 @@ TEST(MuJoCo, ExternalForceOnTheLoadAgrees) {
   double angle_gap = 0.0;
   EXPECT_LT(max_gap(0.05, 20.0, 1e-3, &angle_gap, true), 1e-6);
   EXPECT_LT(angle_gap, 1e-6);
+}
+
+// the attitude-loop plant: the UAV as a free body (inertia J) with the load's two hinges at
+// its centre of mass, driven by slung's autopilot commands (thrust along body -z, torques);
+// d = 0, because MuJoCo's hinges would damp relative to the body, slung's relative to NED
+std::string mjcf_free(const SlungParams& p, const AttitudeLoopParams& a, double dt) {
+  std::ostringstream x;
+  x.precision(17);
+  x << "<mujoco model='slung_free'>\n"
+    << "  <option timestep='" << dt << "' integrator='RK4' gravity='0 0 " << p.gravity << "'>\n"
+    << "    <flag contact='disable'/>\n  </option>\n"
+    << "  <worldbody>\n    <body name='uav'>\n      <freejoint/>\n"
+    << "      <inertial pos='0 0 0' mass='" << p.vehicle.mass << "' diaginertia='" << a.inertia.x() << " "
+    << a.inertia.y() << " " << a.inertia.z() << "'/>\n"
+    << "      <body name='load'>\n"
+    << "        <joint name='phi' type='hinge' axis='1 0 0'/>\n"
+    << "        <joint name='theta' type='hinge' axis='0 1 0'/>\n"
+    << "        <inertial pos='0 0 " << p.load.length << "' mass='" << p.load.mass
+    << "' diaginertia='1e-12 1e-12 1e-12'/>\n"
+    << "      </body>\n    </body>\n  </worldbody>\n</mujoco>\n";
+  return x.str();
+}
+
+TEST(MuJoCo, AttitudeLoopPlantAgreesWithAFreeBody) {
+  SlungParams p;
+  p.load.damping = 0.0;
+  AttitudeLoopParams a;
+  a.motor_time_constant = 0.03;
+  const double dt = 1e-3;
+  MujocoModel mj(mjcf_free(p, a, dt));
+  ASSERT_NE(mj.m, nullptr);
+  ASSERT_EQ(mj.m->nq, 9);  // 3 + 4 (free) + 2 (hinges)
+  PlantState s = plant_state_from_angles(Vec3(0, 0, -10), Vec3::Zero(), LoadAngles{0.1, -0.2, 0.0, 0.0});
+  AttitudeState att;
+  att.thrust = p.total_mass() * p.gravity;
+  mj.d->qpos[2] = -10;
+  mj.d->qpos[3] = 1.0;  // quaternion w
+  mj.d->qpos[7] = 0.1;
+  mj.d->qpos[8] = -0.2;
+  AttitudeLimits lim;
+  lim.hover_force = p.total_mass() * p.gravity;
+  double worst_p = 0.0, worst_q = 0.0, worst_load = 0.0;
+  for (int k = 0; k < 20000; ++k) {
+    const double t = k * dt;
+    // a busy set-point: rolling, pitching, yawing, thrust varying
+    AttitudeSetpoint sp;
+    sp.roll = 0.2 * std::sin(0.8 * t);
+    sp.pitch = -0.15 * std::sin(0.5 * t + 1.0);
+    sp.yaw = 0.3 * std::sin(0.2 * t);
+    sp.thrust_force = lim.hover_force * (1.0 + 0.1 * std::sin(1.3 * t));
+    double thrust = 0.0;
+    Vec3 torque_B;
+    attitude_command(att, sp, a, thrust, torque_B);
+    motor_update(att, thrust, torque_B, a, dt);
+    const Vec3 F_N = thrust_force(att), torque_N = att.q_NB * att.torque_B;
+    for (int i = 0; i < 3; ++i) {
+      mj.d->xfrc_applied[6 * 1 + i] = F_N(i);
+      mj.d->xfrc_applied[6 * 1 + 3 + i] = torque_N(i);
+    }
+    mj_step(mj.m, mj.d);
+    plant_rk4_step(s, PlantInput{F_N, Vec3::Zero(), Vec3::Zero()}, p, dt);
+    attitude_rk4_step(att, torque_N, a, dt);
+    const Vec3 p_mj(mj.d->qpos[0], mj.d->qpos[1], mj.d->qpos[2]);
+    const Eigen::Quaterniond q_mj(mj.d->qpos[3], mj.d->qpos[4], mj.d->qpos[5], mj.d->qpos[6]);
+    worst_p = std::max(worst_p, (s.p_N - p_mj).norm());
+    worst_q = std::max(worst_q, att.q_NB.angularDistance(q_mj));
+    if (k % 100 == 0) {
+      mj_kinematics(mj.m, mj.d);
+      const Vec3 load_mj(mj.d->xipos[6], mj.d->xipos[7], mj.d->xipos[8]);
+      worst_load = std::max(worst_load, (load_position(s, p) - load_mj).norm());
+    }
+  }
+  std::ostringstream text;
+  text << std::scientific << worst_p << " m, " << worst_q << " rad, load " << worst_load << " m";
+  RecordProperty("gap", text.str());
+  // the vehicle moved and turned: a real comparison
+  EXPECT_GT(s.p_N.norm(), 10.5);
+  EXPECT_LT(worst_p, 1e-6);
+  EXPECT_LT(worst_q, 1e-6);
+  EXPECT_LT(worst_load, 1e-6);
 }
 
 TEST(MuJoCo, TheComparisonDetectsAModelError) {
