@@ -22,6 +22,8 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 // loader state: the scenario plus the mission as written (turned into a route at the end)
 struct Spec {
   Scenario s;
+  std::string open_loop_file;  // as written; resolved against the scenario's folder
+  std::filesystem::path base_dir;
   std::string mission_type = "step";
   Vec3 step = Vec3(20.0, 0.0, 0.0);
   std::vector<Vec3> waypoints;
@@ -348,6 +350,21 @@ const std::vector<Field>& registry() {
         s.s.gains.K2 = read_gain<5>(n, "controller.K2");
       };
       f.emit = [](const Spec& s) { return gain_text<5>(s.s.gains.K2); };
+      v.push_back(f);
+    }
+    v.push_back(choice(
+        "controller.type", {"backstepping", "open_loop"},
+        "backstepping = Theorem 1; open_loop = replay controller.open_loop_file (the controller still runs, unapplied)",
+        [](Spec& s, const std::string& c) {
+          s.s.controller_type = c == "open_loop" ? ControllerType::kOpenLoop : ControllerType::kBackstepping;
+        },
+        [](const Spec& s) { return std::string(s.s.controller_type == ControllerType::kOpenLoop ? "open_loop" : "backstepping"); }));
+    {
+      Field f;
+      f.info = {"controller.open_loop_file", "path", "-", "CSV of t [s], Fx, Fy, Fz [N] (NED), t increasing", "",
+                "Force history of controller.type open_loop, relative to the scenario file's folder"};
+      f.apply = [](const YAML::Node& n, Spec& s) { s.open_loop_file = read_string(n, "controller.open_loop_file"); };
+      f.emit = [](const Spec& s) { return s.open_loop_file.empty() ? std::string("\"\"") : s.open_loop_file; };
       v.push_back(f);
     }
     v.push_back(scalar("controller.rho", "-", non_negative(),
@@ -703,6 +720,43 @@ void apply_override(const std::string& text, Spec& spec) {
   f->apply(node, spec);
 }
 
+ForceHistory read_force_history(const std::filesystem::path& file, const std::string& field) {
+  std::ifstream in(file);
+  if (!in) fail(field + " = " + file.string() + ": cannot read the file");
+  ForceHistory h;
+  std::string line;
+  int number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    if (line.empty() || line[0] == '#') continue;
+    std::stringstream ss(line);
+    std::vector<double> cells;
+    bool numeric = true;
+    for (std::string cell; std::getline(ss, cell, ',');) {
+      char* end = nullptr;
+      const double v = std::strtod(cell.c_str(), &end);
+      if (end == cell.c_str()) numeric = false;
+      cells.push_back(v);
+    }
+    if (!numeric) {
+      if (h.t.empty() && number == 1) continue;  // a header
+      fail(field + " = " + file.string() + ": line " + std::to_string(number) + " is not 4 numbers: " + line);
+    }
+    if (cells.size() != 4)
+      fail(field + " = " + file.string() + ": line " + std::to_string(number) + " has " + std::to_string(cells.size()) +
+           " columns, expected 4 (t, Fx, Fy, Fz)");
+    for (double c : cells)
+      if (!std::isfinite(c)) fail(field + " = " + file.string() + ": line " + std::to_string(number) + " is not finite");
+    if (!h.t.empty() && !(cells[0] > h.t.back()))
+      fail(field + " = " + file.string() + ": line " + std::to_string(number) + ": t = " + num_text(cells[0]) +
+           " must be greater than the previous t = " + num_text(h.t.back()));
+    h.t.push_back(cells[0]);
+    h.force_N.emplace_back(cells[1], cells[2], cells[3]);
+  }
+  if (h.t.empty()) fail(field + " = " + file.string() + ": no samples");
+  return h;
+}
+
 void check_cross_fields(Spec& spec) {
   Scenario& s = spec.s;
   const AttitudeLimits& a = s.attitude;
@@ -713,6 +767,14 @@ void check_cross_fields(Spec& spec) {
     fail("controller.attitude.hover_thrust = " + num_text(a.hover_thrust) +
          " is outside the allowed range (" + num_text(a.thrust_min) + ", " +
          num_text(a.thrust_max) + ") (between thrust_min and thrust_max)");
+  if (s.controller_type == ControllerType::kOpenLoop) {
+    if (spec.open_loop_file.empty())
+      fail("controller.open_loop_file is missing: controller.type = open_loop needs a force history");
+    std::filesystem::path file(spec.open_loop_file);
+    if (file.is_relative()) file = spec.base_dir / file;
+    s.open_loop = read_force_history(file, "controller.open_loop_file");
+    s.open_loop.source = std::filesystem::absolute(file).lexically_normal().string();
+  }
   const EncoderParams& enc = s.sensors.encoders;
   if (enc.dropout_start >= 0.0 && !(enc.dropout_end > enc.dropout_start))
     fail("sensors.encoders.dropout_end = " + num_text(enc.dropout_end) +
@@ -754,10 +816,13 @@ const std::vector<FieldInfo>& scenario_fields() {
   return infos;
 }
 
-Scenario parse_scenario(const std::string& yaml_text, const std::vector<std::string>& overrides,
-                        const std::string& source, const std::string& default_name) {
+namespace {
+
+Scenario parse_in(const std::string& yaml_text, const std::vector<std::string>& overrides, const std::string& source,
+                  const std::string& default_name, const std::filesystem::path& base_dir) {
   Spec spec;
   spec.s.name = default_name;
+  spec.base_dir = base_dir;
   try {
     YAML::Node root;
     try {
@@ -774,6 +839,13 @@ Scenario parse_scenario(const std::string& yaml_text, const std::vector<std::str
   return spec.s;
 }
 
+}  // namespace
+
+Scenario parse_scenario(const std::string& yaml_text, const std::vector<std::string>& overrides,
+                        const std::string& source, const std::string& default_name) {
+  return parse_in(yaml_text, overrides, source, default_name, std::filesystem::current_path());
+}
+
 Scenario load_scenario(const std::filesystem::path& file,
                        const std::vector<std::string>& overrides) {
   std::error_code ec;
@@ -786,7 +858,7 @@ Scenario load_scenario(const std::filesystem::path& file,
   text << in.rdbuf();
   if (!in.is_open() || in.bad())
     throw ScenarioError(file.string() + ": cannot read the scenario file");
-  return parse_scenario(text.str(), overrides, file.string(), file.stem().string());
+  return parse_in(text.str(), overrides, file.string(), file.stem().string(), file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path());
 }
 
 std::string scenario_to_yaml(const Scenario& scenario) {
@@ -794,6 +866,7 @@ std::string scenario_to_yaml(const Scenario& scenario) {
   spec.s = scenario;
   spec.mission_type = "waypoints";
   spec.waypoints = scenario.route.waypoints;
+  spec.open_loop_file = scenario.open_loop.source;
   std::string out = "# effective scenario written by slung " + std::string(SLUNG_VERSION) + "\n";
   std::string section;
   for (const auto& f : registry()) {

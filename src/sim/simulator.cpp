@@ -5,6 +5,16 @@
 
 namespace slung {
 
+Vec3 ForceHistory::at(double time) const {
+  if (t.empty()) return Vec3::Zero();
+  if (time <= t.front()) return force_N.front();
+  if (time >= t.back()) return force_N.back();
+  const auto it = std::upper_bound(t.begin(), t.end(), time);
+  const std::size_t i = static_cast<std::size_t>(it - t.begin());
+  const double a = (time - t[i - 1]) / (t[i] - t[i - 1]);
+  return (1.0 - a) * force_N[i - 1] + a * force_N[i];
+}
+
 Vec3 mean_wind_force(const Scenario& s) {
   return s.wind_N + drag_force(s.wind_field.velocity_N, Vec3::Zero(), s.wind_field.drag_area,
                                s.wind_field.air_density);
@@ -134,6 +144,11 @@ const StepRecord& Simulator::step() {
 
   // control and the autopilot set-point
   controller_.update(in, dt_control_, rec.control);
+  if (scenario_.controller_type == ControllerType::kOpenLoop) {
+    // replay: the force of the history; the controller above only reports its errors
+    rec.control.force_N = scenario_.open_loop.at(rec.t);
+    rec.control.status = ControlStatus::kOk;
+  }
   rec.attitude = force_to_attitude(rec.control.force_N, scenario_.yaw, scenario_.attitude,
                                    scenario_.attitude_mapping);
 

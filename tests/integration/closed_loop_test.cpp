@@ -112,3 +112,61 @@ TEST(ClosedLoop, WaypointRouteVisitsEveryWaypoint) {
 
 }  // namespace
 }  // namespace slung
+
+namespace slung {
+namespace {
+
+TEST(OpenLoop, ReplayDrivesThePlantWithTheHistory) {
+  // the simulator with a force history equals the plant driven by hand with the same
+  // samples held over each control period
+  Scenario s;
+  s.controller_type = ControllerType::kOpenLoop;
+  s.simulation.duration = 10.0;
+  for (double t = 0.0; t <= 10.0 + 1e-9; t += 0.1) {
+    s.open_loop.t.push_back(t);
+    s.open_loop.force_N.emplace_back(std::sin(t), 0.5 * std::cos(0.3 * t), -26.0 - std::sin(2 * t));
+  }
+  PlantState x = plant_state_from_angles(s.initial.position_N, Vec3::Zero(), LoadAngles{});
+  std::size_t k = 0;
+  run_scenario(s, [&](const StepRecord& r) {
+    ASSERT_EQ(r.plant.p_N, x.p_N) << r.t;
+    ASSERT_EQ(r.control.force_N, s.open_loop.at(r.t));
+    for (int i = 0; i < 20; ++i) plant_rk4_step(x, PlantInput{s.open_loop.at(r.t), Vec3::Zero()}, s.system, 1e-3);
+    ++k;
+  });
+  EXPECT_EQ(k, 501u);
+  // linear interpolation between samples, held outside
+  EXPECT_NEAR(s.open_loop.at(0.05).x(), 0.5 * (std::sin(0.0) + std::sin(0.1)), 1e-15);
+  EXPECT_EQ(s.open_loop.at(-1.0), s.open_loop.force_N.front());
+  EXPECT_EQ(s.open_loop.at(99.0), s.open_loop.force_N.back());
+}
+
+TEST(AttitudeLoop, LimitsHoldForWhatThePlantReceives) {
+  // an aggressive step (7 m/s^2, 35 deg tilt limit) through the attitude loop with gusts:
+  // the set-point's tilt and thrust stay within the limits, and so does the motors' thrust
+  Scenario s;
+  s.plant_type = PlantType::kAttitudeLoop;
+  s.reference = ReferenceModelParams{2.0, 1.0, 8.0, 7.0, 20.0, true};
+  s.route.waypoints = {Vec3(40, 10, -15)};
+  s.wind_field.velocity_N = Vec3(3.5, 0, 0);
+  s.wind_field.drag_area = 0.1;
+  s.wind_field.turbulence.wind_speed_20ft = 4.5;
+  s.attitude_loop.motor_time_constant = 0.03;
+  finalize(s);
+  const double k_f = thrust_coefficient(s.attitude);
+  int tilt_limited = 0;
+  const RunMetrics m = run_scenario(s, [&](const StepRecord& r) {
+    const double tilt = std::acos(std::cos(r.attitude.roll) * std::cos(r.attitude.pitch));
+    ASSERT_LE(tilt, s.attitude.max_tilt + 1e-12) << r.t;
+    ASSERT_GE(r.attitude.thrust, s.attitude.thrust_min - 1e-12);
+    ASSERT_LE(r.attitude.thrust, s.attitude.thrust_max + 1e-12);
+    ASSERT_LE(r.applied_force_N.norm(), s.attitude.thrust_max * k_f + 1e-9);
+    if (r.attitude.tilt_limited) ++tilt_limited;
+  });
+  EXPECT_GT(tilt_limited, 0);  // the limits were reached, not just respected
+  EXPECT_EQ(m.controller_faults, 0u);
+  EXPECT_LT(m.final_position_error_m, 0.3);
+}
+
+}  // namespace
+}  // namespace slung

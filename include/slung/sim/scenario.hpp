@@ -4,6 +4,7 @@
 // starting gains of NOTES.md.
 
 #include <string>
+#include <vector>
 
 #include "slung/control/backstepping.hpp"
 #include "slung/control/force_to_attitude.hpp"
@@ -48,6 +49,19 @@ enum class PlantType : unsigned char {
   kAttitudeLoop,  ///< F -> Appendix A set-point -> autopilot attitude loop -> thrust along body -z
 };
 
+/// An open-loop force history F(t) [N] (NED), linearly interpolated, held outside its span.
+struct ForceHistory {
+  std::vector<double> t;  ///< [s], increasing
+  std::vector<Vec3> force_N;
+  std::string source;  ///< where it was read from (for the effective scenario)
+  Vec3 at(double time) const;
+};
+
+enum class ControllerType : unsigned char {
+  kBackstepping,  ///< Theorem 1
+  kOpenLoop,      ///< replay a ForceHistory (no feedback)
+};
+
 struct Scenario {
   std::string name = "scenario";
   std::string description;
@@ -55,6 +69,8 @@ struct Scenario {
   Vec3 wind_N = Vec3::Zero();  ///< w: constant wind force on the UAV [N], unknown to F
   WindFieldParams wind_field;  ///< wind velocity, gusts and drag (on top of wind_N)
   BacksteppingGains gains;
+  ControllerType controller_type = ControllerType::kBackstepping;
+  ForceHistory open_loop;             ///< the force of kOpenLoop
   ReferenceModelParams reference;
   AttitudeLimits attitude;  ///< hover_force is set from `system` by finalize()
   AttitudeMapping attitude_mapping = AttitudeMapping::kExact;
