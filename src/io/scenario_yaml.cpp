@@ -466,6 +466,12 @@ const std::vector<Field>& registry() {
     v.push_back(scalar("damping.feedback_length", "m", non_negative(),
                        "L in eq. (63) (0 = tuning_length)",
                        [](Spec& s) -> double& { return s.s.damping.feedback_length; }));
+    v.push_back(scalar("damping.feedback_smoothing", "s", non_negative(),
+                       "Half window of the least-squares fit that differentiates the delayed angles (one step = central differences)",
+                       [](Spec& s) -> double& { return s.s.damping.feedback_smoothing; }));
+    v.push_back(scalar("damping.feedback_smoothing", "s", non_negative(),
+                       "Half window of the least-squares fit that differentiates the delayed angles (one step = central differences)",
+                       [](Spec& s) -> double& { return s.s.damping.feedback_smoothing; }));
     v.push_back(scalar("damping.sigmoid.threshold", "m/s^2", positive(),
                        "Acceleration threshold a_t of eq. (67)",
                        [](Spec& s) -> double& { return s.s.damping.sigmoid.threshold; }));

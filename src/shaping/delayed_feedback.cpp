@@ -8,10 +8,13 @@ namespace slung {
 
 double default_feedback_delay(double omega_d) { return 0.325 * 2.0 * std::numbers::pi / omega_d; }
 
-DelayedFeedback::DelayedFeedback(double gain, double delay, double length, double dt)
+DelayedFeedback::DelayedFeedback(double gain, double delay, double length, double dt,
+                                 double smoothing)
     : gain_(gain), length_(length), dt_(dt) {
   delay_steps_ = static_cast<std::size_t>(std::max(1.0, std::round(delay / dt)));
-  ring_.resize(delay_steps_ + 2);
+  m_ = static_cast<std::size_t>(std::max(1.0, std::round(smoothing / dt)));
+  m_ = std::min(m_, delay_steps_);
+  ring_.resize(delay_steps_ + m_ + 1);
   reset(0.0, 0.0);
 }
 
@@ -30,15 +33,26 @@ const ReferenceSample& DelayedFeedback::update(double phi, double theta) {
   // a non-finite measurement repeats the previous sample: the output stays finite
   ring_[head_] =
       std::isfinite(phi) && std::isfinite(theta) ? Vec2(std::sin(theta), -std::sin(phi)) : previous;
-  // samples at k-D+1, k-D, k-D-1
-  const Vec2& newer = ring_[(head_ + n - (delay_steps_ - 1)) % n];
+  // the delayed sample k-D and the quadratic fit over k-D-m .. k-D+m (orthogonal terms)
   const Vec2& mid = ring_[(head_ + n - delay_steps_) % n];
-  const Vec2& older = ring_[(head_ + n - delay_steps_ - 1) % n];
+  const double m = static_cast<double>(m_);
+  const double p2_mean = m * (m + 1.0) / 3.0;
+  Vec2 s1 = Vec2::Zero(), s2 = Vec2::Zero();
+  double n1 = 0.0, n2 = 0.0;
+  for (std::size_t i = 0; i <= 2 * m_; ++i) {
+    const double j = static_cast<double>(i) - m;  // > 0: newer
+    const Vec2& x = ring_[(head_ + n - (delay_steps_ + m_ - i)) % n];
+    const double p2 = j * j - p2_mean;
+    s1 += j * x;
+    s2 += p2 * x;
+    n1 += j * j;
+    n2 += p2 * p2;
+  }
   const double k = gain_ * length_;
+  const Vec2 d1 = s1 / (n1 * dt_), d2 = 2.0 * s2 / (n2 * dt_ * dt_);
   out_.r << k * mid(0), k * mid(1), 0.0;  // (63)
-  out_.dr << k * (newer(0) - older(0)) / (2.0 * dt_), k * (newer(1) - older(1)) / (2.0 * dt_), 0.0;
-  out_.ddr << k * (newer(0) - 2.0 * mid(0) + older(0)) / (dt_ * dt_),
-      k * (newer(1) - 2.0 * mid(1) + older(1)) / (dt_ * dt_), 0.0;
+  out_.dr << k * d1(0), k * d1(1), 0.0;
+  out_.ddr << k * d2(0), k * d2(1), 0.0;
   out_.dddr.setZero();
   return out_;
 }

@@ -79,7 +79,8 @@ SwingDampingGenerator::SwingDampingGenerator(const SwingDampingParams& params, d
       shapers_{InputShaper(shaper_for(params, ShaperType::kZV), dt),
                InputShaper(shaper_for(params, ShaperType::kZVD), dt),
                InputShaper(shaper_for(params, ShaperType::kEI), dt)},
-      feedback_filter_(params.feedback_gain, effective_delay(params), params.feedback_length, dt),
+      feedback_filter_(params.feedback_gain, effective_delay(params), params.feedback_length, dt,
+                       params.feedback_smoothing),
       schedule_(params.sigmoid, dt) {}
 
 const ShaperImpulses& SwingDampingGenerator::impulses(ShaperType type) const {

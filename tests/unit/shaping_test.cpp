@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/model/wind.hpp"
 #include "slung/shaping/swing_damping.hpp"
 
 namespace slung {
@@ -150,6 +151,41 @@ TEST(DelayedFeedback, MatchesEquation63SampleForSample) {
     EXPECT_NEAR(o.dr.x(), dx, 2e-4);
     EXPECT_NEAR(o.ddr.x(), ddx, 2e-3);
   }
+}
+
+TEST(DelayedFeedback, TheDerivativeFitFiltersEncoderNoise) {
+  // 0.1 deg of encoder noise: the plain second difference turns it into ~15 m/s^2 of ddr;
+  // the 0.1 s half-window quadratic fit (m = 5) cuts that by far more than 10, while its
+  // bias on a clean swing stays a few % of the swing's ddx
+  const double dt = 0.02, G = 0.325, L = 4.2, w = std::sqrt(9.81 / L);
+  NormalRandom rng(3);
+  auto ddr_noise = [&](double smoothing, double noise) {
+    DelayedFeedback df(G, 0.874, L, dt, smoothing);
+    df.reset(0.0, 0.0);
+    double sq = 0.0, bias = 0.0;
+    int n = 0;
+    for (int k = 0; k < 3000; ++k) {
+      const double t = k * dt;
+      const ReferenceSample& o = df.update(0.0, 0.2 * std::sin(w * t) + noise * rng.normal());
+      if (k < 100) continue;
+      const double td = t - static_cast<double>(df.delay_steps()) * dt;
+      // x_r = G L sin(0.2 sin(w t)): its second derivative, by central differences of x_r
+      const double h = 1e-4;
+      auto xr = [&](double s) { return G * L * std::sin(0.2 * std::sin(w * s)); };
+      const double exact = (xr(td + h) - 2 * xr(td) + xr(td - h)) / (h * h);
+      sq += std::pow(o.ddr.x() - exact, 2);
+      bias = std::max(bias, std::abs(o.ddr.x() - exact));
+      ++n;
+    }
+    return noise > 0 ? std::sqrt(sq / n) : bias;
+  };
+  const double noise = 0.1 * kPi / 180;
+  const double plain = ddr_noise(0.0, noise), fitted = ddr_noise(0.1, noise);
+  EXPECT_EQ(DelayedFeedback(G, 0.874, L, dt, 0.1).half_window(), 5u);
+  EXPECT_GT(plain, 5.0);
+  EXPECT_LT(fitted, plain / 10.0);
+  // bias on the clean swing: ddx amplitude ~ G L 0.2 w^2 = 0.64 m/s^2; measured bias < 4 %
+  EXPECT_LT(ddr_noise(0.1, 0.0), 0.04 * G * L * 0.2 * w * w);
 }
 
 TEST(DelayedFeedback, NonFiniteMeasurementsKeepTheOutputFinite) {

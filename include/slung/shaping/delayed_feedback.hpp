@@ -6,10 +6,13 @@
 //   xi_D = [x_r, y_r, 0, dx_r, dy_r, 0, ddx_r, ddy_r, 0]                               (65)
 //
 // Only the measured angles are used (no rates). The delay is a whole number D >= 1 of
-// control steps (tau_d rounded to the nearest step). Because the signal is delayed, its
-// derivatives at t - tau_d are taken by central differences around the delayed sample,
-// using the sample one step newer: dx = (x[k-D+1] - x[k-D-1]) / (2 dt),
-// ddx = (x[k-D+1] - 2 x[k-D] + x[k-D-1]) / dt^2 (second-order accurate, causal).
+// control steps (tau_d rounded to the nearest step). Because the signal is delayed, the
+// samples around t - tau_d are already known on both sides, so its derivatives there come
+// from a centred least-squares quadratic (Savitzky-Golay) over x[k-D-m .. k-D+m], causal:
+// m = 1 is the plain central difference dx = (x[k-D+1] - x[k-D-1]) / 2dt,
+// ddx = (x[k-D+1] - 2 x[k-D] + x[k-D-1]) / dt^2; a wider window (m <= D) filters encoder
+// noise, which the second difference amplifies by 1/dt^2. x_r itself is the raw delayed
+// sample, exactly (63).
 
 #include <cstddef>
 #include <vector>
@@ -24,8 +27,9 @@ double default_feedback_delay(double omega_d);
 
 class DelayedFeedback {
  public:
-  /// gain G_d [-], delay tau_d [s], cable length L [m] of (63), control period dt [s].
-  DelayedFeedback(double gain, double delay, double length, double dt);
+  /// gain G_d [-], delay tau_d [s], cable length L [m] of (63), control period dt [s], and
+  /// the derivative fit's half window [s] (rounded to m >= 1 steps, at most D).
+  DelayedFeedback(double gain, double delay, double length, double dt, double smoothing = 0.0);
 
   /// Fill the angle history with constant angles (the load as it hangs at the start).
   void reset(double phi, double theta);
@@ -36,11 +40,13 @@ class DelayedFeedback {
 
   const ReferenceSample& output() const { return out_; }
   std::size_t delay_steps() const { return delay_steps_; }
+  std::size_t half_window() const { return m_; }
   double delay() const { return static_cast<double>(delay_steps_) * dt_; }
 
  private:
   double gain_, length_, dt_;
   std::size_t delay_steps_;
+  std::size_t m_ = 1;
   std::vector<Vec2> ring_;  // (sin theta, -sin phi) history
   std::size_t head_ = 0;
   ReferenceSample out_;
