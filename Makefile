@@ -32,6 +32,8 @@ demo: build
 	$(BUILD)/slung run scenarios/step.yaml scenarios/step_paper20hz.yaml --out results
 	$(BUILD)/slung compare scenarios/step_damped.yaml --modes none,zv,zvd,ei,df,zv+df,zv+df+sigmoid --out results/step_damped
 	$(BUILD)/slung compare scenarios/figure8.yaml --modes none,zv,df,zv+df,zv+df+sigmoid --out results/figure8
+	$(BUILD)/slung compare scenarios/step_flight.yaml --modes none,zv+df+sigmoid --out results/step_flight
+	$(BUILD)/slung compare scenarios/figure8_flight.yaml --modes none,zv+df+sigmoid --out results/figure8_flight
 	$(BUILD)/slung plot results
 	@echo "open results/index.html"
 

@@ -156,4 +156,28 @@ BENCHMARK(BM_StepScenario60sWithCsvLog)
 
 }  // namespace
 
+void BM_StepFlightScenario60sWithCsvLog(benchmark::State& state) {
+  // scenarios/step_flight.yaml: attitude loop, sensors, Dryden gusts and drag, CSV log
+  Scenario s = step_scenario();
+  s.wind_N.setZero();
+  s.plant_type = PlantType::kAttitudeLoop;
+  s.attitude_loop.motor_time_constant = 0.03;
+  s.sensors.enabled = true;
+  s.sensors.gnss = GnssInsParams{0.02, 0.02, 50.0, 0.04};
+  s.sensors.encoders.noise = 0.1 * 3.141592653589793 / 180;
+  s.sensors.encoders.resolution = 2 * 3.141592653589793 / 4096;
+  s.wind_field.velocity_N = Vec3(2.5, 2.5, 0.0);
+  s.wind_field.drag_area = 0.1;
+  s.wind_field.load_drag_area = 0.01;
+  s.wind_field.turbulence.wind_speed_20ft = 5.0;
+  const auto file = std::filesystem::temp_directory_path() / "slung_bench_flight.csv";
+  for (auto _ : state) {
+    io::CsvLogWriter log(file);
+    benchmark::DoNotOptimize(run_scenario(s, [&](const StepRecord& r) { log.write(r); }));
+    log.close();
+  }
+  std::filesystem::remove(file);
+}
+BENCHMARK(BM_StepFlightScenario60sWithCsvLog)->Unit(benchmark::kMillisecond)->ComputeStatistics("max", max_of);
+
 BENCHMARK_MAIN();

@@ -130,6 +130,15 @@ TEST(Scenario, ShippedScenariosLoad) {
   EXPECT_EQ(to_string(damped.damping.mode), "zv+df+sigmoid");
   EXPECT_DOUBLE_EQ(damped.damping.tuning_length, 4.2);  // resolved from load.length
   EXPECT_NEAR(damped.damping.omega_n, std::sqrt(9.81 / 4.2), 1e-15);
+  for (const char* f : {"step_flight.yaml", "figure8_flight.yaml"}) {
+    const Scenario fl = load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/" + f);
+    EXPECT_EQ(fl.plant_type, PlantType::kAttitudeLoop) << f;
+    EXPECT_TRUE(fl.sensors.enabled) << f;
+    EXPECT_GT(fl.wind_field.turbulence.wind_speed_20ft, 0.0) << f;
+    const double speed = fl.wind_field.velocity_N.norm();
+    EXPECT_GE(speed, 3.0) << f;  // 3-4 m/s mean wind (Sec. 5.1)
+    EXPECT_LE(speed, 4.0) << f;
+  }
   const Scenario f8 = load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/figure8.yaml");
   EXPECT_EQ(f8.route.waypoints.size(), 16u);
   EXPECT_DOUBLE_EQ(f8.route.start_delay, 20.0);
