@@ -178,6 +178,8 @@ void BM_StepFlightScenario60sWithCsvLog(benchmark::State& state) {
   }
   std::filesystem::remove(file);
 }
-BENCHMARK(BM_StepFlightScenario60sWithCsvLog)->Unit(benchmark::kMillisecond)->ComputeStatistics("max", max_of);
+BENCHMARK(BM_StepFlightScenario60sWithCsvLog)
+    ->Unit(benchmark::kMillisecond)
+    ->ComputeStatistics("max", max_of);
 
 BENCHMARK_MAIN();

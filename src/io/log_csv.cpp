@@ -88,23 +88,30 @@ const std::vector<Column>& columns() {
     add("alpha5_radps", "rad/s", "controller state alpha_5 (tracks dtheta_L)",
         [](const StepRecord& r) { return r.control.alpha45(1); });
     for (int i = 0; i < 3; ++i)
-      add(std::string("air_") + axes[i] + "_mps", "m/s", std::string("wind velocity (mean + gust), ") + axis_words[i],
+      add(std::string("air_") + axes[i] + "_mps", "m/s",
+          std::string("wind velocity (mean + gust), ") + axis_words[i],
           [i](const StepRecord& r) { return r.air_N(i); });
     for (int i = 0; i < 3; ++i)
-      add(std::string("w_") + axes[i] + "_N", "N", std::string("true wind force on the UAV, ") + axis_words[i],
+      add(std::string("w_") + axes[i] + "_N", "N",
+          std::string("true wind force on the UAV, ") + axis_words[i],
           [i](const StepRecord& r) { return r.wind_force_N(i); });
     for (int i = 0; i < 3; ++i)
-      add(std::string("p_meas_") + axes[i] + "_m", "m", std::string("measured position (GNSS/INS), ") + axis_words[i],
+      add(std::string("p_meas_") + axes[i] + "_m", "m",
+          std::string("measured position (GNSS/INS), ") + axis_words[i],
           [i](const StepRecord& r) { return r.measured.p_N(i); });
-    add("phi_L_meas_rad", "rad", "measured phi_L (encoder)", [](const StepRecord& r) { return r.measured.load.phi; });
-    add("theta_L_meas_rad", "rad", "measured theta_L (encoder)", [](const StepRecord& r) { return r.measured.load.theta; });
+    add("phi_L_meas_rad", "rad", "measured phi_L (encoder)",
+        [](const StepRecord& r) { return r.measured.load.phi; });
+    add("theta_L_meas_rad", "rad", "measured theta_L (encoder)",
+        [](const StepRecord& r) { return r.measured.load.theta; });
     add("load_sensor_valid", "-", "1 while the load-angle encoders deliver, 0 during a dropout",
         [](const StepRecord& r) { return r.measured.load_valid ? 1.0 : 0.0; });
     for (int i = 0; i < 3; ++i)
       add(std::string("F_applied_") + axes[i] + "_N", "N",
-          std::string("force the plant receives (F, or the thrust of the attitude loop), ") + axis_words[i],
+          std::string("force the plant receives (F, or the thrust of the attitude loop), ") +
+              axis_words[i],
           [i](const StepRecord& r) { return r.applied_force_N(i); });
-    add("roll_rad", "rad", "actual roll (attitude loop; the set-point otherwise)", [](const StepRecord& r) { return r.attitude_rpy.x(); });
+    add("roll_rad", "rad", "actual roll (attitude loop; the set-point otherwise)",
+        [](const StepRecord& r) { return r.attitude_rpy.x(); });
     add("pitch_rad", "rad", "actual pitch", [](const StepRecord& r) { return r.attitude_rpy.y(); });
     add("yaw_rad", "rad", "actual yaw", [](const StepRecord& r) { return r.attitude_rpy.z(); });
     add("waypoint", "-", "index of the active waypoint (0-based)",

@@ -254,23 +254,34 @@ const std::vector<Field>& registry() {
     // what turns F into motion
     v.push_back(choice(
         "plant.type", {"ideal_force", "attitude_loop"},
-        "ideal_force: F acts on the UAV (the paper's simulation); attitude_loop: F -> set-point -> autopilot -> thrust along body -z",
+        "ideal_force: F acts on the UAV (the paper's simulation); attitude_loop: F -> set-point -> "
+        "autopilot -> thrust along body -z",
         [](Spec& s, const std::string& c) {
           s.s.plant_type = c == "attitude_loop" ? PlantType::kAttitudeLoop : PlantType::kIdealForce;
         },
-        [](const Spec& s) { return std::string(s.s.plant_type == PlantType::kAttitudeLoop ? "attitude_loop" : "ideal_force"); }));
-    v.push_back(vector<3>("plant.attitude.inertia", "kg m^2", positive(),
-                          "Principal moments Ixx, Iyy, Izz of the UAV (a 2.5 kg hexacopter: 0.03, 0.03, 0.05)",
-                          [](Spec& s) -> Vec3& { return s.s.attitude_loop.inertia; }));
-    v.push_back(scalar("plant.attitude.time_constant", "s", positive(), "Attitude loop: rate command = angle error / time_constant",
+        [](const Spec& s) {
+          return std::string(s.s.plant_type == PlantType::kAttitudeLoop ? "attitude_loop"
+                                                                        : "ideal_force");
+        }));
+    v.push_back(vector<3>(
+        "plant.attitude.inertia", "kg m^2", positive(),
+        "Principal moments Ixx, Iyy, Izz of the UAV (a 2.5 kg hexacopter: 0.03, 0.03, 0.05)",
+        [](Spec& s) -> Vec3& { return s.s.attitude_loop.inertia; }));
+    v.push_back(scalar("plant.attitude.time_constant", "s", positive(),
+                       "Attitude loop: rate command = angle error / time_constant",
                        [](Spec& s) -> double& { return s.s.attitude_loop.time_constant; }));
-    v.push_back(scalar("plant.attitude.max_rate_deg_s", "deg/s", positive(), "Roll/pitch rate limit of the autopilot",
-                       [](Spec& s) -> double& { return s.s.attitude_loop.max_rate; }, kDeg));
-    v.push_back(scalar("plant.attitude.max_yaw_rate_deg_s", "deg/s", positive(), "Yaw rate limit",
-                       [](Spec& s) -> double& { return s.s.attitude_loop.max_yaw_rate; }, kDeg));
-    v.push_back(scalar("plant.attitude.rate_bandwidth", "rad/s", positive(), "Rate-loop bandwidth: torque = J bw (w_cmd - w) + w x J w",
+    v.push_back(scalar(
+        "plant.attitude.max_rate_deg_s", "deg/s", positive(),
+        "Roll/pitch rate limit of the autopilot",
+        [](Spec& s) -> double& { return s.s.attitude_loop.max_rate; }, kDeg));
+    v.push_back(scalar(
+        "plant.attitude.max_yaw_rate_deg_s", "deg/s", positive(), "Yaw rate limit",
+        [](Spec& s) -> double& { return s.s.attitude_loop.max_yaw_rate; }, kDeg));
+    v.push_back(scalar("plant.attitude.rate_bandwidth", "rad/s", positive(),
+                       "Rate-loop bandwidth: torque = J bw (w_cmd - w) + w x J w",
                        [](Spec& s) -> double& { return s.s.attitude_loop.rate_bandwidth; }));
-    v.push_back(scalar("plant.attitude.motor_time_constant", "s", non_negative(), "First-order motor lag of thrust and torque (0 = none)",
+    v.push_back(scalar("plant.attitude.motor_time_constant", "s", non_negative(),
+                       "First-order motor lag of thrust and torque (0 = none)",
                        [](Spec& s) -> double& { return s.s.attitude_loop.motor_time_constant; }));
     // the physical system (Table 1)
     v.push_back(scalar("vehicle.mass", "kg", positive(), "UAV mass m_c (Table 1: 2.5)",
@@ -297,30 +308,42 @@ const std::vector<Field>& registry() {
     v.push_back(scalar("environment.gravity", "m/s^2", Range{0.0, 100.0, true, false},
                        "Gravitational acceleration g, along +z (down)",
                        [](Spec& s) -> double& { return s.s.system.gravity; }));
-    v.push_back(vector<3>("wind.mean", "N", finite(),
-                          "Constant wind force w on the UAV (NED), unknown to the controller (added to any drag)",
-                          [](Spec& s) -> Vec3& { return s.s.wind_N; }));
+    v.push_back(vector<3>(
+        "wind.mean", "N", finite(),
+        "Constant wind force w on the UAV (NED), unknown to the controller (added to any drag)",
+        [](Spec& s) -> Vec3& { return s.s.wind_N; }));
     v.push_back(vector<3>("wind.velocity", "m/s", finite(),
                           "Mean wind velocity (NED, where it blows to), acting through drag",
                           [](Spec& s) -> Vec3& { return s.s.wind_field.velocity_N; }));
-    v.push_back(scalar("wind.drag_area", "m^2", non_negative(), "UAV drag coefficient times area Cd A (0 = no drag)",
+    v.push_back(scalar("wind.drag_area", "m^2", non_negative(),
+                       "UAV drag coefficient times area Cd A (0 = no drag)",
                        [](Spec& s) -> double& { return s.s.wind_field.drag_area; }));
-    v.push_back(scalar("wind.load_drag_area", "m^2", non_negative(), "Load Cd A (0 = no drag on the load)",
+    v.push_back(scalar("wind.load_drag_area", "m^2", non_negative(),
+                       "Load Cd A (0 = no drag on the load)",
                        [](Spec& s) -> double& { return s.s.wind_field.load_drag_area; }));
     v.push_back(scalar("wind.air_density", "kg/m^3", positive(), "Air density rho",
                        [](Spec& s) -> double& { return s.s.wind_field.air_density; }));
-    v.push_back(scalar("wind.turbulence.w20", "m/s", non_negative(),
-                       "Dryden (MIL-F-8785C low altitude) wind speed at 20 ft, W20; sigma_w = 0.1 W20 (0 = no gusts)",
-                       [](Spec& s) -> double& { return s.s.wind_field.turbulence.wind_speed_20ft; }));
+    v.push_back(
+        scalar("wind.turbulence.w20", "m/s", non_negative(),
+               "Dryden (MIL-F-8785C low altitude) wind speed at 20 ft, W20; sigma_w = 0.1 W20 (0 = "
+               "no gusts)",
+               [](Spec& s) -> double& { return s.s.wind_field.turbulence.wind_speed_20ft; }));
     v.push_back(scalar("wind.turbulence.altitude", "m", non_negative(),
                        "Altitude for the Dryden scale lengths (0 = the initial altitude)",
                        [](Spec& s) -> double& { return s.s.wind_field.turbulence.altitude; }));
     {
       Field f;
-      f.info = {"wind.turbulence.seed", "integer", "-", "[0, 2^53]", "", "Seed of the gust noise (same seed, same gusts)"};
+      f.info = {"wind.turbulence.seed",
+                "integer",
+                "-",
+                "[0, 2^53]",
+                "",
+                "Seed of the gust noise (same seed, same gusts)"};
       f.apply = [](const YAML::Node& n, Spec& s) {
-        const double seed = read_ranged(n, "wind.turbulence.seed", Range{0.0, 9007199254740992.0, false, false}, "");
-        if (seed != std::floor(seed)) fail("wind.turbulence.seed = " + node_text(n) + ": expected a whole number");
+        const double seed = read_ranged(n, "wind.turbulence.seed",
+                                        Range{0.0, 9007199254740992.0, false, false}, "");
+        if (seed != std::floor(seed))
+          fail("wind.turbulence.seed = " + node_text(n) + ": expected a whole number");
         s.s.wind_field.turbulence.seed = static_cast<std::uint64_t>(seed);
       };
       f.emit = [](const Spec& s) { return std::to_string(s.s.wind_field.turbulence.seed); };
@@ -354,17 +377,31 @@ const std::vector<Field>& registry() {
     }
     v.push_back(choice(
         "controller.type", {"backstepping", "open_loop"},
-        "backstepping = Theorem 1; open_loop = replay controller.open_loop_file (the controller still runs, unapplied)",
+        "backstepping = Theorem 1; open_loop = replay controller.open_loop_file (the controller "
+        "still runs, unapplied)",
         [](Spec& s, const std::string& c) {
-          s.s.controller_type = c == "open_loop" ? ControllerType::kOpenLoop : ControllerType::kBackstepping;
+          s.s.controller_type =
+              c == "open_loop" ? ControllerType::kOpenLoop : ControllerType::kBackstepping;
         },
-        [](const Spec& s) { return std::string(s.s.controller_type == ControllerType::kOpenLoop ? "open_loop" : "backstepping"); }));
+        [](const Spec& s) {
+          return std::string(s.s.controller_type == ControllerType::kOpenLoop ? "open_loop"
+                                                                              : "backstepping");
+        }));
     {
       Field f;
-      f.info = {"controller.open_loop_file", "path", "-", "CSV of t [s], Fx, Fy, Fz [N] (NED), t increasing", "",
-                "Force history of controller.type open_loop, relative to the scenario file's folder"};
-      f.apply = [](const YAML::Node& n, Spec& s) { s.open_loop_file = read_string(n, "controller.open_loop_file"); };
-      f.emit = [](const Spec& s) { return s.open_loop_file.empty() ? std::string("\"\"") : s.open_loop_file; };
+      f.info = {
+          "controller.open_loop_file",
+          "path",
+          "-",
+          "CSV of t [s], Fx, Fy, Fz [N] (NED), t increasing",
+          "",
+          "Force history of controller.type open_loop, relative to the scenario file's folder"};
+      f.apply = [](const YAML::Node& n, Spec& s) {
+        s.open_loop_file = read_string(n, "controller.open_loop_file");
+      };
+      f.emit = [](const Spec& s) {
+        return s.open_loop_file.empty() ? std::string("\"\"") : s.open_loop_file;
+      };
       v.push_back(f);
     }
     v.push_back(scalar("controller.rho", "-", non_negative(),
@@ -467,10 +504,12 @@ const std::vector<Field>& registry() {
                        "L in eq. (63) (0 = tuning_length)",
                        [](Spec& s) -> double& { return s.s.damping.feedback_length; }));
     v.push_back(scalar("damping.feedback_smoothing", "s", non_negative(),
-                       "Half window of the least-squares fit that differentiates the delayed angles (one step = central differences)",
+                       "Half window of the least-squares fit that differentiates the delayed "
+                       "angles (one step = central differences)",
                        [](Spec& s) -> double& { return s.s.damping.feedback_smoothing; }));
     v.push_back(scalar("damping.feedback_smoothing", "s", non_negative(),
-                       "Half window of the least-squares fit that differentiates the delayed angles (one step = central differences)",
+                       "Half window of the least-squares fit that differentiates the delayed "
+                       "angles (one step = central differences)",
                        [](Spec& s) -> double& { return s.s.damping.feedback_smoothing; }));
     v.push_back(scalar("damping.sigmoid.threshold", "m/s^2", positive(),
                        "Acceleration threshold a_t of eq. (67)",
@@ -590,33 +629,49 @@ const std::vector<Field>& registry() {
     // sensors (Sec. 5.1: GNSS/INS and two encoders)
     {
       Field f;
-      f.info = {"sensors.enabled", "bool", "-", "true | false", "", "Measure through the sensor models (false: the controller sees the true state)"};
-      f.apply = [](const YAML::Node& n, Spec& s) { s.s.sensors.enabled = read_bool(n, "sensors.enabled"); };
+      f.info = {"sensors.enabled",
+                "bool",
+                "-",
+                "true | false",
+                "",
+                "Measure through the sensor models (false: the controller sees the true state)"};
+      f.apply = [](const YAML::Node& n, Spec& s) {
+        s.s.sensors.enabled = read_bool(n, "sensors.enabled");
+      };
       f.emit = [](const Spec& s) { return std::string(s.s.sensors.enabled ? "true" : "false"); };
       v.push_back(f);
       f.info = {"sensors.seed", "integer", "-", "[0, 2^53]", "", "Seed of the sensor noise"};
       f.apply = [](const YAML::Node& n, Spec& s) {
-        const double seed = read_ranged(n, "sensors.seed", Range{0.0, 9007199254740992.0, false, false}, "");
-        if (seed != std::floor(seed)) fail("sensors.seed = " + node_text(n) + ": expected a whole number");
+        const double seed =
+            read_ranged(n, "sensors.seed", Range{0.0, 9007199254740992.0, false, false}, "");
+        if (seed != std::floor(seed))
+          fail("sensors.seed = " + node_text(n) + ": expected a whole number");
         s.s.sensors.seed = static_cast<std::uint64_t>(seed);
       };
       f.emit = [](const Spec& s) { return std::to_string(s.s.sensors.seed); };
       v.push_back(f);
     }
-    v.push_back(scalar("sensors.gnss.position_noise", "m", non_negative(), "GNSS/INS position noise, 1-sigma per axis",
+    v.push_back(scalar("sensors.gnss.position_noise", "m", non_negative(),
+                       "GNSS/INS position noise, 1-sigma per axis",
                        [](Spec& s) -> double& { return s.s.sensors.gnss.position_noise; }));
-    v.push_back(scalar("sensors.gnss.velocity_noise", "m/s", non_negative(), "GNSS/INS velocity noise, 1-sigma per axis",
+    v.push_back(scalar("sensors.gnss.velocity_noise", "m/s", non_negative(),
+                       "GNSS/INS velocity noise, 1-sigma per axis",
                        [](Spec& s) -> double& { return s.s.sensors.gnss.velocity_noise; }));
-    v.push_back(scalar("sensors.gnss.rate", "Hz", non_negative(), "GNSS/INS sample rate, held between samples (0 = every control step)",
+    v.push_back(scalar("sensors.gnss.rate", "Hz", non_negative(),
+                       "GNSS/INS sample rate, held between samples (0 = every control step)",
                        [](Spec& s) -> double& { return s.s.sensors.gnss.rate; }));
-    v.push_back(scalar("sensors.gnss.latency", "s", Range{0.0, 10.0, false, false}, "GNSS/INS delay, rounded to whole control steps",
+    v.push_back(scalar("sensors.gnss.latency", "s", Range{0.0, 10.0, false, false},
+                       "GNSS/INS delay, rounded to whole control steps",
                        [](Spec& s) -> double& { return s.s.sensors.gnss.latency; }));
-    v.push_back(scalar("sensors.encoders.noise_deg", "deg", non_negative(), "Load-angle encoder noise, 1-sigma",
-                       [](Spec& s) -> double& { return s.s.sensors.encoders.noise; }, kDeg));
-    v.push_back(scalar("sensors.encoders.resolution_deg", "deg", non_negative(),
-                       "Encoder quantization step (0 = none; 12 bit = 0.0879)",
-                       [](Spec& s) -> double& { return s.s.sensors.encoders.resolution; }, kDeg));
-    v.push_back(scalar("sensors.encoders.rate", "Hz", non_negative(), "Encoder sample rate (0 = every control step)",
+    v.push_back(scalar(
+        "sensors.encoders.noise_deg", "deg", non_negative(), "Load-angle encoder noise, 1-sigma",
+        [](Spec& s) -> double& { return s.s.sensors.encoders.noise; }, kDeg));
+    v.push_back(scalar(
+        "sensors.encoders.resolution_deg", "deg", non_negative(),
+        "Encoder quantization step (0 = none; 12 bit = 0.0879)",
+        [](Spec& s) -> double& { return s.s.sensors.encoders.resolution; }, kDeg));
+    v.push_back(scalar("sensors.encoders.rate", "Hz", non_negative(),
+                       "Encoder sample rate (0 = every control step)",
                        [](Spec& s) -> double& { return s.s.sensors.encoders.rate; }));
     v.push_back(scalar("sensors.encoders.rate_filter_cutoff", "Hz", positive(),
                        "Cut-off of the filtered differentiation that gives the angle rates",
@@ -624,11 +679,13 @@ const std::vector<Field>& registry() {
     v.push_back(scalar("sensors.encoders.dropout_start", "s", Range{-1.0, kInf, false, true},
                        "Start of an encoder dropout (-1 = none)",
                        [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_start; }));
-    v.push_back(scalar("sensors.encoders.dropout_end", "s", Range{-1.0, kInf, false, true}, "End of the encoder dropout",
+    v.push_back(scalar("sensors.encoders.dropout_end", "s", Range{-1.0, kInf, false, true},
+                       "End of the encoder dropout",
                        [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_end; }));
-    v.push_back(scalar("sensors.encoders.dropout_fade", "s", non_negative(),
-                       "During a dropout the controller's angle estimate fades to hanging straight over this time",
-                       [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_fade; }));
+    v.push_back(scalar(
+        "sensors.encoders.dropout_fade", "s", non_negative(),
+        "During a dropout the controller's angle estimate fades to hanging straight over this time",
+        [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_fade; }));
     // analysis windows
     v.push_back(choice(
         "analysis.residual_window", {"after_arrival", "route"},
@@ -746,16 +803,18 @@ ForceHistory read_force_history(const std::filesystem::path& file, const std::st
     }
     if (!numeric) {
       if (h.t.empty() && number == 1) continue;  // a header
-      fail(field + " = " + file.string() + ": line " + std::to_string(number) + " is not 4 numbers: " + line);
+      fail(field + " = " + file.string() + ": line " + std::to_string(number) +
+           " is not 4 numbers: " + line);
     }
     if (cells.size() != 4)
-      fail(field + " = " + file.string() + ": line " + std::to_string(number) + " has " + std::to_string(cells.size()) +
-           " columns, expected 4 (t, Fx, Fy, Fz)");
+      fail(field + " = " + file.string() + ": line " + std::to_string(number) + " has " +
+           std::to_string(cells.size()) + " columns, expected 4 (t, Fx, Fy, Fz)");
     for (double c : cells)
-      if (!std::isfinite(c)) fail(field + " = " + file.string() + ": line " + std::to_string(number) + " is not finite");
+      if (!std::isfinite(c))
+        fail(field + " = " + file.string() + ": line " + std::to_string(number) + " is not finite");
     if (!h.t.empty() && !(cells[0] > h.t.back()))
-      fail(field + " = " + file.string() + ": line " + std::to_string(number) + ": t = " + num_text(cells[0]) +
-           " must be greater than the previous t = " + num_text(h.t.back()));
+      fail(field + " = " + file.string() + ": line " + std::to_string(number) + ": t = " +
+           num_text(cells[0]) + " must be greater than the previous t = " + num_text(h.t.back()));
     h.t.push_back(cells[0]);
     h.force_N.emplace_back(cells[1], cells[2], cells[3]);
   }
@@ -775,7 +834,9 @@ void check_cross_fields(Spec& spec) {
          num_text(a.thrust_max) + ") (between thrust_min and thrust_max)");
   if (s.controller_type == ControllerType::kOpenLoop) {
     if (spec.open_loop_file.empty())
-      fail("controller.open_loop_file is missing: controller.type = open_loop needs a force history");
+      fail(
+          "controller.open_loop_file is missing: controller.type = open_loop needs a force "
+          "history");
     std::filesystem::path file(spec.open_loop_file);
     if (file.is_relative()) file = spec.base_dir / file;
     s.open_loop = read_force_history(file, "controller.open_loop_file");
@@ -824,8 +885,9 @@ const std::vector<FieldInfo>& scenario_fields() {
 
 namespace {
 
-Scenario parse_in(const std::string& yaml_text, const std::vector<std::string>& overrides, const std::string& source,
-                  const std::string& default_name, const std::filesystem::path& base_dir) {
+Scenario parse_in(const std::string& yaml_text, const std::vector<std::string>& overrides,
+                  const std::string& source, const std::string& default_name,
+                  const std::filesystem::path& base_dir) {
   Spec spec;
   spec.s.name = default_name;
   spec.base_dir = base_dir;
@@ -864,7 +926,8 @@ Scenario load_scenario(const std::filesystem::path& file,
   text << in.rdbuf();
   if (!in.is_open() || in.bad())
     throw ScenarioError(file.string() + ": cannot read the scenario file");
-  return parse_in(text.str(), overrides, file.string(), file.stem().string(), file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path());
+  return parse_in(text.str(), overrides, file.string(), file.stem().string(),
+                  file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path());
 }
 
 std::string scenario_to_yaml(const Scenario& scenario) {

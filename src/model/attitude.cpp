@@ -18,14 +18,15 @@ Eigen::Quaterniond quaternion_zyx(double roll, double pitch, double yaw) {
 
 Vec3 thrust_force(const AttitudeState& s) { return s.q_NB * Vec3(0.0, 0.0, -s.thrust); }
 
-void attitude_command(const AttitudeState& s, const AttitudeSetpoint& sp, const AttitudeLoopParams& p,
-                      double& thrust, Vec3& torque_B) {
+void attitude_command(const AttitudeState& s, const AttitudeSetpoint& sp,
+                      const AttitudeLoopParams& p, double& thrust, Vec3& torque_B) {
   thrust = sp.thrust_force;
   // angle error as a body-frame rotation vector (shortest way)
   Eigen::Quaterniond qe = s.q_NB.conjugate() * quaternion_zyx(sp.roll, sp.pitch, sp.yaw);
   if (qe.w() < 0.0) qe.coeffs() = -qe.coeffs();
   const double vn = qe.vec().norm();
-  const Vec3 error = vn > 1e-12 ? (2.0 * std::atan2(vn, qe.w()) / vn) * qe.vec() : Vec3(2.0 * qe.vec());
+  const Vec3 error =
+      vn > 1e-12 ? (2.0 * std::atan2(vn, qe.w()) / vn) * qe.vec() : Vec3(2.0 * qe.vec());
   // rate command, limited like an autopilot's
   Vec3 rate = error / p.time_constant;
   const double xy = std::hypot(rate.x(), rate.y());
@@ -44,7 +45,8 @@ struct Derivative {
   Vec3 omega_dot;
 };
 
-Derivative derivative(const Eigen::Quaterniond& q, const Vec3& w, const Vec3& torque_N, const Vec3& J) {
+Derivative derivative(const Eigen::Quaterniond& q, const Vec3& w, const Vec3& torque_N,
+                      const Vec3& J) {
   // J w' = tau_B - w x J w, tau_B = R^T tau_N; q' = 0.5 q (0, w)
   const Vec3 tau_B = q.conjugate() * torque_N;
   Derivative d;
@@ -55,13 +57,14 @@ Derivative derivative(const Eigen::Quaterniond& q, const Vec3& w, const Vec3& to
 }
 
 Eigen::Quaterniond add(const Eigen::Quaterniond& q, const Eigen::Vector4d& dq, double h) {
-  return Eigen::Quaterniond(q.w() + h * dq(0), q.x() + h * dq(1), q.y() + h * dq(2), q.z() + h * dq(3));
+  return Eigen::Quaterniond(q.w() + h * dq(0), q.x() + h * dq(1), q.y() + h * dq(2),
+                            q.z() + h * dq(3));
 }
 
 }  // namespace
 
-void motor_update(AttitudeState& s, double thrust_cmd, const Vec3& torque_cmd_B, const AttitudeLoopParams& p,
-                  double dt) {
+void motor_update(AttitudeState& s, double thrust_cmd, const Vec3& torque_cmd_B,
+                  const AttitudeLoopParams& p, double dt) {
   if (p.motor_time_constant > 0.0) {
     const double a = std::exp(-dt / p.motor_time_constant);
     s.thrust = a * s.thrust + (1.0 - a) * thrust_cmd;
@@ -72,13 +75,18 @@ void motor_update(AttitudeState& s, double thrust_cmd, const Vec3& torque_cmd_B,
   }
 }
 
-void attitude_rk4_step(AttitudeState& s, const Vec3& torque_N, const AttitudeLoopParams& p, double dt) {
+void attitude_rk4_step(AttitudeState& s, const Vec3& torque_N, const AttitudeLoopParams& p,
+                       double dt) {
   const Vec3& J = p.inertia;
   const Derivative k1 = derivative(s.q_NB, s.omega_B, torque_N, J);
-  const Derivative k2 = derivative(add(s.q_NB, k1.q_dot, 0.5 * dt), s.omega_B + 0.5 * dt * k1.omega_dot, torque_N, J);
-  const Derivative k3 = derivative(add(s.q_NB, k2.q_dot, 0.5 * dt), s.omega_B + 0.5 * dt * k2.omega_dot, torque_N, J);
-  const Derivative k4 = derivative(add(s.q_NB, k3.q_dot, dt), s.omega_B + dt * k3.omega_dot, torque_N, J);
-  s.q_NB = add(s.q_NB, k1.q_dot + 2.0 * k2.q_dot + 2.0 * k3.q_dot + k4.q_dot, dt / 6.0).normalized();
+  const Derivative k2 =
+      derivative(add(s.q_NB, k1.q_dot, 0.5 * dt), s.omega_B + 0.5 * dt * k1.omega_dot, torque_N, J);
+  const Derivative k3 =
+      derivative(add(s.q_NB, k2.q_dot, 0.5 * dt), s.omega_B + 0.5 * dt * k2.omega_dot, torque_N, J);
+  const Derivative k4 =
+      derivative(add(s.q_NB, k3.q_dot, dt), s.omega_B + dt * k3.omega_dot, torque_N, J);
+  s.q_NB =
+      add(s.q_NB, k1.q_dot + 2.0 * k2.q_dot + 2.0 * k3.q_dot + k4.q_dot, dt / 6.0).normalized();
   s.omega_B += dt / 6.0 * (k1.omega_dot + 2.0 * k2.omega_dot + 2.0 * k3.omega_dot + k4.omega_dot);
 }
 

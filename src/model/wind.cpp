@@ -1,10 +1,10 @@
 #include "slung/model/wind.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <numbers>
-#include <Eigen/LU>
 #include <unsupported/Eigen/KroneckerProduct>
 #include <unsupported/Eigen/MatrixFunctions>
 
@@ -105,9 +105,11 @@ DrydenTurbulence::DrydenTurbulence(const DrydenParams& params, double dt)
     Mat2 Qd = Ad * E.block<2, 2>(0, 2);
     Qd = 0.5 * (Qd + Qd.transpose());
     // stationary covariance: A P + P A^T + B B^T = 0 (the exact discretization keeps it)
-    Eigen::Matrix4d K = Eigen::kroneckerProduct(Mat2::Identity(), A) + Eigen::kroneckerProduct(A, Mat2::Identity());
+    Eigen::Matrix4d K =
+        Eigen::kroneckerProduct(Mat2::Identity(), A) + Eigen::kroneckerProduct(A, Mat2::Identity());
     const Mat2 BBt = B * B.transpose();
-    const Eigen::Vector4d vecP = K.partialPivLu().solve(-Eigen::Map<const Eigen::Vector4d>(BBt.data()));
+    const Eigen::Vector4d vecP =
+        K.partialPivLu().solve(-Eigen::Map<const Eigen::Vector4d>(BBt.data()));
     Mat2 P = Eigen::Map<const Mat2>(vecP.data());
     P = 0.5 * (P + P.transpose());
     // scale the output to the model's sigma

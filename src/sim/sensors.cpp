@@ -55,7 +55,8 @@ const Measurement& SensorSuite::measure(const PlantState& x, double t) {
   out_.v_N = v_line_[oldest];
 
   // encoders: noise and quantization at their rate; rates by filtered differentiation
-  const bool dropout = e.dropout_start >= 0.0 && t + eps >= e.dropout_start && t + eps < e.dropout_end;
+  const bool dropout =
+      e.dropout_start >= 0.0 && t + eps >= e.dropout_start && t + eps < e.dropout_end;
   if (!dropout) {
     if (e.rate <= 0.0 || t + eps >= next_encoder_) {
       const LoadAngles a = load_angles(x);
@@ -78,7 +79,9 @@ const Measurement& SensorSuite::measure(const PlantState& x, double t) {
   } else {
     // no data: the estimate fades from the last valid angles to the load hanging straight
     if (dropout_since_ < 0.0) dropout_since_ = t;
-    const double fade = e.dropout_fade > 0.0 ? std::clamp(1.0 - (t - dropout_since_) / e.dropout_fade, 0.0, 1.0) : 0.0;
+    const double fade = e.dropout_fade > 0.0
+                            ? std::clamp(1.0 - (t - dropout_since_) / e.dropout_fade, 0.0, 1.0)
+                            : 0.0;
     const double w = fade * fade * (3.0 - 2.0 * fade);
     out_.load = LoadAngles{w * last_valid_(0), w * last_valid_(1), 0.0, 0.0};
     out_.load_valid = false;

@@ -131,7 +131,8 @@ TEST(OpenLoop, ReplayDrivesThePlantWithTheHistory) {
   run_scenario(s, [&](const StepRecord& r) {
     ASSERT_EQ(r.plant.p_N, x.p_N) << r.t;
     ASSERT_EQ(r.control.force_N, s.open_loop.at(r.t));
-    for (int i = 0; i < 20; ++i) plant_rk4_step(x, PlantInput{s.open_loop.at(r.t), Vec3::Zero()}, s.system, 1e-3);
+    for (int i = 0; i < 20; ++i)
+      plant_rk4_step(x, PlantInput{s.open_loop.at(r.t), Vec3::Zero()}, s.system, 1e-3);
     ++k;
   });
   EXPECT_EQ(k, 501u);

@@ -77,7 +77,8 @@ double welch_at(const std::vector<double>& x, double fs, std::size_t m, double w
   for (std::size_t s = 0; s + m <= x.size(); s += m / 2, ++segments) {
     std::complex<double> sum = 0.0;
     for (std::size_t j = 0; j < m; ++j)
-      sum += hann[j] * x[s + j] * std::exp(std::complex<double>(0.0, -w * static_cast<double>(j) / fs));
+      sum += hann[j] * x[s + j] *
+             std::exp(std::complex<double>(0.0, -w * static_cast<double>(j) / fs));
     acc += std::norm(sum);
   }
   // per Hz one-sided: 2 |X|^2 / (fs sum h^2); per rad/s: divide by 2 pi
@@ -184,7 +185,8 @@ TEST(Sensors, NoiseStatisticsAndQuantization) {
 
 TEST(Sensors, QuantizationErrorIsBoundedByHalfAStep) {
   const double res = 2 * kPi / 4096;
-  for (double a = -1.0; a < 1.0; a += 1e-4) EXPECT_LE(std::abs(quantize(a, res) - a), res / 2 + 1e-15);
+  for (double a = -1.0; a < 1.0; a += 1e-4)
+    EXPECT_LE(std::abs(quantize(a, res) - a), res / 2 + 1e-15);
 }
 
 TEST(Sensors, FilteredRatesTrackTheTrueRates) {

@@ -30,10 +30,12 @@ std::string mjcf(const SlungParams& p, double dt) {
     << "      <joint name='x' type='slide' axis='1 0 0'/>\n"
     << "      <joint name='y' type='slide' axis='0 1 0'/>\n"
     << "      <joint name='z' type='slide' axis='0 0 1'/>\n"
-    << "      <inertial pos='0 0 0' mass='" << p.vehicle.mass << "' diaginertia='1e-6 1e-6 1e-6'/>\n"
+    << "      <inertial pos='0 0 0' mass='" << p.vehicle.mass
+    << "' diaginertia='1e-6 1e-6 1e-6'/>\n"
     << "      <body name='load'>\n"
     << "        <joint name='phi' type='hinge' axis='1 0 0' damping='" << p.load.damping << "'/>\n"
-    << "        <joint name='theta' type='hinge' axis='0 1 0' damping='" << p.load.damping << "'/>\n"
+    << "        <joint name='theta' type='hinge' axis='0 1 0' damping='" << p.load.damping
+    << "'/>\n"
     << "        <inertial pos='0 0 " << p.load.length << "' mass='" << p.load.mass
     << "' diaginertia='1e-12 1e-12 1e-12'/>\n"
     << "      </body>\n    </body>\n  </worldbody>\n</mujoco>\n";
@@ -44,7 +46,8 @@ struct MujocoModel {
   mjModel* m = nullptr;
   mjData* d = nullptr;
   explicit MujocoModel(const std::string& xml) {
-    const auto file = std::filesystem::temp_directory_path() / ("slung_mjcf_" + std::to_string(getpid()) + ".xml");
+    const auto file = std::filesystem::temp_directory_path() /
+                      ("slung_mjcf_" + std::to_string(getpid()) + ".xml");
     std::ofstream(file) << xml;
     char error[1000] = "";
     m = mj_loadXML(file.c_str(), nullptr, error, sizeof error);
@@ -59,10 +62,12 @@ struct MujocoModel {
 };
 
 Vec3 force_history(double t, double mg) {
-  return {2.0 * std::sin(0.7 * t) + 0.5 * std::sin(3.1 * t), -1.5 * std::cos(0.4 * t), -mg + std::sin(t)};
+  return {2.0 * std::sin(0.7 * t) + 0.5 * std::sin(3.1 * t), -1.5 * std::cos(0.4 * t),
+          -mg + std::sin(t)};
 }
 
-double max_gap(double damping, double duration, double dt, double* angle_gap, bool load_force = false) {
+double max_gap(double damping, double duration, double dt, double* angle_gap,
+               bool load_force = false) {
   SlungParams p;
   p.load.damping = damping;
   MujocoModel mj(mjcf(p, dt));
@@ -70,7 +75,8 @@ double max_gap(double damping, double duration, double dt, double* angle_gap, bo
   EXPECT_EQ(mj.m->nq, 5);
   const LoadAngles a0{0.3, -0.4, 0.2, 0.5};
   PlantState s = plant_state_from_angles(Vec3(1, 2, -10), Vec3(0.5, -0.3, 0.1), a0);
-  const double q0[5] = {1, 2, -10, a0.phi, a0.theta}, v0[5] = {0.5, -0.3, 0.1, a0.phi_dot, a0.theta_dot};
+  const double q0[5] = {1, 2, -10, a0.phi, a0.theta},
+               v0[5] = {0.5, -0.3, 0.1, a0.phi_dot, a0.theta_dot};
   for (int i = 0; i < 5; ++i) {
     mj.d->qpos[i] = q0[i];
     mj.d->qvel[i] = v0[i];
@@ -82,14 +88,17 @@ double max_gap(double damping, double duration, double dt, double* angle_gap, bo
     const Vec3 F = force_history(k * dt, p.total_mass() * p.gravity);
     for (int i = 0; i < 3; ++i) mj.d->qfrc_applied[i] = F(i) + w(i);
     // an external force on the load (its drag), applied at its centre of mass in MuJoCo
-    const Vec3 f_e = load_force ? Vec3(0.3 * std::sin(0.9 * k * dt), 0.2, -0.1 * std::cos(1.3 * k * dt)) : Vec3::Zero();
+    const Vec3 f_e = load_force
+                         ? Vec3(0.3 * std::sin(0.9 * k * dt), 0.2, -0.1 * std::cos(1.3 * k * dt))
+                         : Vec3::Zero();
     for (int i = 0; i < 3; ++i) mj.d->xfrc_applied[6 * 2 + i] = f_e(i);
     mj_step(mj.m, mj.d);
     plant_rk4_step(s, PlantInput{F, w, f_e}, p, dt);
     const LoadAngles a = load_angles(s);
     const Vec3 p_mj(mj.d->qpos[0], mj.d->qpos[1], mj.d->qpos[2]);
     worst = std::max(worst, (s.p_N - p_mj).norm());
-    worst_angle = std::max({worst_angle, std::abs(a.phi - mj.d->qpos[3]), std::abs(a.theta - mj.d->qpos[4])});
+    worst_angle =
+        std::max({worst_angle, std::abs(a.phi - mj.d->qpos[3]), std::abs(a.theta - mj.d->qpos[4])});
     // the load position, from MuJoCo's own kinematics (body 2's centre of mass)
     if (k % 100 == 0) {
       mj_kinematics(mj.m, mj.d);
@@ -132,8 +141,8 @@ std::string mjcf_free(const SlungParams& p, const AttitudeLoopParams& a, double 
     << "  <option timestep='" << dt << "' integrator='RK4' gravity='0 0 " << p.gravity << "'>\n"
     << "    <flag contact='disable'/>\n  </option>\n"
     << "  <worldbody>\n    <body name='uav'>\n      <freejoint/>\n"
-    << "      <inertial pos='0 0 0' mass='" << p.vehicle.mass << "' diaginertia='" << a.inertia.x() << " "
-    << a.inertia.y() << " " << a.inertia.z() << "'/>\n"
+    << "      <inertial pos='0 0 0' mass='" << p.vehicle.mass << "' diaginertia='" << a.inertia.x()
+    << " " << a.inertia.y() << " " << a.inertia.z() << "'/>\n"
     << "      <body name='load'>\n"
     << "        <joint name='phi' type='hinge' axis='1 0 0'/>\n"
     << "        <joint name='theta' type='hinge' axis='0 1 0'/>\n"
@@ -152,7 +161,8 @@ TEST(MuJoCo, AttitudeLoopPlantAgreesWithAFreeBody) {
   MujocoModel mj(mjcf_free(p, a, dt));
   ASSERT_NE(mj.m, nullptr);
   ASSERT_EQ(mj.m->nq, 9);  // 3 + 4 (free) + 2 (hinges)
-  PlantState s = plant_state_from_angles(Vec3(0, 0, -10), Vec3::Zero(), LoadAngles{0.1, -0.2, 0.0, 0.0});
+  PlantState s =
+      plant_state_from_angles(Vec3(0, 0, -10), Vec3::Zero(), LoadAngles{0.1, -0.2, 0.0, 0.0});
   AttitudeState att;
   att.thrust = p.total_mass() * p.gravity;
   mj.d->qpos[2] = -10;
@@ -208,7 +218,8 @@ TEST(MuJoCo, TheComparisonDetectsAModelError) {
   MujocoModel mj(mjcf(p, 1e-3));
   ASSERT_NE(mj.m, nullptr);
   p.load.mass *= 1.02;
-  PlantState s = plant_state_from_angles(Vec3(0, 0, -10), Vec3::Zero(), LoadAngles{0.3, -0.4, 0, 0});
+  PlantState s =
+      plant_state_from_angles(Vec3(0, 0, -10), Vec3::Zero(), LoadAngles{0.3, -0.4, 0, 0});
   mj.d->qpos[2] = -10;
   mj.d->qpos[3] = 0.3;
   mj.d->qpos[4] = -0.4;

@@ -20,14 +20,14 @@ struct AttitudeLoopParams {
   double time_constant = 0.15;            ///< angle loop: rate command = angle error / tau [s]
   double max_rate = 3.5;                  ///< roll/pitch rate limit [rad/s]
   double max_yaw_rate = 1.5;              ///< yaw rate limit [rad/s]
-  double rate_bandwidth = 25.0;           ///< rate loop: torque = J bw (w_cmd - w) + w x J w [rad/s]
-  double motor_time_constant = 0.0;       ///< first-order lag of thrust and torque [s] (0 = none)
+  double rate_bandwidth = 25.0;      ///< rate loop: torque = J bw (w_cmd - w) + w x J w [rad/s]
+  double motor_time_constant = 0.0;  ///< first-order lag of thrust and torque [s] (0 = none)
 };
 
 struct AttitudeState {
   Eigen::Quaterniond q_NB = Eigen::Quaterniond::Identity();  ///< body to NED
-  Vec3 omega_B = Vec3::Zero();   ///< body rates [rad/s]
-  double thrust = 0.0;           ///< thrust the motors produce now [N]
+  Vec3 omega_B = Vec3::Zero();                               ///< body rates [rad/s]
+  double thrust = 0.0;                                       ///< thrust the motors produce now [N]
   Vec3 torque_B = Vec3::Zero();  ///< torque the motors produce now [N m]
 };
 

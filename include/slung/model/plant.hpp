@@ -19,8 +19,8 @@ struct PlantState {
 
 /// Forces acting on the plant during one step (held constant over the step).
 struct PlantInput {
-  Vec3 force_N = Vec3::Zero();  ///< F: control force on the UAV [N]
-  Vec3 wind_N = Vec3::Zero();   ///< w: wind force on the UAV [N]
+  Vec3 force_N = Vec3::Zero();       ///< F: control force on the UAV [N]
+  Vec3 wind_N = Vec3::Zero();        ///< w: wind force on the UAV [N]
   Vec3 load_force_N = Vec3::Zero();  ///< external force on the load (its drag) [N]
 };
 

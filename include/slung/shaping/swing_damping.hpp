@@ -45,7 +45,8 @@ struct SwingDampingParams {
   double feedback_gain = 0.325;  ///< G_d of (64) [-]
   double feedback_delay = 0.0;   ///< tau_d [s]; 0 = eq. (64) from omega_n, zeta
   double feedback_length = 0.0;  ///< L in (63) [m]; 0 = L_tuning
-  double feedback_smoothing = 0.1;  ///< half window of the derivative fit [s] (one step: central differences)
+  double feedback_smoothing =
+      0.1;  ///< half window of the derivative fit [s] (one step: central differences)
   SigmoidScheduleParams sigmoid;
   /// Time over which a mode switch in flight blends the parts in and out [s]
   /// (smoothstep); 0 = switch at once.

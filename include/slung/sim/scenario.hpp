@@ -70,16 +70,16 @@ struct Scenario {
   WindFieldParams wind_field;  ///< wind velocity, gusts and drag (on top of wind_N)
   BacksteppingGains gains;
   ControllerType controller_type = ControllerType::kBackstepping;
-  ForceHistory open_loop;             ///< the force of kOpenLoop
+  ForceHistory open_loop;  ///< the force of kOpenLoop
   ReferenceModelParams reference;
   AttitudeLimits attitude;  ///< hover_force is set from `system` by finalize()
   AttitudeMapping attitude_mapping = AttitudeMapping::kExact;
   double yaw = 0.0;                             ///< psi_d [rad], held constant
   RouteParams route{{Vec3(20.0, 0.0, -10.0)}};  ///< waypoints; default: the 20 m step of Sec. 5.2
   PlantType plant_type = PlantType::kIdealForce;
-  AttitudeLoopParams attitude_loop;   ///< the rigid body and autopilot of kAttitudeLoop
-  SwingDampingParams damping;                   ///< Fig. 14 generator; mode none by default
-  SensorParams sensors;               ///< what the controller measures (off: the true state)
+  AttitudeLoopParams attitude_loop;  ///< the rigid body and autopilot of kAttitudeLoop
+  SwingDampingParams damping;        ///< Fig. 14 generator; mode none by default
+  SensorParams sensors;              ///< what the controller measures (off: the true state)
   InitialState initial;
   SimulationParams simulation;
   AnalysisParams analysis;

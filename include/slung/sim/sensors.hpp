@@ -23,13 +23,13 @@ struct GnssInsParams {
 };
 
 struct EncoderParams {
-  double noise = 0.0;              ///< 1-sigma angle noise [rad]
-  double resolution = 0.0;         ///< quantization step [rad] (0 = none); 12 bit = 2 pi / 4096
-  double rate = 0.0;               ///< sample rate [Hz] (0 = every step)
-  double rate_filter_cutoff = 3.0; ///< cut-off of the filtered differentiation [Hz]
-  double dropout_start = -1.0;     ///< [s] the encoders give nothing from here ...
-  double dropout_end = -1.0;       ///< ... to here [s] (start < 0: no dropout)
-  double dropout_fade = 1.0;       ///< [s] the controller's angle estimate fades to 0 over this
+  double noise = 0.0;               ///< 1-sigma angle noise [rad]
+  double resolution = 0.0;          ///< quantization step [rad] (0 = none); 12 bit = 2 pi / 4096
+  double rate = 0.0;                ///< sample rate [Hz] (0 = every step)
+  double rate_filter_cutoff = 3.0;  ///< cut-off of the filtered differentiation [Hz]
+  double dropout_start = -1.0;      ///< [s] the encoders give nothing from here ...
+  double dropout_end = -1.0;        ///< ... to here [s] (start < 0: no dropout)
+  double dropout_fade = 1.0;        ///< [s] the controller's angle estimate fades to 0 over this
 };
 
 struct SensorParams {

@@ -35,9 +35,9 @@ struct StepRecord {
   AttitudeSetpoint attitude;              ///< Appendix A set-point for F
   Measurement measured;                   ///< what the controller measured at t_k
   Vec3 air_N = Vec3::Zero();              ///< wind velocity (mean + gust) at t_k [m/s]
-  Vec3 applied_force_N = Vec3::Zero();    ///< force the plant receives at t_k [N] (F, or the thrust)
-  Vec3 attitude_rpy = Vec3::Zero();       ///< actual roll, pitch, yaw at t_k [rad] (attitude loop)
-  Vec3 wind_force_N = Vec3::Zero();       ///< total wind force on the UAV at t_k [N]
+  Vec3 applied_force_N = Vec3::Zero();  ///< force the plant receives at t_k [N] (F, or the thrust)
+  Vec3 attitude_rpy = Vec3::Zero();     ///< actual roll, pitch, yaw at t_k [rad] (attitude loop)
+  Vec3 wind_force_N = Vec3::Zero();     ///< total wind force on the UAV at t_k [N]
 };
 
 class Simulator {
