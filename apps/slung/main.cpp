@@ -1,6 +1,11 @@
 // slung: the command-line tool. Thin: parse arguments, call the io layer, print.
 
 #include <sys/wait.h>
+#include <unistd.h>
+
+#ifdef SLUNG_HAVE_MPI
+#include <mpi.h>
+#endif
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -9,12 +14,15 @@
 #include <filesystem>
 #include <fstream>
 #include <set>
+#include <sstream>
+#include <thread>
 #include <string>
 #include <vector>
 
 #include "slung/io/log_csv.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
+#include "slung/io/sweep.hpp"
 #include "slung/shaping/swing_damping.hpp"
 
 namespace fs = std::filesystem;
@@ -236,6 +244,166 @@ int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf)
   return 0;
 }
 
+// ---- slung sweep ---------------------------------------------------------------------
+
+constexpr const char* kSweepFooter = R"(Run i's overrides (grid values, sampled values, noise seeds) derive only from --seed and i:
+`slung sweep ... --only i` prints and runs exactly run i, and `slung run SCENARIO --set ...`
+with the printed overrides repeats it. Distributions: uniform(a,b), normal(mu,sigma),
+loguniform(a,b) (a, b may be [vectors] for vector fields), choice(v1,v2,...). --grid
+PATH=[v1,...] crosses every grid value with --runs random draws.
+Parallel: --threads T; MPI: mpirun -np K slung sweep ... (ranks split the runs, rank 0
+gathers and writes); job arrays: --shard i/K on each job, the last to finish merges.
+Results are identical for any threads, ranks or shards.
+Outputs in DIR: runs.csv (index, status, reason, damping mode, the varied values, every
+metric), aggregate.json (mean, std, p5/p50/p95, min/max per metric, overall and per damping
+mode), sweep.json (the campaign), parts/*.csv (rows as they finish). Failed runs
+(invalid values, divergence, controller faults) are rows with a status and the sweep goes
+on. --resume continues an interrupted campaign: no run lost, none repeated.
+Figures: slung plot DIR.)";
+
+struct SweepCli {
+  std::string file, out, shard;
+  std::size_t runs = 1, threads = 0;
+  std::uint64_t seed = 1;
+  std::vector<std::string> vary, grid, sets;
+  std::vector<std::size_t> only;
+  bool resume = false;
+};
+
+std::string plan_json(const slung::io::SweepPlan& plan, const std::vector<std::string>& vary,
+                      const std::vector<std::string>& grid) {
+  std::string j = "{\n  \"scenario\": \"" + plan.scenario_file.string() + "\",\n  \"runs\": " +
+                  std::to_string(plan.runs) + ",\n  \"seed\": " + std::to_string(plan.seed) +
+                  ",\n  \"total\": " + std::to_string(plan.total()) + ",\n  \"scenario_hash\": " +
+                  std::to_string(std::hash<std::string>{}(plan.scenario_text)) + ",\n  \"vary\": [";
+  auto list = [&](const std::vector<std::string>& v) {
+    std::string out;
+    for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + std::string("\"") + v[i] + "\"";
+    return out;
+  };
+  return j + list(vary) + "],\n  \"grid\": [" + list(grid) + "],\n  \"set\": [" + list(plan.sets) + "]\n}\n";
+}
+
+int cmd_sweep(const SweepCli& c) {
+  namespace sio = slung::io;
+  int rank = 0, size = 1;
+#ifdef SLUNG_HAVE_MPI
+  int mpi_on = 0;
+  MPI_Initialized(&mpi_on);
+  if (mpi_on) {
+    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+    MPI_Comm_size(MPI_COMM_WORLD, &size);
+  }
+#endif
+  // the campaign, validated before anything is written
+  sio::SweepPlan plan;
+  plan.scenario_file = c.file;
+  {
+    std::ifstream in(c.file);
+    if (!in) throw sio::ScenarioError(c.file + ": cannot read the scenario file");
+    std::stringstream ss;
+    ss << in.rdbuf();
+    plan.scenario_text = ss.str();
+  }
+  plan.sets = c.sets;
+  plan.runs = c.runs;
+  plan.seed = c.seed;
+  for (const auto& v : c.vary) plan.vary.push_back(sio::parse_vary(v));
+  for (const auto& g : c.grid) plan.grid.push_back(sio::parse_grid(g));
+  if (plan.runs == 0) throw sio::ScenarioError("--runs 0: at least one run");
+  // the base scenario itself must be valid
+  (void)sio::parse_scenario(plan.scenario_text, plan.sets, c.file, fs::path(c.file).stem().string(),
+                            fs::path(c.file).parent_path());
+  sio::SweepOptions o;
+  o.threads = c.threads > 0 ? c.threads : std::max(1u, std::thread::hardware_concurrency());
+  o.resume = c.resume;
+  o.only = c.only;
+  if (!c.shard.empty()) {
+    const auto slash = c.shard.find('/');
+    try {
+      o.shard = std::stoul(c.shard.substr(0, slash));
+      o.shards = std::stoul(c.shard.substr(slash + 1));
+    } catch (...) {
+      throw sio::ScenarioError("--shard " + c.shard + ": expected i/K with 0 <= i < K");
+    }
+    if (slash == std::string::npos || o.shards == 0 || o.shard >= o.shards)
+      throw sio::ScenarioError("--shard " + c.shard + ": expected i/K with 0 <= i < K");
+  }
+  if (size > 1) {
+    o.shards *= static_cast<std::size_t>(size);
+    o.shard = o.shard * static_cast<std::size_t>(size) + static_cast<std::size_t>(rank);
+  }
+  o.part_tag = (size > 1 ? "rank" + std::to_string(rank) + "-" : std::string()) +
+               (c.shard.empty() ? std::string("local") : "shard" + std::to_string(o.shard)) + "-" +
+               std::to_string(::getpid());
+
+  const fs::path dir(c.out);
+  const std::string this_plan = plan_json(plan, c.vary, c.grid);
+  if (rank == 0) {
+    sio::prepare_output_directory(dir);
+    std::error_code ec;
+    if (fs::exists(dir / "sweep.json", ec)) {
+      std::ifstream in(dir / "sweep.json");
+      std::stringstream ss;
+      ss << in.rdbuf();
+      if (ss.str() != this_plan && o.only.empty())
+        throw sio::OutputError(c.out + ": holds a different campaign (sweep.json differs); use another --out");
+      if (!c.resume && c.shard.empty() && o.only.empty() && fs::exists(dir / "parts", ec))
+        throw sio::OutputError(c.out + ": holds runs of this campaign already; add --resume to continue it");
+    }
+    std::ofstream(dir / "sweep.json") << this_plan;
+  }
+#ifdef SLUNG_HAVE_MPI
+  if (size > 1) MPI_Barrier(MPI_COMM_WORLD);
+#endif
+  if (!o.only.empty()) {
+    for (std::size_t i : o.only) {
+      std::string line = "run " + std::to_string(i) + ":";
+      for (const auto& s : sio::run_overrides(plan, i)) line += " --set " + s;
+      std::puts(line.c_str());
+    }
+  }
+  const std::vector<std::size_t> todo = sio::pending_runs(plan, dir, o);
+#ifdef SLUNG_HAVE_MPI
+  if (size > 1) MPI_Barrier(MPI_COMM_WORLD);  // everyone has read the done set
+#endif
+  const auto rows = sio::run_indices(plan, todo, dir, o);
+#ifdef SLUNG_HAVE_MPI
+  if (size > 1) {
+    // gather every rank's rows on rank 0, which keeps them in its own part file
+    std::string mine;
+    for (const auto& r : rows) mine += sio::runs_csv_row(r);
+    int n = static_cast<int>(mine.size());
+    std::vector<int> sizes(static_cast<std::size_t>(size)), offsets(static_cast<std::size_t>(size));
+    MPI_Gather(&n, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
+    std::string all;
+    if (rank == 0) {
+      int total = 0;
+      for (int r = 0; r < size; ++r) {
+        offsets[static_cast<std::size_t>(r)] = total;
+        total += sizes[static_cast<std::size_t>(r)];
+      }
+      all.resize(static_cast<std::size_t>(total));
+    }
+    MPI_Gatherv(mine.data(), n, MPI_CHAR, all.data(), sizes.data(), offsets.data(), MPI_CHAR, 0, MPI_COMM_WORLD);
+    if (rank == 0) std::ofstream(dir / "parts" / ("gathered-" + std::to_string(::getpid()) + ".csv"), std::ios::app) << all;
+  }
+#endif
+  if (rank != 0) return 0;
+  std::size_t failed = 0;
+  for (const auto& r : rows)
+    if (r.status != "ok") ++failed;
+  std::size_t done = 0;
+  const bool complete = sio::merge_sweep(plan, dir, done);
+  std::printf("%zu runs here (%zu not ok), %zu of %zu in %s\n", rows.size(), failed, done, plan.total(), c.out.c_str());
+  if (complete) {
+    std::printf("wrote %s/{runs.csv,aggregate.json}\n", c.out.c_str());
+  } else {
+    std::printf("incomplete: run the remaining shards, or --resume\n");
+  }
+  return 0;
+}
+
 int cmd_fields(bool markdown) {
   const auto& fields = slung::io::scenario_fields();
   if (markdown) {
@@ -269,7 +437,22 @@ int cmd_columns(bool markdown) {
 
 }  // namespace
 
+int run_main(int argc, char** argv);
+
 int main(int argc, char** argv) {
+#ifdef SLUNG_HAVE_MPI
+  // only under mpirun: plain runs start no MPI
+  const bool under_mpi = std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMI_SIZE") != nullptr;
+  if (under_mpi) MPI_Init(&argc, &argv);
+  const int rc = run_main(argc, argv);
+  if (under_mpi) MPI_Finalize();
+  return rc;
+#else
+  return run_main(argc, argv);
+#endif
+}
+
+int run_main(int argc, char** argv) {
   CLI::App app{
       "slung " SLUNG_VERSION
       ": simulate and tune the backstepping controller (with wind estimation) of a multirotor UAV\n"
@@ -283,6 +466,7 @@ int main(int argc, char** argv) {
       "and summary\n"
       "  slung compare scenarios/step_damped.yaml --out results/c  swing-damping modes side by "
       "side\n"
+      "  slung sweep scenarios/robustness.yaml --runs 200 --out results/robustness   Monte Carlo\n"
       "  slung plot results                                        figures and results/index.html\n"
       "  slung fields                                              every scenario field, with "
       "defaults\n"
@@ -334,6 +518,21 @@ int main(int argc, char** argv) {
   plot->add_flag("--pdf", pdf, "Also write each figure as PDF");
   plot->footer(kPlotFooter);
 
+  SweepCli sw;
+  auto* sweep = app.add_subcommand("sweep", "Monte Carlo / grid campaign over any scenario fields, on threads, MPI ranks or shards");
+  sweep->add_option("scenario", sw.file, "Scenario YAML file")->required();
+  sweep->add_option("--runs", sw.runs, "Random draws (per grid point)")->capture_default_str();
+  sweep->add_option("--seed", sw.seed, "Campaign seed S")->capture_default_str();
+  sweep->add_option("--vary", sw.vary, "PATH=DIST(ARGS), repeatable")->allow_extra_args(false)->type_name("SPEC");
+  sweep->add_option("--grid", sw.grid, "PATH=[v1,v2,...], repeatable")->allow_extra_args(false)->type_name("SPEC");
+  sweep->add_option("--set", sw.sets, "Override a field for every run, repeatable")->allow_extra_args(false)->type_name("PATH=VALUE");
+  sweep->add_option("--threads", sw.threads, "Worker threads (0 = all cores)")->capture_default_str();
+  sweep->add_option("--shard", sw.shard, "Run only the indices i with i mod K = s (job arrays)")->type_name("s/K");
+  sweep->add_option("--only", sw.only, "Run exactly these indices, printing their overrides")->allow_extra_args(false);
+  sweep->add_flag("--resume", sw.resume, "Continue an interrupted campaign in --out");
+  sweep->add_option("--out", sw.out, "Output directory")->required()->type_name("DIR");
+  sweep->footer(kSweepFooter);
+
   bool md_fields = false, md_columns = false;
   auto* fields =
       app.add_subcommand("fields", "List every scenario field: type, unit, allowed range, default");
@@ -357,6 +556,7 @@ int main(int argc, char** argv) {
   try {
     if (*run) return cmd_run(files, sets, out, no_log, format);
     if (*plot) return cmd_plot(plot_dir, plot_out, pdf);
+    if (*sweep) return cmd_sweep(sw);
     if (*compare) return cmd_compare(compare_file, modes, sets, out, no_log);
     if (*fields) return cmd_fields(md_fields);
     if (*cols) return cmd_columns(md_columns);

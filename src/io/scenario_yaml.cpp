@@ -914,6 +914,12 @@ Scenario parse_scenario(const std::string& yaml_text, const std::vector<std::str
   return parse_in(yaml_text, overrides, source, default_name, std::filesystem::current_path());
 }
 
+Scenario parse_scenario(const std::string& yaml_text, const std::vector<std::string>& overrides,
+                        const std::string& source, const std::string& default_name,
+                        const std::filesystem::path& base_dir) {
+  return parse_in(yaml_text, overrides, source, default_name, base_dir);
+}
+
 Scenario load_scenario(const std::filesystem::path& file,
                        const std::vector<std::string>& overrides) {
   std::error_code ec;

@@ -35,6 +35,11 @@ const std::vector<FieldInfo>& scenario_fields();
 Scenario parse_scenario(const std::string& yaml_text, const std::vector<std::string>& overrides,
                         const std::string& source, const std::string& default_name = "scenario");
 
+/// As above, with relative file references (controller.open_loop_file) resolved in base_dir.
+Scenario parse_scenario(const std::string& yaml_text, const std::vector<std::string>& overrides,
+                        const std::string& source, const std::string& default_name,
+                        const std::filesystem::path& base_dir);
+
 /// Read and parse a scenario file; the scenario name defaults to the file's stem.
 Scenario load_scenario(const std::filesystem::path& file,
                        const std::vector<std::string>& overrides = {});

@@ -1,0 +1,461 @@
+#include "slung/io/sweep.hpp"
+
+#include <nlohmann/json.hpp>
+#include <yaml-cpp/yaml.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "slung/io/run_job.hpp"
+#include "slung/io/scenario_yaml.hpp"
+
+namespace slung::io {
+namespace {
+
+[[noreturn]] void bad(const std::string& msg) { throw ScenarioError(msg); }
+
+bool known_field(const std::string& path) {
+  for (const auto& f : scenario_fields())
+    if (f.path == path) return true;
+  return false;
+}
+
+std::string number(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+std::uint64_t mix(std::uint64_t a, std::uint64_t b) {
+  std::uint64_t z = a * 0x9E3779B97F4A7C15ull + b + 0x632BE59BD9B4E019ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// the metrics of a row, by name, in column order
+const std::vector<std::string>& metric_keys() {
+  static const std::vector<std::string> keys = {
+      "tracking_error_mean_m",  "tracking_error_max_m",   "tracking_error_rms_m",  "final_position_error_m",
+      "swing_peak_deg",         "swing_rms_deg",          "swing_residual_rms_deg", "swing_residual_max_deg",
+      "swing_settle_time_s",    "reference_speed_peak_mps", "arrival_lag_s",        "wind_estimate_error_N",
+      "controller_faults"};
+  return keys;
+}
+
+double* metric_ptr(RunMetrics& m, std::size_t k) {
+  double* p[] = {&m.tracking_error_mean_m,  &m.tracking_error_max_m,     &m.tracking_error_rms_m,
+                 &m.final_position_error_m, &m.swing_peak_deg,           &m.swing_rms_deg,
+                 &m.swing_residual_rms_deg, &m.swing_residual_max_deg,   &m.swing_settle_time_s,
+                 &m.reference_speed_peak_mps, &m.arrival_lag_s,          &m.wind_estimate_error_N};
+  return k < 12 ? p[k] : nullptr;
+}
+
+double metric_value(const RunMetrics& m, std::size_t k) {
+  if (k == 12) return static_cast<double>(m.controller_faults);
+  return *metric_ptr(const_cast<RunMetrics&>(m), k);
+}
+
+std::string quoted(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("''") : std::string(1, c == '\n' ? ' ' : c);
+  return out + "\"";
+}
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> cells;
+  std::string cell;
+  bool in_quotes = false;
+  for (char c : line) {
+    if (c == '"') {
+      in_quotes = !in_quotes;
+    } else if (c == ',' && !in_quotes) {
+      cells.push_back(cell);
+      cell.clear();
+    } else {
+      cell += c;
+    }
+  }
+  cells.push_back(cell);
+  return cells;
+}
+
+std::vector<double> numbers_of(const YAML::Node& n, const std::string& spec) {
+  std::vector<double> v;
+  try {
+    if (n.IsSequence())
+      for (const auto& e : n) v.push_back(e.as<double>());
+    else
+      v.push_back(n.as<double>());
+  } catch (const YAML::Exception&) {
+    bad("--vary " + spec + ": arguments must be numbers or [vectors]");
+  }
+  for (double x : v)
+    if (!std::isfinite(x)) bad("--vary " + spec + ": arguments must be finite");
+  return v;
+}
+
+}  // namespace
+
+VarySpec parse_vary(const std::string& text) {
+  VarySpec v;
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0) bad("--vary " + text + ": expected PATH=DIST(ARGS), e.g. load.length=uniform(3.4,5.0)");
+  v.path = text.substr(0, eq);
+  if (!known_field(v.path)) bad("--vary " + text + ": unknown field '" + v.path + "' (see slung fields)");
+  const std::string dist = text.substr(eq + 1);
+  const auto open = dist.find('(');
+  if (open == std::string::npos || dist.back() != ')')
+    bad("--vary " + text + ": expected uniform(a,b), normal(mu,sigma), loguniform(a,b) or choice(v1,v2,...)");
+  const std::string name = dist.substr(0, open);
+  const std::string inner = dist.substr(open + 1, dist.size() - open - 2);
+  YAML::Node args;
+  try {
+    args = YAML::Load("[" + inner + "]");
+  } catch (const YAML::Exception&) {
+    bad("--vary " + text + ": cannot read the arguments '" + inner + "'");
+  }
+  if (name == "choice") {
+    v.kind = VarySpec::Kind::kChoice;
+    if (args.size() == 0) bad("--vary " + text + ": choice() needs at least one value");
+    for (const auto& a : args) {
+      YAML::Emitter e;
+      e << YAML::Flow << a;
+      v.choices.push_back(e.c_str());
+    }
+    return v;
+  }
+  if (name == "uniform") v.kind = VarySpec::Kind::kUniform;
+  else if (name == "normal") v.kind = VarySpec::Kind::kNormal;
+  else if (name == "loguniform") v.kind = VarySpec::Kind::kLogUniform;
+  else bad("--vary " + text + ": unknown distribution '" + name + "' (uniform, normal, loguniform, choice)");
+  if (args.size() != 2) bad("--vary " + text + ": " + name + "() takes 2 arguments");
+  v.args = {numbers_of(args[0], text), numbers_of(args[1], text)};
+  if (v.args[0].size() != v.args[1].size()) bad("--vary " + text + ": the two arguments differ in length");
+  for (std::size_t i = 0; i < v.args[0].size(); ++i) {
+    const double a = v.args[0][i], b = v.args[1][i];
+    if (v.kind == VarySpec::Kind::kNormal && b < 0.0)
+      bad("--vary " + text + ": sigma = " + number(b) + " must be >= 0");
+    if (v.kind != VarySpec::Kind::kNormal && a > b)
+      bad("--vary " + text + ": min = " + number(a) + " is greater than max = " + number(b));
+    if (v.kind == VarySpec::Kind::kLogUniform && !(a > 0.0))
+      bad("--vary " + text + ": loguniform needs min > 0, got " + number(a));
+  }
+  return v;
+}
+
+GridSpec parse_grid(const std::string& text) {
+  GridSpec g;
+  const auto eq = text.find('=');
+  if (eq == std::string::npos || eq == 0) bad("--grid " + text + ": expected PATH=[v1,v2,...]");
+  g.path = text.substr(0, eq);
+  if (!known_field(g.path)) bad("--grid " + text + ": unknown field '" + g.path + "' (see slung fields)");
+  YAML::Node n;
+  try {
+    n = YAML::Load(text.substr(eq + 1));
+  } catch (const YAML::Exception&) {
+    bad("--grid " + text + ": the values are not a YAML list");
+  }
+  if (!n.IsSequence() || n.size() == 0) bad("--grid " + text + ": expected a non-empty list [v1,v2,...]");
+  for (const auto& a : n) {
+    YAML::Emitter e;
+    e << YAML::Flow << a;
+    g.values.push_back(e.c_str());
+  }
+  return g;
+}
+
+std::size_t SweepPlan::total() const {
+  std::size_t n = runs;
+  for (const auto& g : grid) n *= g.values.size();
+  return n;
+}
+
+std::vector<std::string> run_overrides(const SweepPlan& plan, std::size_t index) {
+  std::vector<std::string> out;
+  // grid point: mixed radix of index / runs
+  std::size_t point = index / plan.runs;
+  for (auto it = plan.grid.rbegin(); it != plan.grid.rend(); ++it) {
+    out.insert(out.begin(), it->path + "=" + it->values[point % it->values.size()]);
+    point /= it->values.size();
+  }
+  // random draws: only from (seed, index)
+  NormalRandom rng(mix(plan.seed, index));
+  for (const auto& v : plan.vary) {
+    if (v.kind == VarySpec::Kind::kChoice) {
+      const auto k = static_cast<std::size_t>(rng.uniform() * static_cast<double>(v.choices.size()));
+      out.push_back(v.path + "=" + v.choices[std::min(k, v.choices.size() - 1)]);
+      continue;
+    }
+    std::vector<double> x;
+    for (std::size_t i = 0; i < v.args[0].size(); ++i) {
+      const double a = v.args[0][i], b = v.args[1][i];
+      switch (v.kind) {
+        case VarySpec::Kind::kUniform: x.push_back(a + (b - a) * rng.uniform()); break;
+        case VarySpec::Kind::kNormal: x.push_back(a + b * rng.normal()); break;
+        default: x.push_back(std::exp(std::log(a) + (std::log(b) - std::log(a)) * rng.uniform())); break;
+      }
+    }
+    std::string text;
+    if (x.size() == 1) {
+      text = number(x[0]);
+    } else {
+      text = "[";
+      for (std::size_t i = 0; i < x.size(); ++i) text += (i ? "," : "") + number(x[i]);
+      text += "]";
+    }
+    out.push_back(v.path + "=" + text);
+  }
+  // the noise of this run, unless the campaign sets it
+  auto varied = [&](const std::string& path) {
+    for (const auto& v : plan.vary)
+      if (v.path == path) return true;
+    for (const auto& g : plan.grid)
+      if (g.path == path) return true;
+    return false;
+  };
+  if (!varied("sensors.seed")) out.push_back("sensors.seed=" + std::to_string(mix(plan.seed, index) % 1000000007ull));
+  if (!varied("wind.turbulence.seed"))
+    out.push_back("wind.turbulence.seed=" + std::to_string(mix(plan.seed ^ 0x5eedull, index) % 1000000007ull));
+  return out;
+}
+
+RunRow execute_run(const SweepPlan& plan, std::size_t index) {
+  RunRow row;
+  row.index = index;
+  const std::vector<std::string> own = run_overrides(plan, index);
+  for (std::size_t i = 0; i < plan.grid.size() + plan.vary.size(); ++i) {
+    const std::string& o = own[i];
+    row.values.push_back(o.substr(o.find('=') + 1));
+  }
+  try {
+    std::vector<std::string> sets = plan.sets;
+    sets.insert(sets.end(), own.begin(), own.end());
+    const Scenario s = parse_scenario(plan.scenario_text, sets, plan.scenario_file.string(),
+                                      plan.scenario_file.stem().string(), plan.scenario_file.parent_path());
+    row.mode = to_string(s.damping.mode);
+    row.load_length = s.system.load.length;
+    row.tuning_length = s.damping.tuning_length;
+    Simulator sim(s);
+    MetricsAccumulator acc(sim.route().final_waypoint(), sim.route().size(), s.analysis);
+    bool diverged = false;
+    while (!sim.done()) {
+      const StepRecord& r = sim.step();
+      acc.add(r);
+      // divergence: a non-finite state, or the vehicle 1 km off its reference
+      if (!r.plant.p_N.allFinite() || !r.plant.n_N.allFinite() || (r.plant.p_N - r.reference.r).norm() > 1000.0) {
+        diverged = true;
+        row.reason = "diverged at t = " + number(r.t) + " s";
+        break;
+      }
+    }
+    row.metrics = acc.finish(mean_wind_force(s));
+    row.status = diverged ? "diverged" : row.metrics.controller_faults > 0 ? "controller_fault" : "ok";
+    if (row.status == "controller_fault")
+      row.reason = std::to_string(row.metrics.controller_faults) + " control steps with a fault status";
+  } catch (const std::exception& e) {
+    row.status = "invalid";
+    row.reason = e.what();
+  }
+  return row;
+}
+
+std::string runs_csv_header(const SweepPlan& plan) {
+  std::string h = "index,status,reason,damping_mode";
+  for (const auto& g : plan.grid) h += "," + g.path;
+  for (const auto& v : plan.vary) h += "," + v.path;
+  h += ",load_length_m,tuning_length_m";
+  for (const auto& k : metric_keys()) h += "," + k;
+  return h + "\n";
+}
+
+std::string runs_csv_row(const RunRow& r) {
+  std::string s = std::to_string(r.index) + "," + r.status + "," + quoted(r.reason) + "," + r.mode;
+  for (const auto& v : r.values) s += "," + quoted(v);
+  s += "," + number(r.load_length) + "," + number(r.tuning_length);
+  for (std::size_t k = 0; k < metric_keys().size(); ++k) {
+    const double v = metric_value(r.metrics, k);
+    s += "," + (std::isfinite(v) ? number(v) : std::string(""));
+  }
+  return s + "\n";
+}
+
+std::vector<RunRow> read_rows(const std::filesystem::path& file, const SweepPlan& plan) {
+  std::vector<RunRow> rows;
+  std::ifstream in(file, std::ios::binary);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::size_t columns = 6 + plan.grid.size() + plan.vary.size() + metric_keys().size();
+  std::size_t start = 0;
+  while (start < text.size()) {
+    const auto end = text.find('\n', start);
+    if (end == std::string::npos) break;  // a partial last line (killed mid-write)
+    const std::string line = text.substr(start, end - start);
+    start = end + 1;
+    if (line.rfind("index,", 0) == 0) continue;
+    const auto c = split_csv(line);
+    if (c.size() != columns) continue;
+    RunRow r;
+    try {
+      r.index = std::stoull(c[0]);
+    } catch (...) {
+      continue;
+    }
+    r.status = c[1];
+    r.reason = c[2];
+    r.mode = c[3];
+    std::size_t j = 4;
+    for (std::size_t i = 0; i < plan.grid.size() + plan.vary.size(); ++i) r.values.push_back(c[j++]);
+    r.load_length = std::strtod(c[j++].c_str(), nullptr);
+    r.tuning_length = std::strtod(c[j++].c_str(), nullptr);
+    for (std::size_t k = 0; k < metric_keys().size(); ++k, ++j) {
+      const double v = c[j].empty() ? std::nan("") : std::strtod(c[j].c_str(), nullptr);
+      if (k == 12) r.metrics.controller_faults = static_cast<std::size_t>(std::isfinite(v) ? v : 0);
+      else *metric_ptr(r.metrics, k) = v;
+    }
+    rows.push_back(std::move(r));
+  }
+  return rows;
+}
+
+std::string aggregate_json(const SweepPlan& plan, const std::vector<RunRow>& rows) {
+  nlohmann::json j;
+  j["slung_version"] = SLUNG_VERSION;
+  j["scenario"] = plan.scenario_file.string();
+  j["runs"] = plan.total();
+  j["seed"] = plan.seed;
+  std::map<std::string, std::vector<const RunRow*>> groups;
+  for (const auto& r : rows) {
+    groups["all"].push_back(&r);
+    groups["mode=" + r.mode].push_back(&r);
+  }
+  for (const auto& [name, members] : groups) {
+    nlohmann::json g;
+    std::map<std::string, std::size_t> status;
+    for (const RunRow* r : members) ++status[r->status];
+    g["count"] = members.size();
+    g["status"] = status;
+    for (std::size_t k = 0; k < metric_keys().size(); ++k) {
+      std::vector<double> v;
+      for (const RunRow* r : members) {
+        const double x = metric_value(r->metrics, k);
+        if (r->status == "ok" && std::isfinite(x)) v.push_back(x);
+      }
+      nlohmann::json s;
+      s["n"] = v.size();
+      if (!v.empty()) {
+        std::sort(v.begin(), v.end());
+        double mean = 0.0;
+        for (double x : v) mean += x;
+        mean /= static_cast<double>(v.size());
+        double var = 0.0;
+        for (double x : v) var += (x - mean) * (x - mean);
+        auto pct = [&](double q) {
+          const double pos = q * static_cast<double>(v.size() - 1);
+          const auto lo = static_cast<std::size_t>(std::floor(pos));
+          const std::size_t hi = std::min(lo + 1, v.size() - 1);
+          return v[lo] + (pos - static_cast<double>(lo)) * (v[hi] - v[lo]);
+        };
+        s["mean"] = mean;
+        s["std"] = v.size() > 1 ? std::sqrt(var / static_cast<double>(v.size() - 1)) : 0.0;
+        s["p5"] = pct(0.05);
+        s["p50"] = pct(0.5);
+        s["p95"] = pct(0.95);
+        s["min"] = v.front();
+        s["max"] = v.back();
+      }
+      g["metrics"][metric_keys()[k]] = s;
+    }
+    j["groups"][name] = g;
+  }
+  return j.dump(2) + "\n";
+}
+
+namespace {
+
+std::vector<RunRow> all_part_rows(const SweepPlan& plan, const std::filesystem::path& dir) {
+  std::vector<RunRow> rows;
+  std::error_code ec;
+  const auto parts = dir / "parts";
+  if (!std::filesystem::is_directory(parts, ec)) return rows;
+  std::vector<std::filesystem::path> files;
+  for (const auto& e : std::filesystem::directory_iterator(parts, ec))
+    if (e.path().extension() == ".csv") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const auto& f : files) {
+    auto r = read_rows(f, plan);
+    rows.insert(rows.end(), std::make_move_iterator(r.begin()), std::make_move_iterator(r.end()));
+  }
+  return rows;
+}
+
+}  // namespace
+
+std::vector<std::size_t> pending_runs(const SweepPlan& plan, const std::filesystem::path& dir,
+                                      const SweepOptions& o) {
+  std::vector<char> done(plan.total(), 0);
+  if (o.resume)
+    for (const auto& r : all_part_rows(plan, dir))
+      if (r.index < done.size()) done[r.index] = 1;
+  std::vector<std::size_t> out;
+  if (!o.only.empty()) {
+    for (std::size_t i : o.only)
+      if (i < done.size()) out.push_back(i);
+    return out;
+  }
+  for (std::size_t i = 0; i < done.size(); ++i)
+    if (!done[i] && i % o.shards == o.shard) out.push_back(i);
+  return out;
+}
+
+std::vector<RunRow> run_indices(const SweepPlan& plan, const std::vector<std::size_t>& indices,
+                                const std::filesystem::path& dir, const SweepOptions& o) {
+  std::filesystem::create_directories(dir / "parts");
+  const auto part = dir / "parts" / (o.part_tag + ".csv");
+  std::FILE* f = std::fopen(part.c_str(), "ab");
+  if (f == nullptr) throw OutputError(part.string() + ": cannot write");
+  std::vector<RunRow> rows;
+  std::mutex lock;
+  std::atomic<std::size_t> next{0};
+  auto worker = [&] {
+    for (std::size_t k; (k = next.fetch_add(1)) < indices.size();) {
+      RunRow r = execute_run(plan, indices[k]);
+      const std::string line = runs_csv_row(r);
+      std::lock_guard<std::mutex> g(lock);
+      std::fwrite(line.data(), 1, line.size(), f);
+      std::fflush(f);  // a killed campaign keeps every finished row
+      rows.push_back(std::move(r));
+    }
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < std::max<std::size_t>(1, o.threads); ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  std::fclose(f);
+  return rows;
+}
+
+bool merge_sweep(const SweepPlan& plan, const std::filesystem::path& dir, std::size_t& done) {
+  std::map<std::size_t, RunRow> by_index;
+  for (auto& r : all_part_rows(plan, dir)) by_index.emplace(r.index, std::move(r));
+  done = by_index.size();
+  if (by_index.size() < plan.total()) return false;
+  std::string csv = runs_csv_header(plan);
+  std::vector<RunRow> rows;
+  for (auto& [i, r] : by_index) {
+    if (i >= plan.total()) continue;
+    csv += runs_csv_row(r);
+    rows.push_back(r);
+  }
+  std::ofstream(dir / "runs.csv", std::ios::binary) << csv;
+  std::ofstream(dir / "aggregate.json", std::ios::binary) << aggregate_json(plan, rows);
+  return true;
+}
+
+}  // namespace slung::io
