@@ -255,9 +255,63 @@ def fig_sigmoid(fd, out, pdf, written):
     save(fig, out, "fig13_sigmoid", pdf, written)
 
 
+# ---- a sweep (slung sweep) ------------------------------------------------------------
+
+def plot_sweep(src, out, pdf):
+    agg = load_json(os.path.join(src, "aggregate.json"))
+    path = os.path.join(src, "runs.csv")
+    import csv
+    try:
+        with open(path, newline="") as fh:
+            table_rows = list(csv.DictReader(fh))
+    except (OSError, csv.Error) as e:
+        raise InputError(f"{path}: not a slung runs.csv ({e})")
+    if not table_rows or "status" not in table_rows[0]:
+        raise InputError(f"{path}: not a slung runs.csv")
+
+    def col(name, numeric=True):
+        vals = [r[name] for r in table_rows]
+        if not numeric:
+            return np.array(vals)
+        return np.array([float(v) if v != "" else np.nan for v in vals])
+
+    runs = {"status": col("status", False), "damping_mode": col("damping_mode", False),
+            "load_length_m": col("load_length_m"), "tuning_length_m": col("tuning_length_m"),
+            "swing_residual_rms_deg": col("swing_residual_rms_deg"),
+            "tracking_error_mean_m": col("tracking_error_mean_m")}
+    written = []
+    ok = runs["status"] == "ok"
+    modes = sorted(set(str(m) for m in runs["damping_mode"]))
+    # residual swing against the cable-length error: the shapers' measured sensitivity
+    fig, ax = plt.subplots(figsize=WIDE)
+    err = (runs["load_length_m"] - runs["tuning_length_m"]) / runs["tuning_length_m"] * 100
+    for m in modes:
+        sel = ok & (runs["damping_mode"] == m)
+        if np.any(sel):
+            order = np.argsort(err[sel])
+            ax.plot(err[sel][order], runs["swing_residual_rms_deg"][sel][order], "o", ms=3, label=m)
+    finish(ax, "cable-length error (true - tuned) / tuned [%]", "residual swing RMS [deg]",
+           "Residual swing against cable-length error, per damping mode")
+    save(fig, out, "sweep_residual_vs_length_error", pdf, written)
+    # tracking-error histograms
+    fig, ax = plt.subplots(figsize=WIDE)
+    for m in modes:
+        sel = ok & (runs["damping_mode"] == m)
+        if np.any(sel):
+            ax.hist(runs["tracking_error_mean_m"][sel], bins=20, histtype="step", label=m)
+    finish(ax, "mean tracking error |p - r| [m]", "runs", "Tracking error over the campaign")
+    save(fig, out, "sweep_tracking_error_hist", pdf, written)
+    n_bad = int(np.sum(~ok))
+    info = {"scenario": agg.get("scenario"), "runs": agg.get("runs"), "seed": agg.get("seed"),
+            "not_ok": n_bad, "slung_version": agg.get("slung_version")}
+    return {"kind": "sweep", "info": info, "figures": written, "src": src, "aggregate": agg}
+
+
 # ---- per target ----------------------------------------------------------------------
 
 def plot_target(src, out, pdf):
+    if os.path.isfile(os.path.join(src, "runs.csv")) and os.path.isfile(os.path.join(src, "aggregate.json")):
+        return plot_sweep(src, out, pdf)
     fd = load_json(os.path.join(out, "figdata.json"))
     written = []
     if os.path.isfile(os.path.join(src, "compare.json")):
@@ -311,7 +365,19 @@ def write_index(out_root, results, version):
         rel = os.path.relpath(res["src"], out_root) if os.path.isabs(out_root) else res["src"]
         title = html.escape(res["info"].get("scenario", rel))
         parts.append(f'<section><h2>{title} <small>({res["kind"]}: {html.escape(res["src"])})</small></h2>')
-        if res["kind"] == "compare":
+        if res["kind"] == "sweep":
+            rows = []
+            for name, g in res["aggregate"].get("groups", {}).items():
+                row = {"group": name, "count": g.get("count")}
+                for key in ("swing_residual_rms_deg", "tracking_error_mean_m", "swing_peak_deg"):
+                    st = g["metrics"].get(key, {})
+                    row[key + " p50"] = st.get("p50")
+                    row[key + " p95"] = st.get("p95")
+                rows.append(row)
+            if rows:
+                parts.append(table(rows, list(rows[0].keys())))
+            scen = res["info"].get("scenario") or ""
+        elif res["kind"] == "compare":
             keys = ["mode"] + [k for k in res["info"]["modes"][0].keys() if k != "mode"]
             parts.append(table(res["info"]["modes"], keys))
             scen = os.path.join(res["src"], res["info"]["modes"][0]["mode"], "scenario.yaml")

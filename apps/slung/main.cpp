@@ -172,6 +172,7 @@ bool is_run(const fs::path& d) {
   return fs::is_regular_file(d / "summary.json") && fs::is_regular_file(d / "scenario.yaml");
 }
 bool is_compare(const fs::path& d) { return fs::is_regular_file(d / "compare.json"); }
+bool is_sweep(const fs::path& d) { return fs::is_regular_file(d / "runs.csv") && fs::is_regular_file(d / "aggregate.json"); }
 
 // the plotting scripts: $SLUNG_TOOLS_DIR, the source tree slung was built from, or the
 // installed share/slung/tools next to the binary
@@ -191,12 +192,13 @@ int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf)
         dir_text + ": not a directory (give the --out folder of slung run or compare)");
   const fs::path out = out_text.empty() ? dir : fs::path(out_text);
   std::vector<fs::path> found;
-  if (is_run(dir) || is_compare(dir)) {
+  if (is_run(dir) || is_compare(dir) || is_sweep(dir)) {
     found.push_back(dir);
   } else {
     std::vector<fs::path> subs;
     for (const auto& e : fs::directory_iterator(dir, ec))
-      if (e.is_directory() && (is_run(e.path()) || is_compare(e.path()))) subs.push_back(e.path());
+      if (e.is_directory() && (is_run(e.path()) || is_compare(e.path()) || is_sweep(e.path())))
+        subs.push_back(e.path());
     std::sort(subs.begin(), subs.end());
     found = subs;
   }
@@ -208,6 +210,11 @@ int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf)
   std::vector<PlotTarget> targets;
   for (const auto& d : found) {
     PlotTarget t{d, d / "scenario.yaml", out / fs::relative(d, dir) / "figures"};
+    if (is_sweep(d)) {  // the campaign's figures need no run logs
+      t.scenario.clear();
+      targets.push_back(t);
+      continue;
+    }
     std::vector<fs::path> runs;
     if (is_compare(d)) {
       for (const auto& e : fs::directory_iterator(d))
@@ -228,6 +235,7 @@ int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf)
   // the static figures' data, from the library
   for (const auto& t : targets) {
     slung::io::prepare_output_directory(t.out);
+    if (t.scenario.empty()) continue;
     const slung::Scenario s = slung::io::load_scenario(t.scenario);
     std::ofstream(t.out / "figdata.json") << slung::io::figure_data_json(s);
   }
