@@ -63,3 +63,16 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
       ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>;MPLBACKEND=Agg" TIMEOUT 300)
   endforeach()
 endif()
+
+# slung sweep: identical results over threads / MPI ranks / shards, distributions, resume
+# after a kill, failures as rows, bad specs (tests/validation/test_sweep.py)
+if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
+  foreach(case Identical.test_threads_and_shards Identical.test_mpi_ranks
+          Distributions.test_sample_moments_and_ranges Robustness.test_resume_after_a_kill
+          Robustness.test_failures_are_rows Robustness.test_only_reproduces_a_run_and_run_repeats_it
+          Robustness.test_bad_specs_are_rejected Grid.test_grid_crosses_values)
+    add_test(NAME sweep.${case}
+      COMMAND ${SLUNG_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_sweep.py ${case})
+    set_tests_properties(sweep.${case} PROPERTIES ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" TIMEOUT 300)
+  endforeach()
+endif()

@@ -10,6 +10,7 @@
 #include "slung/control/backstepping.hpp"
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/model/plant.hpp"
+#include "slung/analysis/metrics.hpp"
 #include "slung/sim/simulator.hpp"
 
 namespace {
@@ -50,6 +51,34 @@ TEST(NoAllocation, ControllerPlantAndSimulatorSteps) {
   int* volatile probe = new int(3);
   EXPECT_EQ(g_allocations.load() - before, 1);
   delete probe;
+}
+
+TEST(NoAllocation, AWholeRunAfterSetUp) {
+  // everything on: attitude loop, sensors, gusts and drag, full damping; after the
+  // simulator is built, the whole 60 s time loop allocates nothing
+  Scenario s;
+  s.plant_type = PlantType::kAttitudeLoop;
+  s.attitude_loop.motor_time_constant = 0.03;
+  s.sensors.enabled = true;
+  s.sensors.gnss = GnssInsParams{0.02, 0.02, 10.0, 0.04};
+  s.sensors.encoders.noise = 0.002;
+  s.sensors.encoders.dropout_start = 30.0;
+  s.sensors.encoders.dropout_end = 35.0;
+  s.wind_field.velocity_N = Vec3(2.5, 2.5, 0.0);
+  s.wind_field.drag_area = 0.1;
+  s.wind_field.load_drag_area = 0.01;
+  s.wind_field.turbulence.wind_speed_20ft = 5.0;
+  s.damping.mode = *parse_damping_mode("zv+df+sigmoid");
+  Simulator sim(s);
+  MetricsAccumulator acc(sim.route().final_waypoint(), sim.route().size(), s.analysis);
+  const long before = g_allocations.load();
+  std::size_t steps = 0;
+  while (!sim.done()) {
+    acc.add(sim.step());
+    ++steps;
+  }
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_EQ(steps, 3001u);
 }
 
 }  // namespace
