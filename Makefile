@@ -34,6 +34,10 @@ demo: build
 	$(BUILD)/slung compare scenarios/figure8.yaml --modes none,zv,df,zv+df,zv+df+sigmoid --out results/figure8
 	$(BUILD)/slung compare scenarios/step_flight.yaml --modes none,zv+df+sigmoid --out results/step_flight
 	$(BUILD)/slung compare scenarios/figure8_flight.yaml --modes none,zv+df+sigmoid --out results/figure8_flight
+	$(BUILD)/slung sweep scenarios/robustness.yaml --runs 140 --seed 1 --resume \
+	  --vary 'load.length=uniform(3.4,5.0)' --vary 'load.mass=uniform(0.2,0.3)' \
+	  --vary 'wind.velocity=uniform([0,0,0],[2.83,2.83,0])' \
+	  --vary 'damping.mode=choice(none,zv,zvd,ei,df,zv+df,zv+df+sigmoid)' --out results/robustness
 	$(BUILD)/slung plot results
 	@echo "open results/index.html"
 
