@@ -203,6 +203,11 @@ void BM_SweepRunsPerSecond(benchmark::State& state) {
   std::filesystem::remove_all(dir);
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * plan.runs));
 }
-BENCHMARK(BM_SweepRunsPerSecond)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->ComputeStatistics("max", max_of);
+BENCHMARK(BM_SweepRunsPerSecond)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->ComputeStatistics("max", max_of);
 
 BENCHMARK_MAIN();

@@ -15,8 +15,8 @@
 #include <fstream>
 #include <set>
 #include <sstream>
-#include <thread>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "slung/io/log_csv.hpp"
@@ -172,7 +172,9 @@ bool is_run(const fs::path& d) {
   return fs::is_regular_file(d / "summary.json") && fs::is_regular_file(d / "scenario.yaml");
 }
 bool is_compare(const fs::path& d) { return fs::is_regular_file(d / "compare.json"); }
-bool is_sweep(const fs::path& d) { return fs::is_regular_file(d / "runs.csv") && fs::is_regular_file(d / "aggregate.json"); }
+bool is_sweep(const fs::path& d) {
+  return fs::is_regular_file(d / "runs.csv") && fs::is_regular_file(d / "aggregate.json");
+}
 
 // the plotting scripts: $SLUNG_TOOLS_DIR, the source tree slung was built from, or the
 // installed share/slung/tools next to the binary
@@ -254,7 +256,8 @@ int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf)
 
 // ---- slung sweep ---------------------------------------------------------------------
 
-constexpr const char* kSweepFooter = R"(Run i's overrides (grid values, sampled values, noise seeds) derive only from --seed and i:
+constexpr const char* kSweepFooter =
+    R"(Run i's overrides (grid values, sampled values, noise seeds) derive only from --seed and i:
 `slung sweep ... --only i` prints and runs exactly run i, and `slung run SCENARIO --set ...`
 with the printed overrides repeats it. Distributions: uniform(a,b), normal(mu,sigma),
 loguniform(a,b) (a, b may be [vectors] for vector fields), choice(v1,v2,...). --grid
@@ -280,16 +283,19 @@ struct SweepCli {
 
 std::string plan_json(const slung::io::SweepPlan& plan, const std::vector<std::string>& vary,
                       const std::vector<std::string>& grid) {
-  std::string j = "{\n  \"scenario\": \"" + plan.scenario_file.string() + "\",\n  \"runs\": " +
-                  std::to_string(plan.runs) + ",\n  \"seed\": " + std::to_string(plan.seed) +
+  std::string j = "{\n  \"scenario\": \"" + plan.scenario_file.string() +
+                  "\",\n  \"runs\": " + std::to_string(plan.runs) +
+                  ",\n  \"seed\": " + std::to_string(plan.seed) +
                   ",\n  \"total\": " + std::to_string(plan.total()) + ",\n  \"scenario_hash\": " +
                   std::to_string(std::hash<std::string>{}(plan.scenario_text)) + ",\n  \"vary\": [";
   auto list = [&](const std::vector<std::string>& v) {
     std::string out;
-    for (std::size_t i = 0; i < v.size(); ++i) out += (i ? ", " : "") + std::string("\"") + v[i] + "\"";
+    for (std::size_t i = 0; i < v.size(); ++i)
+      out += (i ? ", " : "") + std::string("\"") + v[i] + "\"";
     return out;
   };
-  return j + list(vary) + "],\n  \"grid\": [" + list(grid) + "],\n  \"set\": [" + list(plan.sets) + "]\n}\n";
+  return j + list(vary) + "],\n  \"grid\": [" + list(grid) + "],\n  \"set\": [" + list(plan.sets) +
+         "]\n}\n";
 }
 
 int cmd_sweep(const SweepCli& c) {
@@ -355,9 +361,11 @@ int cmd_sweep(const SweepCli& c) {
       std::stringstream ss;
       ss << in.rdbuf();
       if (ss.str() != this_plan && o.only.empty())
-        throw sio::OutputError(c.out + ": holds a different campaign (sweep.json differs); use another --out");
+        throw sio::OutputError(
+            c.out + ": holds a different campaign (sweep.json differs); use another --out");
       if (!c.resume && c.shard.empty() && o.only.empty() && fs::exists(dir / "parts", ec))
-        throw sio::OutputError(c.out + ": holds runs of this campaign already; add --resume to continue it");
+        throw sio::OutputError(
+            c.out + ": holds runs of this campaign already; add --resume to continue it");
     }
     std::ofstream(dir / "sweep.json") << this_plan;
   }
@@ -393,8 +401,12 @@ int cmd_sweep(const SweepCli& c) {
       }
       all.resize(static_cast<std::size_t>(total));
     }
-    MPI_Gatherv(mine.data(), n, MPI_CHAR, all.data(), sizes.data(), offsets.data(), MPI_CHAR, 0, MPI_COMM_WORLD);
-    if (rank == 0) std::ofstream(dir / "parts" / ("gathered-" + std::to_string(::getpid()) + ".csv"), std::ios::app) << all;
+    MPI_Gatherv(mine.data(), n, MPI_CHAR, all.data(), sizes.data(), offsets.data(), MPI_CHAR, 0,
+                MPI_COMM_WORLD);
+    if (rank == 0)
+      std::ofstream(dir / "parts" / ("gathered-" + std::to_string(::getpid()) + ".csv"),
+                    std::ios::app)
+          << all;
   }
 #endif
   if (rank != 0) return 0;
@@ -403,7 +415,8 @@ int cmd_sweep(const SweepCli& c) {
     if (r.status != "ok") ++failed;
   std::size_t done = 0;
   const bool complete = sio::merge_sweep(plan, dir, done);
-  std::printf("%zu runs here (%zu not ok), %zu of %zu in %s\n", rows.size(), failed, done, plan.total(), c.out.c_str());
+  std::printf("%zu runs here (%zu not ok), %zu of %zu in %s\n", rows.size(), failed, done,
+              plan.total(), c.out.c_str());
   if (complete) {
     std::printf("wrote %s/{runs.csv,aggregate.json}\n", c.out.c_str());
   } else {
@@ -450,7 +463,8 @@ int run_main(int argc, char** argv);
 int main(int argc, char** argv) {
 #ifdef SLUNG_HAVE_MPI
   // only under mpirun: plain runs start no MPI
-  const bool under_mpi = std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMI_SIZE") != nullptr;
+  const bool under_mpi =
+      std::getenv("OMPI_COMM_WORLD_SIZE") != nullptr || std::getenv("PMI_SIZE") != nullptr;
   if (under_mpi) MPI_Init(&argc, &argv);
   const int rc = run_main(argc, argv);
   if (under_mpi) MPI_Finalize();
@@ -527,16 +541,27 @@ int run_main(int argc, char** argv) {
   plot->footer(kPlotFooter);
 
   SweepCli sw;
-  auto* sweep = app.add_subcommand("sweep", "Monte Carlo / grid campaign over any scenario fields, on threads, MPI ranks or shards");
+  auto* sweep = app.add_subcommand(
+      "sweep",
+      "Monte Carlo / grid campaign over any scenario fields, on threads, MPI ranks or shards");
   sweep->add_option("scenario", sw.file, "Scenario YAML file")->required();
   sweep->add_option("--runs", sw.runs, "Random draws (per grid point)")->capture_default_str();
   sweep->add_option("--seed", sw.seed, "Campaign seed S")->capture_default_str();
-  sweep->add_option("--vary", sw.vary, "PATH=DIST(ARGS), repeatable")->allow_extra_args(false)->type_name("SPEC");
-  sweep->add_option("--grid", sw.grid, "PATH=[v1,v2,...], repeatable")->allow_extra_args(false)->type_name("SPEC");
-  sweep->add_option("--set", sw.sets, "Override a field for every run, repeatable")->allow_extra_args(false)->type_name("PATH=VALUE");
-  sweep->add_option("--threads", sw.threads, "Worker threads (0 = all cores)")->capture_default_str();
-  sweep->add_option("--shard", sw.shard, "Run only the indices i with i mod K = s (job arrays)")->type_name("s/K");
-  sweep->add_option("--only", sw.only, "Run exactly these indices, printing their overrides")->allow_extra_args(false);
+  sweep->add_option("--vary", sw.vary, "PATH=DIST(ARGS), repeatable")
+      ->allow_extra_args(false)
+      ->type_name("SPEC");
+  sweep->add_option("--grid", sw.grid, "PATH=[v1,v2,...], repeatable")
+      ->allow_extra_args(false)
+      ->type_name("SPEC");
+  sweep->add_option("--set", sw.sets, "Override a field for every run, repeatable")
+      ->allow_extra_args(false)
+      ->type_name("PATH=VALUE");
+  sweep->add_option("--threads", sw.threads, "Worker threads (0 = all cores)")
+      ->capture_default_str();
+  sweep->add_option("--shard", sw.shard, "Run only the indices i with i mod K = s (job arrays)")
+      ->type_name("s/K");
+  sweep->add_option("--only", sw.only, "Run exactly these indices, printing their overrides")
+      ->allow_extra_args(false);
   sweep->add_flag("--resume", sw.resume, "Continue an interrupted campaign in --out");
   sweep->add_option("--out", sw.out, "Output directory")->required()->type_name("DIR");
   sweep->footer(kSweepFooter);

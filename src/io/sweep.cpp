@@ -1,6 +1,5 @@
 #include "slung/io/sweep.hpp"
 
-#include <nlohmann/json.hpp>
 #include <yaml-cpp/yaml.h>
 
 #include <algorithm>
@@ -10,6 +9,7 @@
 #include <fstream>
 #include <map>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
 
@@ -43,17 +43,18 @@ std::uint64_t mix(std::uint64_t a, std::uint64_t b) {
 // the metrics of a row, by name, in column order
 const std::vector<std::string>& metric_keys() {
   static const std::vector<std::string> keys = {
-      "tracking_error_mean_m",  "tracking_error_max_m",   "tracking_error_rms_m",  "final_position_error_m",
-      "swing_peak_deg",         "swing_rms_deg",          "swing_residual_rms_deg", "swing_residual_max_deg",
-      "swing_settle_time_s",    "reference_speed_peak_mps", "arrival_lag_s",        "wind_estimate_error_N",
+      "tracking_error_mean_m",    "tracking_error_max_m",   "tracking_error_rms_m",
+      "final_position_error_m",   "swing_peak_deg",         "swing_rms_deg",
+      "swing_residual_rms_deg",   "swing_residual_max_deg", "swing_settle_time_s",
+      "reference_speed_peak_mps", "arrival_lag_s",          "wind_estimate_error_N",
       "controller_faults"};
   return keys;
 }
 
 double* metric_ptr(RunMetrics& m, std::size_t k) {
-  double* p[] = {&m.tracking_error_mean_m,  &m.tracking_error_max_m,     &m.tracking_error_rms_m,
-                 &m.final_position_error_m, &m.swing_peak_deg,           &m.swing_rms_deg,
-                 &m.swing_residual_rms_deg, &m.swing_residual_max_deg,   &m.swing_settle_time_s,
+  double* p[] = {&m.tracking_error_mean_m,    &m.tracking_error_max_m,   &m.tracking_error_rms_m,
+                 &m.final_position_error_m,   &m.swing_peak_deg,         &m.swing_rms_deg,
+                 &m.swing_residual_rms_deg,   &m.swing_residual_max_deg, &m.swing_settle_time_s,
                  &m.reference_speed_peak_mps, &m.arrival_lag_s,          &m.wind_estimate_error_N};
   return k < 12 ? p[k] : nullptr;
 }
@@ -107,13 +108,16 @@ std::vector<double> numbers_of(const YAML::Node& n, const std::string& spec) {
 VarySpec parse_vary(const std::string& text) {
   VarySpec v;
   const auto eq = text.find('=');
-  if (eq == std::string::npos || eq == 0) bad("--vary " + text + ": expected PATH=DIST(ARGS), e.g. load.length=uniform(3.4,5.0)");
+  if (eq == std::string::npos || eq == 0)
+    bad("--vary " + text + ": expected PATH=DIST(ARGS), e.g. load.length=uniform(3.4,5.0)");
   v.path = text.substr(0, eq);
-  if (!known_field(v.path)) bad("--vary " + text + ": unknown field '" + v.path + "' (see slung fields)");
+  if (!known_field(v.path))
+    bad("--vary " + text + ": unknown field '" + v.path + "' (see slung fields)");
   const std::string dist = text.substr(eq + 1);
   const auto open = dist.find('(');
   if (open == std::string::npos || dist.back() != ')')
-    bad("--vary " + text + ": expected uniform(a,b), normal(mu,sigma), loguniform(a,b) or choice(v1,v2,...)");
+    bad("--vary " + text +
+        ": expected uniform(a,b), normal(mu,sigma), loguniform(a,b) or choice(v1,v2,...)");
   const std::string name = dist.substr(0, open);
   const std::string inner = dist.substr(open + 1, dist.size() - open - 2);
   YAML::Node args;
@@ -132,13 +136,19 @@ VarySpec parse_vary(const std::string& text) {
     }
     return v;
   }
-  if (name == "uniform") v.kind = VarySpec::Kind::kUniform;
-  else if (name == "normal") v.kind = VarySpec::Kind::kNormal;
-  else if (name == "loguniform") v.kind = VarySpec::Kind::kLogUniform;
-  else bad("--vary " + text + ": unknown distribution '" + name + "' (uniform, normal, loguniform, choice)");
+  if (name == "uniform")
+    v.kind = VarySpec::Kind::kUniform;
+  else if (name == "normal")
+    v.kind = VarySpec::Kind::kNormal;
+  else if (name == "loguniform")
+    v.kind = VarySpec::Kind::kLogUniform;
+  else
+    bad("--vary " + text + ": unknown distribution '" + name +
+        "' (uniform, normal, loguniform, choice)");
   if (args.size() != 2) bad("--vary " + text + ": " + name + "() takes 2 arguments");
   v.args = {numbers_of(args[0], text), numbers_of(args[1], text)};
-  if (v.args[0].size() != v.args[1].size()) bad("--vary " + text + ": the two arguments differ in length");
+  if (v.args[0].size() != v.args[1].size())
+    bad("--vary " + text + ": the two arguments differ in length");
   for (std::size_t i = 0; i < v.args[0].size(); ++i) {
     const double a = v.args[0][i], b = v.args[1][i];
     if (v.kind == VarySpec::Kind::kNormal && b < 0.0)
@@ -156,14 +166,16 @@ GridSpec parse_grid(const std::string& text) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0) bad("--grid " + text + ": expected PATH=[v1,v2,...]");
   g.path = text.substr(0, eq);
-  if (!known_field(g.path)) bad("--grid " + text + ": unknown field '" + g.path + "' (see slung fields)");
+  if (!known_field(g.path))
+    bad("--grid " + text + ": unknown field '" + g.path + "' (see slung fields)");
   YAML::Node n;
   try {
     n = YAML::Load(text.substr(eq + 1));
   } catch (const YAML::Exception&) {
     bad("--grid " + text + ": the values are not a YAML list");
   }
-  if (!n.IsSequence() || n.size() == 0) bad("--grid " + text + ": expected a non-empty list [v1,v2,...]");
+  if (!n.IsSequence() || n.size() == 0)
+    bad("--grid " + text + ": expected a non-empty list [v1,v2,...]");
   for (const auto& a : n) {
     YAML::Emitter e;
     e << YAML::Flow << a;
@@ -190,7 +202,8 @@ std::vector<std::string> run_overrides(const SweepPlan& plan, std::size_t index)
   NormalRandom rng(mix(plan.seed, index));
   for (const auto& v : plan.vary) {
     if (v.kind == VarySpec::Kind::kChoice) {
-      const auto k = static_cast<std::size_t>(rng.uniform() * static_cast<double>(v.choices.size()));
+      const auto k =
+          static_cast<std::size_t>(rng.uniform() * static_cast<double>(v.choices.size()));
       out.push_back(v.path + "=" + v.choices[std::min(k, v.choices.size() - 1)]);
       continue;
     }
@@ -198,9 +211,15 @@ std::vector<std::string> run_overrides(const SweepPlan& plan, std::size_t index)
     for (std::size_t i = 0; i < v.args[0].size(); ++i) {
       const double a = v.args[0][i], b = v.args[1][i];
       switch (v.kind) {
-        case VarySpec::Kind::kUniform: x.push_back(a + (b - a) * rng.uniform()); break;
-        case VarySpec::Kind::kNormal: x.push_back(a + b * rng.normal()); break;
-        default: x.push_back(std::exp(std::log(a) + (std::log(b) - std::log(a)) * rng.uniform())); break;
+        case VarySpec::Kind::kUniform:
+          x.push_back(a + (b - a) * rng.uniform());
+          break;
+        case VarySpec::Kind::kNormal:
+          x.push_back(a + b * rng.normal());
+          break;
+        default:
+          x.push_back(std::exp(std::log(a) + (std::log(b) - std::log(a)) * rng.uniform()));
+          break;
       }
     }
     std::string text;
@@ -221,9 +240,11 @@ std::vector<std::string> run_overrides(const SweepPlan& plan, std::size_t index)
       if (g.path == path) return true;
     return false;
   };
-  if (!varied("sensors.seed")) out.push_back("sensors.seed=" + std::to_string(mix(plan.seed, index) % 1000000007ull));
+  if (!varied("sensors.seed"))
+    out.push_back("sensors.seed=" + std::to_string(mix(plan.seed, index) % 1000000007ull));
   if (!varied("wind.turbulence.seed"))
-    out.push_back("wind.turbulence.seed=" + std::to_string(mix(plan.seed ^ 0x5eedull, index) % 1000000007ull));
+    out.push_back("wind.turbulence.seed=" +
+                  std::to_string(mix(plan.seed ^ 0x5eedull, index) % 1000000007ull));
   return out;
 }
 
@@ -238,8 +259,9 @@ RunRow execute_run(const SweepPlan& plan, std::size_t index) {
   try {
     std::vector<std::string> sets = plan.sets;
     sets.insert(sets.end(), own.begin(), own.end());
-    const Scenario s = parse_scenario(plan.scenario_text, sets, plan.scenario_file.string(),
-                                      plan.scenario_file.stem().string(), plan.scenario_file.parent_path());
+    const Scenario s =
+        parse_scenario(plan.scenario_text, sets, plan.scenario_file.string(),
+                       plan.scenario_file.stem().string(), plan.scenario_file.parent_path());
     row.mode = to_string(s.damping.mode);
     row.load_length = s.system.load.length;
     row.tuning_length = s.damping.tuning_length;
@@ -250,16 +272,20 @@ RunRow execute_run(const SweepPlan& plan, std::size_t index) {
       const StepRecord& r = sim.step();
       acc.add(r);
       // divergence: a non-finite state, or the vehicle 1 km off its reference
-      if (!r.plant.p_N.allFinite() || !r.plant.n_N.allFinite() || (r.plant.p_N - r.reference.r).norm() > 1000.0) {
+      if (!r.plant.p_N.allFinite() || !r.plant.n_N.allFinite() ||
+          (r.plant.p_N - r.reference.r).norm() > 1000.0) {
         diverged = true;
         row.reason = "diverged at t = " + number(r.t) + " s";
         break;
       }
     }
     row.metrics = acc.finish(mean_wind_force(s));
-    row.status = diverged ? "diverged" : row.metrics.controller_faults > 0 ? "controller_fault" : "ok";
+    row.status = diverged                            ? "diverged"
+                 : row.metrics.controller_faults > 0 ? "controller_fault"
+                                                     : "ok";
     if (row.status == "controller_fault")
-      row.reason = std::to_string(row.metrics.controller_faults) + " control steps with a fault status";
+      row.reason =
+          std::to_string(row.metrics.controller_faults) + " control steps with a fault status";
   } catch (const std::exception& e) {
     row.status = "invalid";
     row.reason = e.what();
@@ -311,13 +337,16 @@ std::vector<RunRow> read_rows(const std::filesystem::path& file, const SweepPlan
     r.reason = c[2];
     r.mode = c[3];
     std::size_t j = 4;
-    for (std::size_t i = 0; i < plan.grid.size() + plan.vary.size(); ++i) r.values.push_back(c[j++]);
+    for (std::size_t i = 0; i < plan.grid.size() + plan.vary.size(); ++i)
+      r.values.push_back(c[j++]);
     r.load_length = std::strtod(c[j++].c_str(), nullptr);
     r.tuning_length = std::strtod(c[j++].c_str(), nullptr);
     for (std::size_t k = 0; k < metric_keys().size(); ++k, ++j) {
       const double v = c[j].empty() ? std::nan("") : std::strtod(c[j].c_str(), nullptr);
-      if (k == 12) r.metrics.controller_faults = static_cast<std::size_t>(std::isfinite(v) ? v : 0);
-      else *metric_ptr(r.metrics, k) = v;
+      if (k == 12)
+        r.metrics.controller_faults = static_cast<std::size_t>(std::isfinite(v) ? v : 0);
+      else
+        *metric_ptr(r.metrics, k) = v;
     }
     rows.push_back(std::move(r));
   }

@@ -7,10 +7,10 @@
 #include <cstdlib>
 #include <new>
 
+#include "slung/analysis/metrics.hpp"
 #include "slung/control/backstepping.hpp"
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/model/plant.hpp"
-#include "slung/analysis/metrics.hpp"
 #include "slung/sim/simulator.hpp"
 
 namespace {

@@ -33,14 +33,14 @@ struct GridSpec {
 GridSpec parse_grid(const std::string& text);
 
 struct SweepPlan {
-  std::string scenario_text;           ///< the base scenario file's content
+  std::string scenario_text;  ///< the base scenario file's content
   std::filesystem::path scenario_file;
-  std::vector<std::string> sets;       ///< --set overrides for every run
+  std::vector<std::string> sets;  ///< --set overrides for every run
   std::vector<VarySpec> vary;
   std::vector<GridSpec> grid;
-  std::size_t runs = 1;                ///< random draws per grid point
+  std::size_t runs = 1;  ///< random draws per grid point
   std::uint64_t seed = 1;
-  std::size_t total() const;           ///< runs x product of the grid sizes
+  std::size_t total() const;  ///< runs x product of the grid sizes
 };
 
 /// The overrides of run i (grid values, sampled values, derived noise seeds), as --set texts.
@@ -49,9 +49,9 @@ std::vector<std::string> run_overrides(const SweepPlan& plan, std::size_t index)
 /// One finished run.
 struct RunRow {
   std::size_t index = 0;
-  std::string status;  ///< ok, controller_fault, diverged, invalid
-  std::string reason;  ///< why, when not ok
-  std::string mode;    ///< damping mode
+  std::string status;               ///< ok, controller_fault, diverged, invalid
+  std::string reason;               ///< why, when not ok
+  std::string mode;                 ///< damping mode
   std::vector<std::string> values;  ///< the varied and gridded values, in plan order
   double load_length = 0.0, tuning_length = 0.0;
   RunMetrics metrics;
@@ -73,8 +73,8 @@ struct SweepOptions {
   std::size_t threads = 1;
   std::size_t shard = 0, shards = 1;  ///< this process runs indices with i % shards == shard
   bool resume = false;
-  std::string part_tag = "local";     ///< name of this process's part file
-  std::vector<std::size_t> only;      ///< if set, exactly these indices
+  std::string part_tag = "local";  ///< name of this process's part file
+  std::vector<std::size_t> only;   ///< if set, exactly these indices
 };
 
 /// Indices still to run: all of this shard's minus those in DIR/parts/*.csv (with resume).
