@@ -1,0 +1,378 @@
+#include "slung/io/mavlink.hpp"
+
+#include <cstring>
+
+namespace slung::mavlink {
+
+std::uint16_t crc_accumulate(std::uint8_t byte, std::uint16_t crc) {
+  std::uint8_t tmp = byte ^ static_cast<std::uint8_t>(crc & 0xFF);
+  tmp ^= static_cast<std::uint8_t>(tmp << 4);
+  return static_cast<std::uint16_t>((crc >> 8) ^ (tmp << 8) ^ (tmp << 3) ^ (tmp >> 4));
+}
+
+std::uint16_t crc16(const std::uint8_t* data, std::size_t n, std::uint16_t crc) {
+  for (std::size_t i = 0; i < n; ++i) crc = crc_accumulate(data[i], crc);
+  return crc;
+}
+
+namespace {
+
+// id, CRC_EXTRA, payload length without and with extensions (common.xml)
+constexpr MessageInfo kMessages[] = {
+    {0, 50, 9, 9, "HEARTBEAT"},
+    {30, 39, 28, 28, "ATTITUDE"},
+    {32, 185, 28, 28, "LOCAL_POSITION_NED"},
+    {76, 152, 33, 33, "COMMAND_LONG"},
+    {77, 143, 3, 10, "COMMAND_ACK"},
+    {82, 49, 39, 51, "SET_ATTITUDE_TARGET"},
+    {83, 22, 37, 37, "ATTITUDE_TARGET"},
+    {250, 49, 30, 30, "DEBUG_VECT"},
+    {251, 170, 18, 18, "NAMED_VALUE_FLOAT"},
+    {253, 83, 51, 54, "STATUSTEXT"},
+};
+
+// little-endian field writers and readers
+struct Writer {
+  std::uint8_t* p;
+  std::size_t n = 0;
+  template <typename T>
+  void put(T v) {
+    std::uint8_t b[sizeof(T)];
+    std::memcpy(b, &v, sizeof(T));  // the host is little-endian (x86-64, ARM): as on the wire
+    for (std::size_t i = 0; i < sizeof(T); ++i) p[n++] = b[i];
+  }
+  template <typename T, std::size_t N>
+  void put(const std::array<T, N>& a) {
+    for (const T& v : a) put(v);
+  }
+};
+
+struct Reader {
+  const std::uint8_t* p;
+  std::size_t n = 0;
+  template <typename T>
+  void get(T& v) {
+    std::memcpy(&v, p + n, sizeof(T));
+    n += sizeof(T);
+  }
+  template <typename T, std::size_t N>
+  void get(std::array<T, N>& a) {
+    for (T& v : a) get(v);
+  }
+};
+
+static_assert(sizeof(float) == 4, "MAVLink floats are 32 bit");
+
+}  // namespace
+
+const MessageInfo* message_info(std::uint32_t id) {
+  for (const auto& m : kMessages)
+    if (m.id == id) return &m;
+  return nullptr;
+}
+
+// ---- payloads in wire order ----------------------------------------------------------
+
+std::size_t pack(const Heartbeat& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.custom_mode);
+  w.put(m.type);
+  w.put(m.autopilot);
+  w.put(m.base_mode);
+  w.put(m.system_status);
+  w.put(m.mavlink_version);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, Heartbeat& m) {
+  Reader r{p};
+  r.get(m.custom_mode);
+  r.get(m.type);
+  r.get(m.autopilot);
+  r.get(m.base_mode);
+  r.get(m.system_status);
+  r.get(m.mavlink_version);
+}
+
+std::size_t pack(const Attitude& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.time_boot_ms);
+  for (float v : {m.roll, m.pitch, m.yaw, m.rollspeed, m.pitchspeed, m.yawspeed}) w.put(v);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, Attitude& m) {
+  Reader r{p};
+  r.get(m.time_boot_ms);
+  for (float* v : {&m.roll, &m.pitch, &m.yaw, &m.rollspeed, &m.pitchspeed, &m.yawspeed}) r.get(*v);
+}
+
+std::size_t pack(const LocalPositionNed& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.time_boot_ms);
+  for (float v : {m.x, m.y, m.z, m.vx, m.vy, m.vz}) w.put(v);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, LocalPositionNed& m) {
+  Reader r{p};
+  r.get(m.time_boot_ms);
+  for (float* v : {&m.x, &m.y, &m.z, &m.vx, &m.vy, &m.vz}) r.get(*v);
+}
+
+std::size_t pack(const CommandLong& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.param);
+  w.put(m.command);
+  w.put(m.target_system);
+  w.put(m.target_component);
+  w.put(m.confirmation);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, CommandLong& m) {
+  Reader r{p};
+  r.get(m.param);
+  r.get(m.command);
+  r.get(m.target_system);
+  r.get(m.target_component);
+  r.get(m.confirmation);
+}
+
+std::size_t pack(const CommandAck& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.command);
+  w.put(m.result);
+  w.put(m.progress);
+  w.put(m.result_param2);
+  w.put(m.target_system);
+  w.put(m.target_component);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, CommandAck& m) {
+  Reader r{p};
+  r.get(m.command);
+  r.get(m.result);
+  r.get(m.progress);
+  r.get(m.result_param2);
+  r.get(m.target_system);
+  r.get(m.target_component);
+}
+
+std::size_t pack(const SetAttitudeTarget& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.time_boot_ms);
+  w.put(m.q);
+  for (float v : {m.body_roll_rate, m.body_pitch_rate, m.body_yaw_rate, m.thrust}) w.put(v);
+  w.put(m.target_system);
+  w.put(m.target_component);
+  w.put(m.type_mask);
+  w.put(m.thrust_body);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, SetAttitudeTarget& m) {
+  Reader r{p};
+  r.get(m.time_boot_ms);
+  r.get(m.q);
+  for (float* v : {&m.body_roll_rate, &m.body_pitch_rate, &m.body_yaw_rate, &m.thrust}) r.get(*v);
+  r.get(m.target_system);
+  r.get(m.target_component);
+  r.get(m.type_mask);
+  r.get(m.thrust_body);
+}
+
+std::size_t pack(const AttitudeTarget& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.time_boot_ms);
+  w.put(m.q);
+  for (float v : {m.body_roll_rate, m.body_pitch_rate, m.body_yaw_rate, m.thrust}) w.put(v);
+  w.put(m.type_mask);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, AttitudeTarget& m) {
+  Reader r{p};
+  r.get(m.time_boot_ms);
+  r.get(m.q);
+  for (float* v : {&m.body_roll_rate, &m.body_pitch_rate, &m.body_yaw_rate, &m.thrust}) r.get(*v);
+  r.get(m.type_mask);
+}
+
+std::size_t pack(const DebugVect& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.time_usec);
+  for (float v : {m.x, m.y, m.z}) w.put(v);
+  w.put(m.name);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, DebugVect& m) {
+  Reader r{p};
+  r.get(m.time_usec);
+  for (float* v : {&m.x, &m.y, &m.z}) r.get(*v);
+  r.get(m.name);
+}
+
+std::size_t pack(const NamedValueFloat& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.time_boot_ms);
+  w.put(m.value);
+  w.put(m.name);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, NamedValueFloat& m) {
+  Reader r{p};
+  r.get(m.time_boot_ms);
+  r.get(m.value);
+  r.get(m.name);
+}
+
+std::size_t pack(const StatusText& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.severity);
+  w.put(m.text);
+  w.put(m.id);
+  w.put(m.chunk_seq);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, StatusText& m) {
+  Reader r{p};
+  r.get(m.severity);
+  r.get(m.text);
+  r.get(m.id);
+  r.get(m.chunk_seq);
+}
+
+// ---- frames ---------------------------------------------------------------------------
+
+template <typename Message>
+std::size_t encode(const Message& m, std::uint8_t seq, std::uint8_t sysid, std::uint8_t compid,
+                   std::uint8_t* out) {
+  const MessageInfo* info = message_info(Message::kId);
+  std::size_t len = pack(m, out + kHeader);
+  // v2 truncation: drop trailing zero bytes, keep at least one
+  while (len > 1 && out[kHeader + len - 1] == 0) --len;
+  out[0] = kStx;
+  out[1] = static_cast<std::uint8_t>(len);
+  out[2] = 0;  // incompat flags: unsigned
+  out[3] = 0;  // compat flags
+  out[4] = seq;
+  out[5] = sysid;
+  out[6] = compid;
+  out[7] = static_cast<std::uint8_t>(Message::kId & 0xFF);
+  out[8] = static_cast<std::uint8_t>((Message::kId >> 8) & 0xFF);
+  out[9] = static_cast<std::uint8_t>((Message::kId >> 16) & 0xFF);
+  std::uint16_t crc = crc16(out + 1, kHeader - 1 + len);
+  crc = crc_accumulate(info->crc_extra, crc);
+  out[kHeader + len] = static_cast<std::uint8_t>(crc & 0xFF);
+  out[kHeader + len + 1] = static_cast<std::uint8_t>(crc >> 8);
+  return kHeader + len + 2;
+}
+
+template std::size_t encode(const Heartbeat&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const Attitude&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const LocalPositionNed&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const CommandLong&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const CommandAck&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const SetAttitudeTarget&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const AttitudeTarget&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const DebugVect&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const NamedValueFloat&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const StatusText&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+
+bool Parser::push(std::uint8_t byte) {
+  // bytes held back for re-scanning come first, then this one
+  if (qi_ >= qn_) qi_ = qn_ = 0;
+  if (qn_ < queue_.size()) queue_[qn_++] = byte;
+  return poll();
+}
+
+bool Parser::poll() {
+  while (qi_ < qn_)
+    if (step(queue_[qi_++])) return true;
+  return false;
+}
+
+void Parser::reject() {
+  state_ = State::kIdle;
+  // the next STX after the false start: re-scan from there, before the queued bytes
+  std::size_t j = 1;
+  while (j < n_ && buf_[j] != kStx) ++j;
+  if (j >= n_) return;
+  std::array<std::uint8_t, 2 * kMaxFrame> merged{};
+  std::size_t m = 0;
+  for (std::size_t i = j; i < n_ && m < merged.size(); ++i) merged[m++] = buf_[i];
+  for (std::size_t i = qi_; i < qn_ && m < merged.size(); ++i) merged[m++] = queue_[i];
+  queue_ = merged;
+  qi_ = 0;
+  qn_ = m;
+}
+
+bool Parser::step(std::uint8_t byte) {
+  switch (state_) {
+    case State::kIdle:
+      if (byte == kStx) {
+        buf_[0] = byte;
+        n_ = 1;
+        state_ = State::kInHeader;
+      }
+      return false;
+    case State::kInHeader:
+      buf_[n_++] = byte;
+      if (n_ < kHeader) return false;
+      need_ = kHeader + buf_[1] + 2;
+      if (buf_[2] & 0x01) need_ += 13;  // a signature follows: read it, then skip the frame
+      if (buf_[1] == 0 || (buf_[2] & ~0x01) != 0) {
+        ++length_errors_;  // empty payload, or flags this decoder does not know
+        reject();
+        return false;
+      }
+      state_ = State::kInBody;
+      return false;
+    case State::kInBody:
+      buf_[n_++] = byte;
+      if (n_ < need_) return false;
+      state_ = State::kIdle;
+      break;
+  }
+  // a complete frame in buf_[0 .. need_)
+  const std::size_t len = buf_[1];
+  const std::uint32_t id = buf_[7] | (static_cast<std::uint32_t>(buf_[8]) << 8) |
+                           (static_cast<std::uint32_t>(buf_[9]) << 16);
+  const MessageInfo* info = message_info(id);
+  if (info == nullptr) {
+    ++unknown_;
+    reject();
+    return false;
+  }
+  if (buf_[2] & 0x01) return false;  // signed: slung does not check signatures, so skips them
+  if (len > info->max_length) {
+    ++length_errors_;
+    reject();
+    return false;
+  }
+  std::uint16_t crc = crc16(buf_.data() + 1, kHeader - 1 + len);
+  crc = crc_accumulate(info->crc_extra, crc);
+  const std::uint16_t got =
+      static_cast<std::uint16_t>(buf_[kHeader + len] | (buf_[kHeader + len + 1] << 8));
+  if (crc != got) {
+    ++crc_errors_;
+    reject();
+    return false;
+  }
+  frame_.seq = buf_[4];
+  frame_.sysid = buf_[5];
+  frame_.compid = buf_[6];
+  frame_.msgid = id;
+  frame_.length = static_cast<std::uint8_t>(len);
+  frame_.payload.fill(0);  // zero-fill what truncation removed
+  std::memcpy(frame_.payload.data(), buf_.data() + kHeader, len);
+  ++ok_;
+  return true;
+}
+
+}  // namespace slung::mavlink

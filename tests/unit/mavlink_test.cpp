@@ -1,0 +1,351 @@
+// The MAVLink v2 codec: CRC, CRC_EXTRA from the message definitions, golden frames, round
+// trips, truncation, and a seeded mutation fuzz of the parser.
+
+#include "slung/io/mavlink.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <random>
+#include <string>
+#include <vector>
+
+namespace slung::mavlink {
+namespace {
+
+// an independent bitwise CRC-16/MCRF4XX (reflected polynomial 0x8408, init 0xFFFF)
+std::uint16_t crc_bitwise(const std::vector<std::uint8_t>& data) {
+  std::uint16_t crc = 0xFFFF;
+  for (std::uint8_t b : data) {
+    crc ^= b;
+    for (int i = 0; i < 8; ++i)
+      crc = (crc & 1) ? static_cast<std::uint16_t>((crc >> 1) ^ 0x8408)
+                      : static_cast<std::uint16_t>(crc >> 1);
+  }
+  return crc;
+}
+
+TEST(Mavlink, CrcCheckValue) {
+  const std::string check = "123456789";
+  EXPECT_EQ(crc16(reinterpret_cast<const std::uint8_t*>(check.data()), check.size()), 0x6F91);
+  EXPECT_EQ(crc_bitwise(std::vector<std::uint8_t>(check.begin(), check.end())), 0x6F91);
+}
+
+// CRC_EXTRA as the specification derives it: the CRC of "NAME " and, for each base field in
+// wire order, "type name " (plus the array length byte), folded to 8 bits
+struct FieldDef {
+  const char* type;
+  const char* name;
+  int array;
+};
+std::uint8_t crc_extra(const char* msg, const std::vector<FieldDef>& fields) {
+  std::vector<std::uint8_t> bytes;
+  auto add = [&](const std::string& s) { bytes.insert(bytes.end(), s.begin(), s.end()); };
+  add(std::string(msg) + " ");
+  for (const auto& f : fields) {
+    add(std::string(f.type) + " ");
+    add(std::string(f.name) + " ");
+    if (f.array > 0) bytes.push_back(static_cast<std::uint8_t>(f.array));
+  }
+  const std::uint16_t crc = crc_bitwise(bytes);
+  return static_cast<std::uint8_t>((crc & 0xFF) ^ (crc >> 8));
+}
+
+TEST(Mavlink, CrcExtraFollowsFromTheMessageDefinitions) {
+  const std::vector<std::pair<std::uint32_t, std::uint8_t>> derived = {
+      {0, crc_extra("HEARTBEAT", {{"uint32_t", "custom_mode", 0},
+                                  {"uint8_t", "type", 0},
+                                  {"uint8_t", "autopilot", 0},
+                                  {"uint8_t", "base_mode", 0},
+                                  {"uint8_t", "system_status", 0},
+                                  {"uint8_t", "mavlink_version", 0}})},
+      {30, crc_extra("ATTITUDE", {{"uint32_t", "time_boot_ms", 0},
+                                  {"float", "roll", 0},
+                                  {"float", "pitch", 0},
+                                  {"float", "yaw", 0},
+                                  {"float", "rollspeed", 0},
+                                  {"float", "pitchspeed", 0},
+                                  {"float", "yawspeed", 0}})},
+      {32, crc_extra("LOCAL_POSITION_NED", {{"uint32_t", "time_boot_ms", 0},
+                                            {"float", "x", 0},
+                                            {"float", "y", 0},
+                                            {"float", "z", 0},
+                                            {"float", "vx", 0},
+                                            {"float", "vy", 0},
+                                            {"float", "vz", 0}})},
+      {76, crc_extra("COMMAND_LONG", {{"float", "param1", 0},
+                                      {"float", "param2", 0},
+                                      {"float", "param3", 0},
+                                      {"float", "param4", 0},
+                                      {"float", "param5", 0},
+                                      {"float", "param6", 0},
+                                      {"float", "param7", 0},
+                                      {"uint16_t", "command", 0},
+                                      {"uint8_t", "target_system", 0},
+                                      {"uint8_t", "target_component", 0},
+                                      {"uint8_t", "confirmation", 0}})},
+      {77, crc_extra("COMMAND_ACK", {{"uint16_t", "command", 0}, {"uint8_t", "result", 0}})},
+      {82, crc_extra("SET_ATTITUDE_TARGET", {{"uint32_t", "time_boot_ms", 0},
+                                             {"float", "q", 4},
+                                             {"float", "body_roll_rate", 0},
+                                             {"float", "body_pitch_rate", 0},
+                                             {"float", "body_yaw_rate", 0},
+                                             {"float", "thrust", 0},
+                                             {"uint8_t", "target_system", 0},
+                                             {"uint8_t", "target_component", 0},
+                                             {"uint8_t", "type_mask", 0}})},
+      {83, crc_extra("ATTITUDE_TARGET", {{"uint32_t", "time_boot_ms", 0},
+                                         {"float", "q", 4},
+                                         {"float", "body_roll_rate", 0},
+                                         {"float", "body_pitch_rate", 0},
+                                         {"float", "body_yaw_rate", 0},
+                                         {"float", "thrust", 0},
+                                         {"uint8_t", "type_mask", 0}})},
+      {250, crc_extra("DEBUG_VECT", {{"uint64_t", "time_usec", 0},
+                                     {"float", "x", 0},
+                                     {"float", "y", 0},
+                                     {"float", "z", 0},
+                                     {"char", "name", 10}})},
+      {251,
+       crc_extra("NAMED_VALUE_FLOAT",
+                 {{"uint32_t", "time_boot_ms", 0}, {"float", "value", 0}, {"char", "name", 10}})},
+      {253, crc_extra("STATUSTEXT", {{"uint8_t", "severity", 0}, {"char", "text", 50}})},
+  };
+  for (const auto& [id, extra] : derived) {
+    const MessageInfo* info = message_info(id);
+    ASSERT_NE(info, nullptr) << id;
+    EXPECT_EQ(info->crc_extra, extra) << info->name;
+  }
+}
+
+TEST(Mavlink, GoldenHeartbeatFrame) {
+  // a hand-laid frame: ArduCopter heartbeat (type 2, autopilot 3, base_mode 0x51,
+  // custom_mode 4 = GUIDED, status 4 = active, version 3), seq 7, sys 1, comp 1
+  Heartbeat hb;
+  hb.type = 2;
+  hb.autopilot = 3;
+  hb.base_mode = 0x51;
+  hb.custom_mode = 4;
+  hb.system_status = 4;
+  std::vector<std::uint8_t> expect = {0xFD, 9, 0, 0, 7, 1, 1,    0, 0, 0,
+                                      4,    0, 0, 0, 2, 3, 0x51, 4, 3};
+  std::vector<std::uint8_t> crc_input(expect.begin() + 1, expect.end());
+  crc_input.push_back(50);  // HEARTBEAT's CRC_EXTRA
+  const std::uint16_t crc = crc_bitwise(crc_input);
+  expect.push_back(static_cast<std::uint8_t>(crc & 0xFF));
+  expect.push_back(static_cast<std::uint8_t>(crc >> 8));
+  std::uint8_t out[kMaxFrame];
+  const std::size_t n = encode(hb, 7, 1, 1, out);
+  ASSERT_EQ(n, expect.size());
+  EXPECT_EQ(std::vector<std::uint8_t>(out, out + n), expect);
+}
+
+TEST(Mavlink, GoldenSetAttitudeTargetIsTruncated) {
+  // only the thrust and the attitude set: the trailing zero bytes (targets, type_mask,
+  // thrust_body) are cut; float 0.5 = 00 00 00 3F, 1.0 = 00 00 80 3F
+  SetAttitudeTarget m;
+  m.q = {1.0f, 0.0f, 0.0f, 0.0f};
+  m.thrust = 0.5f;
+  std::uint8_t out[kMaxFrame];
+  const std::size_t n = encode(m, 0, 255, 190, out);
+  const std::vector<std::uint8_t> payload(out + kHeader, out + n - 2);
+  std::vector<std::uint8_t> expect(36, 0);
+  expect[4 + 2] = 0x80;  // q[0] = 1.0 at bytes 4..7
+  expect[4 + 3] = 0x3F;
+  expect[4 + 16 + 12 + 3] = 0x3F;  // thrust = 0.5 at bytes 32..35
+  EXPECT_EQ(out[1], 36);
+  EXPECT_EQ(payload, expect);
+  // the parser zero-fills what was cut
+  Parser p;
+  bool got = false;
+  for (std::size_t i = 0; i < n; ++i) got = p.push(out[i]) || got;
+  ASSERT_TRUE(got);
+  SetAttitudeTarget back;
+  unpack(p.frame().payload.data(), back);
+  EXPECT_EQ(back.thrust, 0.5f);
+  EXPECT_EQ(back.type_mask, 0);
+  EXPECT_EQ(p.frame().sysid, 255);
+  EXPECT_EQ(p.frame().compid, 190);
+}
+
+template <typename M>
+M round_trip(const M& m, std::uint8_t seq) {
+  std::uint8_t out[kMaxFrame];
+  const std::size_t n = encode(m, seq, 3, 4, out);
+  Parser p;
+  int frames = 0;
+  for (std::size_t i = 0; i < n; ++i) frames += p.push(out[i]);
+  EXPECT_EQ(frames, 1);
+  EXPECT_EQ(p.frame().msgid, M::kId);
+  EXPECT_EQ(p.frame().seq, seq);
+  M back;
+  unpack(p.frame().payload.data(), back);
+  return back;
+}
+
+TEST(Mavlink, EveryMessageRoundTrips) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<float> u(-100.0f, 100.0f);
+  for (int k = 0; k < 200; ++k) {
+    const auto seq = static_cast<std::uint8_t>(k);
+    Heartbeat hb{static_cast<std::uint32_t>(rng()), 2, 3, 0x51, 4, 3};
+    const Heartbeat hb2 = round_trip(hb, seq);
+    EXPECT_EQ(std::memcmp(&hb, &hb2, sizeof hb), 0);
+    Attitude a{static_cast<std::uint32_t>(rng()), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng)};
+    const Attitude a2 = round_trip(a, seq);
+    EXPECT_EQ(a2.roll, a.roll);
+    EXPECT_EQ(a2.yawspeed, a.yawspeed);
+    EXPECT_EQ(a2.time_boot_ms, a.time_boot_ms);
+    LocalPositionNed l{
+        static_cast<std::uint32_t>(rng()), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng)};
+    const LocalPositionNed l2 = round_trip(l, seq);
+    EXPECT_EQ(l2.x, l.x);
+    EXPECT_EQ(l2.vz, l.vz);
+    CommandLong c;
+    for (float& p : c.param) p = u(rng);
+    c.command = 176;
+    c.target_system = 1;
+    c.confirmation = 2;
+    const CommandLong c2 = round_trip(c, seq);
+    EXPECT_EQ(c2.param, c.param);
+    EXPECT_EQ(c2.command, 176);
+    CommandAck ack{400, 4, 50, -7, 255, 190};
+    const CommandAck ack2 = round_trip(ack, seq);
+    EXPECT_EQ(ack2.result_param2, -7);
+    EXPECT_EQ(ack2.target_component, 190);
+    SetAttitudeTarget s;
+    s.q = {u(rng), u(rng), u(rng), u(rng)};
+    s.thrust = 0.4f;
+    s.type_mask = 7;
+    s.thrust_body = {u(rng), u(rng), u(rng)};
+    const SetAttitudeTarget s2 = round_trip(s, seq);
+    EXPECT_EQ(s2.q, s.q);
+    EXPECT_EQ(s2.type_mask, 7);
+    EXPECT_EQ(s2.thrust_body, s.thrust_body);
+    AttitudeTarget t;
+    t.q = s.q;
+    t.thrust = 0.6f;
+    t.type_mask = 0x07;
+    EXPECT_EQ(round_trip(t, seq).q, t.q);
+    DebugVect d;
+    d.time_usec = (static_cast<std::uint64_t>(rng()) << 32) | rng();
+    d.x = u(rng);
+    std::strncpy(d.name.data(), "LOAD_ANG", d.name.size());
+    const DebugVect d2 = round_trip(d, seq);
+    EXPECT_EQ(d2.time_usec, d.time_usec);
+    EXPECT_EQ(d2.name, d.name);
+    NamedValueFloat nv;
+    nv.value = u(rng);
+    std::strncpy(nv.name.data(), "theta_L", nv.name.size());
+    EXPECT_EQ(round_trip(nv, seq).value, nv.value);
+    StatusText st;
+    std::strncpy(st.text.data(), "slung: commanding", st.text.size());
+    st.id = 3;
+    EXPECT_EQ(round_trip(st, seq).text, st.text);
+  }
+}
+
+TEST(Mavlink, ParserRejectsBadCrcAndLengthAndResynchronizes) {
+  Attitude a{1, 0.1f, 0.2f, 0.3f, 0, 0, 0};
+  std::uint8_t out[kMaxFrame];
+  const std::size_t n = encode(a, 0, 1, 1, out);
+  std::vector<std::uint8_t> stream = {0x00, 0xFD, 0x13};  // noise and a false start
+  std::vector<std::uint8_t> bad(out, out + n);
+  bad[12] ^= 0x01;  // a payload bit
+  stream.insert(stream.end(), bad.begin(), bad.end());
+  std::vector<std::uint8_t> too_long(out, out + n);
+  too_long[1] = 60;  // longer than ATTITUDE can be
+  stream.insert(stream.end(), too_long.begin(), too_long.end());
+  for (int i = 0; i < 70; ++i) stream.push_back(0x55);
+  stream.insert(stream.end(), out, out + n);  // then a good frame
+  Parser p;
+  int frames = 0;
+  for (std::uint8_t b : stream) {
+    frames += p.push(b);
+    while (p.poll()) ++frames;
+  }
+  EXPECT_EQ(frames, 1);
+  EXPECT_GE(p.crc_errors() + p.length_errors(), 2u);
+  Attitude back;
+  unpack(p.frame().payload.data(), back);
+  EXPECT_EQ(back.pitch, 0.2f);
+}
+
+TEST(Mavlink, SurvivesAMillionMutatedFrames) {
+  // seeded mutations of valid frames (bit flips, byte changes, cuts, duplications, noise);
+  // the parser must never crash or read out of bounds (ASan build), and a single bit flip
+  // must never pass as a valid frame (CRC-16 detects every single-bit error)
+  std::mt19937 rng(2026);
+  Parser p;
+  std::uint8_t buf[kMaxFrame];
+  std::size_t decoded = 0, single_flips = 0;
+  for (int k = 0; k < 1000000; ++k) {
+    std::size_t n = 0;
+    switch (k % 4) {
+      case 0:
+        n = encode(Attitude{static_cast<std::uint32_t>(k), 0.1f, -0.2f, 1.0f, 0, 0, 0}, 1, 1, 1,
+                   buf);
+        break;
+      case 1:
+        n = encode(LocalPositionNed{static_cast<std::uint32_t>(k), 1, 2, -10, 0.5f, 0, 0}, 2, 1, 1,
+                   buf);
+        break;
+      case 2: {
+        SetAttitudeTarget s;
+        s.thrust = 0.5f;
+        s.thrust_body = {0.1f, 0.2f, 0.3f};
+        n = encode(s, 3, 255, 190, buf);
+        break;
+      }
+      default: {
+        StatusText st;
+        std::strncpy(st.text.data(), "mutate me", st.text.size());
+        n = encode(st, 4, 1, 1, buf);
+        break;
+      }
+    }
+    std::vector<std::uint8_t> f(buf, buf + n);
+    const int kind = static_cast<int>(rng() % 6);
+    if (kind == 0) {
+      f[rng() % f.size()] ^= static_cast<std::uint8_t>(1u << (rng() % 8));
+      ++single_flips;
+    } else if (kind == 1) {
+      for (int m = 0; m < 4; ++m) f[rng() % f.size()] = static_cast<std::uint8_t>(rng());
+    } else if (kind == 2) {
+      f.resize(rng() % f.size());
+    } else if (kind == 3) {
+      f.insert(f.begin() + static_cast<long>(rng() % f.size()), static_cast<std::uint8_t>(rng()));
+    } else if (kind == 4) {
+      for (auto& b : f) b = static_cast<std::uint8_t>(rng());
+    } else {
+      f[1] = static_cast<std::uint8_t>(rng());  // any length byte
+    }
+    const std::size_t before = p.frames_ok();
+    for (std::uint8_t b : f) {
+      p.push(b);
+      while (p.poll()) {
+      }
+    }
+    decoded += p.frames_ok() - before;
+    if (kind == 0) {
+      // on its own, a frame with one flipped bit never decodes
+      Parser alone;
+      for (std::uint8_t b : f) alone.push(b);
+      while (alone.poll()) {
+      }
+      ASSERT_EQ(alone.frames_ok(), 0u) << "a single bit flip passed at frame " << k;
+    }
+  }
+  // the stream keeps parsing: the unmutated frames that follow cuts and noise still decode
+  std::uint8_t good[kMaxFrame];
+  const std::size_t n = encode(Attitude{}, 9, 1, 1, good);
+  for (int rep = 0; rep < 3; ++rep)
+    for (std::size_t i = 0; i < n; ++i) p.push(good[i]);
+  EXPECT_GE(p.frames_ok(), 1u);
+  EXPECT_GT(single_flips, 100000u);
+  EXPECT_GT(p.crc_errors() + p.length_errors(), 100000u);
+  RecordProperty("decoded", std::to_string(decoded));
+}
+
+}  // namespace
+}  // namespace slung::mavlink
