@@ -112,30 +112,31 @@ class Distributions(Base):
 
 class Robustness(Base):
     def test_resume_after_a_kill(self):
-        args = ["sweep", STEP, "--runs", "120", "--seed", "5", "--set", "simulation.duration=30", *VARY, "--threads", "2"]
+        # 400 runs of 60 s: about 3 s on 2 threads, so a kill after 0.6 s lands mid-way
+        args = ["sweep", STEP, "--runs", "400", "--seed", "5", "--set", "simulation.duration=60", *VARY, "--threads", "2"]
         self.ok(*args, "--out", self.out("clean"))
         p = subprocess.Popen([SLUNG, *args, "--out", self.out("killed")], stdout=subprocess.DEVNULL,
                              stderr=subprocess.DEVNULL)
-        time.sleep(0.5)
+        time.sleep(0.6)
         p.send_signal(signal.SIGKILL)
         p.wait()
         parts = os.path.join(self.out("killed"), "parts")
         done_before = sum(open(os.path.join(parts, f)).read().count("\n") for f in os.listdir(parts))
         self.assertGreater(done_before, 0)
-        self.assertLess(done_before, 120, "the sweep finished before the kill: nothing was tested")
+        self.assertLess(done_before, 400, "the sweep finished before the kill: nothing was tested")
         self.assertFalse(os.path.exists(os.path.join(self.out("killed"), "runs.csv")))
         # without --resume the folder is refused
         r = slung(*args, "--out", self.out("killed"))
         self.assertEqual(r.returncode, 2)
         self.assertIn("--resume", r.stderr)
         r = self.ok(*args, "--resume", "--out", self.out("killed"))
-        self.assertIn("120 of 120", r.stdout)
+        self.assertIn("400 of 400", r.stdout)
         resumed = rows(os.path.join(self.out("killed"), "runs.csv"))
-        self.assertEqual([int(x["index"]) for x in resumed], list(range(120)))  # complete, no duplicates
+        self.assertEqual([int(x["index"]) for x in resumed], list(range(400)))  # complete, no duplicates
         self.assertEqual(self.read("killed"), self.read("clean"))
         # the rows already done were not run again: the resumed process ran only the rest
         ran = int(r.stdout.split()[0])
-        self.assertLessEqual(ran, 120 - done_before + 2)  # (a row cut by the kill is redone)
+        self.assertLessEqual(ran, 400 - done_before + 2)  # (a row cut by the kill is redone)
 
     def test_failures_are_rows(self):
         r = self.ok("sweep", STEP, "--runs", "30", "--seed", "2", "--set", "simulation.duration=5",
