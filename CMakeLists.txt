@@ -26,7 +26,9 @@ add_library(slung_warnings INTERFACE)
 target_compile_options(slung_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
                        -Wno-sign-conversion $<$<BOOL:${SLUNG_WERROR}>:-Werror>)
 if(SLUNG_SANITIZE)
-  target_compile_options(slung_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  # -fno-sanitize-recover: an undefined-behaviour report fails the test
+  target_compile_options(slung_warnings INTERFACE -fsanitize=address,undefined -fno-sanitize-recover=all
+                         -fno-omit-frame-pointer)
   target_link_options(slung_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 

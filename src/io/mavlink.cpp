@@ -325,7 +325,7 @@ bool Parser::step(std::uint8_t byte) {
       buf_[n_++] = byte;
       if (n_ < kHeader) return false;
       need_ = kHeader + buf_[1] + 2;
-      if (buf_[2] & 0x01) need_ += 13;  // a signature follows: read it, then skip the frame
+      if (buf_[2] & 0x01) need_ += kSignature;  // a signature follows: read it, then skip the frame
       if (buf_[1] == 0 || (buf_[2] & ~0x01) != 0) {
         ++length_errors_;  // empty payload, or flags this decoder does not know
         reject();

@@ -190,7 +190,12 @@ TEST(Mavlink, EveryMessageRoundTrips) {
     const auto seq = static_cast<std::uint8_t>(k);
     Heartbeat hb{static_cast<std::uint32_t>(rng()), 2, 3, 0x51, 4, 3};
     const Heartbeat hb2 = round_trip(hb, seq);
-    EXPECT_EQ(std::memcmp(&hb, &hb2, sizeof hb), 0);
+    EXPECT_EQ(hb2.custom_mode, hb.custom_mode);
+    EXPECT_EQ(hb2.type, 2);
+    EXPECT_EQ(hb2.autopilot, 3);
+    EXPECT_EQ(hb2.base_mode, 0x51);
+    EXPECT_EQ(hb2.system_status, 4);
+    EXPECT_EQ(hb2.mavlink_version, 3);
     Attitude a{static_cast<std::uint32_t>(rng()), u(rng), u(rng), u(rng), u(rng), u(rng), u(rng)};
     const Attitude a2 = round_trip(a, seq);
     EXPECT_EQ(a2.roll, a.roll);
@@ -269,6 +274,24 @@ TEST(Mavlink, ParserRejectsBadCrcAndLengthAndResynchronizes) {
   Attitude back;
   unpack(p.frame().payload.data(), back);
   EXPECT_EQ(back.pitch, 0.2f);
+}
+
+TEST(Mavlink, SignedFramesAreSkippedWhole) {
+  // a maximal payload with the signature flag: 10 + 255 + 2 + 13 bytes are read over (this
+  // overran the buffer before: found by the ASan/UBSan build), then the next frame decodes
+  std::vector<std::uint8_t> signed_frame = {0xFD, 255, 0x01, 0, 0, 1, 1, 30, 0, 0};
+  signed_frame.resize(10 + 255 + 2 + 13, 0xAB);
+  std::uint8_t good[kMaxFrame];
+  const std::size_t n = encode(Attitude{5, 0.5f, 0, 0, 0, 0, 0}, 1, 1, 1, good);
+  Parser p;
+  int frames = 0;
+  for (std::uint8_t b : signed_frame) frames += p.push(b);
+  for (std::size_t i = 0; i < n; ++i) frames += p.push(good[i]);
+  while (p.poll()) ++frames;
+  EXPECT_EQ(frames, 1);
+  Attitude a;
+  unpack(p.frame().payload.data(), a);
+  EXPECT_EQ(a.roll, 0.5f);
 }
 
 TEST(Mavlink, SurvivesAMillionMutatedFrames) {

@@ -21,6 +21,7 @@ constexpr std::uint8_t kStx = 0xFD;
 constexpr std::size_t kHeader = 10;  ///< STX .. msgid
 constexpr std::size_t kMaxPayload = 255;
 constexpr std::size_t kMaxFrame = kHeader + kMaxPayload + 2;
+constexpr std::size_t kSignature = 13;  ///< appended when incompat flag 0x01 is set
 
 /// CRC-16/MCRF4XX (X.25): poly 0x1021 reflected, init 0xFFFF. Check value of "123456789": 0x6F91.
 std::uint16_t crc_accumulate(std::uint8_t byte, std::uint16_t crc);
@@ -162,7 +163,7 @@ class Parser {
   void reject();  // count it, then queue the bytes after the next STX for re-scanning
 
   enum class State { kIdle, kInHeader, kInBody } state_ = State::kIdle;
-  std::array<std::uint8_t, kMaxFrame> buf_{};
+  std::array<std::uint8_t, kMaxFrame + kSignature> buf_{};
   std::size_t n_ = 0, need_ = 0;
   Frame frame_;
   std::array<std::uint8_t, 2 * kMaxFrame> queue_{};
