@@ -18,6 +18,24 @@ Scenario step(const char* mode, double true_length = 4.2, double tuned_length = 
   return s;
 }
 
+// Sec. 7.2 (scenarios/figure8.yaml): 20 s hover, then a figure-8 route; residual window =
+// the whole route
+Scenario figure8() {
+  Scenario s;
+  s.wind_N = Vec3(1.0, 1.0, 0.0);
+  s.reference = ReferenceModelParams{1.0, 1.0, 3.0, 2.0, 3.0, true};
+  s.route.start_delay = 20.0;
+  s.route.acceptance_radius = 2.0;
+  s.route.waypoints.clear();
+  for (int k = 1; k <= 16; ++k) {
+    const double t = 2 * M_PI * k / 16;
+    s.route.waypoints.emplace_back(15 * std::sin(t), 15 * std::sin(t) * std::cos(t), -10);
+  }
+  s.simulation.duration = 120.0;
+  s.analysis.residual_window = ResidualWindow::kRoute;
+  return s;
+}
+
 void record(const std::string& key, double value) {
   std::ostringstream text;
   text << value;
@@ -63,18 +81,7 @@ TEST(SwingDamping, MistunedCableStillCutsTheResidualSwing) {
 
 TEST(SwingDamping, Figure8ReducesTheSwingOverTheRoute) {
   // Sec. 7.2: 20 s hover, then a figure-8 route; residual window = the whole route
-  Scenario s;
-  s.wind_N = Vec3(1.0, 1.0, 0.0);
-  s.reference = ReferenceModelParams{1.0, 1.0, 3.0, 2.0, 3.0, true};
-  s.route.start_delay = 20.0;
-  s.route.acceptance_radius = 2.0;
-  s.route.waypoints.clear();
-  for (int k = 1; k <= 16; ++k) {
-    const double t = 2 * M_PI * k / 16;
-    s.route.waypoints.emplace_back(15 * std::sin(t), 15 * std::sin(t) * std::cos(t), -10);
-  }
-  s.simulation.duration = 120.0;
-  s.analysis.residual_window = ResidualWindow::kRoute;
+  Scenario s = figure8();
   Scenario damped = s;
   damped.damping.mode = *parse_damping_mode("zv+df+sigmoid");
   std::size_t max_wp = 0;
@@ -128,18 +135,7 @@ TEST(FlightRealism, StepTargetsHoldWithSensorNoiseAndTheAttitudeLoop) {
 }
 
 TEST(FlightRealism, Figure8ReducesTheSwingWithSensorNoiseAndTheAttitudeLoop) {
-  Scenario s;
-  s.wind_N = Vec3(1.0, 1.0, 0.0);
-  s.reference = ReferenceModelParams{1.0, 1.0, 3.0, 2.0, 3.0, true};
-  s.route.start_delay = 20.0;
-  s.route.acceptance_radius = 2.0;
-  s.route.waypoints.clear();
-  for (int k = 1; k <= 16; ++k) {
-    const double t = 2 * M_PI * k / 16;
-    s.route.waypoints.emplace_back(15 * std::sin(t), 15 * std::sin(t) * std::cos(t), -10);
-  }
-  s.simulation.duration = 120.0;
-  s.analysis.residual_window = ResidualWindow::kRoute;
+  Scenario s = figure8();
   s.plant_type = PlantType::kAttitudeLoop;
   s.sensors = flight_sensors(6);
   Scenario damped = s;
