@@ -77,3 +77,23 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
     set_tests_properties(sweep.${case} PROPERTIES ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" TIMEOUT 300)
   endforeach()
 endif()
+
+# an independent MAVLink peer: node-mavlink (npm, installed on first use) against slung's
+# codec over UDP on 127.0.0.1 (tests/validation/test_mavlink_peer.py)
+add_executable(mavlink_peer validation/mavlink_peer.cpp)
+target_link_libraries(mavlink_peer PRIVATE slung::io slung_warnings)
+# GCC 12 reports a false -Wrestrict in std::string concatenation (GCC bug 105329)
+target_compile_options(mavlink_peer PRIVATE -Wno-restrict)
+find_program(SLUNG_NODE node)
+find_program(SLUNG_NPM npm)
+if(SLUNG_DEBIAN_PYTHON AND SLUNG_NODE AND SLUNG_NPM)
+  foreach(case Peer.test_node_decodes_what_slung_sends Peer.test_slung_decodes_what_node_sends)
+    add_test(NAME mavlink_peer.${case}
+      COMMAND ${SLUNG_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_mavlink_peer.py ${case})
+    set_tests_properties(mavlink_peer.${case} PROPERTIES
+      ENVIRONMENT "MAVLINK_PEER=$<TARGET_FILE:mavlink_peer>;NODE_DIR=${CMAKE_CURRENT_BINARY_DIR}/node"
+      RESOURCE_LOCK node_install TIMEOUT 600)
+  endforeach()
+else()
+  message(WARNING "node/npm not found: the node-mavlink peer test is not run")
+endif()
