@@ -50,89 +50,33 @@ Scenario finalized(Scenario s) {
 
 }  // namespace
 
-Simulator::Simulator(const Scenario& scenario)
-    : scenario_(finalized(scenario)),
-      reference_(scenario_.reference),
-      route_(scenario_.route),
-      controller_(scenario_.system, scenario_.gains),
-      damping_(scenario_.damping, 1.0 / scenario_.simulation.control_rate),
-      turbulence_(scenario_.wind_field.turbulence,
-                  1.0 / (scenario_.simulation.control_rate *
-                         std::max(1.0, std::round(scenario_.simulation.plant_rate /
-                                                  scenario_.simulation.control_rate)))),
-      sensors_(scenario_.sensors, 1.0 / scenario_.simulation.control_rate) {
-  const SimulationParams& sim = scenario_.simulation;
-  dt_control_ = 1.0 / sim.control_rate;
-  substeps_ = static_cast<int>(std::lround(sim.plant_rate / sim.control_rate));
-  if (substeps_ < 1) substeps_ = 1;
-  dt_plant_ = dt_control_ / substeps_;
-  steps_ = static_cast<std::size_t>(std::llround(sim.duration * sim.control_rate));
-  reset();
-}
+// ---- the controller side ---------------------------------------------------------------
 
-void Simulator::reset() {
-  const InitialState& init = scenario_.initial;
-  plant_ = plant_state_from_angles(init.position_N, init.velocity_N, init.load);
+FlightController::FlightController(const Scenario& s)
+    : scenario_(&s),
+      dt_(1.0 / s.simulation.control_rate),
+      reference_(s.reference),
+      route_(s.route),
+      controller_(s.system, s.gains),
+      damping_(s.damping, 1.0 / s.simulation.control_rate) {}
+
+void FlightController::reset() {
+  const InitialState& init = scenario_->initial;
   reference_.reset(init.position_N);
   damping_.reset(reference_.sample(), init.load.phi, init.load.theta);
   route_.reset();
-  turbulence_.reset();
-  sensors_.reset(plant_);
-  // level, at the desired yaw, holding the total weight
-  attitude_ = AttitudeState{};
-  attitude_.q_NB = quaternion_zyx(0.0, 0.0, scenario_.yaw);
-  attitude_.thrust = scenario_.system.total_mass() * scenario_.system.gravity;
-  air_N_ = scenario_.wind_field.velocity_N + turbulence_.gust_N();
   // alpha_4:5 starts at the measured load rates so that z2 = 0 at t = 0
   controller_.reset(Vec3::Zero(), Vec2(init.load.phi_dot, init.load.theta_dot));
-  k_ = 0;
 }
 
-PlantInput Simulator::wind_input(const Vec3& force_N) const {
-  const WindFieldParams& w = scenario_.wind_field;
-  PlantInput u{force_N, scenario_.wind_N, Vec3::Zero()};
-  if (w.drag_area > 0.0) u.wind_N += drag_force(air_N_, plant_.v_N, w.drag_area, w.air_density);
-  if (w.load_drag_area > 0.0) {
-    const Vec3 v_load = plant_.v_N + scenario_.system.load.length * plant_.n_dot_N;
-    u.load_force_N = drag_force(air_N_, v_load, w.load_drag_area, w.air_density);
-  }
-  return u;
-}
-
-void Simulator::advance_plant(const ControllerOutput& control, const AttitudeSetpoint& sp) {
-  for (int i = 0; i < substeps_; ++i) {
-    if (scenario_.plant_type == PlantType::kAttitudeLoop) {
-      // the autopilot at the plant rate: command, motors, then thrust and body together
-      double thrust = 0.0;
-      Vec3 torque_B;
-      attitude_command(attitude_, sp, scenario_.attitude_loop, thrust, torque_B);
-      motor_update(attitude_, thrust, torque_B, scenario_.attitude_loop, dt_plant_);
-      const Vec3 torque_N = attitude_.q_NB * attitude_.torque_B;
-      plant_rk4_step(plant_, wind_input(thrust_force(attitude_)), scenario_.system, dt_plant_);
-      attitude_rk4_step(attitude_, torque_N, scenario_.attitude_loop, dt_plant_);
-    } else {
-      plant_rk4_step(plant_, wind_input(control.force_N), scenario_.system, dt_plant_);
-    }
-    air_N_ = scenario_.wind_field.velocity_N + turbulence_.update();
-  }
-}
-
-const StepRecord& Simulator::step() {
-  StepRecord& rec = record_;
-  rec.k = k_;
-  rec.t = static_cast<double>(k_) * dt_control_;
-
-  // the truth, and what the sensors make of it (the true state when sensors are off)
-  rec.plant = plant_;
-  rec.load = load_angles(plant_);
+void FlightController::step(double t, const Measurement& m, StepRecord& rec) {
+  const Scenario& s = *scenario_;
   ControllerInput in;
-  rec.measured = sensors_.measure(plant_, rec.t);
-  const Measurement& m = rec.measured;
   in.eta << m.p_N, m.load.phi, m.load.theta;
   in.nu << m.v_N, m.load.phi_dot, m.load.theta_dot;
 
-  // guidance: route target, then the reference sample at t_k
-  rec.target_N = route_.update(m.p_N, dt_control_);
+  // guidance: route target, then the reference sample at t_k through the damping generator
+  rec.target_N = route_.update(m.p_N, dt_);
   rec.waypoint_index = route_.active_index();
   rec.nominal = reference_.sample();
   const Vec3 snap = reference_.snap(rec.nominal, rec.target_N);
@@ -143,29 +87,125 @@ const StepRecord& Simulator::step() {
   rec.feedback_offset_N = damping_.feedback().r;
 
   // control and the autopilot set-point
-  controller_.update(in, dt_control_, rec.control);
-  if (scenario_.controller_type == ControllerType::kOpenLoop) {
+  controller_.update(in, dt_, rec.control);
+  if (s.controller_type == ControllerType::kOpenLoop) {
     // replay: the force of the history; the controller above only reports its errors
-    rec.control.force_N = scenario_.open_loop.at(rec.t);
+    rec.control.force_N = s.open_loop.at(t);
     rec.control.status = ControlStatus::kOk;
   }
-  rec.attitude = force_to_attitude(rec.control.force_N, scenario_.yaw, scenario_.attitude,
-                                   scenario_.attitude_mapping);
+  rec.attitude = force_to_attitude(rec.control.force_N, s.yaw, s.attitude, s.attitude_mapping);
+}
 
-  // wind at t_k
-  rec.air_N = air_N_;
-  rec.wind_force_N = wind_input(rec.control.force_N).wind_N;
+void FlightController::advance(const Vec3& target_N) { reference_.update(target_N, dt_); }
 
-  rec.applied_force_N = scenario_.plant_type == PlantType::kAttitudeLoop ? thrust_force(attitude_)
-                                                                         : rec.control.force_N;
+// ---- the vehicle side ------------------------------------------------------------------
+
+VehicleModel::VehicleModel(const Scenario& s, double dt_plant)
+    : scenario_(&s), dt_(dt_plant), turbulence_(s.wind_field.turbulence, dt_plant) {
+  reset();
+}
+
+void VehicleModel::reset() {
+  const Scenario& s = *scenario_;
+  const InitialState& init = s.initial;
+  plant_ = plant_state_from_angles(init.position_N, init.velocity_N, init.load);
+  turbulence_.reset();
+  // level, at the desired yaw, holding the total weight
+  attitude_ = AttitudeState{};
+  attitude_.q_NB = quaternion_zyx(0.0, 0.0, s.yaw);
+  attitude_.thrust = s.system.total_mass() * s.system.gravity;
+  air_N_ = s.wind_field.velocity_N + turbulence_.gust_N();
+}
+
+PlantInput VehicleModel::wind_input(const Vec3& force_N) const {
+  const Scenario& s = *scenario_;
+  const WindFieldParams& w = s.wind_field;
+  PlantInput u{force_N, s.wind_N, Vec3::Zero()};
+  if (w.drag_area > 0.0) u.wind_N += drag_force(air_N_, plant_.v_N, w.drag_area, w.air_density);
+  if (w.load_drag_area > 0.0) {
+    const Vec3 v_load = plant_.v_N + s.system.load.length * plant_.n_dot_N;
+    u.load_force_N = drag_force(air_N_, v_load, w.load_drag_area, w.air_density);
+  }
+  return u;
+}
+
+Vec3 VehicleModel::applied_force(const Vec3& force_N) const {
+  return scenario_->plant_type == PlantType::kAttitudeLoop ? thrust_force(attitude_) : force_N;
+}
+
+void VehicleModel::advance(const Vec3& force_N, const AttitudeSetpoint& sp, int substeps) {
+  const Scenario& s = *scenario_;
+  for (int i = 0; i < substeps; ++i) {
+    if (s.plant_type == PlantType::kAttitudeLoop) {
+      // the autopilot at the plant rate: command, motors, then thrust and body together
+      double thrust = 0.0;
+      Vec3 torque_B;
+      attitude_command(attitude_, sp, s.attitude_loop, thrust, torque_B);
+      motor_update(attitude_, thrust, torque_B, s.attitude_loop, dt_);
+      const Vec3 torque_N = attitude_.q_NB * attitude_.torque_B;
+      plant_rk4_step(plant_, wind_input(thrust_force(attitude_)), s.system, dt_);
+      attitude_rk4_step(attitude_, torque_N, s.attitude_loop, dt_);
+    } else {
+      plant_rk4_step(plant_, wind_input(force_N), s.system, dt_);
+    }
+    air_N_ = s.wind_field.velocity_N + turbulence_.update();
+  }
+}
+
+// ---- the simulator: sensors between the two ----------------------------------------------
+
+namespace {
+int substeps_of(const Scenario& s) {
+  const auto n = static_cast<int>(std::lround(s.simulation.plant_rate / s.simulation.control_rate));
+  return n < 1 ? 1 : n;
+}
+}  // namespace
+
+Simulator::Simulator(const Scenario& scenario)
+    : scenario_(finalized(scenario)),
+      substeps_(substeps_of(scenario_)),
+      dt_control_(1.0 / scenario_.simulation.control_rate),
+      dt_plant_(dt_control_ / substeps_),
+      controller_(scenario_),
+      vehicle_(scenario_, dt_plant_),
+      sensors_(scenario_.sensors, dt_control_) {
+  steps_ = static_cast<std::size_t>(
+      std::llround(scenario_.simulation.duration * scenario_.simulation.control_rate));
+  reset();
+}
+
+void Simulator::reset() {
+  vehicle_.reset();
+  controller_.reset();
+  sensors_.reset(vehicle_.plant());
+  k_ = 0;
+}
+
+const StepRecord& Simulator::step() {
+  StepRecord& rec = record_;
+  rec.k = k_;
+  rec.t = static_cast<double>(k_) * dt_control_;
+
+  // the truth, and what the sensors make of it (the true state when sensors are off)
+  const PlantState& plant = vehicle_.plant();
+  rec.plant = plant;
+  rec.load = load_angles(plant);
+  rec.measured = sensors_.measure(plant, rec.t);
+
+  controller_.step(rec.t, rec.measured, rec);
+
+  // wind and what the plant receives at t_k
+  rec.air_N = vehicle_.air_N();
+  rec.wind_force_N = vehicle_.wind_input(rec.control.force_N).wind_N;
+  rec.applied_force_N = vehicle_.applied_force(rec.control.force_N);
   rec.attitude_rpy = scenario_.plant_type == PlantType::kAttitudeLoop
-                         ? euler_zyx(attitude_.q_NB)
+                         ? euler_zyx(vehicle_.attitude().q_NB)
                          : Vec3(rec.attitude.roll, rec.attitude.pitch, rec.attitude.yaw);
 
   // advance to t_{k+1}: F (or the set-point) held over the control period
   if (k_ < steps_) {
-    advance_plant(rec.control, rec.attitude);
-    reference_.update(rec.target_N, dt_control_);
+    vehicle_.advance(rec.control.force_N, rec.attitude, substeps_);
+    controller_.advance(rec.target_N);
   }
   ++k_;
   return rec;

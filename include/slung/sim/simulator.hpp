@@ -40,9 +40,69 @@ struct StepRecord {
   Vec3 wind_force_N = Vec3::Zero();     ///< total wind force on the UAV at t_k [N]
 };
 
+/// The controller side of the loop (what runs on the companion computer): waypoint route,
+/// reference model, swing-damping generator, backstepping controller (or open-loop replay)
+/// and the Appendix A mapping. Fed with measurements; no plant. Used by Simulator and by a
+/// flight bridge alike, so both fly the same controller.
+class FlightController {
+ public:
+  /// The scenario must be finalized (finalize()).
+  explicit FlightController(const Scenario& scenario);
+
+  /// Start at rest at the initial position, with the initial swing.
+  void reset();
+  /// The control step at time t [s] from a measurement: fills target_N, waypoint_index,
+  /// nominal, reference, schedule_gain, feedback_offset_N, control and attitude of `record`.
+  void step(double t, const Measurement& measurement, StepRecord& record);
+  /// Advance the reference model to the next control step.
+  void advance(const Vec3& target_N);
+
+  const WaypointRoute& route() const { return route_; }
+  const SwingDampingGenerator& damping() const { return damping_; }
+  void set_damping_mode(const DampingMode& mode) { damping_.set_mode(mode); }
+
+ private:
+  const Scenario* scenario_;
+  double dt_;
+  ReferenceModel reference_;
+  WaypointRoute route_;
+  BacksteppingController controller_;
+  SwingDampingGenerator damping_;
+};
+
+/// The vehicle side: the plant (ideal force or attitude loop) in the wind.
+class VehicleModel {
+ public:
+  /// The scenario must be finalized. dt_plant: the RK4 step [s].
+  VehicleModel(const Scenario& scenario, double dt_plant);
+
+  void reset();
+  /// Advance by `substeps` plant steps with F (ideal force) or the set-point (attitude loop)
+  /// held, the wind updated every step.
+  void advance(const Vec3& force_N, const AttitudeSetpoint& setpoint, int substeps);
+
+  const PlantState& plant() const { return plant_; }
+  const AttitudeState& attitude() const { return attitude_; }
+  const Vec3& air_N() const { return air_N_; }
+  /// F plus the wind forces on UAV and load at the current state.
+  PlantInput wind_input(const Vec3& force_N) const;
+  /// The force the plant receives now for a commanded F [N].
+  Vec3 applied_force(const Vec3& force_N) const;
+
+ private:
+  const Scenario* scenario_;
+  double dt_;
+  DrydenTurbulence turbulence_;
+  PlantState plant_;
+  AttitudeState attitude_;
+  Vec3 air_N_ = Vec3::Zero();
+};
+
 class Simulator {
  public:
   explicit Simulator(const Scenario& scenario);
+  Simulator(const Simulator&) = delete;  // its parts point at its own scenario
+  Simulator& operator=(const Simulator&) = delete;
 
   void reset();
   /// True once the record at t = duration has been produced.
@@ -51,33 +111,24 @@ class Simulator {
   const StepRecord& step();
 
   const Scenario& scenario() const { return scenario_; }
-  const WaypointRoute& route() const { return route_; }
-  const SwingDampingGenerator& damping() const { return damping_; }
+  const WaypointRoute& route() const { return controller_.route(); }
+  const SwingDampingGenerator& damping() const { return controller_.damping(); }
   /// Change the swing-damping mode in flight (blended over damping.switch_time).
-  void set_damping_mode(const DampingMode& mode) { damping_.set_mode(mode); }
+  void set_damping_mode(const DampingMode& mode) { controller_.set_damping_mode(mode); }
   std::size_t control_steps() const { return steps_; }
   double control_period() const { return dt_control_; }
 
  private:
-  PlantInput wind_input(const Vec3& force_N) const;  // F plus the wind forces now
-  void advance_plant(const ControllerOutput& control, const AttitudeSetpoint& setpoint);
-
   Scenario scenario_;
-  ReferenceModel reference_;
-  WaypointRoute route_;
-  BacksteppingController controller_;
-  SwingDampingGenerator damping_;
-  DrydenTurbulence turbulence_;
-  SensorSuite sensors_;
-  Vec3 air_N_ = Vec3::Zero();
-  PlantState plant_;
-  AttitudeState attitude_;
-  StepRecord record_;
-  std::size_t k_ = 0;
-  std::size_t steps_ = 0;
   int substeps_ = 1;
   double dt_control_ = 0.02;
   double dt_plant_ = 0.001;
+  FlightController controller_;
+  VehicleModel vehicle_;
+  SensorSuite sensors_;
+  StepRecord record_;
+  std::size_t k_ = 0;
+  std::size_t steps_ = 0;
 };
 
 }  // namespace slung
