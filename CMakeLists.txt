@@ -71,6 +71,7 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/figure_data.cpp
     src/io/sweep.cpp
     src/io/mavlink.cpp
+    src/io/bridge.cpp
   )
   add_library(slung::io ALIAS slung_io)
   target_include_directories(slung_io PUBLIC
