@@ -97,3 +97,16 @@ if(SLUNG_DEBIAN_PYTHON AND SLUNG_NODE AND SLUNG_NPM)
 else()
   message(WARNING "node/npm not found: the node-mavlink peer test is not run")
 endif()
+
+# the flight bridge end to end: slung fly against slung sitl over UDP loopback, 10x real
+# time (tests/validation/test_flight.py); serial, so that no other test disturbs the timing
+if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
+  foreach(case Flight.test_step_matches_the_in_process_run Flight.test_figure8_matches_the_in_process_run
+          Flight.test_a_cut_link_stops_commanding_within_the_limit Flight.test_refuses_to_start
+          Flight.test_bad_addresses)
+    add_test(NAME flight.${case}
+      COMMAND ${SLUNG_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_flight.py ${case})
+    set_tests_properties(flight.${case} PROPERTIES ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>"
+      RUN_SERIAL TRUE TIMEOUT 300)
+  endforeach()
+endif()

@@ -428,7 +428,8 @@ int cmd_sweep(const SweepCli& c) {
 
 // ---- slung fly / slung sitl -----------------------------------------------------------
 
-constexpr const char* kFlyFooter = R"(Flies the scenario's mission with the same controller, reference model and swing damping
+constexpr const char* kFlyFooter =
+    R"(Flies the scenario's mission with the same controller, reference model and swing damping
 as `slung run`, in real time at simulation.control_rate on a monotonic clock:
   in:  LOCAL_POSITION_NED (position, velocity), ATTITUDE (yaw), DEBUG_VECT "LOAD_ANG"
        (x = phi_L, y = theta_L [rad]; rates by filtered differentiation)
@@ -455,9 +456,10 @@ int cmd_fly(BridgeCli& c) {
   const slung::Scenario s = slung::io::load_scenario(c.file);
   slung::io::FlyReport r;
   const int rc = slung::io::fly(s, c.o, c.out, r);
-  std::printf("%s after %.2f s (%zu set-points); loop jitter mean %.0f us, p99 %.0f us, max %.0f us\n",
-              r.stop_reason.c_str(), r.stopped_at, r.setpoints_sent, r.loop_jitter_mean_us, r.loop_jitter_p99_us,
-              r.loop_jitter_max_us);
+  std::printf(
+      "%s after %.2f s (%zu set-points); loop jitter mean %.0f us, p99 %.0f us, max %.0f us\n",
+      r.stop_reason.c_str(), r.stopped_at, r.setpoints_sent, r.loop_jitter_mean_us,
+      r.loop_jitter_p99_us, r.loop_jitter_max_us);
   if (rc == 0 || rc == 4)
     std::fputs(slung::io::metrics_table({{s.name, r.metrics}}).c_str(), stdout);
   return rc;
@@ -466,8 +468,8 @@ int cmd_fly(BridgeCli& c) {
 int cmd_sitl(BridgeCli& c) {
   if (!c.address.empty()) c.o.address = c.address;
   const slung::Scenario s = slung::io::load_scenario(c.file);
-  std::printf("sitl: %s on %s (attitude-loop plant, GUIDED custom mode %u)\n", s.name.c_str(), c.o.address.c_str(),
-              c.o.guided_mode);
+  std::printf("sitl: %s on %s (attitude-loop plant, GUIDED custom mode %u)\n", s.name.c_str(),
+              c.o.address.c_str(), c.o.guided_mode);
   std::fflush(stdout);
   return slung::io::sitl(s, c.o);
 }
@@ -614,25 +616,42 @@ int run_main(int argc, char** argv) {
   sweep->footer(kSweepFooter);
 
   BridgeCli fly_cli, sitl_cli;
-  auto* fly = app.add_subcommand("fly", "Fly the scenario against an autopilot over MAVLink (ArduPilot GUIDED)");
+  auto* fly = app.add_subcommand(
+      "fly", "Fly the scenario against an autopilot over MAVLink (ArduPilot GUIDED)");
   fly->add_option("scenario", fly_cli.file, "Scenario YAML file")->required();
   fly->add_option("--connect", fly_cli.address, "Autopilot address, udp:HOST:PORT")->required();
   fly->add_option("--out", fly_cli.out, "Output directory")->required()->type_name("DIR");
   fly->add_flag("--allow-remote", fly_cli.o.allow_remote, "Allow a non-loopback address");
-  fly->add_option("--link-timeout", fly_cli.o.link_timeout, "Stop commanding after this long without data [s]")->capture_default_str();
-  fly->add_option("--swing-limit-deg", fly_cli.o.swing_limit_deg, "Stop commanding beyond this swing [deg]")->capture_default_str();
-  fly->add_option("--start-timeout", fly_cli.o.start_timeout, "Wait this long for the guided mode [s]")->capture_default_str();
-  fly->add_option("--mode-number", fly_cli.o.guided_mode, "HEARTBEAT custom_mode that allows commanding")->capture_default_str();
-  fly->add_option("--duration", fly_cli.o.duration, "Flight time [s] (0 = simulation.duration)")->capture_default_str();
-  fly->add_option("--speedup", fly_cli.o.speedup, "Run the clock faster (testing against slung sitl only)")->capture_default_str();
+  fly->add_option("--link-timeout", fly_cli.o.link_timeout,
+                  "Stop commanding after this long without data [s]")
+      ->capture_default_str();
+  fly->add_option("--swing-limit-deg", fly_cli.o.swing_limit_deg,
+                  "Stop commanding beyond this swing [deg]")
+      ->capture_default_str();
+  fly->add_option("--start-timeout", fly_cli.o.start_timeout,
+                  "Wait this long for the guided mode [s]")
+      ->capture_default_str();
+  fly->add_option("--mode-number", fly_cli.o.guided_mode,
+                  "HEARTBEAT custom_mode that allows commanding")
+      ->capture_default_str();
+  fly->add_option("--duration", fly_cli.o.duration, "Flight time [s] (0 = simulation.duration)")
+      ->capture_default_str();
+  fly->add_option("--speedup", fly_cli.o.speedup,
+                  "Run the clock faster (testing against slung sitl only)")
+      ->capture_default_str();
   fly->footer(kFlyFooter);
-  auto* sitl = app.add_subcommand("sitl", "Serve slung's simulated vehicle over MAVLink, like ArduCopter GUIDED");
+  auto* sitl = app.add_subcommand(
+      "sitl", "Serve slung's simulated vehicle over MAVLink, like ArduCopter GUIDED");
   sitl->add_option("scenario", sitl_cli.file, "Scenario YAML file")->required();
   sitl->add_option("--listen", sitl_cli.address, "Where to listen, udp:HOST:PORT")->required();
   sitl->add_flag("--allow-remote", sitl_cli.o.allow_remote, "Allow a non-loopback address");
-  sitl->add_option("--mode-number", sitl_cli.o.guided_mode, "custom_mode to report")->capture_default_str();
-  sitl->add_option("--duration", sitl_cli.o.duration, "Serve for this long plus 5 s [s] (0 = simulation.duration)")->capture_default_str();
-  sitl->add_option("--speedup", sitl_cli.o.speedup, "Run the clock faster (testing)")->capture_default_str();
+  sitl->add_option("--mode-number", sitl_cli.o.guided_mode, "custom_mode to report")
+      ->capture_default_str();
+  sitl->add_option("--duration", sitl_cli.o.duration,
+                   "Serve for this long plus 5 s [s] (0 = simulation.duration)")
+      ->capture_default_str();
+  sitl->add_option("--speedup", sitl_cli.o.speedup, "Run the clock faster (testing)")
+      ->capture_default_str();
 
   bool md_fields = false, md_columns = false;
   auto* fields =

@@ -80,7 +80,8 @@ double now_s(Clock::time_point t0, double speedup) {
 void parse_udp_address(const std::string& text, bool allow_remote, std::string& host, int& port) {
   const std::string prefix = "udp:";
   const auto colon = text.rfind(':');
-  if (text.compare(0, prefix.size(), prefix) != 0 || colon == std::string::npos || colon < prefix.size())
+  if (text.compare(0, prefix.size(), prefix) != 0 || colon == std::string::npos ||
+      colon < prefix.size())
     throw ScenarioError(text + ": expected udp:HOST:PORT, e.g. udp:127.0.0.1:14550");
   host = text.substr(prefix.size(), colon - prefix.size());
   try {
@@ -93,7 +94,8 @@ void parse_udp_address(const std::string& text, bool allow_remote, std::string& 
   if (inet_pton(AF_INET, host.c_str(), &a) != 1)
     throw ScenarioError(text + ": '" + host + "' is not an IPv4 address");
   if (!allow_remote && (ntohl(a.s_addr) >> 24) != 127)
-    throw ScenarioError(text + ": not a loopback address (127.x.x.x); pass --allow-remote to leave this machine");
+    throw ScenarioError(
+        text + ": not a loopback address (127.x.x.x); pass --allow-remote to leave this machine");
 }
 
 int sitl(const Scenario& input, const BridgeOptions& o) {
@@ -107,7 +109,8 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
   if (!udp.open(host, port, true)) throw OutputError(o.address + ": cannot listen there");
   udp.has_peer = false;
   const double dt = 1.0 / s.simulation.control_rate;
-  const int substeps = std::max(1, static_cast<int>(std::lround(s.simulation.plant_rate / s.simulation.control_rate)));
+  const int substeps = std::max(
+      1, static_cast<int>(std::lround(s.simulation.plant_rate / s.simulation.control_rate)));
   VehicleModel vehicle(s, dt / substeps);
   const double k_f = thrust_coefficient(s.attitude);
   AttitudeSetpoint hover;
@@ -123,7 +126,8 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
   const auto t0 = Clock::now();
   for (std::size_t k = 0; !g_stop && static_cast<double>(k) * dt < duration; ++k) {
     const double t = static_cast<double>(k) * dt;
-    std::this_thread::sleep_until(t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t / o.speedup)));
+    std::this_thread::sleep_until(t0 + std::chrono::duration_cast<Clock::duration>(
+                                           std::chrono::duration<double>(t / o.speedup)));
     // what the companion computer sent
     for (ssize_t n; (n = udp.recv(rx, sizeof rx)) > 0;)
       for (ssize_t i = 0; i < n; ++i) {
@@ -152,12 +156,15 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
     const Vec3 rpy = euler_zyx(vehicle.attitude().q_NB);
     const Vec3& w = vehicle.attitude().omega_B;
     const auto ms = static_cast<std::uint32_t>(t * 1000.0);
-    send_msg(udp, mv::LocalPositionNed{ms, static_cast<float>(x.p_N.x()), static_cast<float>(x.p_N.y()),
-                                       static_cast<float>(x.p_N.z()), static_cast<float>(x.v_N.x()),
-                                       static_cast<float>(x.v_N.y()), static_cast<float>(x.v_N.z())},
+    send_msg(udp,
+             mv::LocalPositionNed{ms, static_cast<float>(x.p_N.x()), static_cast<float>(x.p_N.y()),
+                                  static_cast<float>(x.p_N.z()), static_cast<float>(x.v_N.x()),
+                                  static_cast<float>(x.v_N.y()), static_cast<float>(x.v_N.z())},
              seq, 1, 1);
-    send_msg(udp, mv::Attitude{ms, static_cast<float>(rpy.x()), static_cast<float>(rpy.y()), static_cast<float>(rpy.z()),
-                               static_cast<float>(w.x()), static_cast<float>(w.y()), static_cast<float>(w.z())},
+    send_msg(udp,
+             mv::Attitude{ms, static_cast<float>(rpy.x()), static_cast<float>(rpy.y()),
+                          static_cast<float>(rpy.z()), static_cast<float>(w.x()),
+                          static_cast<float>(w.y()), static_cast<float>(w.z())},
              seq, 1, 1);
     const LoadAngles a = load_angles(x);
     mv::DebugVect enc;
@@ -172,7 +179,8 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
   return 0;
 }
 
-int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::path& dir, FlyReport& report) {
+int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::path& dir,
+        FlyReport& report) {
   std::string host;
   int port = 0;
   parse_udp_address(o.address, o.allow_remote, host, port);
@@ -194,7 +202,8 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   Vec2 prev_angles = Vec2::Zero(), rates = Vec2::Zero();
   bool have_angles = false;
   const double dt = 1.0 / s.simulation.control_rate;
-  const double alpha = std::exp(-2.0 * 3.141592653589793 * s.sensors.encoders.rate_filter_cutoff * dt);
+  const double alpha =
+      std::exp(-2.0 * 3.141592653589793 * s.sensors.encoders.rate_filter_cutoff * dt);
   auto drain = [&](double t) {
     for (ssize_t n; (n = udp.recv(rx, sizeof rx)) > 0;)
       for (ssize_t i = 0; i < n; ++i) {
@@ -250,7 +259,8 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   if ((m.p_N - s.initial.position_N).norm() > o.start_tolerance) {
-    report.stop_reason = "refused: the vehicle is " + std::to_string((m.p_N - s.initial.position_N).norm()) +
+    report.stop_reason = "refused: the vehicle is " +
+                         std::to_string((m.p_N - s.initial.position_N).norm()) +
                          " m from simulation.initial.position";
     return 3;
   }
@@ -270,15 +280,19 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   std::size_t k = 0;
   for (; k <= steps; ++k) {
     const double t = static_cast<double>(k) * dt;
-    const auto due = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(t / o.speedup));
+    const auto due = t0 + std::chrono::duration_cast<Clock::duration>(
+                              std::chrono::duration<double>(t / o.speedup));
     std::this_thread::sleep_until(due);
     const auto woke = Clock::now();
     jitter.push_back(std::chrono::duration<double, std::micro>(woke - due).count());
     drain(t);
     // safety: stale data, swing, or a signal -> stop commanding
-    if (g_stop) report.stop_reason = "interrupted";
-    else if (t - t_pos > o.link_timeout || t - t_att > o.link_timeout) report.stop_reason = "link lost (no state)";
-    else if (t - t_load > o.link_timeout) report.stop_reason = "link lost (no load angles)";
+    if (g_stop)
+      report.stop_reason = "interrupted";
+    else if (t - t_pos > o.link_timeout || t - t_att > o.link_timeout)
+      report.stop_reason = "link lost (no state)";
+    else if (t - t_load > o.link_timeout)
+      report.stop_reason = "link lost (no load angles)";
     if (report.stop_reason != "completed") break;
     // load-angle rates by filtered differentiation
     const Vec2 angles(m.load.phi, m.load.theta);
@@ -288,7 +302,9 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     m.load.phi_dot = rates(0);
     m.load.theta_dot = rates(1);
     m.load_valid = true;
-    const double swing = std::acos(std::clamp(std::cos(m.load.phi) * std::cos(m.load.theta), -1.0, 1.0)) * 57.29577951308232;
+    const double swing =
+        std::acos(std::clamp(std::cos(m.load.phi) * std::cos(m.load.theta), -1.0, 1.0)) *
+        57.29577951308232;
     if (swing > o.swing_limit_deg) {
       report.stop_reason = "swing limit";
       break;
@@ -305,8 +321,10 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     // the set-point: attitude quaternion and normalized thrust, body rates ignored
     mv::SetAttitudeTarget out;
     out.time_boot_ms = static_cast<std::uint32_t>(t * 1000.0);
-    const Eigen::Quaterniond q = quaternion_zyx(rec.attitude.roll, rec.attitude.pitch, rec.attitude.yaw);
-    out.q = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())};
+    const Eigen::Quaterniond q =
+        quaternion_zyx(rec.attitude.roll, rec.attitude.pitch, rec.attitude.yaw);
+    out.q = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()),
+             static_cast<float>(q.z())};
     out.thrust = static_cast<float>(rec.attitude.thrust);
     out.target_system = 1;
     out.target_component = 1;
@@ -320,6 +338,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     compute.push_back(std::chrono::duration<double, std::micro>(Clock::now() - woke).count());
   }
   report.stopped_at = std::min(static_cast<double>(k), static_cast<double>(steps)) * dt;
+  report.last_state_at = std::min(t_pos, t_att);
   log.close();
   report.metrics = acc.finish(mean_wind_force(s));
   auto stats = [](std::vector<double> v, double& mean, double& p99, double& mx) {
@@ -335,12 +354,18 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   stats(jitter, report.loop_jitter_mean_us, report.loop_jitter_p99_us, report.loop_jitter_max_us);
   stats(compute, report.loop_compute_mean_us, dummy, report.loop_compute_max_us);
   std::ofstream(dir / "summary.json") << summary_json(s, report.metrics);
-  std::ofstream(dir / "fly.json") << "{\n  \"stop_reason\": \"" << report.stop_reason << "\",\n  \"stopped_at_s\": "
-                                  << report.stopped_at << ",\n  \"setpoints_sent\": " << report.setpoints_sent
-                                  << ",\n  \"speedup\": " << o.speedup << ",\n  \"loop_jitter_us\": {\"mean\": "
-                                  << report.loop_jitter_mean_us << ", \"p99\": " << report.loop_jitter_p99_us
-                                  << ", \"max\": " << report.loop_jitter_max_us << "},\n  \"loop_compute_us\": {\"mean\": "
-                                  << report.loop_compute_mean_us << ", \"max\": " << report.loop_compute_max_us << "}\n}\n";
+  std::ofstream(dir / "fly.json") << "{\n  \"stop_reason\": \"" << report.stop_reason
+                                  << "\",\n  \"stopped_at_s\": " << report.stopped_at
+                                  << ",\n  \"last_state_at_s\": " << report.last_state_at
+                                  << ",\n  \"setpoints_sent\": " << report.setpoints_sent
+                                  << ",\n  \"speedup\": " << o.speedup
+                                  << ",\n  \"loop_jitter_us\": {\"mean\": "
+                                  << report.loop_jitter_mean_us
+                                  << ", \"p99\": " << report.loop_jitter_p99_us
+                                  << ", \"max\": " << report.loop_jitter_max_us
+                                  << "},\n  \"loop_compute_us\": {\"mean\": "
+                                  << report.loop_compute_mean_us
+                                  << ", \"max\": " << report.loop_compute_max_us << "}\n}\n";
   return report.stop_reason == "completed" ? 0 : 4;
 }
 

@@ -14,26 +14,29 @@ namespace slung::io {
 
 struct BridgeOptions {
   std::string address = "udp:127.0.0.1:14550";  ///< udp:HOST:PORT
-  bool allow_remote = false;     ///< otherwise only loopback addresses are accepted
-  double speedup = 1.0;          ///< run the clock this many times faster (testing only)
-  double link_timeout = 0.5;     ///< [s] stop commanding when state or encoder data are older
-  double swing_limit_deg = 45.0; ///< stop commanding beyond this swing
-  double start_timeout = 10.0;   ///< [s] wait this long for the vehicle in the guided mode
-  std::uint32_t guided_mode = 4; ///< HEARTBEAT custom_mode that allows commanding (ArduCopter GUIDED)
-  double start_tolerance = 2.0;  ///< [m] the vehicle must start this close to simulation.initial.position
-  double duration = 0.0;         ///< [s] 0 = simulation.duration
+  bool allow_remote = false;                    ///< otherwise only loopback addresses are accepted
+  double speedup = 1.0;           ///< run the clock this many times faster (testing only)
+  double link_timeout = 0.5;      ///< [s] stop commanding when state or encoder data are older
+  double swing_limit_deg = 45.0;  ///< stop commanding beyond this swing
+  double start_timeout = 10.0;    ///< [s] wait this long for the vehicle in the guided mode
+  std::uint32_t guided_mode =
+      4;  ///< HEARTBEAT custom_mode that allows commanding (ArduCopter GUIDED)
+  double start_tolerance =
+      2.0;                ///< [m] the vehicle must start this close to simulation.initial.position
+  double duration = 0.0;  ///< [s] 0 = simulation.duration
 };
 
 /// Parse udp:HOST:PORT; throws ScenarioError naming the address.
 void parse_udp_address(const std::string& text, bool allow_remote, std::string& host, int& port);
 
 struct FlyReport {
-  std::string stop_reason;        ///< "completed", "link lost (...)", "swing limit", "interrupted", ...
-  double stopped_at = 0.0;        ///< [s] flight time when commanding stopped
+  std::string stop_reason;  ///< "completed", "link lost (...)", "swing limit", "interrupted", ...
+  double stopped_at = 0.0;  ///< [s] flight time when commanding stopped
+  double last_state_at = 0.0;  ///< [s] flight time the last state message arrived
   std::size_t setpoints_sent = 0;
   double loop_jitter_mean_us = 0.0, loop_jitter_p99_us = 0.0, loop_jitter_max_us = 0.0;
   double loop_compute_mean_us = 0.0, loop_compute_max_us = 0.0;
-  RunMetrics metrics;             ///< from the measured state
+  RunMetrics metrics;  ///< from the measured state
 };
 
 /// Fly the scenario's mission; writes DIR/log.csv and DIR/summary.json. Returns the exit

@@ -1,0 +1,122 @@
+#!/usr/bin/python3
+"""The flight bridge end to end (issue #7): `slung fly` against `slung sitl` over UDP on
+127.0.0.1, run 10 times faster than real time. Needs SLUNG_CLI."""
+import json
+import os
+import socket
+import subprocess
+import tempfile
+import time
+import unittest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+SLUNG = os.environ.get("SLUNG_CLI", os.path.join(ROOT, "build", "slung"))
+SPEED = "10"
+
+
+def free_port():
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+class Flight(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="slung_flight_test_")
+        self.procs = []
+
+    def tearDown(self):
+        for p in self.procs:
+            p.kill()
+            p.wait()
+
+    def sitl(self, scenario, port, *extra):
+        p = subprocess.Popen([SLUNG, "sitl", scenario, "--listen", f"udp:127.0.0.1:{port}", "--speedup", SPEED, *extra],
+                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.procs.append(p)
+        self.assertIn("sitl:", p.stdout.readline())
+        return p
+
+    def fly(self, scenario, port, out, *extra):
+        return subprocess.run([SLUNG, "fly", scenario, "--connect", f"udp:127.0.0.1:{port}", "--speedup", SPEED,
+                               "--out", out, *extra], capture_output=True, text=True, timeout=300)
+
+    def reference(self, scenario, out):
+        r = subprocess.run([SLUNG, "run", scenario, "--set", "plant.type=attitude_loop", "--no-log", "--out", out],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        return json.load(open(os.path.join(out, "summary.json")))
+
+    def check_against_run(self, name):
+        # the same controller flies the same vehicle; over the link each control step sees
+        # the state of the previous vehicle step (one period, 20 ms, of extra latency) in
+        # float32, so the metrics agree to a few %: tolerances 15 % on the tracking error,
+        # 5 % on the swing, 2 cm at the end
+        scenario = os.path.join(ROOT, "scenarios", name)
+        port = free_port()
+        self.sitl(scenario, port)
+        out = os.path.join(self.tmp, "fly")
+        r = self.fly(scenario, port, out)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertIn("completed", r.stdout)
+        flown = json.load(open(os.path.join(out, "summary.json")))
+        ref = self.reference(scenario, os.path.join(self.tmp, "ref"))
+        for key, rel in (("tracking_error_mean_m", 0.15), ("tracking_error_rms_m", 0.15), ("swing_peak_deg", 0.05),
+                         ("swing_rms_deg", 0.05)):
+            self.assertAlmostEqual(flown[key], ref[key], delta=rel * ref[key], msg=key)
+        self.assertLess(abs(flown["final_position_error_m"] - ref["final_position_error_m"]), 0.02)
+        fly = json.load(open(os.path.join(out, "fly.json")))
+        self.assertEqual(fly["setpoints_sent"], flown["samples"])
+        with open(os.path.join(out, "log.csv")) as fh:
+            self.assertTrue(fh.readline().startswith("t_s,p_n_m"))  # the columns of slung run
+
+    def test_step_matches_the_in_process_run(self):
+        self.check_against_run("step.yaml")
+
+    def test_figure8_matches_the_in_process_run(self):
+        self.check_against_run("figure8.yaml")
+
+    def test_a_cut_link_stops_commanding_within_the_limit(self):
+        scenario = os.path.join(ROOT, "scenarios", "step.yaml")
+        port = free_port()
+        self.sitl(scenario, port, "--duration", "10")  # the vehicle goes silent at 15 s
+        r = self.fly(scenario, port, os.path.join(self.tmp, "cut"), "--link-timeout", "0.5")
+        self.assertEqual(r.returncode, 4, r.stdout + r.stderr)
+        fly = json.load(open(os.path.join(self.tmp, "cut", "fly.json")))
+        self.assertEqual(fly["stop_reason"], "link lost (no state)")
+        # the vehicle fell silent after its last state message; the data are stale 0.5 s later
+        # and fly notices at the next control step (20 ms), +1 step for the tick the message
+        # was read in
+        self.assertGreater(fly["stopped_at_s"], 10.0)
+        gap = fly["stopped_at_s"] - fly["last_state_at_s"]
+        self.assertGreater(gap, 0.5)
+        self.assertLessEqual(gap, 0.5 + 3 * 0.02 + 1e-9)  # one more step of slack for scheduling
+
+    def test_refuses_to_start(self):
+        scenario = os.path.join(ROOT, "scenarios", "step.yaml")
+        port = free_port()
+        self.sitl(scenario, port, "--mode-number", "5")  # e.g. LOITER, not GUIDED
+        r = self.fly(scenario, port, os.path.join(self.tmp, "mode"), "--start-timeout", "1")
+        self.assertEqual(r.returncode, 3, r.stdout + r.stderr)
+        self.assertIn("custom mode 5, not the guided mode 4", r.stdout)
+        r = self.fly(scenario, free_port(), os.path.join(self.tmp, "none"), "--start-timeout", "0.5")
+        self.assertEqual(r.returncode, 3)
+        self.assertIn("no heartbeat", r.stdout)
+
+    def test_bad_addresses(self):
+        scenario = os.path.join(ROOT, "scenarios", "step.yaml")
+        for address, fragment in (("tcp:127.0.0.1:5760", "expected udp:HOST:PORT"),
+                                  ("udp:127.0.0.1:99999", "the port must be in [1, 65535]"),
+                                  ("udp:localhost:14550", "is not an IPv4 address"),
+                                  ("udp:10.0.0.5:14550", "not a loopback address")):
+            r = subprocess.run([SLUNG, "fly", scenario, "--connect", address, "--out", os.path.join(self.tmp, "bad")],
+                               capture_output=True, text=True)
+            self.assertEqual(r.returncode, 2, address)
+            self.assertIn(fragment, r.stderr, address)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
