@@ -445,6 +445,7 @@ Exit: 0 completed, 3 refused to start, 4 stopped early, 2 bad input. See docs/fl
 
 struct BridgeCli {
   std::string file, address, out;
+  std::vector<std::string> sets;
   slung::io::BridgeOptions o;
 };
 
@@ -453,7 +454,7 @@ int cmd_fly(BridgeCli& c) {
   std::string host;
   int port = 0;
   slung::io::parse_udp_address(c.o.address, c.o.allow_remote, host, port);
-  const slung::Scenario s = slung::io::load_scenario(c.file);
+  const slung::Scenario s = slung::io::load_scenario(c.file, c.sets);
   slung::io::FlyReport r;
   const int rc = slung::io::fly(s, c.o, c.out, r);
   std::printf(
@@ -467,9 +468,13 @@ int cmd_fly(BridgeCli& c) {
 
 int cmd_sitl(BridgeCli& c) {
   if (!c.address.empty()) c.o.address = c.address;
-  const slung::Scenario s = slung::io::load_scenario(c.file);
-  std::printf("sitl: %s on %s (attitude-loop plant, GUIDED custom mode %u)\n", s.name.c_str(),
-              c.o.address.c_str(), c.o.guided_mode);
+  const slung::Scenario s = slung::io::load_scenario(c.file, c.sets);
+  std::printf("sitl: %s on %s (attitude-loop plant, %s custom mode %u)\n", s.name.c_str(),
+              c.o.address.c_str(),
+              s.flight.autopilot == slung::FlightParams::Autopilot::kPx4
+                  ? "PX4, OFFBOARD after 1 s of set-points;"
+                  : "ArduPilot GUIDED,",
+              static_cast<unsigned>(c.o.guided_mode >= 0 ? c.o.guided_mode : s.flight.mode_number));
   std::fflush(stdout);
   return slung::io::sitl(s, c.o);
 }
@@ -622,18 +627,18 @@ int run_main(int argc, char** argv) {
   fly->add_option("--connect", fly_cli.address, "Autopilot address, udp:HOST:PORT")->required();
   fly->add_option("--out", fly_cli.out, "Output directory")->required()->type_name("DIR");
   fly->add_flag("--allow-remote", fly_cli.o.allow_remote, "Allow a non-loopback address");
-  fly->add_option("--link-timeout", fly_cli.o.link_timeout,
-                  "Stop commanding after this long without data [s]")
-      ->capture_default_str();
+  fly->add_option(
+      "--link-timeout", fly_cli.o.link_timeout,
+      "Stop commanding after this long without data [s] (default: flight.link_timeout)");
   fly->add_option("--swing-limit-deg", fly_cli.o.swing_limit_deg,
-                  "Stop commanding beyond this swing [deg]")
-      ->capture_default_str();
+                  "Stop commanding beyond this swing [deg] (default: flight.swing_limit_deg)");
   fly->add_option("--start-timeout", fly_cli.o.start_timeout,
-                  "Wait this long for the guided mode [s]")
-      ->capture_default_str();
+                  "Wait this long for the commanded mode [s] (default: flight.start_timeout)");
   fly->add_option("--mode-number", fly_cli.o.guided_mode,
-                  "HEARTBEAT custom_mode that allows commanding")
-      ->capture_default_str();
+                  "ArduPilot custom_mode that allows commanding (default: flight.mode_number)");
+  fly->add_option("--set", fly_cli.sets, "Override a scenario field, repeatable")
+      ->allow_extra_args(false)
+      ->type_name("PATH=VALUE");
   fly->add_option("--duration", fly_cli.o.duration, "Flight time [s] (0 = simulation.duration)")
       ->capture_default_str();
   fly->add_option("--speedup", fly_cli.o.speedup,
@@ -645,8 +650,11 @@ int run_main(int argc, char** argv) {
   sitl->add_option("scenario", sitl_cli.file, "Scenario YAML file")->required();
   sitl->add_option("--listen", sitl_cli.address, "Where to listen, udp:HOST:PORT")->required();
   sitl->add_flag("--allow-remote", sitl_cli.o.allow_remote, "Allow a non-loopback address");
-  sitl->add_option("--mode-number", sitl_cli.o.guided_mode, "custom_mode to report")
-      ->capture_default_str();
+  sitl->add_option("--mode-number", sitl_cli.o.guided_mode,
+                   "ArduPilot custom_mode to report (default: flight.mode_number)");
+  sitl->add_option("--set", sitl_cli.sets, "Override a scenario field, repeatable")
+      ->allow_extra_args(false)
+      ->type_name("PATH=VALUE");
   sitl->add_option("--duration", sitl_cli.o.duration,
                    "Serve for this long plus 5 s [s] (0 = simulation.duration)")
       ->capture_default_str();

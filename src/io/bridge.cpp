@@ -75,6 +75,28 @@ double now_s(Clock::time_point t0, double speedup) {
   return std::chrono::duration<double>(Clock::now() - t0).count() * speedup;
 }
 
+// the scenario's flight.* with the command line's overrides
+struct Effective {
+  bool px4;
+  std::uint32_t mode;
+  double link_timeout, swing_limit_deg, start_timeout;
+};
+Effective effective(const Scenario& s, const BridgeOptions& o) {
+  Effective e{s.flight.autopilot == FlightParams::Autopilot::kPx4, s.flight.mode_number,
+              s.flight.link_timeout, s.flight.swing_limit_deg, s.flight.start_timeout};
+  if (o.guided_mode >= 0) e.mode = static_cast<std::uint32_t>(o.guided_mode);
+  if (o.link_timeout >= 0) e.link_timeout = o.link_timeout;
+  if (o.swing_limit_deg >= 0) e.swing_limit_deg = o.swing_limit_deg;
+  if (o.start_timeout >= 0) e.start_timeout = o.start_timeout;
+  return e;
+}
+
+// PX4 packs its main mode into bits 16..23 of custom_mode; OFFBOARD is 6, POSCTL 3
+constexpr std::uint32_t kPx4Offboard = 6u << 16, kPx4Posctl = 3u << 16;
+bool commandable(const Effective& e, std::uint32_t custom_mode) {
+  return e.px4 ? ((custom_mode >> 16) & 0xFF) == 6 : custom_mode == e.mode;
+}
+
 }  // namespace
 
 void parse_udp_address(const std::string& text, bool allow_remote, std::string& host, int& port) {
@@ -117,7 +139,9 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
   hover.yaw = s.yaw;
   hover.thrust_force = s.system.total_mass() * s.system.gravity;
   AttitudeSetpoint sp = hover;
-  double last_sp = -1e9;
+  double last_sp = -1e9, first_sp = -1e9;
+  const Effective e = effective(input, o);
+  bool offboard = !e.px4;  // ArduPilot: GUIDED from the start
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   const double duration = (o.duration > 0 ? o.duration : s.simulation.duration) + 5.0;
@@ -143,6 +167,7 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
             sp.yaw = rpy.z();
             sp.thrust = std::clamp(static_cast<double>(m.thrust), 0.0, 1.0);
             sp.thrust_force = sp.thrust * k_f;
+            if (first_sp < -1e8) first_sp = t;
             last_sp = t;
           }
           got = parser.poll();
@@ -150,7 +175,10 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
       }
     // before the first set-point the vehicle holds its position (GUIDED's position hold);
     // once set-points stop for 1 s, it holds level at hover thrust (GUIDED's attitude timeout)
-    if (last_sp > -1e8) vehicle.advance(Vec3::Zero(), t - last_sp > 1.0 ? hover : sp, substeps);
+    // (PX4: the operator switches to OFFBOARD once set-points have streamed for 1 s)
+    if (e.px4 && !offboard && first_sp > -1e8 && t - first_sp >= 1.0) offboard = true;
+    if (offboard && last_sp > -1e8)
+      vehicle.advance(Vec3::Zero(), t - last_sp > 1.0 ? hover : sp, substeps);
     // the state out: position and velocity, attitude, the load encoders, a heartbeat
     const PlantState& x = vehicle.plant();
     const Vec3 rpy = euler_zyx(vehicle.attitude().q_NB);
@@ -174,7 +202,10 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
     std::copy_n("LOAD_ANG", 8, enc.name.begin());
     send_msg(udp, enc, seq, 1, 1);
     if (k % static_cast<std::size_t>(s.simulation.control_rate) == 0)
-      send_msg(udp, mv::Heartbeat{o.guided_mode, 2, 3, 0x89, 4, 3}, seq, 1, 1);
+      send_msg(udp,
+               e.px4 ? mv::Heartbeat{offboard ? kPx4Offboard : kPx4Posctl, 2, 12, 0x89, 4, 3}
+                     : mv::Heartbeat{e.mode, 2, 3, 0x89, 4, 3},
+               seq, 1, 1);
   }
   return 0;
 }
@@ -241,19 +272,32 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   };
   auto heartbeat = [&] { send_msg(udp, mv::Heartbeat{0, 6, 8, 0, 4, 3}, seq, 255, 190); };  // a GCS
 
-  // refuse to start unless the vehicle is in the guided mode, with state, at the start
+  // refuse to start unless the vehicle is in the commanded mode, with state, at the start;
+  // for PX4, stream hover set-points meanwhile (OFFBOARD needs them before the switch)
+  const Effective e = effective(s, o);
   const auto t_start = Clock::now();
+  mv::SetAttitudeTarget hold;
+  {
+    const Eigen::Quaterniond q = quaternion_zyx(0.0, 0.0, s.yaw);
+    hold.q = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()),
+              static_cast<float>(q.z())};
+    hold.thrust = static_cast<float>(s.attitude.hover_thrust);
+    hold.target_system = hold.target_component = 1;
+    hold.type_mask = 0x07;
+  }
   for (int i = 0;; ++i) {
     if (i % 20 == 0) heartbeat();
     const double t = now_s(t_start, o.speedup);
     drain(t);
-    if (have_heartbeat && mode == o.guided_mode && t_pos > -1 && t_load > -1 && t_att > -1) break;
-    if (t > o.start_timeout * o.speedup || g_stop) {
-      report.stop_reason = !have_heartbeat ? "refused: no heartbeat from " + o.address
-                           : mode != o.guided_mode
-                               ? "refused: the vehicle is in custom mode " + std::to_string(mode) +
-                                     ", not the guided mode " + std::to_string(o.guided_mode)
-                               : "refused: no position, attitude and load-angle data";
+    if (e.px4 && i % 4 == 0) send_msg(udp, hold, seq, 255, 190);
+    if (have_heartbeat && commandable(e, mode) && t_pos > -1 && t_load > -1 && t_att > -1) break;
+    if (t > e.start_timeout * o.speedup || g_stop) {
+      report.stop_reason =
+          !have_heartbeat ? "refused: no heartbeat from " + o.address
+          : !commandable(e, mode)
+              ? "refused: the vehicle is in custom mode " + std::to_string(mode) +
+                    (e.px4 ? ", not OFFBOARD" : ", not the guided mode " + std::to_string(e.mode))
+              : "refused: no position, attitude and load-angle data";
       return 3;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
@@ -289,9 +333,9 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     // safety: stale data, swing, or a signal -> stop commanding
     if (g_stop)
       report.stop_reason = "interrupted";
-    else if (t - t_pos > o.link_timeout || t - t_att > o.link_timeout)
+    else if (t - t_pos > e.link_timeout || t - t_att > e.link_timeout)
       report.stop_reason = "link lost (no state)";
-    else if (t - t_load > o.link_timeout)
+    else if (t - t_load > e.link_timeout)
       report.stop_reason = "link lost (no load angles)";
     if (report.stop_reason != "completed") break;
     // load-angle rates by filtered differentiation
@@ -305,7 +349,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     const double swing =
         std::acos(std::clamp(std::cos(m.load.phi) * std::cos(m.load.theta), -1.0, 1.0)) *
         57.29577951308232;
-    if (swing > o.swing_limit_deg) {
+    if (swing > e.swing_limit_deg) {
       report.stop_reason = "swing limit";
       break;
     }

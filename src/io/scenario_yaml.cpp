@@ -705,6 +705,47 @@ const std::vector<Field>& registry() {
     v.push_back(scalar("analysis.settle_threshold", "deg", positive(),
                        "Swing amplitude below which the load counts as settled",
                        [](Spec& s) -> double& { return s.s.analysis.settle_threshold; }));
+    // the flight bridge (slung fly / slung sitl)
+    v.push_back(choice(
+        "flight.autopilot", {"ardupilot", "px4"},
+        "ardupilot: command in flight.mode_number (GUIDED); px4: stream set-points, command in "
+        "OFFBOARD",
+        [](Spec& s, const std::string& c) {
+          s.s.flight.autopilot =
+              c == "px4" ? FlightParams::Autopilot::kPx4 : FlightParams::Autopilot::kArduPilot;
+        },
+        [](const Spec& s) {
+          return std::string(s.s.flight.autopilot == FlightParams::Autopilot::kPx4 ? "px4"
+                                                                                   : "ardupilot");
+        }));
+    {
+      Field f;
+      f.info = {"flight.mode_number",
+                "integer",
+                "-",
+                "[0, 2^32)",
+                "",
+                "ArduPilot HEARTBEAT custom_mode that allows commanding (Copter GUIDED = 4, "
+                "GUIDED_NOGPS = 20)"};
+      f.apply = [](const YAML::Node& n, Spec& s) {
+        const double m =
+            read_ranged(n, "flight.mode_number", Range{0.0, 4294967295.0, false, false}, "");
+        if (m != std::floor(m))
+          fail("flight.mode_number = " + node_text(n) + ": expected a whole number");
+        s.s.flight.mode_number = static_cast<std::uint32_t>(m);
+      };
+      f.emit = [](const Spec& s) { return std::to_string(s.s.flight.mode_number); };
+      v.push_back(f);
+    }
+    v.push_back(scalar("flight.link_timeout", "s", positive(),
+                       "Stop commanding when state or encoder data are older than this",
+                       [](Spec& s) -> double& { return s.s.flight.link_timeout; }));
+    v.push_back(scalar("flight.swing_limit_deg", "deg", Range{0.0, 90.0, true, false},
+                       "Stop commanding beyond this swing",
+                       [](Spec& s) -> double& { return s.s.flight.swing_limit_deg; }));
+    v.push_back(scalar("flight.start_timeout", "s", positive(),
+                       "Wait this long for the vehicle in the commanded mode",
+                       [](Spec& s) -> double& { return s.s.flight.start_timeout; }));
     // defaults as text
     const Spec defaults;
     for (auto& f : v) f.info.default_text = f.emit(defaults);

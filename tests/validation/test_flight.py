@@ -106,6 +106,23 @@ class Flight(unittest.TestCase):
         self.assertEqual(r.returncode, 3)
         self.assertIn("no heartbeat", r.stdout)
 
+    def test_px4_offboard(self):
+        # PX4: fly streams hold set-points until the vehicle reports OFFBOARD, then flies;
+        # against an ArduPilot-like vehicle a PX4 fly refuses (no OFFBOARD)
+        scenario = os.path.join(ROOT, "scenarios", "step.yaml")
+        port = free_port()
+        self.sitl(scenario, port, "--set", "flight.autopilot=px4")
+        r = self.fly(scenario, port, os.path.join(self.tmp, "px4"), "--set", "flight.autopilot=px4")
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        summary = json.load(open(os.path.join(self.tmp, "px4", "summary.json")))
+        self.assertLess(summary["final_position_error_m"], 0.05)
+        port = free_port()
+        self.sitl(scenario, port)
+        r = self.fly(scenario, port, os.path.join(self.tmp, "mixed"), "--set", "flight.autopilot=px4",
+                     "--start-timeout", "1")
+        self.assertEqual(r.returncode, 3)
+        self.assertIn("not OFFBOARD", r.stdout)
+
     def test_bad_addresses(self):
         scenario = os.path.join(ROOT, "scenarios", "step.yaml")
         for address, fragment in (("tcp:127.0.0.1:5760", "expected udp:HOST:PORT"),
@@ -116,6 +133,11 @@ class Flight(unittest.TestCase):
                                capture_output=True, text=True)
             self.assertEqual(r.returncode, 2, address)
             self.assertIn(fragment, r.stderr, address)
+        # a malformed scenario is rejected the same way as by slung run
+        r = subprocess.run([SLUNG, "fly", scenario, "--set", "flight.autopilot=inav", "--connect", "udp:127.0.0.1:14550",
+                            "--out", os.path.join(self.tmp, "bad")], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("flight.autopilot = inav", r.stderr)
 
 
 if __name__ == "__main__":

@@ -15,12 +15,12 @@ namespace slung::io {
 struct BridgeOptions {
   std::string address = "udp:127.0.0.1:14550";  ///< udp:HOST:PORT
   bool allow_remote = false;                    ///< otherwise only loopback addresses are accepted
-  double speedup = 1.0;           ///< run the clock this many times faster (testing only)
-  double link_timeout = 0.5;      ///< [s] stop commanding when state or encoder data are older
-  double swing_limit_deg = 45.0;  ///< stop commanding beyond this swing
-  double start_timeout = 10.0;    ///< [s] wait this long for the vehicle in the guided mode
-  std::uint32_t guided_mode =
-      4;  ///< HEARTBEAT custom_mode that allows commanding (ArduCopter GUIDED)
+  double speedup = 1.0;  ///< run the clock this many times faster (testing only)
+  // the scenario's flight.* unless set (>= 0) here
+  double link_timeout = -1.0;     ///< [s] stop commanding when state or encoder data are older
+  double swing_limit_deg = -1.0;  ///< stop commanding beyond this swing
+  double start_timeout = -1.0;    ///< [s] wait this long for the vehicle in the commanded mode
+  long long guided_mode = -1;     ///< ArduPilot custom_mode that allows commanding
   double start_tolerance =
       2.0;                ///< [m] the vehicle must start this close to simulation.initial.position
   double duration = 0.0;  ///< [s] 0 = simulation.duration

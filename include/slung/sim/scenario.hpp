@@ -3,6 +3,7 @@
 // YAML (validating every field); the defaults are the paper's Table 1 vehicle and the
 // starting gains of NOTES.md.
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,16 @@ enum class ControllerType : unsigned char {
   kOpenLoop,      ///< replay a ForceHistory (no feedback)
 };
 
+/// Autopilot conventions of the flight bridge (`slung fly` / `slung sitl`).
+struct FlightParams {
+  enum class Autopilot : unsigned char { kArduPilot, kPx4 } autopilot = Autopilot::kArduPilot;
+  std::uint32_t mode_number =
+      4;  ///< ArduPilot: the custom_mode that allows commanding (GUIDED = 4, GUIDED_NOGPS = 20)
+  double link_timeout = 0.5;      ///< [s] stop commanding when state or encoder data are older
+  double swing_limit_deg = 45.0;  ///< stop commanding beyond this swing
+  double start_timeout = 10.0;    ///< [s] wait this long for the vehicle in the commanded mode
+};
+
 struct Scenario {
   std::string name = "scenario";
   std::string description;
@@ -83,6 +94,7 @@ struct Scenario {
   InitialState initial;
   SimulationParams simulation;
   AnalysisParams analysis;
+  FlightParams flight;
 };
 
 /// The mean wind force on the UAV at rest [N]: wind_N plus the drag of the mean wind.
