@@ -103,7 +103,7 @@ endif()
 if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   foreach(case Flight.test_step_matches_the_in_process_run Flight.test_figure8_matches_the_in_process_run
           Flight.test_a_cut_link_stops_commanding_within_the_limit Flight.test_refuses_to_start
-          Flight.test_px4_offboard Flight.test_bad_addresses)
+          Flight.test_px4_offboard Flight.test_the_loop_does_not_allocate Flight.test_bad_addresses)
     add_test(NAME flight.${case}
       COMMAND ${SLUNG_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_flight.py ${case})
     set_tests_properties(flight.${case} PROPERTIES ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>"

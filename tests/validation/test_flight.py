@@ -123,6 +123,28 @@ class Flight(unittest.TestCase):
         self.assertEqual(r.returncode, 3)
         self.assertIn("not OFFBOARD", r.stdout)
 
+    def test_the_loop_does_not_allocate(self):
+        # under valgrind, real time: a 1 s and a 3 s flight make the same number of heap
+        # allocations (all in set-up), so the 50 Hz loop allocates nothing; and no memory errors
+        import re
+        import shutil
+        valgrind = shutil.which("valgrind")
+        self.assertIsNotNone(valgrind)
+        scenario = os.path.join(ROOT, "scenarios", "step.yaml")
+        counts = []
+        for duration in ("1", "3"):
+            port = free_port()
+            p = subprocess.Popen([SLUNG, "sitl", scenario, "--listen", f"udp:127.0.0.1:{port}", "--duration", "10"],
+                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+            self.procs.append(p)
+            p.stdout.readline()
+            r = subprocess.run([valgrind, "--error-exitcode=9", SLUNG, "fly", scenario, "--connect",
+                                f"udp:127.0.0.1:{port}", "--duration", duration, "--out",
+                                os.path.join(self.tmp, "vg" + duration)], capture_output=True, text=True, timeout=300)
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            counts.append(int(re.search(r"total heap usage: ([\d,]+) allocs", r.stderr).group(1).replace(",", "")))
+        self.assertEqual(counts[0], counts[1], counts)
+
     def test_bad_addresses(self):
         scenario = os.path.join(ROOT, "scenarios", "step.yaml")
         for address, fragment in (("tcp:127.0.0.1:5760", "expected udp:HOST:PORT"),
