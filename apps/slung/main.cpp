@@ -380,11 +380,11 @@ int cmd_sweep(const SweepCli& c) {
       std::puts(line.c_str());
     }
   }
-  const std::vector<std::size_t> todo = sio::pending_runs(plan, dir, o);
+  const std::vector<std::size_t> pending = sio::pending_runs(plan, dir, o);
 #ifdef SLUNG_HAVE_MPI
   if (size > 1) MPI_Barrier(MPI_COMM_WORLD);  // everyone has read the done set
 #endif
-  const auto rows = sio::run_indices(plan, todo, dir, o);
+  const auto rows = sio::run_indices(plan, pending, dir, o);
 #ifdef SLUNG_HAVE_MPI
   if (size > 1) {
     // gather every rank's rows on rank 0, which keeps them in its own part file

@@ -3,11 +3,13 @@
 127.0.0.1, run 10 times faster than real time. Needs SLUNG_CLI."""
 import json
 import os
-import socket
 import subprocess
+import sys
 import tempfile
-import time
 import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from netutil import free_port  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -15,12 +17,6 @@ SLUNG = os.environ.get("SLUNG_CLI", os.path.join(ROOT, "build", "slung"))
 SPEED = "10"
 
 
-def free_port():
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
 
 
 class Flight(unittest.TestCase):

@@ -4,10 +4,12 @@ and slung decodes what node-mavlink sends, over UDP on 127.0.0.1, field for fiel
 Needs MAVLINK_PEER (the C++ tool) and NODE_DIR (where node-mavlink is installed with npm)."""
 import json
 import os
-import socket
 import subprocess
 import sys
 import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from netutil import free_port  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 PEER = os.environ.get("MAVLINK_PEER", "")
@@ -32,12 +34,6 @@ EXPECT = {
 }
 
 
-def free_port():
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
 
 
 def ensure_node_mavlink():
