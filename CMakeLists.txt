@@ -69,9 +69,6 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/run_job.cpp
     src/io/log_mat.cpp
     src/io/figure_data.cpp
-    src/io/sweep.cpp
-    src/io/mavlink.cpp
-    src/io/bridge.cpp
   )
   add_library(slung::io ALIAS slung_io)
   target_include_directories(slung_io PUBLIC
@@ -94,13 +91,26 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
       message(WARNING "libmatio not found: slung run --format mat is disabled")
     endif()
   endif()
+
+  # campaigns: sweeps, shards, resume (slung sweep)
+  add_library(slung_campaign src/campaign/sweep.cpp)
+  add_library(slung::campaign ALIAS slung_campaign)
+  target_link_libraries(slung_campaign PUBLIC slung_io PRIVATE yaml-cpp nlohmann_json::nlohmann_json
+                        $<BUILD_INTERFACE:slung_warnings>)
+  target_compile_definitions(slung_campaign PRIVATE SLUNG_VERSION="${PROJECT_VERSION}")
+
+  # the flight link: MAVLink v2 codec, the bridge to an autopilot, slung's own sitl
+  add_library(slung_flight src/flight/mavlink.cpp src/flight/bridge.cpp)
+  add_library(slung::flight ALIAS slung_flight)
+  target_link_libraries(slung_flight PUBLIC slung_io PRIVATE nlohmann_json::nlohmann_json
+                        $<BUILD_INTERFACE:slung_warnings>)
 endif()
 
 if(SLUNG_BUILD_APPS)
   find_package(CLI11 REQUIRED)
   add_executable(slung_cli apps/slung/main.cpp)
   set_target_properties(slung_cli PROPERTIES OUTPUT_NAME slung RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
-  target_link_libraries(slung_cli PRIVATE slung_io CLI11::CLI11 slung_warnings)
+  target_link_libraries(slung_cli PRIVATE slung_io slung_campaign slung_flight CLI11::CLI11 slung_warnings)
   # MPI campaigns through Debian's OpenMPI (optional)
   option(SLUNG_WITH_MPI "Build slung sweep with MPI" ON)
   if(SLUNG_WITH_MPI)
@@ -132,7 +142,7 @@ install(TARGETS slung EXPORT slungTargets
   LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(DIRECTORY include/slung DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
-        PATTERN "io" EXCLUDE)
+        PATTERN "io" EXCLUDE PATTERN "flight" EXCLUDE PATTERN "campaign" EXCLUDE)
 install(EXPORT slungTargets NAMESPACE slung:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/slung)
 configure_package_config_file(cmake/slungConfig.cmake.in ${CMAKE_CURRENT_BINARY_DIR}/slungConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/slung)

@@ -12,7 +12,7 @@
 #include "slung/control/backstepping.hpp"
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/io/log_csv.hpp"
-#include "slung/io/sweep.hpp"
+#include "slung/campaign/sweep.hpp"
 #include "slung/model/kane.hpp"
 #include "slung/model/plant.hpp"
 #include "slung/shaping/swing_damping.hpp"
@@ -186,19 +186,19 @@ BENCHMARK(BM_StepFlightScenario60sWithCsvLog)
 void BM_SweepRunsPerSecond(benchmark::State& state) {
   // slung sweep's engine: 60 s step runs (ideal force, no per-step log, varied cable
   // length), on state.range(0) threads; items per second = runs per second
-  io::SweepPlan plan;
+  campaign::SweepPlan plan;
   plan.scenario_text = "wind: {mean: [1.5, -1.0, 0.0]}\n";
   plan.scenario_file = std::filesystem::temp_directory_path() / "bench.yaml";
-  plan.vary.push_back(io::parse_vary("load.length=uniform(3.4,5.0)"));
+  plan.vary.push_back(campaign::parse_vary("load.length=uniform(3.4,5.0)"));
   plan.runs = 16;
-  io::SweepOptions o;
+  campaign::SweepOptions o;
   o.threads = static_cast<std::size_t>(state.range(0));
   const auto dir = std::filesystem::temp_directory_path() / "slung_bench_sweep";
   std::vector<std::size_t> all(plan.runs);
   for (std::size_t i = 0; i < all.size(); ++i) all[i] = i;
   for (auto _ : state) {
     std::filesystem::remove_all(dir);
-    benchmark::DoNotOptimize(io::run_indices(plan, all, dir, o));
+    benchmark::DoNotOptimize(campaign::run_indices(plan, all, dir, o));
   }
   std::filesystem::remove_all(dir);
   state.SetItemsProcessed(static_cast<std::int64_t>(state.iterations() * plan.runs));

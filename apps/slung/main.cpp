@@ -19,11 +19,11 @@
 #include <thread>
 #include <vector>
 
-#include "slung/io/bridge.hpp"
+#include "slung/flight/bridge.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
-#include "slung/io/sweep.hpp"
+#include "slung/campaign/sweep.hpp"
 #include "slung/shaping/swing_damping.hpp"
 
 namespace fs = std::filesystem;
@@ -282,7 +282,7 @@ struct SweepCli {
   bool resume = false;
 };
 
-std::string plan_json(const slung::io::SweepPlan& plan, const std::vector<std::string>& vary,
+std::string plan_json(const slung::campaign::SweepPlan& plan, const std::vector<std::string>& vary,
                       const std::vector<std::string>& grid) {
   std::string j = "{\n  \"scenario\": \"" + plan.scenario_file.string() +
                   "\",\n  \"runs\": " + std::to_string(plan.runs) +
@@ -311,7 +311,7 @@ int cmd_sweep(const SweepCli& c) {
   }
 #endif
   // the campaign, validated before anything is written
-  sio::SweepPlan plan;
+  slung::campaign::SweepPlan plan;
   plan.scenario_file = c.file;
   {
     std::ifstream in(c.file);
@@ -323,13 +323,13 @@ int cmd_sweep(const SweepCli& c) {
   plan.sets = c.sets;
   plan.runs = c.runs;
   plan.seed = c.seed;
-  for (const auto& v : c.vary) plan.vary.push_back(sio::parse_vary(v));
-  for (const auto& g : c.grid) plan.grid.push_back(sio::parse_grid(g));
+  for (const auto& v : c.vary) plan.vary.push_back(slung::campaign::parse_vary(v));
+  for (const auto& g : c.grid) plan.grid.push_back(slung::campaign::parse_grid(g));
   if (plan.runs == 0) throw sio::ScenarioError("--runs 0: at least one run");
   // the base scenario itself must be valid
   (void)sio::parse_scenario(plan.scenario_text, plan.sets, c.file, fs::path(c.file).stem().string(),
                             fs::path(c.file).parent_path());
-  sio::SweepOptions o;
+  slung::campaign::SweepOptions o;
   o.threads = c.threads > 0 ? c.threads : std::max(1u, std::thread::hardware_concurrency());
   o.resume = c.resume;
   o.only = c.only;
@@ -376,20 +376,20 @@ int cmd_sweep(const SweepCli& c) {
   if (!o.only.empty()) {
     for (std::size_t i : o.only) {
       std::string line = "run " + std::to_string(i) + ":";
-      for (const auto& s : sio::run_overrides(plan, i)) line += " --set " + s;
+      for (const auto& s : slung::campaign::run_overrides(plan, i)) line += " --set " + s;
       std::puts(line.c_str());
     }
   }
-  const std::vector<std::size_t> pending = sio::pending_runs(plan, dir, o);
+  const std::vector<std::size_t> pending = slung::campaign::pending_runs(plan, dir, o);
 #ifdef SLUNG_HAVE_MPI
   if (size > 1) MPI_Barrier(MPI_COMM_WORLD);  // everyone has read the done set
 #endif
-  const auto rows = sio::run_indices(plan, pending, dir, o);
+  const auto rows = slung::campaign::run_indices(plan, pending, dir, o);
 #ifdef SLUNG_HAVE_MPI
   if (size > 1) {
     // gather every rank's rows on rank 0, which keeps them in its own part file
     std::string mine;
-    for (const auto& r : rows) mine += sio::runs_csv_row(r);
+    for (const auto& r : rows) mine += slung::campaign::runs_csv_row(r);
     int n = static_cast<int>(mine.size());
     std::vector<int> sizes(static_cast<std::size_t>(size)), offsets(static_cast<std::size_t>(size));
     MPI_Gather(&n, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
@@ -415,7 +415,7 @@ int cmd_sweep(const SweepCli& c) {
   for (const auto& r : rows)
     if (r.status != "ok") ++failed;
   std::size_t done = 0;
-  const bool complete = sio::merge_sweep(plan, dir, done);
+  const bool complete = slung::campaign::merge_sweep(plan, dir, done);
   std::printf("%zu runs here (%zu not ok), %zu of %zu in %s\n", rows.size(), failed, done,
               plan.total(), c.out.c_str());
   if (complete) {
@@ -446,17 +446,17 @@ Exit: 0 completed, 3 refused to start, 4 stopped early, 2 bad input. See docs/fl
 struct BridgeCli {
   std::string file, address, out;
   std::vector<std::string> sets;
-  slung::io::BridgeOptions o;
+  slung::flight::BridgeOptions o;
 };
 
 int cmd_fly(BridgeCli& c) {
   if (!c.address.empty()) c.o.address = c.address;
   std::string host;
   int port = 0;
-  slung::io::parse_udp_address(c.o.address, c.o.allow_remote, host, port);
+  slung::flight::parse_udp_address(c.o.address, c.o.allow_remote, host, port);
   const slung::Scenario s = slung::io::load_scenario(c.file, c.sets);
-  slung::io::FlyReport r;
-  const int rc = slung::io::fly(s, c.o, c.out, r);
+  slung::flight::FlyReport r;
+  const int rc = slung::flight::fly(s, c.o, c.out, r);
   std::printf(
       "%s after %.2f s (%zu set-points); loop jitter mean %.0f us, p99 %.0f us, max %.0f us\n",
       r.stop_reason.c_str(), r.stopped_at, r.setpoints_sent, r.loop_jitter_mean_us,
@@ -476,7 +476,7 @@ int cmd_sitl(BridgeCli& c) {
                   : "ArduPilot GUIDED,",
               static_cast<unsigned>(c.o.guided_mode >= 0 ? c.o.guided_mode : s.flight.mode_number));
   std::fflush(stdout);
-  return slung::io::sitl(s, c.o);
+  return slung::flight::sitl(s, c.o);
 }
 
 int cmd_fields(bool markdown) {

@@ -12,7 +12,7 @@
 #include <cstring>
 #include <string>
 
-#include "slung/io/mavlink.hpp"
+#include "slung/flight/mavlink.hpp"
 
 using namespace slung::mavlink;
 

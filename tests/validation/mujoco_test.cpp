@@ -11,6 +11,7 @@
 #include <sstream>
 #include <string>
 
+#include "slung/control/force_to_attitude.hpp"
 #include "slung/model/attitude.hpp"
 #include "slung/model/plant.hpp"
 

@@ -12,6 +12,7 @@
 // bounded by |pi/2 - 2 atan(sqrt(lambda))| (about |lambda - 1| / 2 rad): see
 // approximation_error_bound().
 
+#include "slung/core/attitude_setpoint.hpp"
 #include "slung/core/types.hpp"
 
 namespace slung {
@@ -34,16 +35,6 @@ struct AttitudeLimits {
 inline double thrust_coefficient(const AttitudeLimits& limits) {
   return limits.hover_force / limits.hover_thrust;
 }
-
-struct AttitudeSetpoint {
-  double roll = 0.0;          ///< phi_d [rad]
-  double pitch = 0.0;         ///< theta_d [rad]
-  double yaw = 0.0;           ///< psi_d [rad]
-  double thrust = 0.0;        ///< f, normalized [-] in [thrust_min, thrust_max]
-  double thrust_force = 0.0;  ///< k_f f [N]
-  bool tilt_limited = false;
-  bool thrust_limited = false;
-};
 
 /// The set-point that realizes F_N (NED, [N]) at yaw psi [rad] (the current and desired
 /// yaw: psi_d is free, Appendix A), within the limits. Never returns a non-finite value:

@@ -8,7 +8,7 @@
 
 #include <Eigen/Geometry>
 
-#include "slung/control/force_to_attitude.hpp"
+#include "slung/core/attitude_setpoint.hpp"
 #include "slung/core/types.hpp"
 
 namespace slung {

@@ -10,7 +10,7 @@
 
 #include "slung/analysis/metrics.hpp"
 
-namespace slung::io {
+namespace slung::flight {
 
 struct BridgeOptions {
   std::string address = "udp:127.0.0.1:14550";  ///< udp:HOST:PORT
@@ -47,4 +47,4 @@ int fly(const Scenario& scenario, const BridgeOptions& options, const std::files
 /// Serve a simulated vehicle until duration (+5 s) or a signal; returns 0.
 int sitl(const Scenario& scenario, const BridgeOptions& options);
 
-}  // namespace slung::io
+}  // namespace slung::flight

@@ -1,4 +1,4 @@
-#include "slung/io/bridge.hpp"
+#include "slung/flight/bridge.hpp"
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
@@ -15,11 +15,11 @@
 #include <vector>
 
 #include "slung/io/log_csv.hpp"
-#include "slung/io/mavlink.hpp"
+#include "slung/flight/mavlink.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
 
-namespace slung::io {
+namespace slung::flight {
 namespace {
 
 namespace mv = slung::mavlink;
@@ -104,19 +104,19 @@ void parse_udp_address(const std::string& text, bool allow_remote, std::string& 
   const auto colon = text.rfind(':');
   if (text.compare(0, prefix.size(), prefix) != 0 || colon == std::string::npos ||
       colon < prefix.size())
-    throw ScenarioError(text + ": expected udp:HOST:PORT, e.g. udp:127.0.0.1:14550");
+    throw io::ScenarioError(text + ": expected udp:HOST:PORT, e.g. udp:127.0.0.1:14550");
   host = text.substr(prefix.size(), colon - prefix.size());
   try {
     port = std::stoi(text.substr(colon + 1));
   } catch (...) {
     port = -1;
   }
-  if (port <= 0 || port > 65535) throw ScenarioError(text + ": the port must be in [1, 65535]");
+  if (port <= 0 || port > 65535) throw io::ScenarioError(text + ": the port must be in [1, 65535]");
   in_addr a{};
   if (inet_pton(AF_INET, host.c_str(), &a) != 1)
-    throw ScenarioError(text + ": '" + host + "' is not an IPv4 address");
+    throw io::ScenarioError(text + ": '" + host + "' is not an IPv4 address");
   if (!allow_remote && (ntohl(a.s_addr) >> 24) != 127)
-    throw ScenarioError(
+    throw io::ScenarioError(
         text + ": not a loopback address (127.x.x.x); pass --allow-remote to leave this machine");
 }
 
@@ -128,7 +128,7 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
   s.plant_type = PlantType::kAttitudeLoop;  // set-points in, attitude loop out
   finalize(s);
   Udp udp;
-  if (!udp.open(host, port, true)) throw OutputError(o.address + ": cannot listen there");
+  if (!udp.open(host, port, true)) throw io::OutputError(o.address + ": cannot listen there");
   udp.has_peer = false;
   const double dt = 1.0 / s.simulation.control_rate;
   const int substeps = std::max(
@@ -218,8 +218,8 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   Scenario s = input;
   finalize(s);
   Udp udp;
-  if (!udp.open(host, port, false)) throw OutputError(o.address + ": cannot open a socket");
-  prepare_output_directory(dir);
+  if (!udp.open(host, port, false)) throw io::OutputError(o.address + ": cannot open a socket");
+  io::prepare_output_directory(dir);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   std::uint8_t seq = 0, rx[2048];
@@ -312,7 +312,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   FlightController controller(s);
   controller.reset();
   MetricsAccumulator acc(s.route.waypoints.back(), s.route.waypoints.size(), s.analysis);
-  CsvLogWriter log(dir / "log.csv");
+  io::CsvLogWriter log(dir / "log.csv");
   const double duration = o.duration > 0 ? o.duration : s.simulation.duration;
   const auto steps = static_cast<std::size_t>(std::llround(duration / dt));
   std::vector<double> jitter, compute;
@@ -397,7 +397,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   double dummy = 0;
   stats(jitter, report.loop_jitter_mean_us, report.loop_jitter_p99_us, report.loop_jitter_max_us);
   stats(compute, report.loop_compute_mean_us, dummy, report.loop_compute_max_us);
-  std::ofstream(dir / "summary.json") << summary_json(s, report.metrics);
+  std::ofstream(dir / "summary.json") << io::summary_json(s, report.metrics);
   std::ofstream(dir / "fly.json") << "{\n  \"stop_reason\": \"" << report.stop_reason
                                   << "\",\n  \"stopped_at_s\": " << report.stopped_at
                                   << ",\n  \"last_state_at_s\": " << report.last_state_at
@@ -413,4 +413,4 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   return report.stop_reason == "completed" ? 0 : 4;
 }
 
-}  // namespace slung::io
+}  // namespace slung::flight

@@ -1,4 +1,4 @@
-#include "slung/io/sweep.hpp"
+#include "slung/campaign/sweep.hpp"
 
 #include <yaml-cpp/yaml.h>
 
@@ -16,13 +16,13 @@
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
 
-namespace slung::io {
+namespace slung::campaign {
 namespace {
 
-[[noreturn]] void bad(const std::string& msg) { throw ScenarioError(msg); }
+[[noreturn]] void bad(const std::string& msg) { throw io::ScenarioError(msg); }
 
 bool known_field(const std::string& path) {
-  for (const auto& f : scenario_fields())
+  for (const auto& f : io::scenario_fields())
     if (f.path == path) return true;
   return false;
 }
@@ -260,7 +260,7 @@ RunRow execute_run(const SweepPlan& plan, std::size_t index) {
     std::vector<std::string> sets = plan.sets;
     sets.insert(sets.end(), own.begin(), own.end());
     const Scenario s =
-        parse_scenario(plan.scenario_text, sets, plan.scenario_file.string(),
+        io::parse_scenario(plan.scenario_text, sets, plan.scenario_file.string(),
                        plan.scenario_file.stem().string(), plan.scenario_file.parent_path());
     row.mode = to_string(s.damping.mode);
     row.load_length = s.system.load.length;
@@ -448,7 +448,7 @@ std::vector<RunRow> run_indices(const SweepPlan& plan, const std::vector<std::si
   std::filesystem::create_directories(dir / "parts");
   const auto part = dir / "parts" / (o.part_tag + ".csv");
   std::FILE* f = std::fopen(part.c_str(), "ab");
-  if (f == nullptr) throw OutputError(part.string() + ": cannot write");
+  if (f == nullptr) throw io::OutputError(part.string() + ": cannot write");
   std::vector<RunRow> rows;
   std::mutex lock;
   std::atomic<std::size_t> next{0};
@@ -487,4 +487,4 @@ bool merge_sweep(const SweepPlan& plan, const std::filesystem::path& dir, std::s
   return true;
 }
 
-}  // namespace slung::io
+}  // namespace slung::campaign

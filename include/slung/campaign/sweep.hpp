@@ -12,7 +12,7 @@
 
 #include "slung/analysis/metrics.hpp"
 
-namespace slung::io {
+namespace slung::campaign {
 
 /// --vary PATH=DIST(ARGS): uniform(a,b), normal(mu,sigma), loguniform(a,b), choice(v1,...).
 /// a, b may be vectors ([..]) for vector fields (component-wise).
@@ -90,4 +90,4 @@ std::vector<RunRow> run_indices(const SweepPlan& plan, const std::vector<std::si
 /// and DIR/aggregate.json and return true; else return false (shards still to come).
 bool merge_sweep(const SweepPlan& plan, const std::filesystem::path& dir, std::size_t& done);
 
-}  // namespace slung::io
+}  // namespace slung::campaign

@@ -1,4 +1,4 @@
-#include "slung/io/mavlink.hpp"
+#include "slung/flight/mavlink.hpp"
 
 #include <cstring>
 
