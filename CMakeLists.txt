@@ -42,6 +42,10 @@ add_library(slung
   src/guidance/route.cpp
   src/control/backstepping.cpp
   src/control/force_to_attitude.cpp
+  src/control/angle_rate_filter.cpp
+  src/control/open_loop.cpp
+  src/control/flight_controller.cpp
+  src/sim/config.cpp
   src/sim/simulator.cpp
   src/sim/sensors.cpp
   src/shaping/input_shaper.cpp
@@ -100,7 +104,7 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
   target_compile_definitions(slung_campaign PRIVATE SLUNG_VERSION="${PROJECT_VERSION}")
 
   # the flight link: MAVLink v2 codec, the bridge to an autopilot, slung's own sitl
-  add_library(slung_flight src/flight/mavlink.cpp src/flight/bridge.cpp)
+  add_library(slung_flight src/flight/mavlink.cpp src/flight/safety.cpp src/flight/bridge.cpp)
   add_library(slung::flight ALIAS slung_flight)
   target_link_libraries(slung_flight PUBLIC slung_io PRIVATE nlohmann_json::nlohmann_json
                         $<BUILD_INTERFACE:slung_warnings>)

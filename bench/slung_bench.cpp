@@ -102,8 +102,7 @@ void BM_SwingDampingGenerator(benchmark::State& state) {
   // the whole Fig. 14 generator (ZV shaper + delayed feedback + sigmoid), 50 Hz
   Scenario s;
   s.damping.mode = *parse_damping_mode("zv+df+sigmoid");
-  finalize(s);
-  SwingDampingGenerator gen(s.damping, 0.02);
+  SwingDampingGenerator gen(resolve(s).controller.damping, 0.02);
   ReferenceModel ref(s.reference);
   ref.reset(Vec3::Zero());
   gen.reset(ref.sample(), 0.0, 0.0);

@@ -11,9 +11,9 @@ mission:
   step: [20.0, 0.0, 0.0]
 damping:
   mode: zv+df+sigmoid
-  tuning_length: 0.0        # 0 = tuned for the true cable (load.length)
+  tuning_length: auto       # tuned for the true cable (load.length)
   feedback_gain: 0.325      # eq. (64)
-  feedback_delay: 0.0       # 0 = 0.325 * 2 pi / w_d, eq. (64)
+  feedback_delay: auto      # 0.325 * 2 pi / w_d, eq. (64)
   sigmoid: {threshold: 0.05, window: 2.0, k: 30.0, p_c: 0.7}
 simulation:
   duration: 60.0

@@ -18,7 +18,7 @@ wind:
   velocity: [2.5, 2.5, 0.0]
   drag_area: 0.1
   load_drag_area: 0.01
-  turbulence: {w20: 5.0, altitude: 0.0, seed: 11}
+  turbulence: {w20: 5.0, altitude: auto, seed: 11}
 sensors:
   enabled: true
   seed: 5

@@ -2,19 +2,101 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <numbers>
 
 namespace slung {
 
+const char* to_string(RunStatus status) {
+  switch (status) {
+    case RunStatus::kCompleted:
+      return "completed";
+    case RunStatus::kDiverged:
+      return "diverged";
+    case RunStatus::kFaulted:
+      return "faulted";
+    case RunStatus::kStopped:
+      return "stopped";
+  }
+  return "unknown";
+}
+
 namespace {
+
+#define SLUNG_METRIC(member, heading, unit, description, campaign)                          \
+  MetricInfo {                                                                              \
+    #member, heading, unit, description, [](const RunMetrics& m) { return m.member; },      \
+        [](RunMetrics& m, double v) { m.member = v; }, campaign                             \
+  }
+
+constexpr MetricInfo kMetrics[] = {
+    SLUNG_METRIC(tracking_error_mean_m, "err_mean_m", "m", "mean of |p - r| over the run", true),
+    SLUNG_METRIC(tracking_error_max_m, "err_max_m", "m", "max of |p - r|", true),
+    SLUNG_METRIC(tracking_error_rms_m, "err_rms_m", "m", "RMS of |p - r|", true),
+    SLUNG_METRIC(final_position_error_m, "final_m", "m", "|p(T) - last waypoint|", true),
+    SLUNG_METRIC(swing_peak_deg, "swing_pk", "deg", "max swing angle from the vertical", true),
+    SLUNG_METRIC(swing_rms_deg, "swing_rms", "deg", "RMS swing angle over the run", true),
+    SLUNG_METRIC(wind_estimate_error_N, "w_err_N", "N", "|w - w_hat| at the end", true),
+    SLUNG_METRIC(swing_residual_rms_deg, "resid_rms", "deg",
+                 "RMS swing in the residual window (analysis.residual_window)", true),
+    SLUNG_METRIC(swing_residual_max_deg, "resid_max", "deg", "max swing in the residual window",
+                 true),
+    SLUNG_METRIC(swing_settle_time_s, "settle_s", "s",
+                 "time after which the swing stays below analysis.settle_threshold", true),
+    SLUNG_METRIC(reference_speed_peak_mps, "v_ref_pk", "m/s",
+                 "peak |dr| of the reference given to the controller", true),
+    SLUNG_METRIC(arrival_time_nominal_s, "t_arr_nom", "s",
+                 "first time the nominal reference is within arrival_tolerance of the goal", false),
+    SLUNG_METRIC(arrival_time_reference_s, "t_arr_ref", "s",
+                 "first time the controller's reference is within arrival_tolerance of the goal",
+                 false),
+    SLUNG_METRIC(arrival_lag_s, "lag_s", "s",
+                 "arrival of the controller's reference after the nominal one", true),
+    MetricInfo{"controller_faults", "faults", "-", "control steps with a fault status",
+               [](const RunMetrics& m) { return static_cast<double>(m.controller_faults); },
+               [](RunMetrics& m, double v) {
+                 m.controller_faults = v >= 0.0 && v < 1e18 ? static_cast<std::size_t>(v) : 0;
+               },
+               true},
+    MetricInfo{"samples", "samples", "-", "control steps in the log",
+               [](const RunMetrics& m) { return static_cast<double>(m.samples); },
+               [](RunMetrics& m, double v) {
+                 m.samples = v >= 0.0 && v < 1e18 ? static_cast<std::size_t>(v) : 0;
+               },
+               false},
+    SLUNG_METRIC(wall_time_s, "wall_s", "s", "time spent computing the run", false),
+    SLUNG_METRIC(realtime_factor, "x_realtime", "-", "simulated time / wall time", false),
+};
+
+#undef SLUNG_METRIC
+
 constexpr double kDeparted = 0.05;  // [m/s] nominal reference speed that counts as moving
+
 }  // namespace
 
-MetricsAccumulator::MetricsAccumulator(const Vec3& final_waypoint_N, std::size_t waypoint_count,
-                                       const AnalysisParams& analysis)
-    : goal_(final_waypoint_N),
-      last_index_(waypoint_count > 0 ? waypoint_count - 1 : 0),
-      analysis_(analysis) {}
+std::span<const MetricInfo> metric_table() { return kMetrics; }
+
+const MetricInfo* find_metric(const char* name) {
+  for (const MetricInfo& m : kMetrics)
+    if (std::strcmp(m.name, name) == 0) return &m;
+  return nullptr;
+}
+
+const char* divergence_of(const StepRecord& r, const DivergenceLimits& limits) {
+  if (!r.plant.p_N.allFinite() || !r.plant.v_N.allFinite() || !r.plant.n_N.allFinite() ||
+      !r.plant.n_dot_N.allFinite())
+    return "a non-finite state";
+  if (!r.control.force_N.allFinite() || !r.reference.r.allFinite()) return "a non-finite command";
+  if ((r.plant.p_N - r.reference.r).norm() > limits.tracking_error_m)
+    return "the vehicle beyond the tracking-error bound";
+  return nullptr;
+}
+
+MetricsAccumulator::MetricsAccumulator(const AnalysisConfig& a)
+    : goal_(a.goal_N),
+      last_index_(a.waypoint_count > 0 ? a.waypoint_count - 1 : 0),
+      analysis_(a.params),
+      wind_N_(a.mean_wind_force_N) {}
 
 void MetricsAccumulator::add(const StepRecord& rec) {
   const double err = (rec.plant.p_N - rec.reference.r).norm();
@@ -60,7 +142,7 @@ void MetricsAccumulator::add(const StepRecord& rec) {
   last_w_hat_ = rec.control.wind_estimate_N;
 }
 
-RunMetrics MetricsAccumulator::finish(const Vec3& wind_N) const {
+RunMetrics MetricsAccumulator::finish() const {
   RunMetrics m;
   m.samples = n_;
   m.controller_faults = faults_;
@@ -72,7 +154,7 @@ RunMetrics MetricsAccumulator::finish(const Vec3& wind_N) const {
   m.swing_peak_deg = swing_max_;
   m.swing_rms_deg = std::sqrt(swing_sq_ / n);
   m.final_position_error_m = (last_p_ - goal_).norm();
-  m.wind_estimate_error_N = (wind_N - last_w_hat_).norm();
+  m.wind_estimate_error_N = (wind_N_ - last_w_hat_).norm();
   m.reference_speed_peak_mps = speed_peak_;
   if (residual_n_ > 0) {
     m.swing_residual_rms_deg = std::sqrt(residual_sq_ / static_cast<double>(residual_n_));

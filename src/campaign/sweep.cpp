@@ -40,28 +40,15 @@ std::uint64_t mix(std::uint64_t a, std::uint64_t b) {
   return z ^ (z >> 31);
 }
 
-// the metrics of a row, by name, in column order
-const std::vector<std::string>& metric_keys() {
-  static const std::vector<std::string> keys = {
-      "tracking_error_mean_m",    "tracking_error_max_m",   "tracking_error_rms_m",
-      "final_position_error_m",   "swing_peak_deg",         "swing_rms_deg",
-      "swing_residual_rms_deg",   "swing_residual_max_deg", "swing_settle_time_s",
-      "reference_speed_peak_mps", "arrival_lag_s",          "wind_estimate_error_N",
-      "controller_faults"};
-  return keys;
-}
-
-double* metric_ptr(RunMetrics& m, std::size_t k) {
-  double* p[] = {&m.tracking_error_mean_m,    &m.tracking_error_max_m,   &m.tracking_error_rms_m,
-                 &m.final_position_error_m,   &m.swing_peak_deg,         &m.swing_rms_deg,
-                 &m.swing_residual_rms_deg,   &m.swing_residual_max_deg, &m.swing_settle_time_s,
-                 &m.reference_speed_peak_mps, &m.arrival_lag_s,          &m.wind_estimate_error_N};
-  return k < 12 ? p[k] : nullptr;
-}
-
-double metric_value(const RunMetrics& m, std::size_t k) {
-  if (k == 12) return static_cast<double>(m.controller_faults);
-  return *metric_ptr(const_cast<RunMetrics&>(m), k);
+// the metrics of a row, in column order: the campaign metrics of metric_table()
+const std::vector<const MetricInfo*>& metrics() {
+  static const std::vector<const MetricInfo*> list = [] {
+    std::vector<const MetricInfo*> out;
+    for (const MetricInfo& m : metric_table())
+      if (m.campaign) out.push_back(&m);
+    return out;
+  }();
+  return list;
 }
 
 std::string quoted(const std::string& s) {
@@ -263,27 +250,15 @@ RunRow execute_run(const SweepPlan& plan, std::size_t index) {
         io::parse_scenario(plan.scenario_text, sets, plan.scenario_file.string(),
                        plan.scenario_file.stem().string(), plan.scenario_file.parent_path());
     row.mode = to_string(s.damping.mode);
+    const Config config = resolve(s);
     row.load_length = s.system.load.length;
-    row.tuning_length = s.damping.tuning_length;
-    Simulator sim(s);
-    MetricsAccumulator acc(sim.route().final_waypoint(), sim.route().size(), s.analysis);
-    bool diverged = false;
-    while (!sim.done()) {
-      const StepRecord& r = sim.step();
-      acc.add(r);
-      // divergence: a non-finite state, or the vehicle 1 km off its reference
-      if (!r.plant.p_N.allFinite() || !r.plant.n_N.allFinite() ||
-          (r.plant.p_N - r.reference.r).norm() > 1000.0) {
-        diverged = true;
-        row.reason = "diverged at t = " + number(r.t) + " s";
-        break;
-      }
-    }
-    row.metrics = acc.finish(mean_wind_force(s));
-    row.status = diverged                            ? "diverged"
-                 : row.metrics.controller_faults > 0 ? "controller_fault"
-                                                     : "ok";
-    if (row.status == "controller_fault")
+    row.tuning_length = config.controller.damping.tuning_length;
+    row.metrics = run(config);
+    row.status = to_string(row.metrics.status);
+    if (row.metrics.status == RunStatus::kDiverged)
+      row.reason = std::string(row.metrics.status_reason) + " at t = " +
+                   number(row.metrics.status_time_s) + " s";
+    else if (row.metrics.status == RunStatus::kFaulted)
       row.reason =
           std::to_string(row.metrics.controller_faults) + " control steps with a fault status";
   } catch (const std::exception& e) {
@@ -298,7 +273,7 @@ std::string runs_csv_header(const SweepPlan& plan) {
   for (const auto& g : plan.grid) h += "," + g.path;
   for (const auto& v : plan.vary) h += "," + v.path;
   h += ",load_length_m,tuning_length_m";
-  for (const auto& k : metric_keys()) h += "," + k;
+  for (const MetricInfo* m : metrics()) h += std::string(",") + m->name;
   return h + "\n";
 }
 
@@ -306,8 +281,8 @@ std::string runs_csv_row(const RunRow& r) {
   std::string s = std::to_string(r.index) + "," + r.status + "," + quoted(r.reason) + "," + r.mode;
   for (const auto& v : r.values) s += "," + quoted(v);
   s += "," + number(r.load_length) + "," + number(r.tuning_length);
-  for (std::size_t k = 0; k < metric_keys().size(); ++k) {
-    const double v = metric_value(r.metrics, k);
+  for (const MetricInfo* m : metrics()) {
+    const double v = m->get(r.metrics);
     s += "," + (std::isfinite(v) ? number(v) : std::string(""));
   }
   return s + "\n";
@@ -317,7 +292,7 @@ std::vector<RunRow> read_rows(const std::filesystem::path& file, const SweepPlan
   std::vector<RunRow> rows;
   std::ifstream in(file, std::ios::binary);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::size_t columns = 6 + plan.grid.size() + plan.vary.size() + metric_keys().size();
+  const std::size_t columns = 6 + plan.grid.size() + plan.vary.size() + metrics().size();
   std::size_t start = 0;
   while (start < text.size()) {
     const auto end = text.find('\n', start);
@@ -341,12 +316,10 @@ std::vector<RunRow> read_rows(const std::filesystem::path& file, const SweepPlan
       r.values.push_back(c[j++]);
     r.load_length = std::strtod(c[j++].c_str(), nullptr);
     r.tuning_length = std::strtod(c[j++].c_str(), nullptr);
-    for (std::size_t k = 0; k < metric_keys().size(); ++k, ++j) {
+    for (const MetricInfo* m : metrics()) {
       const double v = c[j].empty() ? std::nan("") : std::strtod(c[j].c_str(), nullptr);
-      if (k == 12)
-        r.metrics.controller_faults = static_cast<std::size_t>(std::isfinite(v) ? v : 0);
-      else
-        *metric_ptr(r.metrics, k) = v;
+      m->set(r.metrics, v);
+      ++j;
     }
     rows.push_back(std::move(r));
   }
@@ -359,6 +332,8 @@ std::string aggregate_json(const SweepPlan& plan, const std::vector<RunRow>& row
   j["scenario"] = plan.scenario_file.string();
   j["runs"] = plan.total();
   j["seed"] = plan.seed;
+  for (const MetricInfo* m : metrics())
+    j["metric_info"][m->name] = {{"unit", m->unit}, {"description", m->description}};
   std::map<std::string, std::vector<const RunRow*>> groups;
   for (const auto& r : rows) {
     groups["all"].push_back(&r);
@@ -370,11 +345,11 @@ std::string aggregate_json(const SweepPlan& plan, const std::vector<RunRow>& row
     for (const RunRow* r : members) ++status[r->status];
     g["count"] = members.size();
     g["status"] = status;
-    for (std::size_t k = 0; k < metric_keys().size(); ++k) {
+    for (const MetricInfo* m : metrics()) {
       std::vector<double> v;
       for (const RunRow* r : members) {
-        const double x = metric_value(r->metrics, k);
-        if (r->status == "ok" && std::isfinite(x)) v.push_back(x);
+        const double x = m->get(r->metrics);
+        if (r->status == "completed" && std::isfinite(x)) v.push_back(x);
       }
       nlohmann::json s;
       s["n"] = v.size();
@@ -399,7 +374,7 @@ std::string aggregate_json(const SweepPlan& plan, const std::vector<RunRow>& row
         s["min"] = v.front();
         s["max"] = v.back();
       }
-      g["metrics"][metric_keys()[k]] = s;
+      g["metrics"][m->name] = s;
     }
     j["groups"][name] = g;
   }

@@ -14,6 +14,11 @@
 #include <thread>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+#include <string_view>
+
+#include "slung/control/angle_rate_filter.hpp"
+#include "slung/flight/safety.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/flight/mavlink.hpp"
 #include "slung/io/run_job.hpp"
@@ -126,15 +131,14 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
   parse_udp_address(o.address, o.allow_remote, host, port);
   Scenario s = input;
   s.plant_type = PlantType::kAttitudeLoop;  // set-points in, attitude loop out
-  finalize(s);
+  const Config config = resolve(s);
   Udp udp;
   if (!udp.open(host, port, true)) throw io::OutputError(o.address + ": cannot listen there");
   udp.has_peer = false;
-  const double dt = 1.0 / s.simulation.control_rate;
-  const int substeps = std::max(
-      1, static_cast<int>(std::lround(s.simulation.plant_rate / s.simulation.control_rate)));
-  VehicleModel vehicle(s, dt / substeps);
-  const double k_f = thrust_coefficient(s.attitude);
+  const double dt = config.control_period;
+  const int substeps = config.vehicle.substeps;
+  VehicleModel vehicle(config.vehicle);
+  const double k_f = thrust_coefficient(config.controller.attitude);
   AttitudeSetpoint hover;
   hover.yaw = s.yaw;
   hover.thrust_force = s.system.total_mass() * s.system.gravity;
@@ -210,71 +214,180 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
   return 0;
 }
 
-int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::path& dir,
+namespace {
+
+// the autopilot's side of the loop: state and load angles in over MAVLink, set-points out,
+// in real time on a monotonic clock; sense() says no once the safety logic stops commanding
+class AutopilotLink final : public LoopIo {
+ public:
+  AutopilotLink(Udp& udp, mv::Parser& parser, std::uint8_t& seq, const Config& config,
+                const Effective& e, double speedup, std::size_t steps)
+      : udp_(udp),
+        parser_(parser),
+        seq_(seq),
+        config_(config),
+        limits_{e.link_timeout, e.swing_limit_deg},
+        speedup_(speedup),
+        rates_(config.sensors.encoders.rate_filter_cutoff, config.control_period) {
+    jitter_.reserve(steps + 1);
+    compute_.reserve(steps + 1);
+  }
+
+  // the latest data from the autopilot, stamped with their arrival on the flight clock
+  void drain(double t) {
+    for (ssize_t n; (n = udp_.recv(rx_, sizeof rx_)) > 0;)
+      for (ssize_t i = 0; i < n; ++i) {
+        bool got = parser_.push(rx_[i]);
+        while (got) {
+          take(parser_.frame(), t);
+          got = parser_.poll();
+        }
+      }
+  }
+
+  void start(Clock::time_point t0) { t0_ = t0; }
+
+  bool sense(StepRecord& rec) override {
+    const auto due = t0_ + std::chrono::duration_cast<Clock::duration>(
+                               std::chrono::duration<double>(rec.t / speedup_));
+    std::this_thread::sleep_until(due);
+    woke_ = Clock::now();
+    jitter_.push_back(std::chrono::duration<double, std::micro>(woke_ - due).count());
+    drain(rec.t);
+    const double swing =
+        std::acos(std::clamp(std::cos(m_.load.phi) * std::cos(m_.load.theta), -1.0, 1.0)) *
+        57.29577951308232;
+    stop_ = check_flight(rec.t, times_, swing, g_stop, limits_);
+    if (stop_ != StopReason::kNone) return false;
+    // load-angle rates by the shared filtered differentiation
+    const Vec2 angles(m_.load.phi, m_.load.theta);
+    if (have_angles_)
+      rates_.update(angles);
+    else
+      rates_.reset(angles);
+    have_angles_ = true;
+    m_.load.phi_dot = rates_.rates()(0);
+    m_.load.theta_dot = rates_.rates()(1);
+    m_.load_valid = true;
+    rec.measured = m_;
+    rec.plant = plant_state_from_angles(m_.p_N, m_.v_N, m_.load);
+    rec.load = m_.load;
+    return true;
+  }
+
+  void actuate(StepRecord& rec, bool) override {
+    rec.applied_force_N = rec.control.force_N;
+    rec.attitude_rpy = Vec3(rec.attitude.roll, rec.attitude.pitch, yaw_);
+    // the set-point: attitude quaternion and normalized thrust, body rates ignored
+    mv::SetAttitudeTarget out;
+    out.time_boot_ms = static_cast<std::uint32_t>(rec.t * 1000.0);
+    const Eigen::Quaterniond q =
+        quaternion_zyx(rec.attitude.roll, rec.attitude.pitch, rec.attitude.yaw);
+    out.q = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()),
+             static_cast<float>(q.z())};
+    out.thrust = static_cast<float>(rec.attitude.thrust);
+    out.target_system = 1;
+    out.target_component = 1;
+    out.type_mask = 0x07;
+    send_msg(udp_, out, seq_, 255, 190);
+    ++setpoints_;
+    if (rec.k % static_cast<std::size_t>(config_.simulation.control_rate) == 0) heartbeat();
+    compute_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - woke_).count());
+  }
+
+  void heartbeat() { send_msg(udp_, mv::Heartbeat{0, 6, 8, 0, 4, 3}, seq_, 255, 190); }  // a GCS
+
+  const Measurement& measurement() const { return m_; }
+  const LinkTimes& times() const { return times_; }
+  bool have_heartbeat() const { return have_heartbeat_; }
+  std::uint32_t mode() const { return mode_; }
+  StopReason stop() const { return stop_; }
+  std::size_t setpoints() const { return setpoints_; }
+  const std::vector<double>& jitter() const { return jitter_; }
+  const std::vector<double>& compute() const { return compute_; }
+
+ private:
+  void take(const mv::Frame& f, double t) {
+    if (f.msgid == mv::Heartbeat::kId) {
+      mv::Heartbeat h;
+      mv::unpack(f.payload.data(), h);
+      mode_ = h.custom_mode;
+      have_heartbeat_ = true;
+    } else if (f.msgid == mv::LocalPositionNed::kId) {
+      mv::LocalPositionNed p;
+      mv::unpack(f.payload.data(), p);
+      m_.p_N = Vec3(p.x, p.y, p.z);
+      m_.v_N = Vec3(p.vx, p.vy, p.vz);
+      times_.state = t;
+    } else if (f.msgid == mv::Attitude::kId) {
+      mv::Attitude a;
+      mv::unpack(f.payload.data(), a);
+      yaw_ = a.yaw;
+      times_.attitude = t;
+    } else if (f.msgid == mv::DebugVect::kId) {
+      mv::DebugVect d;
+      mv::unpack(f.payload.data(), d);
+      if (std::string_view(d.name.data(), 8) == "LOAD_ANG") {
+        m_.load.phi = d.x;
+        m_.load.theta = d.y;
+        times_.load = t;
+      }
+    }
+  }
+
+  Udp& udp_;
+  mv::Parser& parser_;
+  std::uint8_t& seq_;
+  const Config& config_;
+  SafetyLimits limits_;
+  double speedup_;
+  AngleRateFilter rates_;
+  bool have_angles_ = false;
+  Measurement m_;
+  LinkTimes times_;
+  double yaw_ = 0.0;
+  std::uint32_t mode_ = 0xFFFFFFFF;
+  bool have_heartbeat_ = false;
+  StopReason stop_ = StopReason::kNone;
+  std::size_t setpoints_ = 0;
+  Clock::time_point t0_, woke_;
+  std::vector<double> jitter_, compute_;
+  std::uint8_t rx_[2048];
+};
+
+void stats(std::vector<double> v, double& mean, double& p99, double& mx) {
+  if (v.empty()) return;
+  double sum = 0;
+  for (double x : v) sum += x;
+  mean = sum / static_cast<double>(v.size());
+  std::sort(v.begin(), v.end());
+  p99 = v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))];
+  mx = v.back();
+}
+
+}  // namespace
+
+int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& dir,
         FlyReport& report) {
   std::string host;
   int port = 0;
   parse_udp_address(o.address, o.allow_remote, host, port);
-  Scenario s = input;
-  finalize(s);
+  Config config = resolve(s);
+  const double duration = o.duration > 0 ? o.duration : s.simulation.duration;
+  config.steps = static_cast<std::size_t>(std::llround(duration / config.control_period));
+  config.analysis.duration = duration;
   Udp udp;
   if (!udp.open(host, port, false)) throw io::OutputError(o.address + ": cannot open a socket");
   io::prepare_output_directory(dir);
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
-  std::uint8_t seq = 0, rx[2048];
+  std::uint8_t seq = 0;
   mv::Parser parser;
-
-  // the latest state from the autopilot, with its arrival time
-  Measurement m;
-  double t_pos = -1e9, t_att = -1e9, t_load = -1e9, yaw = 0.0;
-  std::uint32_t mode = 0xFFFFFFFF;
-  bool have_heartbeat = false;
-  Vec2 prev_angles = Vec2::Zero(), rates = Vec2::Zero();
-  bool have_angles = false;
-  const double dt = 1.0 / s.simulation.control_rate;
-  const double alpha =
-      std::exp(-2.0 * 3.141592653589793 * s.sensors.encoders.rate_filter_cutoff * dt);
-  auto drain = [&](double t) {
-    for (ssize_t n; (n = udp.recv(rx, sizeof rx)) > 0;)
-      for (ssize_t i = 0; i < n; ++i) {
-        bool got = parser.push(rx[i]);
-        while (got) {
-          const mv::Frame& f = parser.frame();
-          if (f.msgid == mv::Heartbeat::kId) {
-            mv::Heartbeat h;
-            mv::unpack(f.payload.data(), h);
-            mode = h.custom_mode;
-            have_heartbeat = true;
-          } else if (f.msgid == mv::LocalPositionNed::kId) {
-            mv::LocalPositionNed p;
-            mv::unpack(f.payload.data(), p);
-            m.p_N = Vec3(p.x, p.y, p.z);
-            m.v_N = Vec3(p.vx, p.vy, p.vz);
-            t_pos = t;
-          } else if (f.msgid == mv::Attitude::kId) {
-            mv::Attitude a;
-            mv::unpack(f.payload.data(), a);
-            yaw = a.yaw;
-            t_att = t;
-          } else if (f.msgid == mv::DebugVect::kId) {
-            mv::DebugVect d;
-            mv::unpack(f.payload.data(), d);
-            if (std::string(d.name.data(), 8) == "LOAD_ANG") {
-              m.load.phi = d.x;
-              m.load.theta = d.y;
-              t_load = t;
-            }
-          }
-          got = parser.poll();
-        }
-      }
-  };
-  auto heartbeat = [&] { send_msg(udp, mv::Heartbeat{0, 6, 8, 0, 4, 3}, seq, 255, 190); };  // a GCS
+  const Effective e = effective(s, o);
+  AutopilotLink link(udp, parser, seq, config, e, o.speedup, config.steps);
 
   // refuse to start unless the vehicle is in the commanded mode, with state, at the start;
   // for PX4, stream hover set-points meanwhile (OFFBOARD needs them before the switch)
-  const Effective e = effective(s, o);
   const auto t_start = Clock::now();
   mv::SetAttitudeTarget hold;
   {
@@ -286,131 +399,72 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     hold.type_mask = 0x07;
   }
   for (int i = 0;; ++i) {
-    if (i % 20 == 0) heartbeat();
+    if (i % 20 == 0) link.heartbeat();
     const double t = now_s(t_start, o.speedup);
-    drain(t);
+    link.drain(t);
     if (e.px4 && i % 4 == 0) send_msg(udp, hold, seq, 255, 190);
-    if (have_heartbeat && commandable(e, mode) && t_pos > -1 && t_load > -1 && t_att > -1) break;
+    const StopReason why =
+        check_start(link.have_heartbeat(), commandable(e, link.mode()), link.times());
+    if (why == StopReason::kNone) break;
     if (t > e.start_timeout * o.speedup || g_stop) {
+      report.stop = why;
       report.stop_reason =
-          !have_heartbeat ? "refused: no heartbeat from " + o.address
-          : !commandable(e, mode)
-              ? "refused: the vehicle is in custom mode " + std::to_string(mode) +
+          why == StopReason::kRefusedNoHeartbeat ? "refused: no heartbeat from " + o.address
+          : why == StopReason::kRefusedMode
+              ? "refused: the vehicle is in custom mode " + std::to_string(link.mode()) +
                     (e.px4 ? ", not OFFBOARD" : ", not the guided mode " + std::to_string(e.mode))
-              : "refused: no position, attitude and load-angle data";
-      return 3;
+              : std::string(to_string(why));
+      return exit_code(why);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  if ((m.p_N - s.initial.position_N).norm() > o.start_tolerance) {
-    report.stop_reason = "refused: the vehicle is " +
-                         std::to_string((m.p_N - s.initial.position_N).norm()) +
+  const double offset = (link.measurement().p_N - s.initial.position_N).norm();
+  if (offset > o.start_tolerance) {
+    report.stop = StopReason::kRefusedFarFromStart;
+    report.stop_reason = "refused: the vehicle is " + std::to_string(offset) +
                          " m from simulation.initial.position";
-    return 3;
+    return exit_code(report.stop);
   }
 
-  FlightController controller(s);
-  controller.reset();
-  MetricsAccumulator acc(s.route.waypoints.back(), s.route.waypoints.size(), s.analysis);
+  // the flight: the same controller and loop as `slung run`; the log kept in memory and
+  // written after the loop, so that nothing in the loop touches the disk
+  FlightController controller(config.controller);
+  ClosedLoop loop(controller, link, config.control_period, config.steps);
+  std::vector<StepRecord> records;
+  records.reserve(config.steps + 1);
+  link.start(Clock::now());
+  report.metrics =
+      run_loop(loop, config.analysis, [&](const StepRecord& r) { records.push_back(r); });
+  report.stop = link.stop() == StopReason::kNone ? StopReason::kCompleted : link.stop();
+  report.stop_reason = to_string(report.stop);
+  report.stopped_at = report.stop == StopReason::kCompleted
+                          ? static_cast<double>(config.steps) * config.control_period
+                          : loop.record().t;
+  report.last_state_at = std::min(link.times().state, link.times().attitude);
+  report.setpoints_sent = link.setpoints();
+  double unused = 0;
+  stats(link.jitter(), report.loop_jitter_mean_us, report.loop_jitter_p99_us,
+        report.loop_jitter_max_us);
+  stats(link.compute(), report.loop_compute_mean_us, unused, report.loop_compute_max_us);
+
   io::CsvLogWriter log(dir / "log.csv");
-  const double duration = o.duration > 0 ? o.duration : s.simulation.duration;
-  const auto steps = static_cast<std::size_t>(std::llround(duration / dt));
-  std::vector<double> jitter, compute;
-  jitter.reserve(steps + 1);
-  compute.reserve(steps + 1);
-  StepRecord rec;
-  report.stop_reason = "completed";
-  const auto t0 = Clock::now();
-  std::size_t k = 0;
-  for (; k <= steps; ++k) {
-    const double t = static_cast<double>(k) * dt;
-    const auto due = t0 + std::chrono::duration_cast<Clock::duration>(
-                              std::chrono::duration<double>(t / o.speedup));
-    std::this_thread::sleep_until(due);
-    const auto woke = Clock::now();
-    jitter.push_back(std::chrono::duration<double, std::micro>(woke - due).count());
-    drain(t);
-    // safety: stale data, swing, or a signal -> stop commanding
-    if (g_stop)
-      report.stop_reason = "interrupted";
-    else if (t - t_pos > e.link_timeout || t - t_att > e.link_timeout)
-      report.stop_reason = "link lost (no state)";
-    else if (t - t_load > e.link_timeout)
-      report.stop_reason = "link lost (no load angles)";
-    if (report.stop_reason != "completed") break;
-    // load-angle rates by filtered differentiation
-    const Vec2 angles(m.load.phi, m.load.theta);
-    if (have_angles) rates = alpha * rates + (1.0 - alpha) * (angles - prev_angles) / dt;
-    prev_angles = angles;
-    have_angles = true;
-    m.load.phi_dot = rates(0);
-    m.load.theta_dot = rates(1);
-    m.load_valid = true;
-    const double swing =
-        std::acos(std::clamp(std::cos(m.load.phi) * std::cos(m.load.theta), -1.0, 1.0)) *
-        57.29577951308232;
-    if (swing > e.swing_limit_deg) {
-      report.stop_reason = "swing limit";
-      break;
-    }
-    rec.k = k;
-    rec.t = t;
-    rec.measured = m;
-    rec.plant = plant_state_from_angles(m.p_N, m.v_N, m.load);
-    rec.load = m.load;
-    controller.step(t, m, rec);
-    rec.attitude.yaw = s.yaw;
-    rec.applied_force_N = rec.control.force_N;
-    rec.attitude_rpy = Vec3(rec.attitude.roll, rec.attitude.pitch, yaw);
-    // the set-point: attitude quaternion and normalized thrust, body rates ignored
-    mv::SetAttitudeTarget out;
-    out.time_boot_ms = static_cast<std::uint32_t>(t * 1000.0);
-    const Eigen::Quaterniond q =
-        quaternion_zyx(rec.attitude.roll, rec.attitude.pitch, rec.attitude.yaw);
-    out.q = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()),
-             static_cast<float>(q.z())};
-    out.thrust = static_cast<float>(rec.attitude.thrust);
-    out.target_system = 1;
-    out.target_component = 1;
-    out.type_mask = 0x07;
-    send_msg(udp, out, seq, 255, 190);
-    ++report.setpoints_sent;
-    if (k % static_cast<std::size_t>(s.simulation.control_rate) == 0) heartbeat();
-    acc.add(rec);
-    log.write(rec);
-    controller.advance(rec.target_N);
-    compute.push_back(std::chrono::duration<double, std::micro>(Clock::now() - woke).count());
-  }
-  report.stopped_at = std::min(static_cast<double>(k), static_cast<double>(steps)) * dt;
-  report.last_state_at = std::min(t_pos, t_att);
+  for (const StepRecord& r : records) log.write(r);
   log.close();
-  report.metrics = acc.finish(mean_wind_force(s));
-  auto stats = [](std::vector<double> v, double& mean, double& p99, double& mx) {
-    if (v.empty()) return;
-    double sum = 0;
-    for (double x : v) sum += x;
-    mean = sum / static_cast<double>(v.size());
-    std::sort(v.begin(), v.end());
-    p99 = v[static_cast<std::size_t>(0.99 * static_cast<double>(v.size() - 1))];
-    mx = v.back();
-  };
-  double dummy = 0;
-  stats(jitter, report.loop_jitter_mean_us, report.loop_jitter_p99_us, report.loop_jitter_max_us);
-  stats(compute, report.loop_compute_mean_us, dummy, report.loop_compute_max_us);
   std::ofstream(dir / "summary.json") << io::summary_json(s, report.metrics);
-  std::ofstream(dir / "fly.json") << "{\n  \"stop_reason\": \"" << report.stop_reason
-                                  << "\",\n  \"stopped_at_s\": " << report.stopped_at
-                                  << ",\n  \"last_state_at_s\": " << report.last_state_at
-                                  << ",\n  \"setpoints_sent\": " << report.setpoints_sent
-                                  << ",\n  \"speedup\": " << o.speedup
-                                  << ",\n  \"loop_jitter_us\": {\"mean\": "
-                                  << report.loop_jitter_mean_us
-                                  << ", \"p99\": " << report.loop_jitter_p99_us
-                                  << ", \"max\": " << report.loop_jitter_max_us
-                                  << "},\n  \"loop_compute_us\": {\"mean\": "
-                                  << report.loop_compute_mean_us
-                                  << ", \"max\": " << report.loop_compute_max_us << "}\n}\n";
-  return report.stop_reason == "completed" ? 0 : 4;
+  nlohmann::json j;
+  j["stop_reason"] = report.stop_reason;
+  j["stopped_at_s"] = report.stopped_at;
+  j["last_state_at_s"] = report.last_state_at;
+  j["setpoints_sent"] = report.setpoints_sent;
+  j["speedup"] = o.speedup;
+  j["run_status"] = to_string(report.metrics.status);
+  j["loop_jitter_us"] = {{"mean", report.loop_jitter_mean_us},
+                         {"p99", report.loop_jitter_p99_us},
+                         {"max", report.loop_jitter_max_us}};
+  j["loop_compute_us"] = {{"mean", report.loop_compute_mean_us},
+                          {"max", report.loop_compute_max_us}};
+  std::ofstream(dir / "fly.json") << j.dump(2) << "\n";
+  return exit_code(report.stop);
 }
 
 }  // namespace slung::flight

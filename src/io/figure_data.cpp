@@ -9,10 +9,10 @@
 
 namespace slung::io {
 
-std::string figure_data_json(const Scenario& input) {
-  Scenario s = input;
-  finalize(s);
-  const double dt = 1.0 / s.simulation.control_rate;
+std::string figure_data_json(const Scenario& s) {
+  const Config config = resolve(s);
+  const SwingDampingParams& d = config.controller.damping;
+  const double dt = config.control_period;
   const Vec3 start = s.initial.position_N;
   Vec3 leg = s.route.waypoints.front() - start;
   if (leg.norm() < 1e-9) leg = Vec3(20.0, 0.0, 0.0);
@@ -29,10 +29,10 @@ std::string figure_data_json(const Scenario& input) {
   sat.reset(start);
   lin.reset(start);
   InputShaper shapers[3] = {
-      InputShaper(design_shaper(ShaperType::kZV, s.damping.omega_n, s.damping.zeta), dt),
-      InputShaper(design_shaper(ShaperType::kZVD, s.damping.omega_n, s.damping.zeta), dt),
+      InputShaper(design_shaper(ShaperType::kZV, d.omega_n, d.zeta), dt),
+      InputShaper(design_shaper(ShaperType::kZVD, d.omega_n, d.zeta), dt),
       InputShaper(
-          design_shaper(ShaperType::kEI, s.damping.omega_n, s.damping.zeta, s.damping.ei_tolerance),
+          design_shaper(ShaperType::kEI, d.omega_n, d.zeta, d.ei_tolerance),
           dt)};
   for (auto& sh : shapers) sh.reset(sat.sample());
   nlohmann::json j, f4, f10;
@@ -67,7 +67,7 @@ std::string figure_data_json(const Scenario& input) {
   // Fig. 9: impulses
   for (ShaperType type : {ShaperType::kZV, ShaperType::kZVD, ShaperType::kEI}) {
     const ShaperImpulses imp =
-        design_shaper(type, s.damping.omega_n, s.damping.zeta, s.damping.ei_tolerance);
+        design_shaper(type, d.omega_n, d.zeta, d.ei_tolerance);
     nlohmann::json e;
     for (int i = 0; i < imp.count; ++i) {
       e["t"].push_back(imp.time[static_cast<std::size_t>(i)]);
@@ -76,7 +76,7 @@ std::string figure_data_json(const Scenario& input) {
     // the sensitivity curve V(w / w_n)
     for (double ratio = 0.0; ratio <= 2.0 + 1e-9; ratio += 0.01) {
       e["ratio"].push_back(ratio);
-      e["V"].push_back(residual_vibration(imp, ratio * s.damping.omega_n, s.damping.zeta));
+      e["V"].push_back(residual_vibration(imp, ratio * d.omega_n, d.zeta));
     }
     j["shapers"][to_string(type)] = e;
   }
@@ -84,20 +84,16 @@ std::string figure_data_json(const Scenario& input) {
   // Fig. 13: the sigmoid
   for (double p = 0.0; p <= 1.0 + 1e-9; p += 0.005) {
     j["sigmoid"]["p"].push_back(p);
-    j["sigmoid"]["S"].push_back(logistic(p, s.damping.sigmoid.k, s.damping.sigmoid.p_c));
+    j["sigmoid"]["S"].push_back(logistic(p, d.sigmoid.k, d.sigmoid.p_c));
   }
-  j["sigmoid"]["k"] = s.damping.sigmoid.k;
-  j["sigmoid"]["p_c"] = s.damping.sigmoid.p_c;
+  j["sigmoid"]["k"] = d.sigmoid.k;
+  j["sigmoid"]["p_c"] = d.sigmoid.p_c;
 
   // the swing's natural frequency (true cable) and the generator's tuning
   j["omega_n_true"] = std::sqrt(s.system.gravity / s.system.load.length);
-  j["omega_n_tuned"] = s.damping.omega_n;
-  j["zeta_tuned"] = s.damping.zeta;
-  j["feedback_delay_s"] =
-      s.damping.feedback_delay > 0.0
-          ? s.damping.feedback_delay
-          : default_feedback_delay(s.damping.omega_n *
-                                   std::sqrt(1.0 - s.damping.zeta * s.damping.zeta));
+  j["omega_n_tuned"] = d.omega_n;
+  j["zeta_tuned"] = d.zeta;
+  j["feedback_delay_s"] = d.feedback_delay;
   j["scenario"] = s.name;
   j["slung_version"] = SLUNG_VERSION;
   return j.dump() + "\n";

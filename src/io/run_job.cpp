@@ -46,6 +46,7 @@ RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::pat
   if (mat && !mat_export_available())
     throw OutputError(
         "--format mat: this slung was built without libmatio (install libmatio-dev and rebuild)");
+  const Config config = resolve(scenario);
   std::optional<CsvLogWriter> log;
   try {
     if (csv) log.emplace(dir / "log.csv");
@@ -53,13 +54,10 @@ RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::pat
     throw OutputError(e.what());
   }
   std::vector<StepRecord> records;
-  if (mat)
-    records.reserve(
-        static_cast<std::size_t>(scenario.simulation.duration * scenario.simulation.control_rate) +
-        2);
+  if (mat) records.reserve(config.steps + 1);
   RunMetrics m;
   if (log || mat) {
-    m = run_scenario(scenario, [&](const StepRecord& r) {
+    m = run(config, [&](const StepRecord& r) {
       if (log) log->write(r);
       if (mat) records.push_back(r);
     });
@@ -70,34 +68,52 @@ RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::pat
         throw OutputError(e.what());
       }
   } else {
-    m = run_scenario(scenario);
+    m = run(config);
   }
   write_text(dir / "summary.json", summary_json(scenario, m));
   write_text(dir / "scenario.yaml", scenario_to_yaml(scenario));
+  write_text(dir / "resolved.yaml", resolved_to_yaml(config));
   return m;
 }
 
 namespace {
 
-const char* const kCompareKeys[] = {
+// a metric's value as printed in a table: "-" when it has none
+std::string cell(double v, const char* fmt) {
+  if (!std::isfinite(v)) return "-";
+  char b[32];
+  std::snprintf(b, sizeof b, fmt, v);
+  return b;
+}
+
+struct Column {
+  const char* metric;
+  const char* format;
+  int width = 9;
+};
+
+// the columns of the printed tables and of compare.csv, by metric name (metric_table())
+constexpr Column kRunColumns[] = {
+    {"tracking_error_mean_m", "%.4f"}, {"tracking_error_max_m", "%.4f"},
+    {"tracking_error_rms_m", "%.4f"},  {"final_position_error_m", "%.4f"},
+    {"swing_peak_deg", "%.2f"},        {"swing_rms_deg", "%.2f"},
+    {"wind_estimate_error_N", "%.4f"}, {"wall_time_s", "%.4f"},
+    {"realtime_factor", "%.0f"}};
+constexpr Column kCompareColumns[] = {
+    {"swing_peak_deg", "%.2f"},         {"swing_residual_rms_deg", "%.3f"},
+    {"swing_residual_max_deg", "%.3f"}, {"swing_settle_time_s", "%.1f"},
+    {"tracking_error_mean_m", "%.4f", 10}, {"tracking_error_max_m", "%.4f", 10},
+    {"reference_speed_peak_mps", "%.3f"}, {"arrival_lag_s", "%.2f"}};
+constexpr const char* kCompareKeys[] = {
     "swing_peak_deg",       "swing_residual_rms_deg", "swing_residual_max_deg",
     "swing_settle_time_s",  "tracking_error_mean_m",  "tracking_error_max_m",
     "tracking_error_rms_m", "final_position_error_m", "reference_speed_peak_mps",
     "arrival_lag_s",        "wind_estimate_error_N",  "swing_rms_deg"};
 
-double metric(const RunMetrics& m, const std::string& key) {
-  if (key == "swing_peak_deg") return m.swing_peak_deg;
-  if (key == "swing_residual_rms_deg") return m.swing_residual_rms_deg;
-  if (key == "swing_residual_max_deg") return m.swing_residual_max_deg;
-  if (key == "swing_settle_time_s") return m.swing_settle_time_s;
-  if (key == "tracking_error_mean_m") return m.tracking_error_mean_m;
-  if (key == "tracking_error_max_m") return m.tracking_error_max_m;
-  if (key == "tracking_error_rms_m") return m.tracking_error_rms_m;
-  if (key == "final_position_error_m") return m.final_position_error_m;
-  if (key == "reference_speed_peak_mps") return m.reference_speed_peak_mps;
-  if (key == "arrival_lag_s") return m.arrival_lag_s;
-  if (key == "wind_estimate_error_N") return m.wind_estimate_error_N;
-  return m.swing_rms_deg;
+const MetricInfo& metric(const char* name) {
+  const MetricInfo* m = find_metric(name);
+  if (m == nullptr) throw std::logic_error(std::string("no metric named ") + name);
+  return *m;
 }
 
 }  // namespace
@@ -108,26 +124,31 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(const Scenario& scen
                                                             bool write_log) {
   std::vector<std::pair<std::string, RunMetrics>> rows;
   for (const auto& name : modes) {
+    const auto mode = parse_damping_mode(name);
+    if (!mode)
+      throw ScenarioError("--modes: '" + name + "' is not a damping mode (" +
+                          damping_mode_grammar() + ")");
     Scenario s = scenario;
-    s.damping.mode = *parse_damping_mode(name);
+    s.damping.mode = *mode;
     s.name = scenario.name + "/" + name;
     const std::filesystem::path sub = dir / name;
     prepare_output_directory(sub);
     rows.emplace_back(name, run_to_directory(s, sub, write_log));
   }
   // compare.csv and compare.json: one row per mode
-  std::string csv = "mode";
+  std::string csv = "mode,status";
   for (const char* k : kCompareKeys) csv += std::string(",") + k;
   csv += "\n";
   nlohmann::json j;
   j["scenario"] = scenario.name;
   j["slung_version"] = SLUNG_VERSION;
   for (const auto& [name, m] : rows) {
-    csv += name;
+    csv += name + "," + to_string(m.status);
     nlohmann::json row;
     row["mode"] = name;
+    row["status"] = to_string(m.status);
     for (const char* k : kCompareKeys) {
-      const double v = metric(m, k);
+      const double v = metric(k).get(m);
       char buf[32];
       std::snprintf(buf, sizeof buf, "%.9g", v);
       csv += std::string(",") + (std::isfinite(v) ? buf : "");
@@ -145,48 +166,51 @@ std::string compare_table(const std::vector<std::pair<std::string, RunMetrics>>&
   const RunMetrics* none = nullptr;
   for (const auto& [name, m] : rows)
     if (name == "none") none = &m;
+  char line[64];
   std::string out;
-  char line[512];
-  std::snprintf(line, sizeof line, "%-16s %9s %9s %9s %9s %10s %10s %9s %9s %12s\n", "mode",
-                "swing_pk", "resid_rms", "resid_max", "settle_s", "err_mean_m", "err_max_m",
-                "v_ref_pk", "lag_s", "resid/none_%");
+  std::snprintf(line, sizeof line, "%-16s", "mode");
   out += line;
-  auto num = [](double v, const char* fmt) {
-    char b[32];
-    if (!std::isfinite(v)) return std::string("-");
-    std::snprintf(b, sizeof b, fmt, v);
-    return std::string(b);
-  };
+  for (const Column& c : kCompareColumns) {
+    std::snprintf(line, sizeof line, " %*s", c.width, metric(c.metric).heading);
+    out += line;
+  }
+  out += "  resid/none_%  status\n";
   for (const auto& [name, m] : rows) {
+    std::snprintf(line, sizeof line, "%-16s", name.c_str());
+    out += line;
+    for (const Column& c : kCompareColumns) {
+      std::snprintf(line, sizeof line, " %*s", c.width,
+                    cell(metric(c.metric).get(m), c.format).c_str());
+      out += line;
+    }
     const double ratio = none != nullptr
                              ? 100.0 * m.swing_residual_rms_deg / none->swing_residual_rms_deg
                              : std::numeric_limits<double>::quiet_NaN();
-    std::snprintf(
-        line, sizeof line, "%-16s %9s %9s %9s %9s %10s %10s %9s %9s %12s\n", name.c_str(),
-        num(m.swing_peak_deg, "%.2f").c_str(), num(m.swing_residual_rms_deg, "%.3f").c_str(),
-        num(m.swing_residual_max_deg, "%.3f").c_str(), num(m.swing_settle_time_s, "%.1f").c_str(),
-        num(m.tracking_error_mean_m, "%.4f").c_str(), num(m.tracking_error_max_m, "%.4f").c_str(),
-        num(m.reference_speed_peak_mps, "%.3f").c_str(), num(m.arrival_lag_s, "%.2f").c_str(),
-        num(ratio, "%.2f").c_str());
+    std::snprintf(line, sizeof line, " %13s  %s\n", cell(ratio, "%.2f").c_str(),
+                  to_string(m.status));
     out += line;
   }
   return out;
 }
 
 std::string metrics_table(const std::vector<std::pair<std::string, RunMetrics>>& rows) {
+  char line[64];
   std::string out;
-  char line[512];
-  std::snprintf(line, sizeof line, "%-22s %10s %10s %10s %10s %10s %10s %10s %9s %9s\n", "scenario",
-                "err_mean_m", "err_max_m", "err_rms_m", "final_m", "swing_pk", "swing_rms",
-                "w_err_N", "wall_s", "x_realtime");
+  std::snprintf(line, sizeof line, "%-22s", "scenario");
   out += line;
-  for (const auto& [name, m] : rows) {
-    std::snprintf(line, sizeof line,
-                  "%-22s %10.4f %10.4f %10.4f %10.4f %10.2f %10.2f %10.4f %9.4f %9.0f\n",
-                  name.c_str(), m.tracking_error_mean_m, m.tracking_error_max_m,
-                  m.tracking_error_rms_m, m.final_position_error_m, m.swing_peak_deg,
-                  m.swing_rms_deg, m.wind_estimate_error_N, m.wall_time_s, m.realtime_factor);
+  for (const Column& c : kRunColumns) {
+    std::snprintf(line, sizeof line, " %10s", metric(c.metric).heading);
     out += line;
+  }
+  out += "  status\n";
+  for (const auto& [name, m] : rows) {
+    std::snprintf(line, sizeof line, "%-22s", name.c_str());
+    out += line;
+    for (const Column& c : kRunColumns) {
+      std::snprintf(line, sizeof line, " %10s", cell(metric(c.metric).get(m), c.format).c_str());
+      out += line;
+    }
+    out += std::string("  ") + to_string(m.status) + "\n";
   }
   return out;
 }

@@ -11,6 +11,7 @@
 #include <limits>
 #include <map>
 #include <numbers>
+#include <optional>
 #include <sstream>
 
 namespace slung::io {
@@ -203,6 +204,36 @@ Field scalar(std::string path, std::string unit, Range range, std::string descri
   return f;
 }
 
+// a scalar that may be left to resolve(): a number in range, or `auto` (std::nullopt)
+template <typename Get>
+Field auto_scalar(std::string path, std::string unit, Range range, std::string description,
+                  Get get) {
+  Field f;
+  f.info = {path, "number | auto", unit, range.text() + " or auto", "", std::move(description)};
+  f.apply = [path, unit, range, get](const YAML::Node& n, Spec& s) {
+    if (n.IsScalar() && n.Scalar() == "auto") {
+      get(s).reset();
+      return;
+    }
+    if (!n.IsScalar()) fail(path + " = " + node_text(n) + ": expected a number or auto");
+    double v = 0.0;
+    try {
+      v = n.as<double>();
+    } catch (const YAML::Exception&) {
+      fail(path + " = " + node_text(n) + ": expected a number or auto");
+    }
+    if (std::isnan(v) || !range.contains(v))
+      fail(path + " = " + node_text(n) + " is outside the allowed range " + range.text() +
+           (unit == "-" ? "" : " " + unit) + " (or auto)");
+    get(s) = v;
+  };
+  f.emit = [get](const Spec& s) {
+    const std::optional<double>& v = get(const_cast<Spec&>(s));
+    return v ? num_text(*v) : std::string("auto");
+  };
+  return f;
+}
+
 template <int N, typename Get>
 Field vector(std::string path, std::string unit, Range range, std::string description, Get get,
              double scale = 1.0) {
@@ -232,520 +263,579 @@ Field choice(std::string path, std::vector<std::string> choices, std::string des
   return f;
 }
 
+// name and description
+void identity_fields(std::vector<Field>& v) {
+  {
+    Field f;
+    f.info = {"name", "string",
+              "-",    "any",
+              "",     "Scenario name used in tables and summary.json (default: the file's stem)"};
+    f.apply = [](const YAML::Node& n, Spec& s) { s.s.name = read_string(n, "name"); };
+    f.emit = [](const Spec& s) { return s.s.name; };
+    v.push_back(f);
+    f.info = {"description", "string", "-", "any", "", "Free text, copied to summary.json"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      s.s.description = read_string(n, "description");
+    };
+    f.emit = [](const Spec& s) { return s.s.description; };
+    v.push_back(f);
+  }
+}
+
+// plant.*: what turns F into motion
+void plant_fields(std::vector<Field>& v) {
+  v.push_back(choice(
+      "plant.type", {"ideal_force", "attitude_loop"},
+      "ideal_force: F acts on the UAV (the paper's simulation); attitude_loop: F -> set-point -> "
+      "autopilot -> thrust along body -z",
+      [](Spec& s, const std::string& c) {
+        s.s.plant_type = c == "attitude_loop" ? PlantType::kAttitudeLoop : PlantType::kIdealForce;
+      },
+      [](const Spec& s) {
+        return std::string(s.s.plant_type == PlantType::kAttitudeLoop ? "attitude_loop"
+                                                                      : "ideal_force");
+      }));
+  v.push_back(vector<3>(
+      "plant.attitude.inertia", "kg m^2", positive(),
+      "Principal moments Ixx, Iyy, Izz of the UAV (a 2.5 kg hexacopter: 0.03, 0.03, 0.05)",
+      [](Spec& s) -> Vec3& { return s.s.attitude_loop.inertia; }));
+  v.push_back(scalar("plant.attitude.time_constant", "s", positive(),
+                     "Attitude loop: rate command = angle error / time_constant",
+                     [](Spec& s) -> double& { return s.s.attitude_loop.time_constant; }));
+  v.push_back(scalar(
+      "plant.attitude.max_rate_deg_s", "deg/s", positive(),
+      "Roll/pitch rate limit of the autopilot",
+      [](Spec& s) -> double& { return s.s.attitude_loop.max_rate; }, kDeg));
+  v.push_back(scalar(
+      "plant.attitude.max_yaw_rate_deg_s", "deg/s", positive(), "Yaw rate limit",
+      [](Spec& s) -> double& { return s.s.attitude_loop.max_yaw_rate; }, kDeg));
+  v.push_back(scalar("plant.attitude.rate_bandwidth", "rad/s", positive(),
+                     "Rate-loop bandwidth: torque = J bw (w_cmd - w) + w x J w",
+                     [](Spec& s) -> double& { return s.s.attitude_loop.rate_bandwidth; }));
+  v.push_back(scalar("plant.attitude.motor_time_constant", "s", non_negative(),
+                     "First-order motor lag of thrust and torque (0 = none)",
+                     [](Spec& s) -> double& { return s.s.attitude_loop.motor_time_constant; }));
+}
+
+// vehicle.*, load.*, environment.*, wind.*: the physical system (Table 1)
+void system_fields(std::vector<Field>& v) {
+  v.push_back(scalar("vehicle.mass", "kg", positive(), "UAV mass m_c (Table 1: 2.5)",
+                     [](Spec& s) -> double& { return s.s.system.vehicle.mass; }));
+  v.push_back(scalar("load.mass", "kg", positive(), "Payload mass m_L (Table 1: 0.25)",
+                     [](Spec& s) -> double& { return s.s.system.load.mass; }));
+  v.push_back(scalar("load.length", "m", positive(), "Cable length L (Table 1: 4.2)",
+                     [](Spec& s) -> double& { return s.s.system.load.length; }));
+  v.push_back(scalar("load.damping", "N m s/rad", non_negative(),
+                     "Swing damping d of D = diag(0,0,0,d,d), eq. (12)",
+                     [](Spec& s) -> double& { return s.s.system.load.damping; }));
+  v.push_back(choice(
+      "load.damping_model", {"angles", "isotropic"},
+      "How d acts in the plant: 'angles' = the paper's D on (dphi_L, dtheta_L); 'isotropic' = "
+      "torque -d*omega on the cable",
+      [](Spec& s, const std::string& c) {
+        s.s.system.load.damping_model =
+            c == "angles" ? SwingDampingModel::kAngles : SwingDampingModel::kIsotropic;
+      },
+      [](const Spec& s) {
+        return std::string(
+            s.s.system.load.damping_model == SwingDampingModel::kAngles ? "angles" : "isotropic");
+      }));
+  v.push_back(scalar("environment.gravity", "m/s^2", Range{0.0, 100.0, true, false},
+                     "Gravitational acceleration g, along +z (down)",
+                     [](Spec& s) -> double& { return s.s.system.gravity; }));
+  v.push_back(vector<3>(
+      "wind.mean", "N", finite(),
+      "Constant wind force w on the UAV (NED), unknown to the controller (added to any drag)",
+      [](Spec& s) -> Vec3& { return s.s.wind_N; }));
+  v.push_back(vector<3>("wind.velocity", "m/s", finite(),
+                        "Mean wind velocity (NED, where it blows to), acting through drag",
+                        [](Spec& s) -> Vec3& { return s.s.wind_field.velocity_N; }));
+  v.push_back(scalar("wind.drag_area", "m^2", non_negative(),
+                     "UAV drag coefficient times area Cd A (0 = no drag)",
+                     [](Spec& s) -> double& { return s.s.wind_field.drag_area; }));
+  v.push_back(scalar("wind.load_drag_area", "m^2", non_negative(),
+                     "Load Cd A (0 = no drag on the load)",
+                     [](Spec& s) -> double& { return s.s.wind_field.load_drag_area; }));
+  v.push_back(scalar("wind.air_density", "kg/m^3", positive(), "Air density rho",
+                     [](Spec& s) -> double& { return s.s.wind_field.air_density; }));
+  v.push_back(
+      scalar("wind.turbulence.w20", "m/s", non_negative(),
+             "Dryden (MIL-F-8785C low altitude) wind speed at 20 ft, W20; sigma_w = 0.1 W20 (0 = "
+             "no gusts)",
+             [](Spec& s) -> double& { return s.s.wind_field.turbulence.wind_speed_20ft; }));
+  v.push_back(auto_scalar(
+      "wind.turbulence.altitude", "m", positive(),
+      "Altitude for the Dryden scale lengths (auto = the initial altitude, at least 10 ft)",
+      [](Spec& s) -> std::optional<double>& { return s.s.wind_field.turbulence.altitude; }));
+  {
+    Field f;
+    f.info = {"wind.turbulence.seed",
+              "integer",
+              "-",
+              "[0, 2^53]",
+              "",
+              "Seed of the gust noise (same seed, same gusts)"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      const double seed = read_ranged(n, "wind.turbulence.seed",
+                                      Range{0.0, 9007199254740992.0, false, false}, "");
+      if (seed != std::floor(seed))
+        fail("wind.turbulence.seed = " + node_text(n) + ": expected a whole number");
+      s.s.wind_field.turbulence.seed = static_cast<std::uint64_t>(seed);
+    };
+    f.emit = [](const Spec& s) { return std::to_string(s.s.wind_field.turbulence.seed); };
+    v.push_back(f);
+  }
+}
+
+// controller.*: Theorem 1 and Appendix A
+void controller_fields(std::vector<Field>& v) {
+  {
+    Field f;
+    f.info = {"controller.K1",
+              "3 numbers or 3x3",
+              "1/s",
+              "diagonal > 0, or symmetric positive definite",
+              "",
+              "K1 of eq. (27): alpha_1:3 = dr - K1 z1"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      s.s.gains.K1 = read_gain<3>(n, "controller.K1");
+    };
+    f.emit = [](const Spec& s) { return gain_text<3>(s.s.gains.K1); };
+    v.push_back(f);
+    f.info = {"controller.K2",
+              "5 numbers or 5x5",
+              "-",
+              "diagonal > 0, or symmetric positive definite",
+              "",
+              "K2 of eqs. (30)-(42), acting on z2 = nu - alpha"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      s.s.gains.K2 = read_gain<5>(n, "controller.K2");
+    };
+    f.emit = [](const Spec& s) { return gain_text<5>(s.s.gains.K2); };
+    v.push_back(f);
+  }
+  v.push_back(choice(
+      "controller.type", {"backstepping", "open_loop"},
+      "backstepping = Theorem 1; open_loop = replay controller.open_loop_file (the controller "
+      "still runs, unapplied)",
+      [](Spec& s, const std::string& c) {
+        s.s.controller_type =
+            c == "open_loop" ? ControllerType::kOpenLoop : ControllerType::kBackstepping;
+      },
+      [](const Spec& s) {
+        return std::string(s.s.controller_type == ControllerType::kOpenLoop ? "open_loop"
+                                                                            : "backstepping");
+      }));
+  {
+    Field f;
+    f.info = {
+        "controller.open_loop_file",
+        "path",
+        "-",
+        "CSV of t [s], Fx, Fy, Fz [N] (NED), t increasing",
+        "",
+        "Force history of controller.type open_loop, relative to the scenario file's folder"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      s.open_loop_file = read_string(n, "controller.open_loop_file");
+    };
+    f.emit = [](const Spec& s) {
+      return s.open_loop_file.empty() ? std::string("\"\"") : s.open_loop_file;
+    };
+    v.push_back(f);
+  }
+  v.push_back(scalar("controller.rho", "-", non_negative(),
+                     "Wind-estimate gain rho of eq. (32) (0 = no integral action)",
+                     [](Spec& s) -> double& { return s.s.gains.rho; }));
+  v.push_back(scalar("controller.epsilon", "kg m^2", positive(),
+                     "Singularity-avoidance epsilon of eqs. (18)-(19)",
+                     [](Spec& s) -> double& { return s.s.gains.epsilon; }));
+  v.push_back(scalar("controller.force_limit", "N", Range{0.0, kInf, true, true, true},
+                     "Cap on |F| (.inf = none, the paper's ideal force actuation)",
+                     [](Spec& s) -> double& { return s.s.gains.force_limit; }));
+  v.push_back(scalar(
+      "controller.yaw_deg", "deg", Range{-360.0, 360.0, false, false},
+      "Yaw set-point psi_d (Appendix A)", [](Spec& s) -> double& { return s.s.yaw; }, kDeg));
+  v.push_back(choice(
+      "controller.attitude.mapping", {"exact", "approximate"},
+      "Force-to-attitude mapping of Appendix A: exact solution of (69)-(71), or (72)-(73)",
+      [](Spec& s, const std::string& c) {
+        s.s.attitude_mapping =
+            c == "exact" ? AttitudeMapping::kExact : AttitudeMapping::kApproximate;
+      },
+      [](const Spec& s) {
+        return std::string(s.s.attitude_mapping == AttitudeMapping::kExact ? "exact"
+                                                                           : "approximate");
+      }));
+  v.push_back(scalar(
+      "controller.attitude.max_tilt_deg", "deg", Range{0.0, 90.0, true, true},
+      "Largest tilt of the thrust axis from vertical",
+      [](Spec& s) -> double& { return s.s.attitude.max_tilt; }, kDeg));
+  v.push_back(scalar("controller.attitude.thrust_min", "-", Range{0.0, 1.0, false, true},
+                     "Normalized thrust lower limit",
+                     [](Spec& s) -> double& { return s.s.attitude.thrust_min; }));
+  v.push_back(scalar("controller.attitude.thrust_max", "-", Range{0.0, 1.0, true, false},
+                     "Normalized thrust upper limit",
+                     [](Spec& s) -> double& { return s.s.attitude.thrust_max; }));
+  v.push_back(scalar("controller.attitude.hover_thrust", "-", Range{0.0, 1.0, true, true},
+                     "Normalized thrust that holds (m_c + m_L) g (paper: 0.5)",
+                     [](Spec& s) -> double& { return s.s.attitude.hover_thrust; }));
+}
+
+// reference.*: the reference model (53)-(58)
+void reference_fields(std::vector<Field>& v) {
+  v.push_back(scalar("reference.omega0", "rad/s", positive(),
+                     "omega_0 of the reference model (53)",
+                     [](Spec& s) -> double& { return s.s.reference.omega0; }));
+  v.push_back(scalar("reference.zeta", "-", positive(), "zeta of the reference model (53)",
+                     [](Spec& s) -> double& { return s.s.reference.zeta; }));
+  v.push_back(scalar("reference.v_max", "m/s", positive(), "Speed limit of (55) (Table 1: 4)",
+                     [](Spec& s) -> double& { return s.s.reference.v_max; }));
+  v.push_back(scalar("reference.a_max", "m/s^2", positive(),
+                     "Acceleration limit of (56) (Table 1: 7)",
+                     [](Spec& s) -> double& { return s.s.reference.a_max; }));
+  v.push_back(scalar("reference.j_max", "m/s^3", positive(), "Jerk limit of (57)",
+                     [](Spec& s) -> double& { return s.s.reference.j_max; }));
+  {
+    Field f;
+    f.info = {"reference.strict_limits",
+              "bool",
+              "-",
+              "true | false",
+              "",
+              "Project the reference onto the v/a/j limits (hard limits; the paper's cascade "
+              "overshoots them by ~1 %)"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      s.s.reference.strict_limits = read_bool(n, "reference.strict_limits");
+    };
+    f.emit = [](const Spec& s) {
+      return std::string(s.s.reference.strict_limits ? "true" : "false");
+    };
+    v.push_back(f);
+  }
+}
+
+// damping.*: swing damping, Secs. 6-7 (Fig. 14)
+void damping_fields(std::vector<Field>& v) {
+  {
+    Field f;
+    std::string all;
+    for (const auto& m : damping_mode_names()) all += (all.empty() ? "" : " | ") + m;
+    f.info = {"damping.mode",
+              "string",
+              "-",
+              all + " (" + damping_mode_grammar() + ")",
+              "",
+              "Swing-damping generator: input shaper (zv, zvd, ei), delayed feedback (df), sigmoid "
+              "schedule"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      const auto mode = n.IsScalar() ? parse_damping_mode(n.Scalar()) : std::nullopt;
+      if (!mode)
+        fail("damping.mode = " + node_text(n) + ": not a damping mode (" +
+             damping_mode_grammar() + ")");
+      s.s.damping.mode = *mode;
+    };
+    f.emit = [](const Spec& s) { return to_string(s.s.damping.mode); };
+    v.push_back(f);
+  }
+  v.push_back(auto_scalar("damping.tuning_length", "m", positive(),
+                          "Cable length the shaper and feedback are tuned for (auto = load.length)",
+                          [](Spec& s) -> std::optional<double>& { return s.s.damping.tuning_length; }));
+  v.push_back(auto_scalar(
+      "damping.frequency", "rad/s", positive(),
+      "Swing natural frequency w_n the generator assumes (auto = sqrt(g / tuning_length))",
+      [](Spec& s) -> std::optional<double>& { return s.s.damping.omega_n; }));
+  v.push_back(auto_scalar(
+      "damping.zeta", "-", Range{0.0, 1.0, false, true},
+      "Swing damping ratio the shaper assumes (auto = d / (2 m_L L^2 w_n), docs/model.md)",
+      [](Spec& s) -> std::optional<double>& { return s.s.damping.zeta; }));
+  v.push_back(scalar("damping.ei_tolerance", "-", Range{0.0, 1.0, true, true},
+                     "Residual vibration V the EI shaper accepts at w_n",
+                     [](Spec& s) -> double& { return s.s.damping.ei_tolerance; }));
+  v.push_back(scalar("damping.feedback_gain", "-", non_negative(),
+                     "G_d of eqs. (63)-(64) (paper: 0.325)",
+                     [](Spec& s) -> double& { return s.s.damping.feedback_gain; }));
+  v.push_back(auto_scalar(
+      "damping.feedback_delay", "s", Range{0.0, 60.0, true, false},
+      "tau_d of eq. (63), rounded to whole control steps (auto = eq. (64): 0.325 * 2 pi / w_d)",
+      [](Spec& s) -> std::optional<double>& { return s.s.damping.feedback_delay; }));
+  v.push_back(auto_scalar("damping.feedback_length", "m", positive(),
+                          "L in eq. (63) (auto = tuning_length)",
+                          [](Spec& s) -> std::optional<double>& { return s.s.damping.feedback_length; }));
+  v.push_back(scalar("damping.feedback_smoothing", "s", non_negative(),
+                     "Half window of the least-squares fit that differentiates the delayed "
+                     "angles (one step = central differences)",
+                     [](Spec& s) -> double& { return s.s.damping.feedback_smoothing; }));
+  v.push_back(scalar("damping.switch_time", "s", non_negative(),
+                     "Blend time of a damping-mode switch in flight (0 = at once)",
+                     [](Spec& s) -> double& { return s.s.damping.switch_time; }));
+  v.push_back(scalar("damping.sigmoid.threshold", "m/s^2", positive(),
+                     "Acceleration threshold a_t of eq. (67)",
+                     [](Spec& s) -> double& { return s.s.damping.sigmoid.threshold; }));
+  v.push_back(scalar("damping.sigmoid.window", "s", non_negative(),
+                     "Length N dt of the acceleration window of eq. (66) (N + 1 samples)",
+                     [](Spec& s) -> double& { return s.s.damping.sigmoid.window; }));
+  v.push_back(scalar("damping.sigmoid.k", "-", positive(),
+                     "Steepness k of the logistic (68) (paper: 30)",
+                     [](Spec& s) -> double& { return s.s.damping.sigmoid.k; }));
+  v.push_back(scalar("damping.sigmoid.p_c", "-", Range{0.0, 1.0, false, false},
+                     "Centre p_c of the logistic (68) (paper: 0.7)",
+                     [](Spec& s) -> double& { return s.s.damping.sigmoid.p_c; }));
+}
+
+// mission.*: the route
+void mission_fields(std::vector<Field>& v) {
+  v.push_back(choice(
+      "mission.type", {"step", "waypoints"},
+      "A single step from the initial position, or a waypoint route",
+      [](Spec& s, const std::string& c) { s.mission_type = c; },
+      [](const Spec& s) { return s.mission_type; }));
+  {
+    Field f = vector<3>(
+        "mission.step", "m", finite(),
+        "Step displacement from simulation.initial.position (type step; Sec. 5.2: 20 m)",
+        [](Spec& s) -> Vec3& { return s.step; });
+    auto apply = f.apply;
+    f.apply = [apply](const YAML::Node& n, Spec& s) {
+      apply(n, s);
+      s.step_set = true;
+    };
+    v.push_back(f);
+  }
+  {
+    Field f;
+    f.info = {"mission.waypoints",
+              "list of 3-vectors",
+              "m",
+              "at least one, finite",
+              "",
+              "NED waypoints visited in order (type waypoints)"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      if (!n.IsSequence() || n.size() == 0)
+        fail("mission.waypoints = " + node_text(n) +
+             ": expected a non-empty list of [north, east, down] points");
+      s.waypoints.clear();
+      for (std::size_t i = 0; i < n.size(); ++i)
+        s.waypoints.push_back(
+            read_vector<3>(n[i], "mission.waypoints[" + std::to_string(i) + "]", finite(), "m"));
+      s.waypoints_set = true;
+    };
+    f.emit = [](const Spec& s) {
+      std::string out = "[";
+      for (std::size_t i = 0; i < s.waypoints.size(); ++i)
+        out += (i ? ", " : "") + vec_text(s.waypoints[i]);
+      return out + "]";
+    };
+    v.push_back(f);
+  }
+  v.push_back(scalar("mission.acceptance_radius", "m", positive(),
+                     "Distance to a waypoint that counts as reached",
+                     [](Spec& s) -> double& { return s.s.route.acceptance_radius; }));
+  v.push_back(scalar("mission.hold_time", "s", non_negative(),
+                     "Time to stay within the radius before the next waypoint",
+                     [](Spec& s) -> double& { return s.s.route.hold_time; }));
+  v.push_back(
+      scalar("mission.start_delay", "s", non_negative(),
+             "Hover at the initial position this long before the route starts (Sec. 7.2: 20 s)",
+             [](Spec& s) -> double& { return s.s.route.start_delay; }));
+}
+
+// simulation.*
+void simulation_fields(std::vector<Field>& v) {
+  v.push_back(scalar("simulation.duration", "s", Range{0.0, 1e6, true, false}, "Simulated time",
+                     [](Spec& s) -> double& { return s.s.simulation.duration; }));
+  v.push_back(scalar("simulation.control_rate", "Hz", Range{0.0, 1e5, true, false},
+                     "Controller and reference-model rate (paper: 20; default 50)",
+                     [](Spec& s) -> double& { return s.s.simulation.control_rate; }));
+  v.push_back(
+      scalar("simulation.plant_rate", "Hz", Range{0.0, 1e6, true, false},
+             "RK4 plant rate, an integer multiple of control_rate (paper: 20; default 1000)",
+             [](Spec& s) -> double& { return s.s.simulation.plant_rate; }));
+  v.push_back(vector<3>("simulation.initial.position", "m", finite(),
+                        "Initial UAV position (NED)",
+                        [](Spec& s) -> Vec3& { return s.s.initial.position_N; }));
+  v.push_back(vector<3>("simulation.initial.velocity", "m/s", finite(),
+                        "Initial UAV velocity (NED)",
+                        [](Spec& s) -> Vec3& { return s.s.initial.velocity_N; }));
+  {
+    Field f;
+    f.info = {"simulation.initial.load_angles_deg",
+              "2-vector",
+              "deg",
+              "each (-90, 90)",
+              "",
+              "Initial swing [phi_L, theta_L] (theta_L > 0: load north, phi_L > 0: load west)"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      const Vec2 a = read_vector<2>(n, "simulation.initial.load_angles_deg",
+                                    Range{-90.0, 90.0, true, true}, "deg");
+      s.s.initial.load.phi = a(0) * kDeg;
+      s.s.initial.load.theta = a(1) * kDeg;
+    };
+    f.emit = [](const Spec& s) {
+      return vec_text(Vec2(s.s.initial.load.phi / kDeg, s.s.initial.load.theta / kDeg));
+    };
+    v.push_back(f);
+    f.info = {"simulation.initial.load_rates_deg_s", "2-vector", "deg/s", "each finite", "",
+              "Initial [dphi_L, dtheta_L]"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      const Vec2 a = read_vector<2>(n, "simulation.initial.load_rates_deg_s", finite(), "deg/s");
+      s.s.initial.load.phi_dot = a(0) * kDeg;
+      s.s.initial.load.theta_dot = a(1) * kDeg;
+    };
+    f.emit = [](const Spec& s) {
+      return vec_text(Vec2(s.s.initial.load.phi_dot / kDeg, s.s.initial.load.theta_dot / kDeg));
+    };
+    v.push_back(f);
+  }
+}
+
+// sensors.*: GNSS/INS and two encoders (Sec. 5.1)
+void sensor_fields(std::vector<Field>& v) {
+  {
+    Field f;
+    f.info = {"sensors.enabled",
+              "bool",
+              "-",
+              "true | false",
+              "",
+              "Measure through the sensor models (false: the controller sees the true state)"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      s.s.sensors.enabled = read_bool(n, "sensors.enabled");
+    };
+    f.emit = [](const Spec& s) { return std::string(s.s.sensors.enabled ? "true" : "false"); };
+    v.push_back(f);
+    f.info = {"sensors.seed", "integer", "-", "[0, 2^53]", "", "Seed of the sensor noise"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      const double seed =
+          read_ranged(n, "sensors.seed", Range{0.0, 9007199254740992.0, false, false}, "");
+      if (seed != std::floor(seed))
+        fail("sensors.seed = " + node_text(n) + ": expected a whole number");
+      s.s.sensors.seed = static_cast<std::uint64_t>(seed);
+    };
+    f.emit = [](const Spec& s) { return std::to_string(s.s.sensors.seed); };
+    v.push_back(f);
+  }
+  v.push_back(scalar("sensors.gnss.position_noise", "m", non_negative(),
+                     "GNSS/INS position noise, 1-sigma per axis",
+                     [](Spec& s) -> double& { return s.s.sensors.gnss.position_noise; }));
+  v.push_back(scalar("sensors.gnss.velocity_noise", "m/s", non_negative(),
+                     "GNSS/INS velocity noise, 1-sigma per axis",
+                     [](Spec& s) -> double& { return s.s.sensors.gnss.velocity_noise; }));
+  v.push_back(scalar("sensors.gnss.rate", "Hz", non_negative(),
+                     "GNSS/INS sample rate, held between samples (0 = every control step)",
+                     [](Spec& s) -> double& { return s.s.sensors.gnss.rate; }));
+  v.push_back(scalar("sensors.gnss.latency", "s", Range{0.0, 10.0, false, false},
+                     "GNSS/INS delay, rounded to whole control steps",
+                     [](Spec& s) -> double& { return s.s.sensors.gnss.latency; }));
+  v.push_back(scalar(
+      "sensors.encoders.noise_deg", "deg", non_negative(), "Load-angle encoder noise, 1-sigma",
+      [](Spec& s) -> double& { return s.s.sensors.encoders.noise; }, kDeg));
+  v.push_back(scalar(
+      "sensors.encoders.resolution_deg", "deg", non_negative(),
+      "Encoder quantization step (0 = none; 12 bit = 0.0879)",
+      [](Spec& s) -> double& { return s.s.sensors.encoders.resolution; }, kDeg));
+  v.push_back(scalar("sensors.encoders.rate", "Hz", non_negative(),
+                     "Encoder sample rate (0 = every control step)",
+                     [](Spec& s) -> double& { return s.s.sensors.encoders.rate; }));
+  v.push_back(scalar("sensors.encoders.rate_filter_cutoff", "Hz", positive(),
+                     "Cut-off of the filtered differentiation that gives the angle rates",
+                     [](Spec& s) -> double& { return s.s.sensors.encoders.rate_filter_cutoff; }));
+  v.push_back(scalar("sensors.encoders.dropout_start", "s", Range{-1.0, kInf, false, true},
+                     "Start of an encoder dropout (-1 = none)",
+                     [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_start; }));
+  v.push_back(scalar("sensors.encoders.dropout_end", "s", Range{-1.0, kInf, false, true},
+                     "End of the encoder dropout",
+                     [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_end; }));
+  v.push_back(scalar(
+      "sensors.encoders.dropout_fade", "s", non_negative(),
+      "During a dropout the controller's angle estimate fades to hanging straight over this time",
+      [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_fade; }));
+}
+
+// analysis.*: the windows of the metrics
+void analysis_fields(std::vector<Field>& v) {
+  v.push_back(choice(
+      "analysis.residual_window", {"after_arrival", "route"},
+      "Window of the residual-swing metrics: 10 s to 30 s after the nominal reference arrives, "
+      "or from departure to the end",
+      [](Spec& s, const std::string& c) {
+        s.s.analysis.residual_window =
+            c == "route" ? ResidualWindow::kRoute : ResidualWindow::kAfterArrival;
+      },
+      [](const Spec& s) {
+        return std::string(
+            s.s.analysis.residual_window == ResidualWindow::kRoute ? "route" : "after_arrival");
+      }));
+  v.push_back(scalar("analysis.arrival_tolerance", "m", positive(),
+                     "Distance to the last waypoint at which a reference counts as arrived",
+                     [](Spec& s) -> double& { return s.s.analysis.arrival_tolerance; }));
+  v.push_back(scalar("analysis.settle_threshold", "deg", positive(),
+                     "Swing amplitude below which the load counts as settled",
+                     [](Spec& s) -> double& { return s.s.analysis.settle_threshold; }));
+}
+
+// flight.*: the flight bridge (slung fly / slung sitl)
+void flight_fields(std::vector<Field>& v) {
+  v.push_back(choice(
+      "flight.autopilot", {"ardupilot", "px4"},
+      "ardupilot: command in flight.mode_number (GUIDED); px4: stream set-points, command in "
+      "OFFBOARD",
+      [](Spec& s, const std::string& c) {
+        s.s.flight.autopilot =
+            c == "px4" ? FlightParams::Autopilot::kPx4 : FlightParams::Autopilot::kArduPilot;
+      },
+      [](const Spec& s) {
+        return std::string(s.s.flight.autopilot == FlightParams::Autopilot::kPx4 ? "px4"
+                                                                                 : "ardupilot");
+      }));
+  {
+    Field f;
+    f.info = {"flight.mode_number",
+              "integer",
+              "-",
+              "[0, 2^32)",
+              "",
+              "ArduPilot HEARTBEAT custom_mode that allows commanding (Copter GUIDED = 4, "
+              "GUIDED_NOGPS = 20)"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      const double m =
+          read_ranged(n, "flight.mode_number", Range{0.0, 4294967295.0, false, false}, "");
+      if (m != std::floor(m))
+        fail("flight.mode_number = " + node_text(n) + ": expected a whole number");
+      s.s.flight.mode_number = static_cast<std::uint32_t>(m);
+    };
+    f.emit = [](const Spec& s) { return std::to_string(s.s.flight.mode_number); };
+    v.push_back(f);
+  }
+  v.push_back(scalar("flight.link_timeout", "s", positive(),
+                     "Stop commanding when state or encoder data are older than this",
+                     [](Spec& s) -> double& { return s.s.flight.link_timeout; }));
+  v.push_back(scalar("flight.swing_limit_deg", "deg", Range{0.0, 90.0, true, false},
+                     "Stop commanding beyond this swing",
+                     [](Spec& s) -> double& { return s.s.flight.swing_limit_deg; }));
+  v.push_back(scalar("flight.start_timeout", "s", positive(),
+                     "Wait this long for the vehicle in the commanded mode",
+                     [](Spec& s) -> double& { return s.s.flight.start_timeout; }));
+}
+
 const std::vector<Field>& registry() {
   static const std::vector<Field> fields = [] {
     std::vector<Field> v;
-    // identity
-    {
-      Field f;
-      f.info = {"name", "string",
-                "-",    "any",
-                "",     "Scenario name used in tables and summary.json (default: the file's stem)"};
-      f.apply = [](const YAML::Node& n, Spec& s) { s.s.name = read_string(n, "name"); };
-      f.emit = [](const Spec& s) { return s.s.name; };
-      v.push_back(f);
-      f.info = {"description", "string", "-", "any", "", "Free text, copied to summary.json"};
-      f.apply = [](const YAML::Node& n, Spec& s) {
-        s.s.description = read_string(n, "description");
-      };
-      f.emit = [](const Spec& s) { return s.s.description; };
-      v.push_back(f);
-    }
-    // what turns F into motion
-    v.push_back(choice(
-        "plant.type", {"ideal_force", "attitude_loop"},
-        "ideal_force: F acts on the UAV (the paper's simulation); attitude_loop: F -> set-point -> "
-        "autopilot -> thrust along body -z",
-        [](Spec& s, const std::string& c) {
-          s.s.plant_type = c == "attitude_loop" ? PlantType::kAttitudeLoop : PlantType::kIdealForce;
-        },
-        [](const Spec& s) {
-          return std::string(s.s.plant_type == PlantType::kAttitudeLoop ? "attitude_loop"
-                                                                        : "ideal_force");
-        }));
-    v.push_back(vector<3>(
-        "plant.attitude.inertia", "kg m^2", positive(),
-        "Principal moments Ixx, Iyy, Izz of the UAV (a 2.5 kg hexacopter: 0.03, 0.03, 0.05)",
-        [](Spec& s) -> Vec3& { return s.s.attitude_loop.inertia; }));
-    v.push_back(scalar("plant.attitude.time_constant", "s", positive(),
-                       "Attitude loop: rate command = angle error / time_constant",
-                       [](Spec& s) -> double& { return s.s.attitude_loop.time_constant; }));
-    v.push_back(scalar(
-        "plant.attitude.max_rate_deg_s", "deg/s", positive(),
-        "Roll/pitch rate limit of the autopilot",
-        [](Spec& s) -> double& { return s.s.attitude_loop.max_rate; }, kDeg));
-    v.push_back(scalar(
-        "plant.attitude.max_yaw_rate_deg_s", "deg/s", positive(), "Yaw rate limit",
-        [](Spec& s) -> double& { return s.s.attitude_loop.max_yaw_rate; }, kDeg));
-    v.push_back(scalar("plant.attitude.rate_bandwidth", "rad/s", positive(),
-                       "Rate-loop bandwidth: torque = J bw (w_cmd - w) + w x J w",
-                       [](Spec& s) -> double& { return s.s.attitude_loop.rate_bandwidth; }));
-    v.push_back(scalar("plant.attitude.motor_time_constant", "s", non_negative(),
-                       "First-order motor lag of thrust and torque (0 = none)",
-                       [](Spec& s) -> double& { return s.s.attitude_loop.motor_time_constant; }));
-    // the physical system (Table 1)
-    v.push_back(scalar("vehicle.mass", "kg", positive(), "UAV mass m_c (Table 1: 2.5)",
-                       [](Spec& s) -> double& { return s.s.system.vehicle.mass; }));
-    v.push_back(scalar("load.mass", "kg", positive(), "Payload mass m_L (Table 1: 0.25)",
-                       [](Spec& s) -> double& { return s.s.system.load.mass; }));
-    v.push_back(scalar("load.length", "m", positive(), "Cable length L (Table 1: 4.2)",
-                       [](Spec& s) -> double& { return s.s.system.load.length; }));
-    v.push_back(scalar("load.damping", "N m s/rad", non_negative(),
-                       "Swing damping d of D = diag(0,0,0,d,d), eq. (12)",
-                       [](Spec& s) -> double& { return s.s.system.load.damping; }));
-    v.push_back(choice(
-        "load.damping_model", {"angles", "isotropic"},
-        "How d acts in the plant: 'angles' = the paper's D on (dphi_L, dtheta_L); 'isotropic' = "
-        "torque -d*omega on the cable",
-        [](Spec& s, const std::string& c) {
-          s.s.system.load.damping_model =
-              c == "angles" ? SwingDampingModel::kAngles : SwingDampingModel::kIsotropic;
-        },
-        [](const Spec& s) {
-          return std::string(
-              s.s.system.load.damping_model == SwingDampingModel::kAngles ? "angles" : "isotropic");
-        }));
-    v.push_back(scalar("environment.gravity", "m/s^2", Range{0.0, 100.0, true, false},
-                       "Gravitational acceleration g, along +z (down)",
-                       [](Spec& s) -> double& { return s.s.system.gravity; }));
-    v.push_back(vector<3>(
-        "wind.mean", "N", finite(),
-        "Constant wind force w on the UAV (NED), unknown to the controller (added to any drag)",
-        [](Spec& s) -> Vec3& { return s.s.wind_N; }));
-    v.push_back(vector<3>("wind.velocity", "m/s", finite(),
-                          "Mean wind velocity (NED, where it blows to), acting through drag",
-                          [](Spec& s) -> Vec3& { return s.s.wind_field.velocity_N; }));
-    v.push_back(scalar("wind.drag_area", "m^2", non_negative(),
-                       "UAV drag coefficient times area Cd A (0 = no drag)",
-                       [](Spec& s) -> double& { return s.s.wind_field.drag_area; }));
-    v.push_back(scalar("wind.load_drag_area", "m^2", non_negative(),
-                       "Load Cd A (0 = no drag on the load)",
-                       [](Spec& s) -> double& { return s.s.wind_field.load_drag_area; }));
-    v.push_back(scalar("wind.air_density", "kg/m^3", positive(), "Air density rho",
-                       [](Spec& s) -> double& { return s.s.wind_field.air_density; }));
-    v.push_back(
-        scalar("wind.turbulence.w20", "m/s", non_negative(),
-               "Dryden (MIL-F-8785C low altitude) wind speed at 20 ft, W20; sigma_w = 0.1 W20 (0 = "
-               "no gusts)",
-               [](Spec& s) -> double& { return s.s.wind_field.turbulence.wind_speed_20ft; }));
-    v.push_back(scalar("wind.turbulence.altitude", "m", non_negative(),
-                       "Altitude for the Dryden scale lengths (0 = the initial altitude)",
-                       [](Spec& s) -> double& { return s.s.wind_field.turbulence.altitude; }));
-    {
-      Field f;
-      f.info = {"wind.turbulence.seed",
-                "integer",
-                "-",
-                "[0, 2^53]",
-                "",
-                "Seed of the gust noise (same seed, same gusts)"};
-      f.apply = [](const YAML::Node& n, Spec& s) {
-        const double seed = read_ranged(n, "wind.turbulence.seed",
-                                        Range{0.0, 9007199254740992.0, false, false}, "");
-        if (seed != std::floor(seed))
-          fail("wind.turbulence.seed = " + node_text(n) + ": expected a whole number");
-        s.s.wind_field.turbulence.seed = static_cast<std::uint64_t>(seed);
-      };
-      f.emit = [](const Spec& s) { return std::to_string(s.s.wind_field.turbulence.seed); };
-      v.push_back(f);
-    }
-    // controller (Theorem 1)
-    {
-      Field f;
-      f.info = {"controller.K1",
-                "3 numbers or 3x3",
-                "1/s",
-                "diagonal > 0, or symmetric positive definite",
-                "",
-                "K1 of eq. (27): alpha_1:3 = dr - K1 z1"};
-      f.apply = [](const YAML::Node& n, Spec& s) {
-        s.s.gains.K1 = read_gain<3>(n, "controller.K1");
-      };
-      f.emit = [](const Spec& s) { return gain_text<3>(s.s.gains.K1); };
-      v.push_back(f);
-      f.info = {"controller.K2",
-                "5 numbers or 5x5",
-                "-",
-                "diagonal > 0, or symmetric positive definite",
-                "",
-                "K2 of eqs. (30)-(42), acting on z2 = nu - alpha"};
-      f.apply = [](const YAML::Node& n, Spec& s) {
-        s.s.gains.K2 = read_gain<5>(n, "controller.K2");
-      };
-      f.emit = [](const Spec& s) { return gain_text<5>(s.s.gains.K2); };
-      v.push_back(f);
-    }
-    v.push_back(choice(
-        "controller.type", {"backstepping", "open_loop"},
-        "backstepping = Theorem 1; open_loop = replay controller.open_loop_file (the controller "
-        "still runs, unapplied)",
-        [](Spec& s, const std::string& c) {
-          s.s.controller_type =
-              c == "open_loop" ? ControllerType::kOpenLoop : ControllerType::kBackstepping;
-        },
-        [](const Spec& s) {
-          return std::string(s.s.controller_type == ControllerType::kOpenLoop ? "open_loop"
-                                                                              : "backstepping");
-        }));
-    {
-      Field f;
-      f.info = {
-          "controller.open_loop_file",
-          "path",
-          "-",
-          "CSV of t [s], Fx, Fy, Fz [N] (NED), t increasing",
-          "",
-          "Force history of controller.type open_loop, relative to the scenario file's folder"};
-      f.apply = [](const YAML::Node& n, Spec& s) {
-        s.open_loop_file = read_string(n, "controller.open_loop_file");
-      };
-      f.emit = [](const Spec& s) {
-        return s.open_loop_file.empty() ? std::string("\"\"") : s.open_loop_file;
-      };
-      v.push_back(f);
-    }
-    v.push_back(scalar("controller.rho", "-", non_negative(),
-                       "Wind-estimate gain rho of eq. (32) (0 = no integral action)",
-                       [](Spec& s) -> double& { return s.s.gains.rho; }));
-    v.push_back(scalar("controller.epsilon", "kg m^2", positive(),
-                       "Singularity-avoidance epsilon of eqs. (18)-(19)",
-                       [](Spec& s) -> double& { return s.s.gains.epsilon; }));
-    v.push_back(scalar("controller.force_limit", "N", Range{0.0, kInf, true, true, true},
-                       "Cap on |F| (.inf = none, the paper's ideal force actuation)",
-                       [](Spec& s) -> double& { return s.s.gains.force_limit; }));
-    v.push_back(scalar(
-        "controller.yaw_deg", "deg", Range{-360.0, 360.0, false, false},
-        "Yaw set-point psi_d (Appendix A)", [](Spec& s) -> double& { return s.s.yaw; }, kDeg));
-    v.push_back(choice(
-        "controller.attitude.mapping", {"exact", "approximate"},
-        "Force-to-attitude mapping of Appendix A: exact solution of (69)-(71), or (72)-(73)",
-        [](Spec& s, const std::string& c) {
-          s.s.attitude_mapping =
-              c == "exact" ? AttitudeMapping::kExact : AttitudeMapping::kApproximate;
-        },
-        [](const Spec& s) {
-          return std::string(s.s.attitude_mapping == AttitudeMapping::kExact ? "exact"
-                                                                             : "approximate");
-        }));
-    v.push_back(scalar(
-        "controller.attitude.max_tilt_deg", "deg", Range{0.0, 90.0, true, true},
-        "Largest tilt of the thrust axis from vertical",
-        [](Spec& s) -> double& { return s.s.attitude.max_tilt; }, kDeg));
-    v.push_back(scalar("controller.attitude.thrust_min", "-", Range{0.0, 1.0, false, true},
-                       "Normalized thrust lower limit",
-                       [](Spec& s) -> double& { return s.s.attitude.thrust_min; }));
-    v.push_back(scalar("controller.attitude.thrust_max", "-", Range{0.0, 1.0, true, false},
-                       "Normalized thrust upper limit",
-                       [](Spec& s) -> double& { return s.s.attitude.thrust_max; }));
-    v.push_back(scalar("controller.attitude.hover_thrust", "-", Range{0.0, 1.0, true, true},
-                       "Normalized thrust that holds (m_c + m_L) g (paper: 0.5)",
-                       [](Spec& s) -> double& { return s.s.attitude.hover_thrust; }));
-    // reference model (53)-(58)
-    v.push_back(scalar("reference.omega0", "rad/s", positive(),
-                       "omega_0 of the reference model (53)",
-                       [](Spec& s) -> double& { return s.s.reference.omega0; }));
-    v.push_back(scalar("reference.zeta", "-", positive(), "zeta of the reference model (53)",
-                       [](Spec& s) -> double& { return s.s.reference.zeta; }));
-    v.push_back(scalar("reference.v_max", "m/s", positive(), "Speed limit of (55) (Table 1: 4)",
-                       [](Spec& s) -> double& { return s.s.reference.v_max; }));
-    v.push_back(scalar("reference.a_max", "m/s^2", positive(),
-                       "Acceleration limit of (56) (Table 1: 7)",
-                       [](Spec& s) -> double& { return s.s.reference.a_max; }));
-    v.push_back(scalar("reference.j_max", "m/s^3", positive(), "Jerk limit of (57)",
-                       [](Spec& s) -> double& { return s.s.reference.j_max; }));
-    {
-      Field f;
-      f.info = {"reference.strict_limits",
-                "bool",
-                "-",
-                "true | false",
-                "",
-                "Project the reference onto the v/a/j limits (hard limits; the paper's cascade "
-                "overshoots them by ~1 %)"};
-      f.apply = [](const YAML::Node& n, Spec& s) {
-        s.s.reference.strict_limits = read_bool(n, "reference.strict_limits");
-      };
-      f.emit = [](const Spec& s) {
-        return std::string(s.s.reference.strict_limits ? "true" : "false");
-      };
-      v.push_back(f);
-    }
-    // swing damping, Secs. 6-7 (Fig. 14)
-    v.push_back(choice(
-        "damping.mode",
-        {"none", "zv", "zvd", "ei", "df", "df+sigmoid", "zv+df", "zvd+df", "ei+df", "zv+df+sigmoid",
-         "zvd+df+sigmoid", "ei+df+sigmoid"},
-        "Swing-damping generator: input shaper (zv, zvd, ei), delayed feedback (df), sigmoid "
-        "schedule",
-        [](Spec& s, const std::string& c) { s.s.damping.mode = *parse_damping_mode(c); },
-        [](const Spec& s) { return to_string(s.s.damping.mode); }));
-    v.push_back(scalar("damping.tuning_length", "m", non_negative(),
-                       "Cable length the shaper and feedback are tuned for (0 = load.length)",
-                       [](Spec& s) -> double& { return s.s.damping.tuning_length; }));
-    v.push_back(
-        scalar("damping.frequency", "rad/s", non_negative(),
-               "Swing natural frequency w_n the generator assumes (0 = sqrt(g / tuning_length))",
-               [](Spec& s) -> double& { return s.s.damping.omega_n; }));
-    v.push_back(
-        scalar("damping.zeta", "-", Range{-1.0, 1.0, false, true},
-               "Swing damping ratio the shaper assumes (-1 = d / (2 m_L L^2 w_n), NOTES.md)",
-               [](Spec& s) -> double& { return s.s.damping.zeta; }));
-    v.push_back(scalar("damping.ei_tolerance", "-", Range{0.0, 1.0, true, true},
-                       "Residual vibration V the EI shaper accepts at w_n",
-                       [](Spec& s) -> double& { return s.s.damping.ei_tolerance; }));
-    v.push_back(scalar("damping.feedback_gain", "-", non_negative(),
-                       "G_d of eqs. (63)-(64) (paper: 0.325)",
-                       [](Spec& s) -> double& { return s.s.damping.feedback_gain; }));
-    v.push_back(scalar(
-        "damping.feedback_delay", "s", non_negative(),
-        "tau_d of eq. (63), rounded to whole control steps (0 = eq. (64): 0.325 * 2 pi / w_d)",
-        [](Spec& s) -> double& { return s.s.damping.feedback_delay; }));
-    v.push_back(scalar("damping.feedback_length", "m", non_negative(),
-                       "L in eq. (63) (0 = tuning_length)",
-                       [](Spec& s) -> double& { return s.s.damping.feedback_length; }));
-    v.push_back(scalar("damping.feedback_smoothing", "s", non_negative(),
-                       "Half window of the least-squares fit that differentiates the delayed "
-                       "angles (one step = central differences)",
-                       [](Spec& s) -> double& { return s.s.damping.feedback_smoothing; }));
-    v.push_back(scalar("damping.feedback_smoothing", "s", non_negative(),
-                       "Half window of the least-squares fit that differentiates the delayed "
-                       "angles (one step = central differences)",
-                       [](Spec& s) -> double& { return s.s.damping.feedback_smoothing; }));
-    v.push_back(scalar("damping.sigmoid.threshold", "m/s^2", positive(),
-                       "Acceleration threshold a_t of eq. (67)",
-                       [](Spec& s) -> double& { return s.s.damping.sigmoid.threshold; }));
-    v.push_back(scalar("damping.sigmoid.window", "s", non_negative(),
-                       "Length N dt of the acceleration window of eq. (66) (N + 1 samples)",
-                       [](Spec& s) -> double& { return s.s.damping.sigmoid.window; }));
-    v.push_back(scalar("damping.sigmoid.k", "-", positive(),
-                       "Steepness k of the logistic (68) (paper: 30)",
-                       [](Spec& s) -> double& { return s.s.damping.sigmoid.k; }));
-    v.push_back(scalar("damping.sigmoid.p_c", "-", Range{0.0, 1.0, false, false},
-                       "Centre p_c of the logistic (68) (paper: 0.7)",
-                       [](Spec& s) -> double& { return s.s.damping.sigmoid.p_c; }));
-    // mission
-    v.push_back(choice(
-        "mission.type", {"step", "waypoints"},
-        "A single step from the initial position, or a waypoint route",
-        [](Spec& s, const std::string& c) { s.mission_type = c; },
-        [](const Spec& s) { return s.mission_type; }));
-    {
-      Field f = vector<3>(
-          "mission.step", "m", finite(),
-          "Step displacement from simulation.initial.position (type step; Sec. 5.2: 20 m)",
-          [](Spec& s) -> Vec3& { return s.step; });
-      auto apply = f.apply;
-      f.apply = [apply](const YAML::Node& n, Spec& s) {
-        apply(n, s);
-        s.step_set = true;
-      };
-      v.push_back(f);
-    }
-    {
-      Field f;
-      f.info = {"mission.waypoints",
-                "list of 3-vectors",
-                "m",
-                "at least one, finite",
-                "",
-                "NED waypoints visited in order (type waypoints)"};
-      f.apply = [](const YAML::Node& n, Spec& s) {
-        if (!n.IsSequence() || n.size() == 0)
-          fail("mission.waypoints = " + node_text(n) +
-               ": expected a non-empty list of [north, east, down] points");
-        s.waypoints.clear();
-        for (std::size_t i = 0; i < n.size(); ++i)
-          s.waypoints.push_back(
-              read_vector<3>(n[i], "mission.waypoints[" + std::to_string(i) + "]", finite(), "m"));
-        s.waypoints_set = true;
-      };
-      f.emit = [](const Spec& s) {
-        std::string out = "[";
-        for (std::size_t i = 0; i < s.waypoints.size(); ++i)
-          out += (i ? ", " : "") + vec_text(s.waypoints[i]);
-        return out + "]";
-      };
-      v.push_back(f);
-    }
-    v.push_back(scalar("mission.acceptance_radius", "m", positive(),
-                       "Distance to a waypoint that counts as reached",
-                       [](Spec& s) -> double& { return s.s.route.acceptance_radius; }));
-    v.push_back(scalar("mission.hold_time", "s", non_negative(),
-                       "Time to stay within the radius before the next waypoint",
-                       [](Spec& s) -> double& { return s.s.route.hold_time; }));
-    v.push_back(
-        scalar("mission.start_delay", "s", non_negative(),
-               "Hover at the initial position this long before the route starts (Sec. 7.2: 20 s)",
-               [](Spec& s) -> double& { return s.s.route.start_delay; }));
-    // simulation
-    v.push_back(scalar("simulation.duration", "s", Range{0.0, 1e6, true, false}, "Simulated time",
-                       [](Spec& s) -> double& { return s.s.simulation.duration; }));
-    v.push_back(scalar("simulation.control_rate", "Hz", Range{0.0, 1e5, true, false},
-                       "Controller and reference-model rate (paper: 20; default 50)",
-                       [](Spec& s) -> double& { return s.s.simulation.control_rate; }));
-    v.push_back(
-        scalar("simulation.plant_rate", "Hz", Range{0.0, 1e6, true, false},
-               "RK4 plant rate, an integer multiple of control_rate (paper: 20; default 1000)",
-               [](Spec& s) -> double& { return s.s.simulation.plant_rate; }));
-    v.push_back(vector<3>("simulation.initial.position", "m", finite(),
-                          "Initial UAV position (NED)",
-                          [](Spec& s) -> Vec3& { return s.s.initial.position_N; }));
-    v.push_back(vector<3>("simulation.initial.velocity", "m/s", finite(),
-                          "Initial UAV velocity (NED)",
-                          [](Spec& s) -> Vec3& { return s.s.initial.velocity_N; }));
-    {
-      Field f;
-      f.info = {"simulation.initial.load_angles_deg",
-                "2-vector",
-                "deg",
-                "each (-90, 90)",
-                "",
-                "Initial swing [phi_L, theta_L] (theta_L > 0: load north, phi_L > 0: load west)"};
-      f.apply = [](const YAML::Node& n, Spec& s) {
-        const Vec2 a = read_vector<2>(n, "simulation.initial.load_angles_deg",
-                                      Range{-90.0, 90.0, true, true}, "deg");
-        s.s.initial.load.phi = a(0) * kDeg;
-        s.s.initial.load.theta = a(1) * kDeg;
-      };
-      f.emit = [](const Spec& s) {
-        return vec_text(Vec2(s.s.initial.load.phi / kDeg, s.s.initial.load.theta / kDeg));
-      };
-      v.push_back(f);
-      f.info = {"simulation.initial.load_rates_deg_s", "2-vector", "deg/s", "each finite", "",
-                "Initial [dphi_L, dtheta_L]"};
-      f.apply = [](const YAML::Node& n, Spec& s) {
-        const Vec2 a = read_vector<2>(n, "simulation.initial.load_rates_deg_s", finite(), "deg/s");
-        s.s.initial.load.phi_dot = a(0) * kDeg;
-        s.s.initial.load.theta_dot = a(1) * kDeg;
-      };
-      f.emit = [](const Spec& s) {
-        return vec_text(Vec2(s.s.initial.load.phi_dot / kDeg, s.s.initial.load.theta_dot / kDeg));
-      };
-      v.push_back(f);
-    }
-    v.push_back(scalar("damping.switch_time", "s", non_negative(),
-                       "Blend time of a damping-mode switch in flight (0 = at once)",
-                       [](Spec& s) -> double& { return s.s.damping.switch_time; }));
-    // sensors (Sec. 5.1: GNSS/INS and two encoders)
-    {
-      Field f;
-      f.info = {"sensors.enabled",
-                "bool",
-                "-",
-                "true | false",
-                "",
-                "Measure through the sensor models (false: the controller sees the true state)"};
-      f.apply = [](const YAML::Node& n, Spec& s) {
-        s.s.sensors.enabled = read_bool(n, "sensors.enabled");
-      };
-      f.emit = [](const Spec& s) { return std::string(s.s.sensors.enabled ? "true" : "false"); };
-      v.push_back(f);
-      f.info = {"sensors.seed", "integer", "-", "[0, 2^53]", "", "Seed of the sensor noise"};
-      f.apply = [](const YAML::Node& n, Spec& s) {
-        const double seed =
-            read_ranged(n, "sensors.seed", Range{0.0, 9007199254740992.0, false, false}, "");
-        if (seed != std::floor(seed))
-          fail("sensors.seed = " + node_text(n) + ": expected a whole number");
-        s.s.sensors.seed = static_cast<std::uint64_t>(seed);
-      };
-      f.emit = [](const Spec& s) { return std::to_string(s.s.sensors.seed); };
-      v.push_back(f);
-    }
-    v.push_back(scalar("sensors.gnss.position_noise", "m", non_negative(),
-                       "GNSS/INS position noise, 1-sigma per axis",
-                       [](Spec& s) -> double& { return s.s.sensors.gnss.position_noise; }));
-    v.push_back(scalar("sensors.gnss.velocity_noise", "m/s", non_negative(),
-                       "GNSS/INS velocity noise, 1-sigma per axis",
-                       [](Spec& s) -> double& { return s.s.sensors.gnss.velocity_noise; }));
-    v.push_back(scalar("sensors.gnss.rate", "Hz", non_negative(),
-                       "GNSS/INS sample rate, held between samples (0 = every control step)",
-                       [](Spec& s) -> double& { return s.s.sensors.gnss.rate; }));
-    v.push_back(scalar("sensors.gnss.latency", "s", Range{0.0, 10.0, false, false},
-                       "GNSS/INS delay, rounded to whole control steps",
-                       [](Spec& s) -> double& { return s.s.sensors.gnss.latency; }));
-    v.push_back(scalar(
-        "sensors.encoders.noise_deg", "deg", non_negative(), "Load-angle encoder noise, 1-sigma",
-        [](Spec& s) -> double& { return s.s.sensors.encoders.noise; }, kDeg));
-    v.push_back(scalar(
-        "sensors.encoders.resolution_deg", "deg", non_negative(),
-        "Encoder quantization step (0 = none; 12 bit = 0.0879)",
-        [](Spec& s) -> double& { return s.s.sensors.encoders.resolution; }, kDeg));
-    v.push_back(scalar("sensors.encoders.rate", "Hz", non_negative(),
-                       "Encoder sample rate (0 = every control step)",
-                       [](Spec& s) -> double& { return s.s.sensors.encoders.rate; }));
-    v.push_back(scalar("sensors.encoders.rate_filter_cutoff", "Hz", positive(),
-                       "Cut-off of the filtered differentiation that gives the angle rates",
-                       [](Spec& s) -> double& { return s.s.sensors.encoders.rate_filter_cutoff; }));
-    v.push_back(scalar("sensors.encoders.dropout_start", "s", Range{-1.0, kInf, false, true},
-                       "Start of an encoder dropout (-1 = none)",
-                       [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_start; }));
-    v.push_back(scalar("sensors.encoders.dropout_end", "s", Range{-1.0, kInf, false, true},
-                       "End of the encoder dropout",
-                       [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_end; }));
-    v.push_back(scalar(
-        "sensors.encoders.dropout_fade", "s", non_negative(),
-        "During a dropout the controller's angle estimate fades to hanging straight over this time",
-        [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_fade; }));
-    // analysis windows
-    v.push_back(choice(
-        "analysis.residual_window", {"after_arrival", "route"},
-        "Window of the residual-swing metrics: 10 s to 30 s after the nominal reference arrives, "
-        "or from departure to the end",
-        [](Spec& s, const std::string& c) {
-          s.s.analysis.residual_window =
-              c == "route" ? ResidualWindow::kRoute : ResidualWindow::kAfterArrival;
-        },
-        [](const Spec& s) {
-          return std::string(
-              s.s.analysis.residual_window == ResidualWindow::kRoute ? "route" : "after_arrival");
-        }));
-    v.push_back(scalar("analysis.arrival_tolerance", "m", positive(),
-                       "Distance to the last waypoint at which a reference counts as arrived",
-                       [](Spec& s) -> double& { return s.s.analysis.arrival_tolerance; }));
-    v.push_back(scalar("analysis.settle_threshold", "deg", positive(),
-                       "Swing amplitude below which the load counts as settled",
-                       [](Spec& s) -> double& { return s.s.analysis.settle_threshold; }));
-    // the flight bridge (slung fly / slung sitl)
-    v.push_back(choice(
-        "flight.autopilot", {"ardupilot", "px4"},
-        "ardupilot: command in flight.mode_number (GUIDED); px4: stream set-points, command in "
-        "OFFBOARD",
-        [](Spec& s, const std::string& c) {
-          s.s.flight.autopilot =
-              c == "px4" ? FlightParams::Autopilot::kPx4 : FlightParams::Autopilot::kArduPilot;
-        },
-        [](const Spec& s) {
-          return std::string(s.s.flight.autopilot == FlightParams::Autopilot::kPx4 ? "px4"
-                                                                                   : "ardupilot");
-        }));
-    {
-      Field f;
-      f.info = {"flight.mode_number",
-                "integer",
-                "-",
-                "[0, 2^32)",
-                "",
-                "ArduPilot HEARTBEAT custom_mode that allows commanding (Copter GUIDED = 4, "
-                "GUIDED_NOGPS = 20)"};
-      f.apply = [](const YAML::Node& n, Spec& s) {
-        const double m =
-            read_ranged(n, "flight.mode_number", Range{0.0, 4294967295.0, false, false}, "");
-        if (m != std::floor(m))
-          fail("flight.mode_number = " + node_text(n) + ": expected a whole number");
-        s.s.flight.mode_number = static_cast<std::uint32_t>(m);
-      };
-      f.emit = [](const Spec& s) { return std::to_string(s.s.flight.mode_number); };
-      v.push_back(f);
-    }
-    v.push_back(scalar("flight.link_timeout", "s", positive(),
-                       "Stop commanding when state or encoder data are older than this",
-                       [](Spec& s) -> double& { return s.s.flight.link_timeout; }));
-    v.push_back(scalar("flight.swing_limit_deg", "deg", Range{0.0, 90.0, true, false},
-                       "Stop commanding beyond this swing",
-                       [](Spec& s) -> double& { return s.s.flight.swing_limit_deg; }));
-    v.push_back(scalar("flight.start_timeout", "s", positive(),
-                       "Wait this long for the vehicle in the commanded mode",
-                       [](Spec& s) -> double& { return s.s.flight.start_timeout; }));
+    identity_fields(v);
+    plant_fields(v);
+    system_fields(v);
+    controller_fields(v);
+    reference_fields(v);
+    damping_fields(v);
+    mission_fields(v);
+    simulation_fields(v);
+    sensor_fields(v);
+    analysis_fields(v);
+    flight_fields(v);
+    // one field per path
+    for (std::size_t i = 0; i < v.size(); ++i)
+      for (std::size_t j = i + 1; j < v.size(); ++j)
+        if (v[i].info.path == v[j].info.path)
+          throw std::logic_error("scenario field " + v[i].info.path + " is registered twice");
     // defaults as text
     const Spec defaults;
     for (auto& f : v) f.info.default_text = f.emit(defaults);
@@ -865,7 +955,7 @@ ForceHistory read_force_history(const std::filesystem::path& file, const std::st
 
 void check_cross_fields(Spec& spec) {
   Scenario& s = spec.s;
-  const AttitudeLimits& a = s.attitude;
+  const AttitudeInterfaceSpec& a = s.attitude;
   if (!(a.thrust_min < a.thrust_max))
     fail("controller.attitude.thrust_min = " + num_text(a.thrust_min) +
          " must be below controller.attitude.thrust_max = " + num_text(a.thrust_max));
@@ -910,7 +1000,12 @@ void check_cross_fields(Spec& spec) {
       fail("mission.waypoints is missing: mission.type = waypoints needs at least one waypoint");
     s.route.waypoints = spec.waypoints;
   }
-  finalize(s);
+  // what resolve() will derive must be usable: the pendulum's damping ratio below 1
+  const SwingDampingParams d = resolve(s).controller.damping;
+  if (!(d.zeta < 1.0) || !(d.feedback_delay > 0.0) || !std::isfinite(d.feedback_delay))
+    fail("load.damping = " + num_text(s.system.load.damping) +
+         " gives the swing a damping ratio zeta = " + num_text(d.zeta) +
+         " (auto): the damping tuning needs zeta in [0, 1); set damping.zeta");
 }
 
 }  // namespace
@@ -1021,6 +1116,33 @@ std::string scenario_to_yaml(const Scenario& scenario) {
     }
     out += std::string(2 * depth, ' ') + key + ": " + value + "\n";
   }
+  return out;
+}
+
+std::string resolved_to_yaml(const Config& c) {
+  const SwingDampingParams& d = c.controller.damping;
+  const DrydenParams& t = c.vehicle.wind.turbulence;
+  const AttitudeLimits& a = c.controller.attitude;
+  std::string out = "# values resolve() derived from scenario.yaml (slung " +
+                    std::string(SLUNG_VERSION) + "); for reading, not a scenario\n";
+  out += "damping:\n";
+  out += "  tuning_length: " + num_text(d.tuning_length) + "      # [m]\n";
+  out += "  frequency: " + num_text(d.omega_n) + "      # w_n [rad/s]\n";
+  out += "  zeta: " + num_text(d.zeta) + "\n";
+  out += "  feedback_delay: " + num_text(d.feedback_delay) + "      # tau_d [s]\n";
+  out += "  feedback_length: " + num_text(d.feedback_length) + "      # [m]\n";
+  out += "wind:\n  turbulence:\n";
+  out += "    altitude: " + num_text(t.altitude) + "      # [m]\n";
+  out += "    airspeed: " + num_text(t.airspeed) + "      # [m/s]\n";
+  out += "    heading_deg: " + num_text(t.heading / kDeg) + "\n";
+  out += "controller:\n  attitude:\n";
+  out += "    hover_force: " + num_text(a.hover_force) + "      # (m_c + m_L) g [N]\n";
+  out += "    thrust_coefficient: " + num_text(thrust_coefficient(a)) + "      # k_f [N]\n";
+  out += "simulation:\n";
+  out += "  control_period: " + num_text(c.control_period) + "      # [s]\n";
+  out += "  plant_period: " + num_text(c.vehicle.plant_period) + "      # [s]\n";
+  out += "  substeps: " + std::to_string(c.vehicle.substeps) + "\n";
+  out += "  steps: " + std::to_string(c.steps) + "\n";
   return out;
 }
 

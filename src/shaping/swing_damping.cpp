@@ -43,6 +43,26 @@ std::string to_string(const DampingMode& m) {
   return out.empty() ? "none" : out;
 }
 
+const std::vector<std::string>& damping_mode_names() {
+  static const std::vector<std::string> names = [] {
+    std::vector<std::string> out;
+    const std::optional<ShaperType> shapers[] = {std::nullopt, ShaperType::kZV, ShaperType::kZVD,
+                                                 ShaperType::kEI};
+    for (int parts = 0; parts < 3; ++parts)  // shaper only, with df, with df + sigmoid
+      for (const auto& shaper : shapers) {
+        const DampingMode m{shaper, parts >= 1, parts == 2};
+        out.push_back(to_string(m));
+      }
+    return out;
+  }();
+  return names;
+}
+
+const char* damping_mode_grammar() {
+  return "none, or parts joined by '+' in any order: at most one input shaper (zv, zvd, ei), "
+         "df (delayed feedback), sigmoid (the schedule on df; needs df)";
+}
+
 void swing_tuning(double length, double load_mass, double damping, double gravity, double& omega_n,
                   double& zeta) {
   omega_n = std::sqrt(gravity / length);

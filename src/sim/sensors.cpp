@@ -11,7 +11,7 @@ double quantize(double angle, double resolution) {
 }
 
 SensorSuite::SensorSuite(const SensorParams& params, double dt)
-    : params_(params), dt_(dt), rng_(params.seed) {
+    : params_(params), dt_(dt), rng_(params.seed), rates_(params.encoders.rate_filter_cutoff, dt) {
   delay_ = static_cast<std::size_t>(std::max(0.0, std::round(params.gnss.latency / dt)));
   p_line_.resize(delay_ + 1);
   v_line_.resize(delay_ + 1);
@@ -26,8 +26,8 @@ void SensorSuite::reset(const PlantState& x) {
   held_p_ = x.p_N;
   held_v_ = x.v_N;
   const LoadAngles a = load_angles(x);
-  held_angles_ = prev_angles_ = last_valid_ = Vec2(a.phi, a.theta);
-  rates_ = Vec2(a.phi_dot, a.theta_dot);
+  held_angles_ = last_valid_ = Vec2(a.phi, a.theta);
+  rates_.reset(held_angles_, Vec2(a.phi_dot, a.theta_dot));
   dropout_since_ = -1.0;
   out_ = Measurement{x.p_N, x.v_N, a, true};
 }
@@ -64,17 +64,15 @@ const Measurement& SensorSuite::measure(const PlantState& x, double t) {
                           quantize(a.theta + e.noise * rng_.normal(), e.resolution));
       if (e.rate > 0.0) next_encoder_ += 1.0 / e.rate;
     }
-    const double alpha = std::exp(-2.0 * 3.141592653589793 * e.rate_filter_cutoff * dt_);
     if (dropout_since_ >= 0.0) {
       // back from a dropout: restart the differentiator at the new angles
-      prev_angles_ = held_angles_;
-      rates_.setZero();
+      rates_.reset(held_angles_);
       dropout_since_ = -1.0;
     }
-    rates_ = alpha * rates_ + (1.0 - alpha) * (held_angles_ - prev_angles_) / dt_;
-    prev_angles_ = held_angles_;
+    rates_.update(held_angles_);
     last_valid_ = held_angles_;
-    out_.load = LoadAngles{held_angles_(0), held_angles_(1), rates_(0), rates_(1)};
+    const Vec2& w = rates_.rates();
+    out_.load = LoadAngles{held_angles_(0), held_angles_(1), w(0), w(1)};
     out_.load_valid = true;
   } else {
     // no data: the estimate fades from the last valid angles to the load hanging straight

@@ -153,15 +153,15 @@ TEST(AttitudeLoop, LimitsHoldForWhatThePlantReceives) {
   s.wind_field.drag_area = 0.1;
   s.wind_field.turbulence.wind_speed_20ft = 4.5;
   s.attitude_loop.motor_time_constant = 0.03;
-  finalize(s);
-  const double k_f = thrust_coefficient(s.attitude);
+  const AttitudeLimits limits = resolve(s).controller.attitude;
+  const double k_f = thrust_coefficient(limits);
   int tilt_limited = 0;
   const RunMetrics m = run_scenario(s, [&](const StepRecord& r) {
     const double tilt = std::acos(std::cos(r.attitude.roll) * std::cos(r.attitude.pitch));
-    ASSERT_LE(tilt, s.attitude.max_tilt + 1e-12) << r.t;
-    ASSERT_GE(r.attitude.thrust, s.attitude.thrust_min - 1e-12);
-    ASSERT_LE(r.attitude.thrust, s.attitude.thrust_max + 1e-12);
-    ASSERT_LE(r.applied_force_N.norm(), s.attitude.thrust_max * k_f + 1e-9);
+    ASSERT_LE(tilt, limits.max_tilt + 1e-12) << r.t;
+    ASSERT_GE(r.attitude.thrust, limits.thrust_min - 1e-12);
+    ASSERT_LE(r.attitude.thrust, limits.thrust_max + 1e-12);
+    ASSERT_LE(r.applied_force_N.norm(), limits.thrust_max * k_f + 1e-9);
     if (r.attitude.tilt_limited) ++tilt_limited;
   });
   EXPECT_GT(tilt_limited, 0);  // the limits were reached, not just respected

@@ -38,7 +38,7 @@ TEST(Scenario, EmptyFileGivesTheDefaults) {
   EXPECT_DOUBLE_EQ(s.gains.K2(0, 0), 5.0);
   EXPECT_EQ(s.route.waypoints.size(), 1u);
   EXPECT_EQ(s.route.waypoints[0], Vec3(20, 0, -10));
-  EXPECT_DOUBLE_EQ(s.attitude.hover_force, 2.75 * 9.81);
+  EXPECT_DOUBLE_EQ(resolve(s).controller.attitude.hover_force, 2.75 * 9.81);
 }
 
 TEST(Scenario, OverridesByDottedPath) {
@@ -128,8 +128,10 @@ TEST(Scenario, ShippedScenariosLoad) {
   const Scenario damped =
       load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_damped.yaml");
   EXPECT_EQ(to_string(damped.damping.mode), "zv+df+sigmoid");
-  EXPECT_DOUBLE_EQ(damped.damping.tuning_length, 4.2);  // resolved from load.length
-  EXPECT_NEAR(damped.damping.omega_n, std::sqrt(9.81 / 4.2), 1e-15);
+  EXPECT_FALSE(damped.damping.tuning_length.has_value());  // auto, as written
+  const SwingDampingParams tuned = resolve(damped).controller.damping;
+  EXPECT_DOUBLE_EQ(tuned.tuning_length, 4.2);  // resolved from load.length
+  EXPECT_NEAR(tuned.omega_n, std::sqrt(9.81 / 4.2), 1e-15);
   for (const char* f : {"step_flight.yaml", "figure8_flight.yaml"}) {
     const Scenario fl = load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/" + f);
     EXPECT_EQ(fl.plant_type, PlantType::kAttitudeLoop) << f;

@@ -7,10 +7,10 @@
 #include <cstdlib>
 #include <new>
 
-#include "slung/analysis/metrics.hpp"
 #include "slung/control/backstepping.hpp"
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/model/plant.hpp"
+#include "slung/analysis/metrics.hpp"
 #include "slung/sim/simulator.hpp"
 
 namespace {
@@ -43,7 +43,8 @@ TEST(NoAllocation, ControllerPlantAndSimulatorSteps) {
     sim.step();
     ctrl.update(in, 0.02, out);
     plant_rk4_step(plant, PlantInput{out.force_N, Vec3::Zero()}, s.system, 1e-3);
-    const AttitudeSetpoint sp = force_to_attitude(out.force_N, 0.0, s.attitude);
+    const AttitudeSetpoint sp =
+        force_to_attitude(out.force_N, 0.0, sim.config().controller.attitude);
     ASSERT_TRUE(std::isfinite(sp.thrust));
   }
   EXPECT_EQ(g_allocations.load() - before, 0);
@@ -70,15 +71,14 @@ TEST(NoAllocation, AWholeRunAfterSetUp) {
   s.wind_field.turbulence.wind_speed_20ft = 5.0;
   s.damping.mode = *parse_damping_mode("zv+df+sigmoid");
   Simulator sim(s);
-  MetricsAccumulator acc(sim.route().final_waypoint(), sim.route().size(), s.analysis);
   const long before = g_allocations.load();
   std::size_t steps = 0;
-  while (!sim.done()) {
-    acc.add(sim.step());
-    ++steps;
-  }
+  // the library's run loop itself: metrics, divergence watch and the observer
+  const RunMetrics m = run_loop(sim.loop(), sim.config().analysis,
+                                [&](const StepRecord&) { ++steps; });
   EXPECT_EQ(g_allocations.load() - before, 0);
   EXPECT_EQ(steps, 3001u);
+  EXPECT_EQ(m.status, RunStatus::kCompleted);
 }
 
 }  // namespace

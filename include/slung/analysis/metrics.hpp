@@ -1,16 +1,26 @@
 #pragma once
 // Run metrics of the paper's evaluation: tracking error |p - r|, final position error, load
 // swing and wind-estimate error (Sec. 5.2), and the swing-damping measures of Secs. 6-7
-// (residual swing, settling, reference-speed peaks of Fig. 12, arrival lag of Fig. 18);
-// and a driver that runs a scenario to the end.
+// (residual swing, settling, reference-speed peaks of Fig. 12, arrival lag of Fig. 18); the
+// run status; and the one run loop that `run`, `compare`, `sweep` and `fly` all use.
 
 #include <chrono>
 #include <cstddef>
 #include <limits>
+#include <span>
 
 #include "slung/sim/simulator.hpp"
 
 namespace slung {
+
+/// How a run ended.
+enum class RunStatus : unsigned char {
+  kCompleted,  ///< to the end, every state finite and within the bounds
+  kDiverged,   ///< a non-finite state or command, or the vehicle beyond the tracking bound
+  kFaulted,    ///< the controller refused its input (ControlStatus not ok) at some step
+  kStopped,    ///< the plant side stopped the loop (no measurement: a lost link, a stop)
+};
+const char* to_string(RunStatus status);
 
 struct RunMetrics {
   double tracking_error_mean_m = 0.0;   ///< mean over the log of |p - r| [m]
@@ -35,23 +45,41 @@ struct RunMetrics {
   std::size_t controller_faults = 0;  ///< steps whose status was not ok / force_limited
   double wall_time_s = 0.0;           ///< time spent simulating [s]
   double realtime_factor = 0.0;       ///< simulated time / wall time
+  RunStatus status = RunStatus::kCompleted;
+  const char* status_reason = "";  ///< why, when not completed (a static string)
+  double status_time_s = std::numeric_limits<double>::quiet_NaN();  ///< when [s]
 };
+
+/// One metric: its key (summary.json, runs.csv, compare.json), short table heading, unit
+/// and meaning, and how to read and write it. The one table behind every output.
+struct MetricInfo {
+  const char* name;
+  const char* heading;  ///< short column heading of the printed tables
+  const char* unit;
+  const char* description;
+  double (*get)(const RunMetrics&);
+  void (*set)(RunMetrics&, double);
+  bool campaign;  ///< a column of runs.csv / aggregate.json
+};
+/// Every metric, in output order.
+std::span<const MetricInfo> metric_table();
+/// The metric of that name, or nullptr.
+const MetricInfo* find_metric(const char* name);
 
 /// Accumulates metrics record by record; no allocation.
 class MetricsAccumulator {
  public:
-  /// The goal is the last of waypoint_count waypoints; a reference arrives there only after
+  /// The goal is the last of the route's waypoints; a reference arrives there only after
   /// the nominal reference has departed and the route is on its last leg.
-  MetricsAccumulator(const Vec3& final_waypoint_N, std::size_t waypoint_count,
-                     const AnalysisParams& analysis);
+  explicit MetricsAccumulator(const AnalysisConfig& analysis);
   void add(const StepRecord& record);
-  /// Metrics given the true wind force [N].
-  RunMetrics finish(const Vec3& wind_N) const;
+  RunMetrics finish() const;
 
  private:
   Vec3 goal_;
   std::size_t last_index_ = 0;
   AnalysisParams analysis_;
+  Vec3 wind_N_;
   std::size_t n_ = 0;
   double err_sum_ = 0.0, err_sq_ = 0.0, err_max_ = 0.0;
   double swing_sq_ = 0.0, swing_max_ = 0.0;
@@ -66,25 +94,76 @@ class MetricsAccumulator {
   Vec3 last_w_hat_ = Vec3::Zero();
 };
 
-/// Run a scenario to its end, calling observer(const StepRecord&) at every control step.
+/// The bound beyond which a run has diverged.
+struct DivergenceLimits {
+  double tracking_error_m = 1000.0;  ///< |p - r| [m]
+};
+
+/// Why a record shows divergence (a static string), or nullptr if it does not.
+const char* divergence_of(const StepRecord& record, const DivergenceLimits& limits);
+
+/// Run a loop to its end, calling observer(const StepRecord&) at every record: metrics of
+/// every record produced, the status (a diverged run stops at the first diverged record; a
+/// faulted one goes on), the wall time.
 template <typename Observer>
-RunMetrics run_scenario(const Scenario& scenario, Observer&& observer) {
+RunMetrics run_loop(ClosedLoop& loop, const AnalysisConfig& analysis, Observer&& observer,
+                    const DivergenceLimits& limits = {}) {
   const auto t0 = std::chrono::steady_clock::now();
-  Simulator sim(scenario);
-  MetricsAccumulator acc(sim.route().final_waypoint(), sim.route().size(), scenario.analysis);
-  while (!sim.done()) {
-    const StepRecord& rec = sim.step();
+  MetricsAccumulator acc(analysis);
+  RunStatus status = RunStatus::kCompleted;
+  const char* reason = "";
+  double at = std::numeric_limits<double>::quiet_NaN();
+  while (!loop.done()) {
+    const StepRecord& rec = loop.step();
+    if (loop.stopped()) {
+      status = RunStatus::kStopped;
+      reason = "the plant side stopped";
+      at = rec.t;
+      break;
+    }
     acc.add(rec);
     observer(rec);
+    if (const char* why = divergence_of(rec, limits)) {
+      status = RunStatus::kDiverged;
+      reason = why;
+      at = rec.t;
+      break;
+    }
   }
-  RunMetrics m = acc.finish(mean_wind_force(scenario));
+  RunMetrics m = acc.finish();
+  if (status == RunStatus::kCompleted && m.controller_faults > 0) {
+    status = RunStatus::kFaulted;
+    reason = "control steps with a fault status";
+  }
+  m.status = status;
+  m.status_reason = reason;
+  m.status_time_s = at;
   m.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  m.realtime_factor = m.wall_time_s > 0.0 ? scenario.simulation.duration / m.wall_time_s : 0.0;
+  m.realtime_factor = m.wall_time_s > 0.0 ? analysis.duration / m.wall_time_s : 0.0;
   return m;
 }
 
+/// Simulate a configuration to its end.
+template <typename Observer>
+RunMetrics run(const Config& config, Observer&& observer) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Simulator sim(config);
+  RunMetrics m = run_loop(sim.loop(), config.analysis, observer);
+  m.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  m.realtime_factor = m.wall_time_s > 0.0 ? config.analysis.duration / m.wall_time_s : 0.0;
+  return m;
+}
+inline RunMetrics run(const Config& config) {
+  return run(config, [](const StepRecord&) {});
+}
+
+/// Resolve a scenario and simulate it to its end.
+template <typename Observer>
+RunMetrics run_scenario(const Scenario& scenario, Observer&& observer) {
+  return run(resolve(scenario), observer);
+}
 inline RunMetrics run_scenario(const Scenario& scenario) {
-  return run_scenario(scenario, [](const StepRecord&) {});
+  return run(resolve(scenario));
 }
 
 }  // namespace slung

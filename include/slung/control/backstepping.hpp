@@ -46,6 +46,7 @@ struct ControllerInput {
   Vec5 eta = Vec5::Zero();  ///< [p_N [m], phi_L [rad], theta_L [rad]]
   Vec5 nu = Vec5::Zero();   ///< [v_N [m/s], dphi_L [rad/s], dtheta_L [rad/s]]
   ReferenceSample reference;
+  double t = 0.0;  ///< time of the step [s] (used by time-dependent laws, e.g. a replay)
 };
 
 struct ControllerOutput {

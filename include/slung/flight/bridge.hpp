@@ -9,6 +9,7 @@
 #include <string>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/flight/safety.hpp"
 
 namespace slung::flight {
 
@@ -30,6 +31,7 @@ struct BridgeOptions {
 void parse_udp_address(const std::string& text, bool allow_remote, std::string& host, int& port);
 
 struct FlyReport {
+  StopReason stop = StopReason::kNone;
   std::string stop_reason;  ///< "completed", "link lost (...)", "swing limit", "interrupted", ...
   double stopped_at = 0.0;  ///< [s] flight time when commanding stopped
   double last_state_at = 0.0;  ///< [s] flight time the last state message arrived

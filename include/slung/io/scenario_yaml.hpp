@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "slung/sim/config.hpp"
 #include "slung/sim/scenario.hpp"
 
 namespace slung::io {
@@ -44,7 +45,12 @@ Scenario parse_scenario(const std::string& yaml_text, const std::vector<std::str
 Scenario load_scenario(const std::filesystem::path& file,
                        const std::vector<std::string>& overrides = {});
 
-/// The effective scenario as YAML that parse_scenario() reads back to the same Scenario.
+/// The effective scenario as YAML that parse_scenario() reads back to the same Scenario: as
+/// written, auto values as `auto` (so a changed cable re-derives them on the next run).
 std::string scenario_to_yaml(const Scenario& scenario);
+
+/// What resolve() derived (the auto values, the thrust scaling, the step sizes), as YAML for
+/// reading (resolved.yaml); not a scenario.
+std::string resolved_to_yaml(const Config& config);
 
 }  // namespace slung::io

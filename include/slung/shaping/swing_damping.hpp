@@ -11,6 +11,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "slung/guidance/reference_model.hpp"
 #include "slung/shaping/delayed_feedback.hpp"
@@ -32,19 +33,26 @@ struct DampingMode {
 /// any order, joined by '+'). Returns nullopt for an unknown or contradictory mode.
 std::optional<DampingMode> parse_damping_mode(const std::string& text);
 std::string to_string(const DampingMode& mode);
+/// Every distinct mode in its canonical spelling: none, zv, zvd, ei, df, zv+df, ...
+const std::vector<std::string>& damping_mode_names();
+/// The grammar parse_damping_mode() reads, in words (for help and error messages).
+const char* damping_mode_grammar();
 
+/// The generator's parameters, every value concrete (resolve() derives them from a scenario's
+/// damping block, where they may be left at auto).
 struct SwingDampingParams {
   DampingMode mode;
-  /// Cable length the generator is tuned for [m]; 0 = the plant's (resolved by finalize()).
-  double tuning_length = 0.0;
-  /// Swing natural frequency w_n the generator is tuned for [rad/s]; 0 = sqrt(g / L_tuning).
-  double omega_n = 0.0;
-  /// Swing damping ratio the shaper assumes [-]; < 0 = d / (2 m_L L^2 w_n) at L_tuning.
-  double zeta = -1.0;
+  /// Cable length the generator is tuned for [m] (w_n, zeta and the feedback length follow
+  /// from it when left at auto; informational here).
+  double tuning_length = 4.2;
+  /// Swing natural frequency w_n the generator is tuned for [rad/s] (> 0).
+  double omega_n = 1.5283;
+  /// Swing damping ratio the shaper assumes [-] in [0, 1).
+  double zeta = 0.0;
   double ei_tolerance = 0.05;    ///< V of the EI shaper [-]
   double feedback_gain = 0.325;  ///< G_d of (64) [-]
   double feedback_delay = 0.0;   ///< tau_d [s]; 0 = eq. (64) from omega_n, zeta
-  double feedback_length = 0.0;  ///< L in (63) [m]; 0 = L_tuning
+  double feedback_length = 4.2;  ///< L in (63) [m]
   double feedback_smoothing =
       0.1;  ///< half window of the derivative fit [s] (one step: central differences)
   SigmoidScheduleParams sigmoid;

@@ -1,14 +1,20 @@
 #pragma once
-// Everything one closed-loop simulation needs, as plain data. The io layer fills it from
-// YAML (validating every field); the defaults are the paper's Table 1 vehicle and the
-// starting gains of NOTES.md.
+// A scenario as the user wrote it: every layer's parameters as plain data, with the values
+// left to "auto" kept as auto (std::nullopt). resolve() (sim/config.hpp) derives those once
+// into an immutable Config; nothing writes back here, so a scenario edited after loading
+// (say, a longer cable) re-derives its auto values on the next resolve(). The io layer fills
+// it from YAML, validating every field; the defaults are the paper's Table 1 vehicle and the
+// starting gains of docs/model.md.
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "slung/control/backstepping.hpp"
+#include "slung/control/controller.hpp"
 #include "slung/control/force_to_attitude.hpp"
+#include "slung/control/open_loop.hpp"
 #include "slung/guidance/reference_model.hpp"
 #include "slung/guidance/route.hpp"
 #include "slung/model/attitude.hpp"
@@ -50,19 +56,6 @@ enum class PlantType : unsigned char {
   kAttitudeLoop,  ///< F -> Appendix A set-point -> autopilot attitude loop -> thrust along body -z
 };
 
-/// An open-loop force history F(t) [N] (NED), linearly interpolated, held outside its span.
-struct ForceHistory {
-  std::vector<double> t;  ///< [s], increasing
-  std::vector<Vec3> force_N;
-  std::string source;  ///< where it was read from (for the effective scenario)
-  Vec3 at(double time) const;
-};
-
-enum class ControllerType : unsigned char {
-  kBackstepping,  ///< Theorem 1
-  kOpenLoop,      ///< replay a ForceHistory (no feedback)
-};
-
 /// Autopilot conventions of the flight bridge (`slung fly` / `slung sitl`).
 struct FlightParams {
   enum class Autopilot : unsigned char { kArduPilot, kPx4 } autopilot = Autopilot::kArduPilot;
@@ -73,35 +66,67 @@ struct FlightParams {
   double start_timeout = 10.0;    ///< [s] wait this long for the vehicle in the commanded mode
 };
 
+/// The swing-damping generator as written; nullopt = auto (derived by resolve()).
+struct DampingSpec {
+  DampingMode mode;
+  std::optional<double> tuning_length;  ///< [m]; auto = load.length
+  std::optional<double> omega_n;        ///< w_n [rad/s]; auto = sqrt(g / tuning_length)
+  std::optional<double> zeta;           ///< [-]; auto = d / (2 m_L L^2 w_n) at tuning_length
+  std::optional<double> feedback_delay;   ///< tau_d [s]; auto = eq. (64) from w_n, zeta
+  std::optional<double> feedback_length;  ///< L of (63) [m]; auto = tuning_length
+  double ei_tolerance = 0.05;             ///< V of the EI shaper [-]
+  double feedback_gain = 0.325;           ///< G_d of (64) [-]
+  double feedback_smoothing = 0.1;        ///< half window of the derivative fit [s]
+  SigmoidScheduleParams sigmoid;
+  double switch_time = 2.0;  ///< blend time of a mode switch in flight [s]
+};
+
+/// Dryden turbulence as written; the scale-length altitude may be left to resolve().
+struct TurbulenceSpec {
+  double wind_speed_20ft = 0.0;    ///< W20 [m/s]; 0 = no turbulence
+  std::optional<double> altitude;  ///< [m]; auto = the initial altitude (at least 10 ft)
+  std::uint64_t seed = 1;
+};
+
+/// The air as written: mean wind velocity, gusts, drag.
+struct WindSpec {
+  Vec3 velocity_N = Vec3::Zero();  ///< mean wind velocity [m/s] (NED, the direction it blows to)
+  double drag_area = 0.0;          ///< UAV Cd A [m^2]
+  double load_drag_area = 0.0;     ///< load Cd A [m^2]
+  double air_density = 1.225;      ///< rho [kg/m^3]
+  TurbulenceSpec turbulence;
+};
+
+/// The autopilot interface as written (the hover force follows from the masses).
+struct AttitudeInterfaceSpec {
+  double max_tilt = 0.6108652381980153;  ///< [rad] (35 deg), tilt of -body z from up
+  double thrust_min = 0.05;              ///< normalized thrust lower limit [-]
+  double thrust_max = 0.95;              ///< normalized thrust upper limit [-]
+  double hover_thrust = 0.5;             ///< f that holds (m_c + m_L) g [-] (paper: 0.5)
+};
+
 struct Scenario {
   std::string name = "scenario";
   std::string description;
   SlungParams system;          ///< the plant, and the controller's model of it
   Vec3 wind_N = Vec3::Zero();  ///< w: constant wind force on the UAV [N], unknown to F
-  WindFieldParams wind_field;  ///< wind velocity, gusts and drag (on top of wind_N)
+  WindSpec wind_field;         ///< wind velocity, gusts and drag (on top of wind_N)
   BacksteppingGains gains;
   ControllerType controller_type = ControllerType::kBackstepping;
   ForceHistory open_loop;  ///< the force of kOpenLoop
   ReferenceModelParams reference;
-  AttitudeLimits attitude;  ///< hover_force is set from `system` by finalize()
+  AttitudeInterfaceSpec attitude;
   AttitudeMapping attitude_mapping = AttitudeMapping::kExact;
   double yaw = 0.0;                             ///< psi_d [rad], held constant
   RouteParams route{{Vec3(20.0, 0.0, -10.0)}};  ///< waypoints; default: the 20 m step of Sec. 5.2
   PlantType plant_type = PlantType::kIdealForce;
   AttitudeLoopParams attitude_loop;  ///< the rigid body and autopilot of kAttitudeLoop
-  SwingDampingParams damping;        ///< Fig. 14 generator; mode none by default
+  DampingSpec damping;               ///< Fig. 14 generator; mode none by default
   SensorParams sensors;              ///< what the controller measures (off: the true state)
   InitialState initial;
   SimulationParams simulation;
   AnalysisParams analysis;
   FlightParams flight;
 };
-
-/// The mean wind force on the UAV at rest [N]: wind_N plus the drag of the mean wind.
-Vec3 mean_wind_force(const Scenario& scenario);
-
-/// Derived fields: the thrust scaling that makes hover_thrust hold (m_c + m_L) g, and the
-/// damping generator's tuning (length, w_n, zeta, feedback length) where left at "auto".
-void finalize(Scenario& scenario);
 
 }  // namespace slung

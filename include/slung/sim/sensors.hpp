@@ -9,6 +9,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "slung/control/angle_rate_filter.hpp"
+#include "slung/control/measurement.hpp"
 #include "slung/core/types.hpp"
 #include "slung/model/plant.hpp"
 #include "slung/model/wind.hpp"
@@ -39,14 +41,6 @@ struct SensorParams {
   std::uint64_t seed = 1;
 };
 
-/// One measurement of the state as the controller gets it.
-struct Measurement {
-  Vec3 p_N = Vec3::Zero();  ///< [m]
-  Vec3 v_N = Vec3::Zero();  ///< [m/s]
-  LoadAngles load;          ///< angles [rad] and filtered rates [rad/s]
-  bool load_valid = true;   ///< false during an encoder dropout
-};
-
 class SensorSuite {
  public:
   /// dt: the control period [s]. Delay lines are allocated here, once.
@@ -69,7 +63,8 @@ class SensorSuite {
   std::size_t head_ = 0;
   double next_gnss_ = 0.0, next_encoder_ = 0.0;
   Vec3 held_p_ = Vec3::Zero(), held_v_ = Vec3::Zero();
-  Vec2 held_angles_ = Vec2::Zero(), prev_angles_ = Vec2::Zero(), rates_ = Vec2::Zero();
+  Vec2 held_angles_ = Vec2::Zero();
+  AngleRateFilter rates_;
   Vec2 last_valid_ = Vec2::Zero();
   double dropout_since_ = -1.0;
   Measurement out_;

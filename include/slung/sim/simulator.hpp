@@ -1,80 +1,50 @@
 #pragma once
-// The closed loop of Fig. 16: waypoint route -> reference model -> swing-damping generator
-// (Fig. 14) -> backstepping controller -> force F held over the control period (zero-order hold) ->
-// unit-vector plant integrated by RK4 at the plant rate. Deterministic; step() never
-// allocates.
+// The closed loop of Fig. 16. One step: the plant side senses (the measurement the
+// controller gets at t_k), the FlightController computes its command, the plant side acts
+// on it over the control period (zero-order hold). The plant side is a LoopIo: the simulated
+// vehicle with its sensors here, an autopilot link in the flight bridge; both run through
+// the same ClosedLoop. Deterministic; a step never allocates.
 
 #include <cstddef>
 
-#include "slung/control/backstepping.hpp"
-#include "slung/control/force_to_attitude.hpp"
-#include "slung/guidance/reference_model.hpp"
-#include "slung/guidance/route.hpp"
+#include "slung/control/flight_controller.hpp"
 #include "slung/model/attitude.hpp"
 #include "slung/model/plant.hpp"
 #include "slung/model/wind.hpp"
-#include "slung/shaping/swing_damping.hpp"
-#include "slung/sim/scenario.hpp"
+#include "slung/sim/config.hpp"
 #include "slung/sim/sensors.hpp"
 
 namespace slung {
 
-/// One row of the log: the loop at control step k, time t_k = k / control_rate.
-struct StepRecord {
+/// One row of the log: the loop at control step k, time t_k = k * control_period, with the
+/// flight controller's command (FlightCommand) and what the plant side saw and did.
+struct StepRecord : FlightCommand {
   std::size_t k = 0;
-  double t = 0.0;                ///< [s]
-  PlantState plant;              ///< true state at t_k
-  LoadAngles load;               ///< phi_L, theta_L and rates at t_k
-  Vec3 target_N = Vec3::Zero();  ///< active waypoint [m]
-  std::size_t waypoint_index = 0;
-  ReferenceSample nominal;                ///< the reference model's output, before swing damping
-  ReferenceSample reference;              ///< r, dr, ddr, dddr given to the controller
-  double schedule_gain = 1.0;             ///< S(p_k) of the swing-damping generator
-  Vec3 feedback_offset_N = Vec3::Zero();  ///< xi_D position part [m] (before S)
-  ControllerOutput control;               ///< F, w_hat, alpha_4:5, errors, status
-  AttitudeSetpoint attitude;              ///< Appendix A set-point for F
-  Measurement measured;                   ///< what the controller measured at t_k
-  Vec3 air_N = Vec3::Zero();              ///< wind velocity (mean + gust) at t_k [m/s]
+  double t = 0.0;            ///< [s]
+  PlantState plant;          ///< true state at t_k (as measured, in flight)
+  LoadAngles load;           ///< phi_L, theta_L and rates at t_k
+  Measurement measured;      ///< what the controller measured at t_k
+  Vec3 air_N = Vec3::Zero();  ///< wind velocity (mean + gust) at t_k [m/s]
   Vec3 applied_force_N = Vec3::Zero();  ///< force the plant receives at t_k [N] (F, or the thrust)
-  Vec3 attitude_rpy = Vec3::Zero();     ///< actual roll, pitch, yaw at t_k [rad] (attitude loop)
+  Vec3 attitude_rpy = Vec3::Zero();     ///< actual roll, pitch, yaw at t_k [rad]
   Vec3 wind_force_N = Vec3::Zero();     ///< total wind force on the UAV at t_k [N]
 };
 
-/// The controller side of the loop (what runs on the companion computer): waypoint route,
-/// reference model, swing-damping generator, backstepping controller (or open-loop replay)
-/// and the Appendix A mapping. Fed with measurements; no plant. Used by Simulator and by a
-/// flight bridge alike, so both fly the same controller.
-class FlightController {
+/// The plant side of a closed loop.
+class LoopIo {
  public:
-  /// The scenario must be finalized (finalize()).
-  explicit FlightController(const Scenario& scenario);
-
-  /// Start at rest at the initial position, with the initial swing.
-  void reset();
-  /// The control step at time t [s] from a measurement: fills target_N, waypoint_index,
-  /// nominal, reference, schedule_gain, feedback_offset_N, control and attitude of `record`.
-  void step(double t, const Measurement& measurement, StepRecord& record);
-  /// Advance the reference model to the next control step.
-  void advance(const Vec3& target_N);
-
-  const WaypointRoute& route() const { return route_; }
-  const SwingDampingGenerator& damping() const { return damping_; }
-  void set_damping_mode(const DampingMode& mode) { damping_.set_mode(mode); }
-
- private:
-  const Scenario* scenario_;
-  double dt_;
-  ReferenceModel reference_;
-  WaypointRoute route_;
-  BacksteppingController controller_;
-  SwingDampingGenerator damping_;
+  virtual ~LoopIo() = default;
+  /// The state and measurement at record.t (plant, load, measured, ...). False: nothing to
+  /// control with (the loop stops, and the LoopIo knows why).
+  virtual bool sense(StepRecord& record) = 0;
+  /// Act on record's command over one control period (last: the final record, nothing after).
+  virtual void actuate(StepRecord& record, bool last) = 0;
 };
 
 /// The vehicle side: the plant (ideal force or attitude loop) in the wind.
 class VehicleModel {
  public:
-  /// The scenario must be finalized. dt_plant: the RK4 step [s].
-  VehicleModel(const Scenario& scenario, double dt_plant);
+  explicit VehicleModel(const VehicleConfig& config);
 
   void reset();
   /// Advance by `substeps` plant steps with F (ideal force) or the set-point (attitude loop)
@@ -84,51 +54,93 @@ class VehicleModel {
   const PlantState& plant() const { return plant_; }
   const AttitudeState& attitude() const { return attitude_; }
   const Vec3& air_N() const { return air_N_; }
+  const VehicleConfig& config() const { return config_; }
   /// F plus the wind forces on UAV and load at the current state.
   PlantInput wind_input(const Vec3& force_N) const;
   /// The force the plant receives now for a commanded F [N].
   Vec3 applied_force(const Vec3& force_N) const;
 
  private:
-  const Scenario* scenario_;
-  double dt_;
+  VehicleConfig config_;
   DrydenTurbulence turbulence_;
   PlantState plant_;
   AttitudeState attitude_;
   Vec3 air_N_ = Vec3::Zero();
 };
 
+/// The simulated plant side: the vehicle model seen through the sensors.
+class SimulatedVehicle final : public LoopIo {
+ public:
+  SimulatedVehicle(const VehicleConfig& vehicle, const SensorParams& sensors,
+                   double control_period);
+  void reset();
+  bool sense(StepRecord& record) override;
+  void actuate(StepRecord& record, bool last) override;
+  const VehicleModel& vehicle() const { return vehicle_; }
+
+ private:
+  VehicleModel vehicle_;
+  SensorSuite sensors_;
+};
+
+/// Sense, control, act: steps + 1 records, t_k = k * control_period.
+class ClosedLoop {
+ public:
+  ClosedLoop(FlightController& controller, LoopIo& io, double control_period, std::size_t steps)
+      : controller_(&controller), io_(&io), dt_(control_period), steps_(steps) {}
+  void reset() {
+    k_ = 0;
+    stopped_ = false;
+  }
+  /// True once the record at t = steps * control_period has been produced, or the plant side
+  /// stopped.
+  bool done() const { return stopped_ || k_ > steps_; }
+  /// True when the plant side had no measurement (the last step produced no command).
+  bool stopped() const { return stopped_; }
+  /// Compute and return the record for t_k, then act on it to t_{k+1}.
+  const StepRecord& step();
+  const StepRecord& record() const { return record_; }
+  std::size_t steps() const { return steps_; }
+
+ private:
+  FlightController* controller_;
+  LoopIo* io_;
+  double dt_;
+  std::size_t steps_;
+  std::size_t k_ = 0;
+  bool stopped_ = false;
+  StepRecord record_;
+};
+
+/// A scenario's whole simulation: its resolved configuration, the flight controller, the
+/// simulated vehicle and the loop between them.
 class Simulator {
  public:
-  explicit Simulator(const Scenario& scenario);
-  Simulator(const Simulator&) = delete;  // its parts point at its own scenario
+  explicit Simulator(const Config& config);
+  explicit Simulator(const Scenario& scenario) : Simulator(resolve(scenario)) {}
+  Simulator(const Simulator&) = delete;  // its parts point at each other
   Simulator& operator=(const Simulator&) = delete;
 
   void reset();
-  /// True once the record at t = duration has been produced.
-  bool done() const { return k_ > steps_; }
+  bool done() const { return loop_.done(); }
   /// Compute and return the record for t_k, then advance the plant to t_{k+1}.
-  const StepRecord& step();
+  const StepRecord& step() { return loop_.step(); }
 
-  const Scenario& scenario() const { return scenario_; }
+  const Config& config() const { return config_; }
   const WaypointRoute& route() const { return controller_.route(); }
   const SwingDampingGenerator& damping() const { return controller_.damping(); }
+  FlightController& controller() { return controller_; }
+  ClosedLoop& loop() { return loop_; }
   /// Change the swing-damping mode in flight (blended over damping.switch_time).
   void set_damping_mode(const DampingMode& mode) { controller_.set_damping_mode(mode); }
-  std::size_t control_steps() const { return steps_; }
-  double control_period() const { return dt_control_; }
+  std::size_t control_steps() const { return config_.steps; }
+  double control_period() const { return config_.control_period; }
 
  private:
-  Scenario scenario_;
-  int substeps_ = 1;
-  double dt_control_ = 0.02;
-  double dt_plant_ = 0.001;
+  Config config_;
   FlightController controller_;
-  VehicleModel vehicle_;
-  SensorSuite sensors_;
-  StepRecord record_;
-  std::size_t k_ = 0;
-  std::size_t steps_ = 0;
+  SimulatedVehicle vehicle_;
+  ClosedLoop loop_;
 };
 
 }  // namespace slung

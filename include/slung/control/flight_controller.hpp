@@ -1,0 +1,84 @@
+#pragma once
+// What runs on the companion computer (paper Fig. 16): the waypoint route, the reference
+// model (53)-(58), the swing-damping generator of Fig. 14, a position controller (Theorem 1
+// or another behind the Controller interface) and the force-to-attitude mapping of
+// Appendix A. It takes a Measurement and returns a FlightCommand, advancing itself by one
+// control period per update(); it knows nothing of the plant, so the simulator and the
+// flight bridge fly the same code.
+
+#include <cstddef>
+#include <memory>
+
+#include "slung/control/controller.hpp"
+#include "slung/control/force_to_attitude.hpp"
+#include "slung/control/measurement.hpp"
+#include "slung/control/open_loop.hpp"
+#include "slung/guidance/reference_model.hpp"
+#include "slung/guidance/route.hpp"
+#include "slung/shaping/swing_damping.hpp"
+
+namespace slung {
+
+/// The controller's slice of a resolved configuration (every value concrete).
+struct FlightControllerConfig {
+  SlungParams model;  ///< the vehicle and load the controller believes
+  BacksteppingGains gains;
+  ControllerType type = ControllerType::kBackstepping;
+  ForceHistory open_loop;  ///< the force of kOpenLoop
+  ReferenceModelParams reference;
+  RouteParams route{{Vec3(20.0, 0.0, -10.0)}};
+  SwingDampingParams damping;  ///< tuned (no "auto" left)
+  AttitudeLimits attitude;     ///< hover_force = (m_c + m_L) g of the model
+  AttitudeMapping mapping = AttitudeMapping::kExact;
+  double yaw = 0.0;                            ///< psi_d [rad], held constant
+  double control_period = 0.02;                ///< [s]
+  Vec3 initial_position_N = Vec3(0, 0, -10);   ///< where the reference starts [m]
+  LoadAngles initial_load;                     ///< the swing at t = 0
+};
+
+/// One control step's output: the reference and damping it used, the force and the
+/// autopilot set-point.
+struct FlightCommand {
+  Vec3 target_N = Vec3::Zero();  ///< active waypoint [m]
+  std::size_t waypoint_index = 0;
+  ReferenceSample nominal;                ///< the reference model's output, before swing damping
+  ReferenceSample reference;              ///< r, dr, ddr, dddr given to the controller
+  double schedule_gain = 1.0;             ///< S(p_k) of the swing-damping generator
+  Vec3 feedback_offset_N = Vec3::Zero();  ///< xi_D position part [m] (before S)
+  ControllerOutput control;               ///< F, w_hat, alpha_4:5, errors, status
+  AttitudeSetpoint attitude;              ///< Appendix A set-point for F
+};
+
+/// The controller a configuration names (allocates; call outside the loop).
+std::unique_ptr<Controller> make_controller(const FlightControllerConfig& config);
+
+class FlightController {
+ public:
+  explicit FlightController(const FlightControllerConfig& config);
+  FlightController(const FlightController&) = delete;
+  FlightController& operator=(const FlightController&) = delete;
+
+  /// Start at rest at the initial position, with the initial swing.
+  void reset();
+  /// The command for time t [s] from a measurement; then the reference model advances to
+  /// t + control_period. Never allocates, throws or returns a non-finite number.
+  const FlightCommand& update(double t, const Measurement& measurement);
+
+  const FlightCommand& command() const { return command_; }
+  const FlightControllerConfig& config() const { return config_; }
+  const WaypointRoute& route() const { return route_; }
+  const SwingDampingGenerator& damping() const { return damping_; }
+  const Controller& controller() const { return *controller_; }
+  /// Change the swing-damping mode in flight (blended over damping.switch_time).
+  void set_damping_mode(const DampingMode& mode) { damping_.set_mode(mode); }
+
+ private:
+  FlightControllerConfig config_;
+  ReferenceModel reference_;
+  WaypointRoute route_;
+  std::unique_ptr<Controller> controller_;
+  SwingDampingGenerator damping_;
+  FlightCommand command_;
+};
+
+}  // namespace slung
