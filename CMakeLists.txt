@@ -73,6 +73,7 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/run_job.cpp
     src/io/log_mat.cpp
     src/io/figure_data.cpp
+    src/io/plot.cpp
   )
   add_library(slung::io ALIAS slung_io)
   target_include_directories(slung_io PUBLIC
@@ -97,11 +98,22 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
   endif()
 
   # campaigns: sweeps, shards, resume (slung sweep)
-  add_library(slung_campaign src/campaign/sweep.cpp)
+  add_library(slung_campaign src/campaign/sweep.cpp src/campaign/campaign.cpp)
   add_library(slung::campaign ALIAS slung_campaign)
   target_link_libraries(slung_campaign PUBLIC slung_io PRIVATE yaml-cpp nlohmann_json::nlohmann_json
                         $<BUILD_INTERFACE:slung_warnings>)
   target_compile_definitions(slung_campaign PRIVATE SLUNG_VERSION="${PROJECT_VERSION}")
+  # MPI campaigns through Debian's OpenMPI (optional)
+  option(SLUNG_WITH_MPI "Build slung sweep with MPI" ON)
+  if(SLUNG_WITH_MPI)
+    find_package(MPI COMPONENTS CXX QUIET)
+    if(MPI_CXX_FOUND)
+      target_link_libraries(slung_campaign PUBLIC MPI::MPI_CXX)
+      target_compile_definitions(slung_campaign PUBLIC SLUNG_HAVE_MPI=1)
+    else()
+      message(WARNING "MPI not found: slung sweep runs without MPI")
+    endif()
+  endif()
 
   # the flight link: MAVLink v2 codec, the bridge to an autopilot, slung's own sitl
   add_library(slung_flight src/flight/mavlink.cpp src/flight/safety.cpp src/flight/bridge.cpp)
@@ -115,17 +127,6 @@ if(SLUNG_BUILD_APPS)
   add_executable(slung_cli apps/slung/main.cpp)
   set_target_properties(slung_cli PROPERTIES OUTPUT_NAME slung RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
   target_link_libraries(slung_cli PRIVATE slung_io slung_campaign slung_flight CLI11::CLI11 slung_warnings)
-  # MPI campaigns through Debian's OpenMPI (optional)
-  option(SLUNG_WITH_MPI "Build slung sweep with MPI" ON)
-  if(SLUNG_WITH_MPI)
-    find_package(MPI COMPONENTS CXX QUIET)
-    if(MPI_CXX_FOUND)
-      target_link_libraries(slung_cli PRIVATE MPI::MPI_CXX)
-      target_compile_definitions(slung_cli PRIVATE SLUNG_HAVE_MPI=1)
-    else()
-      message(WARNING "MPI not found: slung sweep runs without MPI")
-    endif()
-  endif()
   target_compile_definitions(slung_cli PRIVATE SLUNG_VERSION="${PROJECT_VERSION}"
     SLUNG_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools" SLUNG_PYTHON="/usr/bin/python3")
 endif()

@@ -1,8 +1,5 @@
 // slung: the command-line tool. Thin: parse arguments, call the io layer, print.
 
-#include <sys/wait.h>
-#include <unistd.h>
-
 #ifdef SLUNG_HAVE_MPI
 #include <mpi.h>
 #endif
@@ -21,9 +18,10 @@
 
 #include "slung/flight/bridge.hpp"
 #include "slung/io/log_csv.hpp"
+#include "slung/io/plot.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
-#include "slung/campaign/sweep.hpp"
+#include "slung/campaign/campaign.hpp"
 #include "slung/shaping/swing_damping.hpp"
 
 namespace fs = std::filesystem;
@@ -108,10 +106,14 @@ and prints a table:
               peaks of Fig. 12) [m/s]
   lag_s       arrival lag of the controller's reference behind the nominal one (Fig. 18)
   resid/none_%  resid_rms against mode none (when none is among the modes)
-Writes DIR/compare.csv, DIR/compare.json and each mode's run under DIR/<mode>/.
+Writes DIR/compare.csv, DIR/compare.json and each mode's run under DIR/<mode>/.)";
 
-Modes: none, zv, zvd, ei (input shapers), df (delayed feedback), df+sigmoid, zv+df,
-zvd+df, ei+df, zv+df+sigmoid, zvd+df+sigmoid, ei+df+sigmoid.)";
+// the mode list and grammar, from the library's one definition
+std::string modes_help() {
+  std::string all;
+  for (const auto& m : slung::damping_mode_names()) all += (all.empty() ? "" : ", ") + m;
+  return "\nModes: " + all + ".\nGrammar: " + slung::damping_mode_grammar() + ".";
+}
 
 std::vector<std::string> split_modes(const std::string& text) {
   std::vector<std::string> modes;
@@ -121,10 +123,8 @@ std::vector<std::string> split_modes(const std::string& text) {
     const std::string m =
         text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
     if (!slung::parse_damping_mode(m))
-      throw slung::io::ScenarioError(
-          "--modes " + text + ": '" + m +
-          "' is not a damping mode (none, zv, zvd, ei, df, df+sigmoid, zv+df, "
-          "zvd+df, ei+df, zv+df+sigmoid, zvd+df+sigmoid, ei+df+sigmoid)");
+      throw slung::io::ScenarioError("--modes " + text + ": '" + m + "' is not a damping mode (" +
+                                     slung::damping_mode_grammar() + ")");
     modes.push_back(m);
     if (comma == std::string::npos) break;
     start = comma + 1;
@@ -163,20 +163,6 @@ parameters and the slung version.
 Needs /usr/bin/python3 with python3-matplotlib and python3-numpy (Debian).
 Exit status 2 when DIR holds no slung output or a run has no log.csv.)";
 
-struct PlotTarget {
-  fs::path dir;       // run or compare folder
-  fs::path scenario;  // scenario.yaml for the static figures
-  fs::path out;       // where its figures go
-};
-
-bool is_run(const fs::path& d) {
-  return fs::is_regular_file(d / "summary.json") && fs::is_regular_file(d / "scenario.yaml");
-}
-bool is_compare(const fs::path& d) { return fs::is_regular_file(d / "compare.json"); }
-bool is_sweep(const fs::path& d) {
-  return fs::is_regular_file(d / "runs.csv") && fs::is_regular_file(d / "aggregate.json");
-}
-
 // the plotting scripts: $SLUNG_TOOLS_DIR, the source tree slung was built from, or the
 // installed share/slung/tools next to the binary
 fs::path tools_dir() {
@@ -189,68 +175,18 @@ fs::path tools_dir() {
 
 int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf) {
   const fs::path dir(dir_text);
-  std::error_code ec;
-  if (!fs::is_directory(dir, ec))
-    throw slung::io::OutputError(
-        dir_text + ": not a directory (give the --out folder of slung run or compare)");
   const fs::path out = out_text.empty() ? dir : fs::path(out_text);
-  std::vector<fs::path> found;
-  if (is_run(dir) || is_compare(dir) || is_sweep(dir)) {
-    found.push_back(dir);
-  } else {
-    std::vector<fs::path> subs;
-    for (const auto& e : fs::directory_iterator(dir, ec))
-      if (e.is_directory() && (is_run(e.path()) || is_compare(e.path()) || is_sweep(e.path())))
-        subs.push_back(e.path());
-    std::sort(subs.begin(), subs.end());
-    found = subs;
-  }
-  if (found.empty())
-    throw slung::io::OutputError(
-        dir_text +
-        ": no slung output found (expected summary.json + scenario.yaml of `slung run`, "
-        "compare.json of `slung compare`, or folders holding them)");
-  std::vector<PlotTarget> targets;
-  for (const auto& d : found) {
-    PlotTarget t{d, d / "scenario.yaml", out / fs::relative(d, dir) / "figures"};
-    if (is_sweep(d)) {  // the campaign's figures need no run logs
-      t.scenario.clear();
-      targets.push_back(t);
-      continue;
-    }
-    std::vector<fs::path> runs;
-    if (is_compare(d)) {
-      for (const auto& e : fs::directory_iterator(d))
-        if (e.is_directory() && is_run(e.path())) runs.push_back(e.path());
-      std::sort(runs.begin(), runs.end());
-      if (runs.empty())
-        throw slung::io::OutputError(d.string() + ": compare.json without the per-mode runs");
-      t.scenario = runs.front() / "scenario.yaml";
-    } else {
-      runs.push_back(d);
-    }
-    for (const auto& r : runs)
-      if (!fs::is_regular_file(r / "log.csv"))
-        throw slung::io::OutputError(
-            r.string() + ": no log.csv to plot (it was run with --no-log or --format mat)");
-    targets.push_back(t);
-  }
-  // the static figures' data, from the library
-  for (const auto& t : targets) {
-    slung::io::prepare_output_directory(t.out);
-    if (t.scenario.empty()) continue;
-    const slung::Scenario s = slung::io::load_scenario(t.scenario);
-    std::ofstream(t.out / "figdata.json") << slung::io::figure_data_json(s);
-  }
-  std::string cmd = std::string(SLUNG_PYTHON) + " '" + (tools_dir() / "slung_plot.py").string() +
-                    "' --out '" + out.string() + "' --version " + SLUNG_VERSION +
-                    (pdf ? " --pdf" : "");
-  for (const auto& t : targets) cmd += " '" + t.dir.string() + "=" + t.out.string() + "'";
-  const int rc = std::system(cmd.c_str());
+  const auto targets = slung::io::find_plot_targets(dir, out);
+  slung::io::write_figure_data(targets);
+  std::vector<std::string> args{(tools_dir() / "slung_plot.py").string(), "--out", out.string(),
+                                "--version", SLUNG_VERSION};
+  if (pdf) args.push_back("--pdf");
+  for (const auto& t : targets) args.push_back(t.dir.string() + "=" + t.out.string());
+  const int rc = slung::io::run_program(SLUNG_PYTHON, args);
   if (rc != 0) {
     std::fprintf(stderr, "slung: error: plotting failed (%s exited with %d)\n",
                  "tools/slung_plot.py", rc);
-    return WIFEXITED(rc) && WEXITSTATUS(rc) == 2 ? 2 : 1;
+    return rc == 2 ? 2 : 1;
   }
   return 0;
 }
@@ -273,156 +209,16 @@ mode), sweep.json (the campaign), parts/*.csv (rows as they finish). Failed runs
 on. --resume continues an interrupted campaign: no run lost, none repeated.
 Figures: slung plot DIR.)";
 
-struct SweepCli {
-  std::string file, out, shard;
-  std::size_t runs = 1, threads = 0;
-  std::uint64_t seed = 1;
-  std::vector<std::string> vary, grid, sets;
-  std::vector<std::size_t> only;
-  bool resume = false;
-};
-
-std::string plan_json(const slung::campaign::SweepPlan& plan, const std::vector<std::string>& vary,
-                      const std::vector<std::string>& grid) {
-  std::string j = "{\n  \"scenario\": \"" + plan.scenario_file.string() +
-                  "\",\n  \"runs\": " + std::to_string(plan.runs) +
-                  ",\n  \"seed\": " + std::to_string(plan.seed) +
-                  ",\n  \"total\": " + std::to_string(plan.total()) + ",\n  \"scenario_hash\": " +
-                  std::to_string(std::hash<std::string>{}(plan.scenario_text)) + ",\n  \"vary\": [";
-  auto list = [&](const std::vector<std::string>& v) {
-    std::string out;
-    for (std::size_t i = 0; i < v.size(); ++i)
-      out += (i ? ", " : "") + std::string("\"") + v[i] + "\"";
-    return out;
-  };
-  return j + list(vary) + "],\n  \"grid\": [" + list(grid) + "],\n  \"set\": [" + list(plan.sets) +
-         "]\n}\n";
-}
-
-int cmd_sweep(const SweepCli& c) {
-  namespace sio = slung::io;
-  int rank = 0, size = 1;
-#ifdef SLUNG_HAVE_MPI
-  int mpi_on = 0;
-  MPI_Initialized(&mpi_on);
-  if (mpi_on) {
-    MPI_Comm_rank(MPI_COMM_WORLD, &rank);
-    MPI_Comm_size(MPI_COMM_WORLD, &size);
-  }
-#endif
-  // the campaign, validated before anything is written
-  slung::campaign::SweepPlan plan;
-  plan.scenario_file = c.file;
-  {
-    std::ifstream in(c.file);
-    if (!in) throw sio::ScenarioError(c.file + ": cannot read the scenario file");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    plan.scenario_text = ss.str();
-  }
-  plan.sets = c.sets;
-  plan.runs = c.runs;
-  plan.seed = c.seed;
-  for (const auto& v : c.vary) plan.vary.push_back(slung::campaign::parse_vary(v));
-  for (const auto& g : c.grid) plan.grid.push_back(slung::campaign::parse_grid(g));
-  if (plan.runs == 0) throw sio::ScenarioError("--runs 0: at least one run");
-  // the base scenario itself must be valid
-  (void)sio::parse_scenario(plan.scenario_text, plan.sets, c.file, fs::path(c.file).stem().string(),
-                            fs::path(c.file).parent_path());
-  slung::campaign::SweepOptions o;
-  o.threads = c.threads > 0 ? c.threads : std::max(1u, std::thread::hardware_concurrency());
-  o.resume = c.resume;
-  o.only = c.only;
-  if (!c.shard.empty()) {
-    const auto slash = c.shard.find('/');
-    try {
-      o.shard = std::stoul(c.shard.substr(0, slash));
-      o.shards = std::stoul(c.shard.substr(slash + 1));
-    } catch (...) {
-      throw sio::ScenarioError("--shard " + c.shard + ": expected i/K with 0 <= i < K");
-    }
-    if (slash == std::string::npos || o.shards == 0 || o.shard >= o.shards)
-      throw sio::ScenarioError("--shard " + c.shard + ": expected i/K with 0 <= i < K");
-  }
-  if (size > 1) {
-    o.shards *= static_cast<std::size_t>(size);
-    o.shard = o.shard * static_cast<std::size_t>(size) + static_cast<std::size_t>(rank);
-  }
-  o.part_tag = (size > 1 ? "rank" + std::to_string(rank) + "-" : std::string()) +
-               (c.shard.empty() ? std::string("local") : "shard" + std::to_string(o.shard)) + "-" +
-               std::to_string(::getpid());
-
-  const fs::path dir(c.out);
-  const std::string this_plan = plan_json(plan, c.vary, c.grid);
-  if (rank == 0) {
-    sio::prepare_output_directory(dir);
-    std::error_code ec;
-    if (fs::exists(dir / "sweep.json", ec)) {
-      std::ifstream in(dir / "sweep.json");
-      std::stringstream ss;
-      ss << in.rdbuf();
-      if (ss.str() != this_plan && o.only.empty())
-        throw sio::OutputError(
-            c.out + ": holds a different campaign (sweep.json differs); use another --out");
-      if (!c.resume && c.shard.empty() && o.only.empty() && fs::exists(dir / "parts", ec))
-        throw sio::OutputError(
-            c.out + ": holds runs of this campaign already; add --resume to continue it");
-    }
-    std::ofstream(dir / "sweep.json") << this_plan;
-  }
-#ifdef SLUNG_HAVE_MPI
-  if (size > 1) MPI_Barrier(MPI_COMM_WORLD);
-#endif
-  if (!o.only.empty()) {
-    for (std::size_t i : o.only) {
-      std::string line = "run " + std::to_string(i) + ":";
-      for (const auto& s : slung::campaign::run_overrides(plan, i)) line += " --set " + s;
-      std::puts(line.c_str());
-    }
-  }
-  const std::vector<std::size_t> pending = slung::campaign::pending_runs(plan, dir, o);
-#ifdef SLUNG_HAVE_MPI
-  if (size > 1) MPI_Barrier(MPI_COMM_WORLD);  // everyone has read the done set
-#endif
-  const auto rows = slung::campaign::run_indices(plan, pending, dir, o);
-#ifdef SLUNG_HAVE_MPI
-  if (size > 1) {
-    // gather every rank's rows on rank 0, which keeps them in its own part file
-    std::string mine;
-    for (const auto& r : rows) mine += slung::campaign::runs_csv_row(r);
-    int n = static_cast<int>(mine.size());
-    std::vector<int> sizes(static_cast<std::size_t>(size)), offsets(static_cast<std::size_t>(size));
-    MPI_Gather(&n, 1, MPI_INT, sizes.data(), 1, MPI_INT, 0, MPI_COMM_WORLD);
-    std::string all;
-    if (rank == 0) {
-      int total = 0;
-      for (int r = 0; r < size; ++r) {
-        offsets[static_cast<std::size_t>(r)] = total;
-        total += sizes[static_cast<std::size_t>(r)];
-      }
-      all.resize(static_cast<std::size_t>(total));
-    }
-    MPI_Gatherv(mine.data(), n, MPI_CHAR, all.data(), sizes.data(), offsets.data(), MPI_CHAR, 0,
-                MPI_COMM_WORLD);
-    if (rank == 0)
-      std::ofstream(dir / "parts" / ("gathered-" + std::to_string(::getpid()) + ".csv"),
-                    std::ios::app)
-          << all;
-  }
-#endif
-  if (rank != 0) return 0;
-  std::size_t failed = 0;
-  for (const auto& r : rows)
-    if (r.status != "ok") ++failed;
-  std::size_t done = 0;
-  const bool complete = slung::campaign::merge_sweep(plan, dir, done);
-  std::printf("%zu runs here (%zu not ok), %zu of %zu in %s\n", rows.size(), failed, done,
-              plan.total(), c.out.c_str());
-  if (complete) {
-    std::printf("wrote %s/{runs.csv,aggregate.json}\n", c.out.c_str());
-  } else {
+int cmd_sweep(const slung::campaign::CampaignRequest& request) {
+  const slung::campaign::CampaignResult r = slung::campaign::run_campaign(request);
+  if (!r.root) return 0;
+  for (const auto& line : r.only_lines) std::puts(line.c_str());
+  std::printf("%zu runs here (%zu not completed), %zu of %zu in %s\n", r.ran, r.failed, r.done,
+              r.total, request.out.c_str());
+  if (r.complete)
+    std::printf("wrote %s/{runs.csv,aggregate.json}\n", request.out.c_str());
+  else
     std::printf("incomplete: run the remaining shards, or --resume\n");
-  }
   return 0;
 }
 
@@ -583,7 +379,7 @@ int run_main(int argc, char** argv) {
       ->required()
       ->type_name("DIR");
   compare->add_flag("--no-log", no_log, "Skip the per-mode log.csv");
-  compare->footer(kCompareFooter);
+  compare->footer(std::string(kCompareFooter) + modes_help());
 
   std::string plot_dir, plot_out;
   bool pdf = false;
@@ -596,11 +392,11 @@ int run_main(int argc, char** argv) {
   plot->add_flag("--pdf", pdf, "Also write each figure as PDF");
   plot->footer(kPlotFooter);
 
-  SweepCli sw;
+  slung::campaign::CampaignRequest sw;
   auto* sweep = app.add_subcommand(
       "sweep",
       "Monte Carlo / grid campaign over any scenario fields, on threads, MPI ranks or shards");
-  sweep->add_option("scenario", sw.file, "Scenario YAML file")->required();
+  sweep->add_option("scenario", sw.scenario_file, "Scenario YAML file")->required();
   sweep->add_option("--runs", sw.runs, "Random draws (per grid point)")->capture_default_str();
   sweep->add_option("--seed", sw.seed, "Campaign seed S")->capture_default_str();
   sweep->add_option("--vary", sw.vary, "PATH=DIST(ARGS), repeatable")

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <optional>
 #include <sstream>
 
 #include "slung/analysis/metrics.hpp"
@@ -9,7 +10,8 @@
 namespace slung {
 namespace {
 
-Scenario step(const char* mode, double true_length = 4.2, double tuned_length = 0.0) {
+Scenario step(const char* mode, double true_length = 4.2,
+              std::optional<double> tuned_length = std::nullopt) {  // nullopt: auto
   Scenario s;  // Sec. 5.2 / 7.1 step: 20 m north, 60 s
   s.wind_N = Vec3(1.5, -1.0, 0.0);
   s.system.load.length = true_length;

@@ -1,0 +1,45 @@
+#pragma once
+// A whole `slung sweep` campaign: validate the request, write DIR/sweep.json (the campaign's
+// identity), run this process's share on threads (and, under mpirun, split over MPI ranks
+// with rank 0 gathering), merge the part files. What the CLI prints comes back as data.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "slung/campaign/sweep.hpp"
+
+namespace slung::campaign {
+
+struct CampaignRequest {
+  std::string scenario_file, out;
+  std::string shard;  ///< "i/K" or empty
+  std::size_t runs = 1, threads = 0;  ///< threads 0 = all cores
+  std::uint64_t seed = 1;
+  std::vector<std::string> vary, grid, sets;
+  std::vector<std::size_t> only;
+  bool resume = false;
+};
+
+struct CampaignResult {
+  bool root = true;                     ///< false on MPI ranks other than 0 (print nothing)
+  std::vector<std::string> only_lines;  ///< "run i: --set ..." for --only
+  std::size_t ran = 0, failed = 0;      ///< runs of this call, and those not completed
+  std::size_t done = 0, total = 0;      ///< rows merged so far, of the campaign's total
+  bool complete = false;                ///< runs.csv and aggregate.json written
+};
+
+/// --shard i/K with 0 <= i < K; throws io::ScenarioError naming the argument.
+void parse_shard(const std::string& text, std::size_t& shard, std::size_t& shards);
+
+/// FNV-1a (64 bit) of a text: the same on every platform and standard library.
+std::uint64_t stable_hash(const std::string& text);
+
+/// DIR/sweep.json: scenario, runs, seed, total, the scenario's stable hash, vary, grid, set.
+std::string plan_json(const SweepPlan& plan, const std::vector<std::string>& vary,
+                      const std::vector<std::string>& grid);
+
+/// Run the campaign; throws io::ScenarioError (bad request) or io::OutputError (DIR).
+CampaignResult run_campaign(const CampaignRequest& request);
+
+}  // namespace slung::campaign

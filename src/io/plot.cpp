@@ -1,0 +1,107 @@
+#include "slung/io/plot.hpp"
+
+#include <spawn.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <fstream>
+
+#include "slung/io/run_job.hpp"
+#include "slung/io/scenario_yaml.hpp"
+
+extern char** environ;
+
+namespace slung::io {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+bool is_run(const fs::path& d) {
+  return fs::is_regular_file(d / "summary.json") && fs::is_regular_file(d / "scenario.yaml");
+}
+bool is_compare(const fs::path& d) { return fs::is_regular_file(d / "compare.json"); }
+bool is_sweep(const fs::path& d) {
+  return fs::is_regular_file(d / "runs.csv") && fs::is_regular_file(d / "aggregate.json");
+}
+bool is_output(const fs::path& d) { return is_run(d) || is_compare(d) || is_sweep(d); }
+
+}  // namespace
+
+std::vector<PlotTarget> find_plot_targets(const fs::path& dir, const fs::path& out) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec))
+    throw OutputError(dir.string() +
+                      ": not a directory (give the --out folder of slung run or compare)");
+  std::vector<fs::path> found;
+  if (is_output(dir)) {
+    found.push_back(dir);
+  } else {
+    for (const auto& e : fs::directory_iterator(dir, ec))
+      if (e.is_directory() && is_output(e.path())) found.push_back(e.path());
+    std::sort(found.begin(), found.end());
+  }
+  if (found.empty())
+    throw OutputError(dir.string() +
+                      ": no slung output found (expected summary.json + scenario.yaml of `slung "
+                      "run`, compare.json of `slung compare`, or folders holding them)");
+  std::vector<PlotTarget> targets;
+  for (const auto& d : found) {
+    PlotTarget t{d, d / "scenario.yaml", out / fs::relative(d, dir) / "figures"};
+    if (is_sweep(d)) {  // the campaign's figures need no run logs
+      t.scenario.clear();
+      targets.push_back(t);
+      continue;
+    }
+    std::vector<fs::path> runs;
+    if (is_compare(d)) {
+      for (const auto& e : fs::directory_iterator(d))
+        if (e.is_directory() && is_run(e.path())) runs.push_back(e.path());
+      std::sort(runs.begin(), runs.end());
+      if (runs.empty()) throw OutputError(d.string() + ": compare.json without the per-mode runs");
+      t.scenario = runs.front() / "scenario.yaml";
+    } else {
+      runs.push_back(d);
+    }
+    for (const auto& r : runs)
+      if (!fs::is_regular_file(r / "log.csv"))
+        throw OutputError(r.string() +
+                          ": no log.csv to plot (it was run with --no-log or --format mat)");
+    targets.push_back(t);
+  }
+  return targets;
+}
+
+void write_figure_data(const std::vector<PlotTarget>& targets) {
+  for (const auto& t : targets) {
+    prepare_output_directory(t.out);
+    if (t.scenario.empty()) continue;
+    const Scenario s = load_scenario(t.scenario);
+    std::ofstream f(t.out / "figdata.json");
+    f << figure_data_json(s);
+    f.close();
+    if (!f) throw OutputError((t.out / "figdata.json").string() + ": cannot write");
+  }
+}
+
+int run_program(const std::string& program, const std::vector<std::string>& args) {
+  std::vector<std::string> words{program};
+  words.insert(words.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& w : words) argv.push_back(w.data());
+  argv.push_back(nullptr);
+  pid_t pid = 0;
+  const int rc = program.find('/') == std::string::npos
+                     ? posix_spawnp(&pid, program.c_str(), nullptr, nullptr, argv.data(), environ)
+                     : posix_spawn(&pid, program.c_str(), nullptr, nullptr, argv.data(), environ);
+  if (rc != 0) return 127;
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0)
+    if (errno != EINTR) return 127;
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  if (WIFSIGNALED(status)) return 128 + WTERMSIG(status);
+  return 1;
+}
+
+}  // namespace slung::io
