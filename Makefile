@@ -6,7 +6,7 @@ PRESET    ?= default
 JOBS      ?= $(shell nproc)
 PACKAGES  := build-essential cmake ninja-build libeigen3-dev libyaml-cpp-dev libcli11-dev \
              nlohmann-json3-dev libgtest-dev libbenchmark-dev python3-sympy python3-numpy python3-scipy \
-             python3-matplotlib libmatio-dev chromium libmujoco-dev \
+             python3-matplotlib python3-yaml libmatio-dev chromium libmujoco-dev \
              libopenmpi-dev openmpi-bin nodejs valgrind
 SUDO      := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 

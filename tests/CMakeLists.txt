@@ -23,6 +23,7 @@ slung_test(environment_test SOURCES unit/environment_test.cpp LIBS slung::slung)
 slung_test(damping_test SOURCES integration/damping_test.cpp LIBS slung::slung)
 slung_test(scenario_test SOURCES integration/scenario_test.cpp LIBS slung::io)
 slung_test(mavlink_test SOURCES unit/mavlink_test.cpp LIBS slung::flight)
+slung_test(architecture_test SOURCES unit/architecture_test.cpp LIBS slung::flight)
 if(TARGET slung_cli)
   slung_test(cli_test SOURCES integration/cli_test.cpp LIBS nlohmann_json::nlohmann_json)
   add_dependencies(cli_test slung_cli)
@@ -62,6 +63,19 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
       COMMAND ${SLUNG_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_plots.py ${case})
     set_tests_properties(plots.${case} PROPERTIES
       ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>;MPLBACKEND=Agg" TIMEOUT 300)
+  endforeach()
+endif()
+
+# the architecture from outside: YAML read back by PyYAML and slung, auto values re-derived,
+# fields listed once, one damping-mode grammar, no upward include (test_architecture.py)
+if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
+  foreach(case Files.test_every_written_yaml_reads_back_in_pyyaml_and_in_slung
+          Files.test_the_strict_reader_refuses_duplicate_keys
+          Files.test_the_effective_scenario_retunes_what_was_auto Files.test_fields_are_listed_once
+          Files.test_one_damping_mode_grammar Layers.test_no_upward_include Layers.test_the_check_can_fail)
+    add_test(NAME architecture.${case}
+      COMMAND ${SLUNG_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_architecture.py ${case})
+    set_tests_properties(architecture.${case} PROPERTIES ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" TIMEOUT 300)
   endforeach()
 endif()
 

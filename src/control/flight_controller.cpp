@@ -13,10 +13,14 @@ std::unique_ptr<Controller> make_controller(const FlightControllerConfig& c) {
 }
 
 FlightController::FlightController(const FlightControllerConfig& config)
+    : FlightController(config, make_controller(config)) {}
+
+FlightController::FlightController(const FlightControllerConfig& config,
+                                   std::unique_ptr<Controller> controller)
     : config_(config),
       reference_(config_.reference),
       route_(config_.route),
-      controller_(make_controller(config_)),
+      controller_(controller ? std::move(controller) : make_controller(config_)),
       damping_(config_.damping, config_.control_period) {
   reset();
 }

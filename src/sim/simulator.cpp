@@ -107,9 +107,11 @@ const StepRecord& ClosedLoop::step() {
   return rec;
 }
 
-Simulator::Simulator(const Config& config)
+Simulator::Simulator(const Config& config) : Simulator(config, nullptr) {}
+
+Simulator::Simulator(const Config& config, std::unique_ptr<Controller> controller)
     : config_(config),
-      controller_(config_.controller),
+      controller_(config_.controller, std::move(controller)),
       vehicle_(config_.vehicle, config_.sensors, config_.control_period),
       loop_(controller_, vehicle_, config_.control_period, config_.steps) {}
 

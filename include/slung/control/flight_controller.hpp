@@ -55,6 +55,8 @@ std::unique_ptr<Controller> make_controller(const FlightControllerConfig& config
 class FlightController {
  public:
   explicit FlightController(const FlightControllerConfig& config);
+  /// With a controller of the caller's own (config.type is then ignored).
+  FlightController(const FlightControllerConfig& config, std::unique_ptr<Controller> controller);
   FlightController(const FlightController&) = delete;
   FlightController& operator=(const FlightController&) = delete;
 

@@ -6,6 +6,7 @@
 // the same ClosedLoop. Deterministic; a step never allocates.
 
 #include <cstddef>
+#include <memory>
 
 #include "slung/control/flight_controller.hpp"
 #include "slung/model/attitude.hpp"
@@ -117,6 +118,8 @@ class ClosedLoop {
 class Simulator {
  public:
   explicit Simulator(const Config& config);
+  /// With a position controller of the caller's own in the flight controller.
+  Simulator(const Config& config, std::unique_ptr<Controller> controller);
   explicit Simulator(const Scenario& scenario) : Simulator(resolve(scenario)) {}
   Simulator(const Simulator&) = delete;  // its parts point at each other
   Simulator& operator=(const Simulator&) = delete;

@@ -1,0 +1,177 @@
+// The architecture's contracts: resolve() is pure and re-derives auto values, parts built
+// from their slice agree with the composed simulator, a controller of one's own plugs into
+// the same loop, the run status, the shared rate filter, and the flight safety logic.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <memory>
+
+#include "slung/analysis/metrics.hpp"
+#include "slung/control/angle_rate_filter.hpp"
+#include "slung/control/flight_controller.hpp"
+#include "slung/flight/safety.hpp"
+#include "slung/sim/config.hpp"
+#include "slung/sim/simulator.hpp"
+
+namespace slung {
+namespace {
+
+Scenario damped_step() {
+  Scenario s;
+  s.wind_N = Vec3(1.5, -1.0, 0.0);
+  s.damping.mode = *parse_damping_mode("zv+df+sigmoid");
+  return s;
+}
+
+TEST(Resolve, AutoValuesFollowTheCableAndNothingWritesBack) {
+  Scenario s = damped_step();
+  const Config a = resolve(s);
+  EXPECT_DOUBLE_EQ(a.controller.damping.tuning_length, 4.2);
+  EXPECT_DOUBLE_EQ(a.controller.damping.omega_n, std::sqrt(9.81 / 4.2));
+  EXPECT_DOUBLE_EQ(a.controller.damping.feedback_length, 4.2);
+  EXPECT_FALSE(s.damping.tuning_length.has_value());  // still auto
+  // a longer cable after loading: the next resolve() retunes what was auto
+  s.system.load.length = 3.8;
+  const Config b = resolve(s);
+  EXPECT_DOUBLE_EQ(b.controller.damping.tuning_length, 3.8);
+  EXPECT_DOUBLE_EQ(b.controller.damping.omega_n, std::sqrt(9.81 / 3.8));
+  EXPECT_LT(b.controller.damping.feedback_delay, a.controller.damping.feedback_delay);
+  // what was given stays given
+  s.damping.tuning_length = 4.2;
+  EXPECT_DOUBLE_EQ(resolve(s).controller.damping.tuning_length, 4.2);
+  // the hover force follows the masses
+  s.system.load.mass = 0.5;
+  EXPECT_DOUBLE_EQ(resolve(s).controller.attitude.hover_force, 3.0 * 9.81);
+}
+
+TEST(Resolve, IsPure) {
+  const Scenario s = damped_step();
+  const Config a = resolve(s), b = resolve(s);
+  EXPECT_EQ(a.controller.damping.feedback_delay, b.controller.damping.feedback_delay);
+  EXPECT_EQ(a.vehicle.wind.turbulence.altitude, b.vehicle.wind.turbulence.altitude);
+  EXPECT_DOUBLE_EQ(a.vehicle.wind.turbulence.altitude, 10.0);  // the initial altitude
+}
+
+TEST(FlightController, PartsFromTheirSlicesFlyAsTheSimulator) {
+  // the flight controller alone, fed the true state, gives the simulator's commands
+  const Config c = resolve(damped_step());
+  Simulator sim(c);
+  FlightController alone(c.controller);
+  VehicleModel vehicle(c.vehicle);
+  for (int k = 0; k < 1500; ++k) {
+    const StepRecord& r = sim.step();
+    Measurement m{vehicle.plant().p_N, vehicle.plant().v_N, load_angles(vehicle.plant()), true};
+    const FlightCommand& cmd = alone.update(r.t, m);
+    ASSERT_EQ(cmd.control.force_N, r.control.force_N) << k;  // bit for bit
+    ASSERT_EQ(cmd.reference.r, r.reference.r) << k;
+    vehicle.advance(cmd.control.force_N, cmd.attitude, c.vehicle.substeps);
+  }
+}
+
+// a controller of one's own: PD on the position error plus gravity compensation
+class PdHover final : public Controller {
+ public:
+  explicit PdHover(double total_mass) : m_(total_mass) {}
+  void start(const ControllerInput&) override { ++starts; }
+  ControlStatus step(const ControllerInput& in, double, ControllerOutput& out) override {
+    const Vec3 e = in.eta.head<3>() - in.reference.r;
+    const Vec3 de = in.nu.head<3>() - in.reference.dr;
+    out.force_N = m_ * (in.reference.ddr - 2.0 * e - 3.0 * de - Vec3(0, 0, 9.81));
+    out.position_error = e;
+    out.status = ControlStatus::kOk;
+    return out.status;
+  }
+  const char* name() const override { return "pd_hover"; }
+  int starts = 0;
+
+ private:
+  double m_;
+};
+
+TEST(Controller, OneOfOnesOwnFliesThroughTheSameLoop) {
+  Scenario s;
+  s.simulation.duration = 40.0;
+  const Config c = resolve(s);
+  auto pd = std::make_unique<PdHover>(s.system.total_mass());
+  const PdHover* probe = pd.get();
+  Simulator sim(c, std::move(pd));
+  EXPECT_STREQ(sim.controller().controller().name(), "pd_hover");
+  const RunMetrics m = run_loop(sim.loop(), c.analysis, [](const StepRecord&) {});
+  EXPECT_EQ(probe->starts, 1);
+  EXPECT_EQ(m.status, RunStatus::kCompleted);
+  // it reaches the 20 m step (no wind); the load swings, as it would with any plain PD
+  EXPECT_LT(m.final_position_error_m, 0.05);
+  EXPECT_GT(m.swing_peak_deg, 5.0);
+}
+
+TEST(RunLoop, StatusOfADivergingRun) {
+  // gains far beyond what the discretization carries: the run diverges and says so
+  Scenario s;
+  s.gains.K2 = (Vec5() << 1e6, 1e6, 1e6, 1e6, 1e6).finished().asDiagonal();
+  const RunMetrics m = run_scenario(s);
+  EXPECT_EQ(m.status, RunStatus::kDiverged);
+  EXPECT_STRNE(m.status_reason, "");
+  EXPECT_TRUE(std::isfinite(m.status_time_s));
+  EXPECT_LT(m.samples, 3001u);  // it stopped at the first diverged record
+  EXPECT_STREQ(to_string(RunStatus::kDiverged), "diverged");
+  // the paper's step completes
+  EXPECT_EQ(run_scenario(damped_step()).status, RunStatus::kCompleted);
+}
+
+TEST(Metrics, OneTableBehindEveryOutput) {
+  RunMetrics m;
+  for (const MetricInfo& info : metric_table()) {
+    ASSERT_NE(find_metric(info.name), nullptr) << info.name;
+    info.set(m, 7.0);
+    EXPECT_EQ(info.get(m), 7.0) << info.name;  // each entry reads what it writes
+  }
+  for (std::size_t i = 0; i < metric_table().size(); ++i)
+    for (std::size_t j = i + 1; j < metric_table().size(); ++j)
+      EXPECT_STRNE(metric_table()[i].name, metric_table()[j].name);
+  EXPECT_EQ(m.tracking_error_mean_m, 7.0);
+  EXPECT_EQ(m.controller_faults, 7u);
+}
+
+TEST(AngleRateFilter, DifferentiatesAndNeverHoldsANaN) {
+  // a ramp of 0.5 rad/s: the filtered backward difference converges to 0.5 exactly
+  AngleRateFilter f(3.0, 0.02);
+  f.reset(Vec2::Zero());
+  for (int k = 1; k <= 200; ++k) ASSERT_TRUE(f.update(Vec2(0.01 * k, -0.01 * k)));
+  EXPECT_NEAR(f.rates()(0), 0.5, 1e-9);
+  EXPECT_NEAR(f.rates()(1), -0.5, 1e-9);
+  const Vec2 before = f.rates();
+  EXPECT_FALSE(f.update(Vec2(std::nan(""), 0.0)));
+  EXPECT_FALSE(f.update(Vec2(0.0, INFINITY)));
+  EXPECT_EQ(f.rates(), before);
+  EXPECT_TRUE(f.update(Vec2(2.01, -2.01)));
+  EXPECT_TRUE(f.rates().allFinite());
+}
+
+TEST(FlightSafety, StopReasonsAsPureFunctions) {
+  using namespace flight;
+  const SafetyLimits lim{0.5, 45.0};
+  LinkTimes fresh{9.9, 9.9, 9.9};
+  EXPECT_EQ(check_flight(10.0, fresh, 10.0, false, lim), StopReason::kNone);
+  EXPECT_EQ(check_flight(10.0, fresh, 10.0, true, lim), StopReason::kInterrupted);
+  EXPECT_EQ(check_flight(10.0, LinkTimes{9.0, 9.9, 9.9}, 10.0, false, lim),
+            StopReason::kStateTimeout);
+  EXPECT_EQ(check_flight(10.0, LinkTimes{9.9, 9.0, 9.9}, 10.0, false, lim),
+            StopReason::kStateTimeout);
+  EXPECT_EQ(check_flight(10.0, LinkTimes{9.9, 9.9, 9.0}, 10.0, false, lim),
+            StopReason::kLoadTimeout);
+  EXPECT_EQ(check_flight(10.0, fresh, 46.0, false, lim), StopReason::kSwingLimit);
+  EXPECT_EQ(check_flight(10.0, fresh, std::nan(""), false, lim), StopReason::kSwingLimit);
+  EXPECT_EQ(check_flight(std::nan(""), fresh, 1.0, false, lim), StopReason::kStateTimeout);
+  EXPECT_STREQ(to_string(StopReason::kStateTimeout), "link lost (no state)");
+  EXPECT_EQ(exit_code(StopReason::kCompleted), 0);
+  EXPECT_EQ(exit_code(StopReason::kRefusedMode), 3);
+  EXPECT_EQ(exit_code(StopReason::kSwingLimit), 4);
+  EXPECT_EQ(check_start(false, true, fresh), StopReason::kRefusedNoHeartbeat);
+  EXPECT_EQ(check_start(true, false, fresh), StopReason::kRefusedMode);
+  EXPECT_EQ(check_start(true, true, LinkTimes{}), StopReason::kRefusedNoData);
+  EXPECT_EQ(check_start(true, true, fresh), StopReason::kNone);
+}
+
+}  // namespace
+}  // namespace slung
