@@ -11,6 +11,7 @@ function(slung_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
+slung_test(core_test SOURCES unit/core_test.cpp LIBS slung::slung)
 slung_test(model_test SOURCES unit/model_test.cpp LIBS slung::slung)
 slung_test(plant_test SOURCES unit/plant_test.cpp LIBS slung::slung)
 slung_test(reference_test SOURCES unit/reference_test.cpp LIBS slung::slung)

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "slung/core/rk4.hpp"
+
 namespace slung {
 
 ReferenceGains reference_gains(double omega0, double zeta) {
@@ -63,32 +65,20 @@ const ReferenceSample& ReferenceModel::update(const Vec3& target, double dt) {
   if (!(dt > 0.0) || !std::isfinite(dt) || !target.allFinite()) return state_;
   const int n = static_cast<int>(std::ceil(dt / kMaxSubstep - 1e-9));
   const double h = dt / n;
-  // RK4 on the chain x' = dr, dr' = ddr, ddr' = dddr, dddr' = u
-  auto deriv = [&](const ReferenceSample& s) {
-    ReferenceSample d;
-    d.r = s.dr;
-    d.dr = s.ddr;
-    d.ddr = s.dddr;
-    d.dddr = snap(s, target);
+  // RK4 on the chain x' = dr, dr' = ddr, ddr' = dddr, dddr' = u; state [r, dr, ddr, dddr]
+  // as the columns of a 3x4 matrix
+  using Chain = Eigen::Matrix<double, 3, 4>;
+  const auto deriv = [&](const Chain& x) {
+    const ReferenceSample s{x.col(0), x.col(1), x.col(2), x.col(3)};
+    Chain d;
+    d << s.dr, s.ddr, s.dddr, snap(s, target);
     return d;
   };
-  auto add = [](const ReferenceSample& s, const ReferenceSample& d, double k) {
-    ReferenceSample o;
-    o.r = s.r + k * d.r;
-    o.dr = s.dr + k * d.dr;
-    o.ddr = s.ddr + k * d.ddr;
-    o.dddr = s.dddr + k * d.dddr;
-    return o;
-  };
   for (int i = 0; i < n; ++i) {
-    const ReferenceSample k1 = deriv(state_);
-    const ReferenceSample k2 = deriv(add(state_, k1, 0.5 * h));
-    const ReferenceSample k3 = deriv(add(state_, k2, 0.5 * h));
-    const ReferenceSample k4 = deriv(add(state_, k3, h));
-    state_.r += h / 6.0 * (k1.r + 2.0 * k2.r + 2.0 * k3.r + k4.r);
-    state_.dr += h / 6.0 * (k1.dr + 2.0 * k2.dr + 2.0 * k3.dr + k4.dr);
-    state_.ddr += h / 6.0 * (k1.ddr + 2.0 * k2.ddr + 2.0 * k3.ddr + k4.ddr);
-    state_.dddr += h / 6.0 * (k1.dddr + 2.0 * k2.dddr + 2.0 * k3.dddr + k4.dddr);
+    Chain x;
+    x << state_.r, state_.dr, state_.ddr, state_.dddr;
+    x = rk4_step(x, h, deriv);
+    state_ = ReferenceSample{x.col(0), x.col(1), x.col(2), x.col(3)};
     if (params_.strict_limits) enforce_limits(state_);
   }
   return state_;

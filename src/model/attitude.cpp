@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "slung/core/rk4.hpp"
+
 namespace slung {
 
 Vec3 euler_zyx(const Eigen::Quaterniond& q) {
@@ -40,10 +42,22 @@ void attitude_command(const AttitudeState& s, const AttitudeSetpoint& sp,
 
 namespace {
 
+// the rigid body's part of the state, and its derivative
+struct Body {
+  Eigen::Quaterniond q;
+  Vec3 omega;
+};
+
 struct Derivative {
   Eigen::Vector4d q_dot;  // (w, x, y, z)
   Vec3 omega_dot;
 };
+
+Derivative operator+(const Derivative& a, const Derivative& b) {
+  return {a.q_dot + b.q_dot, a.omega_dot + b.omega_dot};
+}
+
+Derivative operator*(double c, const Derivative& k) { return {c * k.q_dot, c * k.omega_dot}; }
 
 Derivative derivative(const Eigen::Quaterniond& q, const Vec3& w, const Vec3& torque_N,
                       const Vec3& J) {
@@ -56,9 +70,13 @@ Derivative derivative(const Eigen::Quaterniond& q, const Vec3& w, const Vec3& to
   return d;
 }
 
-Eigen::Quaterniond add(const Eigen::Quaterniond& q, const Eigen::Vector4d& dq, double h) {
-  return Eigen::Quaterniond(q.w() + h * dq(0), q.x() + h * dq(1), q.y() + h * dq(2),
-                            q.z() + h * dq(3));
+// x + h k, the quaternion by its (w, x, y, z) components
+Body advanced(const Body& b, const Derivative& k, double h) {
+  const Eigen::Quaterniond& q = b.q;
+  const Eigen::Vector4d& dq = k.q_dot;
+  return {Eigen::Quaterniond(q.w() + h * dq(0), q.x() + h * dq(1), q.y() + h * dq(2),
+                             q.z() + h * dq(3)),
+          b.omega + h * k.omega_dot};
 }
 
 }  // namespace
@@ -77,17 +95,10 @@ void motor_update(AttitudeState& s, double thrust_cmd, const Vec3& torque_cmd_B,
 
 void attitude_rk4_step(AttitudeState& s, const Vec3& torque_N, const AttitudeLoopParams& p,
                        double dt) {
-  const Vec3& J = p.inertia;
-  const Derivative k1 = derivative(s.q_NB, s.omega_B, torque_N, J);
-  const Derivative k2 =
-      derivative(add(s.q_NB, k1.q_dot, 0.5 * dt), s.omega_B + 0.5 * dt * k1.omega_dot, torque_N, J);
-  const Derivative k3 =
-      derivative(add(s.q_NB, k2.q_dot, 0.5 * dt), s.omega_B + 0.5 * dt * k2.omega_dot, torque_N, J);
-  const Derivative k4 =
-      derivative(add(s.q_NB, k3.q_dot, dt), s.omega_B + dt * k3.omega_dot, torque_N, J);
-  s.q_NB =
-      add(s.q_NB, k1.q_dot + 2.0 * k2.q_dot + 2.0 * k3.q_dot + k4.q_dot, dt / 6.0).normalized();
-  s.omega_B += dt / 6.0 * (k1.omega_dot + 2.0 * k2.omega_dot + 2.0 * k3.omega_dot + k4.omega_dot);
+  const auto f = [&](const Body& b) { return derivative(b.q, b.omega, torque_N, p.inertia); };
+  const Body b = rk4_step(Body{s.q_NB, s.omega_B}, dt, f, advanced);
+  s.q_NB = b.q.normalized();
+  s.omega_B = b.omega;
 }
 
 }  // namespace slung

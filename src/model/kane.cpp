@@ -3,6 +3,8 @@
 #include <Eigen/LU>
 #include <cmath>
 
+#include "slung/core/rk4.hpp"
+
 namespace slung {
 
 Mat5 mass_matrix(const Vec5& eta, const SlungParams& params, double epsilon) {
@@ -91,13 +93,18 @@ Vec5 forward_dynamics(const Vec5& eta, const Vec5& nu, const Vec3& force_N, cons
 
 void eq12_rk4_step(Vec5& eta, Vec5& nu, const Vec3& F, const Vec3& w, const SlungParams& p,
                    double h) {
-  auto f = [&](const Vec5& e, const Vec5& n) { return forward_dynamics(e, n, F, w, p); };
-  const Vec5 e1 = nu, a1 = f(eta, nu);
-  const Vec5 e2 = nu + 0.5 * h * a1, a2 = f(eta + 0.5 * h * e1, e2);
-  const Vec5 e3 = nu + 0.5 * h * a2, a3 = f(eta + 0.5 * h * e2, e3);
-  const Vec5 e4 = nu + h * a3, a4 = f(eta + h * e3, e4);
-  eta += h / 6.0 * (e1 + 2 * e2 + 2 * e3 + e4);
-  nu += h / 6.0 * (a1 + 2 * a2 + 2 * a3 + a4);
+  // state [eta, nu] as the columns of a 5x2 matrix, derivative [nu, nu'] by eq. (12)
+  using State = Eigen::Matrix<double, 5, 2>;
+  const auto f = [&](const State& x) {
+    State d;
+    d << x.col(1), forward_dynamics(x.col(0), x.col(1), F, w, p);
+    return d;
+  };
+  State x;
+  x << eta, nu;
+  x = rk4_step(x, h, f);
+  eta = x.col(0);
+  nu = x.col(1);
 }
 
 }  // namespace slung

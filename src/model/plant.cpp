@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "slung/core/rk4.hpp"
+
 namespace slung {
 namespace {
 
@@ -125,6 +127,14 @@ PlantDerivative plant_derivative(const PlantState& s, const PlantInput& in,
   return d;
 }
 
+PlantDerivative operator+(const PlantDerivative& a, const PlantDerivative& b) {
+  return {a.p_dot + b.p_dot, a.v_dot + b.v_dot, a.n_dot + b.n_dot, a.n_ddot + b.n_ddot};
+}
+
+PlantDerivative operator*(double c, const PlantDerivative& k) {
+  return {c * k.p_dot, c * k.v_dot, c * k.n_dot, c * k.n_ddot};
+}
+
 namespace {
 
 PlantState advanced(const PlantState& s, const PlantDerivative& k, double h) {
@@ -139,15 +149,8 @@ PlantState advanced(const PlantState& s, const PlantDerivative& k, double h) {
 }  // namespace
 
 void plant_rk4_step(PlantState& s, const PlantInput& in, const SlungParams& params, double dt) {
-  const PlantDerivative k1 = plant_derivative(s, in, params);
-  const PlantDerivative k2 = plant_derivative(advanced(s, k1, 0.5 * dt), in, params);
-  const PlantDerivative k3 = plant_derivative(advanced(s, k2, 0.5 * dt), in, params);
-  const PlantDerivative k4 = plant_derivative(advanced(s, k3, dt), in, params);
-  const double w = dt / 6.0;
-  s.p_N += w * (k1.p_dot + 2.0 * k2.p_dot + 2.0 * k3.p_dot + k4.p_dot);
-  s.v_N += w * (k1.v_dot + 2.0 * k2.v_dot + 2.0 * k3.v_dot + k4.v_dot);
-  s.n_N += w * (k1.n_dot + 2.0 * k2.n_dot + 2.0 * k3.n_dot + k4.n_dot);
-  s.n_dot_N += w * (k1.n_ddot + 2.0 * k2.n_ddot + 2.0 * k3.n_ddot + k4.n_ddot);
+  const auto f = [&](const PlantState& x) { return plant_derivative(x, in, params); };
+  s = rk4_step(s, dt, f, advanced);
   // back onto the constraint manifold: |n| = 1, n . n_dot = 0
   s.n_N.normalize();
   s.n_dot_N -= s.n_N.dot(s.n_dot_N) * s.n_N;

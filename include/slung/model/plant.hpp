@@ -29,6 +29,10 @@ struct PlantDerivative {
   Vec3 p_dot, v_dot, n_dot, n_ddot;
 };
 
+/// Component-wise sum and multiple of derivatives (the RK4 weights, core/rk4.hpp).
+PlantDerivative operator+(const PlantDerivative& a, const PlantDerivative& b);
+PlantDerivative operator*(double c, const PlantDerivative& k);
+
 /// The paper's load angles (Fig. 2) and their rates.
 struct LoadAngles {
   double phi = 0.0;        ///< phi_L [rad], rotation about x; > 0 swings the load west
