@@ -11,6 +11,7 @@
 #include "slung/analysis/metrics.hpp"
 #include "slung/control/backstepping.hpp"
 #include "slung/control/force_to_attitude.hpp"
+#include "slung/core/math.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/io/sweep.hpp"
 #include "slung/model/kane.hpp"
@@ -165,7 +166,7 @@ void BM_StepFlightScenario60sWithCsvLog(benchmark::State& state) {
   s.attitude_loop.motor_time_constant = 0.03;
   s.sensors.enabled = true;
   s.sensors.gnss = GnssInsParams{0.02, 0.02, 50.0, 0.04};
-  s.sensors.encoders.noise = 0.1 * 3.141592653589793 / 180;
+  s.sensors.encoders.noise = 0.1 * kDegToRad;
   s.sensors.encoders.resolution = 2 * 3.141592653589793 / 4096;
   s.wind_field.velocity_N = Vec3(2.5, 2.5, 0.0);
   s.wind_field.drag_area = 0.1;

@@ -72,6 +72,8 @@ Vec3 load_position(const PlantState& s, const SlungParams& params) {
   return s.p_N + params.load.length * s.n_N;
 }
 
+Vec3 load_velocity(const PlantState& s, double length) { return s.v_N + length * s.n_dot_N; }
+
 namespace {
 
 // UAV acceleration and tension from the closed-form constraint elimination
@@ -111,7 +113,7 @@ double total_energy(const PlantState& s, const SlungParams& params) {
   const double mc = params.vehicle.mass;
   const double mL = params.load.mass;
   const double g = params.gravity;
-  const Vec3 v_load = s.v_N + params.load.length * s.n_dot_N;
+  const Vec3 v_load = load_velocity(s, params.load.length);
   const Vec3 p_load = load_position(s, params);
   return 0.5 * mc * s.v_N.squaredNorm() + 0.5 * mL * v_load.squaredNorm() - mc * g * s.p_N.z() -
          mL * g * p_load.z();

@@ -3,6 +3,8 @@
 #include <cmath>
 #include <sstream>
 
+#include "slung/core/math.hpp"
+
 namespace slung {
 
 std::optional<DampingMode> parse_damping_mode(const std::string& text) {
@@ -43,10 +45,14 @@ std::string to_string(const DampingMode& m) {
   return out.empty() ? "none" : out;
 }
 
+double swing_damping_ratio(double length, double load_mass, double damping, double omega_n) {
+  return damping / (2.0 * load_mass * length * length * omega_n);
+}
+
 void swing_tuning(double length, double load_mass, double damping, double gravity, double& omega_n,
                   double& zeta) {
   omega_n = std::sqrt(gravity / length);
-  zeta = damping / (2.0 * load_mass * length * length * omega_n);
+  zeta = swing_damping_ratio(length, load_mass, damping, omega_n);
 }
 
 namespace {
@@ -61,9 +67,6 @@ ShaperImpulses shaper_for(const SwingDampingParams& p, ShaperType type) {
 }
 
 int index_of(ShaperType type) { return static_cast<int>(type); }
-
-// smoothstep: zero slope at both ends of a blend
-double smooth(double x) { return x * x * (3.0 - 2.0 * x); }
 
 // move a blend progress towards its target by one step
 double ramp(double value, bool on, double step) {
@@ -128,7 +131,7 @@ const ReferenceSample& SwingDampingGenerator::update(const ReferenceSample& nomi
   shaped_ = nominal;
   for (int i = 0; i < kShapers; ++i) {
     const ReferenceSample& si = shapers_[i].update(nominal, snap);
-    const double w = smooth(blend_shaper_[i]);
+    const double w = smoothstep(blend_shaper_[i]);
     if (w == 0.0) continue;
     shaped_.r += w * (si.r - nominal.r);
     shaped_.dr += w * (si.dr - nominal.dr);
@@ -138,8 +141,8 @@ const ReferenceSample& SwingDampingGenerator::update(const ReferenceSample& nomi
   // xi_D (63)-(65) from the measured angles, scheduled by S(p_k) of the shaped reference
   feedback_ = feedback_filter_.update(phi, theta);
   const double S = schedule_.update(shaped_.ddr.norm());
-  const double ws = smooth(blend_sigmoid_);
-  gain_ = smooth(blend_feedback_) * (ws * S + (1.0 - ws));
+  const double ws = smoothstep(blend_sigmoid_);
+  gain_ = smoothstep(blend_feedback_) * (ws * S + (1.0 - ws));
   out_ = shaped_;
   if (gain_ == 0.0) return out_;
   out_.r += gain_ * feedback_.r;

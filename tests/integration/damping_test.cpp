@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/core/math.hpp"
 
 namespace slung {
 namespace {
@@ -111,7 +112,7 @@ SensorParams flight_sensors(std::uint64_t seed) {
   p.enabled = true;
   p.seed = seed;
   p.gnss = GnssInsParams{0.02, 0.02, 50.0, 0.04};
-  p.encoders.noise = 0.1 * M_PI / 180;
+  p.encoders.noise = 0.1 * kDegToRad;
   p.encoders.resolution = 2 * M_PI / 4096;
   p.encoders.rate = 50.0;
   return p;

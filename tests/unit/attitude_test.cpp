@@ -6,13 +6,14 @@
 #include <random>
 
 #include "slung/control/force_to_attitude.hpp"
+#include "slung/core/math.hpp"
 
 namespace slung {
 namespace {
 
 AttitudeLimits wide() {
   AttitudeLimits l;
-  l.max_tilt = 89.0 * M_PI / 180.0;
+  l.max_tilt = 89.0 * kDegToRad;
   l.thrust_min = 1e-6;
   l.thrust_max = 1.0;
   return l;

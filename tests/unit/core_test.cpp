@@ -1,9 +1,11 @@
-// The shared helpers of include/slung/core: the RK4 step.
+// The shared helpers of include/slung/core: the RK4 step, units and smoothstep.
 
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <numbers>
 
+#include "slung/core/math.hpp"
 #include "slung/core/rk4.hpp"
 #include "slung/core/types.hpp"
 
@@ -52,6 +54,23 @@ TEST(Rk4, CustomAdvance) {
     s = rk4_step(
         s, 0.01, [](const S& y) { return -y.v; }, advance);
   EXPECT_NEAR(s.v, std::exp(-1.0), 1e-10);
+}
+
+// the 35 deg default tilt limit is the literal it replaced
+static_assert(35.0 * kDegToRad == 0.6108652381980153);
+
+TEST(Units, DegreesAndRadians) {
+  EXPECT_DOUBLE_EQ(180.0 * kDegToRad, std::numbers::pi);
+  EXPECT_DOUBLE_EQ(std::numbers::pi * kRadToDeg, 180.0);
+  EXPECT_DOUBLE_EQ(kDegToRad * kRadToDeg, 1.0);
+}
+
+TEST(Smoothstep, EndsAndSlopes) {
+  static_assert(smoothstep(0.0) == 0.0 && smoothstep(1.0) == 1.0 && smoothstep(0.5) == 0.5);
+  const double h = 1e-6;
+  EXPECT_NEAR((smoothstep(h) - smoothstep(0.0)) / h, 0.0, 1e-5);
+  EXPECT_NEAR((smoothstep(1.0) - smoothstep(1.0 - h)) / h, 0.0, 1e-5);
+  EXPECT_NEAR((smoothstep(0.5 + h) - smoothstep(0.5 - h)) / (2 * h), 1.5, 1e-8);  // peak
 }
 
 }  // namespace

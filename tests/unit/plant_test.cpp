@@ -152,6 +152,21 @@ TEST(Plant, RegularWithTheLoadStraightOutSideways) {
   }
 }
 
+TEST(Plant, LoadVelocityIsTheRateOfTheLoadPosition) {
+  SlungParams p;
+  const PlantState s = swinging(0.4, -0.3, 0.6, 0.2);
+  const PlantDerivative d = plant_derivative(s, PlantInput{}, p);
+  // central difference of p + L n along the state's own motion
+  const double h = 1e-6;
+  PlantState fwd = s, back = s;
+  fwd.p_N += h * d.p_dot;
+  fwd.n_N += h * d.n_dot;
+  back.p_N -= h * d.p_dot;
+  back.n_N -= h * d.n_dot;
+  const Vec3 rate = (load_position(fwd, p) - load_position(back, p)) / (2 * h);
+  EXPECT_LT((load_velocity(s, p.load.length) - rate).norm(), 1e-8);
+}
+
 TEST(Plant, TensionAtRestIsTheLoadWeight) {
   SlungParams p;
   PlantState s;

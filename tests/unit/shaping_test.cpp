@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/core/math.hpp"
 #include "slung/model/wind.hpp"
 #include "slung/shaping/swing_damping.hpp"
 
@@ -179,7 +180,7 @@ TEST(DelayedFeedback, TheDerivativeFitFiltersEncoderNoise) {
     }
     return noise > 0 ? std::sqrt(sq / n) : bias;
   };
-  const double noise = 0.1 * kPi / 180;
+  const double noise = 0.1 * kDegToRad;
   const double plain = ddr_noise(0.0, noise), fitted = ddr_noise(0.1, noise);
   EXPECT_EQ(DelayedFeedback(G, 0.874, L, dt, 0.1).half_window(), 5u);
   EXPECT_GT(plain, 5.0);
@@ -215,6 +216,16 @@ TEST(Sigmoid, LogisticAndScheduleValues) {
   for (int k = 0; k < 200; ++k) s.update(1.0);
   EXPECT_LT(s.gain(), 1e-9);
   EXPECT_DOUBLE_EQ(s.fraction(), 0.0);
+}
+
+TEST(SwingTuning, DampingRatioOfThePendulum) {
+  // fixed suspension: m_L L^2 theta'' + d theta' + m_L g L theta = 0, so 2 zeta w_n = d / (m_L L^2)
+  double omega_n = 0.0, zeta = 0.0;
+  swing_tuning(4.2, 0.25, 0.05, 9.81, omega_n, zeta);
+  EXPECT_DOUBLE_EQ(omega_n, std::sqrt(9.81 / 4.2));
+  EXPECT_EQ(zeta, swing_damping_ratio(4.2, 0.25, 0.05, omega_n));
+  EXPECT_NEAR(2.0 * zeta * omega_n, 0.05 / (0.25 * 4.2 * 4.2), 1e-15);
+  EXPECT_NEAR(zeta, 0.0037, 5e-5);  // Table 1 (docs/damping.md)
 }
 
 TEST(DampingMode, ParsesEveryCombination) {

@@ -12,6 +12,7 @@
 // bounded by |pi/2 - 2 atan(sqrt(lambda))| (about |lambda - 1| / 2 rad): see
 // approximation_error_bound().
 
+#include "slung/core/math.hpp"
 #include "slung/core/types.hpp"
 
 namespace slung {
@@ -23,11 +24,11 @@ enum class AttitudeMapping : unsigned char {
 
 /// Limits and thrust scaling of the autopilot interface.
 struct AttitudeLimits {
-  double max_tilt = 0.6108652381980153;  ///< [rad] (35 deg), tilt of -body z from up
-  double thrust_min = 0.05;              ///< normalized thrust f lower limit [-]
-  double thrust_max = 0.95;              ///< normalized thrust f upper limit [-]
-  double hover_thrust = 0.5;             ///< f that holds hover_force [-] (paper: 0.5)
-  double hover_force = 27.0 * 0.981;     ///< [N] weight carried at hover, (m_c + m_L) g
+  double max_tilt = 35.0 * kDegToRad;  ///< [rad], tilt of -body z from up
+  double thrust_min = 0.05;            ///< normalized thrust f lower limit [-]
+  double thrust_max = 0.95;            ///< normalized thrust f upper limit [-]
+  double hover_thrust = 0.5;           ///< f that holds hover_force [-] (paper: 0.5)
+  double hover_force = 27.0 * 0.981;   ///< [N] weight carried at hover, (m_c + m_L) g
 };
 
 /// k_f of (69)-(71) [N per unit f].

@@ -60,6 +60,9 @@ double swing_angle(const PlantState& state);
 /// Load position p + L n [m].
 Vec3 load_position(const PlantState& state, const SlungParams& params);
 
+/// Load velocity v + L n_dot [m/s] for a cable length L [m].
+Vec3 load_velocity(const PlantState& state, double length);
+
 /// Cable tension [N] (> 0 when taut). The rigid-cable model does not go slack.
 double cable_tension(const PlantState& state, const PlantInput& input, const SlungParams& params);
 
