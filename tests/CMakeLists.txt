@@ -54,29 +54,47 @@ add_test(NAME install_and_find_package
           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/install_check -P ${CMAKE_CURRENT_SOURCE_DIR}/integration/install_check.cmake)
 set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 300)
 
+# Python unittest files: every case becomes a ctest test PREFIX.Class.test_method, found at
+# configure time by validation/list_cases.py (unittest's loader, nothing run); a changed
+# file re-configures, so a new case is never skipped
+function(slung_python_tests prefix file)
+  cmake_parse_arguments(T "RUN_SERIAL" "TIMEOUT;RESOURCE_LOCK" "ENVIRONMENT" ${ARGN})
+  set(lister ${CMAKE_CURRENT_SOURCE_DIR}/validation/list_cases.py)
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${file} ${lister})
+  execute_process(COMMAND ${SLUNG_DEBIAN_PYTHON} ${lister} ${file}
+    RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err OUTPUT_STRIP_TRAILING_WHITESPACE)
+  if(NOT rc EQUAL 0)
+    message(FATAL_ERROR "listing the cases of ${file} failed:\n${err}")
+  endif()
+  string(REPLACE "\n" ";" cases "${out}")
+  list(LENGTH cases n)
+  if(n EQUAL 0)
+    message(FATAL_ERROR "no unittest cases found in ${file}")
+  endif()
+  foreach(case IN LISTS cases)
+    add_test(NAME ${prefix}.${case} COMMAND ${SLUNG_DEBIAN_PYTHON} ${file} ${case})
+    set_tests_properties(${prefix}.${case} PROPERTIES ENVIRONMENT "${T_ENVIRONMENT}"
+      TIMEOUT ${T_TIMEOUT})
+    if(T_RUN_SERIAL)
+      set_tests_properties(${prefix}.${case} PROPERTIES RUN_SERIAL TRUE)
+    endif()
+    if(T_RESOURCE_LOCK)
+      set_tests_properties(${prefix}.${case} PROPERTIES RESOURCE_LOCK ${T_RESOURCE_LOCK})
+    endif()
+  endforeach()
+endfunction()
+
 # figures, report (headless chromium), PSD helper, .mat export: tests/validation/test_plots.py
 if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
-  foreach(case PlotTest.test_run_figures PlotTest.test_compare_figures_and_report_in_a_browser
-          PlotTest.test_bad_directories PsdTest.test_welch_of_a_sine
-          PsdTest.test_pendulum_frequency_from_a_swing_log MatTest.test_mat_round_trip)
-    add_test(NAME plots.${case}
-      COMMAND ${SLUNG_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_plots.py ${case})
-    set_tests_properties(plots.${case} PROPERTIES
-      ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>;MPLBACKEND=Agg" TIMEOUT 300)
-  endforeach()
+  slung_python_tests(plots ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_plots.py
+    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>;MPLBACKEND=Agg" TIMEOUT 300)
 endif()
 
 # slung sweep: identical results over threads / MPI ranks / shards, distributions, resume
 # after a kill, failures as rows, bad specs (tests/validation/test_sweep.py)
 if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
-  foreach(case Identical.test_threads_and_shards Identical.test_mpi_ranks
-          Distributions.test_sample_moments_and_ranges Robustness.test_resume_after_a_kill
-          Robustness.test_failures_are_rows Robustness.test_only_reproduces_a_run_and_run_repeats_it
-          Robustness.test_bad_specs_are_rejected Grid.test_grid_crosses_values)
-    add_test(NAME sweep.${case}
-      COMMAND ${SLUNG_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_sweep.py ${case})
-    set_tests_properties(sweep.${case} PROPERTIES ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" TIMEOUT 300)
-  endforeach()
+  slung_python_tests(sweep ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_sweep.py
+    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" TIMEOUT 300)
 endif()
 
 # an independent MAVLink peer: node-mavlink (npm, installed on first use) against slung's
@@ -88,13 +106,9 @@ target_compile_options(mavlink_peer PRIVATE -Wno-restrict)
 find_program(SLUNG_NODE node)
 find_program(SLUNG_NPM npm)
 if(SLUNG_DEBIAN_PYTHON AND SLUNG_NODE AND SLUNG_NPM)
-  foreach(case Peer.test_node_decodes_what_slung_sends Peer.test_slung_decodes_what_node_sends)
-    add_test(NAME mavlink_peer.${case}
-      COMMAND ${SLUNG_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_mavlink_peer.py ${case})
-    set_tests_properties(mavlink_peer.${case} PROPERTIES
-      ENVIRONMENT "MAVLINK_PEER=$<TARGET_FILE:mavlink_peer>;NODE_DIR=${CMAKE_CURRENT_BINARY_DIR}/node"
-      RESOURCE_LOCK node_install TIMEOUT 600)
-  endforeach()
+  slung_python_tests(mavlink_peer ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_mavlink_peer.py
+    ENVIRONMENT "MAVLINK_PEER=$<TARGET_FILE:mavlink_peer>;NODE_DIR=${CMAKE_CURRENT_BINARY_DIR}/node"
+    RESOURCE_LOCK node_install TIMEOUT 600)
 else()
   message(WARNING "node/npm not found: the node-mavlink peer test is not run")
 endif()
@@ -102,12 +116,6 @@ endif()
 # the flight bridge end to end: slung fly against slung sitl over UDP loopback, 10x real
 # time (tests/validation/test_flight.py); serial, so that no other test disturbs the timing
 if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
-  foreach(case Flight.test_step_matches_the_in_process_run Flight.test_figure8_matches_the_in_process_run
-          Flight.test_a_cut_link_stops_commanding_within_the_limit Flight.test_refuses_to_start
-          Flight.test_px4_offboard Flight.test_the_loop_does_not_allocate Flight.test_bad_addresses)
-    add_test(NAME flight.${case}
-      COMMAND ${SLUNG_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_flight.py ${case})
-    set_tests_properties(flight.${case} PROPERTIES ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>"
-      RUN_SERIAL TRUE TIMEOUT 300)
-  endforeach()
+  slung_python_tests(flight ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_flight.py
+    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" RUN_SERIAL TIMEOUT 300)
 endif()
