@@ -1,6 +1,6 @@
 # The paper's Sec. 5.2 step: a 20 m move north at 10 m altitude with a constant wind force
-# the controller does not know. Table 1 vehicle, NOTES.md starting gains, 50 Hz control,
-# 1 kHz RK4 plant.
+# the controller does not know. Table 1 vehicle, starting gains (docs/model.md, choice 8),
+# 50 Hz control, 1 kHz RK4 plant.
 name: step
 description: "Sec. 5.2 step, 20 m north, unknown constant wind"
 vehicle:

@@ -35,7 +35,7 @@ Mat5 coriolis_matrix(const Vec5& eta, const Vec5& nu, const SlungParams& params,
   const double s2th = std::sin(2.0 * eta(4));
   const double dph = nu(3), dth = nu(4);
 
-  // eq. (14), row 1 as corrected in NOTES.md; columns 1-3 are zero
+  // eq. (14), row 1 as corrected (docs/model.md, correction 1); columns 1-3 are zero
   Mat5 C = Mat5::Zero();
   C(0, 4) = -L * mL * sth * dth;
   C(1, 3) = L * mL * (dph * cth * sph + dth * cph * sth);

@@ -11,7 +11,7 @@ namespace slung {
 namespace {
 
 Scenario step_scenario(const Vec3& wind) {
-  Scenario s;  // Table 1 vehicle, NOTES.md gains, 20 m step north at 10 m altitude
+  Scenario s;  // Table 1 vehicle, docs/model.md choice 8 gains, 20 m step north at 10 m altitude
   s.wind_N = wind;
   s.simulation.duration = 60.0;
   return s;

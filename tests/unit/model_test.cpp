@@ -72,8 +72,9 @@ TEST(Model, MdotMinusTwoCIsSkewSymmetric) {
 }
 
 TEST(Model, SkewSymmetryFailsWithThePrintedRowOneOfC) {
-  // the transcription's row 1 of (14) has -L m_L s(theta) dtheta in column 4; NOTES.md moves
-  // it to column 5. The identity detects the difference, so the test above can fail.
+  // the transcription's row 1 of (14) has -L m_L s(theta) dtheta in column 4; correction 1
+  // of docs/model.md moves it to column 5. The identity detects the difference, so the test
+  // above can fail.
   std::mt19937 rng(3);
   const Sample s = random_sample(rng);
   const double h = 1e-5;

@@ -30,7 +30,7 @@ TEST(Plant, AnglesRoundTrip) {
       EXPECT_NEAR(s.n_N.norm(), 1.0, 1e-15);
       EXPECT_NEAR(s.n_N.dot(s.n_dot_N), 0.0, 1e-15);
     }
-  // NOTES.md sign conventions: theta > 0 swings the load north, phi > 0 west
+  // sign conventions (docs/model.md, choice 1): theta > 0 swings the load north, phi > 0 west
   EXPECT_GT(cable_direction(0.0, 0.3).x(), 0.0);
   EXPECT_LT(cable_direction(0.3, 0.0).y(), 0.0);
 }

@@ -203,7 +203,7 @@ TEST(Sigmoid, LogisticAndScheduleValues) {
   EXPECT_NEAR(logistic(1.0, 30, 0.7), 1 / (1 + std::exp(-9.0)), 1e-15);
   EXPECT_NEAR(logistic(0.0, 30, 0.7), 1 / (1 + std::exp(21.0)), 1e-20);
   SigmoidSchedule s(SigmoidScheduleParams{0.05, 2.0, 30, 0.7}, 0.02);
-  EXPECT_EQ(s.window_samples(), 101u);  // N = 100, N + 1 samples (NOTES.md)
+  EXPECT_EQ(s.window_samples(), 101u);  // N = 100, N + 1 samples (docs/model.md, correction 4)
   // long hover: S = S(1)
   for (int k = 0; k < 500; ++k) s.update(0.0);
   EXPECT_NEAR(s.gain(), logistic(1.0, 30, 0.7), 1e-15);

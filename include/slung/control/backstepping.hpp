@@ -9,10 +9,11 @@
 //   w_hat' = rho H z2                                                        (32)
 //
 // with alpha'_1:3 = ddr - K1 H z2 + K1 K1 z1 (39) and the design model (17)-(19). K1 (3x3)
-// and K2 (5x5) are general symmetric positive definite (NOTES.md). The controller state is
-// alpha_4:5 and w_hat; it is advanced once per update() with a step that treats the linear
-// alpha_4:5 terms of (42) implicitly (backward Euler), so it stays stable at any rate even
-// where M_a is as small as epsilon (theta_L near pi/2). As dt -> 0 it is exactly (42).
+// and K2 (5x5) are general symmetric positive definite (docs/model.md, correction 3). The
+// controller state is alpha_4:5 and w_hat; it is advanced once per update() with a step
+// that treats the linear alpha_4:5 terms of (42) implicitly (backward Euler), so it stays
+// stable at any rate even where M_a is as small as epsilon (theta_L near pi/2). As
+// dt -> 0 it is exactly (42).
 
 #include <cstdint>
 #include <limits>

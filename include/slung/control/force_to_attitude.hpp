@@ -4,7 +4,7 @@
 // F^b = Rz(psi)^T F_N is the force in the yaw-rotated frame. With thrust k_f f along -z of
 // a body with zyx Euler roll phi and pitch theta,
 //   F_x^b = -k_f f cos(phi) sin(theta), F_y^b = k_f f sin(phi), F_z^b = -k_f f cos(phi) cos(theta)
-// (69)-(71), whose exact solution is (NOTES.md)
+// (69)-(71), whose exact solution is (docs/model.md, choice 6)
 //   k_f f = |F^b|,  phi = asin(F_y^b / |F^b|),  theta = atan2(-F_x^b, -F_z^b).
 // The approximation (72)-(73) assumes small vertical acceleration:
 //   theta = atan(-F_x^b / (m g)),  phi = atan(F_y^b cos(theta) / (m g)).

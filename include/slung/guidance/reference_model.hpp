@@ -10,7 +10,7 @@
 // with k4 = 4 zeta w0, k3 = (2 + 4 zeta^2) w0^2 / k4, k2 = 4 zeta w0^3 / (k4 k3),
 // k1 = w0^4 / (k4 k3 k2), so that without saturation it is the linear filter (53):
 // (s^2 + 2 zeta w0 s + w0^2)^2 x = w0^4 x_d. sat() limits the vector norm and keeps its
-// direction (NOTES.md), so a straight move stays straight.
+// direction (docs/model.md, choice 3), so a straight move stays straight.
 
 #include <limits>
 

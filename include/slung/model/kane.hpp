@@ -16,7 +16,8 @@ namespace slung {
 /// M*(eta) of eq. (13); with epsilon > 0, M(eta) with M_44 of eq. (18). (5x5), symmetric.
 Mat5 mass_matrix(const Vec5& eta, const SlungParams& params, double epsilon = 0.0);
 
-/// C*(eta, nu) of eq. (14) (row 1 as corrected in NOTES.md); with epsilon > 0, C_44 of eq. (19).
+/// C*(eta, nu) of eq. (14) (row 1 as corrected: docs/model.md, correction 1); with epsilon > 0,
+/// C_44 of eq. (19).
 Mat5 coriolis_matrix(const Vec5& eta, const Vec5& nu, const SlungParams& params,
                      double epsilon = 0.0);
 

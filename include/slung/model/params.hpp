@@ -25,7 +25,7 @@ struct VehicleParams {
 struct LoadParams {
   double mass = 0.25;     ///< m_L [kg]
   double length = 4.2;    ///< L [m]
-  double damping = 0.05;  ///< d [N m s/rad], swing damping (NOTES.md starting value)
+  double damping = 0.05;  ///< d [N m s/rad], swing damping (docs/model.md, choice 8)
   SwingDampingModel damping_model = SwingDampingModel::kAngles;
 };
 

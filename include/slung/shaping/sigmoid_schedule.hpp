@@ -2,7 +2,7 @@
 // The sigmoid gain schedule of paper eqs. (66)-(68):
 //
 //   a_k = |ddr(t_k)| of the shaped reference xi_I, window [a_k, a_{k-1}, ..., a_{k-N}]   (66)
-//   p_k = (1 / (N + 1)) #{ i : a_{k-i} < a_t }  in [0, 1]  (NOTES.md)                   (67)
+//   p_k = (1 / (N + 1)) #{ i : a_{k-i} < a_t }  in [0, 1]  (docs/model.md, correction 4) (67)
 //   S(p_k) = 1 / (1 + exp(-k (p_k - p_c)))                                             (68)
 
 #include <cstddef>

@@ -53,8 +53,8 @@ struct SwingDampingParams {
   double switch_time = 2.0;
 };
 
-/// The swing's damping ratio zeta = d / (2 m_L L^2 w_n) (NOTES.md) for a cable length L [m],
-/// load mass m_L [kg], damping d [N m s/rad] and natural frequency w_n [rad/s].
+/// The swing's damping ratio zeta = d / (2 m_L L^2 w_n) (docs/model.md, choice 5) for a cable
+/// length L [m], load mass m_L [kg], damping d [N m s/rad] and natural frequency w_n [rad/s].
 double swing_damping_ratio(double length, double load_mass, double damping, double omega_n);
 
 /// w_n = sqrt(g / L) (after eq. (61)) and zeta = swing_damping_ratio(L, m_L, d, w_n) for a
