@@ -3,7 +3,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <numbers>
+
+#include "slung/core/math.hpp"
 
 namespace slung {
 
@@ -100,7 +101,7 @@ MetricsAccumulator::MetricsAccumulator(const AnalysisConfig& a)
 
 void MetricsAccumulator::add(const StepRecord& rec) {
   const double err = (rec.plant.p_N - rec.reference.r).norm();
-  const double swing = swing_angle(rec.plant) * 180.0 / std::numbers::pi;
+  const double swing = swing_angle(rec.plant) * kRadToDeg;
   const double t = rec.t;
   ++n_;
   err_sum_ += err;

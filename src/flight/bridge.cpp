@@ -18,6 +18,7 @@
 #include <string_view>
 
 #include "slung/control/angle_rate_filter.hpp"
+#include "slung/core/math.hpp"
 #include "slung/flight/safety.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/flight/mavlink.hpp"
@@ -256,7 +257,7 @@ class AutopilotLink final : public LoopIo {
     drain(rec.t);
     const double swing =
         std::acos(std::clamp(std::cos(m_.load.phi) * std::cos(m_.load.theta), -1.0, 1.0)) *
-        57.29577951308232;
+        kRadToDeg;
     stop_ = check_flight(rec.t, times_, swing, g_stop, limits_);
     if (stop_ != StopReason::kNone) return false;
     // load-angle rates by the shared filtered differentiation

@@ -5,6 +5,8 @@
 #include <functional>
 #include <stdexcept>
 
+#include "slung/core/math.hpp"
+
 namespace slung::io {
 namespace {
 
@@ -38,7 +40,7 @@ const std::vector<Column>& columns() {
     add("dtheta_L_radps", "rad/s", "d(theta_L)/dt",
         [](const StepRecord& r) { return r.load.theta_dot; });
     add("swing_deg", "deg", "swing angle from the vertical, acos(n_z)",
-        [](const StepRecord& r) { return swing_angle(r.plant) * 57.29577951308232; });
+        [](const StepRecord& r) { return swing_angle(r.plant) * kRadToDeg; });
     for (int i = 0; i < 3; ++i)
       add(std::string("r_") + axes[i] + "_m", "m",
           std::string("reference position r, ") + axis_words[i],

@@ -1,5 +1,7 @@
 #include "slung/io/scenario_yaml.hpp"
 
+#include "slung/core/math.hpp"
+
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Cholesky>
@@ -18,7 +20,7 @@ namespace slung::io {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kDeg = kDegToRad;
 
 // loader state: the scenario plus the mission as written (turned into a route at the end)
 struct Spec {

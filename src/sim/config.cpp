@@ -26,8 +26,8 @@ SwingDampingParams resolve_damping(const Scenario& s) {
                omega_n, zeta);
   p.omega_n = d.omega_n.value_or(omega_n);
   p.zeta = d.zeta ? *d.zeta
-                  : s.system.load.damping /
-                        (2.0 * s.system.load.mass * p.tuning_length * p.tuning_length * p.omega_n);
+                  : swing_damping_ratio(p.tuning_length, s.system.load.mass,
+                                        s.system.load.damping, p.omega_n);
   p.feedback_delay =
       d.feedback_delay ? *d.feedback_delay
                        : default_feedback_delay(p.omega_n * std::sqrt(1.0 - p.zeta * p.zeta));

@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "slung/core/math.hpp"
+
 namespace slung {
 
 double quantize(double angle, double resolution) {
@@ -80,7 +82,7 @@ const Measurement& SensorSuite::measure(const PlantState& x, double t) {
     const double fade = e.dropout_fade > 0.0
                             ? std::clamp(1.0 - (t - dropout_since_) / e.dropout_fade, 0.0, 1.0)
                             : 0.0;
-    const double w = fade * fade * (3.0 - 2.0 * fade);
+    const double w = smoothstep(fade);
     out_.load = LoadAngles{w * last_valid_(0), w * last_valid_(1), 0.0, 0.0};
     out_.load_valid = false;
   }

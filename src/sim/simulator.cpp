@@ -27,8 +27,8 @@ PlantInput VehicleModel::wind_input(const Vec3& force_N) const {
   PlantInput u{force_N, config_.wind_N, Vec3::Zero()};
   if (w.drag_area > 0.0) u.wind_N += drag_force(air_N_, plant_.v_N, w.drag_area, w.air_density);
   if (w.load_drag_area > 0.0) {
-    const Vec3 v_load = plant_.v_N + config_.system.load.length * plant_.n_dot_N;
-    u.load_force_N = drag_force(air_N_, v_load, w.load_drag_area, w.air_density);
+    u.load_force_N = drag_force(air_N_, load_velocity(plant_, config_.system.load.length),
+                                w.load_drag_area, w.air_density);
   }
   return u;
 }

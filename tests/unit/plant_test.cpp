@@ -30,7 +30,7 @@ TEST(Plant, AnglesRoundTrip) {
       EXPECT_NEAR(s.n_N.norm(), 1.0, 1e-15);
       EXPECT_NEAR(s.n_N.dot(s.n_dot_N), 0.0, 1e-15);
     }
-  // NOTES.md sign conventions: theta > 0 swings the load north, phi > 0 west
+  // sign conventions (docs/model.md, choice 1): theta > 0 swings the load north, phi > 0 west
   EXPECT_GT(cable_direction(0.0, 0.3).x(), 0.0);
   EXPECT_LT(cable_direction(0.3, 0.0).y(), 0.0);
 }
@@ -150,6 +150,21 @@ TEST(Plant, RegularWithTheLoadStraightOutSideways) {
       ASSERT_NEAR(s.n_N.norm(), 1.0, 1e-12);
     }
   }
+}
+
+TEST(Plant, LoadVelocityIsTheRateOfTheLoadPosition) {
+  SlungParams p;
+  const PlantState s = swinging(0.4, -0.3, 0.6, 0.2);
+  const PlantDerivative d = plant_derivative(s, PlantInput{}, p);
+  // central difference of p + L n along the state's own motion
+  const double h = 1e-6;
+  PlantState fwd = s, back = s;
+  fwd.p_N += h * d.p_dot;
+  fwd.n_N += h * d.n_dot;
+  back.p_N -= h * d.p_dot;
+  back.n_N -= h * d.n_dot;
+  const Vec3 rate = (load_position(fwd, p) - load_position(back, p)) / (2 * h);
+  EXPECT_LT((load_velocity(s, p.load.length) - rate).norm(), 1e-8);
 }
 
 TEST(Plant, TensionAtRestIsTheLoadWeight) {

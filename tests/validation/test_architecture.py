@@ -16,7 +16,7 @@ import unittest
 
 import yaml
 
-CLI = os.environ["SLUNG_CLI"]
+CLI = os.environ.get("SLUNG_CLI", "slung")
 SRC = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 

@@ -4,7 +4,7 @@
 // F^b = Rz(psi)^T F_N is the force in the yaw-rotated frame. With thrust k_f f along -z of
 // a body with zyx Euler roll phi and pitch theta,
 //   F_x^b = -k_f f cos(phi) sin(theta), F_y^b = k_f f sin(phi), F_z^b = -k_f f cos(phi) cos(theta)
-// (69)-(71), whose exact solution is (NOTES.md)
+// (69)-(71), whose exact solution is (docs/model.md, choice 6)
 //   k_f f = |F^b|,  phi = asin(F_y^b / |F^b|),  theta = atan2(-F_x^b, -F_z^b).
 // The approximation (72)-(73) assumes small vertical acceleration:
 //   theta = atan(-F_x^b / (m g)),  phi = atan(F_y^b cos(theta) / (m g)).
@@ -13,6 +13,7 @@
 // approximation_error_bound().
 
 #include "slung/core/attitude_setpoint.hpp"
+#include "slung/core/math.hpp"
 #include "slung/core/types.hpp"
 
 namespace slung {
@@ -24,11 +25,11 @@ enum class AttitudeMapping : unsigned char {
 
 /// Limits and thrust scaling of the autopilot interface.
 struct AttitudeLimits {
-  double max_tilt = 0.6108652381980153;  ///< [rad] (35 deg), tilt of -body z from up
-  double thrust_min = 0.05;              ///< normalized thrust f lower limit [-]
-  double thrust_max = 0.95;              ///< normalized thrust f upper limit [-]
-  double hover_thrust = 0.5;             ///< f that holds hover_force [-] (paper: 0.5)
-  double hover_force = 27.0 * 0.981;     ///< [N] weight carried at hover, (m_c + m_L) g
+  double max_tilt = 35.0 * kDegToRad;  ///< [rad], tilt of -body z from up
+  double thrust_min = 0.05;            ///< normalized thrust f lower limit [-]
+  double thrust_max = 0.95;            ///< normalized thrust f upper limit [-]
+  double hover_thrust = 0.5;           ///< f that holds hover_force [-] (paper: 0.5)
+  double hover_force = 27.0 * 0.981;   ///< [N] weight carried at hover, (m_c + m_L) g
 };
 
 /// k_f of (69)-(71) [N per unit f].

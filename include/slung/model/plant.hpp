@@ -29,6 +29,10 @@ struct PlantDerivative {
   Vec3 p_dot, v_dot, n_dot, n_ddot;
 };
 
+/// Component-wise sum and multiple of derivatives (the RK4 weights, core/rk4.hpp).
+PlantDerivative operator+(const PlantDerivative& a, const PlantDerivative& b);
+PlantDerivative operator*(double c, const PlantDerivative& k);
+
 /// The paper's load angles (Fig. 2) and their rates.
 struct LoadAngles {
   double phi = 0.0;        ///< phi_L [rad], rotation about x; > 0 swings the load west
@@ -55,6 +59,9 @@ double swing_angle(const PlantState& state);
 
 /// Load position p + L n [m].
 Vec3 load_position(const PlantState& state, const SlungParams& params);
+
+/// Load velocity v + L n_dot [m/s] for a cable length L [m].
+Vec3 load_velocity(const PlantState& state, double length);
 
 /// Cable tension [N] (> 0 when taut). The rigid-cable model does not go slack.
 double cable_tension(const PlantState& state, const PlantInput& input, const SlungParams& params);
