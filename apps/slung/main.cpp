@@ -36,10 +36,15 @@ constexpr const char* kRunFooter =
                 Columns and units: `slung columns` and docs/outputs.md.
   summary.json  tracking_error_mean_m / _max_m / _rms_m (|p - r|), final_position_error_m
                 (to the last waypoint), swing_peak_deg, swing_rms_deg, wind_estimate_error_N
-                (|w - w_hat| at the end), wall_time_s, realtime_factor, ...
+                (|w - w_hat| at the end), wall_time_s, realtime_factor, ... (`slung metrics`),
+                and the run status: completed, diverged (a non-finite state or command, or
+                the vehicle 1 km off its reference: the run stops there), faulted (control
+                steps with a fault status), with status_reason and status_time_s.
   log.mat       with --format mat or both: the same log as a MATLAB v5 file, one double
                 column vector per log column (load('log.mat'); plot(t_s, p_n_m)).
-  scenario.yaml the effective scenario after --set, readable by `slung run`.
+  scenario.yaml the effective scenario after --set, readable by `slung run`; values left
+                at auto stay auto, so re-running it with another cable re-derives them.
+  resolved.yaml what resolve() derived (damping tuning, Dryden altitude, hover force, steps).
 Figures and an HTML report of the outputs: `slung plot DIR`.
 A metrics table is printed to stdout.
 
@@ -85,7 +90,7 @@ int cmd_run(const std::vector<std::string>& files, const std::vector<std::string
                       slung::io::run_to_directory(scenarios[i], dirs[i], !no_log, format));
   std::fputs(slung::io::metrics_table(rows).c_str(), stdout);
   for (std::size_t i = 0; i < dirs.size(); ++i)
-    std::printf("wrote %s/{%ssummary.json,scenario.yaml}\n", dirs[i].string().c_str(),
+    std::printf("wrote %s/{%ssummary.json,scenario.yaml,resolved.yaml}\n", dirs[i].string().c_str(),
                 no_log                                 ? ""
                 : format == slung::io::LogFormat::kCsv ? "log.csv,"
                 : format == slung::io::LogFormat::kMat ? "log.mat,"
@@ -280,9 +285,16 @@ int cmd_fields(bool markdown) {
   if (markdown) {
     std::puts("| field | type | unit | allowed | default | meaning |");
     std::puts("|---|---|---|---|---|---|");
+    // a '|' inside a cell would end it
+    auto cell = [](std::string text) {
+      for (std::size_t i = 0; (i = text.find('|', i)) != std::string::npos; i += 2)
+        text.replace(i, 1, "\\|");
+      return text;
+    };
     for (const auto& f : fields)
-      std::printf("| `%s` | %s | %s | %s | `%s` | %s |\n", f.path.c_str(), f.type.c_str(),
-                  f.unit.c_str(), f.range.c_str(), f.default_text.c_str(), f.description.c_str());
+      std::printf("| `%s` | %s | %s | %s | `%s` | %s |\n", f.path.c_str(), cell(f.type).c_str(),
+                  f.unit.c_str(), cell(f.range).c_str(), f.default_text.c_str(),
+                  cell(f.description).c_str());
     return 0;
   }
   for (const auto& f : fields)
@@ -302,6 +314,21 @@ int cmd_columns(bool markdown) {
       std::printf("| `%s` | %s | %s |\n", c.name.c_str(), c.unit.c_str(), c.description.c_str());
     else
       std::printf("%-16s %-7s %s\n", c.name.c_str(), c.unit.c_str(), c.description.c_str());
+  }
+  return 0;
+}
+
+int cmd_metrics(bool markdown) {
+  if (markdown) {
+    std::puts("| key | table | unit | meaning | in runs.csv |");
+    std::puts("|---|---|---|---|---|");
+  }
+  for (const auto& m : slung::metric_table()) {
+    if (markdown)
+      std::printf("| `%s` | `%s` | %s | %s | %s |\n", m.name, m.heading, m.unit, m.description,
+                  m.campaign ? "yes" : "no");
+    else
+      std::printf("%-26s %-11s %-4s %s\n", m.name, m.heading, m.unit, m.description);
   }
   return 0;
 }
@@ -345,6 +372,7 @@ int run_main(int argc, char** argv) {
       "  slung fields                                              every scenario field, with "
       "defaults\n"
       "  slung columns                                             the columns of log.csv\n"
+      "  slung metrics                                             the run metrics, with units\n"
       "Run `slung <command> --help` for details.");
 
   std::vector<std::string> files, sets;
@@ -465,6 +493,10 @@ int run_main(int argc, char** argv) {
   fields->add_flag("--markdown", md_fields, "Print as a Markdown table");
   auto* cols = app.add_subcommand("columns", "List the columns of log.csv with units");
   cols->add_flag("--markdown", md_columns, "Print as a Markdown table");
+  bool md_metrics = false;
+  auto* mets = app.add_subcommand(
+      "metrics", "List the run metrics (summary.json, runs.csv, tables) with units");
+  mets->add_flag("--markdown", md_metrics, "Print as a Markdown table");
 
   try {
     app.parse(argc, argv);
@@ -488,6 +520,7 @@ int run_main(int argc, char** argv) {
     if (*compare) return cmd_compare(compare_file, modes, sets, out, no_log);
     if (*fields) return cmd_fields(md_fields);
     if (*cols) return cmd_columns(md_columns);
+    if (*mets) return cmd_metrics(md_metrics);
   } catch (const slung::io::ScenarioError& e) {
     std::fprintf(stderr, "slung: error: %s\n", e.what());
     return 2;
