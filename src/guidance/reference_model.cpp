@@ -40,6 +40,27 @@ Vec3 ReferenceModel::snap(const ReferenceSample& s, const Vec3& target) const {
 
 namespace {
 
+// the chain's state [r, dr, ddr, dddr] as a vector (for rk4_step)
+struct Chain : ReferenceSample {};
+
+Chain operator+(const Chain& a, const Chain& b) {
+  Chain o;
+  o.r = a.r + b.r;
+  o.dr = a.dr + b.dr;
+  o.ddr = a.ddr + b.ddr;
+  o.dddr = a.dddr + b.dddr;
+  return o;
+}
+
+Chain operator*(double c, const Chain& k) {
+  Chain o;
+  o.r = c * k.r;
+  o.dr = c * k.dr;
+  o.ddr = c * k.ddr;
+  o.dddr = c * k.dddr;
+  return o;
+}
+
 // clamp |x| to limit; at the boundary remove the outward parts of the higher derivatives
 void clamp_level(Vec3& x, Vec3* higher1, Vec3* higher2, double limit) {
   const double norm = x.norm();
@@ -65,20 +86,17 @@ const ReferenceSample& ReferenceModel::update(const Vec3& target, double dt) {
   if (!(dt > 0.0) || !std::isfinite(dt) || !target.allFinite()) return state_;
   const int n = static_cast<int>(std::ceil(dt / kMaxSubstep - 1e-9));
   const double h = dt / n;
-  // RK4 on the chain x' = dr, dr' = ddr, ddr' = dddr, dddr' = u; state [r, dr, ddr, dddr]
-  // as the columns of a 3x4 matrix
-  using Chain = Eigen::Matrix<double, 3, 4>;
-  const auto deriv = [&](const Chain& x) {
-    const ReferenceSample s{x.col(0), x.col(1), x.col(2), x.col(3)};
+  // RK4 on the chain x' = dr, dr' = ddr, ddr' = dddr, dddr' = u
+  const auto deriv = [&](const Chain& s) {
     Chain d;
-    d << s.dr, s.ddr, s.dddr, snap(s, target);
+    d.r = s.dr;
+    d.dr = s.ddr;
+    d.ddr = s.dddr;
+    d.dddr = snap(s, target);
     return d;
   };
   for (int i = 0; i < n; ++i) {
-    Chain x;
-    x << state_.r, state_.dr, state_.ddr, state_.dddr;
-    x = rk4_step(x, h, deriv);
-    state_ = ReferenceSample{x.col(0), x.col(1), x.col(2), x.col(3)};
+    state_ = rk4_step(Chain{state_}, h, deriv);
     if (params_.strict_limits) enforce_limits(state_);
   }
   return state_;
