@@ -148,11 +148,12 @@ class Robustness(Base):
         self.assertIn("diverged", status)
         bad = [x for x in table if x["status"] == "invalid"][0]
         self.assertIn("load.mass", bad["reason"])
-        agg = json.load(open(os.path.join(self.out("f"), "aggregate.json")))
+        with open(os.path.join(self.out("f"), "aggregate.json")) as fh:
+            agg = json.load(fh)
         counts = agg["groups"]["all"]["status"]
         self.assertEqual(sum(counts.values()), 30)
         self.assertEqual(counts.get("invalid", 0), status.count("invalid"))
-        self.assertIn("not ok", r.stdout)
+        self.assertIn("not completed", r.stdout)
 
     def test_only_reproduces_a_run_and_run_repeats_it(self):
         self.ok("sweep", STEP, "--runs", "6", "--seed", "8", "--set", "simulation.duration=15", *VARY, "--out", self.out("a"))
