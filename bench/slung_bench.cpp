@@ -9,11 +9,11 @@
 #include <random>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/campaign/sweep.hpp"
 #include "slung/control/backstepping.hpp"
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/core/math.hpp"
 #include "slung/io/log_csv.hpp"
-#include "slung/campaign/sweep.hpp"
 #include "slung/model/kane.hpp"
 #include "slung/model/plant.hpp"
 #include "slung/shaping/swing_damping.hpp"

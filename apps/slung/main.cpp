@@ -16,12 +16,12 @@
 #include <thread>
 #include <vector>
 
+#include "slung/campaign/campaign.hpp"
 #include "slung/flight/bridge.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/io/plot.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
-#include "slung/campaign/campaign.hpp"
 #include "slung/shaping/swing_damping.hpp"
 
 namespace fs = std::filesystem;
@@ -365,7 +365,8 @@ int run_main(int argc, char** argv) {
       "and summary\n"
       "  slung compare scenarios/step_damped.yaml --out results/c  swing-damping modes side by "
       "side\n"
-      "  slung sweep scenarios/robustness.yaml --runs 200 --vary 'load.length=uniform(3.4,5.0)' --out r/s\n"
+      "  slung sweep scenarios/robustness.yaml --runs 200 --vary 'load.length=uniform(3.4,5.0)' "
+      "--out r/s\n"
       "  slung sitl scenarios/step.yaml --listen udp:127.0.0.1:14550   a vehicle to fly against\n"
       "  slung fly scenarios/step.yaml --connect udp:127.0.0.1:14550 --out r/f   fly over MAVLink\n"
       "  slung plot results                                        figures and results/index.html\n"

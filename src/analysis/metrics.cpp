@@ -24,10 +24,11 @@ const char* to_string(RunStatus status) {
 
 namespace {
 
-#define SLUNG_METRIC(member, heading, unit, description, campaign)                          \
-  MetricInfo {                                                                              \
-    #member, heading, unit, description, [](const RunMetrics& m) { return m.member; },      \
-        [](RunMetrics& m, double v) { m.member = v; }, campaign                             \
+#define SLUNG_METRIC(member, heading, unit, description, campaign)                             \
+  MetricInfo {                                                                                 \
+#member, heading, unit, description,                                                       \
+        [](const RunMetrics& m) { return m.member; }, [](RunMetrics & m,                       \
+                                                         double v) { m.member = v; }, campaign \
   }
 
 constexpr MetricInfo kMetrics[] = {

@@ -32,8 +32,8 @@ void parse_shard(const std::string& text, std::size_t& shard, std::size_t& shard
     return !part.empty() && r.ec == std::errc() && r.ptr == part.data() + part.size();
   };
   const std::string_view all(text);
-  if (!whole(all.substr(0, slash), shard) || !whole(all.substr(slash + 1), shards) ||
-      shards == 0 || shard >= shards)
+  if (!whole(all.substr(0, slash), shard) || !whole(all.substr(slash + 1), shards) || shards == 0 ||
+      shard >= shards)
     throw bad();
 }
 
@@ -170,8 +170,8 @@ CampaignResult run_campaign(const CampaignRequest& c) {
         throw io::OutputError(
             c.out + ": holds a different campaign (sweep.json differs); use another --out");
       if (!c.resume && c.shard.empty() && o.only.empty() && fs::exists(dir / "parts", ec))
-        throw io::OutputError(
-            c.out + ": holds runs of this campaign already; add --resume to continue it");
+        throw io::OutputError(c.out +
+                              ": holds runs of this campaign already; add --resume to continue it");
     }
     std::ofstream(dir / "sweep.json") << this_plan;
   }

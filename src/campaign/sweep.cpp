@@ -248,7 +248,7 @@ RunRow execute_run(const SweepPlan& plan, std::size_t index) {
     sets.insert(sets.end(), own.begin(), own.end());
     const Scenario s =
         io::parse_scenario(plan.scenario_text, sets, plan.scenario_file.string(),
-                       plan.scenario_file.stem().string(), plan.scenario_file.parent_path());
+                           plan.scenario_file.stem().string(), plan.scenario_file.parent_path());
     row.mode = to_string(s.damping.mode);
     const Config config = resolve(s);
     row.load_length = s.system.load.length;
@@ -256,8 +256,8 @@ RunRow execute_run(const SweepPlan& plan, std::size_t index) {
     row.metrics = run(config);
     row.status = to_string(row.metrics.status);
     if (row.metrics.status == RunStatus::kDiverged)
-      row.reason = std::string(row.metrics.status_reason) + " at t = " +
-                   number(row.metrics.status_time_s) + " s";
+      row.reason = std::string(row.metrics.status_reason) +
+                   " at t = " + number(row.metrics.status_time_s) + " s";
     else if (row.metrics.status == RunStatus::kFaulted)
       row.reason =
           std::to_string(row.metrics.controller_faults) + " control steps with a fault status";

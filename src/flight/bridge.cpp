@@ -11,17 +11,16 @@
 #include <cmath>
 #include <csignal>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <string_view>
 #include <thread>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-#include <string_view>
-
 #include "slung/control/angle_rate_filter.hpp"
 #include "slung/core/math.hpp"
+#include "slung/flight/mavlink.hpp"
 #include "slung/flight/safety.hpp"
 #include "slung/io/log_csv.hpp"
-#include "slung/flight/mavlink.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
 
@@ -422,8 +421,8 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
   const double offset = (link.measurement().p_N - s.initial.position_N).norm();
   if (offset > o.start_tolerance) {
     report.stop = StopReason::kRefusedFarFromStart;
-    report.stop_reason = "refused: the vehicle is " + std::to_string(offset) +
-                         " m from simulation.initial.position";
+    report.stop_reason =
+        "refused: the vehicle is " + std::to_string(offset) + " m from simulation.initial.position";
     return exit_code(report.stop);
   }
 

@@ -31,9 +31,7 @@ std::string figure_data_json(const Scenario& s) {
   InputShaper shapers[3] = {
       InputShaper(design_shaper(ShaperType::kZV, d.omega_n, d.zeta), dt),
       InputShaper(design_shaper(ShaperType::kZVD, d.omega_n, d.zeta), dt),
-      InputShaper(
-          design_shaper(ShaperType::kEI, d.omega_n, d.zeta, d.ei_tolerance),
-          dt)};
+      InputShaper(design_shaper(ShaperType::kEI, d.omega_n, d.zeta, d.ei_tolerance), dt)};
   for (auto& sh : shapers) sh.reset(sat.sample());
   nlohmann::json j, f4, f10;
   const Vec3 target = start + leg;
@@ -66,8 +64,7 @@ std::string figure_data_json(const Scenario& s) {
 
   // Fig. 9: impulses
   for (ShaperType type : {ShaperType::kZV, ShaperType::kZVD, ShaperType::kEI}) {
-    const ShaperImpulses imp =
-        design_shaper(type, d.omega_n, d.zeta, d.ei_tolerance);
+    const ShaperImpulses imp = design_shaper(type, d.omega_n, d.zeta, d.ei_tolerance);
     nlohmann::json e;
     for (int i = 0; i < imp.count; ++i) {
       e["t"].push_back(imp.time[static_cast<std::size_t>(i)]);

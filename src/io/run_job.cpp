@@ -99,11 +99,14 @@ constexpr Column kRunColumns[] = {
     {"swing_peak_deg", "%.2f"},        {"swing_rms_deg", "%.2f"},
     {"wind_estimate_error_N", "%.4f"}, {"wall_time_s", "%.4f"},
     {"realtime_factor", "%.0f"}};
-constexpr Column kCompareColumns[] = {
-    {"swing_peak_deg", "%.2f"},         {"swing_residual_rms_deg", "%.3f"},
-    {"swing_residual_max_deg", "%.3f"}, {"swing_settle_time_s", "%.1f"},
-    {"tracking_error_mean_m", "%.4f", 10}, {"tracking_error_max_m", "%.4f", 10},
-    {"reference_speed_peak_mps", "%.3f"}, {"arrival_lag_s", "%.2f"}};
+constexpr Column kCompareColumns[] = {{"swing_peak_deg", "%.2f"},
+                                      {"swing_residual_rms_deg", "%.3f"},
+                                      {"swing_residual_max_deg", "%.3f"},
+                                      {"swing_settle_time_s", "%.1f"},
+                                      {"tracking_error_mean_m", "%.4f", 10},
+                                      {"tracking_error_max_m", "%.4f", 10},
+                                      {"reference_speed_peak_mps", "%.3f"},
+                                      {"arrival_lag_s", "%.2f"}};
 constexpr const char* kCompareKeys[] = {
     "swing_peak_deg",       "swing_residual_rms_deg", "swing_residual_max_deg",
     "swing_settle_time_s",  "tracking_error_mean_m",  "tracking_error_max_m",

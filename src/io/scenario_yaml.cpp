@@ -1,7 +1,5 @@
 #include "slung/io/scenario_yaml.hpp"
 
-#include "slung/core/math.hpp"
-
 #include <yaml-cpp/yaml.h>
 
 #include <Eigen/Cholesky>
@@ -15,6 +13,8 @@
 #include <numbers>
 #include <optional>
 #include <sstream>
+
+#include "slung/core/math.hpp"
 
 namespace slung::io {
 namespace {
@@ -276,9 +276,7 @@ void identity_fields(std::vector<Field>& v) {
     f.emit = [](const Spec& s) { return s.s.name; };
     v.push_back(f);
     f.info = {"description", "string", "-", "any", "", "Free text, copied to summary.json"};
-    f.apply = [](const YAML::Node& n, Spec& s) {
-      s.s.description = read_string(n, "description");
-    };
+    f.apply = [](const YAML::Node& n, Spec& s) { s.s.description = read_string(n, "description"); };
     f.emit = [](const Spec& s) { return s.s.description; };
     v.push_back(f);
   }
@@ -378,8 +376,8 @@ void system_fields(std::vector<Field>& v) {
               "",
               "Seed of the gust noise (same seed, same gusts)"};
     f.apply = [](const YAML::Node& n, Spec& s) {
-      const double seed = read_ranged(n, "wind.turbulence.seed",
-                                      Range{0.0, 9007199254740992.0, false, false}, "");
+      const double seed =
+          read_ranged(n, "wind.turbulence.seed", Range{0.0, 9007199254740992.0, false, false}, "");
       if (seed != std::floor(seed))
         fail("wind.turbulence.seed = " + node_text(n) + ": expected a whole number");
       s.s.wind_field.turbulence.seed = static_cast<std::uint64_t>(seed);
@@ -399,9 +397,7 @@ void controller_fields(std::vector<Field>& v) {
               "diagonal > 0, or symmetric positive definite",
               "",
               "K1 of eq. (27): alpha_1:3 = dr - K1 z1"};
-    f.apply = [](const YAML::Node& n, Spec& s) {
-      s.s.gains.K1 = read_gain<3>(n, "controller.K1");
-    };
+    f.apply = [](const YAML::Node& n, Spec& s) { s.s.gains.K1 = read_gain<3>(n, "controller.K1"); };
     f.emit = [](const Spec& s) { return gain_text<3>(s.s.gains.K1); };
     v.push_back(f);
     f.info = {"controller.K2",
@@ -410,9 +406,7 @@ void controller_fields(std::vector<Field>& v) {
               "diagonal > 0, or symmetric positive definite",
               "",
               "K2 of eqs. (30)-(42), acting on z2 = nu - alpha"};
-    f.apply = [](const YAML::Node& n, Spec& s) {
-      s.s.gains.K2 = read_gain<5>(n, "controller.K2");
-    };
+    f.apply = [](const YAML::Node& n, Spec& s) { s.s.gains.K2 = read_gain<5>(n, "controller.K2"); };
     f.emit = [](const Spec& s) { return gain_text<5>(s.s.gains.K2); };
     v.push_back(f);
   }
@@ -430,13 +424,12 @@ void controller_fields(std::vector<Field>& v) {
       }));
   {
     Field f;
-    f.info = {
-        "controller.open_loop_file",
-        "path",
-        "-",
-        "CSV of t [s], Fx, Fy, Fz [N] (NED), t increasing",
-        "",
-        "Force history of controller.type open_loop, relative to the scenario file's folder"};
+    f.info = {"controller.open_loop_file",
+              "path",
+              "-",
+              "CSV of t [s], Fx, Fy, Fz [N] (NED), t increasing",
+              "",
+              "Force history of controller.type open_loop, relative to the scenario file's folder"};
     f.apply = [](const YAML::Node& n, Spec& s) {
       s.open_loop_file = read_string(n, "controller.open_loop_file");
     };
@@ -485,8 +478,7 @@ void controller_fields(std::vector<Field>& v) {
 
 // reference.*: the reference model (53)-(58)
 void reference_fields(std::vector<Field>& v) {
-  v.push_back(scalar("reference.omega0", "rad/s", positive(),
-                     "omega_0 of the reference model (53)",
+  v.push_back(scalar("reference.omega0", "rad/s", positive(), "omega_0 of the reference model (53)",
                      [](Spec& s) -> double& { return s.s.reference.omega0; }));
   v.push_back(scalar("reference.zeta", "-", positive(), "zeta of the reference model (53)",
                      [](Spec& s) -> double& { return s.s.reference.zeta; }));
@@ -532,16 +524,17 @@ void damping_fields(std::vector<Field>& v) {
     f.apply = [](const YAML::Node& n, Spec& s) {
       const auto mode = n.IsScalar() ? parse_damping_mode(n.Scalar()) : std::nullopt;
       if (!mode)
-        fail("damping.mode = " + node_text(n) + ": not a damping mode (" +
-             damping_mode_grammar() + ")");
+        fail("damping.mode = " + node_text(n) + ": not a damping mode (" + damping_mode_grammar() +
+             ")");
       s.s.damping.mode = *mode;
     };
     f.emit = [](const Spec& s) { return to_string(s.s.damping.mode); };
     v.push_back(f);
   }
-  v.push_back(auto_scalar("damping.tuning_length", "m", positive(),
-                          "Cable length the shaper and feedback are tuned for (auto = load.length)",
-                          [](Spec& s) -> std::optional<double>& { return s.s.damping.tuning_length; }));
+  v.push_back(
+      auto_scalar("damping.tuning_length", "m", positive(),
+                  "Cable length the shaper and feedback are tuned for (auto = load.length)",
+                  [](Spec& s) -> std::optional<double>& { return s.s.damping.tuning_length; }));
   v.push_back(auto_scalar(
       "damping.frequency", "rad/s", positive(),
       "Swing natural frequency w_n the generator assumes (auto = sqrt(g / tuning_length))",
@@ -560,9 +553,9 @@ void damping_fields(std::vector<Field>& v) {
       "damping.feedback_delay", "s", Range{0.0, 60.0, true, false},
       "tau_d of eq. (63), rounded to whole control steps (auto = eq. (64): 0.325 * 2 pi / w_d)",
       [](Spec& s) -> std::optional<double>& { return s.s.damping.feedback_delay; }));
-  v.push_back(auto_scalar("damping.feedback_length", "m", positive(),
-                          "L in eq. (63) (auto = tuning_length)",
-                          [](Spec& s) -> std::optional<double>& { return s.s.damping.feedback_length; }));
+  v.push_back(auto_scalar(
+      "damping.feedback_length", "m", positive(), "L in eq. (63) (auto = tuning_length)",
+      [](Spec& s) -> std::optional<double>& { return s.s.damping.feedback_length; }));
   v.push_back(scalar("damping.feedback_smoothing", "s", non_negative(),
                      "Half window of the least-squares fit that differentiates the delayed "
                      "angles (one step = central differences)",
@@ -592,10 +585,10 @@ void mission_fields(std::vector<Field>& v) {
       [](Spec& s, const std::string& c) { s.mission_type = c; },
       [](const Spec& s) { return s.mission_type; }));
   {
-    Field f = vector<3>(
-        "mission.step", "m", finite(),
-        "Step displacement from simulation.initial.position (type step; Sec. 5.2: 20 m)",
-        [](Spec& s) -> Vec3& { return s.step; });
+    Field f =
+        vector<3>("mission.step", "m", finite(),
+                  "Step displacement from simulation.initial.position (type step; Sec. 5.2: 20 m)",
+                  [](Spec& s) -> Vec3& { return s.step; });
     auto apply = f.apply;
     f.apply = [apply](const YAML::Node& n, Spec& s) {
       apply(n, s);
@@ -652,8 +645,7 @@ void simulation_fields(std::vector<Field>& v) {
       scalar("simulation.plant_rate", "Hz", Range{0.0, 1e6, true, false},
              "RK4 plant rate, an integer multiple of control_rate (paper: 20; default 1000)",
              [](Spec& s) -> double& { return s.s.simulation.plant_rate; }));
-  v.push_back(vector<3>("simulation.initial.position", "m", finite(),
-                        "Initial UAV position (NED)",
+  v.push_back(vector<3>("simulation.initial.position", "m", finite(), "Initial UAV position (NED)",
                         [](Spec& s) -> Vec3& { return s.s.initial.position_N; }));
   v.push_back(vector<3>("simulation.initial.velocity", "m/s", finite(),
                         "Initial UAV velocity (NED)",

@@ -26,11 +26,11 @@ SwingDampingParams resolve_damping(const Scenario& s) {
                omega_n, zeta);
   p.omega_n = d.omega_n.value_or(omega_n);
   p.zeta = d.zeta ? *d.zeta
-                  : swing_damping_ratio(p.tuning_length, s.system.load.mass,
-                                        s.system.load.damping, p.omega_n);
-  p.feedback_delay =
-      d.feedback_delay ? *d.feedback_delay
-                       : default_feedback_delay(p.omega_n * std::sqrt(1.0 - p.zeta * p.zeta));
+                  : swing_damping_ratio(p.tuning_length, s.system.load.mass, s.system.load.damping,
+                                        p.omega_n);
+  p.feedback_delay = d.feedback_delay
+                         ? *d.feedback_delay
+                         : default_feedback_delay(p.omega_n * std::sqrt(1.0 - p.zeta * p.zeta));
   p.feedback_length = d.feedback_length.value_or(p.tuning_length);
   p.ei_tolerance = d.ei_tolerance;
   p.feedback_gain = d.feedback_gain;
@@ -65,9 +65,10 @@ Config resolve(const Scenario& s) {
   c.description = s.description;
   c.simulation = s.simulation;
   c.control_period = 1.0 / s.simulation.control_rate;
-  c.steps = static_cast<std::size_t>(std::llround(s.simulation.duration * s.simulation.control_rate));
-  const int substeps =
-      std::max(1, static_cast<int>(std::lround(s.simulation.plant_rate / s.simulation.control_rate)));
+  c.steps =
+      static_cast<std::size_t>(std::llround(s.simulation.duration * s.simulation.control_rate));
+  const int substeps = std::max(
+      1, static_cast<int>(std::lround(s.simulation.plant_rate / s.simulation.control_rate)));
 
   FlightControllerConfig& f = c.controller;
   f.model = s.system;

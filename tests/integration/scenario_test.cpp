@@ -101,7 +101,8 @@ TEST(Scenario, BadInputIsRejectedWithFieldValueAndRange) {
   expect_error("", {"--set", "unknown key 'load.colour'"}, {"load.colour=red"});
   expect_error("", {"--set", "path=value"}, {"load.length"});
   expect_error("", {"load.length", "-2"}, {"load.length=-2"});
-  expect_error("damping: {mode: zv+foo}\n", {"damping.mode = zv+foo", "not a damping mode", "zv, zvd, ei"});
+  expect_error("damping: {mode: zv+foo}\n",
+               {"damping.mode = zv+foo", "not a damping mode", "zv, zvd, ei"});
   expect_error("damping: {sigmoid: {p_c: 1.5}}\n", {"damping.sigmoid.p_c", "[0, 1]"});
   expect_error("analysis: {residual_window: all}\n",
                {"analysis.residual_window = all", "after_arrival, route"});

@@ -7,10 +7,10 @@
 #include <cstdlib>
 #include <new>
 
+#include "slung/analysis/metrics.hpp"
 #include "slung/control/backstepping.hpp"
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/model/plant.hpp"
-#include "slung/analysis/metrics.hpp"
 #include "slung/sim/simulator.hpp"
 
 namespace {
@@ -74,8 +74,8 @@ TEST(NoAllocation, AWholeRunAfterSetUp) {
   const long before = g_allocations.load();
   std::size_t steps = 0;
   // the library's run loop itself: metrics, divergence watch and the observer
-  const RunMetrics m = run_loop(sim.loop(), sim.config().analysis,
-                                [&](const StepRecord&) { ++steps; });
+  const RunMetrics m =
+      run_loop(sim.loop(), sim.config().analysis, [&](const StepRecord&) { ++steps; });
   EXPECT_EQ(g_allocations.load() - before, 0);
   EXPECT_EQ(steps, 3001u);
   EXPECT_EQ(m.status, RunStatus::kCompleted);

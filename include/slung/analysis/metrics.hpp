@@ -162,8 +162,6 @@ template <typename Observer>
 RunMetrics run_scenario(const Scenario& scenario, Observer&& observer) {
   return run(resolve(scenario), observer);
 }
-inline RunMetrics run_scenario(const Scenario& scenario) {
-  return run(resolve(scenario));
-}
+inline RunMetrics run_scenario(const Scenario& scenario) { return run(resolve(scenario)); }
 
 }  // namespace slung

@@ -13,7 +13,7 @@ namespace slung::campaign {
 
 struct CampaignRequest {
   std::string scenario_file, out;
-  std::string shard;  ///< "i/K" or empty
+  std::string shard;                  ///< "i/K" or empty
   std::size_t runs = 1, threads = 0;  ///< threads 0 = all cores
   std::uint64_t seed = 1;
   std::vector<std::string> vary, grid, sets;

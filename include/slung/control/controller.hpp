@@ -28,8 +28,7 @@ class Controller {
 /// Theorem 1 behind the interface.
 class BacksteppingLaw final : public Controller {
  public:
-  BacksteppingLaw(const SlungParams& model, const BacksteppingGains& gains)
-      : law_(model, gains) {}
+  BacksteppingLaw(const SlungParams& model, const BacksteppingGains& gains) : law_(model, gains) {}
   /// alpha_4:5 starts at the measured load rates, so that z2 = 0 at t = 0; w_hat at zero.
   void start(const ControllerInput& initial) override {
     law_.reset(Vec3::Zero(), initial.nu.tail<2>());

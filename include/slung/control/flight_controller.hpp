@@ -30,10 +30,10 @@ struct FlightControllerConfig {
   SwingDampingParams damping;  ///< tuned (no "auto" left)
   AttitudeLimits attitude;     ///< hover_force = (m_c + m_L) g of the model
   AttitudeMapping mapping = AttitudeMapping::kExact;
-  double yaw = 0.0;                            ///< psi_d [rad], held constant
-  double control_period = 0.02;                ///< [s]
-  Vec3 initial_position_N = Vec3(0, 0, -10);   ///< where the reference starts [m]
-  LoadAngles initial_load;                     ///< the swing at t = 0
+  double yaw = 0.0;                           ///< psi_d [rad], held constant
+  double control_period = 0.02;               ///< [s]
+  Vec3 initial_position_N = Vec3(0, 0, -10);  ///< where the reference starts [m]
+  LoadAngles initial_load;                    ///< the swing at t = 0
 };
 
 /// One control step's output: the reference and damping it used, the force and the

@@ -9,15 +9,15 @@ namespace slung::flight {
 
 /// Why the bridge does not start or stops commanding.
 enum class StopReason : unsigned char {
-  kNone,                ///< carry on
-  kCompleted,           ///< the mission's time is up
-  kInterrupted,         ///< a signal (Ctrl-C, SIGTERM, SIGHUP)
-  kStateTimeout,        ///< position or attitude older than the link timeout
-  kLoadTimeout,         ///< load angles older than the link timeout
-  kSwingLimit,          ///< the swing beyond the limit
-  kRefusedNoHeartbeat,  ///< no HEARTBEAT from the vehicle before the start timeout
-  kRefusedMode,         ///< the vehicle is not in the commanded mode
-  kRefusedNoData,       ///< no position, attitude and load-angle data before the start timeout
+  kNone,                 ///< carry on
+  kCompleted,            ///< the mission's time is up
+  kInterrupted,          ///< a signal (Ctrl-C, SIGTERM, SIGHUP)
+  kStateTimeout,         ///< position or attitude older than the link timeout
+  kLoadTimeout,          ///< load angles older than the link timeout
+  kSwingLimit,           ///< the swing beyond the limit
+  kRefusedNoHeartbeat,   ///< no HEARTBEAT from the vehicle before the start timeout
+  kRefusedMode,          ///< the vehicle is not in the commanded mode
+  kRefusedNoData,        ///< no position, attitude and load-angle data before the start timeout
   kRefusedFarFromStart,  ///< the vehicle is not at simulation.initial.position
 };
 /// The text of fly.json's stop_reason ("completed", "link lost (no state)", ...).

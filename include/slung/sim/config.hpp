@@ -14,13 +14,13 @@ namespace slung {
 
 /// The vehicle side: the plant in the wind.
 struct VehicleConfig {
-  SlungParams system;            ///< the true vehicle and load
-  Vec3 wind_N = Vec3::Zero();    ///< constant wind force on the UAV [N]
-  WindFieldParams wind;          ///< mean wind, drag and Dryden gusts (scale lengths resolved)
+  SlungParams system;          ///< the true vehicle and load
+  Vec3 wind_N = Vec3::Zero();  ///< constant wind force on the UAV [N]
+  WindFieldParams wind;        ///< mean wind, drag and Dryden gusts (scale lengths resolved)
   PlantType plant = PlantType::kIdealForce;
   AttitudeLoopParams attitude_loop;
   InitialState initial;
-  double yaw = 0.0;          ///< initial heading [rad]
+  double yaw = 0.0;             ///< initial heading [rad]
   double plant_period = 0.001;  ///< RK4 step [s]
   int substeps = 20;            ///< plant steps per control period
 };
@@ -28,7 +28,7 @@ struct VehicleConfig {
 /// What the metrics need beyond the records.
 struct AnalysisConfig {
   AnalysisParams params;
-  Vec3 goal_N = Vec3::Zero();        ///< the last waypoint [m]
+  Vec3 goal_N = Vec3::Zero();  ///< the last waypoint [m]
   std::size_t waypoint_count = 1;
   Vec3 mean_wind_force_N = Vec3::Zero();  ///< w of the wind-estimate error [N]
   double duration = 60.0;                 ///< [s]

@@ -69,9 +69,9 @@ struct FlightParams {
 /// The swing-damping generator as written; nullopt = auto (derived by resolve()).
 struct DampingSpec {
   DampingMode mode;
-  std::optional<double> tuning_length;  ///< [m]; auto = load.length
-  std::optional<double> omega_n;        ///< w_n [rad/s]; auto = sqrt(g / tuning_length)
-  std::optional<double> zeta;           ///< [-]; auto = d / (2 m_L L^2 w_n) at tuning_length
+  std::optional<double> tuning_length;    ///< [m]; auto = load.length
+  std::optional<double> omega_n;          ///< w_n [rad/s]; auto = sqrt(g / tuning_length)
+  std::optional<double> zeta;             ///< [-]; auto = d / (2 m_L L^2 w_n) at tuning_length
   std::optional<double> feedback_delay;   ///< tau_d [s]; auto = eq. (64) from w_n, zeta
   std::optional<double> feedback_length;  ///< L of (63) [m]; auto = tuning_length
   double ei_tolerance = 0.05;             ///< V of the EI shaper [-]

@@ -21,11 +21,11 @@ namespace slung {
 /// flight controller's command (FlightCommand) and what the plant side saw and did.
 struct StepRecord : FlightCommand {
   std::size_t k = 0;
-  double t = 0.0;            ///< [s]
-  PlantState plant;          ///< true state at t_k (as measured, in flight)
-  LoadAngles load;           ///< phi_L, theta_L and rates at t_k
-  Measurement measured;      ///< what the controller measured at t_k
-  Vec3 air_N = Vec3::Zero();  ///< wind velocity (mean + gust) at t_k [m/s]
+  double t = 0.0;                       ///< [s]
+  PlantState plant;                     ///< true state at t_k (as measured, in flight)
+  LoadAngles load;                      ///< phi_L, theta_L and rates at t_k
+  Measurement measured;                 ///< what the controller measured at t_k
+  Vec3 air_N = Vec3::Zero();            ///< wind velocity (mean + gust) at t_k [m/s]
   Vec3 applied_force_N = Vec3::Zero();  ///< force the plant receives at t_k [N] (F, or the thrust)
   Vec3 attitude_rpy = Vec3::Zero();     ///< actual roll, pitch, yaw at t_k [rad]
   Vec3 wind_force_N = Vec3::Zero();     ///< total wind force on the UAV at t_k [N]
