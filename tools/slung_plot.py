@@ -280,7 +280,7 @@ def plot_sweep(src, out, pdf):
             "swing_residual_rms_deg": col("swing_residual_rms_deg"),
             "tracking_error_mean_m": col("tracking_error_mean_m")}
     written = []
-    ok = runs["status"] == "ok"
+    ok = runs["status"] == "completed"
     modes = sorted(set(str(m) for m in runs["damping_mode"]))
     # residual swing against the cable-length error: the shapers' measured sensitivity
     fig, ax = plt.subplots(figsize=WIDE)
