@@ -435,11 +435,22 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
   link.start(Clock::now());
   report.metrics =
       run_loop(loop, config.analysis, [&](const StepRecord& r) { records.push_back(r); });
-  report.stop = link.stop() == StopReason::kNone ? StopReason::kCompleted : link.stop();
+  // the link's stop, else the run loop's (a diverged measured state), else completed
+  if (link.stop() != StopReason::kNone)
+    report.stop = link.stop();
+  else if (report.metrics.status == RunStatus::kDiverged)
+    report.stop = StopReason::kDiverged;
+  else
+    report.stop = StopReason::kCompleted;
   report.stop_reason = to_string(report.stop);
-  report.stopped_at = report.stop == StopReason::kCompleted
-                          ? static_cast<double>(config.steps) * config.control_period
-                          : loop.record().t;
+  if (report.stop == StopReason::kDiverged)
+    report.stop_reason += std::string(" (") + report.metrics.status_reason + ")";
+  if (report.stop == StopReason::kCompleted)
+    report.stopped_at = static_cast<double>(config.steps) * config.control_period;
+  else if (report.stop == StopReason::kDiverged)
+    report.stopped_at = report.metrics.status_time_s;
+  else
+    report.stopped_at = loop.record().t;
   report.last_state_at = std::min(link.times().state, link.times().attitude);
   report.setpoints_sent = link.setpoints();
   double unused = 0;

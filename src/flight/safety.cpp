@@ -16,6 +16,8 @@ const char* to_string(StopReason r) {
       return "link lost (no load angles)";
     case StopReason::kSwingLimit:
       return "swing limit";
+    case StopReason::kDiverged:
+      return "diverged";
     case StopReason::kRefusedNoHeartbeat:
       return "refused: no heartbeat";
     case StopReason::kRefusedMode:

@@ -167,6 +167,7 @@ TEST(FlightSafety, StopReasonsAsPureFunctions) {
   EXPECT_EQ(exit_code(StopReason::kCompleted), 0);
   EXPECT_EQ(exit_code(StopReason::kRefusedMode), 3);
   EXPECT_EQ(exit_code(StopReason::kSwingLimit), 4);
+  EXPECT_EQ(exit_code(StopReason::kDiverged), 4);
   EXPECT_EQ(check_start(false, true, fresh), StopReason::kRefusedNoHeartbeat);
   EXPECT_EQ(check_start(true, false, fresh), StopReason::kRefusedMode);
   EXPECT_EQ(check_start(true, true, LinkTimes{}), StopReason::kRefusedNoData);

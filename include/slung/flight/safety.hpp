@@ -15,6 +15,7 @@ enum class StopReason : unsigned char {
   kStateTimeout,         ///< position or attitude older than the link timeout
   kLoadTimeout,          ///< load angles older than the link timeout
   kSwingLimit,           ///< the swing beyond the limit
+  kDiverged,             ///< the run loop saw a non-finite or runaway state (RunStatus)
   kRefusedNoHeartbeat,   ///< no HEARTBEAT from the vehicle before the start timeout
   kRefusedMode,          ///< the vehicle is not in the commanded mode
   kRefusedNoData,        ///< no position, attitude and load-angle data before the start timeout
