@@ -13,6 +13,7 @@
 #include <numbers>
 #include <optional>
 #include <sstream>
+#include <type_traits>
 
 #include "slung/core/math.hpp"
 
@@ -206,6 +207,22 @@ Field scalar(std::string path, std::string unit, Range range, std::string descri
   return f;
 }
 
+// a whole number in [0, max] bound to an unsigned member (seeds, mode numbers)
+template <typename Get>
+Field whole_number(std::string path, std::string range_text, double max, std::string description,
+                   Get get) {
+  Field f;
+  f.info = {path, "integer", "-", std::move(range_text), "", std::move(description)};
+  f.apply = [path, max, get](const YAML::Node& n, Spec& s) {
+    const double v = read_ranged(n, path, Range{0.0, max, false, false}, "");
+    if (v != std::floor(v)) fail(path + " = " + node_text(n) + ": expected a whole number");
+    auto& member = get(s);
+    member = static_cast<std::remove_reference_t<decltype(member)>>(v);
+  };
+  f.emit = [get](const Spec& s) { return std::to_string(get(const_cast<Spec&>(s))); };
+  return f;
+}
+
 // a scalar that may be left to resolve(): a number in range, or `auto` (std::nullopt)
 template <typename Get>
 Field auto_scalar(std::string path, std::string unit, Range range, std::string description,
@@ -367,24 +384,10 @@ void system_fields(std::vector<Field>& v) {
       "wind.turbulence.altitude", "m", positive(),
       "Altitude for the Dryden scale lengths (auto = the initial altitude, at least 10 ft)",
       [](Spec& s) -> std::optional<double>& { return s.s.wind_field.turbulence.altitude; }));
-  {
-    Field f;
-    f.info = {"wind.turbulence.seed",
-              "integer",
-              "-",
-              "[0, 2^53]",
-              "",
-              "Seed of the gust noise (same seed, same gusts)"};
-    f.apply = [](const YAML::Node& n, Spec& s) {
-      const double seed =
-          read_ranged(n, "wind.turbulence.seed", Range{0.0, 9007199254740992.0, false, false}, "");
-      if (seed != std::floor(seed))
-        fail("wind.turbulence.seed = " + node_text(n) + ": expected a whole number");
-      s.s.wind_field.turbulence.seed = static_cast<std::uint64_t>(seed);
-    };
-    f.emit = [](const Spec& s) { return std::to_string(s.s.wind_field.turbulence.seed); };
-    v.push_back(f);
-  }
+  v.push_back(
+      whole_number("wind.turbulence.seed", "[0, 2^53]", 9007199254740992.0,
+                   "Seed of the gust noise (same seed, same gusts)",
+                   [](Spec& s) -> std::uint64_t& { return s.s.wind_field.turbulence.seed; }));
 }
 
 // controller.*: Theorem 1 and Appendix A
@@ -697,17 +700,10 @@ void sensor_fields(std::vector<Field>& v) {
     };
     f.emit = [](const Spec& s) { return std::string(s.s.sensors.enabled ? "true" : "false"); };
     v.push_back(f);
-    f.info = {"sensors.seed", "integer", "-", "[0, 2^53]", "", "Seed of the sensor noise"};
-    f.apply = [](const YAML::Node& n, Spec& s) {
-      const double seed =
-          read_ranged(n, "sensors.seed", Range{0.0, 9007199254740992.0, false, false}, "");
-      if (seed != std::floor(seed))
-        fail("sensors.seed = " + node_text(n) + ": expected a whole number");
-      s.s.sensors.seed = static_cast<std::uint64_t>(seed);
-    };
-    f.emit = [](const Spec& s) { return std::to_string(s.s.sensors.seed); };
-    v.push_back(f);
   }
+  v.push_back(whole_number("sensors.seed", "[0, 2^53]", 9007199254740992.0,
+                           "Seed of the sensor noise",
+                           [](Spec& s) -> std::uint64_t& { return s.s.sensors.seed; }));
   v.push_back(scalar("sensors.gnss.position_noise", "m", non_negative(),
                      "GNSS/INS position noise, 1-sigma per axis",
                      [](Spec& s) -> double& { return s.s.sensors.gnss.position_noise; }));
@@ -781,25 +777,11 @@ void flight_fields(std::vector<Field>& v) {
         return std::string(s.s.flight.autopilot == FlightParams::Autopilot::kPx4 ? "px4"
                                                                                  : "ardupilot");
       }));
-  {
-    Field f;
-    f.info = {"flight.mode_number",
-              "integer",
-              "-",
-              "[0, 2^32)",
-              "",
-              "ArduPilot HEARTBEAT custom_mode that allows commanding (Copter GUIDED = 4, "
-              "GUIDED_NOGPS = 20)"};
-    f.apply = [](const YAML::Node& n, Spec& s) {
-      const double m =
-          read_ranged(n, "flight.mode_number", Range{0.0, 4294967295.0, false, false}, "");
-      if (m != std::floor(m))
-        fail("flight.mode_number = " + node_text(n) + ": expected a whole number");
-      s.s.flight.mode_number = static_cast<std::uint32_t>(m);
-    };
-    f.emit = [](const Spec& s) { return std::to_string(s.s.flight.mode_number); };
-    v.push_back(f);
-  }
+  v.push_back(
+      whole_number("flight.mode_number", "[0, 2^32)", 4294967295.0,
+                   "ArduPilot HEARTBEAT custom_mode that allows commanding (Copter GUIDED = 4, "
+                   "GUIDED_NOGPS = 20)",
+                   [](Spec& s) -> std::uint32_t& { return s.s.flight.mode_number; }));
   v.push_back(scalar("flight.link_timeout", "s", positive(),
                      "Stop commanding when state or encoder data are older than this",
                      [](Spec& s) -> double& { return s.s.flight.link_timeout; }));
