@@ -94,11 +94,11 @@ struct Column {
 
 // the columns of the printed tables and of compare.csv, by metric name (metric_table())
 constexpr Column kRunColumns[] = {
-    {"tracking_error_mean_m", "%.4f"}, {"tracking_error_max_m", "%.4f"},
-    {"tracking_error_rms_m", "%.4f"},  {"final_position_error_m", "%.4f"},
-    {"swing_peak_deg", "%.2f"},        {"swing_rms_deg", "%.2f"},
-    {"wind_estimate_error_N", "%.4f"}, {"wall_time_s", "%.4f"},
-    {"realtime_factor", "%.0f"}};
+    {"tracking_error_mean_m", "%.4f", 10}, {"tracking_error_max_m", "%.4f", 10},
+    {"tracking_error_rms_m", "%.4f", 10},  {"final_position_error_m", "%.4f", 10},
+    {"swing_peak_deg", "%.2f", 10},        {"swing_rms_deg", "%.2f", 10},
+    {"wind_estimate_error_N", "%.4f", 10}, {"wall_time_s", "%.4f", 10},
+    {"realtime_factor", "%.0f", 10}};
 constexpr Column kCompareColumns[] = {{"swing_peak_deg", "%.2f"},
                                       {"swing_residual_rms_deg", "%.3f"},
                                       {"swing_residual_max_deg", "%.3f"},
@@ -165,57 +165,56 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(const Scenario& scen
   return rows;
 }
 
-std::string compare_table(const std::vector<std::pair<std::string, RunMetrics>>& rows) {
-  const RunMetrics* none = nullptr;
-  for (const auto& [name, m] : rows)
-    if (name == "none") none = &m;
+namespace {
+
+// a fixed-width table: a name column, then the metric columns; extra(m) appends the rest
+template <std::size_t N, typename Extra>
+std::string table(const char* first, int first_width, const Column (&columns)[N],
+                  const char* extra_heading,
+                  const std::vector<std::pair<std::string, RunMetrics>>& rows, Extra&& extra) {
   char line[64];
   std::string out;
-  std::snprintf(line, sizeof line, "%-16s", "mode");
+  std::snprintf(line, sizeof line, "%-*s", first_width, first);
   out += line;
-  for (const Column& c : kCompareColumns) {
+  for (const Column& c : columns) {
     std::snprintf(line, sizeof line, " %*s", c.width, metric(c.metric).heading);
     out += line;
   }
-  out += "  resid/none_%  status\n";
+  out += std::string(extra_heading) + "\n";
   for (const auto& [name, m] : rows) {
-    std::snprintf(line, sizeof line, "%-16s", name.c_str());
+    std::snprintf(line, sizeof line, "%-*s", first_width, name.c_str());
     out += line;
-    for (const Column& c : kCompareColumns) {
+    for (const Column& c : columns) {
       std::snprintf(line, sizeof line, " %*s", c.width,
                     cell(metric(c.metric).get(m), c.format).c_str());
       out += line;
     }
-    const double ratio = none != nullptr
-                             ? 100.0 * m.swing_residual_rms_deg / none->swing_residual_rms_deg
-                             : std::numeric_limits<double>::quiet_NaN();
-    std::snprintf(line, sizeof line, " %13s  %s\n", cell(ratio, "%.2f").c_str(),
-                  to_string(m.status));
-    out += line;
+    out += extra(m) + "\n";
   }
   return out;
 }
 
+}  // namespace
+
+std::string compare_table(const std::vector<std::pair<std::string, RunMetrics>>& rows) {
+  const RunMetrics* none = nullptr;
+  for (const auto& [name, m] : rows)
+    if (name == "none") none = &m;
+  return table(
+      "mode", 16, kCompareColumns, "  resid/none_%  status", rows, [&](const RunMetrics& m) {
+        const double ratio = none != nullptr
+                                 ? 100.0 * m.swing_residual_rms_deg / none->swing_residual_rms_deg
+                                 : std::numeric_limits<double>::quiet_NaN();
+        char line[64];
+        std::snprintf(line, sizeof line, " %13s  %s", cell(ratio, "%.2f").c_str(),
+                      to_string(m.status));
+        return std::string(line);
+      });
+}
+
 std::string metrics_table(const std::vector<std::pair<std::string, RunMetrics>>& rows) {
-  char line[64];
-  std::string out;
-  std::snprintf(line, sizeof line, "%-22s", "scenario");
-  out += line;
-  for (const Column& c : kRunColumns) {
-    std::snprintf(line, sizeof line, " %10s", metric(c.metric).heading);
-    out += line;
-  }
-  out += "  status\n";
-  for (const auto& [name, m] : rows) {
-    std::snprintf(line, sizeof line, "%-22s", name.c_str());
-    out += line;
-    for (const Column& c : kRunColumns) {
-      std::snprintf(line, sizeof line, " %10s", cell(metric(c.metric).get(m), c.format).c_str());
-      out += line;
-    }
-    out += std::string("  ") + to_string(m.status) + "\n";
-  }
-  return out;
+  return table("scenario", 22, kRunColumns, "  status", rows,
+               [](const RunMetrics& m) { return std::string("  ") + to_string(m.status); });
 }
 
 }  // namespace slung::io

@@ -102,6 +102,13 @@ struct DivergenceLimits {
 /// Why a record shows divergence (a static string), or nullptr if it does not.
 const char* divergence_of(const StepRecord& record, const DivergenceLimits& limits);
 
+/// Wall time since t0 and the real-time factor of `duration` simulated seconds.
+inline void stamp_wall_time(RunMetrics& m, std::chrono::steady_clock::time_point t0,
+                            double duration) {
+  m.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  m.realtime_factor = m.wall_time_s > 0.0 ? duration / m.wall_time_s : 0.0;
+}
+
 /// Run a loop to its end, calling observer(const StepRecord&) at every record: metrics of
 /// every record produced, the status (a diverged run stops at the first diverged record; a
 /// faulted one goes on), the wall time.
@@ -138,19 +145,17 @@ RunMetrics run_loop(ClosedLoop& loop, const AnalysisConfig& analysis, Observer&&
   m.status = status;
   m.status_reason = reason;
   m.status_time_s = at;
-  m.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  m.realtime_factor = m.wall_time_s > 0.0 ? analysis.duration / m.wall_time_s : 0.0;
+  stamp_wall_time(m, t0, analysis.duration);
   return m;
 }
 
-/// Simulate a configuration to its end.
+/// Simulate a configuration to its end (the wall time includes building the simulator).
 template <typename Observer>
 RunMetrics run(const Config& config, Observer&& observer) {
   const auto t0 = std::chrono::steady_clock::now();
   Simulator sim(config);
   RunMetrics m = run_loop(sim.loop(), config.analysis, observer);
-  m.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  m.realtime_factor = m.wall_time_s > 0.0 ? config.analysis.duration / m.wall_time_s : 0.0;
+  stamp_wall_time(m, t0, config.analysis.duration);
   return m;
 }
 inline RunMetrics run(const Config& config) {
