@@ -245,7 +245,15 @@ class AutopilotLink final : public LoopIo {
       }
   }
 
-  void start(Clock::time_point t0) { t0_ = t0; }
+  // the flight clock starts at 0 now; what arrived during the start phase (stamped on its
+  // clock, which read `start_phase_t` [s] at this moment) moves into the flight clock's past,
+  // so that data gone stale during a long start count as stale from the first step
+  void start(Clock::time_point t0, double start_phase_t) {
+    t0_ = t0;
+    times_.state -= start_phase_t;
+    times_.attitude -= start_phase_t;
+    times_.load -= start_phase_t;
+  }
 
   bool sense(StepRecord& rec) override {
     const auto due = t0_ + std::chrono::duration_cast<Clock::duration>(
@@ -432,7 +440,7 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
   ClosedLoop loop(controller, link, config.control_period, config.steps);
   std::vector<StepRecord> records;
   records.reserve(config.steps + 1);
-  link.start(Clock::now());
+  link.start(Clock::now(), now_s(t_start, o.speedup));
   report.metrics =
       run_loop(loop, config.analysis, [&](const StepRecord& r) { records.push_back(r); });
   // the link's stop, else the run loop's (a diverged measured state), else completed

@@ -10,6 +10,8 @@ import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from netutil import free_port  # noqa: E402
+import mavpeer  # noqa: E402
+import threading  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -90,6 +92,33 @@ class Flight(unittest.TestCase):
         gap = fly["stopped_at_s"] - fly["last_state_at_s"]
         self.assertGreater(gap, 0.5)
         self.assertLessEqual(gap, 0.5 + 3 * 0.02 + 1e-9)  # one more step of slack for scheduling
+
+    def test_data_gone_stale_during_a_long_start_stop_at_once(self):
+        # a scripted autopilot: 2 s of state in LOITER (fly waits), 1.5 s of silence but for
+        # heartbeats, then heartbeats in GUIDED. Fly may start (it has seen data) but the data
+        # are 1.5 s old, so it must stop at its first steps, not 1.5 s into the flight
+        scenario = os.path.join(ROOT, "scenarios", "step.yaml")
+        port = free_port()
+        peer = mavpeer.Peer(port)
+
+        def script():
+            peer.wait_for_fly()
+            peer.play(2.0, mavpeer.hover, custom_mode=5)
+            peer.play(1.5, mavpeer.hover, custom_mode=5, with_state=False)
+            peer.play(2.0, mavpeer.hover, custom_mode=4, with_state=False)
+
+        th = threading.Thread(target=script)
+        th.start()
+        out = os.path.join(self.tmp, "stale")
+        r = subprocess.run([SLUNG, "fly", scenario, "--connect", f"udp:127.0.0.1:{port}", "--out", out,
+                            "--link-timeout", "0.5"], capture_output=True, text=True, timeout=60)
+        th.join()
+        peer.close()
+        self.assertEqual(r.returncode, 4, r.stdout + r.stderr)
+        with open(os.path.join(out, "fly.json")) as fh:
+            fly = json.load(fh)
+        self.assertEqual(fly["stop_reason"], "link lost (no state)")
+        self.assertLess(fly["stopped_at_s"], 0.2)  # before the fix: 2.5 s (measured)
 
     def test_refuses_to_start(self):
         scenario = os.path.join(ROOT, "scenarios", "step.yaml")
