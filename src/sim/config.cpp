@@ -61,8 +61,6 @@ WindFieldParams resolve_wind(const Scenario& s) {
 
 Config resolve(const Scenario& s) {
   Config c;
-  c.name = s.name;
-  c.description = s.description;
   c.simulation = s.simulation;
   c.control_period = 1.0 / s.simulation.control_rate;
   c.steps =

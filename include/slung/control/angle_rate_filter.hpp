@@ -22,7 +22,6 @@ class AngleRateFilter {
   bool update(const Vec2& angles);
 
   const Vec2& rates() const { return rates_; }  ///< [rad/s]
-  const Vec2& angles() const { return previous_; }
 
  private:
   double alpha_ = 0.0, dt_ = 1.0;

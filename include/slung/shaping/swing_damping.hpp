@@ -46,7 +46,7 @@ struct SwingDampingParams {
   /// from it when left at auto; informational here).
   double tuning_length = 4.2;
   /// Swing natural frequency w_n the generator is tuned for [rad/s] (> 0).
-  double omega_n = 1.5283;
+  double omega_n = 1.5283;  // about sqrt(9.81 / 4.2), the Table 1 cable
   /// Swing damping ratio the shaper assumes [-] in [0, 1).
   double zeta = 0.0;
   double ei_tolerance = 0.05;    ///< V of the EI shaper [-]

@@ -5,7 +5,6 @@
 // slice and never write back. resolve() is pure.
 
 #include <cstddef>
-#include <string>
 
 #include "slung/control/flight_controller.hpp"
 #include "slung/sim/scenario.hpp"
@@ -35,7 +34,6 @@ struct AnalysisConfig {
 };
 
 struct Config {
-  std::string name, description;
   SimulationParams simulation;
   double control_period = 0.02;  ///< [s]
   std::size_t steps = 3000;      ///< control periods in the run (records: steps + 1)
