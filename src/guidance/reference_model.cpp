@@ -43,21 +43,22 @@ namespace {
 // the chain's state [r, dr, ddr, dddr] as a vector (for rk4_step)
 struct Chain : ReferenceSample {};
 
-Chain operator+(const Chain& a, const Chain& b) {
+// the RK4 stages, fused component by component (no whole-chain temporaries)
+Chain rk4_weighted_sum(const Chain& k1, const Chain& k2, const Chain& k3, const Chain& k4) {
   Chain o;
-  o.r = a.r + b.r;
-  o.dr = a.dr + b.dr;
-  o.ddr = a.ddr + b.ddr;
-  o.dddr = a.dddr + b.dddr;
+  o.r = k1.r + 2.0 * k2.r + 2.0 * k3.r + k4.r;
+  o.dr = k1.dr + 2.0 * k2.dr + 2.0 * k3.dr + k4.dr;
+  o.ddr = k1.ddr + 2.0 * k2.ddr + 2.0 * k3.ddr + k4.ddr;
+  o.dddr = k1.dddr + 2.0 * k2.dddr + 2.0 * k3.dddr + k4.dddr;
   return o;
 }
 
-Chain operator*(double c, const Chain& k) {
+Chain advance(const Chain& x, const Chain& k, double c) {
   Chain o;
-  o.r = c * k.r;
-  o.dr = c * k.dr;
-  o.ddr = c * k.ddr;
-  o.dddr = c * k.dddr;
+  o.r = x.r + c * k.r;
+  o.dr = x.dr + c * k.dr;
+  o.ddr = x.ddr + c * k.ddr;
+  o.dddr = x.dddr + c * k.dddr;
   return o;
 }
 
@@ -96,7 +97,7 @@ const ReferenceSample& ReferenceModel::update(const Vec3& target, double dt) {
     return d;
   };
   for (int i = 0; i < n; ++i) {
-    state_ = rk4_step(Chain{state_}, h, deriv);
+    state_ = rk4_step(Chain{state_}, h, deriv, advance);
     if (params_.strict_limits) enforce_limits(state_);
   }
   return state_;

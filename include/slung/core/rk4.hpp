@@ -15,6 +15,13 @@ struct AddScaled {
   }
 };
 
+/// k1 + 2 k2 + 2 k3 + k4, left to right. A state type may overload it (found by argument-
+/// dependent lookup) to fuse the sum component by component.
+template <class K>
+K rk4_weighted_sum(const K& k1, const K& k2, const K& k3, const K& k4) {
+  return k1 + 2.0 * k2 + 2.0 * k3 + k4;
+}
+
 /// One classical RK4 step of length h for x' = f(x):
 ///
 ///   k1 = f(x), k2 = f(x + h/2 k1), k3 = f(x + h/2 k2), k4 = f(x + h k3)
@@ -31,7 +38,7 @@ template <class X, class F, class Advance = AddScaled>
   const K k2 = f(advance(x, k1, 0.5 * h));
   const K k3 = f(advance(x, k2, 0.5 * h));
   const K k4 = f(advance(x, k3, h));
-  const K sum = k1 + 2.0 * k2 + 2.0 * k3 + k4;
+  const K sum = rk4_weighted_sum(k1, k2, k3, k4);
   return advance(x, sum, h / 6.0);
 }
 
