@@ -98,6 +98,13 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
     ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" TIMEOUT 300)
 endif()
 
+# hostile input, class by class: a clear error, a run that says it failed, or a completed run
+# (tests/validation/test_trust.py)
+if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
+  slung_python_tests(trust ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_trust.py
+    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>;MPLBACKEND=Agg" TIMEOUT 300)
+endif()
+
 # slung sweep: identical results over threads / MPI ranks / shards, distributions, resume
 # after a kill, failures as rows, bad specs (tests/validation/test_sweep.py)
 if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)

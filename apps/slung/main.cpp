@@ -52,7 +52,10 @@ A metrics table is printed to stdout.
   --set wind.mean=[1.5,-1,0] --set load.length=3.8 --set controller.K2=[5,5,5,1,1]
 All fields with units, ranges and defaults: `slung fields` and docs/scenarios.md.
 
-Exit status: 0 on success; 2 on bad input (unknown key, wrong type, value out of range,
+Exit status: 0 when every run completed; 5 when a run diverged (a non-finite state or
+command, or beyond analysis.max_tracking_error / max_swing_deg / max_wind_estimate: it stops
+there) or faulted (control steps with a fault status): its outputs are written, its status
+and reason are in summary.json and the table, and its metrics are shown as - / null; 2 on bad input (unknown key, wrong type, value out of range,
 unreadable file, output directory not writable), with a one-line message naming the
 field, the value and the allowed range, and no output written.)";
 
@@ -62,6 +65,9 @@ slung::io::LogFormat parse_format(const std::string& f) {
   if (f == "both") return slung::io::LogFormat::kBoth;
   throw slung::io::ScenarioError("--format " + f + ": expected csv, mat or both");
 }
+
+// exit status of run/compare when a run diverged or faulted (its outputs are written)
+constexpr int kExitRunFailed = 5;
 
 int cmd_run(const std::vector<std::string>& files, const std::vector<std::string>& sets,
             const std::string& out, bool no_log, const std::string& format_text) {
@@ -76,11 +82,12 @@ int cmd_run(const std::vector<std::string>& files, const std::vector<std::string
   std::vector<fs::path> dirs;
   std::set<std::string> names;
   for (const auto& s : scenarios) {
-    if (scenarios.size() > 1 && !names.insert(s.name).second)
+    if (scenarios.size() > 1 && !names.insert(slung::io::safe_file_name(s.name)).second)
       throw slung::io::OutputError(
           "two scenarios are named '" + s.name +
-          "': give each a distinct name (their outputs go to DIR/<name>/)");
-    dirs.push_back(scenarios.size() == 1 ? fs::path(out) : fs::path(out) / s.name);
+          "' (as a folder name): give each a distinct name (their outputs go to DIR/<name>/)");
+    dirs.push_back(scenarios.size() == 1 ? fs::path(out)
+                                         : fs::path(out) / slung::io::safe_file_name(s.name));
   }
   for (const auto& d : dirs) slung::io::prepare_output_directory(d);
 
@@ -95,6 +102,8 @@ int cmd_run(const std::vector<std::string>& files, const std::vector<std::string
                 : format == slung::io::LogFormat::kCsv ? "log.csv,"
                 : format == slung::io::LogFormat::kMat ? "log.mat,"
                                                        : "log.csv,log.mat,");
+  for (const auto& [name, m] : rows)
+    if (m.status != slung::RunStatus::kCompleted) return kExitRunFailed;
   return 0;
 }
 
@@ -111,7 +120,9 @@ and prints a table:
               peaks of Fig. 12) [m/s]
   lag_s       arrival lag of the controller's reference behind the nominal one (Fig. 18)
   resid/none_%  resid_rms against mode none (when none is among the modes)
-Writes DIR/compare.csv, DIR/compare.json and each mode's run under DIR/<mode>/.)";
+Writes DIR/compare.csv, DIR/compare.json and each mode's run under DIR/<mode>/.
+Exit status: 0 when every mode's run completed, 5 when one diverged or faulted (see
+`slung run --help`), 2 on bad input.)";
 
 // the mode list and grammar, from the library's one definition
 std::string modes_help() {
@@ -146,6 +157,8 @@ int cmd_compare(const std::string& file, const std::string& modes_text,
   std::printf("%s: damping modes compared\n", scenario.name.c_str());
   std::fputs(slung::io::compare_table(rows).c_str(), stdout);
   std::printf("wrote %s/{compare.csv,compare.json} and %s/<mode>/\n", out.c_str(), out.c_str());
+  for (const auto& [name, m] : rows)
+    if (m.status != slung::RunStatus::kCompleted) return kExitRunFailed;
   return 0;
 }
 

@@ -89,8 +89,12 @@ const char* divergence_of(const StepRecord& r, const DivergenceLimits& limits) {
       !r.plant.n_dot_N.allFinite())
     return "a non-finite state";
   if (!r.control.force_N.allFinite() || !r.reference.r.allFinite()) return "a non-finite command";
-  if ((r.plant.p_N - r.reference.r).norm() > limits.tracking_error_m)
-    return "the vehicle beyond the tracking-error bound";
+  if (!((r.plant.p_N - r.reference.r).norm() <= limits.tracking_error_m))
+    return "the tracking error beyond analysis.max_tracking_error";
+  if (!(swing_angle(r.plant) * kRadToDeg <= limits.swing_deg))
+    return "the swing beyond analysis.max_swing_deg";
+  if (!(r.control.wind_estimate_N.norm() <= limits.wind_estimate_N))
+    return "the wind estimate beyond analysis.max_wind_estimate (runaway)";
   return nullptr;
 }
 

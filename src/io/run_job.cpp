@@ -23,6 +23,17 @@ void write_text(const std::filesystem::path& file, const std::string& text) {
 
 }  // namespace
 
+std::string safe_file_name(const std::string& name) {
+  std::string out = name;
+  for (char& c : out) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') ||
+                    c == '.' || c == '_' || c == '-' || c == '+';
+    if (!ok) c = '_';
+  }
+  if (out.empty() || out == "." || out == "..") out = "_";
+  return out;
+}
+
 void prepare_output_directory(const std::filesystem::path& dir) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
@@ -185,8 +196,13 @@ std::string table(const char* first, int first_width, const Column (&columns)[N]
     std::snprintf(line, sizeof line, "%-*s", first_width, name.c_str());
     out += line;
     for (const Column& c : columns) {
-      std::snprintf(line, sizeof line, " %*s", c.width,
-                    cell(metric(c.metric).get(m), c.format).c_str());
+      // a run that did not complete shows no numbers that could read as a result
+      const double v = m.status == RunStatus::kCompleted ||
+                               c.metric == std::string("wall_time_s") ||
+                               c.metric == std::string("realtime_factor")
+                           ? metric(c.metric).get(m)
+                           : std::numeric_limits<double>::quiet_NaN();
+      std::snprintf(line, sizeof line, " %*s", c.width, cell(v, c.format).c_str());
       out += line;
     }
     out += extra(m) + "\n";

@@ -761,6 +761,17 @@ void analysis_fields(std::vector<Field>& v) {
   v.push_back(scalar("analysis.settle_threshold", "deg", positive(),
                      "Swing amplitude below which the load counts as settled",
                      [](Spec& s) -> double& { return s.s.analysis.settle_threshold; }));
+  v.push_back(scalar("analysis.max_tracking_error", "m", positive(),
+                     "A run whose |p - r| exceeds this has diverged (it stops there)",
+                     [](Spec& s) -> double& { return s.s.analysis.max_tracking_error; }));
+  v.push_back(
+      scalar("analysis.max_swing_deg", "deg", Range{0.0, 180.0, true, false},
+             "A run whose swing exceeds this has diverged (90 = the load level with the UAV)",
+             [](Spec& s) -> double& { return s.s.analysis.max_swing_deg; }));
+  v.push_back(auto_scalar(
+      "analysis.max_wind_estimate", "N", positive(),
+      "A run whose |w_hat| exceeds this has diverged: a runaway estimate (auto = 10 (m_c + m_L) g)",
+      [](Spec& s) -> std::optional<double>& { return s.s.analysis.max_wind_estimate; }));
 }
 
 // flight.*: the flight bridge (slung fly / slung sitl)
@@ -1114,6 +1125,11 @@ std::string resolved_to_yaml(const Config& c) {
   out += "controller:\n  attitude:\n";
   out += "    hover_force: " + num_text(a.hover_force) + "      # (m_c + m_L) g [N]\n";
   out += "    thrust_coefficient: " + num_text(thrust_coefficient(a)) + "      # k_f [N]\n";
+  out += "analysis:\n  divergence:      # a run beyond any of these has diverged\n";
+  out +=
+      "    tracking_error: " + num_text(c.analysis.divergence.tracking_error_m) + "      # [m]\n";
+  out += "    swing_deg: " + num_text(c.analysis.divergence.swing_deg) + "\n";
+  out += "    wind_estimate: " + num_text(c.analysis.divergence.wind_estimate_N) + "      # [N]\n";
   out += "simulation:\n";
   out += "  control_period: " + num_text(c.control_period) + "      # [s]\n";
   out += "  plant_period: " + num_text(c.vehicle.plant_period) + "      # [s]\n";

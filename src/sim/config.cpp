@@ -102,6 +102,10 @@ Config resolve(const Scenario& s) {
 
   AnalysisConfig& a = c.analysis;
   a.params = s.analysis;
+  a.divergence.tracking_error_m = s.analysis.max_tracking_error;
+  a.divergence.swing_deg = s.analysis.max_swing_deg;
+  a.divergence.wind_estimate_N =
+      s.analysis.max_wind_estimate.value_or(10.0 * s.system.total_mass() * s.system.gravity);
   a.goal_N = s.route.waypoints.empty() ? s.initial.position_N : s.route.waypoints.back();
   a.waypoint_count = s.route.waypoints.size();
   a.mean_wind_force_N = mean_wind_force(s);

@@ -94,11 +94,6 @@ class MetricsAccumulator {
   Vec3 last_w_hat_ = Vec3::Zero();
 };
 
-/// The bound beyond which a run has diverged.
-struct DivergenceLimits {
-  double tracking_error_m = 1000.0;  ///< |p - r| [m]
-};
-
 /// Why a record shows divergence (a static string), or nullptr if it does not.
 const char* divergence_of(const StepRecord& record, const DivergenceLimits& limits);
 
@@ -113,8 +108,7 @@ inline void stamp_wall_time(RunMetrics& m, std::chrono::steady_clock::time_point
 /// every record produced, the status (a diverged run stops at the first diverged record; a
 /// faulted one goes on), the wall time.
 template <typename Observer>
-RunMetrics run_loop(ClosedLoop& loop, const AnalysisConfig& analysis, Observer&& observer,
-                    const DivergenceLimits& limits = {}) {
+RunMetrics run_loop(ClosedLoop& loop, const AnalysisConfig& analysis, Observer&& observer) {
   const auto t0 = std::chrono::steady_clock::now();
   MetricsAccumulator acc(analysis);
   RunStatus status = RunStatus::kCompleted;
@@ -130,7 +124,7 @@ RunMetrics run_loop(ClosedLoop& loop, const AnalysisConfig& analysis, Observer&&
     }
     acc.add(rec);
     observer(rec);
-    if (const char* why = divergence_of(rec, limits)) {
+    if (const char* why = divergence_of(rec, analysis.divergence)) {
       status = RunStatus::kDiverged;
       reason = why;
       at = rec.t;

@@ -21,6 +21,10 @@ class OutputError : public std::runtime_error {
 /// Log formats of `slung run --format`.
 enum class LogFormat { kCsv, kMat, kBoth };
 
+/// A scenario name as one safe folder name: characters other than letters, digits, '.', '_',
+/// '-' and '+' become '_', and "", "." and ".." become "_" (so outputs stay under --out).
+std::string safe_file_name(const std::string& name);
+
 /// Create `dir` (and parents) and check that a file can be written there; throws OutputError.
 void prepare_output_directory(const std::filesystem::path& dir);
 

@@ -24,9 +24,17 @@ struct VehicleConfig {
   int substeps = 20;            ///< plant steps per control period
 };
 
+/// The bounds beyond which a run has diverged (resolved from analysis.*).
+struct DivergenceLimits {
+  double tracking_error_m = 100.0;  ///< |p - r| [m]
+  double swing_deg = 90.0;          ///< [deg]
+  double wind_estimate_N = 270.0;   ///< |w_hat| [N]
+};
+
 /// What the metrics need beyond the records.
 struct AnalysisConfig {
   AnalysisParams params;
+  DivergenceLimits divergence;
   Vec3 goal_N = Vec3::Zero();  ///< the last waypoint [m]
   std::size_t waypoint_count = 1;
   Vec3 mean_wind_force_N = Vec3::Zero();  ///< w of the wind-estimate error [N]

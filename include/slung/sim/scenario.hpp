@@ -48,6 +48,10 @@ struct AnalysisParams {
   ResidualWindow residual_window = ResidualWindow::kAfterArrival;
   double arrival_tolerance = 0.1;  ///< [m] a reference has arrived within this of the goal
   double settle_threshold = 1.0;   ///< [deg] swing amplitude of the settling time
+  // a run beyond any of these bounds has diverged (it stops there, status diverged)
+  double max_tracking_error = 100.0;        ///< |p - r| [m]
+  double max_swing_deg = 90.0;              ///< cable angle from the vertical [deg]
+  std::optional<double> max_wind_estimate;  ///< |w_hat| [N]; auto = 10 (m_c + m_L) g
 };
 
 /// What turns the controller's force into motion.

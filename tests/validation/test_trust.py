@@ -1,0 +1,123 @@
+#!/usr/bin/python3
+"""Hostile input, class by class (issue 15): every case must end in one of three outcomes -
+a clear error (exit 2, one line naming what is wrong, nothing written), a run that says it
+failed (exit 5, status and reason, no metrics that read as a result), or a completed run with
+finite outputs. Needs SLUNG_CLI."""
+import json
+import math
+import os
+import shutil
+import subprocess
+import tempfile
+import unittest
+
+CLI = os.environ.get("SLUNG_CLI", "slung")
+SRC = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+STEP = os.path.join(SRC, "scenarios", "step.yaml")
+
+
+def slung(*args, timeout=120, **kw):
+    return subprocess.run([CLI, *args], capture_output=True, text=True, timeout=timeout, **kw)
+
+
+class Case(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="slung_trust_")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def out(self, name):
+        return os.path.join(self.tmp, name)
+
+    def assert_clear_error(self, r, *words, out=None):
+        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+        lines = r.stderr.strip().splitlines()
+        self.assertEqual(len(lines), 1, r.stderr)
+        self.assertLess(len(lines[0]), 600, "an error line quotes at most a short prefix")
+        for w in words:
+            self.assertIn(w, lines[0])
+        if out is not None:
+            self.assertFalse(os.path.exists(out) and os.listdir(out), f"{out} was written")
+
+    def assert_failed_run(self, r, out, reason_words=()):
+        self.assertEqual(r.returncode, 5, r.stdout + r.stderr)
+        with open(os.path.join(out, "summary.json")) as fh:
+            s = json.load(fh)
+        self.assertIn(s["status"], ("diverged", "faulted"))
+        for w in reason_words:
+            self.assertIn(w, s["status_reason"])
+        for key in ("tracking_error_mean_m", "swing_peak_deg", "wind_estimate_error_N"):
+            self.assertIsNone(s[key], key)  # nothing that reads like a result
+        return s
+
+
+class Status(Case):
+    """Runs that fail say so: status, reason, exit 5, no numbers that look like success."""
+
+    def test_huge_gains_diverge(self):
+        out = self.out("k2")
+        r = slung("run", STEP, "--no-log", "--out", out, "--set", "controller.K2=[1e6,1e6,1e6,1e6,1e6]")
+        self.assert_failed_run(r, out, ["non-finite"])
+        self.assertIn("diverged", r.stdout)
+        self.assertNotIn("nan", r.stdout.lower())
+
+    def test_absurd_mass_is_not_a_perfect_run(self):
+        out = self.out("mass")
+        r = slung("run", STEP, "--no-log", "--out", out, "--set", "vehicle.mass=1e308")
+        self.assert_failed_run(r, out)
+
+    def test_a_runaway_wind_estimate_is_divergence(self):
+        # 30 N of wind through the attitude loop: the vehicle cannot hold it at the tilt limit
+        out = self.out("wind")
+        r = slung("run", STEP, "--no-log", "--out", out, "--set", "wind.mean=[30,0,0]",
+                  "--set", "plant.type=attitude_loop")
+        s = self.assert_failed_run(r, out, ["wind estimate"])
+        self.assertLess(s["status_time_s"], 60.0)
+
+    def test_compare_says_which_mode_failed(self):
+        out = self.out("cmp")
+        r = slung("compare", STEP, "--modes", "none,zv", "--no-log", "--out", out,
+                  "--set", "controller.K2=[1e6,1e6,1e6,1e6,1e6]")
+        self.assertEqual(r.returncode, 5, r.stdout + r.stderr)
+        with open(os.path.join(out, "compare.json")) as fh:
+            self.assertEqual({m["status"] for m in json.load(fh)["modes"]}, {"diverged"})
+
+    def test_a_good_run_is_completed_and_finite(self):
+        out = self.out("ok")
+        r = slung("run", STEP, "--no-log", "--out", out, "--set", "simulation.duration=10")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        with open(os.path.join(out, "summary.json")) as fh:
+            s = json.load(fh)
+        self.assertEqual(s["status"], "completed")
+        self.assertTrue(all(math.isfinite(s[k]) for k in ("tracking_error_mean_m", "swing_peak_deg")))
+
+
+class Paths(Case):
+    """Nothing outside what was asked: outputs stay under --out, plotting runs no shell."""
+
+    def test_scenario_names_stay_under_out(self):
+        a, b = self.out("a.yaml"), self.out("b.yaml")
+        with open(a, "w") as fh:
+            fh.write("name: ../escaped\nsimulation: {duration: 1}\n")
+        with open(b, "w") as fh:
+            fh.write(f"name: {self.tmp}/absolute\nsimulation: {{duration: 1}}\n")
+        out = self.out("out")
+        r = slung("run", a, b, "--no-log", "--out", out)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "escaped")))
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "absolute")))
+        self.assertEqual(len(os.listdir(out)), 2)
+
+    def test_plot_runs_no_shell(self):
+        evil = self.out("x';touch INJECTED;'")
+        r = slung("run", STEP, "--out", evil, "--set", "simulation.duration=2")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        r = slung("plot", evil, cwd=self.tmp, env={**os.environ, "MPLBACKEND": "Agg"})
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        self.assertFalse(os.path.exists(os.path.join(self.tmp, "INJECTED")))
+        self.assertTrue(os.path.isfile(os.path.join(evil, "figures", "fig06_tracking_error.png")))
+
+
+if __name__ == "__main__":
+    unittest.main()
