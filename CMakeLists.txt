@@ -74,6 +74,7 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/log_mat.cpp
     src/io/figure_data.cpp
     src/io/plot.cpp
+    src/io/atomic_file.cpp
   )
   add_library(slung::io ALIAS slung_io)
   target_include_directories(slung_io PUBLIC

@@ -59,12 +59,26 @@ def vec(log, prefix, suffix):
     return np.column_stack([log[f"{prefix}_{a}_{suffix}"] for a in "ned"])
 
 
+def write_atomically(path, write):
+    """write(tmp) into a temporary beside path, synced, then renamed: complete or absent."""
+    tmp = f"{path}.tmp-{os.getpid()}"
+    try:
+        write(tmp)
+        with open(tmp, "rb") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise
+
+
 def save(fig, out_dir, name, pdf, written):
     fig.tight_layout()
     path = os.path.join(out_dir, name + ".png")
-    fig.savefig(path, dpi=DPI)
+    write_atomically(path, lambda tmp: fig.savefig(tmp, dpi=DPI, format="png"))
     if pdf:
-        fig.savefig(os.path.join(out_dir, name + ".pdf"))
+        write_atomically(os.path.join(out_dir, name + ".pdf"), lambda tmp: fig.savefig(tmp, format="pdf"))
     plt.close(fig)
     written.append(path)
 
@@ -426,8 +440,11 @@ window.addEventListener('load', function () {{
 </body></html>
 """
     path = os.path.join(out_root, "index.html")
-    with open(path, "w") as fh:
-        fh.write(page)
+
+    def write(tmp):
+        with open(tmp, "w") as fh:
+            fh.write(page)
+    write_atomically(path, write)
     return path
 
 
@@ -445,10 +462,13 @@ def main(argv):
             if not out:
                 raise InputError(f"{t}: expected SRC=FIGURE_DIR")
             results.append(plot_target(src, out, args.pdf))
+        index = write_index(args.out, results, args.version)
     except InputError as e:
         print(f"slung plot: error: {e}", file=sys.stderr)
         return 2
-    index = write_index(args.out, results, args.version)
+    except OSError as e:  # a figure or the page could not be written (disk full, ...)
+        print(f"slung plot: error: {e.filename or ''}: cannot write ({e.strerror or e})", file=sys.stderr)
+        return 1
     n = sum(len(r["figures"]) for r in results)
     print(f"wrote {n} figures and {index}")
     return 0

@@ -535,6 +535,13 @@ int run_main(int argc, char** argv) {
     if (*fields) return cmd_fields(md_fields);
     if (*cols) return cmd_columns(md_columns);
     if (*mets) return cmd_metrics(md_metrics);
+  } catch (const slung::io::WriteError& e) {
+    std::fprintf(stderr, "slung: error: %s\n", e.what());
+    return 1;
+  } catch (const std::bad_alloc&) {
+    std::fprintf(stderr,
+                 "slung: error: out of memory (the input asks for more than this machine has)\n");
+    return 1;
   } catch (const slung::io::ScenarioError& e) {
     std::fprintf(stderr, "slung: error: %s\n", e.what());
     return 2;

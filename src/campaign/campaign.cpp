@@ -104,10 +104,18 @@ void mpi_gather(const std::vector<RunRow>& rows, int rank, int size, const fs::p
   }
   MPI_Gatherv(mine.data(), n, MPI_CHAR, all.data(), sizes.data(), offsets.data(), MPI_CHAR, 0,
               MPI_COMM_WORLD);
-  if (rank == 0)
-    std::ofstream(dir / "parts" / ("gathered-" + std::to_string(::getpid()) + ".csv"),
-                  std::ios::app)
-        << all;
+  if (rank == 0) {
+    const fs::path part = dir / "parts" / ("gathered-" + std::to_string(::getpid()) + ".csv");
+    std::FILE* f = std::fopen(part.c_str(), "ab");
+    if (f == nullptr) throw io::WriteError(part.string() + ": cannot create");
+    try {
+      io::append_durably(f, part, all);
+    } catch (...) {
+      std::fclose(f);
+      throw;
+    }
+    std::fclose(f);
+  }
 #else
   (void)rows;
   (void)rank;
@@ -173,7 +181,7 @@ CampaignResult run_campaign(const CampaignRequest& c) {
         throw io::OutputError(c.out +
                               ": holds runs of this campaign already; add --resume to continue it");
     }
-    std::ofstream(dir / "sweep.json") << this_plan;
+    io::write_file(dir / "sweep.json", this_plan);
   }
   mpi_barrier(size);
   for (std::size_t i : o.only) {

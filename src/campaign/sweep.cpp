@@ -4,8 +4,11 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
+#include <exception>
 #include <fstream>
 #include <map>
 #include <mutex>
@@ -13,6 +16,7 @@
 #include <sstream>
 #include <thread>
 
+#include "slung/io/atomic_file.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
 
@@ -420,20 +424,31 @@ std::vector<std::size_t> pending_runs(const SweepPlan& plan, const std::filesyst
 
 std::vector<RunRow> run_indices(const SweepPlan& plan, const std::vector<std::size_t>& indices,
                                 const std::filesystem::path& dir, const SweepOptions& o) {
-  std::filesystem::create_directories(dir / "parts");
+  std::error_code ec;
+  std::filesystem::create_directories(dir / "parts", ec);
   const auto part = dir / "parts" / (o.part_tag + ".csv");
   std::FILE* f = std::fopen(part.c_str(), "ab");
-  if (f == nullptr) throw io::OutputError(part.string() + ": cannot write");
+  if (f == nullptr)
+    throw io::WriteError(part.string() + ": cannot create (" + std::strerror(errno) + ")");
   std::vector<RunRow> rows;
   std::mutex lock;
   std::atomic<std::size_t> next{0};
+  std::atomic<bool> failed{false};
+  std::exception_ptr error;
   auto worker = [&] {
-    for (std::size_t k; (k = next.fetch_add(1)) < indices.size();) {
+    for (std::size_t k; !failed && (k = next.fetch_add(1)) < indices.size();) {
       RunRow r = execute_run(plan, indices[k]);
       const std::string line = runs_csv_row(r);
       std::lock_guard<std::mutex> g(lock);
-      std::fwrite(line.data(), 1, line.size(), f);
-      std::fflush(f);  // a killed campaign keeps every finished row
+      if (failed) break;
+      try {
+        // a row counts as done once it is on the disk: a killed campaign keeps every one
+        io::append_durably(f, part, line);
+      } catch (...) {
+        error = std::current_exception();
+        failed = true;
+        break;
+      }
       rows.push_back(std::move(r));
     }
   };
@@ -441,7 +456,10 @@ std::vector<RunRow> run_indices(const SweepPlan& plan, const std::vector<std::si
   for (std::size_t t = 1; t < std::max<std::size_t>(1, o.threads); ++t) pool.emplace_back(worker);
   worker();
   for (auto& t : pool) t.join();
-  std::fclose(f);
+  const bool closed = std::fclose(f) == 0;
+  if (error) std::rethrow_exception(error);
+  if (!closed)
+    throw io::WriteError(part.string() + ": cannot close (" + std::strerror(errno) + ")");
   return rows;
 }
 
@@ -457,8 +475,8 @@ bool merge_sweep(const SweepPlan& plan, const std::filesystem::path& dir, std::s
     csv += runs_csv_row(r);
     rows.push_back(r);
   }
-  std::ofstream(dir / "runs.csv", std::ios::binary) << csv;
-  std::ofstream(dir / "aggregate.json", std::ios::binary) << aggregate_json(plan, rows);
+  io::write_file(dir / "runs.csv", csv);
+  io::write_file(dir / "aggregate.json", aggregate_json(plan, rows));
   return true;
 }
 

@@ -387,6 +387,7 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
   Udp udp;
   if (!udp.open(host, port, false)) throw io::OutputError(o.address + ": cannot open a socket");
   io::prepare_output_directory(dir);
+  io::remove_owned(dir, {"log.csv", "summary.json", "fly.json"});
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   std::uint8_t seq = 0;
@@ -469,7 +470,7 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
   io::CsvLogWriter log(dir / "log.csv");
   for (const StepRecord& r : records) log.write(r);
   log.close();
-  std::ofstream(dir / "summary.json") << io::summary_json(s, report.metrics);
+  io::write_file(dir / "summary.json", io::summary_json(s, report.metrics));
   nlohmann::json j;
   j["stop_reason"] = report.stop_reason;
   j["stopped_at_s"] = report.stopped_at;
@@ -482,7 +483,7 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
                          {"max", report.loop_jitter_max_us}};
   j["loop_compute_us"] = {{"mean", report.loop_compute_mean_us},
                           {"max", report.loop_compute_max_us}};
-  std::ofstream(dir / "fly.json") << j.dump(2) << "\n";
+  io::write_file(dir / "fly.json", j.dump(2) + "\n");
   return exit_code(report.stop);
 }
 

@@ -142,11 +142,7 @@ void log_values(const StepRecord& record, std::vector<double>& out) {
   for (const auto& c : columns()) out.push_back(c.get(record));
 }
 
-CsvLogWriter::CsvLogWriter(const std::filesystem::path& file) : path_(file) {
-  file_ = std::fopen(file.c_str(), "wb");
-  if (file_ == nullptr)
-    throw std::runtime_error(file.string() + ": cannot write the log (" + std::strerror(errno) +
-                             ")");
+CsvLogWriter::CsvLogWriter(const std::filesystem::path& file) : file_(file) {
   buffer_.reserve(1 << 16);
   for (std::size_t i = 0; i < columns().size(); ++i) {
     if (i) buffer_ += ',';
@@ -155,12 +151,7 @@ CsvLogWriter::CsvLogWriter(const std::filesystem::path& file) : path_(file) {
   buffer_ += '\n';
 }
 
-CsvLogWriter::~CsvLogWriter() {
-  if (file_ != nullptr) {
-    std::fwrite(buffer_.data(), 1, buffer_.size(), file_);
-    std::fclose(file_);
-  }
-}
+CsvLogWriter::~CsvLogWriter() = default;
 
 void CsvLogWriter::write(const StepRecord& record) {
   char buf[32];
@@ -172,19 +163,17 @@ void CsvLogWriter::write(const StepRecord& record) {
   }
   buffer_ += '\n';
   if (buffer_.size() > (1 << 16) - 1024) {
-    if (std::fwrite(buffer_.data(), 1, buffer_.size(), file_) != buffer_.size())
-      throw std::runtime_error(path_.string() + ": cannot write the log");
+    file_.write(buffer_);
     buffer_.clear();
   }
 }
 
 void CsvLogWriter::close() {
-  if (file_ == nullptr) return;
-  const bool ok = std::fwrite(buffer_.data(), 1, buffer_.size(), file_) == buffer_.size();
+  if (!open_) return;
+  open_ = false;
+  file_.write(buffer_);
   buffer_.clear();
-  const bool closed = std::fclose(file_) == 0;
-  file_ = nullptr;
-  if (!ok || !closed) throw std::runtime_error(path_.string() + ": cannot write the log");
+  file_.commit();
 }
 
 }  // namespace slung::io

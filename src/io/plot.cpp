@@ -77,11 +77,7 @@ void write_figure_data(const std::vector<PlotTarget>& targets) {
   for (const auto& t : targets) {
     prepare_output_directory(t.out);
     if (t.scenario.empty()) continue;
-    const Scenario s = load_scenario(t.scenario);
-    std::ofstream f(t.out / "figdata.json");
-    f << figure_data_json(s);
-    f.close();
-    if (!f) throw OutputError((t.out / "figdata.json").string() + ": cannot write");
+    write_file(t.out / "figdata.json", figure_data_json(load_scenario(t.scenario)));
   }
 }
 

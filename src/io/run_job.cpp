@@ -15,10 +15,7 @@ namespace slung::io {
 namespace {
 
 void write_text(const std::filesystem::path& file, const std::string& text) {
-  std::ofstream out(file, std::ios::binary);
-  out << text;
-  out.close();
-  if (!out) throw OutputError(file.string() + ": cannot write (" + std::strerror(errno) + ")");
+  write_file(file, text);
 }
 
 }  // namespace
@@ -30,7 +27,7 @@ std::string safe_file_name(const std::string& name) {
                     c == '.' || c == '_' || c == '-' || c == '+';
     if (!ok) c = '_';
   }
-  if (out.empty() || out == "." || out == "..") out = "_";
+  if (out.empty() || out == "." || out == "..") return std::string(1, '_');
   return out;
 }
 
@@ -58,12 +55,11 @@ RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::pat
     throw OutputError(
         "--format mat: this slung was built without libmatio (install libmatio-dev and rebuild)");
   const Config config = resolve(scenario);
+  // what a run writes, cleared first: no stale log or figures next to the new summary
+  remove_owned(dir,
+               {"log.csv", "log.mat", "summary.json", "scenario.yaml", "resolved.yaml", "figures"});
   std::optional<CsvLogWriter> log;
-  try {
-    if (csv) log.emplace(dir / "log.csv");
-  } catch (const std::exception& e) {
-    throw OutputError(e.what());
-  }
+  if (csv) log.emplace(dir / "log.csv");
   std::vector<StepRecord> records;
   if (mat) records.reserve(config.steps + 1);
   RunMetrics m;
@@ -73,11 +69,7 @@ RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::pat
       if (mat) records.push_back(r);
     });
     if (mat) write_mat_log(dir / "log.mat", records);
-    if (log) try {
-        log->close();
-      } catch (const std::exception& e) {
-        throw OutputError(e.what());
-      }
+    if (log) log->close();
   } else {
     m = run(config);
   }
@@ -137,6 +129,7 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(const Scenario& scen
                                                             const std::filesystem::path& dir,
                                                             bool write_log) {
   std::vector<std::pair<std::string, RunMetrics>> rows;
+  remove_owned(dir, {"compare.csv", "compare.json", "figures"});
   for (const auto& name : modes) {
     const auto mode = parse_damping_mode(name);
     if (!mode)

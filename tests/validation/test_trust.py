@@ -93,6 +93,100 @@ class Status(Case):
         self.assertTrue(all(math.isfinite(s[k]) for k in ("tracking_error_mean_m", "swing_peak_deg")))
 
 
+class SmallDisk:
+    """A tmpfs of a given size (root only), for a disk that fills up."""
+
+    def __init__(self, path, size):
+        self.path, self.size = path, size
+
+    def __enter__(self):
+        os.makedirs(self.path, exist_ok=True)
+        r = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={self.size}", "tmpfs", self.path],
+                           capture_output=True, text=True)
+        if r.returncode != 0:
+            raise unittest.SkipTest(f"cannot mount a tmpfs here: {r.stderr.strip()}")
+        return self
+
+    def grow(self, size):
+        subprocess.run(["mount", "-o", f"remount,size={size}", self.path], check=True)
+
+    def __exit__(self, *exc):
+        subprocess.run(["umount", self.path], check=True)
+
+
+def complete_csv(path):
+    with open(path) as fh:
+        text = fh.read()
+    return text.endswith("\n") and len({len(line.split(",")) for line in text.splitlines()}) == 1
+
+
+class Outputs(Case):
+    """Outputs are complete or absent; a failed write is an error (exit 1) naming the file
+    and the reason; a sweep never loses a finished row; a reused --out keeps nothing stale."""
+
+    def assert_write_error(self, r):
+        self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
+        self.assertIn("No space left on device", r.stderr)
+        self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+
+    def assert_no_partial(self, folder):
+        for root, _, files in os.walk(folder):
+            for f in files:
+                self.assertNotIn(".tmp-", f, "a temporary was left behind")
+
+    def test_a_sweep_on_a_full_disk_fails_and_resumes_without_losing_a_row(self):
+        with SmallDisk(self.out("disk"), "64k") as disk:
+            out = os.path.join(disk.path, "sw")
+            args = ["sweep", STEP, "--runs", "600", "--seed", "3", "--set", "simulation.duration=1",
+                    "--vary", "load.length=uniform(3.4,5.0)", "--out", out]
+            r = slung(*args)
+            self.assert_write_error(r)
+            self.assertFalse(os.path.exists(os.path.join(out, "runs.csv")))
+            self.assertFalse(os.path.exists(os.path.join(out, "aggregate.json")))
+            parts = os.path.join(out, "parts")
+            done = sum(1 for f in os.listdir(parts) for line in open(os.path.join(parts, f))
+                       if line.endswith("\n"))
+            self.assertGreater(done, 10)
+            disk.grow("8m")
+            r = slung(*args, "--resume")
+            self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+            ran = int(r.stdout.split()[0])
+            self.assertLessEqual(ran, 600 - done + 1)  # the rows on the disk were not run again
+            with open(os.path.join(out, "runs.csv")) as fh:
+                idx = [int(line.split(",")[0]) for line in fh.readlines()[1:]]
+            self.assertEqual(sorted(idx), list(range(600)))
+            self.assert_no_partial(out)
+
+    def test_a_log_that_does_not_fit_is_absent_not_cut(self):
+        with SmallDisk(self.out("disk"), "200k") as disk:
+            for fmt, name in (("csv", "log.csv"), ("mat", "log.mat")):
+                out = os.path.join(disk.path, fmt)
+                r = slung("run", STEP, "--out", out, "--format", fmt)
+                self.assert_write_error(r)
+                self.assertIn(name, r.stderr)
+                self.assertFalse(os.path.exists(os.path.join(out, name)))
+                self.assertFalse(os.path.exists(os.path.join(out, "summary.json")))
+                self.assert_no_partial(out)
+
+    def test_compare_on_a_full_disk_fails(self):
+        with SmallDisk(self.out("disk"), "300k") as disk:
+            out = os.path.join(disk.path, "cmp")
+            r = slung("compare", STEP, "--modes", "none,zv,zvd,ei", "--out", out)
+            self.assert_write_error(r)
+            self.assertFalse(os.path.exists(os.path.join(out, "compare.json")))
+            self.assert_no_partial(out)
+
+    def test_a_reused_out_keeps_nothing_stale(self):
+        out = self.out("reuse")
+        self.assertEqual(slung("run", STEP, "--out", out, "--set", "simulation.duration=2").returncode, 0)
+        self.assertTrue(os.path.exists(os.path.join(out, "log.csv")))
+        self.assertEqual(slung("run", STEP, "--out", out, "--no-log", "--set", "simulation.duration=2").returncode, 0)
+        self.assertFalse(os.path.exists(os.path.join(out, "log.csv")))
+        r = slung("plot", out)
+        self.assertEqual(r.returncode, 2)  # no log to plot: not the old one with the new summary
+        self.assertIn("no log.csv", r.stderr)
+
+
 class Paths(Case):
     """Nothing outside what was asked: outputs stay under --out, plotting runs no shell."""
 

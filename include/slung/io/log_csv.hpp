@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "slung/io/atomic_file.hpp"
 #include "slung/sim/simulator.hpp"
 
 namespace slung::io {
@@ -23,7 +24,8 @@ const std::vector<ColumnInfo>& log_columns();
 /// The values of one record, one per column of log_columns(), appended to `out`.
 void log_values(const StepRecord& record, std::vector<double>& out);
 
-/// Buffered CSV writer. Throws std::runtime_error if the file cannot be opened or written.
+/// Buffered CSV writer into an AtomicFile: the log appears, complete, at close(); a writer
+/// destroyed without close() leaves no file. Throws WriteError naming the file and reason.
 class CsvLogWriter {
  public:
   explicit CsvLogWriter(const std::filesystem::path& file);
@@ -35,8 +37,8 @@ class CsvLogWriter {
   void close();
 
  private:
-  std::FILE* file_ = nullptr;
-  std::filesystem::path path_;
+  AtomicFile file_;
+  bool open_ = true;
   std::string buffer_;
 };
 

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/io/atomic_file.hpp"
 #include "slung/sim/scenario.hpp"
 #include "slung/sim/simulator.hpp"
 
