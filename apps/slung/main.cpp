@@ -6,6 +6,8 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <charconv>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
@@ -346,6 +348,37 @@ int cmd_metrics(bool markdown) {
   return 0;
 }
 
+// option checks, as strict as the scenario's fields: a finite number in a range, or a
+// whole number in a range (so that "-1" does not wrap, and "nan" is no number)
+CLI::Validator number_in(double lo, double hi, bool lo_open) {
+  const std::string range = std::string(lo_open ? "(" : "[") + CLI::detail::to_string(lo) + ", " +
+                            CLI::detail::to_string(hi) + "]";
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        char* end = nullptr;
+        const double v = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || !std::isfinite(v) ||
+            (lo_open ? v <= lo : v < lo) || v > hi)
+          return "'" + text.substr(0, 40) + "' is not a finite number in " + range;
+        return {};
+      },
+      "NUMBER in " + range);
+}
+
+CLI::Validator whole_in(unsigned long long lo, unsigned long long hi) {
+  const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
+  return CLI::Validator(
+      [=](std::string& text) -> std::string {
+        unsigned long long v = 0;
+        const auto r = std::from_chars(text.data(), text.data() + text.size(), v);
+        if (text.empty() || r.ec != std::errc() || r.ptr != text.data() + text.size() || v < lo ||
+            v > hi)
+          return "'" + text.substr(0, 40) + "' is not a whole number in " + range;
+        return {};
+      },
+      "INTEGER in " + range);
+}
+
 }  // namespace
 
 int run_main(int argc, char** argv);
@@ -371,6 +404,10 @@ int run_main(int argc, char** argv) {
       "carrying a suspended load (Klausen, Fossen, Johansen). NED frame, SI units.",
       "slung"};
   app.set_version_flag("--version", SLUNG_VERSION);
+  // bad options read like every other error: one line, "slung: error: ...", exit 2
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return std::string("slung: error: ") + e.what() + " (see --help)\n";
+  });
   app.require_subcommand(1);
   app.footer(
       "Commands:\n"
@@ -439,8 +476,12 @@ int run_main(int argc, char** argv) {
       "sweep",
       "Monte Carlo / grid campaign over any scenario fields, on threads, MPI ranks or shards");
   sweep->add_option("scenario", sw.scenario_file, "Scenario YAML file")->required();
-  sweep->add_option("--runs", sw.runs, "Random draws (per grid point)")->capture_default_str();
-  sweep->add_option("--seed", sw.seed, "Campaign seed S")->capture_default_str();
+  sweep->add_option("--runs", sw.runs, "Random draws (per grid point)")
+      ->check(whole_in(1, slung::campaign::kMaxRuns))
+      ->capture_default_str();
+  sweep->add_option("--seed", sw.seed, "Campaign seed S")
+      ->check(whole_in(0, 18446744073709551615ull))
+      ->capture_default_str();
   sweep->add_option("--vary", sw.vary, "PATH=DIST(ARGS), repeatable")
       ->allow_extra_args(false)
       ->type_name("SPEC");
@@ -451,10 +492,12 @@ int run_main(int argc, char** argv) {
       ->allow_extra_args(false)
       ->type_name("PATH=VALUE");
   sweep->add_option("--threads", sw.threads, "Worker threads (0 = all cores)")
+      ->check(whole_in(0, slung::campaign::kMaxThreads))
       ->capture_default_str();
   sweep->add_option("--shard", sw.shard, "Run only the indices i with i mod K = s (job arrays)")
       ->type_name("s/K");
   sweep->add_option("--only", sw.only, "Run exactly these indices, printing their overrides")
+      ->check(whole_in(0, slung::campaign::kMaxRuns))
       ->allow_extra_args(false);
   sweep->add_flag("--resume", sw.resume, "Continue an interrupted campaign in --out");
   sweep->add_option("--out", sw.out, "Output directory")->required()->type_name("DIR");
@@ -467,22 +510,27 @@ int run_main(int argc, char** argv) {
   fly->add_option("--connect", fly_cli.address, "Autopilot address, udp:HOST:PORT")->required();
   fly->add_option("--out", fly_cli.out, "Output directory")->required()->type_name("DIR");
   fly->add_flag("--allow-remote", fly_cli.o.allow_remote, "Allow a non-loopback address");
-  fly->add_option(
-      "--link-timeout", fly_cli.o.link_timeout,
-      "Stop commanding after this long without data [s] (default: flight.link_timeout)");
+  fly->add_option("--link-timeout", fly_cli.o.link_timeout,
+                  "Stop commanding after this long without data [s] (default: flight.link_timeout)")
+      ->check(number_in(0.0, 60.0, true));
   fly->add_option("--swing-limit-deg", fly_cli.o.swing_limit_deg,
-                  "Stop commanding beyond this swing [deg] (default: flight.swing_limit_deg)");
+                  "Stop commanding beyond this swing [deg] (default: flight.swing_limit_deg)")
+      ->check(number_in(0.0, 90.0, true));
   fly->add_option("--start-timeout", fly_cli.o.start_timeout,
-                  "Wait this long for the commanded mode [s] (default: flight.start_timeout)");
+                  "Wait this long for the commanded mode [s] (default: flight.start_timeout)")
+      ->check(number_in(0.0, 3600.0, true));
   fly->add_option("--mode-number", fly_cli.o.guided_mode,
-                  "ArduPilot custom_mode that allows commanding (default: flight.mode_number)");
+                  "ArduPilot custom_mode that allows commanding (default: flight.mode_number)")
+      ->check(whole_in(0, 4294967295ull));
   fly->add_option("--set", fly_cli.sets, "Override a scenario field, repeatable")
       ->allow_extra_args(false)
       ->type_name("PATH=VALUE");
   fly->add_option("--duration", fly_cli.o.duration, "Flight time [s] (0 = simulation.duration)")
+      ->check(number_in(0.0, 1e6, false))
       ->capture_default_str();
   fly->add_option("--speedup", fly_cli.o.speedup,
                   "Run the clock faster (testing against slung sitl only)")
+      ->check(number_in(0.0, 1000.0, true))
       ->capture_default_str();
   fly->footer(kFlyFooter);
   auto* sitl = app.add_subcommand(
@@ -491,14 +539,17 @@ int run_main(int argc, char** argv) {
   sitl->add_option("--listen", sitl_cli.address, "Where to listen, udp:HOST:PORT")->required();
   sitl->add_flag("--allow-remote", sitl_cli.o.allow_remote, "Allow a non-loopback address");
   sitl->add_option("--mode-number", sitl_cli.o.guided_mode,
-                   "ArduPilot custom_mode to report (default: flight.mode_number)");
+                   "ArduPilot custom_mode to report (default: flight.mode_number)")
+      ->check(whole_in(0, 4294967295ull));
   sitl->add_option("--set", sitl_cli.sets, "Override a scenario field, repeatable")
       ->allow_extra_args(false)
       ->type_name("PATH=VALUE");
   sitl->add_option("--duration", sitl_cli.o.duration,
                    "Serve for this long plus 5 s [s] (0 = simulation.duration)")
+      ->check(number_in(0.0, 1e6, false))
       ->capture_default_str();
   sitl->add_option("--speedup", sitl_cli.o.speedup, "Run the clock faster (testing)")
+      ->check(number_in(0.0, 1000.0, true))
       ->capture_default_str();
 
   bool md_fields = false, md_columns = false;

@@ -135,19 +135,28 @@ CampaignResult run_campaign(const CampaignRequest& c) {
   // the campaign, validated before anything is written
   SweepPlan plan;
   plan.scenario_file = c.scenario_file;
-  {
-    std::ifstream in(c.scenario_file);
-    if (!in) throw io::ScenarioError(c.scenario_file + ": cannot read the scenario file");
-    std::stringstream ss;
-    ss << in.rdbuf();
-    plan.scenario_text = ss.str();
-  }
+  plan.scenario_text = io::read_scenario_text(c.scenario_file);
   plan.sets = c.sets;
   plan.runs = c.runs;
   plan.seed = c.seed;
   for (const auto& v : c.vary) plan.vary.push_back(parse_vary(v));
   for (const auto& g : c.grid) plan.grid.push_back(parse_grid(g));
   if (plan.runs == 0) throw io::ScenarioError("--runs 0: at least one run");
+  // the campaign's size, bounded before anything is allocated for it
+  {
+    long double total = static_cast<long double>(plan.runs);
+    for (const auto& g : plan.grid) total *= static_cast<long double>(g.values.size());
+    if (total > static_cast<long double>(kMaxRuns))
+      throw io::ScenarioError("--runs " + std::to_string(plan.runs) + " with the grid: " +
+                              "more than " + std::to_string(kMaxRuns) + " runs in all");
+  }
+  if (c.threads > kMaxThreads)
+    throw io::ScenarioError("--threads " + std::to_string(c.threads) + ": at most " +
+                            std::to_string(kMaxThreads));
+  for (std::size_t i : c.only)
+    if (i >= plan.total())
+      throw io::ScenarioError("--only " + std::to_string(i) + ": the campaign has runs 0 to " +
+                              std::to_string(plan.total() - 1));
   // the base scenario itself must be valid
   (void)io::parse_scenario(plan.scenario_text, plan.sets, c.scenario_file,
                            fs::path(c.scenario_file).stem().string(),

@@ -22,6 +22,9 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kDeg = kDegToRad;
+constexpr std::uintmax_t kMaxScenarioBytes = 4u << 20;       // a scenario file
+constexpr std::uintmax_t kMaxForceHistoryBytes = 64u << 20;  // controller.open_loop_file
+constexpr std::size_t kMaxWaypoints = 100000;
 
 // loader state: the scenario plus the mission as written (turned into a route at the end)
 struct Spec {
@@ -37,12 +40,64 @@ struct Spec {
 
 [[noreturn]] void fail(const std::string& msg) { throw ScenarioError(msg); }
 
+// a value quoted in a one-line message: at most a short prefix of it
+std::string short_quote(std::string text) {
+  std::replace(text.begin(), text.end(), '\n', ' ');
+  constexpr std::size_t kMax = 80;
+  if (text.size() > kMax)
+    text = text.substr(0, kMax) + "... (" + std::to_string(text.size()) + " characters)";
+  return text;
+}
+
 std::string node_text(const YAML::Node& node) {
   YAML::Emitter e;
   e << YAML::Flow << node;
-  std::string out = e.c_str();
-  std::replace(out.begin(), out.end(), '\n', ' ');
-  return out;
+  return short_quote(e.c_str());
+}
+
+// the first byte offset at which `text` is not UTF-8, or npos
+std::size_t invalid_utf8_at(const std::string& text) {
+  for (std::size_t i = 0; i < text.size();) {
+    const auto c = static_cast<unsigned char>(text[i]);
+    const std::size_t n = c < 0x80           ? 1
+                          : (c >> 5) == 0x6  ? 2
+                          : (c >> 4) == 0xE  ? 3
+                          : (c >> 3) == 0x1E ? 4
+                                             : 0;
+    if (n == 0 || i + n > text.size()) return i;
+    for (std::size_t k = 1; k < n; ++k)
+      if ((static_cast<unsigned char>(text[i + k]) >> 6) != 0x2) return i;
+    i += n;
+  }
+  return std::string::npos;
+}
+
+// what YAML allows and a scenario does not: a key twice in one map (a YAML reader keeps
+// one of them), tags, keys that are not plain names (dotted paths belong to --set)
+void check_plain(const YAML::Node& node, const std::string& where) {
+  const std::string& tag = node.Tag();
+  if (!tag.empty() && tag != "?" && tag != "!")
+    fail(where + ": the tag '" + short_quote(tag) + "' is not allowed in a scenario");
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size(); ++i)
+      check_plain(node[i], where + "[" + std::to_string(i) + "]");
+  } else if (node.IsMap()) {
+    std::vector<std::string> keys;
+    for (const auto& kv : node) {
+      if (!kv.first.IsScalar())
+        fail(where + ": a key must be a plain name, not " + node_text(kv.first));
+      const std::string key = kv.first.Scalar();
+      const std::string path = where == "the scenario" ? key : where + "." + key;
+      if (std::find(keys.begin(), keys.end(), key) != keys.end())
+        fail("'" + short_quote(path) + "' is given twice (line " +
+             std::to_string(kv.first.Mark().line + 1) + "): give each key once");
+      if (key.find('.') != std::string::npos)
+        fail("'" + short_quote(path) + "' (line " + std::to_string(kv.first.Mark().line + 1) +
+             "): a key with a '.' is not a field; nest it (load: {length: 3.8}) or use --set");
+      keys.push_back(key);
+      check_plain(kv.second, path);
+    }
+  }
 }
 
 std::string num_text(double v) {
@@ -611,6 +666,9 @@ void mission_fields(std::vector<Field>& v) {
       if (!n.IsSequence() || n.size() == 0)
         fail("mission.waypoints = " + node_text(n) +
              ": expected a non-empty list of [north, east, down] points");
+      if (n.size() > kMaxWaypoints)
+        fail("mission.waypoints: " + std::to_string(n.size()) + " waypoints, more than the " +
+             std::to_string(kMaxWaypoints) + " allowed");
       s.waypoints.clear();
       for (std::size_t i = 0; i < n.size(); ++i)
         s.waypoints.push_back(
@@ -879,14 +937,14 @@ void walk(const YAML::Node& node, const std::string& section, Spec& spec) {
 void apply_override(const std::string& text, Spec& spec) {
   const auto eq = text.find('=');
   if (eq == std::string::npos || eq == 0)
-    fail("--set " + text + ": expected path=value, e.g. --set load.length=3.8");
+    fail("--set " + short_quote(text) + ": expected path=value, e.g. --set load.length=3.8");
   const std::string path = text.substr(0, eq);
   const std::string value = text.substr(eq + 1);
   const Field* f = find_field(path);
   if (f == nullptr) {
     const auto dot = path.rfind('.');
     const std::string section = dot == std::string::npos ? "" : path.substr(0, dot);
-    fail("--set " + text + ": unknown key '" + path + "'" +
+    fail("--set " + short_quote(text) + ": unknown key '" + short_quote(path) + "'" +
          (is_section(section) || section.empty()
               ? " (allowed" + (section.empty() ? "" : " in '" + section + "'") + ": " +
                     known_keys(section) + ")"
@@ -895,13 +953,24 @@ void apply_override(const std::string& text, Spec& spec) {
   YAML::Node node;
   try {
     node = YAML::Load(value);
+    check_plain(node, path);
+    f->apply(node, spec);
   } catch (const YAML::Exception& e) {
-    fail("--set " + text + ": value is not valid YAML (" + e.msg + ")");
+    fail("--set " + short_quote(text) + ": value is not valid YAML (" + e.msg + ")");
+  } catch (const ScenarioError& e) {
+    fail("--set " + short_quote(text) + ": " + e.what());
   }
-  f->apply(node, spec);
 }
 
 ForceHistory read_force_history(const std::filesystem::path& file, const std::string& field) {
+  // a regular file of bounded size: a FIFO would block, /dev/zero never end
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(file, ec))
+    fail(field + " = " + short_quote(file.string()) + ": " +
+         (std::filesystem::exists(file, ec) ? "not a regular file" : "no such file"));
+  if (std::filesystem::file_size(file, ec) > kMaxForceHistoryBytes)
+    fail(field + " = " + short_quote(file.string()) + ": larger than " +
+         std::to_string(kMaxForceHistoryBytes >> 20) + " MiB");
   std::ifstream in(file);
   if (!in) fail(field + " = " + file.string() + ": cannot read the file");
   ForceHistory h;
@@ -922,7 +991,7 @@ ForceHistory read_force_history(const std::filesystem::path& file, const std::st
     if (!numeric) {
       if (h.t.empty() && number == 1) continue;  // a header
       fail(field + " = " + file.string() + ": line " + std::to_string(number) +
-           " is not 4 numbers: " + line);
+           " is not 4 numbers: " + short_quote(line));
     }
     if (cells.size() != 4)
       fail(field + " = " + file.string() + ": line " + std::to_string(number) + " has " +
@@ -1015,13 +1084,22 @@ Scenario parse_in(const std::string& yaml_text, const std::vector<std::string>& 
   spec.s.name = default_name;
   spec.base_dir = base_dir;
   try {
+    if (const std::size_t at = invalid_utf8_at(yaml_text); at != std::string::npos)
+      fail("not UTF-8 text (byte " + std::to_string(at) + ")");
     YAML::Node root;
     try {
-      root = YAML::Load(yaml_text);
+      const std::vector<YAML::Node> docs = YAML::LoadAll(yaml_text);
+      if (docs.size() > 1)
+        fail("holds " + std::to_string(docs.size()) +
+             " YAML documents (---); a scenario is one document");
+      if (!docs.empty()) root = docs.front();
     } catch (const YAML::Exception& e) {
       fail("not valid YAML: " + e.msg + " (line " + std::to_string(e.mark.line + 1) + ")");
     }
-    if (root.IsDefined() && !root.IsNull()) walk(root, "", spec);
+    if (root.IsDefined() && !root.IsNull()) {
+      check_plain(root, "the scenario");
+      walk(root, "", spec);
+    }
     for (const auto& o : overrides) apply_override(o, spec);
     check_cross_fields(spec);
   } catch (const ScenarioError& e) {
@@ -1043,19 +1121,27 @@ Scenario parse_scenario(const std::string& yaml_text, const std::vector<std::str
   return parse_in(yaml_text, overrides, source, default_name, base_dir);
 }
 
-Scenario load_scenario(const std::filesystem::path& file,
-                       const std::vector<std::string>& overrides) {
+std::string read_scenario_text(const std::filesystem::path& file) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec))
     throw ScenarioError(
         file.string() + ": cannot read the scenario file (" +
         (std::filesystem::exists(file, ec) ? "not a regular file" : "no such file") + ")");
+  if (std::filesystem::file_size(file, ec) > kMaxScenarioBytes)
+    throw ScenarioError(file.string() + ": the scenario file is larger than " +
+                        std::to_string(kMaxScenarioBytes >> 20) + " MiB");
   std::ifstream in(file, std::ios::binary);
   std::ostringstream text;
   text << in.rdbuf();
   if (!in.is_open() || in.bad())
     throw ScenarioError(file.string() + ": cannot read the scenario file");
-  return parse_in(text.str(), overrides, file.string(), file.stem().string(),
+  return text.str();
+}
+
+Scenario load_scenario(const std::filesystem::path& file,
+                       const std::vector<std::string>& overrides) {
+  const std::string text = read_scenario_text(file);
+  return parse_in(text, overrides, file.string(), file.stem().string(),
                   file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path());
 }
 

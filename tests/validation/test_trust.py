@@ -187,6 +187,72 @@ class Outputs(Case):
         self.assertIn("no log.csv", r.stderr)
 
 
+class Inputs(Case):
+    """Input that YAML or the shell accept but slung must not: refused with exit 2, one line
+    naming what is wrong, nothing written."""
+
+    def scenario(self, text, name="s.yaml", mode="w"):
+        path = self.out(name)
+        with open(path, mode) as fh:
+            fh.write(text)
+        return path
+
+    def run_refused(self, *args, words=()):
+        out = self.out("never")
+        r = slung(*args, "--out", out)
+        self.assert_clear_error(r, *words, out=out)
+
+    def test_yaml_a_scenario_must_not_hold(self):
+        cases = [
+            ("damping: {mode: zv}\nsimulation: {duration: 1}\ndamping: {switch_time: 2.0}\n", "given twice"),
+            ("load: {length: 3.8, length: 4.0}\n", "given twice"),
+            ("load: {length: 4.2}\n---\nload: {length: 3.0}\n", "YAML documents"),
+            ("load: {length: !!float 4.2}\n", "tag"),
+            ("load.length: 3.8\n", "a key with a '.'"),
+            ("name: " + "x" * 1000000 + "\nbogus: 1\n", "unknown key"),
+            ("load: {length: [" + "1," * 200000 + "1]}\n", "load.length"),
+        ]
+        for text, word in cases:
+            with self.subTest(word=word):
+                self.run_refused("run", self.scenario(text), words=[word])
+        with self.subTest(word="utf-8"):
+            self.run_refused("run", self.scenario(b"name: \xff\xfe\n", mode="wb"), words=["not UTF-8"])
+
+    def test_set_errors_name_the_set_argument(self):
+        self.run_refused("run", STEP, "--set", "load.length=-1", words=["--set load.length=-1", "load.length"])
+        self.run_refused("run", STEP, "--set", "load.length=" + "9" * 100000, words=["--set"])
+        self.run_refused("run", STEP, "--set", "damping.mode=zv+zvd", words=["--set damping.mode=zv+zvd"])
+
+    def test_files_that_are_not_regular_or_too_big(self):
+        fifo = self.out("fifo.csv")
+        os.mkfifo(fifo)
+        for path, word in ((fifo, "not a regular file"), ("/dev/zero", "not a regular file")):
+            with self.subTest(path=path):
+                s = self.scenario(f"controller: {{type: open_loop, open_loop_file: {path}}}\n")
+                self.run_refused("run", s, words=[word])
+        self.run_refused("run", "/dev/zero", words=["not a regular file"])
+        big = self.scenario("name: big\n" + "# padding\n" * 500000)
+        self.run_refused("run", big, words=["larger than"])
+        pts = ",".join("[0,0,-10]" for _ in range(100001))
+        self.run_refused("run", self.scenario(f"mission: {{type: waypoints, waypoints: [{pts}]}}\n"),
+                         words=["waypoints"])
+
+    def test_options_are_checked_like_fields(self):
+        sweep = ["sweep", STEP, "--set", "simulation.duration=1"]
+        for extra, word in ((["--runs", "-1"], "--runs"), (["--runs", "1000000000"], "--runs"),
+                            (["--threads", "100000"], "--threads"), (["--seed", "-1"], "--seed"),
+                            (["--runs", "3", "--only", "99"], "--only 99"),
+                            (["--shard", "1/2/3"], "--shard 1/2/3")):
+            with self.subTest(option=extra):
+                self.run_refused(*sweep, *extra, words=[word])
+        fly = ["fly", STEP, "--connect", "udp:127.0.0.1:9"]
+        for extra in (["--speedup", "0"], ["--speedup", "-1"], ["--link-timeout", "-1"],
+                      ["--link-timeout", "nan"], ["--swing-limit-deg", "nan"], ["--duration", "nan"],
+                      ["--mode-number", "-1"]):
+            with self.subTest(option=extra):
+                self.run_refused(*fly, *extra, words=[extra[0]])
+
+
 class Paths(Case):
     """Nothing outside what was asked: outputs stay under --out, plotting runs no shell."""
 

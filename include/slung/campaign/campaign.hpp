@@ -11,6 +11,10 @@
 
 namespace slung::campaign {
 
+/// Bounds of a campaign: runs in all (grid points x draws), and worker threads.
+constexpr unsigned long long kMaxRuns = 10000000;
+constexpr unsigned long long kMaxThreads = 1024;
+
 struct CampaignRequest {
   std::string scenario_file, out;
   std::string shard;                  ///< "i/K" or empty

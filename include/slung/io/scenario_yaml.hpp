@@ -41,6 +41,9 @@ Scenario parse_scenario(const std::string& yaml_text, const std::vector<std::str
                         const std::string& source, const std::string& default_name,
                         const std::filesystem::path& base_dir);
 
+/// A scenario file's text: a regular file of at most 4 MiB; throws ScenarioError.
+std::string read_scenario_text(const std::filesystem::path& file);
+
 /// Read and parse a scenario file; the scenario name defaults to the file's stem.
 Scenario load_scenario(const std::filesystem::path& file,
                        const std::vector<std::string>& overrides = {});
