@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string_view>
@@ -30,8 +31,13 @@ namespace {
 namespace mv = slung::mavlink;
 using Clock = std::chrono::steady_clock;
 
-std::atomic<bool> g_stop{false};
-void on_signal(int) { g_stop = true; }
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int) { g_stop = 1; }
+
+// every signal that would end the process ends the loop instead, so that the report is written
+void catch_signals() {
+  for (int s : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) std::signal(s, on_signal);
+}
 
 struct Udp {
   int fd = -1;
@@ -57,17 +63,25 @@ struct Udp {
   void send(const std::uint8_t* p, std::size_t n) {
     if (has_peer) sendto(fd, p, n, 0, reinterpret_cast<const sockaddr*>(&peer), sizeof peer);
   }
-  // non-blocking-ish receive (1 ms timeout); learns the peer from what arrives
+  // non-blocking receive; learns the peer from the first datagram, and from then on takes
+  // datagrams from that peer only (others are dropped and counted): one client, one vehicle
   ssize_t recv(std::uint8_t* p, std::size_t n) {
-    sockaddr_in from{};
-    socklen_t len = sizeof from;
-    const ssize_t got = recvfrom(fd, p, n, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &len);
-    if (got > 0 && !has_peer) {
-      peer = from;
-      has_peer = true;
+    for (;;) {
+      sockaddr_in from{};
+      socklen_t len = sizeof from;
+      const ssize_t got =
+          recvfrom(fd, p, n, MSG_DONTWAIT, reinterpret_cast<sockaddr*>(&from), &len);
+      if (got <= 0) return got;
+      if (!has_peer) {
+        peer = from;
+        has_peer = true;
+      }
+      if (from.sin_addr.s_addr == peer.sin_addr.s_addr && from.sin_port == peer.sin_port)
+        return got;
+      ++ignored;
     }
-    return got;
   }
+  std::size_t ignored = 0;  ///< datagrams from another address than the peer
 };
 
 template <typename M>
@@ -84,11 +98,15 @@ double now_s(Clock::time_point t0, double speedup) {
 struct Effective {
   bool px4;
   std::uint32_t mode;
-  double link_timeout, swing_limit_deg, start_timeout;
+  double link_timeout, swing_limit_deg, start_timeout, heartbeat_timeout;
 };
 Effective effective(const Scenario& s, const BridgeOptions& o) {
-  Effective e{s.flight.autopilot == FlightParams::Autopilot::kPx4, s.flight.mode_number,
-              s.flight.link_timeout, s.flight.swing_limit_deg, s.flight.start_timeout};
+  Effective e{s.flight.autopilot == FlightParams::Autopilot::kPx4,
+              s.flight.mode_number,
+              s.flight.link_timeout,
+              s.flight.swing_limit_deg,
+              s.flight.start_timeout,
+              s.flight.heartbeat_timeout};
   if (o.guided_mode >= 0) e.mode = static_cast<std::uint32_t>(o.guided_mode);
   if (o.link_timeout >= 0) e.link_timeout = o.link_timeout;
   if (o.swing_limit_deg >= 0) e.swing_limit_deg = o.swing_limit_deg;
@@ -125,6 +143,23 @@ void parse_udp_address(const std::string& text, bool allow_remote, std::string& 
         text + ": not a loopback address (127.x.x.x); pass --allow-remote to leave this machine");
 }
 
+namespace {
+
+// a set-point this vehicle (1/1) applies: addressed to it, attitude and thrust given and body
+// rates ignored (type_mask 0x07, the only form it serves), every number finite, q a rotation
+bool acceptable_setpoint(const mv::SetAttitudeTarget& m) {
+  if (m.target_system != 1 || (m.target_component != 1 && m.target_component != 0)) return false;
+  if ((m.type_mask & 0xC7) != 0x07) return false;
+  double norm2 = 0.0;
+  for (float c : m.q) {
+    if (!std::isfinite(c)) return false;
+    norm2 += static_cast<double>(c) * static_cast<double>(c);
+  }
+  return std::isfinite(m.thrust) && norm2 > 0.25 && norm2 < 2.25;
+}
+
+}  // namespace
+
 int sitl(const Scenario& input, const BridgeOptions& o) {
   std::string host;
   int port = 0;
@@ -146,8 +181,9 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
   double last_sp = -1e9, first_sp = -1e9;
   const Effective e = effective(input, o);
   bool offboard = !e.px4;  // ArduPilot: GUIDED from the start
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  catch_signals();
+  std::size_t refused = 0;  // set-points not applied: not for us, not finite, or a type_mask
+                            // this vehicle does not serve
   const double duration = (o.duration > 0 ? o.duration : s.simulation.duration) + 5.0;
   std::uint8_t seq = 0, rx[2048];
   mv::Parser parser;
@@ -164,6 +200,11 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
           if (parser.frame().msgid == mv::SetAttitudeTarget::kId) {
             mv::SetAttitudeTarget m;
             mv::unpack(parser.frame().payload.data(), m);
+            if (!acceptable_setpoint(m)) {
+              ++refused;
+              got = parser.poll();
+              continue;
+            }
             const Eigen::Quaterniond q(m.q[0], m.q[1], m.q[2], m.q[3]);
             const Vec3 rpy = euler_zyx(q.normalized());
             sp.roll = rpy.x();
@@ -211,6 +252,9 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
                      : mv::Heartbeat{e.mode, 2, 3, 0x89, 4, 3},
                seq, 1, 1);
   }
+  if (refused > 0 || udp.ignored > 0)
+    std::fprintf(stderr, "sitl: refused %zu set-points, ignored %zu datagrams from other clients\n",
+                 refused, udp.ignored);
   return 0;
 }
 
@@ -226,7 +270,8 @@ class AutopilotLink final : public LoopIo {
         parser_(parser),
         seq_(seq),
         config_(config),
-        limits_{e.link_timeout, e.swing_limit_deg},
+        e_(e),
+        limits_{e.link_timeout, e.swing_limit_deg, e.heartbeat_timeout},
         speedup_(speedup),
         rates_(config.sensors.encoders.rate_filter_cutoff, config.control_period) {
     jitter_.reserve(steps + 1);
@@ -253,6 +298,7 @@ class AutopilotLink final : public LoopIo {
     times_.state -= start_phase_t;
     times_.attitude -= start_phase_t;
     times_.load -= start_phase_t;
+    heartbeat_t_ -= start_phase_t;
   }
 
   bool sense(StepRecord& rec) override {
@@ -265,7 +311,9 @@ class AutopilotLink final : public LoopIo {
     const double swing =
         std::acos(std::clamp(std::cos(m_.load.phi) * std::cos(m_.load.theta), -1.0, 1.0)) *
         kRadToDeg;
-    stop_ = check_flight(rec.t, times_, swing, g_stop, limits_);
+    stop_ = check_flight(rec.t, times_, swing, g_stop != 0, limits_);
+    if (stop_ == StopReason::kNone)
+      stop_ = check_vehicle(rec.t, heartbeat_t_, commandable(e_, mode_), limits_);
     if (stop_ != StopReason::kNone) return false;
     // load-angle rates by the shared filtered differentiation
     const Vec2 angles(m_.load.phi, m_.load.theta);
@@ -294,8 +342,8 @@ class AutopilotLink final : public LoopIo {
     out.q = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()),
              static_cast<float>(q.z())};
     out.thrust = static_cast<float>(rec.attitude.thrust);
-    out.target_system = 1;
-    out.target_component = 1;
+    out.target_system = vehicle_sysid_;
+    out.target_component = vehicle_compid_;
     out.type_mask = 0x07;
     send_msg(udp_, out, seq_, 255, 190);
     ++setpoints_;
@@ -309,45 +357,95 @@ class AutopilotLink final : public LoopIo {
   const LinkTimes& times() const { return times_; }
   bool have_heartbeat() const { return have_heartbeat_; }
   std::uint32_t mode() const { return mode_; }
+  std::uint8_t vehicle_sysid() const { return vehicle_sysid_; }
+  std::uint8_t vehicle_compid() const { return vehicle_compid_; }
+  /// frames from another system or component than the vehicle's, and rejected samples
+  std::size_t foreign() const { return foreign_; }
+  std::size_t rejected_state() const { return rejected_state_; }
+  std::size_t rejected_attitude() const { return rejected_attitude_; }
+  std::size_t rejected_load() const { return rejected_load_; }
   StopReason stop() const { return stop_; }
   std::size_t setpoints() const { return setpoints_; }
   const std::vector<double>& jitter() const { return jitter_; }
   const std::vector<double>& compute() const { return compute_; }
 
  private:
+  // one frame: the vehicle is the system whose HEARTBEAT came first (not a ground station);
+  // everything from elsewhere is ignored, and every sample is checked before it is used
   void take(const mv::Frame& f, double t) {
+    if (f.msgid == mv::Heartbeat::kId && !have_heartbeat_) {
+      mv::Heartbeat h;
+      mv::unpack(f.payload.data(), h);
+      if (h.type == kMavTypeGcs) {
+        ++foreign_;
+        return;
+      }
+      vehicle_sysid_ = f.sysid;
+      vehicle_compid_ = f.compid;
+      have_heartbeat_ = true;
+    }
+    if (!have_heartbeat_ || f.sysid != vehicle_sysid_ || f.compid != vehicle_compid_) {
+      ++foreign_;
+      return;
+    }
     if (f.msgid == mv::Heartbeat::kId) {
       mv::Heartbeat h;
       mv::unpack(f.payload.data(), h);
       mode_ = h.custom_mode;
       have_heartbeat_ = true;
+      heartbeat_t_ = t;
     } else if (f.msgid == mv::LocalPositionNed::kId) {
       mv::LocalPositionNed p;
       mv::unpack(f.payload.data(), p);
-      m_.p_N = Vec3(p.x, p.y, p.z);
-      m_.v_N = Vec3(p.vx, p.vy, p.vz);
+      const Vec3 p_N(p.x, p.y, p.z), v_N(p.vx, p.vy, p.vz);
+      const bool have_last = times_.state > -1.0;
+      if (!plausible_state(p_N, v_N, have_last ? &m_.p_N : nullptr, t - times_.state, plausible_)) {
+        ++rejected_state_;
+        times_.state_rejected = true;
+        return;
+      }
+      m_.p_N = p_N;
+      m_.v_N = v_N;
       times_.state = t;
+      times_.state_rejected = false;
     } else if (f.msgid == mv::Attitude::kId) {
       mv::Attitude a;
       mv::unpack(f.payload.data(), a);
+      if (!plausible_attitude(a.roll, a.pitch, a.yaw)) {
+        ++rejected_attitude_;
+        times_.state_rejected = true;
+        return;
+      }
       yaw_ = a.yaw;
       times_.attitude = t;
     } else if (f.msgid == mv::DebugVect::kId) {
       mv::DebugVect d;
       mv::unpack(f.payload.data(), d);
-      if (std::string_view(d.name.data(), 8) == "LOAD_ANG") {
-        m_.load.phi = d.x;
-        m_.load.theta = d.y;
-        times_.load = t;
+      if (std::string_view(d.name.data(), 8) != "LOAD_ANG") return;
+      if (!plausible_load(d.x, d.y, plausible_)) {
+        ++rejected_load_;
+        times_.load_rejected = true;
+        return;
       }
+      m_.load.phi = d.x;
+      m_.load.theta = d.y;
+      times_.load = t;
+      times_.load_rejected = false;
     }
   }
+
+  static constexpr std::uint8_t kMavTypeGcs = 6;
 
   Udp& udp_;
   mv::Parser& parser_;
   std::uint8_t& seq_;
   const Config& config_;
+  const Effective& e_;
   SafetyLimits limits_;
+  PlausibleLimits plausible_;
+  std::uint8_t vehicle_sysid_ = 0, vehicle_compid_ = 0;
+  double heartbeat_t_ = -1e9;
+  std::size_t foreign_ = 0, rejected_state_ = 0, rejected_attitude_ = 0, rejected_load_ = 0;
   double speedup_;
   AngleRateFilter rates_;
   bool have_angles_ = false;
@@ -388,8 +486,7 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
   if (!udp.open(host, port, false)) throw io::OutputError(o.address + ": cannot open a socket");
   io::prepare_output_directory(dir);
   io::remove_owned(dir, {"log.csv", "summary.json", "fly.json"});
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
+  catch_signals();
   std::uint8_t seq = 0;
   mv::Parser parser;
   const Effective e = effective(s, o);
@@ -404,26 +501,52 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
     hold.q = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()),
               static_cast<float>(q.z())};
     hold.thrust = static_cast<float>(s.attitude.hover_thrust);
-    hold.target_system = hold.target_component = 1;
     hold.type_mask = 0x07;
   }
+  // fly.json, also for a refusal: why, when, and what the link rejected
+  auto write_fly_json = [&] {
+    nlohmann::json j;
+    j["stop_reason"] = report.stop_reason;
+    j["stopped_at_s"] = report.stopped_at;
+    j["last_state_at_s"] = report.last_state_at;
+    j["setpoints_sent"] = report.setpoints_sent;
+    j["speedup"] = o.speedup;
+    j["run_status"] = to_string(report.metrics.status);
+    j["vehicle"] = {{"sysid", link.vehicle_sysid()}, {"compid", link.vehicle_compid()}};
+    j["ignored_frames_from_others"] = link.foreign();
+    j["rejected_samples"] = {{"state", link.rejected_state()},
+                             {"attitude", link.rejected_attitude()},
+                             {"load_angles", link.rejected_load()}};
+    j["loop_jitter_us"] = {{"mean", report.loop_jitter_mean_us},
+                           {"p99", report.loop_jitter_p99_us},
+                           {"max", report.loop_jitter_max_us}};
+    j["loop_compute_us"] = {{"mean", report.loop_compute_mean_us},
+                            {"max", report.loop_compute_max_us}};
+    io::write_file(dir / "fly.json", j.dump(2) + "\n");
+  };
   for (int i = 0;; ++i) {
     if (i % 20 == 0) link.heartbeat();
     const double t = now_s(t_start, o.speedup);
     link.drain(t);
-    if (e.px4 && i % 4 == 0) send_msg(udp, hold, seq, 255, 190);
+    // set-points go to the vehicle whose heartbeat came first, once it is known
+    hold.target_system = link.vehicle_sysid();
+    hold.target_component = link.vehicle_compid();
+    if (e.px4 && i % 4 == 0 && link.have_heartbeat()) send_msg(udp, hold, seq, 255, 190);
     const StopReason why =
         check_start(link.have_heartbeat(), commandable(e, link.mode()), link.times());
     if (why == StopReason::kNone) break;
     if (t > e.start_timeout * o.speedup || g_stop) {
-      report.stop = why;
+      report.stop = g_stop ? StopReason::kInterrupted : why;
       report.stop_reason =
-          why == StopReason::kRefusedNoHeartbeat ? "refused: no heartbeat from " + o.address
+          g_stop                                   ? std::string("interrupted before the start")
+          : why == StopReason::kRefusedNoHeartbeat ? "refused: no heartbeat from " + o.address
           : why == StopReason::kRefusedMode
               ? "refused: the vehicle is in custom mode " + std::to_string(link.mode()) +
                     (e.px4 ? ", not OFFBOARD" : ", not the guided mode " + std::to_string(e.mode))
               : std::string(to_string(why));
-      return exit_code(why);
+      report.stopped_at = t / o.speedup;  // the time waited [s]
+      write_fly_json();
+      return g_stop ? exit_code(StopReason::kInterrupted) : exit_code(why);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
@@ -432,6 +555,8 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
     report.stop = StopReason::kRefusedFarFromStart;
     report.stop_reason =
         "refused: the vehicle is " + std::to_string(offset) + " m from simulation.initial.position";
+    report.stopped_at = now_s(t_start, o.speedup) / o.speedup;
+    write_fly_json();
     return exit_code(report.stop);
   }
 
@@ -471,19 +596,7 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
   for (const StepRecord& r : records) log.write(r);
   log.close();
   io::write_file(dir / "summary.json", io::summary_json(s, report.metrics));
-  nlohmann::json j;
-  j["stop_reason"] = report.stop_reason;
-  j["stopped_at_s"] = report.stopped_at;
-  j["last_state_at_s"] = report.last_state_at;
-  j["setpoints_sent"] = report.setpoints_sent;
-  j["speedup"] = o.speedup;
-  j["run_status"] = to_string(report.metrics.status);
-  j["loop_jitter_us"] = {{"mean", report.loop_jitter_mean_us},
-                         {"p99", report.loop_jitter_p99_us},
-                         {"max", report.loop_jitter_max_us}};
-  j["loop_compute_us"] = {{"mean", report.loop_compute_mean_us},
-                          {"max", report.loop_compute_max_us}};
-  io::write_file(dir / "fly.json", j.dump(2) + "\n");
+  write_fly_json();
   return exit_code(report.stop);
 }
 

@@ -1,5 +1,9 @@
 #include "slung/flight/safety.hpp"
 
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
 namespace slung::flight {
 
 const char* to_string(StopReason r) {
@@ -18,6 +22,14 @@ const char* to_string(StopReason r) {
       return "swing limit";
     case StopReason::kDiverged:
       return "diverged";
+    case StopReason::kBadState:
+      return "bad data (state samples rejected)";
+    case StopReason::kBadLoad:
+      return "bad data (load-angle samples rejected)";
+    case StopReason::kHeartbeatLost:
+      return "heartbeat lost";
+    case StopReason::kModeChange:
+      return "mode change (the vehicle left the commanded mode)";
     case StopReason::kRefusedNoHeartbeat:
       return "refused: no heartbeat";
     case StopReason::kRefusedMode:
@@ -50,10 +62,37 @@ StopReason check_flight(double t, const LinkTimes& times, double swing_deg, bool
   if (interrupted) return StopReason::kInterrupted;
   // written so that a NaN time or swing stops too
   if (!(t - times.state <= limits.link_timeout) || !(t - times.attitude <= limits.link_timeout))
-    return StopReason::kStateTimeout;
-  if (!(t - times.load <= limits.link_timeout)) return StopReason::kLoadTimeout;
+    return times.state_rejected ? StopReason::kBadState : StopReason::kStateTimeout;
+  if (!(t - times.load <= limits.link_timeout))
+    return times.load_rejected ? StopReason::kBadLoad : StopReason::kLoadTimeout;
   if (!(swing_deg <= limits.swing_limit_deg)) return StopReason::kSwingLimit;
   return StopReason::kNone;
+}
+
+StopReason check_vehicle(double t, double last_heartbeat, bool commandable_mode,
+                         const SafetyLimits& limits) {
+  if (!(t - last_heartbeat <= limits.heartbeat_timeout)) return StopReason::kHeartbeatLost;
+  if (!commandable_mode) return StopReason::kModeChange;
+  return StopReason::kNone;
+}
+
+bool plausible_state(const Vec3& p, const Vec3& v, const Vec3* last_p, double dt,
+                     const PlausibleLimits& lim) {
+  if (!p.allFinite() || !v.allFinite()) return false;
+  if (!(p.norm() <= lim.position_m) || !(v.norm() <= lim.speed_mps)) return false;
+  if (last_p != nullptr &&
+      !((p - *last_p).norm() <= lim.speed_mps * std::max(0.0, dt) + lim.jump_margin_m))
+    return false;
+  return true;
+}
+
+bool plausible_attitude(double roll, double pitch, double yaw) {
+  constexpr double pi = std::numbers::pi;
+  return std::abs(roll) <= pi && std::abs(pitch) <= pi && std::abs(yaw) <= 2.0 * pi;
+}
+
+bool plausible_load(double phi, double theta, const PlausibleLimits& lim) {
+  return std::abs(phi) < lim.load_angle_rad && std::abs(theta) < lim.load_angle_rad;
 }
 
 StopReason check_start(bool have_heartbeat, bool commandable_mode, const LinkTimes& times) {

@@ -860,6 +860,9 @@ void flight_fields(std::vector<Field>& v) {
   v.push_back(scalar("flight.start_timeout", "s", positive(),
                      "Wait this long for the vehicle in the commanded mode",
                      [](Spec& s) -> double& { return s.s.flight.start_timeout; }));
+  v.push_back(scalar("flight.heartbeat_timeout", "s", Range{0.0, 60.0, true, false},
+                     "Stop commanding when the vehicle's last HEARTBEAT is older than this",
+                     [](Spec& s) -> double& { return s.s.flight.heartbeat_timeout; }));
 }
 
 const std::vector<Field>& registry() {

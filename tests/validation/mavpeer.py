@@ -27,11 +27,18 @@ def crc16(data, crc=0xFFFF):
 class Peer:
     """Binds 127.0.0.1:port and, once `slung fly` has sent its first frame, talks back."""
 
-    def __init__(self, port, sysid=1, compid=1):
+    def __init__(self, port, sysid=1, compid=1, bind=True):
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-        self.sock.bind(("127.0.0.1", port))
+        if bind:
+            self.sock.bind(("127.0.0.1", port))
+        else:  # a client of a server on port (e.g. slung sitl)
+            self.sock.bind(("127.0.0.1", 0))
+            self.addr = ("127.0.0.1", port)
         self.sock.settimeout(10.0)
-        self.sysid, self.compid, self.seq, self.addr = sysid, compid, 0, None
+        self.sysid, self.compid, self.seq = sysid, compid, 0
+        if bind:
+            self.addr = None
+        self.received = []  # (msgid, sysid, compid, payload) of every frame that came in
 
     def wait_for_fly(self):
         _, self.addr = self.sock.recvfrom(2048)
@@ -45,11 +52,40 @@ class Peer:
         crc = crc16(bytes([extra]), crc16(header + payload))
         self.sock.sendto(b"\xfd" + header + payload + struct.pack("<H", crc), self.addr)
         self.seq += 1
-        try:  # drain what fly sends, so that its socket never blocks
-            while self.sock.recv(2048):
-                pass
+        self.drain()
+
+    def drain(self):
+        """Read what the other side sent (non-blocking) into self.received."""
+        self.sock.setblocking(False)
+        try:
+            while True:
+                data = self.sock.recv(2048)
+                i = 0
+                while i + 12 <= len(data):
+                    if data[i] != 0xFD:
+                        i += 1
+                        continue
+                    n = data[i + 1]
+                    msgid = data[i + 7] | (data[i + 8] << 8) | (data[i + 9] << 16)
+                    self.received.append((msgid, data[i + 5], data[i + 6], data[i + 10:i + 10 + n]))
+                    i += 12 + n + (13 if data[i + 2] & 1 else 0)
         except BlockingIOError:
             pass
+
+    def setpoint(self, q=(1.0, 0.0, 0.0, 0.0), thrust=0.5, target=(1, 1), type_mask=0x07):
+        """SET_ATTITUDE_TARGET (id 82): time, q, body rates, thrust, targets, type_mask."""
+        payload = struct.pack("<I4f3ffBBB", 0, *q, 0.0, 0.0, 0.0, thrust, target[0], target[1], type_mask)
+        header = struct.pack("<BBBBBBB", len(payload), 0, 0, self.seq & 0xFF, self.sysid, self.compid, 82) + \
+            struct.pack("<H", 0)
+        crc = crc16(bytes([49]), crc16(header + payload))  # CRC_EXTRA of SET_ATTITUDE_TARGET
+        self.sock.sendto(b"\xfd" + header + payload + struct.pack("<H", crc), self.addr)
+        self.seq += 1
+        self.drain()
+
+    def positions(self):
+        """The LOCAL_POSITION_NED (x, y, z, vx, vy, vz) received so far."""
+        return [struct.unpack("<I6f", bytes(p[:28]).ljust(28, b"\0"))[1:] for m, _, _, p in self.received
+                if m == 32]
 
     def heartbeat(self, custom_mode):
         self.send(0, custom_mode, 2, 3, 0x89, 4, 3)  # quadrotor, ArduPilot, armed + guided

@@ -7,9 +7,18 @@ import json
 import math
 import os
 import shutil
+import signal
+import struct
 import subprocess
+import sys
 import tempfile
+import threading
+import time
 import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import mavpeer  # noqa: E402
+from netutil import free_port  # noqa: E402
 
 CLI = os.environ.get("SLUNG_CLI", "slung")
 SRC = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -251,6 +260,182 @@ class Inputs(Case):
                       ["--mode-number", "-1"]):
             with self.subTest(option=extra):
                 self.run_refused(*fly, *extra, words=[extra[0]])
+
+
+def state_with(bad_after, bad):
+    """A hovering vehicle whose samples become `bad(t)` (a dict of fields) after bad_after [s]."""
+    def step(peer, t):
+        kw = bad(t) if t >= bad_after else {}
+        peer.state(t, **kw)
+    return step
+
+
+class HostilePeer(Case):
+    """`slung fly` against a scripted autopilot on 127.0.0.1 that lies, changes its mind or
+    falls silent: a bad sample is dropped and counted, persistent bad data or a lost vehicle
+    is a safety stop (exit 4) with its reason, and fly.json is written in every case."""
+
+    def fly(self, script, *extra, duration="3", signal_at=None):
+        port = free_port()
+        peer = mavpeer.Peer(port, **getattr(script, "ids", {}))
+
+        def run():
+            peer.wait_for_fly()
+            script(peer)
+
+        th = threading.Thread(target=run, daemon=True)
+        th.start()
+        out = self.out("fly")
+        p = subprocess.Popen([CLI, "fly", STEP, "--connect", f"udp:127.0.0.1:{port}", "--out", out,
+                              "--duration", duration, *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+        if signal_at is not None:
+            time.sleep(signal_at)
+            p.send_signal(signal.SIGHUP)
+        stdout, stderr = p.communicate(timeout=60)
+        th.join(timeout=30)
+        peer.close()
+        with open(os.path.join(out, "fly.json")) as fh:
+            report = json.load(fh)
+        return p.returncode, report, out, peer, stdout + stderr
+
+    def assert_finite_log(self, out):
+        with open(os.path.join(out, "log.csv")) as fh:
+            rows = fh.read().splitlines()[1:]
+        self.assertGreater(len(rows), 10)
+        for row in rows:
+            self.assertTrue(all(math.isfinite(float(x)) for x in row.split(",")), row[:80])
+
+    def test_a_few_nan_samples_are_dropped_and_the_flight_goes_on(self):
+        nan = float("nan")
+
+        def script(peer):
+            k = [0]
+
+            def step(p, t):
+                k[0] += 1
+                if k[0] % 7 == 0:
+                    p.state(t, p=(nan, 0.0, -10.0))
+                elif k[0] in (60, 61):
+                    p.state(t, angles=(nan, nan))  # two NaN encoder samples
+                else:
+                    p.state(t)
+            peer.play(4.0, step)
+        rc, rep, out, _, text = self.fly(script)
+        self.assertEqual(rc, 0, text)
+        self.assertEqual(rep["stop_reason"], "completed")
+        self.assertGreater(rep["rejected_samples"]["state"], 10)
+        self.assertGreaterEqual(rep["rejected_samples"]["load_angles"], 2)
+        self.assert_finite_log(out)
+
+    def test_persistent_bad_data_is_a_safety_stop(self):
+        for name, bad in (("nan", lambda t: {"p": (float("nan"),) * 3}),
+                          ("absurd speed", lambda t: {"v": (3e38, 0.0, 0.0)}),
+                          ("a jump", lambda t: {"p": (500.0, 0.0, -10.0)}),
+                          ("load beyond 90 deg", lambda t: {"angles": (0.0, 2.0)})):
+            with self.subTest(name):
+                rc, rep, out, _, text = self.fly(lambda peer: peer.play(4.0, state_with(1.0, bad)))
+                self.assertEqual(rc, 4, text)
+                self.assertTrue(rep["stop_reason"].startswith("bad data"), rep["stop_reason"])
+                self.assertGreater(rep["stopped_at_s"], 0.9)
+                self.assertLess(rep["stopped_at_s"], 1.0 + 0.5 + 0.2)  # within the link timeout
+                self.assert_finite_log(out)
+
+    def test_another_system_is_ignored_and_set_points_go_to_the_vehicle(self):
+        def script(peer):
+            intruder = mavpeer.Peer(0, sysid=42, compid=154, bind=False)
+            intruder.addr = peer.addr
+            intruder.sock.close()
+            intruder.sock = peer.sock  # same port, other ids
+
+            def step(p, t):
+                p.state(t)
+                intruder.state(t, p=(float("nan"), 0.0, 0.0), v=(3e38, 0, 0))
+                intruder.heartbeat(5)
+            peer.play(4.0, step)
+        script.ids = {"sysid": 7, "compid": 3}
+        rc, rep, out, peer, text = self.fly(script)
+        self.assertEqual(rc, 0, text)
+        self.assertEqual(rep["vehicle"], {"sysid": 7, "compid": 3})
+        self.assertGreater(rep["ignored_frames_from_others"], 50)
+        self.assertEqual(rep["rejected_samples"]["state"], 0)  # never even looked at
+        targets = {(p[36], p[37]) for m, _, _, p in peer.received if m == 82 and len(p) >= 38}
+        self.assertEqual(targets, {(7, 3)})
+        self.assert_finite_log(out)
+
+    def test_a_mode_change_or_a_lost_heartbeat_stops_commanding(self):
+        def mode_change(peer):
+            peer.play(1.0, mavpeer.hover, custom_mode=4)
+            peer.play(2.0, mavpeer.hover, custom_mode=5)  # the pilot takes over (LOITER)
+
+        rc, rep, _, _, text = self.fly(mode_change)
+        self.assertEqual(rc, 4, text)
+        self.assertTrue(rep["stop_reason"].startswith("mode change"), rep)
+        self.assertLess(rep["stopped_at_s"], 1.5)
+
+        def silent_heartbeat(peer):
+            peer.play(1.0, mavpeer.hover)
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 3.0:  # state, but no heartbeat
+                mavpeer.hover(peer, time.monotonic() - t0)
+                time.sleep(0.02)
+
+        rc, rep, _, _, text = self.fly(silent_heartbeat, "--set", "flight.heartbeat_timeout=1.0")
+        self.assertEqual(rc, 4, text)
+        self.assertEqual(rep["stop_reason"], "heartbeat lost")
+        self.assertLess(rep["stopped_at_s"], 2.5)
+
+    def test_a_hangup_ends_the_flight_with_its_report(self):
+        rc, rep, out, _, text = self.fly(lambda peer: peer.play(4.0, mavpeer.hover), signal_at=1.5)
+        self.assertEqual(rc, 4, text)
+        self.assertEqual(rep["stop_reason"], "interrupted")
+        self.assertTrue(os.path.isfile(os.path.join(out, "summary.json")))
+        self.assert_finite_log(out)
+
+    def test_a_refusal_says_how_long_it_waited_and_writes_its_report(self):
+        rc, rep, _, _, text = self.fly(lambda peer: peer.play(2.0, mavpeer.hover, custom_mode=5),
+                                       "--start-timeout", "1")
+        self.assertEqual(rc, 3, text)
+        self.assertIn("custom mode 5", rep["stop_reason"])
+        self.assertGreaterEqual(rep["stopped_at_s"], 1.0)
+        self.assertNotIn("after 0.00 s", text)
+
+
+class HostileClient(Case):
+    """`slung sitl` against clients that send what it must not apply."""
+
+    def test_sitl_applies_only_good_set_points_from_its_one_client(self):
+        port = free_port()
+        sitl = subprocess.Popen([CLI, "sitl", STEP, "--listen", f"udp:127.0.0.1:{port}", "--duration", "4"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            self.assertIn("sitl:", sitl.stdout.readline())
+            client = mavpeer.Peer(port, sysid=255, compid=190, bind=False)
+            other = mavpeer.Peer(port, sysid=255, compid=190, bind=False)
+            client.heartbeat(0)
+            nan = float("nan")
+            tilt = (0.9659, 0.2588, 0.0, 0.0)  # 30 deg roll
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 2.0:
+                client.setpoint(q=(nan, 0.0, 0.0, 0.0), thrust=nan)     # not finite
+                client.setpoint(q=tilt, thrust=0.9, type_mask=0x00)       # asks for body rates
+                client.setpoint(q=tilt, thrust=0.9, target=(42, 1))       # for another vehicle
+                other.setpoint(q=tilt, thrust=0.9)                        # another client
+                time.sleep(0.02)
+            pos = client.positions()
+            self.assertGreater(len(pos), 20)
+            self.assertTrue(all(math.isfinite(x) for p in pos for x in p))
+            last = pos[-1]
+            self.assertLess(math.dist(last[:3], (0.0, 0.0, -10.0)), 0.5)  # none of them applied
+            # a good set-point from the client moves it
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 1.5:
+                client.setpoint(q=tilt, thrust=0.55)
+                time.sleep(0.02)
+            self.assertGreater(abs(client.positions()[-1][1]), 0.3)  # rolled right: drifts east
+        finally:
+            sitl.kill()
+            _, err = sitl.communicate()
 
 
 class Paths(Case):

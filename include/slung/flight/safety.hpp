@@ -5,6 +5,8 @@
 
 #include <cstdint>
 
+#include "slung/core/types.hpp"
+
 namespace slung::flight {
 
 /// Why the bridge does not start or stops commanding.
@@ -16,6 +18,10 @@ enum class StopReason : unsigned char {
   kLoadTimeout,          ///< load angles older than the link timeout
   kSwingLimit,           ///< the swing beyond the limit
   kDiverged,             ///< the run loop saw a non-finite or runaway state (RunStatus)
+  kBadState,             ///< position/attitude data kept arriving but were rejected (implausible)
+  kBadLoad,              ///< load-angle data kept arriving but were rejected
+  kHeartbeatLost,        ///< no HEARTBEAT from the vehicle within the heartbeat timeout
+  kModeChange,           ///< the vehicle left the commanded mode (GUIDED / OFFBOARD)
   kRefusedNoHeartbeat,   ///< no HEARTBEAT from the vehicle before the start timeout
   kRefusedMode,          ///< the vehicle is not in the commanded mode
   kRefusedNoData,        ///< no position, attitude and load-angle data before the start timeout
@@ -26,19 +32,46 @@ const char* to_string(StopReason reason);
 /// The exit code of `slung fly`: 0 completed, 3 refused to start, 4 stopped early.
 int exit_code(StopReason reason);
 
-/// Arrival times of the latest data [s] on the flight clock (negative: never).
+/// Arrival times of the latest accepted data [s] on the flight clock (negative: never), and
+/// whether samples were rejected since (implausible data are dropped, not used).
 struct LinkTimes {
   double state = -1e9, attitude = -1e9, load = -1e9;
+  bool state_rejected = false, load_rejected = false;
 };
 
 struct SafetyLimits {
-  double link_timeout = 0.5;      ///< [s]
-  double swing_limit_deg = 45.0;  ///< [deg]
+  double link_timeout = 0.5;       ///< [s]
+  double swing_limit_deg = 45.0;   ///< [deg]
+  double heartbeat_timeout = 3.0;  ///< [s]
 };
 
-/// In flight at time t [s]: kNone, or why commanding must stop now.
+/// In flight at time t [s]: kNone, or why commanding must stop now. Data older than the link
+/// timeout stop it; the reason says whether they stopped arriving or arrived unusable.
 StopReason check_flight(double t, const LinkTimes& times, double swing_deg, bool interrupted,
                         const SafetyLimits& limits);
+
+/// The vehicle in flight: kHeartbeatLost once its last HEARTBEAT [s] is older than the
+/// heartbeat timeout, kModeChange once it reports another mode than the commanded one.
+StopReason check_vehicle(double t, double last_heartbeat, bool commandable_mode,
+                         const SafetyLimits& limits);
+
+/// Bounds of what a vehicle can report; a sample outside them is dropped and counted.
+struct PlausibleLimits {
+  double position_m = 1.0e4;   ///< |p| from the local origin [m]
+  double speed_mps = 100.0;    ///< |v| [m/s], and the speed a position jump may imply
+  double jump_margin_m = 5.0;  ///< [m] allowed on top of speed x time between samples
+  double load_angle_rad = 1.5707963267948966;  ///< |phi_L|, |theta_L| below 90 deg
+};
+
+/// A LOCAL_POSITION_NED sample is usable: finite, within the bounds, and (given the last
+/// accepted position `last_p_N` from `dt` [s] earlier, dt >= 0) no jump beyond
+/// speed_mps dt + jump_margin_m.
+bool plausible_state(const Vec3& p_N, const Vec3& v_N, const Vec3* last_p_N, double dt,
+                     const PlausibleLimits& limits);
+/// An ATTITUDE sample: finite roll, pitch in [-pi, pi] and yaw in [-2 pi, 2 pi] [rad].
+bool plausible_attitude(double roll, double pitch, double yaw);
+/// Load angles [rad]: finite and below load_angle_rad.
+bool plausible_load(double phi, double theta, const PlausibleLimits& limits);
 
 /// Before the start: kNone once the vehicle may be commanded; else what is missing (the
 /// caller refuses with it once the start timeout has passed).

@@ -65,9 +65,10 @@ struct FlightParams {
   enum class Autopilot : unsigned char { kArduPilot, kPx4 } autopilot = Autopilot::kArduPilot;
   std::uint32_t mode_number =
       4;  ///< ArduPilot: the custom_mode that allows commanding (GUIDED = 4, GUIDED_NOGPS = 20)
-  double link_timeout = 0.5;      ///< [s] stop commanding when state or encoder data are older
-  double swing_limit_deg = 45.0;  ///< stop commanding beyond this swing
-  double start_timeout = 10.0;    ///< [s] wait this long for the vehicle in the commanded mode
+  double link_timeout = 0.5;       ///< [s] stop commanding when state or encoder data are older
+  double swing_limit_deg = 45.0;   ///< stop commanding beyond this swing
+  double start_timeout = 10.0;     ///< [s] wait this long for the vehicle in the commanded mode
+  double heartbeat_timeout = 3.0;  ///< [s] stop commanding when the vehicle's HEARTBEAT is older
 };
 
 /// The swing-damping generator as written; nullopt = auto (derived by resolve()).
