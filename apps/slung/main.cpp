@@ -251,13 +251,22 @@ as `slung run`, in real time at simulation.control_rate on a monotonic clock:
        (x = phi_L, y = theta_L [rad]; rates by filtered differentiation)
   out: SET_ATTITUDE_TARGET (attitude quaternion + normalized thrust, body rates ignored:
        type_mask 0x07) every control step, HEARTBEAT (as a GCS) at 1 Hz
-Safety: refuses to start unless a HEARTBEAT reports --mode-number (ArduCopter GUIDED = 4)
-and the vehicle is within 2 m of simulation.initial.position; stops commanding (and so
-hands control back to the autopilot's own timeout behaviour) when position/attitude or
-load-angle data are older than --link-timeout, when the swing exceeds --swing-limit-deg,
-or on Ctrl-C. Writes DIR/log.csv (the columns of `slung run`), DIR/summary.json and
-DIR/fly.json (stop reason, loop jitter and compute time).
-Exit: 0 completed, 3 refused to start, 4 stopped early, 2 bad input. See docs/flight.md.)";
+Safety: the vehicle is the system whose HEARTBEAT comes first; frames from any other
+system, component or address are ignored, and set-points are addressed to it. Every sample
+is checked before use (finite; |p| <= 10 km, |v| <= 100 m/s, no position jump beyond
+100 m/s x dt + 5 m; load angles below 90 deg); a bad sample is dropped and counted.
+Refuses to start unless a HEARTBEAT reports --mode-number (ArduCopter GUIDED = 4) with
+state and load angles arriving, and the vehicle is within 2 m of
+simulation.initial.position. Stops commanding (handing control back to the autopilot's
+own timeout behaviour) when position/attitude or load-angle data are older than
+--link-timeout (reason: link lost, or bad data when samples kept arriving but were
+rejected), when the vehicle's HEARTBEAT is older than flight.heartbeat_timeout or reports
+another mode, when the swing exceeds --swing-limit-deg, when the run loop sees divergence,
+or on SIGINT, SIGTERM, SIGHUP or SIGQUIT. Writes DIR/log.csv (the columns of `slung run`),
+DIR/summary.json and DIR/fly.json (stop reason and time, vehicle ids, ignored frames,
+rejected samples, loop jitter and compute time); a refusal writes fly.json too.
+Exit: 0 completed, 3 refused to start, 4 stopped early, 2 bad input, 1 an output could not
+be written. See docs/flight.md.)";
 
 struct BridgeCli {
   std::string file, address, out;
