@@ -67,6 +67,10 @@ def write_atomically(path, write):
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, path)
+    except OSError as e:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+        raise OSError(e.errno, e.strerror or str(e), path) from e
     except BaseException:
         if os.path.exists(tmp):
             os.remove(tmp)

@@ -203,10 +203,12 @@ int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf)
   if (pdf) args.push_back("--pdf");
   for (const auto& t : targets) args.push_back(t.dir.string() + "=" + t.out.string());
   const int rc = slung::io::run_program(SLUNG_PYTHON, args);
+  // the plotter reports its own errors (exit 2: unusable input, 1: an output not written)
+  if (rc == 1 || rc == 2) return rc;
   if (rc != 0) {
     std::fprintf(stderr, "slung: error: plotting failed (%s exited with %d)\n",
                  "tools/slung_plot.py", rc);
-    return rc == 2 ? 2 : 1;
+    return 1;
   }
   return 0;
 }

@@ -185,6 +185,19 @@ class Outputs(Case):
             self.assertFalse(os.path.exists(os.path.join(out, "compare.json")))
             self.assert_no_partial(out)
 
+    def test_plot_on_a_full_disk_fails(self):
+        src = self.out("src")
+        self.assertEqual(slung("run", STEP, "--out", src, "--set", "simulation.duration=20").returncode, 0)
+        with SmallDisk(self.out("disk"), "1m") as disk:  # figdata.json fits, the figures do not
+            out = os.path.join(disk.path, "fig")
+            r = slung("plot", src, "--out", out, env={**os.environ, "MPLBACKEND": "Agg"})
+            self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
+            self.assertIn("No space left on device", r.stderr)
+            self.assertIn(".png", r.stderr)  # names the file
+            self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+            self.assertFalse(os.path.exists(os.path.join(out, "index.html")))
+            self.assert_no_partial(out)
+
     def test_a_reused_out_keeps_nothing_stale(self):
         out = self.out("reuse")
         self.assertEqual(slung("run", STEP, "--out", out, "--set", "simulation.duration=2").returncode, 0)
