@@ -85,31 +85,24 @@ function(slung_python_tests prefix file)
   endforeach()
 endfunction()
 
-# figures, report (headless chromium), PSD helper, .mat export: tests/validation/test_plots.py
+# the Python suites that drive the CLI, one ctest test per case
 if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
+  set(cli "SLUNG_CLI=$<TARGET_FILE:slung_cli>")
+  # figures, report (headless chromium), PSD helper, .mat export
   slung_python_tests(plots ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_plots.py
-    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>;MPLBACKEND=Agg" TIMEOUT 300)
-endif()
-
-# the architecture from outside: YAML read back by PyYAML and slung, auto values re-derived,
-# fields listed once, one damping-mode grammar, no upward include (test_architecture.py)
-if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
+    ENVIRONMENT "${cli};MPLBACKEND=Agg" TIMEOUT 300)
+  # the architecture from outside: YAML read back by PyYAML and slung, auto values
+  # re-derived, fields listed once, one damping-mode grammar, no upward include
   slung_python_tests(architecture ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_architecture.py
-    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" TIMEOUT 300)
-endif()
-
-# hostile input, class by class: a clear error, a run that says it failed, or a completed run
-# (tests/validation/test_trust.py)
-if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
+    ENVIRONMENT "${cli}" TIMEOUT 300)
+  # hostile input, class by class: a clear error, a run that says it failed, a write error,
+  # a safety stop, or a completed run
   slung_python_tests(trust ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_trust.py
-    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>;MPLBACKEND=Agg" TIMEOUT 300)
-endif()
-
-# slung sweep: identical results over threads / MPI ranks / shards, distributions, resume
-# after a kill, failures as rows, bad specs (tests/validation/test_sweep.py)
-if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
+    ENVIRONMENT "${cli};MPLBACKEND=Agg" TIMEOUT 300)
+  # slung sweep: identical results over threads / MPI ranks / shards, distributions, resume
+  # after a kill, failures as rows, bad specs
   slung_python_tests(sweep ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_sweep.py
-    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" TIMEOUT 300)
+    ENVIRONMENT "${cli}" TIMEOUT 300)
 endif()
 
 # an independent MAVLink peer: node-mavlink (npm, installed on first use) against slung's
