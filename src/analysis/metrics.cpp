@@ -59,15 +59,19 @@ constexpr MetricInfo kMetrics[] = {
                [](RunMetrics& m, double v) {
                  m.controller_faults = v >= 0.0 && v < 1e18 ? static_cast<std::size_t>(v) : 0;
                },
-               true},
+               true, false},
     MetricInfo{"samples", "samples", "-", "control steps in the log",
                [](const RunMetrics& m) { return static_cast<double>(m.samples); },
                [](RunMetrics& m, double v) {
                  m.samples = v >= 0.0 && v < 1e18 ? static_cast<std::size_t>(v) : 0;
                },
-               false},
-    SLUNG_METRIC(wall_time_s, "wall_s", "s", "time spent computing the run", false),
-    SLUNG_METRIC(realtime_factor, "x_realtime", "-", "simulated time / wall time", false),
+               false, false},
+    MetricInfo{"wall_time_s", "wall_s", "s", "time spent computing the run",
+               [](const RunMetrics& m) { return m.wall_time_s; },
+               [](RunMetrics& m, double v) { m.wall_time_s = v; }, false, false},
+    MetricInfo{"realtime_factor", "x_realtime", "-", "simulated time / wall time",
+               [](const RunMetrics& m) { return m.realtime_factor; },
+               [](RunMetrics& m, double v) { m.realtime_factor = v; }, false, false},
 };
 
 #undef SLUNG_METRIC

@@ -190,10 +190,9 @@ std::string table(const char* first, int first_width, const Column (&columns)[N]
     out += line;
     for (const Column& c : columns) {
       // a run that did not complete shows no numbers that could read as a result
-      const double v = m.status == RunStatus::kCompleted ||
-                               c.metric == std::string("wall_time_s") ||
-                               c.metric == std::string("realtime_factor")
-                           ? metric(c.metric).get(m)
+      const MetricInfo& info = metric(c.metric);
+      const double v = m.status == RunStatus::kCompleted || !info.result
+                           ? info.get(m)
                            : std::numeric_limits<double>::quiet_NaN();
       std::snprintf(line, sizeof line, " %*s", c.width, cell(v, c.format).c_str());
       out += line;

@@ -21,10 +21,7 @@ std::string summary_json(const Scenario& s, const RunMetrics& m) {
   // a run that did not complete: its metrics are null (they describe no finished run)
   const bool completed = m.status == RunStatus::kCompleted;
   for (const MetricInfo& info : metric_table()) {
-    const bool always =
-        std::string(info.name) == "samples" || std::string(info.name) == "controller_faults" ||
-        std::string(info.name) == "wall_time_s" || std::string(info.name) == "realtime_factor";
-    j[info.name] = completed || always ? finite_or_null(info.get(m)) : nlohmann::json();
+    j[info.name] = completed || !info.result ? finite_or_null(info.get(m)) : nlohmann::json();
   }
   j["damping_mode"] = to_string(s.damping.mode);
   j["duration_s"] = s.simulation.duration;

@@ -60,6 +60,9 @@ struct MetricInfo {
   double (*get)(const RunMetrics&);
   void (*set)(RunMetrics&, double);
   bool campaign;  ///< a column of runs.csv / aggregate.json
+  /// a result of the run (false: a count or a timing, shown for any run; a result of a run
+  /// that did not complete is never shown)
+  bool result = true;
 };
 /// Every metric, in output order.
 std::span<const MetricInfo> metric_table();
