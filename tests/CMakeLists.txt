@@ -97,8 +97,9 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
     ENVIRONMENT "${cli}" TIMEOUT 300)
   # hostile input, class by class: a clear error, a run that says it failed, a write error,
   # a safety stop, or a completed run
+  # (serial: the hostile-autopilot cases time their stops in real time)
   slung_python_tests(trust ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_trust.py
-    ENVIRONMENT "${cli};MPLBACKEND=Agg" TIMEOUT 300)
+    ENVIRONMENT "${cli};MPLBACKEND=Agg" RUN_SERIAL TIMEOUT 300)
   # slung sweep: identical results over threads / MPI ranks / shards, distributions, resume
   # after a kill, failures as rows, bad specs
   slung_python_tests(sweep ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_sweep.py
