@@ -37,6 +37,8 @@ add_library(slung
   src/model/kane.cpp
   src/model/plant.cpp
   src/model/wind.cpp
+  src/model/linearization.cpp
+  src/core/riccati.cpp
   src/model/attitude.cpp
   src/guidance/reference_model.cpp
   src/guidance/route.cpp
@@ -44,6 +46,11 @@ add_library(slung
   src/control/force_to_attitude.cpp
   src/control/angle_rate_filter.cpp
   src/control/open_loop.cpp
+  src/control/cascade_pid.cpp
+  src/control/ardupilot_slung.cpp
+  src/control/geometric.cpp
+  src/control/lqr.cpp
+  src/control/controllers.cpp
   src/control/flight_controller.cpp
   src/sim/config.cpp
   src/sim/simulator.cpp

@@ -325,6 +325,32 @@ def plot_sweep(src, out, pdf):
     return {"kind": "sweep", "info": info, "figures": written, "src": src, "aggregate": agg}
 
 
+BENCHMARK_BARS = [("nominal_error_mean_m", "UAV tracking error, mean [m]"),
+                  ("load_error_mean_m", "load tracking error, mean [m]"),
+                  ("swing_peak_deg", "peak swing [deg]"),
+                  ("oscillation_rms_deg", "oscillation about the mean [deg]"),
+                  ("tilt_rms_deg", "tilt RMS [deg]"),
+                  ("time_to_goal_s", "time to within 0.5 m [s]")]
+
+
+def fig_benchmark(rows, out, pdf, written, name):
+    """The controller comparison: one bar per run for each benchmark metric."""
+    labels = [r["label"] for r in rows]
+    fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
+    for ax, (key, title) in zip(axes.flat, BENCHMARK_BARS):
+        vals = [r.get(key) if r.get("status") == "completed" else None for r in rows]
+        ys = [v if isinstance(v, (int, float)) else 0.0 for v in vals]
+        bars = ax.bar(range(len(labels)), ys, color=[f"C{i % 10}" for i in range(len(labels))])
+        for b, v in zip(bars, vals):
+            if v is None:
+                ax.text(b.get_x() + b.get_width() / 2, 0, "n/a", ha="center", va="bottom", fontsize=7)
+        ax.set_xticks(range(len(labels)))
+        ax.set_xticklabels(labels, rotation=35, ha="right", fontsize=7)
+        ax.set_title(title, fontsize=9)
+        ax.grid(True, axis="y", alpha=0.3)
+    save(fig, out, name, pdf, written)
+
+
 # ---- per target ----------------------------------------------------------------------
 
 def plot_target(src, out, pdf):
@@ -335,13 +361,15 @@ def plot_target(src, out, pdf):
     if os.path.isfile(os.path.join(src, "compare.json")):
         cmp = load_json(os.path.join(src, "compare.json"))
         runs = []
-        for row in cmp.get("modes", []):
-            d = os.path.join(src, row["mode"])
-            runs.append((row["mode"], load_log(d), load_json(os.path.join(d, "summary.json"))))
+        for row in cmp.get("runs", []):
+            d = os.path.join(src, row["label"])
+            runs.append((row["label"], load_log(d), load_json(os.path.join(d, "summary.json"))))
         if not runs:
-            raise InputError(f"{src}/compare.json: no modes")
+            raise InputError(f"{src}/compare.json: no runs")
         kind, info = "compare", cmp
         prefix = "compare_"
+        if len({row.get("controller") for row in cmp["runs"]}) > 1:
+            fig_benchmark(cmp["runs"], out, pdf, written, "compare_benchmark")
     else:
         summary = load_json(os.path.join(src, "summary.json"))
         runs = [(mode_label(summary), load_log(src), summary)]
@@ -396,9 +424,9 @@ def write_index(out_root, results, version):
                 parts.append(table(rows, list(rows[0].keys())))
             scen = res["info"].get("scenario") or ""
         elif res["kind"] == "compare":
-            keys = ["mode"] + [k for k in res["info"]["modes"][0].keys() if k != "mode"]
-            parts.append(table(res["info"]["modes"], keys))
-            scen = os.path.join(res["src"], res["info"]["modes"][0]["mode"], "scenario.yaml")
+            keys = ["label"] + [k for k in res["info"]["runs"][0].keys() if k != "label"]
+            parts.append(table(res["info"]["runs"], keys))
+            scen = os.path.join(res["src"], res["info"]["runs"][0]["label"], "scenario.yaml")
         else:
             info = res["info"]
             keys = [k for k in info.keys() if not isinstance(info[k], (list, dict))]

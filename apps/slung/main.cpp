@@ -123,6 +123,16 @@ and prints a table:
   lag_s       arrival lag of the controller's reference behind the nominal one (Fig. 18)
   resid/none_%  resid_rms against mode none (when none is among the modes)
 Writes DIR/compare.csv, DIR/compare.json and each mode's run under DIR/<mode>/.
+
+With --controllers (docs/benchmarks.md), runs each controller in each --mode (by default
+the scenario's own mode) into DIR/<controller>/ (one mode) or DIR/<controller>/<mode>/ and
+prints the benchmark table instead:
+  nom_err_m, nom_max_m   UAV tracking error |p - r_nominal| against the unshaped reference
+  load_err_m  the load's tracking error |p_L - (r_nominal + L e3)|, mean
+  t_goal_s    time after which the UAV stays within 0.5 m of the last waypoint
+  osc_rms     RMS of the load angles about their mean in the residual window [deg]
+  tilt_rms    RMS tilt of the attitude set-point [deg]; thr_dev_% RMS thrust deviation
+              from hover [%]; sat_s time at the tilt or thrust limit [s]
 Exit status: 0 when every mode's run completed, 5 when one diverged or faulted (see
 `slung run --help`), 2 on bad input.)";
 
@@ -150,15 +160,46 @@ std::vector<std::string> split_modes(const std::string& text) {
   return modes;
 }
 
-int cmd_compare(const std::string& file, const std::string& modes_text,
-                const std::vector<std::string>& sets, const std::string& out, bool no_log) {
-  const std::vector<std::string> modes = split_modes(modes_text);
+std::vector<std::string> split_controllers(const std::string& text) {
+  std::vector<std::string> names;
+  std::string::size_type start = 0;
+  while (start <= text.size()) {
+    const auto comma = text.find(',', start);
+    const std::string c =
+        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
+    const auto type = slung::parse_controller_type(c);
+    if (!type || *type == slung::ControllerType::kOpenLoop)
+      throw slung::io::ScenarioError("--controllers " + text + ": '" + c +
+                                     "' is not a feedback controller (backstepping, pid, "
+                                     "ardupilot_slung, geometric, lqr)");
+    names.push_back(c);
+    if (comma == std::string::npos) break;
+    start = comma + 1;
+  }
+  return names;
+}
+
+int cmd_compare(const std::string& file, const std::string& modes_text, bool modes_given,
+                const std::string& controllers_text, const std::vector<std::string>& sets,
+                const std::string& out, bool no_log) {
+  std::vector<std::string> modes = split_modes(modes_text);
+  const std::vector<std::string> controllers =
+      controllers_text.empty() ? std::vector<std::string>{} : split_controllers(controllers_text);
   const slung::Scenario scenario = slung::io::load_scenario(file, sets);
+  // controllers without --modes: each in the scenario's own damping mode
+  if (!controllers.empty() && !modes_given) modes = {slung::to_string(scenario.damping.mode)};
   slung::io::prepare_output_directory(out);
-  const auto rows = slung::io::run_compare(scenario, modes, out, !no_log);
-  std::printf("%s: damping modes compared\n", scenario.name.c_str());
-  std::fputs(slung::io::compare_table(rows).c_str(), stdout);
-  std::printf("wrote %s/{compare.csv,compare.json} and %s/<mode>/\n", out.c_str(), out.c_str());
+  const auto rows = slung::io::run_compare(scenario, modes, out, !no_log, controllers);
+  if (controllers.empty()) {
+    std::printf("%s: damping modes compared\n", scenario.name.c_str());
+    std::fputs(slung::io::compare_table(rows).c_str(), stdout);
+    std::printf("wrote %s/{compare.csv,compare.json} and %s/<mode>/\n", out.c_str(), out.c_str());
+  } else {
+    std::printf("%s: controllers compared\n", scenario.name.c_str());
+    std::fputs(slung::io::benchmark_table(rows).c_str(), stdout);
+    std::printf("wrote %s/{compare.csv,compare.json} and %s/<controller>[/<mode>]/\n", out.c_str(),
+                out.c_str());
+  }
   for (const auto& [name, m] : rows)
     if (m.status != slung::RunStatus::kCompleted) return kExitRunFailed;
   return 0;
@@ -461,7 +502,13 @@ int run_main(int argc, char** argv) {
   auto* compare = app.add_subcommand(
       "compare", "Run one scenario under several swing-damping modes and compare them");
   compare->add_option("scenario", compare_file, "Scenario YAML file")->required();
-  compare->add_option("--modes", modes, "Comma-separated damping modes")->capture_default_str();
+  auto* modes_option =
+      compare->add_option("--modes", modes, "Comma-separated damping modes")->capture_default_str();
+  std::string controllers;
+  compare->add_option("--controllers", controllers,
+                      "Comma-separated controllers (controller.type: backstepping, pid, "
+                      "ardupilot_slung, geometric, lqr), each run in every --mode (default: the "
+                      "scenario's own mode)");
   compare->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
       ->type_name("PATH=VALUE")
       ->allow_extra_args(false);
@@ -593,7 +640,9 @@ int run_main(int argc, char** argv) {
     if (*sweep) return cmd_sweep(sw);
     if (*fly) return cmd_fly(fly_cli);
     if (*sitl) return cmd_sitl(sitl_cli);
-    if (*compare) return cmd_compare(compare_file, modes, sets, out, no_log);
+    if (*compare)
+      return cmd_compare(compare_file, modes, modes_option->count() > 0, controllers, sets, out,
+                         no_log);
     if (*fields) return cmd_fields(md_fields);
     if (*cols) return cmd_columns(md_columns);
     if (*mets) return cmd_metrics(md_metrics);

@@ -54,6 +54,22 @@ constexpr MetricInfo kMetrics[] = {
                  false),
     SLUNG_METRIC(arrival_lag_s, "lag_s", "s",
                  "arrival of the controller's reference after the nominal one", true),
+    SLUNG_METRIC(nominal_error_mean_m, "nom_err_m", "m",
+                 "mean of |p - r_nominal|: tracking of the unshaped reference", true),
+    SLUNG_METRIC(nominal_error_max_m, "nom_max_m", "m", "max of |p - r_nominal|", true),
+    SLUNG_METRIC(load_error_mean_m, "load_err_m", "m",
+                 "mean of |p_L - (r_nominal + L e3)|: the load's tracking", true),
+    SLUNG_METRIC(load_error_max_m, "load_max_m", "m", "max of |p_L - (r_nominal + L e3)|", true),
+    SLUNG_METRIC(time_to_goal_s, "t_goal_s", "s",
+                 "time after which the UAV stays within 0.5 m of the last waypoint", true),
+    SLUNG_METRIC(oscillation_rms_deg, "osc_rms", "deg",
+                 "RMS of the load angles about their mean in the residual window", true),
+    SLUNG_METRIC(tilt_rms_deg, "tilt_rms", "deg", "RMS tilt of the attitude set-point", true),
+    SLUNG_METRIC(tilt_max_deg, "tilt_max", "deg", "max tilt of the attitude set-point", true),
+    SLUNG_METRIC(thrust_dev_rms_pct, "thr_dev_%", "%",
+                 "RMS of the thrust's deviation from the hover thrust, in % of it", true),
+    SLUNG_METRIC(saturation_time_s, "sat_s", "s",
+                 "time with the set-point at its tilt or thrust limit", true),
     MetricInfo{"controller_faults", "faults", "-", "control steps with a fault status",
                [](const RunMetrics& m) { return static_cast<double>(m.controller_faults); },
                [](RunMetrics& m, double v) {
@@ -106,7 +122,9 @@ MetricsAccumulator::MetricsAccumulator(const AnalysisConfig& a)
     : goal_(a.goal_N),
       last_index_(a.waypoint_count > 0 ? a.waypoint_count - 1 : 0),
       analysis_(a.params),
-      wind_N_(a.mean_wind_force_N) {}
+      wind_N_(a.mean_wind_force_N),
+      length_(a.cable_length),
+      hover_force_(a.hover_force > 0.0 ? a.hover_force : 1.0) {}
 
 void MetricsAccumulator::add(const StepRecord& rec) {
   const double err = (rec.plant.p_N - rec.reference.r).norm();
@@ -143,7 +161,35 @@ void MetricsAccumulator::add(const StepRecord& rec) {
     ++residual_n_;
     residual_sq_ += swing * swing;
     residual_max_ = std::max(residual_max_, swing);
+    const LoadAngles a = load_angles(rec.plant);
+    osc_phi_ += a.phi;
+    osc_phi2_ += a.phi * a.phi;
+    osc_theta_ += a.theta;
+    osc_theta2_ += a.theta * a.theta;
   }
+
+  // the benchmark's measures
+  const double nom = (rec.plant.p_N - rec.nominal.r).norm();
+  const Vec3 load_ref = rec.nominal.r + length_ * Vec3::UnitZ();
+  const double load_err = (rec.plant.p_N + length_ * rec.plant.n_N - load_ref).norm();
+  nom_sum_ += nom;
+  nom_max_ = std::max(nom_max_, nom);
+  load_sum_ += load_err;
+  load_max_ = std::max(load_max_, load_err);
+  if (!((rec.plant.p_N - goal_).norm() <= 0.5)) {
+    outside_goal_t_ = t;
+    ever_outside_ = true;
+  }
+  const double tilt =
+      std::acos(std::clamp(std::cos(rec.attitude.roll) * std::cos(rec.attitude.pitch), -1.0, 1.0)) *
+      kRadToDeg;
+  tilt_sq_ += tilt * tilt;
+  tilt_max_ = std::max(tilt_max_, tilt);
+  const double thrust = 100.0 * (rec.attitude.thrust_force - hover_force_) / hover_force_;
+  thrust_sq_ += thrust * thrust;
+  if (n_ > 1 && (rec.attitude.tilt_limited || rec.attitude.thrust_limited))
+    saturated_ += t - prev_t_;
+  prev_t_ = t;
 
   if (rec.control.status != ControlStatus::kOk &&
       rec.control.status != ControlStatus::kForceLimited)
@@ -172,6 +218,24 @@ RunMetrics MetricsAccumulator::finish() const {
   }
   // settled only if the swing stayed below the threshold for the rest of the run
   if (last_exceed_t_ < last_t_) m.swing_settle_time_s = last_exceed_t_ < 0.0 ? 0.0 : last_exceed_t_;
+  m.nominal_error_mean_m = nom_sum_ / n;
+  m.nominal_error_max_m = nom_max_;
+  m.load_error_mean_m = load_sum_ / n;
+  m.load_error_max_m = load_max_;
+  if (!ever_outside_)
+    m.time_to_goal_s = 0.0;
+  else if (outside_goal_t_ < last_t_)
+    m.time_to_goal_s = outside_goal_t_;
+  if (residual_n_ > 0) {
+    const double k = static_cast<double>(residual_n_);
+    const double var = std::max(0.0, osc_phi2_ / k - (osc_phi_ / k) * (osc_phi_ / k)) +
+                       std::max(0.0, osc_theta2_ / k - (osc_theta_ / k) * (osc_theta_ / k));
+    m.oscillation_rms_deg = std::sqrt(var) * kRadToDeg;
+  }
+  m.tilt_rms_deg = std::sqrt(tilt_sq_ / n);
+  m.tilt_max_deg = tilt_max_;
+  m.thrust_dev_rms_pct = std::sqrt(thrust_sq_ / n);
+  m.saturation_time_s = saturated_;
   if (arrival_nominal_t_ >= 0.0) m.arrival_time_nominal_s = arrival_nominal_t_;
   if (arrival_reference_t_ >= 0.0) m.arrival_time_reference_s = arrival_reference_t_;
   m.arrival_lag_s = m.arrival_time_reference_s - m.arrival_time_nominal_s;

@@ -6,6 +6,15 @@ std::unique_ptr<Controller> make_controller(const FlightControllerConfig& c) {
   switch (c.type) {
     case ControllerType::kOpenLoop:
       return std::make_unique<OpenLoopReplay>(c.model, c.gains, c.open_loop);
+    case ControllerType::kPid:
+      return std::make_unique<CascadePidLaw>(c.model, c.baselines.pid);
+    case ControllerType::kArduPilotSlung:
+      return std::make_unique<ArduPilotSlungLaw>(c.model, c.baselines.pid,
+                                                 c.baselines.ardupilot_slung);
+    case ControllerType::kGeometric:
+      return std::make_unique<GeometricLaw>(c.model, c.baselines.geometric);
+    case ControllerType::kLqr:
+      return std::make_unique<LqrLaw>(c.model, c.baselines.lqr, c.control_period);
     case ControllerType::kBackstepping:
       break;
   }
@@ -44,6 +53,14 @@ const FlightCommand& FlightController::update(double t, const Measurement& m) {
   in.t = t;
   in.eta << m.p_N, m.load.phi, m.load.theta;
   in.nu << m.v_N, m.load.phi_dot, m.load.theta_dot;
+  if (m.payload_valid) {
+    in.payload_p_N = m.payload_p_N;
+    in.payload_v_N = m.payload_v_N;
+  } else {
+    const PlantState s = plant_state_from_angles(m.p_N, m.v_N, m.load);
+    in.payload_p_N = s.p_N + config_.model.load.length * s.n_N;
+    in.payload_v_N = s.v_N + config_.model.load.length * s.n_dot_N;
+  }
 
   // guidance: route target, then the reference sample at t through the damping generator
   c.target_N = route_.update(m.p_N, dt);

@@ -110,11 +110,21 @@ constexpr Column kCompareColumns[] = {{"swing_peak_deg", "%.2f"},
                                       {"tracking_error_max_m", "%.4f", 10},
                                       {"reference_speed_peak_mps", "%.3f"},
                                       {"arrival_lag_s", "%.2f"}};
+constexpr Column kBenchmarkColumns[] = {
+    {"nominal_error_mean_m", "%.4f", 10}, {"nominal_error_max_m", "%.3f"},
+    {"load_error_mean_m", "%.4f", 10},    {"time_to_goal_s", "%.1f"},
+    {"swing_peak_deg", "%.2f"},           {"swing_residual_rms_deg", "%.3f"},
+    {"oscillation_rms_deg", "%.3f"},      {"tilt_rms_deg", "%.2f"},
+    {"thrust_dev_rms_pct", "%.2f", 10},   {"saturation_time_s", "%.2f"}};
 constexpr const char* kCompareKeys[] = {
     "swing_peak_deg",       "swing_residual_rms_deg", "swing_residual_max_deg",
     "swing_settle_time_s",  "tracking_error_mean_m",  "tracking_error_max_m",
     "tracking_error_rms_m", "final_position_error_m", "reference_speed_peak_mps",
-    "arrival_lag_s",        "wind_estimate_error_N",  "swing_rms_deg"};
+    "arrival_lag_s",        "wind_estimate_error_N",  "swing_rms_deg",
+    "nominal_error_mean_m", "nominal_error_max_m",    "load_error_mean_m",
+    "load_error_max_m",     "time_to_goal_s",         "oscillation_rms_deg",
+    "tilt_rms_deg",         "tilt_max_deg",           "thrust_dev_rms_pct",
+    "saturation_time_s"};
 
 const MetricInfo& metric(const char* name) {
   const MetricInfo* m = find_metric(name);
@@ -124,35 +134,59 @@ const MetricInfo& metric(const char* name) {
 
 }  // namespace
 
-std::vector<std::pair<std::string, RunMetrics>> run_compare(const Scenario& scenario,
-                                                            const std::vector<std::string>& modes,
-                                                            const std::filesystem::path& dir,
-                                                            bool write_log) {
+std::vector<std::pair<std::string, RunMetrics>> run_compare(
+    const Scenario& scenario, const std::vector<std::string>& modes,
+    const std::filesystem::path& dir, bool write_log, const std::vector<std::string>& controllers) {
   std::vector<std::pair<std::string, RunMetrics>> rows;
-  remove_owned(dir, {"compare.csv", "compare.json", "figures"});
-  for (const auto& name : modes) {
-    const auto mode = parse_damping_mode(name);
-    if (!mode)
+  struct Run {
+    std::string controller, mode;
+  };
+  std::vector<Run> runs;
+  for (const auto& name : modes)
+    if (!parse_damping_mode(name))
       throw ScenarioError("--modes: '" + name + "' is not a damping mode (" +
                           damping_mode_grammar() + ")");
-    Scenario s = scenario;
-    s.damping.mode = *mode;
-    s.name = scenario.name + "/" + name;
-    const std::filesystem::path sub = dir / name;
-    prepare_output_directory(sub);
-    rows.emplace_back(name, run_to_directory(s, sub, write_log));
+  for (const auto& c : controllers)
+    if (!parse_controller_type(c) || c == "open_loop")
+      throw ScenarioError("--controllers: '" + c + "' is not a feedback controller (" +
+                          "backstepping, pid, ardupilot_slung, geometric, lqr)");
+  remove_owned(dir, {"compare.csv", "compare.json", "figures"});
+  std::vector<std::string> labels;
+  if (controllers.empty()) {
+    for (const auto& m : modes) runs.push_back({"", m});
+  } else {
+    for (const auto& c : controllers)
+      for (const auto& m : modes) runs.push_back({c, m});
   }
-  // compare.csv and compare.json: one row per mode
-  std::string csv = "mode,status";
+  for (const Run& r : runs) {
+    Scenario s = scenario;
+    s.damping.mode = *parse_damping_mode(r.mode);
+    std::string label = r.mode;
+    if (!r.controller.empty()) {
+      s.controller_type = *parse_controller_type(r.controller);
+      label = modes.size() == 1 ? r.controller : r.controller + "/" + r.mode;
+    }
+    s.name = scenario.name + "/" + label;
+    const std::filesystem::path sub = dir / label;
+    prepare_output_directory(sub);
+    rows.emplace_back(label, run_to_directory(s, sub, write_log));
+    labels.push_back(r.controller.empty() ? std::string(to_string(scenario.controller_type))
+                                          : r.controller);
+  }
+  // compare.csv and compare.json: one row per run
+  std::string csv = "label,controller,mode,status";
   for (const char* k : kCompareKeys) csv += std::string(",") + k;
   csv += "\n";
   nlohmann::json j;
   j["scenario"] = scenario.name;
   j["slung_version"] = SLUNG_VERSION;
-  for (const auto& [name, m] : rows) {
-    csv += name + "," + to_string(m.status);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const auto& [name, m] = rows[i];
+    csv += name + "," + labels[i] + "," + runs[i].mode + "," + to_string(m.status);
     nlohmann::json row;
-    row["mode"] = name;
+    row["label"] = name;
+    row["controller"] = labels[i];
+    row["mode"] = runs[i].mode;
     row["status"] = to_string(m.status);
     for (const char* k : kCompareKeys) {
       const double v = metric(k).get(m);
@@ -162,7 +196,7 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(const Scenario& scen
       row[k] = std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
     }
     csv += "\n";
-    j["modes"].push_back(row);
+    j["runs"].push_back(row);
   }
   write_text(dir / "compare.csv", csv);
   write_text(dir / "compare.json", j.dump(2) + "\n");
@@ -218,6 +252,13 @@ std::string compare_table(const std::vector<std::pair<std::string, RunMetrics>>&
                       to_string(m.status));
         return std::string(line);
       });
+}
+
+std::string benchmark_table(const std::vector<std::pair<std::string, RunMetrics>>& rows) {
+  int width = 16;
+  for (const auto& [name, m] : rows) width = std::max(width, static_cast<int>(name.size()) + 2);
+  return table("controller", width, kBenchmarkColumns, "  status", rows,
+               [](const RunMetrics& m) { return std::string("  ") + to_string(m.status); });
 }
 
 std::string metrics_table(const std::vector<std::pair<std::string, RunMetrics>>& rows) {

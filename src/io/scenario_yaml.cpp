@@ -469,17 +469,13 @@ void controller_fields(std::vector<Field>& v) {
     v.push_back(f);
   }
   v.push_back(choice(
-      "controller.type", {"backstepping", "open_loop"},
+      "controller.type", controller_type_names(),
       "backstepping = Theorem 1; open_loop = replay controller.open_loop_file (the controller "
-      "still runs, unapplied)",
-      [](Spec& s, const std::string& c) {
-        s.s.controller_type =
-            c == "open_loop" ? ControllerType::kOpenLoop : ControllerType::kBackstepping;
-      },
-      [](const Spec& s) {
-        return std::string(s.s.controller_type == ControllerType::kOpenLoop ? "open_loop"
-                                                                            : "backstepping");
-      }));
+      "still runs, unapplied); pid = load-unaware cascaded position control; ardupilot_slung = "
+      "pid with ArduPilot's slung-payload law; geometric = Sreenath-Lee-Kumar load-position "
+      "control; lqr = LQR with integral action (docs/benchmarks.md)",
+      [](Spec& s, const std::string& c) { s.s.controller_type = *parse_controller_type(c); },
+      [](const Spec& s) { return std::string(to_string(s.s.controller_type)); }));
   {
     Field f;
     f.info = {"controller.open_loop_file",
@@ -532,6 +528,96 @@ void controller_fields(std::vector<Field>& v) {
   v.push_back(scalar("controller.attitude.hover_thrust", "-", Range{0.0, 1.0, true, true},
                      "Normalized thrust that holds (m_c + m_L) g (paper: 0.5)",
                      [](Spec& s) -> double& { return s.s.attitude.hover_thrust; }));
+}
+
+// controller.{pid, ardupilot_slung, geometric, lqr}.*: the baselines of docs/benchmarks.md
+void baseline_fields(std::vector<Field>& v) {
+#define SLUNG_BASELINE(path, unit, range, description, member)     \
+  v.push_back(scalar("controller." path, unit, range, description, \
+                     [](Spec& s) -> double& { return s.s.baselines.member; }))
+  const Range speed{0.0, 100.0, true, false};
+  const Range gain10{0.0, 10.0, false, false};
+  const Range open1000{0.0, 1000.0, true, false};
+  const Range closed1000{0.0, 1000.0, false, false};
+  const Range angle{0.0, 90.0, true, false};
+  const Range fraction{0.0, 10.0, true, false};
+  SLUNG_BASELINE("pid.pos_p_xy", "1/s", positive(), "Position P, horizontal (PSC_POSXY_P)",
+                 pid.pos_p_xy);
+  SLUNG_BASELINE("pid.pos_p_z", "1/s", positive(), "Position P, vertical (PSC_POSZ_P)",
+                 pid.pos_p_z);
+  SLUNG_BASELINE("pid.vel_p_xy", "1/s", positive(), "Velocity P, horizontal (PSC_VELXY_P)",
+                 pid.vel_p_xy);
+  SLUNG_BASELINE("pid.vel_i_xy", "1/s^2", non_negative(), "Velocity I, horizontal (PSC_VELXY_I)",
+                 pid.vel_i_xy);
+  SLUNG_BASELINE("pid.vel_d_xy", "-", non_negative(), "Velocity D, horizontal (PSC_VELXY_D)",
+                 pid.vel_d_xy);
+  SLUNG_BASELINE("pid.vel_p_z", "1/s", positive(), "Velocity P, vertical (PSC_VELZ_P)",
+                 pid.vel_p_z);
+  SLUNG_BASELINE("pid.vel_i_z", "1/s^2", non_negative(), "Velocity I, vertical", pid.vel_i_z);
+  SLUNG_BASELINE("pid.vel_d_z", "-", non_negative(), "Velocity D, vertical", pid.vel_d_z);
+  SLUNG_BASELINE("pid.d_filter_hz", "Hz", positive(),
+                 "Low-pass cut-off of the velocity-error derivative (PSC_VELXY_FLTD)",
+                 pid.d_filter_hz);
+  SLUNG_BASELINE("pid.i_max_xy", "m/s^2", non_negative(),
+                 "Horizontal integrator limit (PSC_VELXY_IMAX)", pid.i_max_xy);
+  SLUNG_BASELINE("pid.i_max_z", "m/s^2", non_negative(), "Vertical integrator limit", pid.i_max_z);
+  SLUNG_BASELINE("pid.speed_max_xy", "m/s", speed, "Horizontal speed limit (WPNAV_SPEED)",
+                 pid.speed_max_xy);
+  SLUNG_BASELINE("pid.speed_up", "m/s", speed, "Climb-rate limit (WPNAV_SPEED_UP)", pid.speed_up);
+  SLUNG_BASELINE("pid.speed_down", "m/s", speed, "Descent-rate limit (WPNAV_SPEED_DN)",
+                 pid.speed_down);
+  SLUNG_BASELINE("pid.accel_max_xy", "m/s^2", speed, "Horizontal acceleration limit",
+                 pid.accel_max_xy);
+  SLUNG_BASELINE("pid.accel_max_z", "m/s^2", speed, "Vertical acceleration limit", pid.accel_max_z);
+  SLUNG_BASELINE("ardupilot_slung.vel_p", "s", gain10,
+                 "Payload acceleration to velocity offset (SLUP_VEL_P)", ardupilot_slung.vel_p);
+  SLUNG_BASELINE("ardupilot_slung.wp_pos_p", "1/s", gain10,
+                 "Return of the offset to the waypoint (SLUP_WP_POS_P)", ardupilot_slung.wp_pos_p);
+  SLUNG_BASELINE("ardupilot_slung.rest_offset_tc", "s", open1000,
+                 "Resting-offset filter constant; the filter's time constant is TC / (2 pi) "
+                 "(SLUP_RESTOFS_TC)",
+                 ardupilot_slung.rest_offset_tc);
+  SLUNG_BASELINE("ardupilot_slung.dist_max", "m", closed1000,
+                 "Control only while the payload is within this horizontally; 0 = no limit, "
+                 "resting offset never valid (SLUP_DIST_MAX)",
+                 ardupilot_slung.dist_max);
+  SLUNG_BASELINE("ardupilot_slung.payload_rate", "Hz", open1000,
+                 "Rate of the payload position messages the law differences",
+                 ardupilot_slung.payload_rate);
+  SLUNG_BASELINE("ardupilot_slung.shaping_accel", "m/s^2", positive(),
+                 "AC_PosControl's acceleration limit when it shapes the offsets (WPNAV_ACCEL)",
+                 ardupilot_slung.shaping_accel);
+  SLUNG_BASELINE("ardupilot_slung.shaping_jerk", "m/s^3", positive(),
+                 "AC_PosControl's jerk limit when it shapes the offsets (PSC_JERK_XY)",
+                 ardupilot_slung.shaping_jerk);
+  SLUNG_BASELINE("geometric.load_frequency", "rad/s", positive(),
+                 "w_x of the load-position loop: k_x = M w_x^2", geometric.load_frequency);
+  SLUNG_BASELINE("geometric.load_damping", "-", positive(),
+                 "zeta_x of the load-position loop: k_v = 2 zeta_x M w_x", geometric.load_damping);
+  SLUNG_BASELINE("geometric.cable_frequency", "rad/s", positive(),
+                 "w_q of the cable-direction loop: k_q = m_c L w_q^2", geometric.cable_frequency);
+  SLUNG_BASELINE("geometric.cable_damping", "-", positive(),
+                 "zeta_q of the cable-direction loop: k_w = 2 zeta_q m_c L w_q",
+                 geometric.cable_damping);
+  SLUNG_BASELINE("geometric.integral_rate", "1/s", non_negative(),
+                 "w_i of the load-position integral, k_i = k_x w_i (0 = the paper's law)",
+                 geometric.integral_rate);
+  SLUNG_BASELINE("geometric.integral_limit", "N", non_negative(), "Cap on the integral force |I|",
+                 geometric.integral_limit);
+  SLUNG_BASELINE("lqr.position", "m", positive(), "Bryson's largest position error", lqr.position);
+  SLUNG_BASELINE("lqr.velocity", "m/s", positive(), "Bryson's largest velocity error",
+                 lqr.velocity);
+  SLUNG_BASELINE("lqr.angle_deg", "deg", angle, "Bryson's largest load angle", lqr.angle_deg);
+  SLUNG_BASELINE("lqr.rate_deg", "deg/s", positive(), "Bryson's largest load-angle rate",
+                 lqr.rate_deg);
+  SLUNG_BASELINE("lqr.integral", "m s", positive(),
+                 "Bryson's largest integral of the position error", lqr.integral);
+  SLUNG_BASELINE("lqr.force_fraction", "-", fraction,
+                 "Bryson's largest force deviation from hover, as a fraction of (m_c + m_L) g",
+                 lqr.force_fraction);
+  SLUNG_BASELINE("lqr.integral_limit", "m s", non_negative(),
+                 "Cap on the integral of the position error (anti-windup)", lqr.integral_limit);
+#undef SLUNG_BASELINE
 }
 
 // reference.*: the reference model (53)-(58)
@@ -797,6 +883,18 @@ void sensor_fields(std::vector<Field>& v) {
       "sensors.encoders.dropout_fade", "s", non_negative(),
       "During a dropout the controller's angle estimate fades to hanging straight over this time",
       [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_fade; }));
+  v.push_back(scalar("sensors.payload.position_noise", "m", non_negative(),
+                     "Payload GNSS position noise, 1-sigma per axis (ardupilot_slung reads it)",
+                     [](Spec& s) -> double& { return s.s.sensors.payload.position_noise; }));
+  v.push_back(scalar("sensors.payload.velocity_noise", "m/s", non_negative(),
+                     "Payload GNSS velocity noise, 1-sigma per axis",
+                     [](Spec& s) -> double& { return s.s.sensors.payload.velocity_noise; }));
+  v.push_back(scalar("sensors.payload.rate", "Hz", non_negative(),
+                     "Payload GNSS sample rate, held between samples (0 = every control step)",
+                     [](Spec& s) -> double& { return s.s.sensors.payload.rate; }));
+  v.push_back(scalar("sensors.payload.latency", "s", Range{0.0, 10.0, false, false},
+                     "Payload GNSS delay, rounded to whole control steps",
+                     [](Spec& s) -> double& { return s.s.sensors.payload.latency; }));
 }
 
 // analysis.*: the windows of the metrics
@@ -872,6 +970,7 @@ const std::vector<Field>& registry() {
     plant_fields(v);
     system_fields(v);
     controller_fields(v);
+    baseline_fields(v);
     reference_fields(v);
     damping_fields(v);
     mission_fields(v);

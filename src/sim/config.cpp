@@ -73,6 +73,7 @@ Config resolve(const Scenario& s) {
   f.gains = s.gains;
   f.type = s.controller_type;
   f.open_loop = s.open_loop;
+  f.baselines = s.baselines;
   f.reference = s.reference;
   f.route = s.route;
   f.damping = resolve_damping(s);
@@ -110,6 +111,8 @@ Config resolve(const Scenario& s) {
   a.waypoint_count = s.route.waypoints.size();
   a.mean_wind_force_N = mean_wind_force(s);
   a.duration = s.simulation.duration;
+  a.cable_length = s.system.load.length;
+  a.hover_force = s.system.total_mass() * s.system.gravity;
 
   c.flight = s.flight;
   return c;

@@ -125,10 +125,10 @@ TEST(Cli, CompareRunsEachModeAndWritesTheTable) {
     EXPECT_NE(r.output.find(s), std::string::npos) << s;
   std::ifstream js(out / "compare.json");
   const nlohmann::json j = nlohmann::json::parse(js);
-  ASSERT_EQ(j["modes"].size(), 3u);
-  EXPECT_EQ(j["modes"][2]["mode"], "zv+df+sigmoid");
-  EXPECT_LT(j["modes"][2]["swing_residual_rms_deg"].get<double>(),
-            j["modes"][0]["swing_residual_rms_deg"].get<double>());
+  ASSERT_EQ(j["runs"].size(), 3u);
+  EXPECT_EQ(j["runs"][2]["mode"], "zv+df+sigmoid");
+  EXPECT_LT(j["runs"][2]["swing_residual_rms_deg"].get<double>(),
+            j["runs"][0]["swing_residual_rms_deg"].get<double>());
   EXPECT_TRUE(fs::exists(out / "compare.csv"));
   std::ifstream summary(out / "zv" / "summary.json");
   EXPECT_EQ(nlohmann::json::parse(summary)["damping_mode"], "zv");

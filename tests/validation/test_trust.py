@@ -90,7 +90,7 @@ class Status(Case):
                   "--set", "controller.K2=[1e6,1e6,1e6,1e6,1e6]")
         self.assertEqual(r.returncode, 5, r.stdout + r.stderr)
         with open(os.path.join(out, "compare.json")) as fh:
-            self.assertEqual({m["status"] for m in json.load(fh)["modes"]}, {"diverged"})
+            self.assertEqual({m["status"] for m in json.load(fh)["runs"]}, {"diverged"})
 
     def test_a_good_run_is_completed_and_finite(self):
         out = self.out("ok")

@@ -41,6 +41,22 @@ struct RunMetrics {
   double arrival_time_nominal_s = std::numeric_limits<double>::quiet_NaN();
   double arrival_time_reference_s = std::numeric_limits<double>::quiet_NaN();
   double arrival_lag_s = std::numeric_limits<double>::quiet_NaN();
+  // the benchmark's measures (docs/benchmarks.md): tracking against the nominal reference
+  // (the same for every controller and damping mode), the load's tracking, arrival,
+  // oscillation about the mean swing, control effort and saturation
+  double nominal_error_mean_m = 0.0;  ///< mean of |p - r_nominal| [m]
+  double nominal_error_max_m = 0.0;   ///< [m]
+  double load_error_mean_m = 0.0;     ///< mean of |p_L - (r_nominal + L e3)| [m]
+  double load_error_max_m = 0.0;      ///< [m]
+  /// time after which the UAV stays within 0.5 m of the last waypoint [s]; NaN if not at the end
+  double time_to_goal_s = std::numeric_limits<double>::quiet_NaN();
+  /// RMS of the load angles about their mean in the residual window [deg]:
+  /// sqrt(var(phi_L) + var(theta_L)); the steady drag deflection does not count
+  double oscillation_rms_deg = std::numeric_limits<double>::quiet_NaN();
+  double tilt_rms_deg = 0.0;          ///< RMS tilt of the attitude set-point from level [deg]
+  double tilt_max_deg = 0.0;          ///< [deg]
+  double thrust_dev_rms_pct = 0.0;    ///< RMS of (k_f f - (m_c + m_L) g) / ((m_c + m_L) g) [%]
+  double saturation_time_s = 0.0;     ///< time with the set-point at its tilt or thrust limit [s]
   std::size_t samples = 0;            ///< control steps in the log
   std::size_t controller_faults = 0;  ///< steps whose status was not ok / force_limited
   double wall_time_s = 0.0;           ///< time spent simulating [s]
@@ -93,6 +109,13 @@ class MetricsAccumulator {
   double departure_t_ = -1.0;
   double arrival_nominal_t_ = -1.0, arrival_reference_t_ = -1.0;
   std::size_t faults_ = 0;
+  double length_ = 4.2, hover_force_ = 1.0;
+  double nom_sum_ = 0.0, nom_max_ = 0.0, load_sum_ = 0.0, load_max_ = 0.0;
+  double outside_goal_t_ = 0.0;  // last time beyond 0.5 m of the goal (-1: never)
+  bool ever_outside_ = false;
+  double osc_phi_ = 0.0, osc_phi2_ = 0.0, osc_theta_ = 0.0, osc_theta2_ = 0.0;
+  double tilt_sq_ = 0.0, tilt_max_ = 0.0, thrust_sq_ = 0.0, saturated_ = 0.0;
+  double prev_t_ = 0.0;
   Vec3 last_p_ = Vec3::Zero();
   Vec3 last_w_hat_ = Vec3::Zero();
 };

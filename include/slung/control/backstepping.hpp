@@ -48,6 +48,8 @@ struct ControllerInput {
   Vec5 nu = Vec5::Zero();   ///< [v_N [m/s], dphi_L [rad/s], dtheta_L [rad/s]]
   ReferenceSample reference;
   double t = 0.0;  ///< time of the step [s] (used by time-dependent laws, e.g. a replay)
+  Vec3 payload_p_N = Vec3::Zero();  ///< payload position [m] (Measurement::payload_p_N)
+  Vec3 payload_v_N = Vec3::Zero();  ///< payload velocity [m/s]
 };
 
 struct ControllerOutput {

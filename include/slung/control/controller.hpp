@@ -10,9 +10,15 @@ namespace slung {
 
 /// Which controller a flight controller runs.
 enum class ControllerType : unsigned char {
-  kBackstepping,  ///< Theorem 1
-  kOpenLoop,      ///< replay a force history (no feedback)
+  kBackstepping,    ///< Theorem 1
+  kOpenLoop,        ///< replay a force history (no feedback)
+  kPid,             ///< load-unaware cascaded position control (cascade_pid.hpp)
+  kArduPilotSlung,  ///< the cascade with ArduPilot's slung-payload law (ardupilot_slung.hpp)
+  kGeometric,       ///< Sreenath-Lee-Kumar load-position control (geometric.hpp)
+  kLqr,             ///< LQR with integral action on the hover linearization (lqr.hpp)
 };
+/// controller.type's name of a type ("backstepping", "pid", ...).
+const char* to_string(ControllerType type);
 
 class Controller {
  public:

@@ -10,6 +10,7 @@
 #include <memory>
 
 #include "slung/control/controller.hpp"
+#include "slung/control/controllers.hpp"
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/control/measurement.hpp"
 #include "slung/control/open_loop.hpp"
@@ -24,7 +25,8 @@ struct FlightControllerConfig {
   SlungParams model;  ///< the vehicle and load the controller believes
   BacksteppingGains gains;
   ControllerType type = ControllerType::kBackstepping;
-  ForceHistory open_loop;  ///< the force of kOpenLoop
+  ForceHistory open_loop;   ///< the force of kOpenLoop
+  BaselineGains baselines;  ///< the parameters of pid, ardupilot_slung, geometric, lqr
   ReferenceModelParams reference;
   RouteParams route{{Vec3(20.0, 0.0, -10.0)}};
   SwingDampingParams damping;  ///< tuned (no "auto" left)

@@ -12,6 +12,12 @@ struct Measurement {
   Vec3 v_N = Vec3::Zero();  ///< UAV velocity [m/s]
   LoadAngles load;          ///< phi_L, theta_L [rad] and their filtered rates [rad/s]
   bool load_valid = true;   ///< false while the load angles are not measured (a dropout)
+  /// the payload's own position and velocity (a GNSS on the payload, as ArduPilot's
+  /// slung-payload support uses); when not measured (payload_valid false) the flight
+  /// controller derives them from p, v and the load angles
+  Vec3 payload_p_N = Vec3::Zero();  ///< [m]
+  Vec3 payload_v_N = Vec3::Zero();  ///< [m/s]
+  bool payload_valid = false;
 };
 
 }  // namespace slung

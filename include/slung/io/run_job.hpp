@@ -39,15 +39,21 @@ std::string summary_json(const Scenario& scenario, const RunMetrics& metrics);
 
 /// `slung compare`: the scenario once per damping mode, each into DIR/<mode>/ (log.csv when
 /// write_log, summary.json, scenario.yaml), plus DIR/compare.csv and DIR/compare.json.
-/// Returns (mode name, metrics) in the order given.
-std::vector<std::pair<std::string, RunMetrics>> run_compare(const Scenario& scenario,
-                                                            const std::vector<std::string>& modes,
-                                                            const std::filesystem::path& dir,
-                                                            bool write_log = true);
+/// With controllers (controller.type names), once per controller and mode, into
+/// DIR/<controller>/ (one mode) or DIR/<controller>/<mode>/; the row's label is that folder.
+/// Returns (label, metrics) in the order given (controllers outer, modes inner).
+std::vector<std::pair<std::string, RunMetrics>> run_compare(
+    const Scenario& scenario, const std::vector<std::string>& modes,
+    const std::filesystem::path& dir, bool write_log = true,
+    const std::vector<std::string>& controllers = {});
 
 /// The damping comparison table (swing peak, residual RMS/max, settling time, tracking
 /// error, reference-speed peak, arrival lag, residual against `none` when present).
 std::string compare_table(const std::vector<std::pair<std::string, RunMetrics>>& rows);
+
+/// The controller benchmark's table (docs/benchmarks.md): tracking of the nominal reference
+/// by the UAV and by the load, time to the goal, swing, oscillation about the mean, effort.
+std::string benchmark_table(const std::vector<std::pair<std::string, RunMetrics>>& rows);
 
 /// A fixed-width metrics table, one row per (name, metrics).
 std::string metrics_table(const std::vector<std::pair<std::string, RunMetrics>>& rows);

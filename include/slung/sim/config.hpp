@@ -39,6 +39,8 @@ struct AnalysisConfig {
   std::size_t waypoint_count = 1;
   Vec3 mean_wind_force_N = Vec3::Zero();  ///< w of the wind-estimate error [N]
   double duration = 60.0;                 ///< [s]
+  double cable_length = 4.2;              ///< the true L [m] (the load's position)
+  double hover_force = 2.75 * 9.81;       ///< (m_c + m_L) g [N] (the thrust use)
 };
 
 struct Config {

@@ -13,6 +13,7 @@
 
 #include "slung/control/backstepping.hpp"
 #include "slung/control/controller.hpp"
+#include "slung/control/controllers.hpp"
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/control/open_loop.hpp"
 #include "slung/guidance/reference_model.hpp"
@@ -119,6 +120,7 @@ struct Scenario {
   BacksteppingGains gains;
   ControllerType controller_type = ControllerType::kBackstepping;
   ForceHistory open_loop;  ///< the force of kOpenLoop
+  BaselineGains baselines;  ///< controller.{pid, ardupilot_slung, geometric, lqr}.*
   ReferenceModelParams reference;
   AttitudeInterfaceSpec attitude;
   AttitudeMapping attitude_mapping = AttitudeMapping::kExact;

@@ -34,17 +34,28 @@ struct EncoderParams {
   double dropout_fade = 1.0;        ///< [s] the controller's angle estimate fades to 0 over this
 };
 
+/// A GNSS receiver on the payload (position and velocity of the load), as ArduPilot's
+/// slung-payload support flies with (a second autopilot on the payload, 10 Hz).
+struct PayloadGnssParams {
+  double position_noise = 0.0;  ///< 1-sigma per axis [m]
+  double velocity_noise = 0.0;  ///< 1-sigma per axis [m/s]
+  double rate = 0.0;            ///< sample rate [Hz], held between samples (0 = every step)
+  double latency = 0.0;         ///< delay [s], rounded to whole control steps
+};
+
 struct SensorParams {
   bool enabled = false;
   GnssInsParams gnss;
   EncoderParams encoders;
+  PayloadGnssParams payload;
   std::uint64_t seed = 1;
 };
 
 class SensorSuite {
  public:
-  /// dt: the control period [s]. Delay lines are allocated here, once.
-  SensorSuite(const SensorParams& params, double dt);
+  /// dt: the control period [s]; cable_length: the true L [m] (the payload GNSS measures
+  /// the load at p + L n). Delay lines are allocated here, once.
+  SensorSuite(const SensorParams& params, double dt, double cable_length = 0.0);
 
   void reset(const PlantState& initial);
 
@@ -61,6 +72,13 @@ class SensorSuite {
   std::size_t delay_ = 0;
   std::vector<Vec3> p_line_, v_line_;  // delayed GNSS/INS samples (ring)
   std::size_t head_ = 0;
+  double length_ = 0.0;
+  NormalRandom payload_rng_;  // its own stream: the other sensors' noise unchanged
+  std::size_t payload_delay_ = 0;
+  std::vector<Vec3> lp_line_, lv_line_;  // delayed payload GNSS samples (ring)
+  std::size_t payload_head_ = 0;
+  double next_payload_ = 0.0;
+  Vec3 held_lp_ = Vec3::Zero(), held_lv_ = Vec3::Zero();
   double next_gnss_ = 0.0, next_encoder_ = 0.0;
   Vec3 held_p_ = Vec3::Zero(), held_v_ = Vec3::Zero();
   Vec2 held_angles_ = Vec2::Zero();

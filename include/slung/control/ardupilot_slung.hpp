@@ -1,0 +1,64 @@
+#pragma once
+// ArduPilot's slung-payload law (libraries/AP_Scripting/applets/copter-slung-payload.lua,
+// Copter 4.6; docs/benchmarks.md), added to the cascaded position controller it runs on
+// (cascade_pid.hpp). The payload's position x_L and velocity v_L come from a GNSS on the
+// payload, as the script's GLOBAL_POSITION_INT does (slung's sensors.payload model, or
+// derived from the load angles where there is none), read at payload_rate. At each payload
+// sample k (period h):
+//
+//   a_L    = (v_L,k - v_L,k-1) / h                         raw difference, held between samples
+//   o_rest += (x_L - p - o_rest) h / (h + TC / (2 pi))      resting offset (horizontal)
+//   valid  = |v_L,xy| <= 1 m/s and |o_rest,xy| <= dist_max  (the script tests the payload's
+//                                                            raw velocity: see the notes)
+// and every control step (the script runs at 100 Hz; here at the control rate), horizontal:
+//
+//   v_off = -VEL_P a_L,xy - WP_POS_P (p_off + (valid ? o_rest : 0)),   p_off' = v_off
+//
+// AC_PosControl takes these as offset targets and shapes the offset it flies toward them
+// with its acceleration and jerk limits (shape_pos_vel_accel): here the flown velocity
+// offset follows v_off with an acceleration limited to shaping_accel and a jerk limited to
+// shaping_jerk (time constant shaping_accel / shaping_jerk), and the flown position offset
+// is its integral. The position controller flies r + p_flown with velocity dr + v_flown.
+// Control runs only while the payload is within dist_max horizontally (otherwise the
+// offset targets are held, as the script sends nothing).
+
+#include "slung/control/cascade_pid.hpp"
+
+namespace slung {
+
+struct ArduPilotSlungParams {
+  double vel_p = 0.5;            ///< SLUP_VEL_P: payload acceleration -> velocity offset [s]
+  double wp_pos_p = 0.05;        ///< SLUP_WP_POS_P: return to the waypoint [1/s]
+  double rest_offset_tc = 10.0;  ///< SLUP_RESTOFS_TC: resting-offset filter constant [s]
+  double dist_max = 15.0;        ///< SLUP_DIST_MAX: control only within this [m] (0: never valid)
+  double payload_rate = 10.0;    ///< payload position messages [Hz] (the script expects 10 Hz)
+  double shaping_accel = 2.5;    ///< offset shaping acceleration limit [m/s^2] (WPNAV_ACCEL)
+  double shaping_jerk = 5.0;     ///< offset shaping jerk limit [m/s^3] (PSC_JERK_XY)
+};
+
+class ArduPilotSlungLaw final : public Controller {
+ public:
+  ArduPilotSlungLaw(const SlungParams& model, const CascadeGains& gains,
+                    const ArduPilotSlungParams& params);
+  void start(const ControllerInput& initial) override;
+  ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& output) override;
+  const char* name() const override { return "ardupilot_slung"; }
+  /// The horizontal position offset p_off and velocity offset v_off [m, m/s] (z = 0).
+  const Vec3& position_offset() const { return p_off_; }
+  const Vec3& velocity_offset() const { return v_off_; }
+  const Vec3& payload_acceleration() const { return a_L_; }
+
+ private:
+  SlungParams model_;
+  ArduPilotSlungParams params_;
+  CascadePid pid_;
+  Vec3 p_off_ = Vec3::Zero(), v_off_ = Vec3::Zero();                         // the script's targets
+  Vec3 p_fly_ = Vec3::Zero(), v_fly_ = Vec3::Zero(), a_fly_ = Vec3::Zero();  // shaped
+  Vec3 a_L_ = Vec3::Zero(), last_v_L_ = Vec3::Zero();
+  Vec3 rest_ = Vec3::Zero();
+  bool rest_valid_ = false, have_sample_ = false;
+  double next_sample_t_ = 0.0, last_sample_t_ = 0.0;
+  Vec3 last_force_ = Vec3::Zero();
+};
+
+}  // namespace slung

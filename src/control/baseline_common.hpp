@@ -1,0 +1,38 @@
+#pragma once
+// What every controller of src/control checks before it computes (private to the library).
+
+#include <cmath>
+
+#include "slung/control/backstepping.hpp"
+
+namespace slung::detail {
+
+inline bool valid_time_step(double dt) { return std::isfinite(dt) && dt > 0.0 && dt <= 1.0; }
+
+inline bool valid_input(const ControllerInput& in) {
+  return in.eta.allFinite() && in.nu.allFinite() && in.reference.r.allFinite() &&
+         in.reference.dr.allFinite() && in.reference.ddr.allFinite() &&
+         in.reference.dddr.allFinite();
+}
+
+/// Hold the last force and say why.
+inline ControlStatus hold(ControllerOutput& out, const Vec3& last_force, ControlStatus status) {
+  out.force_N = last_force;
+  out.status = status;
+  return status;
+}
+
+/// The errors every controller reports: z1 = p - r and [v - dr, load rates].
+inline void report_errors(const ControllerInput& in, ControllerOutput& out) {
+  out.position_error = in.eta.head<3>() - in.reference.r;
+  out.velocity_error << in.nu.head<3>() - in.reference.dr, in.nu.tail<2>();
+  out.alpha45.setZero();
+}
+
+/// Scale v so that its norm is at most limit.
+inline Vec3 clamp_norm(const Vec3& v, double limit) {
+  const double n = v.norm();
+  return n > limit && n > 0.0 ? Vec3(v * (limit / n)) : v;
+}
+
+}  // namespace slung::detail

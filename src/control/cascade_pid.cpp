@@ -1,0 +1,89 @@
+#include "slung/control/cascade_pid.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+#include "baseline_common.hpp"
+
+namespace slung {
+
+CascadePid::CascadePid(const SlungParams& model, const CascadeGains& gains)
+    : model_(model), gains_(gains) {
+  reset();
+}
+
+void CascadePid::reset() {
+  integral_.setZero();
+  d_state_.setZero();
+  last_error_.setZero();
+  have_last_ = false;
+}
+
+bool CascadePid::update(const Vec3& p, const Vec3& v, const Vec3& r, const Vec3& dr,
+                        const Vec3& ddr, double dt, Vec3& force_N) {
+  if (!p.allFinite() || !v.allFinite() || !r.allFinite() || !dr.allFinite() || !ddr.allFinite() ||
+      !detail::valid_time_step(dt))
+    return false;
+  const CascadeGains& g = gains_;
+  // position P with the reference velocity fed forward, speed-limited
+  Vec3 v_target = dr;
+  v_target.head<2>() += g.pos_p_xy * (r - p).head<2>();
+  v_target.z() += g.pos_p_z * (r.z() - p.z());
+  const Vec2 vxy = v_target.head<2>();
+  const double sxy = vxy.norm();
+  if (sxy > g.speed_max_xy) v_target.head<2>() = vxy * (g.speed_max_xy / sxy);
+  v_target.z() = std::clamp(v_target.z(), -g.speed_up, g.speed_down);  // NED: up is -z
+
+  // velocity PID with the reference acceleration fed forward
+  const Vec3 e = v_target - v;
+  const Vec3 kp(g.vel_p_xy, g.vel_p_xy, g.vel_p_z);
+  const Vec3 ki(g.vel_i_xy, g.vel_i_xy, g.vel_i_z);
+  const Vec3 kd(g.vel_d_xy, g.vel_d_xy, g.vel_d_z);
+  // derivative of the error, low-passed (first order, exact discretization)
+  const Vec3 raw = have_last_ ? Vec3((e - last_error_) / dt) : Vec3::Zero();
+  const double a = 1.0 - std::exp(-2.0 * M_PI * g.d_filter_hz * dt);
+  const Vec3 d_next = d_state_ + a * (raw - d_state_);
+  Vec3 i_next = integral_ + ki.cwiseProduct(e) * dt;
+  const Vec2 ixy = i_next.head<2>();
+  if (ixy.norm() > g.i_max_xy) i_next.head<2>() = ixy * (g.i_max_xy / ixy.norm());
+  i_next.z() = std::clamp(i_next.z(), -g.i_max_z, g.i_max_z);
+
+  Vec3 accel = ddr + kp.cwiseProduct(e) + i_next + kd.cwiseProduct(d_next);
+  const Vec2 axy = accel.head<2>();
+  if (axy.norm() > g.accel_max_xy) accel.head<2>() = axy * (g.accel_max_xy / axy.norm());
+  accel.z() = std::clamp(accel.z(), -g.accel_max_z, g.accel_max_z);
+
+  const Vec3 f = model_.total_mass() * (accel - model_.gravity * Vec3::UnitZ());
+  if (!f.allFinite()) return false;
+  integral_ = i_next;
+  d_state_ = d_next;
+  last_error_ = e;
+  have_last_ = true;
+  force_N = f;
+  return true;
+}
+
+Vec3 CascadePid::wind_estimate() const { return -model_.total_mass() * integral_; }
+
+void CascadePidLaw::start(const ControllerInput&) {
+  pid_.reset();
+  last_force_ = pid_.hover_force();
+}
+
+ControlStatus CascadePidLaw::step(const ControllerInput& in, double dt, ControllerOutput& out) {
+  if (!detail::valid_time_step(dt))
+    return detail::hold(out, last_force_, ControlStatus::kInvalidTimeStep);
+  if (!detail::valid_input(in)) return detail::hold(out, last_force_, ControlStatus::kInvalidInput);
+  Vec3 f;
+  if (!pid_.update(in.eta.head<3>(), in.nu.head<3>(), in.reference.r, in.reference.dr,
+                   in.reference.ddr, dt, f))
+    return detail::hold(out, last_force_, ControlStatus::kNumericalFailure);
+  last_force_ = f;
+  out.force_N = f;
+  out.wind_estimate_N = pid_.wind_estimate();
+  detail::report_errors(in, out);
+  out.status = ControlStatus::kOk;
+  return out.status;
+}
+
+}  // namespace slung
