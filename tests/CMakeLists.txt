@@ -18,6 +18,7 @@ slung_test(reference_test SOURCES unit/reference_test.cpp LIBS slung::slung)
 slung_test(controller_test SOURCES unit/controller_test.cpp LIBS slung::slung)
 slung_test(attitude_test SOURCES unit/attitude_test.cpp LIBS slung::slung)
 slung_test(no_alloc_test SOURCES unit/no_alloc_test.cpp LIBS slung::slung)
+slung_test(baseline_test SOURCES unit/baseline_test.cpp LIBS slung::slung)
 slung_test(closed_loop_test SOURCES integration/closed_loop_test.cpp LIBS slung::slung)
 slung_test(shaping_test SOURCES unit/shaping_test.cpp LIBS slung::slung)
 slung_test(environment_test SOURCES unit/environment_test.cpp LIBS slung::slung)
@@ -104,6 +105,14 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   # after a kill, failures as rows, bad specs
   slung_python_tests(sweep ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_sweep.py
     ENVIRONMENT "${cli}" TIMEOUT 300)
+endif()
+
+# slung's LQR design against SciPy's Riccati solver and matrix exponential
+add_executable(lqr_reference validation/lqr_reference.cpp)
+target_link_libraries(lqr_reference PRIVATE slung::slung slung_warnings)
+if(SLUNG_DEBIAN_PYTHON)
+  slung_python_tests(lqr ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_lqr.py
+    ENVIRONMENT "LQR_REFERENCE=$<TARGET_FILE:lqr_reference>" TIMEOUT 120)
 endif()
 
 # an independent MAVLink peer: node-mavlink (npm, installed on first use) against slung's

@@ -49,9 +49,16 @@ bool CascadePid::update(const Vec3& p, const Vec3& v, const Vec3& r, const Vec3&
   i_next.z() = std::clamp(i_next.z(), -g.i_max_z, g.i_max_z);
 
   Vec3 accel = ddr + kp.cwiseProduct(e) + i_next + kd.cwiseProduct(d_next);
+  // at a limit the integral holds (AC_PID's limit flag: no wind-up against saturation)
   const Vec2 axy = accel.head<2>();
-  if (axy.norm() > g.accel_max_xy) accel.head<2>() = axy * (g.accel_max_xy / axy.norm());
-  accel.z() = std::clamp(accel.z(), -g.accel_max_z, g.accel_max_z);
+  if (axy.norm() > g.accel_max_xy) {
+    accel.head<2>() = axy * (g.accel_max_xy / axy.norm());
+    i_next.head<2>() = integral_.head<2>();
+  }
+  if (std::abs(accel.z()) > g.accel_max_z) {
+    accel.z() = std::clamp(accel.z(), -g.accel_max_z, g.accel_max_z);
+    i_next.z() = integral_.z();
+  }
 
   const Vec3 f = model_.total_mass() * (accel - model_.gravity * Vec3::UnitZ());
   if (!f.allFinite()) return false;

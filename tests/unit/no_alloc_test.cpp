@@ -81,5 +81,27 @@ TEST(NoAllocation, AWholeRunAfterSetUp) {
   EXPECT_EQ(m.status, RunStatus::kCompleted);
 }
 
+TEST(NoAllocation, EveryBaselineControllersRun) {
+  // the baselines too: after set-up (the LQR designs its gain there), a whole as-flown run
+  // with the payload GNSS on allocates nothing
+  for (ControllerType type : {ControllerType::kPid, ControllerType::kArduPilotSlung,
+                              ControllerType::kGeometric, ControllerType::kLqr}) {
+    Scenario s;
+    s.controller_type = type;
+    s.plant_type = PlantType::kAttitudeLoop;
+    s.sensors.enabled = true;
+    s.sensors.gnss = GnssInsParams{0.02, 0.02, 10.0, 0.04};
+    s.sensors.payload = PayloadGnssParams{0.1, 0.05, 10.0, 0.1};
+    s.wind_field.velocity_N = Vec3(2.5, 2.5, 0.0);
+    s.wind_field.drag_area = 0.1;
+    s.wind_field.turbulence.wind_speed_20ft = 5.0;
+    Simulator sim(s);
+    const long before = g_allocations.load();
+    const RunMetrics m = run_loop(sim.loop(), sim.config().analysis, [](const StepRecord&) {});
+    EXPECT_EQ(g_allocations.load() - before, 0) << to_string(type);
+    EXPECT_EQ(m.status, RunStatus::kCompleted) << to_string(type);
+  }
+}
+
 }  // namespace
 }  // namespace slung

@@ -10,7 +10,8 @@
 //                                             the load on, as MOT_THST_HOVER learns it)
 //
 // The derivative acts on the velocity error through a first-order low-pass filter (as
-// ArduPilot's PSC_VELXY_FLTD). The load angles are not used. Defaults are ArduPilot's
+// ArduPilot's PSC_VELXY_FLTD); while the acceleration is at its limit the integral holds
+// (AC_PID's limit flag). The load angles are not used. Defaults are ArduPilot's
 // Copter 4.x PSC_* values in SI units (docs/benchmarks.md).
 
 #include "slung/control/controller.hpp"

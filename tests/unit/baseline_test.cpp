@@ -1,0 +1,350 @@
+// The baseline controllers of docs/benchmarks.md, each on its own law: the hover
+// linearization against the analytic small-angle model, the Riccati solver against the
+// scalar closed form (tests/validation/test_lqr.py checks it against SciPy), the cascade's
+// step response against the continuous-time closed loop, ArduPilot's slung-payload law's
+// offsets against the script's arithmetic, and the geometric controller's equilibrium and
+// exponential convergence.
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <cmath>
+#include <limits>
+#include <unsupported/Eigen/MatrixFunctions>
+
+#include "slung/analysis/metrics.hpp"
+#include "slung/control/controllers.hpp"
+#include "slung/core/math.hpp"
+#include "slung/core/riccati.hpp"
+#include "slung/model/linearization.hpp"
+#include "slung/model/plant.hpp"
+#include "slung/sim/simulator.hpp"
+
+namespace slung {
+namespace {
+
+ControllerInput hover_input(const Vec3& p = Vec3(0, 0, -10)) {
+  ControllerInput in;
+  in.eta << p, 0.0, 0.0;
+  in.reference.r = p;
+  in.payload_p_N = p + Vec3(0, 0, 4.2);
+  return in;
+}
+
+// ---- the hover linearization ----------------------------------------------------------
+
+TEST(HoverLinearization, MatchesTheAnalyticSmallAngleModel) {
+  SlungParams p;
+  p.load.damping = 0.0;
+  const HoverLinearization lin = hover_linearization(p);
+  const double mc = p.vehicle.mass, ml = p.load.mass, L = p.load.length, g = p.gravity;
+  const double M = mc + ml;
+  Eigen::Matrix<double, 10, 10> A = Eigen::Matrix<double, 10, 10>::Zero();
+  Eigen::Matrix<double, 10, 3> B = Eigen::Matrix<double, 10, 3>::Zero();
+  A.topRightCorner<5, 5>().setIdentity();
+  // x and theta_L: m_c x'' = F_x + m_L g theta,  m_c L theta'' = -M g theta - F_x
+  A(5, 4) = ml * g / mc;
+  A(9, 4) = -M * g / (mc * L);
+  B(5, 0) = 1.0 / mc;
+  B(9, 0) = -1.0 / (mc * L);
+  // y and phi_L (n_y = -phi): m_c y'' = F_y - m_L g phi,  m_c L phi'' = -M g phi + F_y
+  A(6, 3) = -ml * g / mc;
+  A(8, 3) = -M * g / (mc * L);
+  B(6, 1) = 1.0 / mc;
+  B(8, 1) = 1.0 / (mc * L);
+  B(7, 2) = 1.0 / M;
+  // central differences with h = 1e-6: truncation ~h^2, round-off ~1e-16 * |f| / h ~ 1e-9
+  EXPECT_LT((lin.A - A).cwiseAbs().maxCoeff(), 1e-7);
+  EXPECT_LT((lin.B - B).cwiseAbs().maxCoeff(), 1e-7);
+}
+
+TEST(HoverLinearization, ZeroOrderHoldOfADoubleIntegrator) {
+  Eigen::MatrixXd A(2, 2), B(2, 1), Ad, Bd;
+  A << 0, 1, 0, 0;
+  B << 0, 1;
+  zoh_discretize(A, B, 0.1, Ad, Bd);
+  EXPECT_NEAR(Ad(0, 1), 0.1, 1e-14);
+  EXPECT_NEAR(Bd(0, 0), 0.005, 1e-14);  // T^2 / 2
+  EXPECT_NEAR(Bd(1, 0), 0.1, 1e-14);
+}
+
+// ---- the Riccati solver ----------------------------------------------------------------
+
+TEST(Riccati, ScalarClosedForm) {
+  // P = a^2 P - a^2 b^2 P^2 / (r + b^2 P) + q  <=>  b^2 P^2 + (r - a^2 r - q b^2) P - q r = 0
+  for (double a : {0.5, 1.0, 1.3}) {
+    const double b = 0.7, q = 2.0, r = 0.3;
+    Eigen::MatrixXd A(1, 1), B(1, 1), Q(1, 1), R(1, 1);
+    A << a;
+    B << b;
+    Q << q;
+    R << r;
+    const RiccatiSolution s = solve_dare(A, B, Q, R);
+    const double c = r - a * a * r - q * b * b;
+    const double P = (-c + std::sqrt(c * c + 4 * b * b * q * r)) / (2 * b * b);
+    ASSERT_TRUE(s.converged) << a;
+    EXPECT_NEAR(s.P(0, 0), P, 1e-12 * P) << a;
+    EXPECT_NEAR(s.K(0, 0), a * b * P / (r + b * b * P), 1e-12) << a;
+  }
+}
+
+TEST(Lqr, DesignOnTheSlungModelIsStabilizingAndSatisfiesTheRiccatiEquation) {
+  const SlungParams p;
+  const LqrDesign d = design_lqr(p, LqrWeights{}, 0.02);
+  ASSERT_TRUE(d.converged);
+  EXPECT_LT(d.spectral_radius, 1.0);
+  const Eigen::MatrixXd S = d.R + d.Bd.transpose() * d.P * d.Bd;
+  const Eigen::MatrixXd rhs = d.Ad.transpose() * d.P * d.Ad -
+                              d.Ad.transpose() * d.P * d.Bd *
+                                  S.ldlt().solve(d.Bd.transpose() * d.P * d.Ad) +
+                              d.Q;
+  EXPECT_LT((d.P - rhs).cwiseAbs().maxCoeff() / d.P.cwiseAbs().maxCoeff(), 1e-10);
+  // symmetric about x and y: the x gain on x equals the y gain on y
+  EXPECT_NEAR(d.K(0, 0), d.K(1, 1), 1e-9 * std::abs(d.K(0, 0)));
+}
+
+TEST(Lqr, HoldsHoverAndRemovesAConstantWindWithItsIntegral) {
+  Scenario s;
+  s.controller_type = ControllerType::kLqr;
+  s.route.waypoints = {s.initial.position_N};
+  s.wind_N = Vec3(2.0, -1.0, 0.0);
+  s.simulation.duration = 120.0;
+  Simulator sim(s);
+  const RunMetrics m = run(sim.config());
+  EXPECT_EQ(m.status, RunStatus::kCompleted);
+  // the integral converges to the wind: w_hat -> w (Q's integral weight sets the rate)
+  EXPECT_LT(m.wind_estimate_error_N, 0.02);
+  EXPECT_LT(m.final_position_error_m, 0.01);
+}
+
+// ---- the cascade ----------------------------------------------------------------------
+
+TEST(CascadePid, SmallStepFollowsTheContinuousClosedLoop) {
+  // a point mass (no load) under the cascade without D and limits: the continuous closed
+  // loop x'' = Kv (Kp (r - x) - x') + I, I' = Ki (Kp (r - x) - x'). At dt = 1 ms the
+  // sampled loop differs from it by O(dt) (forward-Euler integral, zero-order hold).
+  SlungParams model;
+  model.load.mass = 0.0;
+  CascadeGains g;
+  g.vel_d_xy = 0.0;
+  CascadePidLaw law(model, g);
+  ControllerInput in = hover_input(Vec3::Zero());
+  law.start(in);
+  const double dt = 1e-3, step = 0.5;
+  in.reference.r = Vec3(step, 0, 0);
+  Vec3 x = Vec3::Zero(), v = Vec3::Zero();
+  Eigen::Matrix3d Acl;
+  Acl << 0, 1, 0, -g.vel_p_xy * g.pos_p_xy, -g.vel_p_xy, 1, -g.vel_i_xy * g.pos_p_xy,
+      -g.vel_i_xy, 0;
+  double max_gap = 0.0;
+  for (int k = 1; k <= 20000; ++k) {
+    in.eta.head<3>() = x;
+    in.nu.head<3>() = v;
+    ControllerOutput out;
+    ASSERT_EQ(law.step(in, dt, out), ControlStatus::kOk);
+    const Vec3 a = out.force_N / model.total_mass() + model.gravity * Vec3::UnitZ();
+    x += v * dt + 0.5 * a * dt * dt;
+    v += a * dt;
+    // the continuous response to the error e = x - r from e(0) = -step
+    const Eigen::Vector3d z0(-step, 0, 0);
+    const Eigen::Vector3d z = (Acl * (k * dt)).exp() * z0;
+    max_gap = std::max(max_gap, std::abs((x.x() - step) - z(0)));
+  }
+  EXPECT_LT(max_gap, 0.01 * step);
+  EXPECT_NEAR(x.x(), step, 1e-3);
+  EXPECT_NEAR(x.z(), 0.0, 1e-9);
+}
+
+TEST(CascadePid, RespectsItsSpeedAndAccelerationLimitsOnALongStep) {
+  // a 100 m position step (no reference shaping): the speed target is held at speed_max,
+  // so the velocity loop sees a step; without D its closed loop (Kv s + Ki) / (s^2 + Kv s +
+  // Ki) = (2 s + 1) / (s + 1)^2 at the defaults peaks at 1 + e^-2 (t = 2 s)
+  SlungParams model;
+  model.load.mass = 0.0;
+  CascadeGains g;
+  g.speed_max_xy = 2.0;
+  g.vel_d_xy = 0.0;
+  CascadePidLaw law(model, g);
+  ControllerInput in = hover_input(Vec3::Zero());
+  law.start(in);
+  in.reference.r = Vec3(100.0, 0, 0);
+  Vec3 x = Vec3::Zero(), v = Vec3::Zero();
+  double vmax = 0.0, amax = 0.0;
+  const double dt = 0.01;
+  for (int k = 0; k < 10000; ++k) {
+    in.eta.head<3>() = x;
+    in.nu.head<3>() = v;
+    ControllerOutput out;
+    ASSERT_EQ(law.step(in, dt, out), ControlStatus::kOk);
+    const Vec3 a = out.force_N / model.total_mass() + model.gravity * Vec3::UnitZ();
+    x += v * dt + 0.5 * a * dt * dt;
+    v += a * dt;
+    vmax = std::max(vmax, v.norm());
+    amax = std::max(amax, a.norm());
+  }
+  EXPECT_LE(amax, g.accel_max_xy + 1e-9);
+  // sampled at 100 Hz: within 1 % of the continuous peak
+  EXPECT_NEAR(vmax, (1.0 + std::exp(-2.0)) * g.speed_max_xy, 0.01 * g.speed_max_xy);
+  EXPECT_NEAR(x.x(), 100.0, 1e-2);
+}
+
+TEST(CascadePid, IntegralCancelsAConstantWind) {
+  Scenario s;
+  s.controller_type = ControllerType::kPid;
+  s.route.waypoints = {s.initial.position_N};
+  s.wind_N = Vec3(1.5, 1.0, 0.0);
+  s.simulation.duration = 90.0;
+  const RunMetrics m = run(resolve(s));
+  EXPECT_LT(m.final_position_error_m, 0.01);
+  EXPECT_LT(m.wind_estimate_error_N, 0.05);
+}
+
+// ---- ArduPilot's slung-payload law ----------------------------------------------------
+
+TEST(ArduPilotSlung, MovesTowardTheSwungPayloadWithGainVelP) {
+  // a payload swinging north and decelerating back toward the vertical (a_x < 0): the
+  // velocity offset is -VEL_P a, i.e. toward the payload (the script's sign)
+  const SlungParams model;
+  ArduPilotSlungParams ap;
+  ap.wp_pos_p = 0.0;
+  ArduPilotSlungLaw law(model, CascadeGains{}, ap);
+  ControllerInput in = hover_input();
+  in.payload_p_N = in.eta.head<3>() + Vec3(0.5, 0, 4.17);
+  law.start(in);
+  ControllerOutput out;
+  const double dt = 0.02;
+  for (int k = 0; k <= 10; ++k) {  // 0.2 s: two payload samples at 10 Hz
+    in.t = k * dt;
+    in.payload_v_N = Vec3(-0.3 * in.t, 0, 0);  // a_x = -0.3 m/s^2
+    ASSERT_EQ(law.step(in, dt, out), ControlStatus::kOk);
+  }
+  EXPECT_NEAR(law.payload_acceleration().x(), -0.3, 1e-9);
+  EXPECT_NEAR(law.velocity_offset().x(), 0.5 * 0.3, 1e-9);
+  EXPECT_EQ(law.velocity_offset().z(), 0.0);
+}
+
+TEST(ArduPilotSlung, ReturnsSoThatTheRestingPayloadIsOverTheWaypoint) {
+  // a payload hanging still 0.4 m east (drag): the offset settles at -0.4 m, time constant
+  // 1 / WP_POS_P = 20 s (after the resting filter, TC / 2 pi = 1.6 s)
+  const SlungParams model;
+  const ArduPilotSlungParams ap;
+  ArduPilotSlungLaw law(model, CascadeGains{}, ap);
+  ControllerInput in = hover_input();
+  in.payload_p_N = in.eta.head<3>() + Vec3(0, 0.4, 4.18);
+  law.start(in);
+  ControllerOutput out;
+  for (int k = 0; k <= 15000; ++k) {  // 300 s
+    in.t = k * 0.02;
+    ASSERT_EQ(law.step(in, 0.02, out), ControlStatus::kOk);
+  }
+  EXPECT_NEAR(law.position_offset().y(), -0.4, 1e-3);
+  EXPECT_NEAR(law.position_offset().x(), 0.0, 1e-9);
+  // beyond dist_max nothing new is commanded: the offset targets are held
+  ArduPilotSlungParams near = ap;
+  near.dist_max = 0.3;
+  ArduPilotSlungLaw far(model, CascadeGains{}, near);
+  far.start(in);
+  for (int k = 0; k <= 500; ++k) {
+    in.t = k * 0.02;
+    ASSERT_EQ(far.step(in, 0.02, out), ControlStatus::kOk);
+  }
+  EXPECT_EQ(far.position_offset().norm(), 0.0);
+}
+
+TEST(ArduPilotSlung, DampsTheSwingOfTheIdealStepThatPidLeaves) {
+  Scenario s;
+  s.controller_type = ControllerType::kPid;
+  const RunMetrics pid = run(resolve(s));
+  s.controller_type = ControllerType::kArduPilotSlung;
+  const RunMetrics ap = run(resolve(s));
+  ASSERT_EQ(ap.status, RunStatus::kCompleted);
+  EXPECT_LT(ap.swing_residual_rms_deg, 0.1 * pid.swing_residual_rms_deg);
+}
+
+// ---- the geometric controller ---------------------------------------------------------
+
+TEST(Geometric, HoverIsAnEquilibrium) {
+  const SlungParams model;
+  GeometricLaw law(model, GeometricGains{});
+  ControllerInput in = hover_input();
+  law.start(in);
+  ControllerOutput out;
+  ASSERT_EQ(law.step(in, 0.02, out), ControlStatus::kOk);
+  EXPECT_LT((out.force_N - Vec3(0, 0, -model.total_mass() * model.gravity)).norm(), 1e-12);
+  EXPECT_LT((law.cable_command() - Vec3::UnitZ()).norm(), 1e-15);
+}
+
+TEST(Geometric, LoadPositionAndCableConvergeExponentially) {
+  // from a 20 deg swing and 1 m off, ideal force actuation, no wind: the errors of the
+  // load's position and of the cable direction decay exponentially (Sreenath et al.,
+  // Prop. 1); their envelope over successive 10 s windows shrinks by a steady factor
+  Scenario s;
+  s.controller_type = ControllerType::kGeometric;
+  s.baselines.geometric.integral_rate = 0.0;  // the paper's law
+  s.route.waypoints = {Vec3(1.0, 0.0, -10.0)};
+  s.initial.load.theta = 20.0 * kDegToRad;
+  s.simulation.duration = 40.0;
+  const Config c = resolve(s);
+  double env[4] = {0, 0, 0, 0};
+  const RunMetrics m = run(c, [&](const StepRecord& r) {
+    const Vec3 load = r.plant.p_N + c.vehicle.system.load.length * r.plant.n_N;
+    const double e = (load - Vec3(1.0, 0.0, -10.0 + 4.2)).norm() +
+                     (r.plant.n_N - Vec3::UnitZ()).norm();
+    const int w = std::min(3, static_cast<int>(r.t / 10.0));
+    env[w] = std::max(env[w], e);
+  });
+  ASSERT_EQ(m.status, RunStatus::kCompleted);
+  EXPECT_LT(env[3], 1e-3);
+  EXPECT_LT(env[2] / env[1], 0.2);
+  EXPECT_LT(env[3] / env[2], 0.2);
+}
+
+TEST(Geometric, TracksTheLoadAlongAMovingReference) {
+  // the differentially flat feed-forward: along the ideal figure-8 the load follows its
+  // reference (hanging under the UAV's) closely, far better than without the cable loop's
+  // feed-forward would allow at these accelerations
+  Scenario s;
+  s.controller_type = ControllerType::kGeometric;
+  s.route.waypoints = {Vec3(10, 10, -10), Vec3(20, 0, -10), Vec3(10, -10, -10), Vec3(0, 0, -10)};
+  const RunMetrics m = run(resolve(s));
+  ASSERT_EQ(m.status, RunStatus::kCompleted);
+  EXPECT_LT(m.load_error_mean_m, 0.25);
+}
+
+// ---- every baseline -------------------------------------------------------------------
+
+TEST(Baselines, RefuseBadInputAndHoldTheirLastForce) {
+  const SlungParams model;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  FlightControllerConfig fc;
+  for (ControllerType t : {ControllerType::kPid, ControllerType::kArduPilotSlung,
+                           ControllerType::kGeometric, ControllerType::kLqr}) {
+    fc.type = t;
+    auto law = make_controller(fc);
+    ControllerInput in = hover_input();
+    law->start(in);
+    ControllerOutput out;
+    ASSERT_EQ(law->step(in, 0.02, out), ControlStatus::kOk) << to_string(t);
+    const Vec3 held = out.force_N;
+    ControllerInput bad = in;
+    bad.nu(3) = nan;
+    EXPECT_EQ(law->step(bad, 0.02, out), ControlStatus::kInvalidInput) << to_string(t);
+    EXPECT_EQ(out.force_N, held);
+    EXPECT_EQ(law->step(in, 0.0, out), ControlStatus::kInvalidTimeStep) << to_string(t);
+    EXPECT_EQ(law->step(in, nan, out), ControlStatus::kInvalidTimeStep) << to_string(t);
+    EXPECT_TRUE(out.force_N.allFinite());
+    EXPECT_STREQ(law->name(), to_string(t));
+  }
+}
+
+TEST(Baselines, NamesRoundTrip) {
+  for (const auto& n : controller_type_names()) {
+    const auto t = parse_controller_type(n);
+    ASSERT_TRUE(t) << n;
+    EXPECT_EQ(n, to_string(*t));
+  }
+  EXPECT_FALSE(parse_controller_type("PID"));
+}
+
+}  // namespace
+}  // namespace slung
