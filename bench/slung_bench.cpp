@@ -11,6 +11,7 @@
 #include "slung/analysis/metrics.hpp"
 #include "slung/campaign/sweep.hpp"
 #include "slung/control/backstepping.hpp"
+#include "slung/control/flight_controller.hpp"
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/core/math.hpp"
 #include "slung/io/log_csv.hpp"
@@ -77,6 +78,42 @@ void BM_ControllerUpdate(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ControllerUpdate)->ComputeStatistics("max", max_of);
+
+// one step of each controller behind the Controller interface (arg: ControllerType), on
+// the same random inputs; the LQR's design happens before the loop
+void BM_ControllerStep(benchmark::State& state) {
+  FlightControllerConfig c;
+  c.type = static_cast<ControllerType>(state.range(0));
+  auto ctrl = make_controller(c);
+  state.SetLabel(ctrl->name());
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::vector<ControllerInput> inputs(256);
+  for (std::size_t k = 0; k < inputs.size(); ++k) {
+    auto& in = inputs[k];
+    in.eta << u(rng), u(rng), -10 + u(rng), 0.3 * u(rng), 0.3 * u(rng);
+    in.nu << u(rng), u(rng), 0.2 * u(rng), 0.3 * u(rng), 0.3 * u(rng);
+    in.reference.r << u(rng), u(rng), -10;
+    in.reference.dr << u(rng), u(rng), 0;
+    in.payload_p_N = in.eta.head<3>() + Vec3(0.3 * u(rng), 0.3 * u(rng), 4.1);
+    in.payload_v_N << u(rng), u(rng), 0;
+    in.t = 0.02 * static_cast<double>(k);
+  }
+  ctrl->start(inputs[0]);
+  ControllerOutput out;
+  std::size_t i = 0;
+  for (auto _ : state) {
+    ctrl->step(inputs[i++ & 255], 0.02, out);
+    benchmark::DoNotOptimize(out);
+  }
+}
+BENCHMARK(BM_ControllerStep)
+    ->Arg(static_cast<int>(ControllerType::kBackstepping))
+    ->Arg(static_cast<int>(ControllerType::kPid))
+    ->Arg(static_cast<int>(ControllerType::kArduPilotSlung))
+    ->Arg(static_cast<int>(ControllerType::kGeometric))
+    ->Arg(static_cast<int>(ControllerType::kLqr))
+    ->ComputeStatistics("max", max_of);
 
 void BM_ReferenceModelUpdate(benchmark::State& state) {
   ReferenceModel ref(ReferenceModelParams{});

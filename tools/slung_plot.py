@@ -344,6 +344,9 @@ def fig_benchmark(rows, out, pdf, written, name):
         for b, v in zip(bars, vals):
             if v is None:
                 ax.text(b.get_x() + b.get_width() / 2, 0, "n/a", ha="center", va="bottom", fontsize=7)
+        pos = [y for y in ys if y > 0]
+        if pos and max(pos) > 30 * min(pos):  # one outlier would flatten the rest
+            ax.set_yscale("log")
         ax.set_xticks(range(len(labels)))
         ax.set_xticklabels(labels, rotation=35, ha="right", fontsize=7)
         ax.set_title(title, fontsize=9)

@@ -254,6 +254,7 @@ RunRow execute_run(const SweepPlan& plan, std::size_t index) {
         io::parse_scenario(plan.scenario_text, sets, plan.scenario_file.string(),
                            plan.scenario_file.stem().string(), plan.scenario_file.parent_path());
     row.mode = to_string(s.damping.mode);
+    row.controller = to_string(s.controller_type);
     const Config config = resolve(s);
     row.load_length = s.system.load.length;
     row.tuning_length = config.controller.damping.tuning_length;
@@ -273,7 +274,7 @@ RunRow execute_run(const SweepPlan& plan, std::size_t index) {
 }
 
 std::string runs_csv_header(const SweepPlan& plan) {
-  std::string h = "index,status,reason,damping_mode";
+  std::string h = "index,status,reason,damping_mode,controller";
   for (const auto& g : plan.grid) h += "," + g.path;
   for (const auto& v : plan.vary) h += "," + v.path;
   h += ",load_length_m,tuning_length_m";
@@ -282,7 +283,8 @@ std::string runs_csv_header(const SweepPlan& plan) {
 }
 
 std::string runs_csv_row(const RunRow& r) {
-  std::string s = std::to_string(r.index) + "," + r.status + "," + quoted(r.reason) + "," + r.mode;
+  std::string s = std::to_string(r.index) + "," + r.status + "," + quoted(r.reason) + "," + r.mode +
+                  "," + r.controller;
   for (const auto& v : r.values) s += "," + quoted(v);
   s += "," + number(r.load_length) + "," + number(r.tuning_length);
   for (const MetricInfo* m : metrics()) {
@@ -296,7 +298,7 @@ std::vector<RunRow> read_rows(const std::filesystem::path& file, const SweepPlan
   std::vector<RunRow> rows;
   std::ifstream in(file, std::ios::binary);
   std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  const std::size_t columns = 6 + plan.grid.size() + plan.vary.size() + metrics().size();
+  const std::size_t columns = 7 + plan.grid.size() + plan.vary.size() + metrics().size();
   std::size_t start = 0;
   while (start < text.size()) {
     const auto end = text.find('\n', start);
@@ -315,7 +317,8 @@ std::vector<RunRow> read_rows(const std::filesystem::path& file, const SweepPlan
     r.status = c[1];
     r.reason = c[2];
     r.mode = c[3];
-    std::size_t j = 4;
+    r.controller = c[4];
+    std::size_t j = 5;
     for (std::size_t i = 0; i < plan.grid.size() + plan.vary.size(); ++i)
       r.values.push_back(c[j++]);
     r.load_length = std::strtod(c[j++].c_str(), nullptr);
@@ -342,6 +345,10 @@ std::string aggregate_json(const SweepPlan& plan, const std::vector<RunRow>& row
   for (const auto& r : rows) {
     groups["all"].push_back(&r);
     groups["mode=" + r.mode].push_back(&r);
+    if (!r.controller.empty()) {
+      groups["controller=" + r.controller].push_back(&r);
+      groups["controller=" + r.controller + ",mode=" + r.mode].push_back(&r);
+    }
   }
   for (const auto& [name, members] : groups) {
     nlohmann::json g;

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cerrno>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
@@ -56,9 +57,19 @@ std::vector<PlotTarget> find_plot_targets(const fs::path& dir, const fs::path& o
     }
     std::vector<fs::path> runs;
     if (is_compare(d)) {
-      for (const auto& e : fs::directory_iterator(d))
-        if (e.is_directory() && is_run(e.path())) runs.push_back(e.path());
-      std::sort(runs.begin(), runs.end());
+      // the runs compare.json names (DIR/<label>/: a mode, a controller or controller/mode)
+      std::ifstream in(d / "compare.json");
+      const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+      if (j.is_object() && j.contains("runs") && j["runs"].is_array())
+        for (const auto& row : j["runs"])
+          if (row.is_object() && row.contains("label") && row["label"].is_string()) {
+            const std::string label = row["label"].get<std::string>();
+            const fs::path r = d / label;
+            // a label is a folder below DIR (never .. or absolute)
+            if (label.find("..") == std::string::npos && !fs::path(label).is_absolute() &&
+                is_run(r))
+              runs.push_back(r);
+          }
       if (runs.empty()) throw OutputError(d.string() + ": compare.json without the per-mode runs");
       t.scenario = runs.front() / "scenario.yaml";
     } else {

@@ -94,10 +94,9 @@ TEST(Lqr, DesignOnTheSlungModelIsStabilizingAndSatisfiesTheRiccatiEquation) {
   ASSERT_TRUE(d.converged);
   EXPECT_LT(d.spectral_radius, 1.0);
   const Eigen::MatrixXd S = d.R + d.Bd.transpose() * d.P * d.Bd;
-  const Eigen::MatrixXd rhs = d.Ad.transpose() * d.P * d.Ad -
-                              d.Ad.transpose() * d.P * d.Bd *
-                                  S.ldlt().solve(d.Bd.transpose() * d.P * d.Ad) +
-                              d.Q;
+  const Eigen::MatrixXd rhs =
+      d.Ad.transpose() * d.P * d.Ad -
+      d.Ad.transpose() * d.P * d.Bd * S.ldlt().solve(d.Bd.transpose() * d.P * d.Ad) + d.Q;
   EXPECT_LT((d.P - rhs).cwiseAbs().maxCoeff() / d.P.cwiseAbs().maxCoeff(), 1e-10);
   // symmetric about x and y: the x gain on x equals the y gain on y
   EXPECT_NEAR(d.K(0, 0), d.K(1, 1), 1e-9 * std::abs(d.K(0, 0)));
@@ -134,8 +133,8 @@ TEST(CascadePid, SmallStepFollowsTheContinuousClosedLoop) {
   in.reference.r = Vec3(step, 0, 0);
   Vec3 x = Vec3::Zero(), v = Vec3::Zero();
   Eigen::Matrix3d Acl;
-  Acl << 0, 1, 0, -g.vel_p_xy * g.pos_p_xy, -g.vel_p_xy, 1, -g.vel_i_xy * g.pos_p_xy,
-      -g.vel_i_xy, 0;
+  Acl << 0, 1, 0, -g.vel_p_xy * g.pos_p_xy, -g.vel_p_xy, 1, -g.vel_i_xy * g.pos_p_xy, -g.vel_i_xy,
+      0;
   double max_gap = 0.0;
   for (int k = 1; k <= 20000; ++k) {
     in.eta.head<3>() = x;
@@ -288,8 +287,8 @@ TEST(Geometric, LoadPositionAndCableConvergeExponentially) {
   double env[4] = {0, 0, 0, 0};
   const RunMetrics m = run(c, [&](const StepRecord& r) {
     const Vec3 load = r.plant.p_N + c.vehicle.system.load.length * r.plant.n_N;
-    const double e = (load - Vec3(1.0, 0.0, -10.0 + 4.2)).norm() +
-                     (r.plant.n_N - Vec3::UnitZ()).norm();
+    const double e =
+        (load - Vec3(1.0, 0.0, -10.0 + 4.2)).norm() + (r.plant.n_N - Vec3::UnitZ()).norm();
     const int w = std::min(3, static_cast<int>(r.t / 10.0));
     env[w] = std::max(env[w], e);
   });

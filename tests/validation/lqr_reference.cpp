@@ -37,12 +37,12 @@ int main() {
   for (const auto& [name, model] : {std::pair{"paper", paper}, std::pair{"small", small}}) {
     for (double T : {0.02, 0.05}) {
       const slung::LqrDesign d = slung::design_lqr(model, slung::LqrWeights{}, T);
-      std::printf("%s{\"vehicle\":\"%s\",\"T\":%g,\"converged\":%s,\"Ad\":%s,\"Bd\":%s,\"Q\":%s,"
-                  "\"R\":%s,\"P\":%s,\"K\":%s}",
-                  first ? "" : ",", name, T, d.converged ? "true" : "false",
-                  matrix(d.Ad).c_str(), matrix(d.Bd).c_str(), matrix(d.Q).c_str(),
-                  matrix(d.R).c_str(), matrix(d.P).c_str(),
-                  matrix(Eigen::MatrixXd(d.K)).c_str());
+      std::printf(
+          "%s{\"vehicle\":\"%s\",\"T\":%g,\"converged\":%s,\"Ad\":%s,\"Bd\":%s,\"Q\":%s,"
+          "\"R\":%s,\"P\":%s,\"K\":%s}",
+          first ? "" : ",", name, T, d.converged ? "true" : "false", matrix(d.Ad).c_str(),
+          matrix(d.Bd).c_str(), matrix(d.Q).c_str(), matrix(d.R).c_str(), matrix(d.P).c_str(),
+          matrix(Eigen::MatrixXd(d.K)).c_str());
       first = false;
     }
   }

@@ -52,6 +52,7 @@ struct RunRow {
   std::string status;               ///< completed, diverged, faulted (RunStatus), or invalid
   std::string reason;               ///< why, when not completed
   std::string mode;                 ///< damping mode
+  std::string controller;           ///< controller.type
   std::vector<std::string> values;  ///< the varied and gridded values, in plan order
   double load_length = 0.0, tuning_length = 0.0;
   RunMetrics metrics;
@@ -65,8 +66,9 @@ std::string runs_csv_header(const SweepPlan& plan);
 std::string runs_csv_row(const RunRow& row);
 /// Parse the rows of runs/part files (malformed or partial lines are skipped).
 std::vector<RunRow> read_rows(const std::filesystem::path& file, const SweepPlan& plan);
-/// aggregate.json: mean, std, p5, p50, p95, min, max of each metric, over all runs and per
-/// damping mode, with counts of ok and failed runs.
+/// aggregate.json: mean, std, p5, p50, p95, min, max of each metric, over all runs, per
+/// damping mode, per controller and per controller and mode, with counts of ok and failed
+/// runs.
 std::string aggregate_json(const SweepPlan& plan, const std::vector<RunRow>& rows);
 
 struct SweepOptions {
