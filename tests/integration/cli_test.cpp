@@ -138,6 +138,44 @@ TEST(Cli, CompareRunsEachModeAndWritesTheTable) {
                   "'zv+foo' is not a damping mode", bad);
 }
 
+TEST(Cli, CompareControllersRunsEachInEachModeAndPlotsThem) {
+  const fs::path out = scratch("compare_controllers");
+  const Result r = run("compare " + kStep +
+                       " --controllers pid,lqr --modes none,zv --set simulation.duration=30 --out " +
+                       out.string());
+  ASSERT_EQ(r.code, 0) << r.output;
+  for (const char* s : {"controllers compared", "nom_err_m", "osc_rms", "pid/zv", "lqr/none"})
+    EXPECT_NE(r.output.find(s), std::string::npos) << s;
+  std::ifstream js(out / "compare.json");
+  const nlohmann::json j = nlohmann::json::parse(js);
+  ASSERT_EQ(j["runs"].size(), 4u);
+  EXPECT_EQ(j["runs"][3]["label"], "lqr/zv");
+  EXPECT_EQ(j["runs"][3]["controller"], "lqr");
+  EXPECT_EQ(j["runs"][3]["mode"], "zv");
+  std::ifstream summary(out / "pid" / "zv" / "summary.json");
+  const nlohmann::json sj = nlohmann::json::parse(summary);
+  EXPECT_EQ(sj["controller"], "pid");
+  EXPECT_EQ(sj["damping_mode"], "zv");
+  // one mode: the folders are the controllers; without --modes, the scenario's own mode
+  const fs::path one = scratch("compare_one_mode");
+  const Result r1 = run("compare " + kStep + " --controllers geometric,ardupilot_slung --no-log " +
+                        "--set simulation.duration=20 --out " + one.string());
+  ASSERT_EQ(r1.code, 0) << r1.output;
+  EXPECT_TRUE(fs::exists(one / "geometric" / "summary.json"));
+  EXPECT_TRUE(fs::exists(one / "ardupilot_slung" / "summary.json"));
+  // the plot finds the nested runs and draws the comparison bars
+  const fs::path figs = scratch("compare_controllers_figures");
+  const Result p = run("plot " + out.string() + " --out " + figs.string());
+  ASSERT_EQ(p.code, 0) << p.output;
+  EXPECT_TRUE(fs::exists(figs / "figures" / "compare_benchmark.png"));
+  // open_loop and unknown names are refused before anything is written
+  const fs::path bad = scratch("compare_controllers_bad");
+  expect_rejected("compare " + kStep + " --controllers pid,open_loop --out " + bad.string(),
+                  "'open_loop' is not a feedback controller", bad);
+  expect_rejected("compare " + kStep + " --controllers PID --out " + bad.string(),
+                  "'PID' is not a feedback controller", bad);
+}
+
 TEST(Cli, HelpExplainsTheOutputs) {
   const Result top = run("--help");
   EXPECT_EQ(top.code, 0);
@@ -152,7 +190,8 @@ TEST(Cli, HelpExplainsTheOutputs) {
   EXPECT_NE(run("columns").output.find("w_hat_n_N"), std::string::npos);
   const Result compare = run("compare --help");
   EXPECT_EQ(compare.code, 0);
-  for (const char* s : {"--modes", "resid_rms", "v_ref_pk", "zv+df+sigmoid", "compare.csv"})
+  for (const char* s : {"--modes", "resid_rms", "v_ref_pk", "zv+df+sigmoid", "compare.csv",
+                        "--controllers", "ardupilot_slung", "osc_rms"})
     EXPECT_NE(compare.output.find(s), std::string::npos) << s;
 }
 

@@ -42,13 +42,13 @@ class Flight(unittest.TestCase):
         return subprocess.run([SLUNG, "fly", scenario, "--connect", f"udp:127.0.0.1:{port}", "--speedup", SPEED,
                                "--out", out, *extra], capture_output=True, text=True, timeout=300)
 
-    def reference(self, scenario, out):
-        r = subprocess.run([SLUNG, "run", scenario, "--set", "plant.type=attitude_loop", "--no-log", "--out", out],
+    def reference(self, scenario, out, *sets):
+        r = subprocess.run([SLUNG, "run", scenario, "--set", "plant.type=attitude_loop", *sets, "--no-log", "--out", out],
                            capture_output=True, text=True)
         self.assertEqual(r.returncode, 0, r.stderr)
         return json.load(open(os.path.join(out, "summary.json")))
 
-    def check_against_run(self, name):
+    def check_against_run(self, name, *sets):
         # the same controller flies the same vehicle; over the link each control step sees
         # the state of the previous vehicle step (one period, 20 ms, of extra latency) in
         # float32, so the metrics agree to a few %: tolerances 15 % on the tracking error,
@@ -57,11 +57,11 @@ class Flight(unittest.TestCase):
         port = free_port()
         self.sitl(scenario, port)
         out = os.path.join(self.tmp, "fly")
-        r = self.fly(scenario, port, out)
+        r = self.fly(scenario, port, out, *sets)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         self.assertIn("completed", r.stdout)
         flown = json.load(open(os.path.join(out, "summary.json")))
-        ref = self.reference(scenario, os.path.join(self.tmp, "ref"))
+        ref = self.reference(scenario, os.path.join(self.tmp, "ref"), *sets)
         for key, rel in (("tracking_error_mean_m", 0.15), ("tracking_error_rms_m", 0.15), ("swing_peak_deg", 0.05),
                          ("swing_rms_deg", 0.05)):
             self.assertAlmostEqual(flown[key], ref[key], delta=rel * ref[key], msg=key)
@@ -76,6 +76,16 @@ class Flight(unittest.TestCase):
 
     def test_figure8_matches_the_in_process_run(self):
         self.check_against_run("figure8.yaml")
+
+    def test_the_baselines_fly_over_the_link_as_in_process(self):
+        # fly takes any controller.type; ardupilot_slung reads the payload position that the
+        # bridge derives from the load angles (sitl sends no payload GNSS), here every control
+        # step (at its 10 Hz, the link's extra 20 ms moves each velocity difference and the
+        # tracking differs by 16 %)
+        for sets in (["controller.type=lqr"], ["controller.type=geometric"],
+                     ["controller.type=ardupilot_slung", "controller.ardupilot_slung.payload_rate=50"]):
+            with self.subTest(sets=sets):
+                self.check_against_run("step.yaml", *[a for s in sets for a in ("--set", s)])
 
     def test_a_cut_link_stops_commanding_within_the_limit(self):
         scenario = os.path.join(ROOT, "scenarios", "step.yaml")
