@@ -215,7 +215,8 @@ constexpr const char* kPlotFooter =
             angles with their Welch PSD and the pendulum frequency marked (8, 17, 22),
             distance travelled (5, 18), north-east path (19), reference speed (12),
             sigmoid schedule (15)
-  compare:  the same overlaid per damping mode, and the metrics table
+  compare:  the same overlaid per run, and the metrics table; with several
+            controllers, bars of the benchmark metrics (compare_benchmark)
   static:   reference-model step with and without saturation (4), shaper impulses and
             sensitivity (9), shaped step (10), the sigmoid (13)
 into OUT/<relative path>/figures/ (OUT defaults to DIR), and writes OUT/index.html: one
