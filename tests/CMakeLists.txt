@@ -105,6 +105,9 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   # after a kill, failures as rows, bad specs
   slung_python_tests(sweep ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_sweep.py
     ENVIRONMENT "${cli}" TIMEOUT 300)
+  # docs/benchmarks.md holds what tools/benchmark.py measures, number for number
+  slung_python_tests(benchmark ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_benchmark.py
+    ENVIRONMENT "${cli};MPLBACKEND=Agg" TIMEOUT 600)
 endif()
 
 # slung's LQR design against SciPy's Riccati solver and matrix exponential

@@ -9,7 +9,8 @@
    that does not complete costs infinity.
 2. Runs every case with `slung compare --controllers ... --modes none,zv+df+sigmoid`,
    the baselines at their tuned values.
-3. Runs the gust campaign with `slung sweep` (20 gust seeds per controller and mode).
+3. Runs the gust campaigns with `slung sweep` (20 gust seeds per controller and mode, on
+   step_flight and figure8_flight).
 4. Writes the tables as Markdown (OUT/tables.md, and between the markers of
    --update-doc), and the comparison figure of step_flight (slung plot).
 """
@@ -134,39 +135,40 @@ def main():
         if sc == "step_flight" and not sets:
             plot_src = out
 
-    # gusts: 20 seeds per controller and mode
+    # gusts: 20 seeds per controller and mode, on both as-flown scenarios
     grid_seeds = "[" + ",".join(str(s) for s in range(1, a.seeds + 1)) + "]"
-    sweep_out = os.path.join(a.out, "gusts")
-    shutil.rmtree(sweep_out, ignore_errors=True)  # a fresh campaign every time
-    cmd = [a.slung, "sweep", "scenarios/step_flight.yaml", "--grid",
-           f"controller.type=[{','.join(CONTROLLERS)}]", "--grid", f"damping.mode=[{MODES}]",
-           "--grid", f"wind.turbulence.seed={grid_seeds}", "--threads", "2", "--out", sweep_out]
-    for s in tuned_sets:
-        cmd += ["--set", s]
-    run(cmd)
-    with open(os.path.join(sweep_out, "aggregate.json")) as fh:
-        agg = json.load(fh)
     keys = [("nominal_error_mean_m", "UAV err mean [m]", "%.3f"),
             ("load_error_mean_m", "load err mean [m]", "%.3f"),
             ("swing_peak_deg", "peak swing [deg]", "%.1f"),
             ("oscillation_rms_deg", "osc. about mean [deg]", "%.2f"),
             ("tilt_rms_deg", "tilt RMS [deg]", "%.1f")]
-    md += [f"### Gusts: step as flown over {a.seeds} gust seeds (median / worst)", "",
-           "`" + " ".join(["slung"] + cmd[1:]).replace(a.slung, "slung") + "`", "",
-           "| controller / mode | runs completed | " + " | ".join(k[1] for k in keys) + " |",
-           "|" + "---|" * (len(keys) + 2)]
-    for c in CONTROLLERS:
-        for m in MODES.split(","):
-            g = agg["groups"].get(f"controller={c},mode={m}")
-            if g is None:
-                continue
-            done = g.get("status", {}).get("completed", 0)
-            cells = []
-            for k, _, f in keys:
-                st = g["metrics"].get(k, {})
-                cells.append(f"{cell(st.get('p50'), f)} / {cell(st.get('max'), f)}")
-            md.append(f"| {c}/{m} | {done} of {g['count']} | " + " | ".join(cells) + " |")
-    md.append("")
+    for sc, title in (("step_flight", "step as flown"), ("figure8_flight", "figure-8 as flown")):
+        sweep_out = os.path.join(a.out, "gusts_" + sc)
+        shutil.rmtree(sweep_out, ignore_errors=True)  # a fresh campaign every time
+        cmd = [a.slung, "sweep", f"scenarios/{sc}.yaml", "--grid",
+               f"controller.type=[{','.join(CONTROLLERS)}]", "--grid", f"damping.mode=[{MODES}]",
+               "--grid", f"wind.turbulence.seed={grid_seeds}", "--threads", "2", "--out", sweep_out]
+        for s in tuned_sets:
+            cmd += ["--set", s]
+        run(cmd)
+        with open(os.path.join(sweep_out, "aggregate.json")) as fh:
+            agg = json.load(fh)
+        md += [f"### Gusts: {title} over {a.seeds} gust seeds (median / worst)", "",
+               "`" + " ".join(["slung"] + cmd[1:]) + "`", "",
+               "| controller / mode | runs completed | " + " | ".join(k[1] for k in keys) + " |",
+               "|" + "---|" * (len(keys) + 2)]
+        for c in CONTROLLERS:
+            for m in MODES.split(","):
+                g = agg["groups"].get(f"controller={c},mode={m}")
+                if g is None:
+                    continue
+                done = g.get("status", {}).get("completed", 0)
+                cells = []
+                for k, _, f in keys:
+                    st = g["metrics"].get(k, {})
+                    cells.append(f"{cell(st.get('p50'), f)} / {cell(st.get('max'), f)}")
+                md.append(f"| {c}/{m} | {done} of {g['count']} | " + " | ".join(cells) + " |")
+        md.append("")
 
     # the figure
     run([a.slung, "plot", plot_src, "--out", os.path.join(a.out, "figures")])

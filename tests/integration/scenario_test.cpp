@@ -5,6 +5,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "slung/analysis/metrics.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/io/scenario_yaml.hpp"
 
@@ -146,6 +147,35 @@ TEST(Scenario, ShippedScenariosLoad) {
   EXPECT_EQ(f8.route.waypoints.size(), 16u);
   EXPECT_DOUBLE_EQ(f8.route.start_delay, 20.0);
   EXPECT_EQ(f8.analysis.residual_window, ResidualWindow::kRoute);
+}
+
+TEST(Benchmark, EveryControllerCompletesEveryCaseWithoutAFault) {
+  // the cases of docs/benchmarks.md (tools/benchmark.py), each controller in modes none and
+  // zv+df+sigmoid at the tuned values: every run completes, no control step faults
+  const std::string dir = std::string(SLUNG_SOURCE_DIR) + "/scenarios/";
+  const std::vector<std::string> tuned = {
+      "controller.pid.vel_p_xy=2", "controller.ardupilot_slung.vel_p=0.1",
+      "controller.geometric.cable_frequency=4", "controller.lqr.angle_deg=10"};
+  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
+      {"step.yaml", {}},
+      {"figure8.yaml", {}},
+      {"step_flight.yaml", {}},
+      {"figure8_flight.yaml", {}},
+      {"step_flight.yaml", {"load.length=3.4", "damping.tuning_length=4.2"}},
+      {"step_flight.yaml", {"load.length=5.0", "damping.tuning_length=4.2"}},
+      {"step_flight.yaml", {"load.mass=0.5"}},
+      {"small_quad_flight.yaml", {}}};
+  for (const auto& [file, extra] : cases)
+    for (const char* controller : {"backstepping", "pid", "ardupilot_slung", "geometric", "lqr"})
+      for (const char* mode : {"none", "zv+df+sigmoid"}) {
+        std::vector<std::string> sets = extra;
+        sets.insert(sets.end(), tuned.begin(), tuned.end());
+        sets.push_back(std::string("controller.type=") + controller);
+        sets.push_back(std::string("damping.mode=") + mode);
+        const RunMetrics m = run(resolve(load_scenario(dir + file, sets)));
+        EXPECT_EQ(m.status, RunStatus::kCompleted) << file << " " << controller << " " << mode;
+        EXPECT_EQ(m.controller_faults, 0u) << file << " " << controller << " " << mode;
+      }
 }
 
 std::string read_file(const std::string& path) {
