@@ -143,40 +143,40 @@ std::string modes_help() {
   return "\nModes: " + all + ".\nGrammar: " + slung::damping_mode_grammar() + ".";
 }
 
-std::vector<std::string> split_modes(const std::string& text) {
-  std::vector<std::string> modes;
+// a comma-separated list, each item checked by valid(); the first bad one is named
+template <typename Valid>
+std::vector<std::string> split_list(const std::string& option, const std::string& text,
+                                    Valid&& valid, const std::string& what) {
+  std::vector<std::string> items;
   std::string::size_type start = 0;
   while (start <= text.size()) {
     const auto comma = text.find(',', start);
-    const std::string m =
+    const std::string item =
         text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    if (!slung::parse_damping_mode(m))
-      throw slung::io::ScenarioError("--modes " + text + ": '" + m + "' is not a damping mode (" +
-                                     slung::damping_mode_grammar() + ")");
-    modes.push_back(m);
+    if (!valid(item))
+      throw slung::io::ScenarioError(option + " " + text + ": '" + item + "' is not " + what);
+    items.push_back(item);
     if (comma == std::string::npos) break;
     start = comma + 1;
   }
-  return modes;
+  return items;
+}
+
+std::vector<std::string> split_modes(const std::string& text) {
+  return split_list(
+      "--modes", text,
+      [](const std::string& m) { return slung::parse_damping_mode(m).has_value(); },
+      std::string("a damping mode (") + slung::damping_mode_grammar() + ")");
 }
 
 std::vector<std::string> split_controllers(const std::string& text) {
-  std::vector<std::string> names;
-  std::string::size_type start = 0;
-  while (start <= text.size()) {
-    const auto comma = text.find(',', start);
-    const std::string c =
-        text.substr(start, comma == std::string::npos ? std::string::npos : comma - start);
-    const auto type = slung::parse_controller_type(c);
-    if (!type || *type == slung::ControllerType::kOpenLoop)
-      throw slung::io::ScenarioError("--controllers " + text + ": '" + c +
-                                     "' is not a feedback controller (backstepping, pid, "
-                                     "ardupilot_slung, geometric, lqr)");
-    names.push_back(c);
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return names;
+  return split_list(
+      "--controllers", text,
+      [](const std::string& c) {
+        const auto type = slung::parse_controller_type(c);
+        return type && *type != slung::ControllerType::kOpenLoop;
+      },
+      "a feedback controller (backstepping, pid, ardupilot_slung, geometric, lqr)");
 }
 
 int cmd_compare(const std::string& file, const std::string& modes_text, bool modes_given,

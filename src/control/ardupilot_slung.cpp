@@ -83,12 +83,7 @@ ControlStatus ArduPilotSlungLaw::step(const ControllerInput& in, double dt, Cont
   a_fly_ = a_next;
   v_fly_ = v_next;
   p_fly_ = p_next;
-  last_force_ = f;
-  out.force_N = f;
-  out.wind_estimate_N = pid_.wind_estimate();
-  detail::report_errors(in, out);
-  out.status = ControlStatus::kOk;
-  return out.status;
+  return detail::accept(in, f, pid_.wind_estimate(), last_force_, out);
 }
 
 }  // namespace slung

@@ -29,6 +29,17 @@ inline void report_errors(const ControllerInput& in, ControllerOutput& out) {
   out.alpha45.setZero();
 }
 
+/// Accept a computed force: it becomes the one held on bad input, and the output says ok.
+inline ControlStatus accept(const ControllerInput& in, const Vec3& force, const Vec3& wind_estimate,
+                            Vec3& last_force, ControllerOutput& out) {
+  last_force = force;
+  out.force_N = force;
+  out.wind_estimate_N = wind_estimate;
+  report_errors(in, out);
+  out.status = ControlStatus::kOk;
+  return out.status;
+}
+
 /// Scale v so that its norm is at most limit.
 inline Vec3 clamp_norm(const Vec3& v, double limit) {
   const double n = v.norm();

@@ -85,12 +85,7 @@ ControlStatus CascadePidLaw::step(const ControllerInput& in, double dt, Controll
   if (!pid_.update(in.eta.head<3>(), in.nu.head<3>(), in.reference.r, in.reference.dr,
                    in.reference.ddr, dt, f))
     return detail::hold(out, last_force_, ControlStatus::kNumericalFailure);
-  last_force_ = f;
-  out.force_N = f;
-  out.wind_estimate_N = pid_.wind_estimate();
-  detail::report_errors(in, out);
-  out.status = ControlStatus::kOk;
-  return out.status;
+  return detail::accept(in, f, pid_.wind_estimate(), last_force_, out);
 }
 
 }  // namespace slung

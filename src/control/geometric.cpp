@@ -79,12 +79,8 @@ ControlStatus GeometricLaw::step(const ControllerInput& in, double dt, Controlle
   last_dn_d_ = dn_d;
   have_last_ = true;
   n_c_ = n_d;
-  last_force_ = f;
-  out.force_N = f;
-  out.wind_estimate_N = integral_;  // I converges to the wind force w on the UAV
-  detail::report_errors(in, out);
-  out.status = ControlStatus::kOk;
-  return out.status;
+  // I converges to the wind force w on the UAV
+  return detail::accept(in, f, integral_, last_force_, out);
 }
 
 }  // namespace slung

@@ -58,12 +58,7 @@ ControlStatus LqrLaw::step(const ControllerInput& in, double dt, ControllerOutpu
   const Vec3 f = model_.total_mass() * (in.reference.ddr - model_.gravity * Vec3::UnitZ()) - K_ * x;
   if (!f.allFinite()) return detail::hold(out, last_force_, ControlStatus::kNumericalFailure);
   xi_ = detail::clamp_norm(xi_ + dt * e, weights_.integral_limit);
-  last_force_ = f;
-  out.force_N = f;
-  out.wind_estimate_N = K_.rightCols<3>() * xi_;
-  detail::report_errors(in, out);
-  out.status = ControlStatus::kOk;
-  return out.status;
+  return detail::accept(in, f, K_.rightCols<3>() * xi_, last_force_, out);
 }
 
 }  // namespace slung

@@ -118,6 +118,24 @@ TEST(Lqr, HoldsHoverAndRemovesAConstantWindWithItsIntegral) {
 
 // ---- the cascade ----------------------------------------------------------------------
 
+// the cascade flying a point mass (no load) exactly (constant acceleration over each step)
+// toward in.reference for n steps of dt; each(k, x, v, a) sees every step
+template <typename Each>
+void fly_point_mass(CascadePidLaw& law, const SlungParams& model, ControllerInput in, double dt,
+                    int n, Each&& each) {
+  Vec3 x = Vec3::Zero(), v = Vec3::Zero();
+  for (int k = 1; k <= n; ++k) {
+    in.eta.head<3>() = x;
+    in.nu.head<3>() = v;
+    ControllerOutput out;
+    ASSERT_EQ(law.step(in, dt, out), ControlStatus::kOk);
+    const Vec3 a = out.force_N / model.total_mass() + model.gravity * Vec3::UnitZ();
+    x += v * dt + 0.5 * a * dt * dt;
+    v += a * dt;
+    each(k, x, v, a);
+  }
+}
+
 TEST(CascadePid, SmallStepFollowsTheContinuousClosedLoop) {
   // a point mass (no load) under the cascade without D and limits: the continuous closed
   // loop x'' = Kv (Kp (r - x) - x') + I, I' = Ki (Kp (r - x) - x'). At dt = 1 ms the
@@ -131,27 +149,20 @@ TEST(CascadePid, SmallStepFollowsTheContinuousClosedLoop) {
   law.start(in);
   const double dt = 1e-3, step = 0.5;
   in.reference.r = Vec3(step, 0, 0);
-  Vec3 x = Vec3::Zero(), v = Vec3::Zero();
   Eigen::Matrix3d Acl;
   Acl << 0, 1, 0, -g.vel_p_xy * g.pos_p_xy, -g.vel_p_xy, 1, -g.vel_i_xy * g.pos_p_xy, -g.vel_i_xy,
       0;
   double max_gap = 0.0;
-  for (int k = 1; k <= 20000; ++k) {
-    in.eta.head<3>() = x;
-    in.nu.head<3>() = v;
-    ControllerOutput out;
-    ASSERT_EQ(law.step(in, dt, out), ControlStatus::kOk);
-    const Vec3 a = out.force_N / model.total_mass() + model.gravity * Vec3::UnitZ();
-    x += v * dt + 0.5 * a * dt * dt;
-    v += a * dt;
+  Vec3 x_end = Vec3::Zero();
+  fly_point_mass(law, model, in, dt, 20000, [&](int k, const Vec3& x, const Vec3&, const Vec3&) {
     // the continuous response to the error e = x - r from e(0) = -step
-    const Eigen::Vector3d z0(-step, 0, 0);
-    const Eigen::Vector3d z = (Acl * (k * dt)).exp() * z0;
+    const Eigen::Vector3d z = (Acl * (k * dt)).exp() * Eigen::Vector3d(-step, 0, 0);
     max_gap = std::max(max_gap, std::abs((x.x() - step) - z(0)));
-  }
+    x_end = x;
+  });
   EXPECT_LT(max_gap, 0.01 * step);
-  EXPECT_NEAR(x.x(), step, 1e-3);
-  EXPECT_NEAR(x.z(), 0.0, 1e-9);
+  EXPECT_NEAR(x_end.x(), step, 1e-3);
+  EXPECT_NEAR(x_end.z(), 0.0, 1e-9);
 }
 
 TEST(CascadePid, RespectsItsSpeedAndAccelerationLimitsOnALongStep) {
@@ -167,24 +178,18 @@ TEST(CascadePid, RespectsItsSpeedAndAccelerationLimitsOnALongStep) {
   ControllerInput in = hover_input(Vec3::Zero());
   law.start(in);
   in.reference.r = Vec3(100.0, 0, 0);
-  Vec3 x = Vec3::Zero(), v = Vec3::Zero();
   double vmax = 0.0, amax = 0.0;
-  const double dt = 0.01;
-  for (int k = 0; k < 10000; ++k) {
-    in.eta.head<3>() = x;
-    in.nu.head<3>() = v;
-    ControllerOutput out;
-    ASSERT_EQ(law.step(in, dt, out), ControlStatus::kOk);
-    const Vec3 a = out.force_N / model.total_mass() + model.gravity * Vec3::UnitZ();
-    x += v * dt + 0.5 * a * dt * dt;
-    v += a * dt;
-    vmax = std::max(vmax, v.norm());
-    amax = std::max(amax, a.norm());
-  }
+  Vec3 x_end = Vec3::Zero();
+  fly_point_mass(law, model, in, 0.01, 10000,
+                 [&](int, const Vec3& x, const Vec3& v, const Vec3& a) {
+                   vmax = std::max(vmax, v.norm());
+                   amax = std::max(amax, a.norm());
+                   x_end = x;
+                 });
   EXPECT_LE(amax, g.accel_max_xy + 1e-9);
   // sampled at 100 Hz: within 1 % of the continuous peak
   EXPECT_NEAR(vmax, (1.0 + std::exp(-2.0)) * g.speed_max_xy, 0.01 * g.speed_max_xy);
-  EXPECT_NEAR(x.x(), 100.0, 1e-2);
+  EXPECT_NEAR(x_end.x(), 100.0, 1e-2);
 }
 
 TEST(CascadePid, IntegralCancelsAConstantWind) {
