@@ -103,7 +103,9 @@ void BM_ControllerStep(benchmark::State& state) {
   ControllerOutput out;
   std::size_t i = 0;
   for (auto _ : state) {
-    ctrl->step(inputs[i++ & 255], 0.02, out);
+    ControllerInput& in = inputs[i & 255];
+    in.t = 0.02 * static_cast<double>(i++);  // time runs on: ardupilot_slung samples at 10 Hz
+    ctrl->step(in, 0.02, out);
     benchmark::DoNotOptimize(out);
   }
 }

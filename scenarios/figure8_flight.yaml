@@ -17,7 +17,7 @@ sensors:
   seed: 6
   gnss: {position_noise: 0.02, velocity_noise: 0.02, rate: 50.0, latency: 0.04}
   encoders: {noise_deg: 0.1, resolution_deg: 0.0879, rate: 50.0}
-  payload: {position_noise: 0.1, velocity_noise: 0.05, rate: 10.0, latency: 0.1}  # its GNSS
+  payload: {enabled: true, position_noise: 0.1, velocity_noise: 0.05, rate: 10.0, latency: 0.1}  # its GNSS
 reference:
   v_max: 3.0
   a_max: 2.0

@@ -24,7 +24,7 @@ sensors:
   seed: 5
   gnss: {position_noise: 0.02, velocity_noise: 0.02, rate: 50.0, latency: 0.04}
   encoders: {noise_deg: 0.1, resolution_deg: 0.0879, rate: 50.0, rate_filter_cutoff: 3.0}
-  payload: {position_noise: 0.1, velocity_noise: 0.05, rate: 10.0, latency: 0.1}  # its GNSS
+  payload: {enabled: true, position_noise: 0.1, velocity_noise: 0.05, rate: 10.0, latency: 0.1}  # its GNSS
 mission:
   type: step
   step: [20.0, 0.0, 0.0]

@@ -3,10 +3,10 @@
 
     tools/benchmark.py [--slung build/slung] [--out results/benchmark] [--update-doc docs/benchmarks.md]
 
-1. Tunes each baseline by the same procedure: one parameter over a grid, on the two
-   as-flown scenarios (step_flight, figure8_flight, damping none), choosing the value
-   with the least cost J = sum over both of (nom_err_m / 0.1 m + osc_rms / 1 deg); a run
-   that does not complete costs infinity.
+1. Tunes each baseline by the same procedure: one parameter over a grid, on the three
+   as-flown scenarios (step_flight, figure8_flight, small_quad_flight, damping none),
+   choosing the value with the least cost J = sum over them of (nom_err_m / 0.1 m +
+   osc_rms / 1 deg); a run that does not complete costs infinity.
 2. Runs every case with `slung compare --controllers ... --modes none,zv+df+sigmoid`,
    the baselines at their tuned values.
 3. Runs the gust campaigns with `slung sweep` (20 gust seeds per controller and mode, on
@@ -23,23 +23,25 @@ import subprocess
 import sys
 
 CONTROLLERS = ["backstepping", "pid", "ardupilot_slung", "geometric", "lqr"]
-MODES = "none,zv+df+sigmoid"
+MODES = "none,zv,zv+df+sigmoid"
 TUNING = {  # the one parameter each baseline is tuned by, and its grid
     "pid": ("controller.pid.vel_p_xy", [1.0, 1.5, 2.0, 3.0, 4.0]),
     "ardupilot_slung": ("controller.ardupilot_slung.vel_p", [0.05, 0.1, 0.2, 0.3, 0.5]),
     "geometric": ("controller.geometric.cable_frequency", [1.5, 2.0, 3.0, 4.0, 6.0]),
     "lqr": ("controller.lqr.angle_deg", [2.0, 5.0, 10.0, 20.0, 40.0]),
 }
-TUNING_SCENARIOS = ["step_flight", "figure8_flight"]
+TUNING_SCENARIOS = ["step_flight", "figure8_flight", "small_quad_flight"]
 CASES = [  # name, scenario, extra --set, what it shows
     ("step (ideal)", "step", [], "Sec. 5.2: ideal force, true state, calm air"),
     ("figure-8 (ideal)", "figure8", [], "Sec. 7.2 route: ideal force, true state"),
     ("step as flown", "step_flight", [], "attitude loop, sensors, 3.5 m/s wind with gusts"),
     ("figure-8 as flown", "figure8_flight", [], "attitude loop, sensors, wind with gusts"),
     ("step, cable 3.4 m (tuned 4.2)", "step_flight",
-     ["load.length=3.4", "damping.tuning_length=4.2"], "every controller believes L = 4.2 m"),
+     ["load.length=3.4", "controller.model.load_length=4.2"],
+     "every controller and the damping believe L = 4.2 m"),
     ("step, cable 5.0 m (tuned 4.2)", "step_flight",
-     ["load.length=5.0", "damping.tuning_length=4.2"], "every controller believes L = 4.2 m"),
+     ["load.length=5.0", "controller.model.load_length=4.2"],
+     "every controller and the damping believe L = 4.2 m"),
     ("step, payload 0.5 kg", "step_flight", ["load.mass=0.5"], "twice the payload, known"),
     ("second vehicle", "small_quad_flight", [], "1.2 kg quadrotor, 0.3 kg on 1.5 m, as flown"),
 ]
@@ -81,7 +83,7 @@ def cell(v, fmt):
 
 def tune(slung, out):
     chosen, lines = {}, []
-    lines.append("| controller | parameter | " + " | ".join(["value", "J (step_flight + figure8_flight)"]) + " |")
+    lines.append("| controller | parameter | value | J (" + " + ".join(TUNING_SCENARIOS) + ") |")
     lines.append("|---|---|---|---|")
     for ctrl, (path, grid) in TUNING.items():
         best = None
@@ -169,6 +171,25 @@ def main():
                     cells.append(f"{cell(st.get('p50'), f)} / {cell(st.get('max'), f)}")
                 md.append(f"| {c}/{m} | {done} of {g['count']} | " + " | ".join(cells) + " |")
         md.append("")
+
+    # ArduPilot's law against the payload GNSS it reads
+    md += ["### ardupilot_slung against its payload GNSS (velocity noise, 10 Hz, 0.1 s latency)", "",
+           "| scenario | `SLUP_VEL_P` | velocity noise [m/s] | peak swing [deg] | osc. about mean [deg] | UAV err mean [m] |",
+           "|---|---|---|---|---|---|"]
+    for sc in ("step_flight", "figure8_flight", "small_quad_flight"):
+        for vp in (0.1, 0.5):
+            for noise in (0.0, 0.02, 0.05):
+                row = compare(a.slung, sc, [f"controller.ardupilot_slung.vel_p={vp}",
+                                            f"sensors.payload.velocity_noise={noise}"],
+                              ["ardupilot_slung"], "none",
+                              os.path.join(a.out, "payload_noise", sc, f"{vp}_{noise}"))[0]
+                ok = row["status"] == "completed"
+                md.append(f"| {sc} | {vp:g} | {noise:g} | "
+                          f"{cell(row['swing_peak_deg'] if ok else None, '%.1f')} | "
+                          f"{cell(row['oscillation_rms_deg'] if ok else None, '%.2f')} | "
+                          f"{cell(row['nominal_error_mean_m'] if ok else None, '%.3f')} |")
+    md += ["", "`slung compare scenarios/SCENARIO.yaml --controllers ardupilot_slung --modes none "
+           "--set controller.ardupilot_slung.vel_p=VP --set sensors.payload.velocity_noise=NOISE`", ""]
 
     # the figure
     run([a.slung, "plot", plot_src, "--out", os.path.join(a.out, "figures")])

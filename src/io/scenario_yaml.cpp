@@ -501,6 +501,14 @@ void controller_fields(std::vector<Field>& v) {
   v.push_back(scalar("controller.force_limit", "N", Range{0.0, kInf, true, true, true},
                      "Cap on |F| (.inf = none, the paper's ideal force actuation)",
                      [](Spec& s) -> double& { return s.s.gains.force_limit; }));
+  v.push_back(
+      auto_scalar("controller.model.load_length", "m", positive(),
+                  "Cable length every controller (and the damping's auto tuning) believes; auto = "
+                  "load.length (a mistuned cable: set it apart from load.length)",
+                  [](Spec& s) -> std::optional<double>& { return s.s.model.load_length; }));
+  v.push_back(auto_scalar("controller.model.load_mass", "kg", positive(),
+                          "Payload mass every controller believes; auto = load.mass",
+                          [](Spec& s) -> std::optional<double>& { return s.s.model.load_mass; }));
   v.push_back(scalar(
       "controller.yaw_deg", "deg", Range{-360.0, 360.0, false, false},
       "Yaw set-point psi_d (Appendix A)", [](Spec& s) -> double& { return s.s.yaw; }, kDeg));
@@ -883,6 +891,23 @@ void sensor_fields(std::vector<Field>& v) {
       "sensors.encoders.dropout_fade", "s", non_negative(),
       "During a dropout the controller's angle estimate fades to hanging straight over this time",
       [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_fade; }));
+  {
+    Field f;
+    f.info = {"sensors.payload.enabled",
+              "bool",
+              "-",
+              "true | false",
+              "",
+              "A GNSS on the payload (position and velocity of the load, read by ardupilot_slung); "
+              "false: the controllers derive them from the measured load angles"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      s.s.sensors.payload.enabled = read_bool(n, "sensors.payload.enabled");
+    };
+    f.emit = [](const Spec& s) {
+      return std::string(s.s.sensors.payload.enabled ? "true" : "false");
+    };
+    v.push_back(f);
+  }
   v.push_back(scalar("sensors.payload.position_noise", "m", non_negative(),
                      "Payload GNSS position noise, 1-sigma per axis (ardupilot_slung reads it)",
                      [](Spec& s) -> double& { return s.s.sensors.payload.position_noise; }));
@@ -1310,7 +1335,10 @@ std::string resolved_to_yaml(const Config& c) {
   out += "    altitude: " + num_text(t.altitude) + "      # [m]\n";
   out += "    airspeed: " + num_text(t.airspeed) + "      # [m/s]\n";
   out += "    heading_deg: " + num_text(t.heading / kDeg) + "\n";
-  out += "controller:\n  attitude:\n";
+  out += "controller:\n  model:      # what the controllers believe of the load\n";
+  out += "    load_length: " + num_text(c.controller.model.load.length) + "      # [m]\n";
+  out += "    load_mass: " + num_text(c.controller.model.load.mass) + "      # [kg]\n";
+  out += "  attitude:\n";
   out += "    hover_force: " + num_text(a.hover_force) + "      # (m_c + m_L) g [N]\n";
   out += "    thrust_coefficient: " + num_text(thrust_coefficient(a)) + "      # k_f [N]\n";
   out += "analysis:\n  divergence:      # a run beyond any of these has diverged\n";

@@ -20,7 +20,7 @@ SwingDampingParams resolve_damping(const Scenario& s) {
   const DampingSpec& d = s.damping;
   SwingDampingParams p;
   p.mode = d.mode;
-  p.tuning_length = d.tuning_length.value_or(s.system.load.length);
+  p.tuning_length = d.tuning_length.value_or(s.model.load_length.value_or(s.system.load.length));
   double omega_n = 0.0, zeta = 0.0;
   swing_tuning(p.tuning_length, s.system.load.mass, s.system.load.damping, s.system.gravity,
                omega_n, zeta);
@@ -70,6 +70,8 @@ Config resolve(const Scenario& s) {
 
   FlightControllerConfig& f = c.controller;
   f.model = s.system;
+  f.model.load.length = s.model.load_length.value_or(s.system.load.length);
+  f.model.load.mass = s.model.load_mass.value_or(s.system.load.mass);
   f.gains = s.gains;
   f.type = s.controller_type;
   f.open_loop = s.open_loop;

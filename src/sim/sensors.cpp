@@ -98,7 +98,7 @@ const Measurement& SensorSuite::measure(const PlantState& x, double t) {
   const std::size_t payload_oldest = (payload_head_ + 1) % lp_line_.size();
   out_.payload_p_N = lp_line_[payload_oldest];
   out_.payload_v_N = lv_line_[payload_oldest];
-  out_.payload_valid = length_ > 0.0;
+  out_.payload_valid = pg.enabled && length_ > 0.0;
 
   // encoders: noise and quantization at their rate; rates by filtered differentiation
   const bool dropout =

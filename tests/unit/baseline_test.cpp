@@ -192,6 +192,29 @@ TEST(CascadePid, RespectsItsSpeedAndAccelerationLimitsOnALongStep) {
   EXPECT_NEAR(x_end.x(), 100.0, 1e-2);
 }
 
+TEST(CascadePid, DerivativeIsTheLowPassedRateOfTheVelocityError) {
+  // at the reference (p = r, dr = 0) with the velocity falling as v = -s t and no
+  // integral, the error e = s t rises at s: the acceleration is Kv s t_k + Kd d_k with
+  // d_k = s (1 - (1 - a)^(k - 1)), a = 1 - exp(-2 pi f_c dt), the exact first-order low-pass
+  // of the constant rate s (the first step has no previous error: d_1 = 0)
+  SlungParams model;
+  model.load.mass = 0.0;
+  CascadeGains g;
+  g.vel_i_xy = 0.0;
+  CascadePid pid(model, g);
+  const double dt = 0.02, slope = 0.7;
+  const double a = 1.0 - std::exp(-2.0 * M_PI * g.d_filter_hz * dt);
+  for (int k = 1; k <= 50; ++k) {
+    const double t = k * dt;
+    Vec3 f;
+    ASSERT_TRUE(pid.update(Vec3::Zero(), Vec3(-slope * t, 0, 0), Vec3::Zero(), Vec3::Zero(),
+                           Vec3::Zero(), dt, f));
+    const double d = slope * (1.0 - std::pow(1.0 - a, k - 1));
+    const double expected = g.vel_p_xy * slope * t + g.vel_d_xy * d;
+    EXPECT_NEAR(f.x() / model.total_mass(), expected, 1e-12) << k;
+  }
+}
+
 TEST(CascadePid, IntegralCancelsAConstantWind) {
   Scenario s;
   s.controller_type = ControllerType::kPid;
@@ -225,6 +248,65 @@ TEST(ArduPilotSlung, MovesTowardTheSwungPayloadWithGainVelP) {
   EXPECT_NEAR(law.payload_acceleration().x(), -0.3, 1e-9);
   EXPECT_NEAR(law.velocity_offset().x(), 0.5 * 0.3, 1e-9);
   EXPECT_EQ(law.velocity_offset().z(), 0.0);
+}
+
+TEST(ArduPilotSlung, RestingOffsetIsTheScriptsLowPassAtThePayloadRate) {
+  // the payload steps 0.4 m east after the first sample; each 10 Hz sample then moves the
+  // resting offset by alpha = h / (h + TC / 2 pi) of the rest of the way
+  const SlungParams model;
+  const ArduPilotSlungParams ap;
+  ArduPilotSlungLaw law(model, CascadeGains{}, ap);
+  ControllerInput in = hover_input();
+  in.payload_p_N = in.eta.head<3>() + Vec3(0, 0, 4.2);
+  law.start(in);
+  ControllerOutput out;
+  const double alpha = 0.1 / (0.1 + ap.rest_offset_tc / (2.0 * M_PI));
+  for (int k = 0; k <= 100; ++k) {  // 2 s at 50 Hz: samples at k = 0, 5, 10, ...
+    in.t = k * 0.02;
+    if (k > 0) in.payload_p_N = in.eta.head<3>() + Vec3(0, 0.4, 4.18);
+    ASSERT_EQ(law.step(in, 0.02, out), ControlStatus::kOk);
+    if (k % 5 == 0 && k > 0) {
+      const int samples = k / 5;
+      EXPECT_NEAR(law.resting_offset().y(), 0.4 * (1.0 - std::pow(1.0 - alpha, samples)), 1e-9)
+          << k;
+      EXPECT_TRUE(law.resting_offset_valid());
+    }
+  }
+}
+
+TEST(ArduPilotSlung, BeyondDistMaxItSendsNothingAndTheOffsetTimesOut) {
+  // in range and swinging: the offset moves; then the payload is beyond dist_max: the last
+  // velocity target is held (AC_PosControl integrates it) and dropped after 3 s
+  const SlungParams model;
+  ArduPilotSlungParams ap;
+  ap.dist_max = 0.3;
+  ap.wp_pos_p = 0.0;
+  ArduPilotSlungLaw law(model, CascadeGains{}, ap);
+  ControllerInput in = hover_input();
+  in.payload_p_N = in.eta.head<3>() + Vec3(0.2, 0, 4.19);
+  law.start(in);
+  ControllerOutput out;
+  int k = 0;
+  for (; k <= 20; ++k) {  // 0.4 s in range, a_x = -0.3
+    in.t = k * 0.02;
+    in.payload_v_N = Vec3(-0.3 * in.t, 0, 0);
+    ASSERT_EQ(law.step(in, 0.02, out), ControlStatus::kOk);
+  }
+  const Vec3 held = law.velocity_offset();
+  EXPECT_NEAR(held.x(), 0.5 * 0.3, 1e-9);
+  in.payload_p_N = in.eta.head<3>() + Vec3(0.4, 0, 4.18);  // out of range from here
+  for (; k <= 20 + 140; ++k) {                             // 2.8 s: held, whatever the payload does
+    in.t = k * 0.02;
+    in.payload_v_N = Vec3(0.9 * in.t, 0, 0);
+    ASSERT_EQ(law.step(in, 0.02, out), ControlStatus::kOk);
+    ASSERT_EQ(law.velocity_offset(), held) << k;
+  }
+  for (; k <= 20 + 200; ++k) {  // past 3 s since the last send: dropped
+    in.t = k * 0.02;
+    ASSERT_EQ(law.step(in, 0.02, out), ControlStatus::kOk);
+  }
+  EXPECT_EQ(law.velocity_offset().norm(), 0.0);
+  EXPECT_EQ(law.position_offset().norm(), 0.0);
 }
 
 TEST(ArduPilotSlung, ReturnsSoThatTheRestingPayloadIsOverTheWaypoint) {
@@ -304,15 +386,17 @@ TEST(Geometric, LoadPositionAndCableConvergeExponentially) {
 }
 
 TEST(Geometric, TracksTheLoadAlongAMovingReference) {
-  // the differentially flat feed-forward: along the ideal figure-8 the load follows its
-  // reference (hanging under the UAV's) closely, far better than without the cable loop's
-  // feed-forward would allow at these accelerations
+  // the differentially flat feed-forward: along a four-waypoint route (ideal force) the load
+  // follows its reference (hanging under the UAV's) to 1.5 mm mean, 7 mm max. Without F_ff
+  // the mean is 41 mm, without the flat rates of n_d too 165 mm (measured by removing
+  // them): the bound of 5 mm keeps a 3x margin and fails either omission
   Scenario s;
   s.controller_type = ControllerType::kGeometric;
   s.route.waypoints = {Vec3(10, 10, -10), Vec3(20, 0, -10), Vec3(10, -10, -10), Vec3(0, 0, -10)};
   const RunMetrics m = run(resolve(s));
   ASSERT_EQ(m.status, RunStatus::kCompleted);
-  EXPECT_LT(m.load_error_mean_m, 0.25);
+  EXPECT_LT(m.load_error_mean_m, 0.005);
+  EXPECT_LT(m.load_error_max_m, 0.03);
 }
 
 // ---- every baseline -------------------------------------------------------------------

@@ -91,7 +91,7 @@ TEST(NoAllocation, EveryBaselineControllersRun) {
     s.plant_type = PlantType::kAttitudeLoop;
     s.sensors.enabled = true;
     s.sensors.gnss = GnssInsParams{0.02, 0.02, 10.0, 0.04};
-    s.sensors.payload = PayloadGnssParams{0.1, 0.05, 10.0, 0.1};
+    s.sensors.payload = PayloadGnssParams{true, 0.1, 0.05, 10.0, 0.1};
     s.wind_field.velocity_N = Vec3(2.5, 2.5, 0.0);
     s.wind_field.drag_area = 0.1;
     s.wind_field.turbulence.wind_speed_20ft = 5.0;

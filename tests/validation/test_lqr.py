@@ -33,6 +33,18 @@ class Lqr(unittest.TestCase):
                 self.assertLess(np.max(np.abs(np.array(d["K"]) - K)) / np.max(np.abs(K)), 1e-8)
                 self.assertLess(max(abs(np.linalg.eigvals(A - B @ K))), 1.0)
 
+    def test_weights_are_brysons_rule_of_the_documented_defaults(self):
+        # Q = diag(1 / x_max^2) over [p (3), phi, theta, v (3), dphi, dtheta, xi (3)] and
+        # R = I / (0.15 m g)^2, from docs/benchmarks.md's defaults, computed here on their own
+        d2r = np.pi / 180.0
+        xmax = [0.5] * 3 + [10 * d2r] * 2 + [1.0] * 3 + [30 * d2r] * 2 + [2.0] * 3
+        for d in designs():
+            with self.subTest(vehicle=d["vehicle"], T=d["T"]):
+                mass = {"paper": 2.75, "small": 1.5}[d["vehicle"]]
+                np.testing.assert_allclose(np.array(d["Q"]), np.diag(1.0 / np.square(xmax)), rtol=1e-12)
+                np.testing.assert_allclose(np.array(d["R"]), np.eye(3) / (0.15 * mass * 9.81) ** 2,
+                                           rtol=1e-12)
+
     def test_discretization_matches_scipy_expm(self):
         # Ad, Bd are the ZOH of a continuous (A, B): exp([A B; 0 0] T) = [Ad Bd; 0 I], so
         # log(Ad) / T recovers A and the top-right block of the continuous augmented matrix

@@ -19,8 +19,9 @@
 // offset follows v_off with an acceleration limited to shaping_accel and a jerk limited to
 // shaping_jerk (time constant shaping_accel / shaping_jerk), and the flown position offset
 // is its integral. The position controller flies r + p_flown with velocity dr + v_flown.
-// Control runs only while the payload is within dist_max horizontally (otherwise the
-// offset targets are held, as the script sends nothing).
+// Control runs only while the payload is within dist_max horizontally; otherwise the
+// script sends nothing, AC_PosControl keeps integrating the last targets and drops them
+// after 3 s. A step changes the law's state only when it succeeds.
 
 #include "slung/control/cascade_pid.hpp"
 
@@ -47,6 +48,9 @@ class ArduPilotSlungLaw final : public Controller {
   const Vec3& position_offset() const { return p_off_; }
   const Vec3& velocity_offset() const { return v_off_; }
   const Vec3& payload_acceleration() const { return a_L_; }
+  /// The resting offset (low-passed vehicle-to-payload offset) and whether it is valid.
+  const Vec3& resting_offset() const { return rest_; }
+  bool resting_offset_valid() const { return rest_valid_; }
 
  private:
   SlungParams model_;
@@ -56,8 +60,8 @@ class ArduPilotSlungLaw final : public Controller {
   Vec3 p_fly_ = Vec3::Zero(), v_fly_ = Vec3::Zero(), a_fly_ = Vec3::Zero();  // shaped
   Vec3 a_L_ = Vec3::Zero(), last_v_L_ = Vec3::Zero();
   Vec3 rest_ = Vec3::Zero();
-  bool rest_valid_ = false, have_sample_ = false;
-  double next_sample_t_ = 0.0, last_sample_t_ = 0.0;
+  bool rest_valid_ = false, in_range_ = true, have_sample_ = false;
+  double next_sample_t_ = 0.0, last_sample_t_ = 0.0, last_sent_t_ = 0.0;
   Vec3 last_force_ = Vec3::Zero();
 };
 

@@ -11,8 +11,10 @@
 //
 // The derivative acts on the velocity error through a first-order low-pass filter (as
 // ArduPilot's PSC_VELXY_FLTD); while the acceleration is at its limit the integral holds
-// (AC_PID's limit flag). The load angles are not used. Defaults are ArduPilot's
-// Copter 4.x PSC_* values in SI units (docs/benchmarks.md).
+// (AC_PID's limit flag). The load angles are not used. The horizontal defaults and the
+// vertical P gains are ArduPilot's Copter 4.x PSC_* values in SI units; the vertical
+// velocity loop is a PI in acceleration units of our own (vel_i_z, i_max_z: ArduPilot
+// closes an acceleration PID on throttle instead) (docs/benchmarks.md).
 
 #include "slung/control/controller.hpp"
 

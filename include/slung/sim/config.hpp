@@ -58,7 +58,8 @@ struct Config {
 Vec3 mean_wind_force(const Scenario& scenario);
 
 /// The configuration a scenario means: the hover thrust scaling from the masses, the damping
-/// tuning left at auto (tuning length = load.length, w_n = sqrt(g / L), zeta of the pendulum,
+/// tuning left at auto (tuning length = controller.model.load_length, itself auto =
+/// load.length; w_n = sqrt(g / L), zeta of the pendulum,
 /// tau_d of eq. (64), feedback length = tuning length), the Dryden altitude, airspeed and
 /// heading. The scenario must be valid (the io layer checks every field).
 Config resolve(const Scenario& scenario);

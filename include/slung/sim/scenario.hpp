@@ -111,15 +111,23 @@ struct AttitudeInterfaceSpec {
   double hover_thrust = 0.5;             ///< f that holds (m_c + m_L) g [-] (paper: 0.5)
 };
 
+/// What the controllers believe of the load where it differs from the true one (a mistuned
+/// cable or an unknown payload); nullopt = auto, the true value.
+struct ControllerModelSpec {
+  std::optional<double> load_length;  ///< L the controllers use [m]; auto = load.length
+  std::optional<double> load_mass;    ///< m_L the controllers use [kg]; auto = load.mass
+};
+
 struct Scenario {
   std::string name = "scenario";
   std::string description;
-  SlungParams system;          ///< the plant, and the controller's model of it
+  SlungParams system;          ///< the plant, and the controller's model of it (but for model)
+  ControllerModelSpec model;   ///< controller.model.*: where the controller's model differs
   Vec3 wind_N = Vec3::Zero();  ///< w: constant wind force on the UAV [N], unknown to F
   WindSpec wind_field;         ///< wind velocity, gusts and drag (on top of wind_N)
   BacksteppingGains gains;
   ControllerType controller_type = ControllerType::kBackstepping;
-  ForceHistory open_loop;  ///< the force of kOpenLoop
+  ForceHistory open_loop;   ///< the force of kOpenLoop
   BaselineGains baselines;  ///< controller.{pid, ardupilot_slung, geometric, lqr}.*
   ReferenceModelParams reference;
   AttitudeInterfaceSpec attitude;

@@ -37,6 +37,7 @@ struct EncoderParams {
 /// A GNSS receiver on the payload (position and velocity of the load), as ArduPilot's
 /// slung-payload support flies with (a second autopilot on the payload, 10 Hz).
 struct PayloadGnssParams {
+  bool enabled = false;  ///< false: no payload GNSS (controllers derive it from the load angles)
   double position_noise = 0.0;  ///< 1-sigma per axis [m]
   double velocity_noise = 0.0;  ///< 1-sigma per axis [m/s]
   double rate = 0.0;            ///< sample rate [Hz], held between samples (0 = every step)
