@@ -7,7 +7,7 @@
    as-flown scenarios (step_flight, figure8_flight, small_quad_flight, damping none),
    choosing the value with the least cost J = sum over them of (nom_err_m / 0.1 m +
    osc_rms / 1 deg); a run that does not complete costs infinity.
-2. Runs every case with `slung compare --controllers ... --modes none,zv+df+sigmoid`,
+2. Runs every case with `slung compare --controllers ... --modes none,zv,zv+df+sigmoid`,
    the baselines at their tuned values.
 3. Runs the gust campaigns with `slung sweep` (20 gust seeds per controller and mode, on
    step_flight and figure8_flight).

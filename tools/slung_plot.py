@@ -293,7 +293,11 @@ def plot_sweep(src, out, pdf):
             return np.array(vals)
         return np.array([float(v) if v != "" else np.nan for v in vals])
 
-    runs = {"status": col("status", False), "damping_mode": col("damping_mode", False),
+    # the groups: damping modes, or controller/mode where the campaign varies the controller
+    group = col("damping_mode", False)
+    if "controller" in table_rows[0] and len(set(r["controller"] for r in table_rows)) > 1:
+        group = np.array([f'{r["controller"]}/{r["damping_mode"]}' for r in table_rows])
+    runs = {"status": col("status", False), "damping_mode": group,
             "load_length_m": col("load_length_m"), "tuning_length_m": col("tuning_length_m"),
             "swing_residual_rms_deg": col("swing_residual_rms_deg"),
             "tracking_error_mean_m": col("tracking_error_mean_m")}
@@ -309,7 +313,7 @@ def plot_sweep(src, out, pdf):
             order = np.argsort(err[sel])
             ax.plot(err[sel][order], runs["swing_residual_rms_deg"][sel][order], "o", ms=3, label=m)
     finish(ax, "cable-length error (true - tuned) / tuned [%]", "residual swing RMS [deg]",
-           "Residual swing against cable-length error, per damping mode")
+           "Residual swing against cable-length error, per damping mode (and controller)")
     save(fig, out, "sweep_residual_vs_length_error", pdf, written)
     # tracking-error histograms
     fig, ax = plt.subplots(figsize=WIDE)
@@ -364,9 +368,15 @@ def plot_target(src, out, pdf):
     if os.path.isfile(os.path.join(src, "compare.json")):
         cmp = load_json(os.path.join(src, "compare.json"))
         runs = []
+        if "runs" not in cmp and "modes" in cmp:  # slung before --controllers
+            cmp["runs"] = [dict(r, label=r.get("mode")) for r in cmp["modes"]]
         for row in cmp.get("runs", []):
-            d = os.path.join(src, row["label"])
-            runs.append((row["label"], load_log(d), load_json(os.path.join(d, "summary.json"))))
+            label = str(row.get("label"))
+            # a label is a folder below the compare folder, never outside it
+            if os.path.isabs(label) or ".." in label.split("/"):
+                raise InputError(f"{src}/compare.json: run label {label!r} is not a folder below it")
+            d = os.path.join(src, label)
+            runs.append((label, load_log(d), load_json(os.path.join(d, "summary.json"))))
         if not runs:
             raise InputError(f"{src}/compare.json: no runs")
         kind, info = "compare", cmp

@@ -266,9 +266,9 @@ PATH=[v1,...] crosses every grid value with --runs random draws.
 Parallel: --threads T; MPI: mpirun -np K slung sweep ... (ranks split the runs, rank 0
 gathers and writes); job arrays: --shard i/K on each job, the last to finish merges.
 Results are identical for any threads, ranks or shards.
-Outputs in DIR: runs.csv (index, status, reason, damping mode, the varied values, every
-metric), aggregate.json (mean, std, p5/p50/p95, min/max per metric, overall and per damping
-mode), sweep.json (the campaign), parts/*.csv (rows as they finish). Failed runs
+Outputs in DIR: runs.csv (index, status, reason, damping mode, controller, the varied
+values, every metric), aggregate.json (mean, std, p5/p50/p95, min/max per metric, overall,
+per damping mode, per controller and per controller and mode), sweep.json (the campaign), parts/*.csv (rows as they finish). Failed runs
 (invalid values, divergence, controller faults) are rows with a status and the sweep goes
 on. --resume continues an interrupted campaign: no run lost, none repeated.
 Figures: slung plot DIR.)";

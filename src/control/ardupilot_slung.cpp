@@ -84,10 +84,13 @@ ControlStatus ArduPilotSlungLaw::step(const ControllerInput& in, double dt, Cont
   }
   const Vec3 p_off_next = p_off + v_off * dt;
 
-  // AC_PosControl's shaping of the flown offset toward the target: acceleration and jerk
-  // limited
+  // AC_PosControl's shaping of the flown offset toward the target's position and velocity:
+  // a critically damped kinematic follower (velocity gain k = j / a, position gain k^2 / 4),
+  // acceleration and jerk limited
   const double a_max = params_.shaping_accel, j_max = params_.shaping_jerk;
-  const Vec3 a_want = detail::clamp_norm((v_off - v_fly_) * (j_max / a_max), a_max);
+  const double k = j_max / a_max;
+  const Vec3 a_want =
+      detail::clamp_norm(k * (v_off - v_fly_) + 0.25 * k * k * (p_off - p_fly_), a_max);
   const Vec3 a_next = a_fly_ + detail::clamp_norm(a_want - a_fly_, j_max * dt);
   const Vec3 v_next = v_fly_ + a_next * dt;
   const Vec3 p_next = p_fly_ + v_next * dt;

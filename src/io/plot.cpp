@@ -60,10 +60,15 @@ std::vector<PlotTarget> find_plot_targets(const fs::path& dir, const fs::path& o
       // the runs compare.json names (DIR/<label>/: a mode, a controller or controller/mode)
       std::ifstream in(d / "compare.json");
       const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
-      if (j.is_object() && j.contains("runs") && j["runs"].is_array())
-        for (const auto& row : j["runs"])
-          if (row.is_object() && row.contains("label") && row["label"].is_string()) {
-            const std::string label = row["label"].get<std::string>();
+      // rows under "runs", each with its folder in "label"; compare.json of slung before
+      // --controllers has them under "modes", the folder in "mode"
+      const bool old = j.is_object() && !j.contains("runs") && j.contains("modes");
+      const char* rows = old ? "modes" : "runs";
+      const char* key = old ? "mode" : "label";
+      if (j.is_object() && j.contains(rows) && j[rows].is_array())
+        for (const auto& row : j[rows])
+          if (row.is_object() && row.contains(key) && row[key].is_string()) {
+            const std::string label = row[key].get<std::string>();
             const fs::path r = d / label;
             // a label is a folder below DIR (never .. or absolute)
             if (label.find("..") == std::string::npos && !fs::path(label).is_absolute() &&

@@ -150,6 +150,13 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(
     if (!parse_controller_type(c) || c == "open_loop")
       throw ScenarioError("--controllers: '" + c + "' is not a feedback controller (" +
                           "backstepping, pid, ardupilot_slung, geometric, lqr)");
+  for (std::size_t i = 0; i < modes.size(); ++i)
+    for (std::size_t k = i + 1; k < modes.size(); ++k)
+      if (modes[i] == modes[k]) throw ScenarioError("--modes: '" + modes[i] + "' appears twice");
+  for (std::size_t i = 0; i < controllers.size(); ++i)
+    for (std::size_t k = i + 1; k < controllers.size(); ++k)
+      if (controllers[i] == controllers[k])
+        throw ScenarioError("--controllers: '" + controllers[i] + "' appears twice");
   remove_owned(dir, {"compare.csv", "compare.json", "figures"});
   std::vector<std::string> labels;
   if (controllers.empty()) {

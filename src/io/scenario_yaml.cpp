@@ -685,7 +685,8 @@ void damping_fields(std::vector<Field>& v) {
   }
   v.push_back(
       auto_scalar("damping.tuning_length", "m", positive(),
-                  "Cable length the shaper and feedback are tuned for (auto = load.length)",
+                  "Cable length the shaper and feedback are tuned for (auto = "
+                  "controller.model.load_length, itself auto = load.length)",
                   [](Spec& s) -> std::optional<double>& { return s.s.damping.tuning_length; }));
   v.push_back(auto_scalar(
       "damping.frequency", "rad/s", positive(),

@@ -14,20 +14,21 @@ Vec3 mean_wind_force(const Scenario& s) {
 
 namespace {
 
-// the swing-damping tuning left at auto: the plant's cable, w_n = sqrt(g / L), the pendulum's
-// zeta (docs/model.md), tau_d of eq. (64)
+// the swing-damping tuning left at auto: the cable the controllers believe
+// (controller.model.*, auto = the plant's), w_n = sqrt(g / L), the pendulum's zeta
+// (docs/model.md), tau_d of eq. (64)
 SwingDampingParams resolve_damping(const Scenario& s) {
   const DampingSpec& d = s.damping;
   SwingDampingParams p;
   p.mode = d.mode;
+  // what the controllers believe of the load (controller.model.*, auto = the true load)
   p.tuning_length = d.tuning_length.value_or(s.model.load_length.value_or(s.system.load.length));
+  const double mass = s.model.load_mass.value_or(s.system.load.mass);
   double omega_n = 0.0, zeta = 0.0;
-  swing_tuning(p.tuning_length, s.system.load.mass, s.system.load.damping, s.system.gravity,
-               omega_n, zeta);
+  swing_tuning(p.tuning_length, mass, s.system.load.damping, s.system.gravity, omega_n, zeta);
   p.omega_n = d.omega_n.value_or(omega_n);
   p.zeta = d.zeta ? *d.zeta
-                  : swing_damping_ratio(p.tuning_length, s.system.load.mass, s.system.load.damping,
-                                        p.omega_n);
+                  : swing_damping_ratio(p.tuning_length, mass, s.system.load.damping, p.omega_n);
   p.feedback_delay = d.feedback_delay
                          ? *d.feedback_delay
                          : default_feedback_delay(p.omega_n * std::sqrt(1.0 - p.zeta * p.zeta));

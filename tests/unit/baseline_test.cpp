@@ -307,6 +307,13 @@ TEST(ArduPilotSlung, BeyondDistMaxItSendsNothingAndTheOffsetTimesOut) {
   }
   EXPECT_EQ(law.velocity_offset().norm(), 0.0);
   EXPECT_EQ(law.position_offset().norm(), 0.0);
+  // and the offset the vehicle flies is shaped back to zero (time constant 2 / k = 1 s)
+  EXPECT_GT(law.flown_offset().norm(), 0.05);
+  for (; k <= 20 + 200 + 500; ++k) {  // 10 s more
+    in.t = k * 0.02;
+    ASSERT_EQ(law.step(in, 0.02, out), ControlStatus::kOk);
+  }
+  EXPECT_LT(law.flown_offset().norm(), 1e-3);
 }
 
 TEST(ArduPilotSlung, ReturnsSoThatTheRestingPayloadIsOverTheWaypoint) {

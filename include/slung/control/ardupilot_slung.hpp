@@ -15,10 +15,11 @@
 //   v_off = -VEL_P a_L,xy - WP_POS_P (p_off + (valid ? o_rest : 0)),   p_off' = v_off
 //
 // AC_PosControl takes these as offset targets and shapes the offset it flies toward them
-// with its acceleration and jerk limits (shape_pos_vel_accel): here the flown velocity
-// offset follows v_off with an acceleration limited to shaping_accel and a jerk limited to
-// shaping_jerk (time constant shaping_accel / shaping_jerk), and the flown position offset
-// is its integral. The position controller flies r + p_flown with velocity dr + v_flown.
+// with its acceleration and jerk limits (shape_pos_vel_accel): here the flown offset
+// follows the targets p_off, v_off as a critically damped kinematic follower (velocity gain
+// k = shaping_jerk / shaping_accel, position gain k^2 / 4), its acceleration limited to
+// shaping_accel and its jerk to shaping_jerk. The position controller flies r + p_flown
+// with velocity dr + v_flown and acceleration ddr + a_flown.
 // Control runs only while the payload is within dist_max horizontally; otherwise the
 // script sends nothing, AC_PosControl keeps integrating the last targets and drops them
 // after 3 s. A step changes the law's state only when it succeeds.
@@ -47,6 +48,8 @@ class ArduPilotSlungLaw final : public Controller {
   /// The horizontal position offset p_off and velocity offset v_off [m, m/s] (z = 0).
   const Vec3& position_offset() const { return p_off_; }
   const Vec3& velocity_offset() const { return v_off_; }
+  /// The offset the position controller flies (shaped toward the targets) [m].
+  const Vec3& flown_offset() const { return p_fly_; }
   const Vec3& payload_acceleration() const { return a_L_; }
   /// The resting offset (low-passed vehicle-to-payload offset) and whether it is valid.
   const Vec3& resting_offset() const { return rest_; }
