@@ -140,9 +140,9 @@ TEST(Cli, CompareRunsEachModeAndWritesTheTable) {
 
 TEST(Cli, CompareControllersRunsEachInEachModeAndPlotsThem) {
   const fs::path out = scratch("compare_controllers");
-  const Result r = run("compare " + kStep +
-                       " --controllers pid,lqr --modes none,zv --set simulation.duration=30 --out " +
-                       out.string());
+  const Result r = run(
+      "compare " + kStep +
+      " --controllers pid,lqr --modes none,zv --set simulation.duration=30 --out " + out.string());
   ASSERT_EQ(r.code, 0) << r.output;
   for (const char* s : {"controllers compared", "nom_err_m", "osc_rms", "pid/zv", "lqr/none"})
     EXPECT_NE(r.output.find(s), std::string::npos) << s;
@@ -174,6 +174,36 @@ TEST(Cli, CompareControllersRunsEachInEachModeAndPlotsThem) {
                   "'open_loop' is not a feedback controller", bad);
   expect_rejected("compare " + kStep + " --controllers PID --out " + bad.string(),
                   "'PID' is not a feedback controller", bad);
+  expect_rejected("compare " + kStep + " --controllers pid,lqr,pid --out " + bad.string(),
+                  "'pid' appears twice", bad);
+}
+
+TEST(Cli, PlotReadsCompareFoldersOfEarlierVersions) {
+  // compare.json before --controllers: rows under "modes", each run's folder in "mode"
+  const fs::path out = scratch("compare_old");
+  ASSERT_EQ(run("compare " + kStep + " --modes none,zv --set simulation.duration=20 --out " +
+                out.string())
+                .code,
+            0);
+  nlohmann::json j;
+  {
+    std::ifstream in(out / "compare.json");
+    j = nlohmann::json::parse(in);
+  }
+  nlohmann::json old = {{"scenario", j["scenario"]}, {"slung_version", "0.1.0"}};
+  for (auto row : j["runs"]) {
+    row.erase("label");
+    row.erase("controller");
+    old["modes"].push_back(row);
+  }
+  {
+    std::ofstream o(out / "compare.json");
+    o << old.dump(2);
+  }
+  const fs::path figs = scratch("compare_old_figures");
+  const Result p = run("plot " + out.string() + " --out " + figs.string());
+  ASSERT_EQ(p.code, 0) << p.output;
+  EXPECT_TRUE(fs::exists(figs / "figures" / "compare_fig06_tracking_error.png"));
 }
 
 TEST(Cli, HelpExplainsTheOutputs) {
