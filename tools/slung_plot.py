@@ -340,11 +340,14 @@ BENCHMARK_BARS = [("nominal_error_mean_m", "UAV tracking error, mean [m]"),
 def fig_benchmark(rows, out, pdf, written, name):
     """The controller comparison: one bar per run for each benchmark metric."""
     labels = [r["label"] for r in rows]
+    # one colour per controller, so that its modes stand side by side in it
+    order = list(dict.fromkeys(str(r.get("controller")) for r in rows))
+    colors = [f"C{order.index(str(r.get('controller'))) % 10}" for r in rows]
     fig, axes = plt.subplots(2, 3, figsize=(12, 6.5))
     for ax, (key, title) in zip(axes.flat, BENCHMARK_BARS):
         vals = [r.get(key) if r.get("status") == "completed" else None for r in rows]
         ys = [v if isinstance(v, (int, float)) else 0.0 for v in vals]
-        bars = ax.bar(range(len(labels)), ys, color=[f"C{i % 10}" for i in range(len(labels))])
+        bars = ax.bar(range(len(labels)), ys, color=colors)
         for b, v in zip(bars, vals):
             if v is None:
                 ax.text(b.get_x() + b.get_width() / 2, 0, "n/a", ha="center", va="bottom", fontsize=7)
