@@ -9,6 +9,7 @@
    osc_rms / 1 deg); a run that does not complete costs infinity.
 2. Runs every case with `slung compare --controllers ... --modes none,zv,zv+df+sigmoid`,
    the baselines at their tuned values.
+   and the paper's controller in each of the seven damping modes on the as-flown cases.
 3. Runs the gust campaigns with `slung sweep` (20 gust seeds per controller and mode, on
    step_flight and figure8_flight).
 4. Writes the tables as Markdown (OUT/tables.md, and between the markers of
@@ -136,6 +137,15 @@ def main():
         md += [f"### {name}", "", f"{what}. `{cmd}`", "", *case_table(rows), ""]
         if sc == "step_flight" and not sets:
             plot_src = out
+
+    # the reference: the paper's controller in every damping mode, on the as-flown cases
+    all_modes = "none,zv,zvd,ei,df,zv+df,zv+df+sigmoid"
+    for sc, title in (("step_flight", "step as flown"), ("figure8_flight", "figure-8 as flown")):
+        rows = compare(a.slung, sc, [], ["backstepping"], all_modes,
+                       os.path.join(a.out, "reference_" + sc))
+        cmd = f"slung compare scenarios/{sc}.yaml --controllers backstepping --modes {all_modes}"
+        md += [f"### The reference in every damping mode: {title}", "", f"`{cmd}`", "",
+               *case_table(rows), ""]
 
     # gusts: 20 seeds per controller and mode, on both as-flown scenarios
     grid_seeds = "[" + ",".join(str(s) for s in range(1, a.seeds + 1)) + "]"
