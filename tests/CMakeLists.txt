@@ -105,7 +105,7 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   # after a kill, failures as rows, bad specs
   slung_python_tests(sweep ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_sweep.py
     ENVIRONMENT "${cli}" TIMEOUT 300)
-  # docs/benchmarks.md holds what tools/benchmark.py measures, number for number
+  # docs/benchmarks.md holds what tools/benchmark.py measures, cell by cell (2 % or 2 last digits)
   slung_python_tests(benchmark ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_benchmark.py
     ENVIRONMENT "${cli};MPLBACKEND=Agg" TIMEOUT 600)
 endif()

@@ -120,11 +120,14 @@ def main():
     ap.add_argument("--out", default="results/benchmark")
     ap.add_argument("--update-doc", default=None)
     ap.add_argument("--seeds", type=int, default=20)
+    ap.add_argument("--tuned", default=None,
+                    help="fly these values (PATH=VALUE,...) instead of the tuning's choice "
+                         "(the tuning table is still measured)")
     a = ap.parse_args()
     os.makedirs(a.out, exist_ok=True)
 
     chosen, tuning_lines = tune(a.slung, a.out)
-    tuned_sets = list(chosen.values())
+    tuned_sets = list(chosen.values()) if a.tuned is None else a.tuned.split(",")
     md = ["### Tuning (the same procedure for every baseline)", "", *tuning_lines, "",
           "Chosen: " + ", ".join(f"`{s}`" for s in tuned_sets) + ".", ""]
 
