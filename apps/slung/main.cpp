@@ -172,11 +172,8 @@ std::vector<std::string> split_modes(const std::string& text) {
 std::vector<std::string> split_controllers(const std::string& text) {
   return split_list(
       "--controllers", text,
-      [](const std::string& c) {
-        const auto type = slung::parse_controller_type(c);
-        return type && *type != slung::ControllerType::kOpenLoop;
-      },
-      "a feedback controller (backstepping, pid, ardupilot_slung, geometric, lqr)");
+      [](const std::string& c) { return slung::parse_feedback_controller(c).has_value(); },
+      "a feedback controller (" + slung::feedback_controller_list() + ")");
 }
 
 int cmd_compare(const std::string& file, const std::string& modes_text, bool modes_given,
@@ -506,10 +503,10 @@ int run_main(int argc, char** argv) {
   auto* modes_option =
       compare->add_option("--modes", modes, "Comma-separated damping modes")->capture_default_str();
   std::string controllers;
-  compare->add_option("--controllers", controllers,
-                      "Comma-separated controllers (controller.type: backstepping, pid, "
-                      "ardupilot_slung, geometric, lqr), each run in every --mode (default: the "
-                      "scenario's own mode)");
+  compare->add_option(
+      "--controllers", controllers,
+      "Comma-separated controllers (controller.type: " + slung::feedback_controller_list() +
+          "), each run in every --mode (default: the scenario's own mode)");
   compare->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
       ->type_name("PATH=VALUE")
       ->allow_extra_args(false);

@@ -13,7 +13,7 @@ constexpr double kOffsetTimeout = 3.0;  // [s] AC_PosControl drops stale offset 
 ArduPilotSlungLaw::ArduPilotSlungLaw(const SlungParams& model, const CascadeGains& gains,
                                      const ArduPilotSlungParams& params)
     : model_(model), params_(params), pid_(model, gains) {
-  last_force_ = Vec3(0.0, 0.0, -model_.total_mass() * model_.gravity);
+  last_force_ = detail::hover_force(model_);
 }
 
 void ArduPilotSlungLaw::start(const ControllerInput& initial) {
@@ -31,7 +31,7 @@ void ArduPilotSlungLaw::start(const ControllerInput& initial) {
   last_sent_t_ = initial.t;
   next_sample_t_ = initial.t;
   last_sample_t_ = initial.t;
-  last_force_ = Vec3(0.0, 0.0, -model_.total_mass() * model_.gravity);
+  last_force_ = detail::hover_force(model_);
 }
 
 ControlStatus ArduPilotSlungLaw::step(const ControllerInput& in, double dt, ControllerOutput& out) {
@@ -89,9 +89,8 @@ ControlStatus ArduPilotSlungLaw::step(const ControllerInput& in, double dt, Cont
   // acceleration and jerk limited
   const double a_max = params_.shaping_accel, j_max = params_.shaping_jerk;
   const double k = j_max / a_max;
-  const Vec3 a_want =
-      detail::clamp_norm(k * (v_off - v_fly_) + 0.25 * k * k * (p_off - p_fly_), a_max);
-  const Vec3 a_next = a_fly_ + detail::clamp_norm(a_want - a_fly_, j_max * dt);
+  const Vec3 a_want = saturate_norm(k * (v_off - v_fly_) + 0.25 * k * k * (p_off - p_fly_), a_max);
+  const Vec3 a_next = a_fly_ + saturate_norm(a_want - a_fly_, j_max * dt);
   const Vec3 v_next = v_fly_ + a_next * dt;
   const Vec3 p_next = p_fly_ + v_next * dt;
 

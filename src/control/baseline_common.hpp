@@ -40,10 +40,17 @@ inline ControlStatus accept(const ControllerInput& in, const Vec3& force, const 
   return out.status;
 }
 
-/// Scale v so that its norm is at most limit.
-inline Vec3 clamp_norm(const Vec3& v, double limit) {
-  const double n = v.norm();
-  return n > limit && n > 0.0 ? Vec3(v * (limit / n)) : v;
+/// The force that holds the model's vehicle and load at rest: -(m_c + m_L) g e3 [N].
+inline Vec3 hover_force(const SlungParams& model) {
+  return Vec3(0.0, 0.0, -model.total_mass() * model.gravity);
+}
+
+/// Limit the horizontal part of v to a norm of limit; true if it was limited.
+inline bool limit_horizontal(Vec3& v, double limit) {
+  const double n = v.head<2>().norm();
+  if (!(n > limit)) return false;
+  v.head<2>() *= limit / n;
+  return true;
 }
 
 }  // namespace slung::detail

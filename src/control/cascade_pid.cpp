@@ -29,9 +29,7 @@ bool CascadePid::update(const Vec3& p, const Vec3& v, const Vec3& r, const Vec3&
   Vec3 v_target = dr;
   v_target.head<2>() += g.pos_p_xy * (r - p).head<2>();
   v_target.z() += g.pos_p_z * (r.z() - p.z());
-  const Vec2 vxy = v_target.head<2>();
-  const double sxy = vxy.norm();
-  if (sxy > g.speed_max_xy) v_target.head<2>() = vxy * (g.speed_max_xy / sxy);
+  detail::limit_horizontal(v_target, g.speed_max_xy);
   v_target.z() = std::clamp(v_target.z(), -g.speed_up, g.speed_down);  // NED: up is -z
 
   // velocity PID with the reference acceleration fed forward
@@ -44,17 +42,12 @@ bool CascadePid::update(const Vec3& p, const Vec3& v, const Vec3& r, const Vec3&
   const double a = 1.0 - std::exp(-2.0 * M_PI * g.d_filter_hz * dt);
   const Vec3 d_next = d_state_ + a * (raw - d_state_);
   Vec3 i_next = integral_ + ki.cwiseProduct(e) * dt;
-  const Vec2 ixy = i_next.head<2>();
-  if (ixy.norm() > g.i_max_xy) i_next.head<2>() = ixy * (g.i_max_xy / ixy.norm());
+  detail::limit_horizontal(i_next, g.i_max_xy);
   i_next.z() = std::clamp(i_next.z(), -g.i_max_z, g.i_max_z);
 
   Vec3 accel = ddr + kp.cwiseProduct(e) + i_next + kd.cwiseProduct(d_next);
   // at a limit the integral holds (AC_PID's limit flag: no wind-up against saturation)
-  const Vec2 axy = accel.head<2>();
-  if (axy.norm() > g.accel_max_xy) {
-    accel.head<2>() = axy * (g.accel_max_xy / axy.norm());
-    i_next.head<2>() = integral_.head<2>();
-  }
+  if (detail::limit_horizontal(accel, g.accel_max_xy)) i_next.head<2>() = integral_.head<2>();
   if (std::abs(accel.z()) > g.accel_max_z) {
     accel.z() = std::clamp(accel.z(), -g.accel_max_z, g.accel_max_z);
     i_next.z() = integral_.z();
@@ -72,9 +65,12 @@ bool CascadePid::update(const Vec3& p, const Vec3& v, const Vec3& r, const Vec3&
 
 Vec3 CascadePid::wind_estimate() const { return -model_.total_mass() * integral_; }
 
+CascadePidLaw::CascadePidLaw(const SlungParams& model, const CascadeGains& gains)
+    : pid_(model, gains), last_force_(detail::hover_force(model)) {}
+
 void CascadePidLaw::start(const ControllerInput&) {
   pid_.reset();
-  last_force_ = pid_.hover_force();
+  last_force_ = detail::hover_force(pid_.model());
 }
 
 ControlStatus CascadePidLaw::step(const ControllerInput& in, double dt, ControllerOutput& out) {

@@ -41,4 +41,20 @@ std::optional<ControllerType> parse_controller_type(const std::string& name) {
   return std::nullopt;
 }
 
+std::optional<ControllerType> parse_feedback_controller(const std::string& name) {
+  const auto t = parse_controller_type(name);
+  if (!t || *t == ControllerType::kOpenLoop) return std::nullopt;
+  return t;
+}
+
+const std::string& feedback_controller_list() {
+  static const std::string list = [] {
+    std::string s;
+    for (ControllerType t : kTypes)
+      if (t != ControllerType::kOpenLoop) s += (s.empty() ? "" : ", ") + std::string(to_string(t));
+    return s;
+  }();
+  return list;
+}
+
 }  // namespace slung

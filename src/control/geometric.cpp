@@ -17,7 +17,7 @@ GeometricLaw::GeometricLaw(const SlungParams& model, const GeometricGains& g)
   kq_ = mcl * g.cable_frequency * g.cable_frequency;
   kw_ = 2.0 * g.cable_damping * mcl * g.cable_frequency;
   ki_ = kx_ * g.integral_rate;
-  last_force_ = Vec3(0.0, 0.0, -M * model.gravity);
+  last_force_ = detail::hover_force(model);
 }
 
 void GeometricLaw::start(const ControllerInput&) {
@@ -25,7 +25,7 @@ void GeometricLaw::start(const ControllerInput&) {
   last_dn_d_.setZero();
   have_last_ = false;
   n_c_ = Vec3::UnitZ();
-  last_force_ = Vec3(0.0, 0.0, -model_.total_mass() * model_.gravity);
+  last_force_ = detail::hover_force(model_);
 }
 
 ControlStatus GeometricLaw::step(const ControllerInput& in, double dt, ControllerOutput& out) {
@@ -50,7 +50,7 @@ ControlStatus GeometricLaw::step(const ControllerInput& in, double dt, Controlle
   const Vec3 e_x = x_L - (r.r + L * e3);
   const Vec3 e_v = v_L - r.dr;
 
-  const Vec3 i_next = detail::clamp_norm(integral_ + ki_ * dt * e_x, gains_.integral_limit);
+  const Vec3 i_next = saturate_norm(integral_ + ki_ * dt * e_x, gains_.integral_limit);
   const Vec3 A = -kx_ * e_x - kv_ * e_v - i_next + M * (r.ddr - g * e3);
   const double a_norm = A.norm();
   if (!(a_norm > 1e-6 * M * g))

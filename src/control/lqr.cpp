@@ -40,12 +40,12 @@ LqrLaw::LqrLaw(const SlungParams& model, const LqrWeights& weights, double contr
     : model_(model), weights_(weights) {
   const LqrDesign d = design_lqr(model, weights, control_period);
   if (d.converged) K_ = d.K;  // otherwise K = 0: the feed-forward alone (the run will show it)
-  last_force_ = Vec3(0.0, 0.0, -model_.total_mass() * model_.gravity);
+  last_force_ = detail::hover_force(model_);
 }
 
 void LqrLaw::start(const ControllerInput&) {
   xi_.setZero();
-  last_force_ = Vec3(0.0, 0.0, -model_.total_mass() * model_.gravity);
+  last_force_ = detail::hover_force(model_);
 }
 
 ControlStatus LqrLaw::step(const ControllerInput& in, double dt, ControllerOutput& out) {
@@ -57,7 +57,7 @@ ControlStatus LqrLaw::step(const ControllerInput& in, double dt, ControllerOutpu
   x << e, in.eta.tail<2>(), in.nu.head<3>() - in.reference.dr, in.nu.tail<2>(), xi_;
   const Vec3 f = model_.total_mass() * (in.reference.ddr - model_.gravity * Vec3::UnitZ()) - K_ * x;
   if (!f.allFinite()) return detail::hold(out, last_force_, ControlStatus::kNumericalFailure);
-  xi_ = detail::clamp_norm(xi_ + dt * e, weights_.integral_limit);
+  xi_ = saturate_norm(xi_ + dt * e, weights_.integral_limit);
   return detail::accept(in, f, K_.rightCols<3>() * xi_, last_force_, out);
 }
 

@@ -147,9 +147,9 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(
       throw ScenarioError("--modes: '" + name + "' is not a damping mode (" +
                           damping_mode_grammar() + ")");
   for (const auto& c : controllers)
-    if (!parse_controller_type(c) || c == "open_loop")
+    if (!parse_feedback_controller(c))
       throw ScenarioError("--controllers: '" + c + "' is not a feedback controller (" +
-                          "backstepping, pid, ardupilot_slung, geometric, lqr)");
+                          feedback_controller_list() + ")");
   for (std::size_t i = 0; i < modes.size(); ++i)
     for (std::size_t k = i + 1; k < modes.size(); ++k)
       if (modes[i] == modes[k]) throw ScenarioError("--modes: '" + modes[i] + "' appears twice");
@@ -158,7 +158,7 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(
       if (controllers[i] == controllers[k])
         throw ScenarioError("--controllers: '" + controllers[i] + "' appears twice");
   remove_owned(dir, {"compare.csv", "compare.json", "figures"});
-  std::vector<std::string> labels;
+  std::vector<std::string> controller_names;  // each run's controller
   if (controllers.empty()) {
     for (const auto& m : modes) runs.push_back({"", m});
   } else {
@@ -177,8 +177,8 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(
     const std::filesystem::path sub = dir / label;
     prepare_output_directory(sub);
     rows.emplace_back(label, run_to_directory(s, sub, write_log));
-    labels.push_back(r.controller.empty() ? std::string(to_string(scenario.controller_type))
-                                          : r.controller);
+    controller_names.push_back(
+        r.controller.empty() ? std::string(to_string(scenario.controller_type)) : r.controller);
   }
   // compare.csv and compare.json: one row per run
   std::string csv = "label,controller,mode,status";
@@ -189,10 +189,10 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(
   j["slung_version"] = SLUNG_VERSION;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const auto& [name, m] = rows[i];
-    csv += name + "," + labels[i] + "," + runs[i].mode + "," + to_string(m.status);
+    csv += name + "," + controller_names[i] + "," + runs[i].mode + "," + to_string(m.status);
     nlohmann::json row;
     row["label"] = name;
-    row["controller"] = labels[i];
+    row["controller"] = controller_names[i];
     row["mode"] = runs[i].mode;
     row["status"] = to_string(m.status);
     for (const char* k : kCompareKeys) {

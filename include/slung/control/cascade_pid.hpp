@@ -52,8 +52,7 @@ class CascadePid {
   /// The force the integrator supplies against a disturbance, negated: w_hat = -m I [N].
   Vec3 wind_estimate() const;
   const CascadeGains& gains() const { return gains_; }
-  /// -(m_c + m_L) g e3 [N].
-  Vec3 hover_force() const { return Vec3(0.0, 0.0, -model_.total_mass() * model_.gravity); }
+  const SlungParams& model() const { return model_; }
 
  private:
   SlungParams model_;
@@ -67,8 +66,7 @@ class CascadePid {
 /// The cascade behind the Controller interface.
 class CascadePidLaw final : public Controller {
  public:
-  CascadePidLaw(const SlungParams& model, const CascadeGains& gains)
-      : pid_(model, gains), last_force_(pid_.hover_force()) {}
+  CascadePidLaw(const SlungParams& model, const CascadeGains& gains);
   void start(const ControllerInput& initial) override;
   ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& output) override;
   const char* name() const override { return "pid"; }

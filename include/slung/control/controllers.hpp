@@ -26,5 +26,9 @@ struct BaselineGains {
 const std::vector<std::string>& controller_type_names();
 /// The type of a name, or nullopt.
 std::optional<ControllerType> parse_controller_type(const std::string& name);
+/// The type of a name if it is a feedback controller (every type but open_loop), or nullopt.
+std::optional<ControllerType> parse_feedback_controller(const std::string& name);
+/// "backstepping, pid, ..." : the feedback controllers, for messages and help.
+const std::string& feedback_controller_list();
 
 }  // namespace slung
