@@ -12,45 +12,64 @@ double quantize(double angle, double resolution) {
   return resolution * std::round(angle / resolution);
 }
 
+PositionVelocitySensor::PositionVelocitySensor(const GnssInsParams& params, double dt)
+    : params_(params), eps_(1e-9 * dt) {
+  const auto delay = static_cast<std::size_t>(std::max(0.0, std::round(params.latency / dt)));
+  p_line_.resize(delay + 1);
+  v_line_.resize(delay + 1);
+}
+
+void PositionVelocitySensor::reset(const Vec3& p, const Vec3& v) {
+  std::fill(p_line_.begin(), p_line_.end(), p);
+  std::fill(v_line_.begin(), v_line_.end(), v);
+  head_ = 0;
+  next_ = 0.0;
+  held_p_ = p;
+  held_v_ = v;
+}
+
+void PositionVelocitySensor::measure(const Vec3& p, const Vec3& v, double t, NormalRandom& rng) {
+  const GnssInsParams& g = params_;
+  if (g.rate <= 0.0 || t + eps_ >= next_) {
+    held_p_ = p + g.position_noise * Vec3(rng.normal(), rng.normal(), rng.normal());
+    held_v_ = v + g.velocity_noise * Vec3(rng.normal(), rng.normal(), rng.normal());
+    if (g.rate > 0.0) next_ += 1.0 / g.rate;
+  }
+  head_ = (head_ + 1) % p_line_.size();
+  p_line_[head_] = held_p_;
+  v_line_[head_] = held_v_;
+}
+
 namespace {
 constexpr std::uint64_t kPayloadStream = 0x9e3779b97f4a7c15ull;  // seed offset of its noise
+
+GnssInsParams receiver(const PayloadGnssParams& p) {
+  return GnssInsParams{p.position_noise, p.velocity_noise, p.rate, p.latency};
 }
+}  // namespace
 
 SensorSuite::SensorSuite(const SensorParams& params, double dt, double cable_length)
     : params_(params),
       dt_(dt),
       rng_(params.seed),
+      gnss_(params.gnss, dt),
       length_(cable_length),
       payload_rng_(params.seed ^ kPayloadStream),
-      rates_(params.encoders.rate_filter_cutoff, dt) {
-  delay_ = static_cast<std::size_t>(std::max(0.0, std::round(params.gnss.latency / dt)));
-  p_line_.resize(delay_ + 1);
-  v_line_.resize(delay_ + 1);
-  payload_delay_ = static_cast<std::size_t>(std::max(0.0, std::round(params.payload.latency / dt)));
-  lp_line_.resize(payload_delay_ + 1);
-  lv_line_.resize(payload_delay_ + 1);
-}
+      payload_(receiver(params.payload), dt),
+      rates_(params.encoders.rate_filter_cutoff, dt) {}
 
 void SensorSuite::reset(const PlantState& x) {
   rng_.seed(params_.seed);
-  std::fill(p_line_.begin(), p_line_.end(), x.p_N);
-  std::fill(v_line_.begin(), v_line_.end(), x.v_N);
-  head_ = 0;
-  next_gnss_ = next_encoder_ = 0.0;
-  held_p_ = x.p_N;
-  held_v_ = x.v_N;
+  gnss_.reset(x.p_N, x.v_N);
+  next_encoder_ = 0.0;
   const LoadAngles a = load_angles(x);
   held_angles_ = last_valid_ = Vec2(a.phi, a.theta);
   rates_.reset(held_angles_, Vec2(a.phi_dot, a.theta_dot));
   dropout_since_ = -1.0;
   payload_rng_.seed(params_.seed ^ kPayloadStream);
-  held_lp_ = x.p_N + length_ * x.n_N;
-  held_lv_ = x.v_N + length_ * x.n_dot_N;
-  std::fill(lp_line_.begin(), lp_line_.end(), held_lp_);
-  std::fill(lv_line_.begin(), lv_line_.end(), held_lv_);
-  payload_head_ = 0;
-  next_payload_ = 0.0;
-  out_ = Measurement{x.p_N, x.v_N, a, true, held_lp_, held_lv_, length_ > 0.0};
+  payload_.reset(x.p_N + length_ * x.n_N, x.v_N + length_ * x.n_dot_N);
+  out_ =
+      Measurement{x.p_N, x.v_N, a, true, payload_.position(), payload_.velocity(), length_ > 0.0};
 }
 
 const Measurement& SensorSuite::measure(const PlantState& x, double t) {
@@ -64,41 +83,19 @@ const Measurement& SensorSuite::measure(const PlantState& x, double t) {
                        length_ > 0.0};
     return out_;
   }
-  const GnssInsParams& g = params_.gnss;
   const EncoderParams& e = params_.encoders;
   const double eps = 1e-9 * dt_;
 
-  // GNSS/INS: sample (with noise) at its rate, then the latency line
-  if (g.rate <= 0.0 || t + eps >= next_gnss_) {
-    held_p_ = x.p_N + g.position_noise * Vec3(rng_.normal(), rng_.normal(), rng_.normal());
-    held_v_ = x.v_N + g.velocity_noise * Vec3(rng_.normal(), rng_.normal(), rng_.normal());
-    if (g.rate > 0.0) next_gnss_ += 1.0 / g.rate;
+  // GNSS/INS, then the payload's GNSS (its own noise, rate and latency)
+  gnss_.measure(x.p_N, x.v_N, t, rng_);
+  out_.p_N = gnss_.position();
+  out_.v_N = gnss_.velocity();
+  out_.payload_valid = params_.payload.enabled && length_ > 0.0;
+  if (out_.payload_valid) {
+    payload_.measure(x.p_N + length_ * x.n_N, x.v_N + length_ * x.n_dot_N, t, payload_rng_);
+    out_.payload_p_N = payload_.position();
+    out_.payload_v_N = payload_.velocity();
   }
-  head_ = (head_ + 1) % p_line_.size();
-  p_line_[head_] = held_p_;
-  v_line_[head_] = held_v_;
-  const std::size_t oldest = (head_ + 1) % p_line_.size();  // delay_ steps back
-  out_.p_N = p_line_[oldest];
-  out_.v_N = v_line_[oldest];
-
-  // payload GNSS: the load's position and velocity, its own noise, rate and latency
-  const PayloadGnssParams& pg = params_.payload;
-  if (pg.rate <= 0.0 || t + eps >= next_payload_) {
-    held_lp_ = x.p_N + length_ * x.n_N +
-               pg.position_noise *
-                   Vec3(payload_rng_.normal(), payload_rng_.normal(), payload_rng_.normal());
-    held_lv_ = x.v_N + length_ * x.n_dot_N +
-               pg.velocity_noise *
-                   Vec3(payload_rng_.normal(), payload_rng_.normal(), payload_rng_.normal());
-    if (pg.rate > 0.0) next_payload_ += 1.0 / pg.rate;
-  }
-  payload_head_ = (payload_head_ + 1) % lp_line_.size();
-  lp_line_[payload_head_] = held_lp_;
-  lv_line_[payload_head_] = held_lv_;
-  const std::size_t payload_oldest = (payload_head_ + 1) % lp_line_.size();
-  out_.payload_p_N = lp_line_[payload_oldest];
-  out_.payload_v_N = lv_line_[payload_oldest];
-  out_.payload_valid = pg.enabled && length_ > 0.0;
 
   // encoders: noise and quantization at their rate; rates by filtered differentiation
   const bool dropout =

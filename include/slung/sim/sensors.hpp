@@ -52,6 +52,29 @@ struct SensorParams {
   std::uint64_t seed = 1;
 };
 
+/// A position-velocity receiver: white noise, sampled at its rate and held between samples,
+/// then delayed by whole control steps (the GNSS/INS of the UAV, the payload's GNSS).
+class PositionVelocitySensor {
+ public:
+  /// dt: the control period [s]; the delay line is allocated here, once.
+  PositionVelocitySensor(const GnssInsParams& params, double dt);
+  void reset(const Vec3& p, const Vec3& v);
+  /// One control step at time t [s]: sample the true (p, v) if due, drawing the noise from
+  /// rng, and move the delay line on.
+  void measure(const Vec3& p, const Vec3& v, double t, NormalRandom& rng);
+  const Vec3& position() const { return p_line_[(head_ + 1) % p_line_.size()]; }
+  const Vec3& velocity() const { return v_line_[(head_ + 1) % v_line_.size()]; }
+  std::size_t delay_steps() const { return p_line_.size() - 1; }
+
+ private:
+  GnssInsParams params_;
+  double eps_;
+  std::vector<Vec3> p_line_, v_line_;  // the held samples of the last delay + 1 steps (ring)
+  std::size_t head_ = 0;
+  double next_ = 0.0;
+  Vec3 held_p_ = Vec3::Zero(), held_v_ = Vec3::Zero();
+};
+
 class SensorSuite {
  public:
   /// dt: the control period [s]; cable_length: the true L [m] (the payload GNSS measures
@@ -64,24 +87,17 @@ class SensorSuite {
   const Measurement& measure(const PlantState& truth, double t);
 
   const Measurement& last() const { return out_; }
-  std::size_t gnss_delay_steps() const { return delay_; }
+  std::size_t gnss_delay_steps() const { return gnss_.delay_steps(); }
 
  private:
   SensorParams params_;
   double dt_;
-  NormalRandom rng_;
-  std::size_t delay_ = 0;
-  std::vector<Vec3> p_line_, v_line_;  // delayed GNSS/INS samples (ring)
-  std::size_t head_ = 0;
+  NormalRandom rng_;  // the GNSS/INS and the encoders draw from it, in that order
+  PositionVelocitySensor gnss_;
   double length_ = 0.0;
   NormalRandom payload_rng_;  // its own stream: the other sensors' noise unchanged
-  std::size_t payload_delay_ = 0;
-  std::vector<Vec3> lp_line_, lv_line_;  // delayed payload GNSS samples (ring)
-  std::size_t payload_head_ = 0;
-  double next_payload_ = 0.0;
-  Vec3 held_lp_ = Vec3::Zero(), held_lv_ = Vec3::Zero();
-  double next_gnss_ = 0.0, next_encoder_ = 0.0;
-  Vec3 held_p_ = Vec3::Zero(), held_v_ = Vec3::Zero();
+  PositionVelocitySensor payload_;
+  double next_encoder_ = 0.0;
   Vec2 held_angles_ = Vec2::Zero();
   AngleRateFilter rates_;
   Vec2 last_valid_ = Vec2::Zero();
