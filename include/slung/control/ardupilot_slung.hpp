@@ -46,25 +46,30 @@ class ArduPilotSlungLaw final : public Controller {
   ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& output) override;
   const char* name() const override { return "ardupilot_slung"; }
   /// The horizontal position offset p_off and velocity offset v_off [m, m/s] (z = 0).
-  const Vec3& position_offset() const { return p_off_; }
-  const Vec3& velocity_offset() const { return v_off_; }
+  const Vec3& position_offset() const { return s_.p_off; }
+  const Vec3& velocity_offset() const { return s_.v_off; }
   /// The offset the position controller flies (shaped toward the targets) [m].
-  const Vec3& flown_offset() const { return p_fly_; }
-  const Vec3& payload_acceleration() const { return a_L_; }
+  const Vec3& flown_offset() const { return s_.p_fly; }
+  const Vec3& payload_acceleration() const { return s_.a_L; }
   /// The resting offset (low-passed vehicle-to-payload offset) and whether it is valid.
-  const Vec3& resting_offset() const { return rest_; }
-  bool resting_offset_valid() const { return rest_valid_; }
+  const Vec3& resting_offset() const { return s_.rest; }
+  bool resting_offset_valid() const { return s_.rest_valid; }
 
  private:
+  /// Everything the law remembers between steps; a step works on a copy and keeps it only
+  /// when it succeeds.
+  struct State {
+    Vec3 p_off = Vec3::Zero(), v_off = Vec3::Zero();                        // the script's targets
+    Vec3 p_fly = Vec3::Zero(), v_fly = Vec3::Zero(), a_fly = Vec3::Zero();  // shaped, flown
+    Vec3 a_L = Vec3::Zero(), last_v_L = Vec3::Zero();  // payload acceleration, last velocity
+    Vec3 rest = Vec3::Zero();                          // resting offset
+    bool rest_valid = false, in_range = true, have_sample = false;
+    double next_sample_t = 0.0, last_sample_t = 0.0, last_sent_t = 0.0;
+  };
   SlungParams model_;
   ArduPilotSlungParams params_;
   CascadePid pid_;
-  Vec3 p_off_ = Vec3::Zero(), v_off_ = Vec3::Zero();                         // the script's targets
-  Vec3 p_fly_ = Vec3::Zero(), v_fly_ = Vec3::Zero(), a_fly_ = Vec3::Zero();  // shaped
-  Vec3 a_L_ = Vec3::Zero(), last_v_L_ = Vec3::Zero();
-  Vec3 rest_ = Vec3::Zero();
-  bool rest_valid_ = false, in_range_ = true, have_sample_ = false;
-  double next_sample_t_ = 0.0, last_sample_t_ = 0.0, last_sent_t_ = 0.0;
+  State s_;
   Vec3 last_force_ = Vec3::Zero();
 };
 
