@@ -139,7 +139,7 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(
     const std::filesystem::path& dir, bool write_log, const std::vector<std::string>& controllers) {
   std::vector<std::pair<std::string, RunMetrics>> rows;
   struct Run {
-    std::string controller, mode;
+    std::string controller, mode, label;  // label: the run's folder under dir
   };
   std::vector<Run> runs;
   for (const auto& name : modes)
@@ -158,27 +158,21 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(
       if (controllers[i] == controllers[k])
         throw ScenarioError("--controllers: '" + controllers[i] + "' appears twice");
   remove_owned(dir, {"compare.csv", "compare.json", "figures"});
-  std::vector<std::string> controller_names;  // each run's controller
+  // without controllers: the scenario's own, in folders named by mode
   if (controllers.empty()) {
-    for (const auto& m : modes) runs.push_back({"", m});
+    for (const auto& m : modes) runs.push_back({to_string(scenario.controller_type), m, m});
   } else {
     for (const auto& c : controllers)
-      for (const auto& m : modes) runs.push_back({c, m});
+      for (const auto& m : modes) runs.push_back({c, m, modes.size() == 1 ? c : c + "/" + m});
   }
   for (const Run& r : runs) {
     Scenario s = scenario;
     s.damping.mode = *parse_damping_mode(r.mode);
-    std::string label = r.mode;
-    if (!r.controller.empty()) {
-      s.controller_type = *parse_controller_type(r.controller);
-      label = modes.size() == 1 ? r.controller : r.controller + "/" + r.mode;
-    }
-    s.name = scenario.name + "/" + label;
-    const std::filesystem::path sub = dir / label;
+    s.controller_type = *parse_controller_type(r.controller);
+    s.name = scenario.name + "/" + r.label;
+    const std::filesystem::path sub = dir / r.label;
     prepare_output_directory(sub);
-    rows.emplace_back(label, run_to_directory(s, sub, write_log));
-    controller_names.push_back(
-        r.controller.empty() ? std::string(to_string(scenario.controller_type)) : r.controller);
+    rows.emplace_back(r.label, run_to_directory(s, sub, write_log));
   }
   // compare.csv and compare.json: one row per run
   std::string csv = "label,controller,mode,status";
@@ -189,10 +183,10 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(
   j["slung_version"] = SLUNG_VERSION;
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const auto& [name, m] = rows[i];
-    csv += name + "," + controller_names[i] + "," + runs[i].mode + "," + to_string(m.status);
+    csv += name + "," + runs[i].controller + "," + runs[i].mode + "," + to_string(m.status);
     nlohmann::json row;
     row["label"] = name;
-    row["controller"] = controller_names[i];
+    row["controller"] = runs[i].controller;
     row["mode"] = runs[i].mode;
     row["status"] = to_string(m.status);
     for (const char* k : kCompareKeys) {
