@@ -241,7 +241,7 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
              seq, 1, 1);
     const LoadAngles a = load_angles(x);
     mv::DebugVect enc;
-    enc.time_usec = static_cast<std::uint64_t>(t * 1e6);
+    enc.time_usec = static_cast<std::uint64_t>(std::llround(t * 1e6));
     enc.x = static_cast<float>(a.phi);
     enc.y = static_cast<float>(a.theta);
     std::copy_n("LOAD_ANG", 8, enc.name.begin());
@@ -315,13 +315,20 @@ class AutopilotLink final : public LoopIo {
     if (stop_ == StopReason::kNone)
       stop_ = check_vehicle(rec.t, heartbeat_t_, commandable(e_, mode_), limits_);
     if (stop_ != StopReason::kNone) return false;
-    // load-angle rates by the shared filtered differentiation
-    const Vec2 angles(m_.load.phi, m_.load.theta);
-    if (have_angles_)
-      rates_.update(angles);
-    else
-      rates_.reset(angles);
-    have_angles_ = true;
+    // load-angle rates by the shared filtered differentiation, over the interval between the
+    // vehicle's own sample stamps: arrival times jitter (a step may find no new sample, or
+    // two), and differencing on the flight clock would turn that into rate spikes. A step
+    // without a new sample keeps the rates
+    if (load_new_) {
+      const Vec2 angles(m_.load.phi, m_.load.theta);
+      if (have_angles_)
+        rates_.update(angles, 1e-6 * static_cast<double>(load_stamp_us_ - used_stamp_us_));
+      else
+        rates_.reset(angles);
+      have_angles_ = true;
+      used_stamp_us_ = load_stamp_us_;
+      load_new_ = false;
+    }
     m_.load.phi_dot = rates_.rates()(0);
     m_.load.theta_dot = rates_.rates()(1);
     m_.load_valid = true;
@@ -422,13 +429,19 @@ class AutopilotLink final : public LoopIo {
       mv::DebugVect d;
       mv::unpack(f.payload.data(), d);
       if (std::string_view(d.name.data(), 8) != "LOAD_ANG") return;
-      if (!plausible_load(d.x, d.y, plausible_)) {
+      if (have_load_stamp_ && d.time_usec == load_stamp_us_) return;  // a duplicate
+      // a sample stamped before the last one taken is out of order (or the vehicle's clock
+      // restarted): refused, so the rates are always taken forward in time
+      if (!plausible_load(d.x, d.y, plausible_) ||
+          (have_load_stamp_ && d.time_usec < load_stamp_us_)) {
         ++rejected_load_;
         times_.load_rejected = true;
         return;
       }
       m_.load.phi = d.x;
       m_.load.theta = d.y;
+      load_stamp_us_ = d.time_usec;
+      have_load_stamp_ = load_new_ = true;
       times_.load = t;
       times_.load_rejected = false;
     }
@@ -448,7 +461,8 @@ class AutopilotLink final : public LoopIo {
   std::size_t foreign_ = 0, rejected_state_ = 0, rejected_attitude_ = 0, rejected_load_ = 0;
   double speedup_;
   AngleRateFilter rates_;
-  bool have_angles_ = false;
+  bool have_angles_ = false, load_new_ = false, have_load_stamp_ = false;
+  std::uint64_t load_stamp_us_ = 0, used_stamp_us_ = 0;  // the vehicle's sample stamps [us]
   Measurement m_;
   LinkTimes times_;
   double yaw_ = 0.0;

@@ -148,6 +148,38 @@ TEST(AngleRateFilter, DifferentiatesAndNeverHoldsANaN) {
   EXPECT_TRUE(f.rates().allFinite());
 }
 
+TEST(AngleRateFilter, IrregularSamplesGiveTheSlopeAndTheRegularFilterAtItsPeriod) {
+  // a ramp of 0.5 rad/s sampled at irregular intervals: every difference over its own
+  // interval is the slope, so the filtered rate converges to it whatever the intervals
+  AngleRateFilter f(3.0, 0.02);
+  f.reset(Vec2::Zero());
+  double t = 0.0;
+  for (int k = 1; k <= 300; ++k) {
+    const double dt = (k % 3 == 0) ? 0.04 : (k % 3 == 1 ? 0.005 : 0.02);
+    t += dt;
+    ASSERT_TRUE(f.update(Vec2(0.5 * t, -0.5 * t), dt));
+  }
+  EXPECT_NEAR(f.rates()(0), 0.5, 1e-9);
+  EXPECT_NEAR(f.rates()(1), -0.5, 1e-9);
+  // at the filter's own period the two updates are the same arithmetic
+  AngleRateFilter a(3.0, 0.02), b(3.0, 0.02);
+  a.reset(Vec2(0.1, 0.2));
+  b.reset(Vec2(0.1, 0.2));
+  for (int k = 1; k <= 50; ++k) {
+    const Vec2 x(std::sin(0.3 * k), std::cos(0.2 * k));
+    a.update(x);
+    b.update(x, 0.02);
+    ASSERT_EQ(a.rates(), b.rates());
+  }
+  // no interval, a negative or non-finite one: refused, nothing changes
+  const Vec2 before = b.rates();
+  EXPECT_FALSE(b.update(Vec2(1.0, 1.0), 0.0));
+  EXPECT_FALSE(b.update(Vec2(1.0, 1.0), -0.02));
+  EXPECT_FALSE(b.update(Vec2(1.0, 1.0), std::nan("")));
+  EXPECT_FALSE(b.update(Vec2(std::nan(""), 1.0), 0.02));
+  EXPECT_EQ(b.rates(), before);
+}
+
 TEST(FlightSafety, StopReasonsAsPureFunctions) {
   using namespace flight;
   const SafetyLimits lim{0.5, 45.0};

@@ -1,11 +1,13 @@
 #!/usr/bin/python3
 """The flight bridge end to end (issue #7): `slung fly` against `slung sitl` over UDP on
 127.0.0.1, run 10 times faster than real time. Needs SLUNG_CLI."""
+import csv
 import json
 import os
 import subprocess
 import sys
 import tempfile
+import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -46,7 +48,8 @@ class Flight(unittest.TestCase):
         r = subprocess.run([SLUNG, "run", scenario, "--set", "plant.type=attitude_loop", *sets, "--no-log", "--out", out],
                            capture_output=True, text=True)
         self.assertEqual(r.returncode, 0, r.stderr)
-        return json.load(open(os.path.join(out, "summary.json")))
+        with open(os.path.join(out, "summary.json")) as fh:
+            return json.load(fh)
 
     def check_against_run(self, name, *sets):
         # the same controller flies the same vehicle; over the link each control step sees
@@ -60,13 +63,15 @@ class Flight(unittest.TestCase):
         r = self.fly(scenario, port, out, *sets)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         self.assertIn("completed", r.stdout)
-        flown = json.load(open(os.path.join(out, "summary.json")))
+        with open(os.path.join(out, "summary.json")) as fh:
+            flown = json.load(fh)
         ref = self.reference(scenario, os.path.join(self.tmp, "ref"), *sets)
         for key, rel in (("tracking_error_mean_m", 0.15), ("tracking_error_rms_m", 0.15), ("swing_peak_deg", 0.05),
                          ("swing_rms_deg", 0.05)):
             self.assertAlmostEqual(flown[key], ref[key], delta=rel * ref[key], msg=key)
         self.assertLess(abs(flown["final_position_error_m"] - ref["final_position_error_m"]), 0.02)
-        fly = json.load(open(os.path.join(out, "fly.json")))
+        with open(os.path.join(out, "fly.json")) as fh:
+            fly = json.load(fh)
         self.assertEqual(fly["setpoints_sent"], flown["samples"])
         with open(os.path.join(out, "log.csv")) as fh:
             self.assertTrue(fh.readline().startswith("t_s,p_n_m"))  # the columns of slung run
@@ -82,12 +87,12 @@ class Flight(unittest.TestCase):
         for c in ("lqr", "geometric"):
             with self.subTest(controller=c):
                 self.check_against_run("step.yaml", "--set", f"controller.type={c}")
-        # ardupilot_slung reads the payload position that the bridge derives from the load
-        # angles (sitl sends no payload GNSS). It differences that velocity at 10 Hz, so a
-        # sample that finds the same state twice (the link's timing varies at 10x real time)
-        # is an acceleration spike: over three runs here its tracking differed from the
-        # in-process run by 16-58 % and its peak swing by up to 10 %. It must fly the whole
-        # mission, every set-point sent; its swing within 25 %
+        # ardupilot_slung reads the payload velocity that the bridge derives from the load
+        # angles and their rates (sitl sends no payload GNSS) and differences it at 10 Hz: a
+        # second derivative of the angles, so the link's one period (20 ms) of extra latency
+        # shows more in its swing than in the other laws'. Measured here (5 runs with three
+        # busy loops beside them): tracking within 0.6 %, peak swing 5-6 % and swing RMS
+        # 11-13 % above the in-process run. Tolerances: tracking 15 % (as above), swing 20 %
         with self.subTest(controller="ardupilot_slung"):
             scenario = os.path.join(ROOT, "scenarios", "step.yaml")
             port = free_port()
@@ -102,8 +107,9 @@ class Flight(unittest.TestCase):
                 self.assertEqual(json.load(fh)["setpoints_sent"], flown["samples"])
             self.assertEqual(flown["controller"], "ardupilot_slung")
             ref = self.reference(scenario, os.path.join(self.tmp, "ref_ap"), *sets)
-            self.assertAlmostEqual(flown["swing_peak_deg"], ref["swing_peak_deg"],
-                                   delta=0.25 * ref["swing_peak_deg"])
+            for key, rel in (("tracking_error_mean_m", 0.15), ("tracking_error_rms_m", 0.15),
+                             ("swing_peak_deg", 0.20), ("swing_rms_deg", 0.20)):
+                self.assertAlmostEqual(flown[key], ref[key], delta=rel * ref[key], msg=key)
 
     def test_a_cut_link_stops_commanding_within_the_limit(self):
         scenario = os.path.join(ROOT, "scenarios", "step.yaml")
@@ -147,6 +153,49 @@ class Flight(unittest.TestCase):
             fly = json.load(fh)
         self.assertEqual(fly["stop_reason"], "link lost (no state)")
         self.assertLess(fly["stopped_at_s"], 0.2)  # before the fix: 2.5 s (measured)
+
+    def test_load_rates_follow_the_vehicles_stamps_not_the_arrival(self):
+        # a scripted autopilot whose load angle ramps at 0.1 rad/s, sent in bursts: every
+        # 40 ms two samples stamped 20 ms apart, so a 50 Hz step finds none or two. The rates
+        # come from the stamps, so they are the ramp's slope at every step (differencing on
+        # the flight clock gave 0 and 0.2 rad/s in turn). Then one sample stamped in the past:
+        # refused and counted
+        scenario = os.path.join(ROOT, "scenarios", "step.yaml")
+        port = free_port()
+        peer = mavpeer.Peer(port)
+        slope = 0.1
+
+        def script():
+            peer.wait_for_fly()
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 3.0:
+                t = 1.0 + time.monotonic() - t0  # the vehicle's clock reads 1 s at the start
+                peer.heartbeat(4)
+                for stamp in (t - 0.02, t):
+                    peer.state(stamp, angles=(slope * stamp, 0.0))
+                time.sleep(0.04)
+            peer.state(0.5, angles=(0.0, 0.0))  # stamped 3.5 s back
+
+        th = threading.Thread(target=script)
+        th.start()
+        out = os.path.join(self.tmp, "stamps")
+        r = subprocess.run([SLUNG, "fly", scenario, "--connect", f"udp:127.0.0.1:{port}", "--out", out,
+                            "--link-timeout", "0.5"], capture_output=True, text=True, timeout=60)
+        th.join()
+        peer.close()
+        self.assertEqual(r.returncode, 4, r.stdout + r.stderr)  # the script ends: link lost
+        with open(os.path.join(out, "fly.json")) as fh:
+            fly = json.load(fh)
+        self.assertGreaterEqual(fly["rejected_samples"]["load_angles"], 1)
+        with open(os.path.join(out, "log.csv")) as fh:
+            rows = list(csv.DictReader(fh))
+        # after 1 s (the rate filter has forgotten its start at rate 0: cutoff 3 Hz, time constant 53 ms) and until
+        # 2.5 s (before the script stops), every step's rate is the slope; float32 angles over
+        # 40 ms intervals: 1e-7 rad / 0.02 s = 5e-6 rad/s, the bound 1e-4
+        rates = [float(row["dphi_L_radps"]) for row in rows if 1.0 <= float(row["t_s"]) <= 2.5]
+        self.assertGreater(len(rates), 50)
+        for rate in rates:
+            self.assertAlmostEqual(rate, slope, delta=1e-4)
 
     def test_refuses_to_start(self):
         scenario = os.path.join(ROOT, "scenarios", "step.yaml")

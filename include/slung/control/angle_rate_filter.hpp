@@ -20,11 +20,14 @@ class AngleRateFilter {
   void reset(const Vec2& angles, const Vec2& rates = Vec2::Zero());
   /// One sample [rad]; returns false (and changes nothing) if it is not finite.
   bool update(const Vec2& angles);
+  /// One sample [rad] taken dt [s] after the previous one (dt > 0 and finite); returns false
+  /// (and changes nothing) if the sample or dt is not.
+  bool update(const Vec2& angles, double dt);
 
   const Vec2& rates() const { return rates_; }  ///< [rad/s]
 
  private:
-  double alpha_ = 0.0, dt_ = 1.0;
+  double cutoff_ = 0.0, alpha_ = 0.0, dt_ = 1.0;
   Vec2 previous_ = Vec2::Zero(), rates_ = Vec2::Zero();
 };
 
