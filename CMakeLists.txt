@@ -60,6 +60,7 @@ add_library(slung
   src/shaping/sigmoid_schedule.cpp
   src/shaping/swing_damping.cpp
   src/analysis/metrics.cpp
+  src/analysis/loop_analysis.cpp
 )
 add_library(slung::slung ALIAS slung)
 target_include_directories(slung PUBLIC
@@ -78,6 +79,7 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/log_csv.cpp
     src/io/summary_json.cpp
     src/io/run_job.cpp
+    src/io/analyze_job.cpp
     src/io/log_mat.cpp
     src/io/figure_data.cpp
     src/io/plot.cpp

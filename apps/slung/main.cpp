@@ -20,6 +20,7 @@
 
 #include "slung/campaign/campaign.hpp"
 #include "slung/flight/bridge.hpp"
+#include "slung/io/analyze_job.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/io/plot.hpp"
 #include "slung/io/run_job.hpp"
@@ -345,6 +346,29 @@ int cmd_sitl(BridgeCli& c) {
   return slung::flight::sitl(s, c.o);
 }
 
+constexpr const char* kAnalyzeFooter =
+    R"(The loop is the sampled-data system the simulator integrates: plant and attitude loop
+over one control period with the set-point held, the GNSS/INS delay, the encoders' rate
+filter, the delayed feedback's angle history and the controller's state (noise, quantization
+and gusts are disturbances and left out). Its Jacobian at the steady operating point gives
+the eigenvalues (stable when all |z| < 1), the swing modes' frequency and damping ratio, and
+the damping loop's margins: the factor on G_d and the delay added to (or cut from) tau_d at
+which stability is lost. Only controller.type = backstepping is analyzed. Writes
+DIR/analysis.json; `slung plot DIR` draws it. Exit code 5 if the loop is unstable, 2 if it
+could not be analyzed. See docs/damping.md.
+  slung analyze scenarios/step_flight.yaml --set damping.mode=zv+df+sigmoid --map --check --out r/a
+)";
+
+int cmd_analyze(const std::string& file, const std::vector<std::string>& sets,
+                const std::string& out, const slung::io::AnalyzeRequest& request) {
+  const slung::Scenario scenario = slung::io::load_scenario(file, sets);
+  const slung::io::AnalyzeOutcome r = slung::io::analyze_to_directory(scenario, request, out);
+  std::fputs(r.report.c_str(), stdout);
+  std::printf("wrote %s/{analysis.json,scenario.yaml}\n", out.c_str());
+  if (!r.valid) return 2;
+  return r.stable ? 0 : kExitRunFailed;
+}
+
 int cmd_fields(bool markdown) {
   const auto& fields = slung::io::scenario_fields();
   if (markdown) {
@@ -469,6 +493,7 @@ int run_main(int argc, char** argv) {
       "--out r/s\n"
       "  slung sitl scenarios/step.yaml --listen udp:127.0.0.1:14550   a vehicle to fly against\n"
       "  slung fly scenarios/step.yaml --connect udp:127.0.0.1:14550 --out r/f   fly over MAVLink\n"
+      "  slung analyze scenarios/step_flight.yaml --out r/a         margins of the damping loop\n"
       "  slung plot results                                        figures and results/index.html\n"
       "  slung fields                                              every scenario field, with "
       "defaults\n"
@@ -526,6 +551,31 @@ int run_main(int argc, char** argv) {
       ->type_name("DIR");
   plot->add_flag("--pdf", pdf, "Also write each figure as PDF");
   plot->footer(kPlotFooter);
+
+  std::string analyze_file;
+  slung::io::AnalyzeRequest analyze_req;
+  auto* analyze = app.add_subcommand(
+      "analyze",
+      "Linearize the closed loop (sampled-data, as flown) about hover or a constant-velocity leg: "
+      "eigenvalues, swing modes, margins, stability maps");
+  analyze->add_option("scenario", analyze_file, "Scenario YAML file")->required();
+  analyze->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
+      ->type_name("PATH=VALUE")
+      ->allow_extra_args(false);
+  analyze->add_option("--out", out, "Output directory (created if missing)")
+      ->required()
+      ->type_name("DIR");
+  analyze->add_option("--speed", analyze_req.speed,
+                      "Linearize about a constant-velocity leg at this speed [m/s] along the "
+                      "route's first leg (default: hover)");
+  analyze->add_flag("--map", analyze_req.map,
+                    "Also the stability maps over (G_d, tau_d) and over the true cable length");
+  analyze->add_option("--map-points", analyze_req.map_points, "Grid points per map axis (>= 3)")
+      ->capture_default_str();
+  analyze->add_flag("--check", analyze_req.check,
+                    "Also find the critical G_d by simulation at three delays, next to the "
+                    "predicted one");
+  analyze->footer(kAnalyzeFooter);
 
   slung::campaign::CampaignRequest sw;
   auto* sweep = app.add_subcommand(
@@ -641,6 +691,7 @@ int run_main(int argc, char** argv) {
     if (*compare)
       return cmd_compare(compare_file, modes, modes_option->count() > 0, controllers, sets, out,
                          no_log);
+    if (*analyze) return cmd_analyze(analyze_file, sets, out, analyze_req);
     if (*fields) return cmd_fields(md_fields);
     if (*cols) return cmd_columns(md_columns);
     if (*mets) return cmd_metrics(md_metrics);

@@ -22,6 +22,11 @@ void VehicleModel::reset() {
   air_N_ = c.wind.velocity_N + turbulence_.gust_N();
 }
 
+void VehicleModel::set_state(const PlantState& plant, const AttitudeState& attitude) {
+  plant_ = plant;
+  attitude_ = attitude;
+}
+
 PlantInput VehicleModel::wind_input(const Vec3& force_N) const {
   const WindFieldParams& w = config_.wind;
   PlantInput u{force_N, config_.wind_N, Vec3::Zero()};

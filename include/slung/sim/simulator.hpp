@@ -52,6 +52,10 @@ class VehicleModel {
   /// held, the wind updated every step.
   void advance(const Vec3& force_N, const AttitudeSetpoint& setpoint, int substeps);
 
+  /// Put the vehicle in a given state (the air at its mean plus the current gust), e.g. to
+  /// step the sampled-data loop from a chosen point (analysis/loop_analysis.hpp).
+  void set_state(const PlantState& plant, const AttitudeState& attitude);
+
   const PlantState& plant() const { return plant_; }
   const AttitudeState& attitude() const { return attitude_; }
   const Vec3& air_N() const { return air_N_; }

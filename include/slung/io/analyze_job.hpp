@@ -1,0 +1,30 @@
+#pragma once
+// The `slung analyze` job: the scenario's closed loop linearized as a sampled-data system
+// (analysis/loop_analysis.hpp), written as DIR/analysis.json and a printed report.
+
+#include <filesystem>
+#include <string>
+
+#include "slung/sim/scenario.hpp"
+
+namespace slung::io {
+
+struct AnalyzeRequest {
+  double speed = 0.0;   ///< a constant-velocity leg along the first leg [m/s]; 0: hover
+  bool map = false;     ///< stability maps over (G_d, tau_d) and over the cable length
+  int map_points = 13;  ///< grid points per axis of the maps (>= 3)
+  bool check = false;   ///< the boundary found by simulation next to the predicted one
+};
+
+struct AnalyzeOutcome {
+  bool valid = false;   ///< false: the loop could not be analyzed (why in the report)
+  bool stable = false;  ///< the linearized loop is stable
+  std::string report;   ///< what `slung analyze` prints
+};
+
+/// Analyze, writing DIR/analysis.json (and scenario.yaml). Throws OutputError for a request
+/// that cannot be met (e.g. a leg of zero length).
+AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeRequest& request,
+                                    const std::filesystem::path& dir);
+
+}  // namespace slung::io
