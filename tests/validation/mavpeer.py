@@ -39,6 +39,7 @@ class Peer:
         if bind:
             self.addr = None
         self.received = []  # (msgid, sysid, compid, payload) of every frame that came in
+        self.boot = time.monotonic()  # the peer's clock starts
 
     def wait_for_fly(self):
         _, self.addr = self.sock.recvfrom(2048)
@@ -90,11 +91,15 @@ class Peer:
     def heartbeat(self, custom_mode):
         self.send(0, custom_mode, 2, 3, 0x89, 4, 3)  # quadrotor, ArduPilot, armed + guided
 
-    def state(self, t, p=(0.0, 0.0, -10.0), v=(0.0, 0.0, 0.0), angles=(0.0, 0.0)):
+    def state(self, t, p=(0.0, 0.0, -10.0), v=(0.0, 0.0, 0.0), angles=(0.0, 0.0), stamp=None):
+        """State at the script's time t; the load angles stamped (time_usec) on the peer's
+        own clock, which runs on across plays as an autopilot's boot time does, or at `stamp`."""
         ms = int(t * 1000)
         self.send(32, ms, *p, *v)
         self.send(30, ms, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
-        self.send(250, int(t * 1e6), angles[0], angles[1], 0.0, b"LOAD_ANG\0\0")
+        if stamp is None:
+            stamp = time.monotonic() - self.boot
+        self.send(250, int(stamp * 1e6), angles[0], angles[1], 0.0, b"LOAD_ANG\0\0")
 
     def play(self, seconds, step, custom_mode=4, with_state=True, rate=50.0):
         """Heartbeats (10 Hz) and, optionally, state at `rate` for `seconds` [s] of real time."""

@@ -172,9 +172,9 @@ class Flight(unittest.TestCase):
                 t = 1.0 + time.monotonic() - t0  # the vehicle's clock reads 1 s at the start
                 peer.heartbeat(4)
                 for stamp in (t - 0.02, t):
-                    peer.state(stamp, angles=(slope * stamp, 0.0))
+                    peer.state(stamp, angles=(slope * stamp, 0.0), stamp=stamp)
                 time.sleep(0.04)
-            peer.state(0.5, angles=(0.0, 0.0))  # stamped 3.5 s back
+            peer.state(0.5, angles=(0.0, 0.0), stamp=0.5)  # stamped 3.5 s back
 
         th = threading.Thread(target=script)
         th.start()
