@@ -554,8 +554,10 @@ double simulated_swing_growth(const Config& config, const LoopAnalysisOptions& o
   const double w_p = std::sqrt(c.vehicle.system.gravity / c.vehicle.system.load.length);
   const auto first =
       std::min(q, static_cast<std::size_t>(std::ceil(2.0 * 2.0 * std::numbers::pi / w_p / T)) + 1);
-  const double early = deviation(0, first), late = deviation(3 * q, angles.size());
-  return early > 0.0 ? late / early : kNaN;
+  const double early = deviation(0, first), third = deviation(2 * q, 3 * q);
+  const double late = deviation(3 * q, angles.size());
+  // grown beyond the initial swing, or still growing from the third quarter to the last
+  return early > 0.0 && third > 0.0 ? std::max(late / early, late / third) : kNaN;
 }
 
 double simulated_gain_margin(const Config& config, const LoopAnalysisOptions& options, double lo,

@@ -110,8 +110,8 @@ std::vector<CablePoint> cable_map(const Config& config, const std::vector<double
 /// [deg] in the mean wind, gusts and sensor noise off, over `duration` [s], with G_d scaled
 /// by options.gain_scale and options.extra_delay added to tau_d. Returns the growth of the
 /// swing's oscillation about its mean: its largest deviation over the last quarter of the run
-/// over that in its first two pendulum periods (> 1: grown, unstable; +inf if the run
-/// diverged).
+/// over that in its first two pendulum periods or over that in the third quarter, whichever
+/// is larger (> 1: grown or growing, unstable; +inf if the run diverged).
 double simulated_swing_growth(const Config& config, const LoopAnalysisOptions& options = {},
                               double duration = 120.0, double initial_swing_deg = 2.0);
 

@@ -1,0 +1,162 @@
+// The sampled-data loop analysis (analysis/loop_analysis.hpp) against the simulator it
+// linearizes: the Simulator is the independent implementation of the same loop (its own
+// delay lines, filter, delayed feedback and wiring), so the linear model must predict its
+// small-swing response, and the predicted stability boundary must be where simulated runs
+// start to grow.
+#include "slung/analysis/loop_analysis.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "slung/io/scenario_yaml.hpp"
+#include "slung/sim/simulator.hpp"
+
+namespace slung {
+namespace {
+
+Config flight_config(const std::string& mode) {
+  return resolve(io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml",
+                                   {"damping.mode=" + mode}));
+}
+
+int index_of(const LoopModel& m, const std::string& name) {
+  for (std::size_t i = 0; i < m.state_names.size(); ++i)
+    if (m.state_names[i] == name) return static_cast<int>(i);
+  return -1;
+}
+
+TEST(LoopAnalysis, LinearModelPredictsTheSimulatedSmallSwing) {
+  // the as-flown loop (attitude loop with motor lag, GNSS latency 40 ms, encoder rate
+  // filter, zv+df+sigmoid) in calm air without noise, holding its start from a 0.2 deg swing
+  Config c = flight_config("zv+df+sigmoid");
+  c.vehicle.wind.velocity_N.setZero();
+  c.vehicle.wind_N.setZero();
+  c.vehicle.wind.turbulence.wind_speed_20ft = 0.0;
+  c.sensors.gnss.position_noise = c.sensors.gnss.velocity_noise = 0.0;
+  c.sensors.encoders.noise = c.sensors.encoders.resolution = 0.0;
+  c.controller.route.waypoints = {c.controller.initial_position_N};
+  const double a = 0.2 * std::numbers::pi / 180.0;
+  c.vehicle.initial.load = c.controller.initial_load = LoadAngles{a, -a, 0.0, 0.0};
+  c.steps = 1500;  // 30 s, seven swing periods
+
+  const LoopModel m = linearize_loop(c);
+  ASSERT_TRUE(m.valid) << m.why;
+  // the start as the Simulator resets it: the swing in the plant, in the encoders' filter
+  // and in the whole angle history of the delayed feedback; alpha_4:5 at the (zero) rates
+  Eigen::VectorXd x = m.x_star;
+  const int phi = index_of(m, "phi_L"), theta = index_of(m, "theta_L");
+  ASSERT_GE(phi, 0);
+  x(phi) = a;
+  x(theta) = -a;
+  const int filter = index_of(m, "rate_filter_previous[0]");
+  ASSERT_GE(filter, 0);
+  x(filter) = a;
+  x(filter + 1) = -a;
+  for (std::size_t i = 0; i < m.state_names.size(); ++i) {
+    const std::string& name = m.state_names[i];
+    if (name.rfind("angles_k-", 0) == 0) x(static_cast<int>(i)) = name.ends_with("[0]") ? a : -a;
+  }
+
+  Simulator sim(c);
+  Eigen::VectorXd dx = x - m.x_star;
+  double worst = 0.0;
+  while (!sim.done()) {
+    const StepRecord& rec = sim.step();
+    worst = std::max({worst, std::abs(rec.load.phi - (m.x_star(phi) + dx(phi))),
+                      std::abs(rec.load.theta - (m.x_star(theta) + dx(theta)))});
+    dx = m.A * dx;
+  }
+  RecordProperty("worst_angle_error_rad", std::to_string(worst));
+  // the error of a linearization grows with the square of the amplitude: at 0.2 deg the
+  // neglected terms are ~ (0.0035 rad)^2 relative, and the remaining error is the float
+  // rounding of 1500 products with A; 1 % of the amplitude is far above both and far below
+  // the response's own change (the swing decays to a few % of a over the run)
+  EXPECT_LT(worst, 0.01 * a);
+}
+
+TEST(LoopAnalysis, PredictedGainBoundaryIsWhereSimulatedRunsStartToGrow) {
+  // step_flight as flown, with its mean wind: measured here 1.280 predicted, 1.283 simulated
+  const Config c = flight_config("zv+df+sigmoid");
+  const LoopAnalysis a = analyze_loop(c);
+  ASSERT_TRUE(a.model.valid) << a.model.why;
+  ASSERT_TRUE(a.stable);
+  ASSERT_TRUE(std::isfinite(a.gain_margin));
+  const double simulated =
+      simulated_gain_margin(c, {}, 0.5 * a.gain_margin, 2.0 * a.gain_margin, 0.002);
+  // 1 %: the bisection resolves 0.2 %, and a run 120 s long near the boundary tells growth
+  // from decay once |z| differs from 1 by ~1e-4, i.e. ~0.5 % in gain
+  EXPECT_NEAR(simulated, a.gain_margin, 0.01 * a.gain_margin);
+  // and the delay margin (delays move in whole periods): simulated stable one period before
+  // it and unstable one period after. At the margin itself |z| exceeds 1 by only 3e-5 here
+  // (growth e^0.2 in 120 s, which the decay of the initial transient hides); one period
+  // later by 2e-4 (measured growth 1.6)
+  ASSERT_TRUE(std::isfinite(a.delay_margin));
+  LoopAnalysisOptions before, after;
+  before.extra_delay = a.delay_margin - c.control_period;
+  after.extra_delay = a.delay_margin + c.control_period;
+  EXPECT_LT(simulated_swing_growth(c, before), 1.0);
+  EXPECT_GT(simulated_swing_growth(c, after), 1.0);
+}
+
+TEST(LoopAnalysis, TheIssuesUnstableGainIsUnstableAndSaysByHowMuch) {
+  // G_d = 0.6 in step_flight (issue 11: 92 deg swing in simulation)
+  Config c = flight_config("zv+df+sigmoid");
+  c.controller.damping.feedback_gain = 0.6;
+  const LoopAnalysis a = analyze_loop(c);
+  ASSERT_TRUE(a.model.valid);
+  EXPECT_FALSE(a.stable);
+  EXPECT_GT(a.spectral_radius, 1.0);
+  EXPECT_LT(a.gain_margin, 1.0);  // the gain must come down to gain_margin x 0.6
+  ASSERT_FALSE(a.swing_modes.empty());
+  EXPECT_LT(a.swing_modes.front().damping_ratio, 0.0);
+  EXPECT_GT(simulated_swing_growth(c), 1.0);
+}
+
+TEST(LoopAnalysis, WithoutFeedbackTheSwingIsThePendulumHeldByTheController) {
+  // no df: no margins; the position loop holds the pivot, so the swing mode is the pendulum's
+  // sqrt(g/L) (measured 0.7 % below it: the pivot still moves a little), lightly damped
+  const Config c = flight_config("zv");
+  const LoopAnalysis a = analyze_loop(c);
+  ASSERT_TRUE(a.model.valid);
+  EXPECT_TRUE(a.stable);
+  EXPECT_TRUE(std::isnan(a.gain_margin));
+  EXPECT_TRUE(std::isnan(a.delay_margin));
+  ASSERT_EQ(a.swing_modes.size(), 2u);
+  const double w_p = std::sqrt(c.vehicle.system.gravity / c.vehicle.system.load.length);
+  for (const SwingMode& m : a.swing_modes) {
+    EXPECT_NEAR(m.frequency, w_p, 0.03 * w_p);
+    EXPECT_GT(m.damping_ratio, 0.0);
+    EXPECT_LT(m.damping_ratio, 0.1);
+  }
+  // at zero gain the feedback's history is a pure delay line (eigenvalues 0): the radius is
+  // the loop's without df
+  const Eigen::MatrixXd map = stability_map(flight_config("zv+df"), {0.0, 0.325}, {1.34});
+  EXPECT_NEAR(map(0, 0), a.spectral_radius, 1e-6);
+  EXPECT_NEAR(map(1, 0), analyze_loop(flight_config("zv+df"), {}, false).spectral_radius, 1e-8);
+}
+
+TEST(LoopAnalysis, OtherControllersAreRefusedSayingWhy) {
+  Config c = flight_config("zv+df");
+  c.controller.type = ControllerType::kPid;
+  const LoopModel m = linearize_loop(c);
+  EXPECT_FALSE(m.valid);
+  EXPECT_NE(m.why.find("backstepping"), std::string::npos) << m.why;
+  EXPECT_TRUE(std::isnan(loop_spectral_radius(c)));
+}
+
+TEST(LoopAnalysis, ALongerCableSwingsSlower) {
+  const Config c = flight_config("zv");
+  const std::vector<CablePoint> pts = cable_map(c, {3.4, 4.2, 5.0});
+  ASSERT_EQ(pts.size(), 3u);
+  for (const CablePoint& p : pts) {
+    EXPECT_LT(p.spectral_radius, 1.0);
+    const double w_p = std::sqrt(c.vehicle.system.gravity / p.length);
+    EXPECT_NEAR(p.swing.frequency, w_p, 0.03 * w_p);
+  }
+  EXPECT_GT(pts[0].swing.frequency, pts[2].swing.frequency);
+}
+
+}  // namespace
+}  // namespace slung
