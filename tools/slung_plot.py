@@ -329,6 +329,84 @@ def plot_sweep(src, out, pdf):
     return {"kind": "sweep", "info": info, "figures": written, "src": src, "aggregate": agg}
 
 
+def plot_analysis(src, out, pdf):
+    """The loop analysis of `slung analyze`: eigenvalues in the z-plane, and the stability
+    maps when it was run with --map (and the simulated boundary of --check)."""
+    a = load_json(os.path.join(src, "analysis.json"))
+    written = []
+    if not a.get("valid"):
+        return {"kind": "analysis", "info": {"scenario": a.get("scenario"), "why": a.get("why")},
+                "figures": written, "src": src}
+    # eigenvalues and the unit circle; the swing modes marked
+    fig, ax = plt.subplots(figsize=(6, 6))
+    t = np.linspace(0, 2 * np.pi, 400)
+    ax.plot(np.cos(t), np.sin(t), "k-", lw=0.8, label="|z| = 1")
+    z = np.array(a.get("eigenvalues", []), dtype=float).reshape(-1, 2)
+    if len(z):
+        ax.plot(z[:, 0], z[:, 1], "x", ms=4, color="C0", label="eigenvalues of A")
+    sw = np.array([m["z"] for m in a.get("swing_modes", [])], dtype=float).reshape(-1, 2)
+    if len(sw):
+        ax.plot(sw[:, 0], sw[:, 1], "o", mfc="none", ms=9, color="C3", label="swing modes")
+        ax.plot(sw[:, 0], -sw[:, 1], "o", mfc="none", ms=9, color="C3")
+    ax.set_aspect("equal")
+    finish(ax, "Re z", "Im z", f'Closed-loop eigenvalues ({a.get("damping_mode")}, radius '
+           f'{a.get("spectral_radius", float("nan")):.5f})')
+    save(fig, out, "analysis_eigenvalues", pdf, written)
+    # zoom on the swing modes near z = 1
+    if len(sw):
+        fig, ax = plt.subplots(figsize=WIDE)
+        t = np.linspace(-0.3, 0.3, 200)
+        ax.plot(np.cos(t), np.sin(t), "k-", lw=0.8, label="|z| = 1")
+        near = z[np.hypot(z[:, 0] - 1, z[:, 1]) < 0.2] if len(z) else z
+        ax.plot(near[:, 0], near[:, 1], "x", ms=5, color="C0", label="eigenvalues of A")
+        ax.plot(sw[:, 0], sw[:, 1], "o", mfc="none", ms=10, color="C3", label="swing modes")
+        finish(ax, "Re z", "Im z", "Eigenvalues near z = 1 (the slow modes)")
+        save(fig, out, "analysis_eigenvalues_near_1", pdf, written)
+    m = a.get("stability_map")
+    if m:
+        gains = np.array(m["gains"], dtype=float)
+        delays = np.array(m["delays_s"], dtype=float)
+        rad = np.array([[np.nan if v is None else v for v in row] for row in m["spectral_radius"]],
+                       dtype=float)
+        fig, ax = plt.subplots(figsize=WIDE)
+        pc = ax.pcolormesh(delays, gains, rad, shading="nearest", cmap="RdYlGn_r",
+                           vmin=min(0.99, np.nanmin(rad)), vmax=max(1.01, np.nanmax(rad)))
+        fig.colorbar(pc, ax=ax, label="spectral radius of A")
+        if np.nanmin(rad) < 1 < np.nanmax(rad):
+            ax.contour(delays, gains, rad, levels=[1.0], colors="k", linewidths=1.5)
+        fb = a.get("feedback", {})
+        ax.plot([fb.get("delay_s")], [fb.get("gain")], "k*", ms=12, label="configured (G_d, tau_d)")
+        chk = a.get("check", [])
+        pts = [(c["delay_s"], c["simulated_critical_gain"]) for c in chk
+               if isinstance(c.get("simulated_critical_gain"), (int, float))]
+        if pts:
+            ax.plot([p[0] for p in pts], [p[1] for p in pts], "ws", mec="k", ms=7,
+                    label="boundary found by simulation")
+        finish(ax, "feedback delay tau_d [s]", "feedback gain G_d [-]",
+               "Stability map (black line: |z| = 1, predicted boundary)")
+        save(fig, out, "analysis_stability_map", pdf, written)
+    cm = a.get("cable_map")
+    if cm:
+        L = np.array([r["length_m"] for r in cm], dtype=float)
+        zeta = np.array([np.nan if r["swing_damping_ratio"] is None else r["swing_damping_ratio"]
+                         for r in cm], dtype=float)
+        radius = np.array([np.nan if r["spectral_radius"] is None else r["spectral_radius"]
+                           for r in cm], dtype=float)
+        fig, (a1, a2) = plt.subplots(2, 1, figsize=WIDE, sharex=True)
+        a1.plot(L, zeta, "o-")
+        a1.axhline(0, color="k", lw=0.8)
+        finish(a1, None, "swing damping ratio [-]", "Over the true cable length (tuning kept)", legend=0)
+        a2.plot(L, radius, "o-", color="C1")
+        a2.axhline(1, color="k", lw=0.8)
+        finish(a2, "true cable length [m]", "spectral radius", legend=0)
+        save(fig, out, "analysis_cable_map", pdf, written)
+    info = {"scenario": a.get("scenario"), "damping_mode": a.get("damping_mode"),
+            "stable": a.get("stable"), "spectral_radius": a.get("spectral_radius"),
+            "gain_margin": a.get("margins", {}).get("gain_margin"),
+            "delay_margin_s": a.get("margins", {}).get("delay_margin_s")}
+    return {"kind": "analysis", "info": info, "figures": written, "src": src}
+
+
 BENCHMARK_BARS = [("nominal_error_mean_m", "UAV tracking error, mean [m]"),
                   ("load_error_mean_m", "load tracking error, mean [m]"),
                   ("swing_peak_deg", "peak swing [deg]"),
@@ -364,6 +442,8 @@ def fig_benchmark(rows, out, pdf, written, name):
 # ---- per target ----------------------------------------------------------------------
 
 def plot_target(src, out, pdf):
+    if os.path.isfile(os.path.join(src, "analysis.json")):
+        return plot_analysis(src, out, pdf)
     if os.path.isfile(os.path.join(src, "runs.csv")) and os.path.isfile(os.path.join(src, "aggregate.json")):
         return plot_sweep(src, out, pdf)
     fd = load_json(os.path.join(out, "figdata.json"))
@@ -439,6 +519,9 @@ def write_index(out_root, results, version):
             if rows:
                 parts.append(table(rows, list(rows[0].keys())))
             scen = res["info"].get("scenario") or ""
+        elif res["kind"] == "analysis":
+            parts.append(table([res["info"]], list(res["info"].keys())))
+            scen = os.path.join(res["src"], "scenario.yaml")
         elif res["kind"] == "compare":
             keys = ["label"] + [k for k in res["info"]["runs"][0].keys() if k != "label"]
             parts.append(table(res["info"]["runs"], keys))

@@ -26,7 +26,10 @@ bool is_compare(const fs::path& d) { return fs::is_regular_file(d / "compare.jso
 bool is_sweep(const fs::path& d) {
   return fs::is_regular_file(d / "runs.csv") && fs::is_regular_file(d / "aggregate.json");
 }
-bool is_output(const fs::path& d) { return is_run(d) || is_compare(d) || is_sweep(d); }
+bool is_analysis(const fs::path& d) { return fs::is_regular_file(d / "analysis.json"); }
+bool is_output(const fs::path& d) {
+  return is_run(d) || is_compare(d) || is_sweep(d) || is_analysis(d);
+}
 
 }  // namespace
 
@@ -46,11 +49,12 @@ std::vector<PlotTarget> find_plot_targets(const fs::path& dir, const fs::path& o
   if (found.empty())
     throw OutputError(dir.string() +
                       ": no slung output found (expected summary.json + scenario.yaml of `slung "
-                      "run`, compare.json of `slung compare`, or folders holding them)");
+                      "run`, compare.json of `slung compare`, analysis.json of `slung analyze`, "
+                      "or folders holding them)");
   std::vector<PlotTarget> targets;
   for (const auto& d : found) {
     PlotTarget t{d, d / "scenario.yaml", out / fs::relative(d, dir) / "figures"};
-    if (is_sweep(d)) {  // the campaign's figures need no run logs
+    if (is_sweep(d) || is_analysis(d)) {  // their figures need no run logs
       t.scenario.clear();
       targets.push_back(t);
       continue;
