@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <random>
 
+#include "slung/analysis/loop_analysis.hpp"
 #include "slung/analysis/metrics.hpp"
 #include "slung/campaign/sweep.hpp"
 #include "slung/control/backstepping.hpp"
@@ -219,6 +220,29 @@ void BM_StepFlightScenario60sWithCsvLog(benchmark::State& state) {
   std::filesystem::remove(file);
 }
 BENCHMARK(BM_StepFlightScenario60sWithCsvLog)
+    ->Unit(benchmark::kMillisecond)
+    ->ComputeStatistics("max", max_of);
+
+void BM_AnalyzeLoopStepFlight(benchmark::State& state) {
+  // slung analyze on step_flight's loop (attitude loop, motor lag, GNSS latency, rate
+  // filter, zv+df+sigmoid): the operating point, A (185 states) and its eigenvalues;
+  // range(0) = 1 adds the gain and delay margins
+  Scenario s = step_scenario();
+  s.wind_N.setZero();
+  s.plant_type = PlantType::kAttitudeLoop;
+  s.attitude_loop.motor_time_constant = 0.03;
+  s.sensors.enabled = true;
+  s.sensors.gnss = GnssInsParams{0.02, 0.02, 50.0, 0.04};
+  s.wind_field.velocity_N = Vec3(2.5, 2.5, 0.0);
+  s.wind_field.drag_area = 0.1;
+  s.wind_field.load_drag_area = 0.01;
+  s.damping.mode = *parse_damping_mode("zv+df+sigmoid");
+  const Config c = resolve(s);
+  for (auto _ : state) benchmark::DoNotOptimize(analyze_loop(c, {}, state.range(0) != 0));
+}
+BENCHMARK(BM_AnalyzeLoopStepFlight)
+    ->Arg(0)
+    ->Arg(1)
     ->Unit(benchmark::kMillisecond)
     ->ComputeStatistics("max", max_of);
 

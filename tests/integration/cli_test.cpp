@@ -226,3 +226,53 @@ TEST(Cli, HelpExplainsTheOutputs) {
 }
 
 }  // namespace
+
+TEST(Cli, AnalyzeReportsTheLoopItsMarginsAndItsMaps) {
+  const std::string flight = std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml";
+  const fs::path out = scratch("analyze");
+  const Result ok =
+      run("analyze " + flight + " --set damping.mode=zv+df+sigmoid --map --map-points 3 --out " +
+          out.string());
+  ASSERT_EQ(ok.code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("gain margin"), std::string::npos) << ok.output;
+  std::ifstream js(out / "analysis.json");
+  const nlohmann::json j = nlohmann::json::parse(js);
+  EXPECT_TRUE(j["valid"].get<bool>());
+  EXPECT_TRUE(j["stable"].get<bool>());
+  EXPECT_LT(j["spectral_radius"].get<double>(), 1.0);
+  EXPECT_EQ(j["swing_modes"].size(), 2u);
+  EXPECT_GT(j["margins"]["gain_margin"].get<double>(), 1.0);
+  EXPECT_EQ(j["stability_map"]["spectral_radius"].size(), 3u);
+  EXPECT_EQ(j["cable_map"].size(), 3u);
+  // the unstable gain: exit 5, "UNSTABLE", a gain margin below 1
+  const fs::path bad = scratch("analyze_bad");
+  const Result unstable = run("analyze " + flight +
+                              " --set damping.mode=zv+df+sigmoid --set damping.feedback_gain=0.6 "
+                              "--out " +
+                              bad.string());
+  EXPECT_EQ(unstable.code, 5) << unstable.output;
+  EXPECT_NE(unstable.output.find("UNSTABLE"), std::string::npos) << unstable.output;
+  // a controller it does not model: exit 2, saying so
+  const Result pid =
+      run("analyze " + flight + " --set controller.type=pid --out " + scratch("a_pid").string());
+  EXPECT_EQ(pid.code, 2) << pid.output;
+  EXPECT_NE(pid.output.find("backstepping only"), std::string::npos) << pid.output;
+  // a leg at 2 m/s along the step (north): the load trails, still stable
+  const fs::path leg = scratch("analyze_leg");
+  const Result moving =
+      run("analyze " + flight + " --set damping.mode=zv+df --speed 2 --out " + leg.string());
+  EXPECT_EQ(moving.code, 0) << moving.output;
+  EXPECT_NE(moving.output.find("leg at 2 m/s"), std::string::npos) << moving.output;
+  // refused requests
+  EXPECT_EQ(run("analyze " + flight + " --map --map-points 2 --out " + scratch("a2").string()).code,
+            2);
+  EXPECT_EQ(run("analyze " + flight + " --speed 2 --set mission.step=[0,0,5] --out " +
+                scratch("a3").string())
+                .code,
+            2);
+  // slung plot draws it
+  const Result plot = run("plot " + out.string());
+  EXPECT_EQ(plot.code, 0) << plot.output;
+  EXPECT_TRUE(fs::is_regular_file(out / "figures" / "analysis_stability_map.png"));
+  EXPECT_TRUE(fs::is_regular_file(out / "figures" / "analysis_eigenvalues.png"));
+}
