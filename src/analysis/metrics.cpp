@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <numbers>
 
 #include "slung/core/math.hpp"
 
@@ -64,6 +65,15 @@ constexpr MetricInfo kMetrics[] = {
                  "time after which the UAV stays within 0.5 m of the last waypoint", true),
     SLUNG_METRIC(oscillation_rms_deg, "osc_rms", "deg",
                  "RMS of the load angles about their mean in the residual window", true),
+    SLUNG_METRIC(swing_deflection_deg, "deflect", "deg",
+                 "steady deflection: the angle of the mean load angles in the residual window",
+                 true),
+    SLUNG_METRIC(swing_band_amplitude_deg, "osc_band", "deg",
+                 "peak amplitude of the load angles' spectrum about their mean over 0.5-2.5 "
+                 "sqrt(g/L), residual window",
+                 true),
+    SLUNG_METRIC(swing_band_frequency_rad_s, "w_band", "rad/s", "frequency of that spectral peak",
+                 true),
     SLUNG_METRIC(tilt_rms_deg, "tilt_rms", "deg", "RMS tilt of the attitude set-point", true),
     SLUNG_METRIC(tilt_max_deg, "tilt_max", "deg", "max tilt of the attitude set-point", true),
     SLUNG_METRIC(thrust_dev_rms_pct, "thr_dev_%", "%",
@@ -124,7 +134,29 @@ MetricsAccumulator::MetricsAccumulator(const AnalysisConfig& a)
       analysis_(a.params),
       wind_N_(a.mean_wind_force_N),
       length_(a.cable_length),
-      hover_force_(a.hover_force > 0.0 ? a.hover_force : 1.0) {}
+      hover_force_(a.hover_force > 0.0 ? a.hover_force : 1.0),
+      window_dt_(a.control_period),
+      gravity_(a.gravity > 0.0 ? a.gravity : 9.81) {
+  if (a.control_period > 0.0 && a.duration > 0.0 && a.duration / a.control_period < 1e8)
+    window_.reserve(static_cast<std::size_t>(a.duration / a.control_period) + 2);
+}
+
+namespace {
+
+// |sum_k x_k e^{-i w k dt}| by Goertzel's recurrence
+double dft_magnitude(const std::vector<Vec2>& x, int axis, double mean, double w, double dt) {
+  const double c = 2.0 * std::cos(w * dt);
+  double s1 = 0.0, s2 = 0.0;
+  for (const Vec2& v : x) {
+    const double s0 = (v(axis) - mean) + c * s1 - s2;
+    s2 = s1;
+    s1 = s0;
+  }
+  const double re = s1 - 0.5 * c * s2, im = std::sin(w * dt) * s2;
+  return std::hypot(re, im);
+}
+
+}  // namespace
 
 void MetricsAccumulator::add(const StepRecord& rec) {
   const double err = (rec.plant.p_N - rec.reference.r).norm();
@@ -166,6 +198,7 @@ void MetricsAccumulator::add(const StepRecord& rec) {
     osc_phi2_ += a.phi * a.phi;
     osc_theta_ += a.theta;
     osc_theta2_ += a.theta * a.theta;
+    if (window_.size() < window_.capacity()) window_.push_back(Vec2(a.phi, a.theta));
   }
 
   // the benchmark's measures
@@ -231,6 +264,63 @@ RunMetrics MetricsAccumulator::finish() const {
     const double var = std::max(0.0, osc_phi2_ / k - (osc_phi_ / k) * (osc_phi_ / k)) +
                        std::max(0.0, osc_theta2_ / k - (osc_theta_ / k) * (osc_theta_ / k));
     m.oscillation_rms_deg = std::sqrt(var) * kRadToDeg;
+    const double mp = osc_phi_ / k, mt = osc_theta_ / k;
+    m.swing_deflection_deg = std::hypot(mp, mt) * kRadToDeg;
+    // the amplitude spectrum 2 |X(w)| / N of the angles about their mean over the swing band
+    // 0.5-2.5 sqrt(g/L): a grid at a quarter of the DFT's bin 2 pi / (N dt), then a
+    // golden-section search about the best grid point, so the peak is read at its own
+    // frequency (no grid loss)
+    const std::size_t N = window_.size();
+    if (N >= 8 && window_dt_ > 0.0) {
+      Vec2 mean = Vec2::Zero();
+      for (const Vec2& v : window_) mean += v;
+      mean /= static_cast<double>(N);
+      const double dt = window_dt_;
+      auto amplitude = [&](double w) {
+        return 2.0 *
+               std::hypot(dft_magnitude(window_, 0, mean(0), w, dt),
+                          dft_magnitude(window_, 1, mean(1), w, dt)) /
+               static_cast<double>(N);
+      };
+      const double w_p = std::sqrt(gravity_ / length_);
+      const double lo = 0.5 * w_p, hi = std::min(2.5 * w_p, 0.9 * std::numbers::pi / dt);
+      const double step = 0.25 * 2.0 * std::numbers::pi / (static_cast<double>(N) * dt);
+      double best_w = lo, best = -1.0;
+      for (double w = lo; w <= hi + 1e-12; w += step) {
+        const double amp = amplitude(w);
+        if (amp > best) {
+          best = amp;
+          best_w = w;
+        }
+      }
+      double a = std::max(lo, best_w - step), b = std::min(hi, best_w + step);
+      const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+      double c = b - g * (b - a), d = a + g * (b - a);
+      double fc = amplitude(c), fd = amplitude(d);
+      for (int it = 0; it < 30; ++it) {
+        if (fc > fd) {
+          b = d;
+          d = c;
+          fd = fc;
+          c = b - g * (b - a);
+          fc = amplitude(c);
+        } else {
+          a = c;
+          c = d;
+          fc = fd;
+          d = a + g * (b - a);
+          fd = amplitude(d);
+        }
+      }
+      const double w_star = 0.5 * (a + b);
+      const double peak = amplitude(w_star);
+      if (peak >= best) {
+        best = peak;
+        best_w = w_star;
+      }
+      m.swing_band_amplitude_deg = best * kRadToDeg;
+      m.swing_band_frequency_rad_s = best_w;
+    }
   }
   m.tilt_rms_deg = std::sqrt(tilt_sq_ / n);
   m.tilt_max_deg = tilt_max_;

@@ -116,6 +116,8 @@ Config resolve(const Scenario& s) {
   a.duration = s.simulation.duration;
   a.cable_length = s.system.load.length;
   a.hover_force = s.system.total_mass() * s.system.gravity;
+  a.gravity = s.system.gravity;
+  a.control_period = 1.0 / s.simulation.control_rate;
 
   c.flight = s.flight;
   return c;

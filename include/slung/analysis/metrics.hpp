@@ -4,10 +4,13 @@
 // (residual swing, settling, reference-speed peaks of Fig. 12, arrival lag of Fig. 18); the
 // run status; and the one run loop that `run`, `compare`, `sweep` and `fly` all use.
 
+#include <array>
 #include <chrono>
+#include <complex>
 #include <cstddef>
 #include <limits>
 #include <span>
+#include <vector>
 
 #include "slung/sim/simulator.hpp"
 
@@ -53,6 +56,14 @@ struct RunMetrics {
   /// RMS of the load angles about their mean in the residual window [deg]:
   /// sqrt(var(phi_L) + var(theta_L)); the steady drag deflection does not count
   double oscillation_rms_deg = std::numeric_limits<double>::quiet_NaN();
+  /// The steady deflection in the residual window: the angle of the mean load angles,
+  /// sqrt(mean(phi_L)^2 + mean(theta_L)^2) [deg] (what wind drag or acceleration holds)
+  double swing_deflection_deg = std::numeric_limits<double>::quiet_NaN();
+  /// The oscillation at the swing frequency: the peak over 0.5-2.5 sqrt(g/L) of the
+  /// amplitude spectrum of the load angles about their mean in the residual window [deg]
+  /// (2 |DFT| / N, phi_L and theta_L combined), and the frequency of that peak [rad/s]
+  double swing_band_amplitude_deg = std::numeric_limits<double>::quiet_NaN();
+  double swing_band_frequency_rad_s = std::numeric_limits<double>::quiet_NaN();
   double tilt_rms_deg = 0.0;          ///< RMS tilt of the attitude set-point from level [deg]
   double tilt_max_deg = 0.0;          ///< [deg]
   double thrust_dev_rms_pct = 0.0;    ///< RMS of (k_f f - (m_c + m_L) g) / ((m_c + m_L) g) [%]
@@ -114,6 +125,11 @@ class MetricsAccumulator {
   double outside_goal_t_ = 0.0;  // last time beyond 0.5 m of the goal (-1: never)
   bool ever_outside_ = false;
   double osc_phi_ = 0.0, osc_phi2_ = 0.0, osc_theta_ = 0.0, osc_theta2_ = 0.0;
+  // the load angles in the residual window, for their spectrum at finish() (room for the
+  // whole run reserved at construction, so add() never allocates; samples beyond it are
+  // left out of the spectrum)
+  std::vector<Vec2> window_;
+  double window_dt_ = 0.0, gravity_ = 9.81;
   double tilt_sq_ = 0.0, tilt_max_ = 0.0, thrust_sq_ = 0.0, saturated_ = 0.0;
   double prev_t_ = 0.0;
   Vec3 last_p_ = Vec3::Zero();

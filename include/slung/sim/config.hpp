@@ -41,6 +41,8 @@ struct AnalysisConfig {
   double duration = 60.0;                 ///< [s]
   double cable_length = 4.2;              ///< the true L [m] (the load's position)
   double hover_force = 2.75 * 9.81;       ///< (m_c + m_L) g [N] (the thrust use)
+  double gravity = 9.81;                  ///< g [m/s^2] (the swing band of the spectrum)
+  double control_period = 0.02;           ///< [s] (the records' spacing)
 };
 
 struct Config {
