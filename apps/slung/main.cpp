@@ -122,6 +122,12 @@ and prints a table:
   v_ref_pk    peak speed of the reference given to the controller (the delayed-feedback
               peaks of Fig. 12) [m/s]
   lag_s       arrival lag of the controller's reference behind the nominal one (Fig. 18)
+  osc_rms     RMS of the load angles about their mean in the residual window [deg]: the
+              oscillation, without the steady deflection
+  osc_band    peak of the load angles' amplitude spectrum about their mean over
+              0.5-2.5 sqrt(g/L) in the residual window [deg] (its frequency: w_band in
+              compare.csv)
+  deflect     the steady deflection: the angle of the mean load angles there [deg]
   resid/none_%  resid_rms against mode none (when none is among the modes)
 Writes DIR/compare.csv, DIR/compare.json and each mode's run under DIR/<mode>/.
 

@@ -109,7 +109,10 @@ constexpr Column kCompareColumns[] = {{"swing_peak_deg", "%.2f"},
                                       {"tracking_error_mean_m", "%.4f", 10},
                                       {"tracking_error_max_m", "%.4f", 10},
                                       {"reference_speed_peak_mps", "%.3f"},
-                                      {"arrival_lag_s", "%.2f"}};
+                                      {"arrival_lag_s", "%.2f"},
+                                      {"oscillation_rms_deg", "%.3f"},
+                                      {"swing_band_amplitude_deg", "%.3f"},
+                                      {"swing_deflection_deg", "%.2f"}};
 constexpr Column kBenchmarkColumns[] = {
     {"nominal_error_mean_m", "%.4f", 10}, {"nominal_error_max_m", "%.3f"},
     {"load_error_mean_m", "%.4f", 10},    {"time_to_goal_s", "%.1f"},
@@ -123,6 +126,7 @@ constexpr const char* kCompareKeys[] = {
     "arrival_lag_s",        "wind_estimate_error_N",  "swing_rms_deg",
     "nominal_error_mean_m", "nominal_error_max_m",    "load_error_mean_m",
     "load_error_max_m",     "time_to_goal_s",         "oscillation_rms_deg",
+    "swing_deflection_deg", "swing_band_amplitude_deg", "swing_band_frequency_rad_s",
     "tilt_rms_deg",         "tilt_max_deg",           "thrust_dev_rms_pct",
     "saturation_time_s"};
 
