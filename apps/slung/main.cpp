@@ -375,6 +375,33 @@ int cmd_analyze(const std::string& file, const std::vector<std::string>& sets,
   return r.stable ? 0 : kExitRunFailed;
 }
 
+constexpr const char* kTuneFooter =
+    R"(Uses the loop analysis of `slung analyze` (docs/damping.md). For the scenario's
+damping.mode with df, every (G_d, tau_d) of a grid (G_d 0.05..0.8, tau_d 0.05..0.8 of the
+loop's swing period) is ranked by the damping ratio of its least-damped swing mode. The
+best one that stays stable at --gain-factor x G_d, at --delay-factor x tau_d and with the
+true cable --cable-tolerance shorter or longer is chosen. The shaper (damping.frequency,
+damping.zeta) is set to the coupled closed-loop swing mode it meets: the one without
+feedback when the sigmoid schedule holds df off in motion (or without df), the one with df
+otherwise. The schedule's own parameters are kept. Writes DIR/tuned.yaml (fly it with
+slung run / compare / fly) and DIR/tune.json. Exit code 2 if nothing can be chosen.
+  slung tune scenarios/step_flight.yaml --set damping.mode=zv+df+sigmoid --out r/tune
+  slung compare r/tune/tuned.yaml --modes none,zv+df+sigmoid --out r/tuned
+)";
+
+int cmd_tune(const std::string& file, const std::vector<std::string>& sets, const std::string& out,
+             const slung::io::TuneRequest& request) {
+  const slung::Scenario scenario = slung::io::load_scenario(file, sets);
+  const slung::io::AnalyzeOutcome r = slung::io::tune_to_directory(scenario, request, out);
+  std::fputs(r.report.c_str(), stdout);
+  if (!r.valid) {
+    std::printf("wrote %s/tune.json\n", out.c_str());
+    return 2;
+  }
+  std::printf("wrote %s/{tuned.yaml,tune.json}\n", out.c_str());
+  return 0;
+}
+
 int cmd_fields(bool markdown) {
   const auto& fields = slung::io::scenario_fields();
   if (markdown) {
@@ -500,6 +527,7 @@ int run_main(int argc, char** argv) {
       "  slung sitl scenarios/step.yaml --listen udp:127.0.0.1:14550   a vehicle to fly against\n"
       "  slung fly scenarios/step.yaml --connect udp:127.0.0.1:14550 --out r/f   fly over MAVLink\n"
       "  slung analyze scenarios/step_flight.yaml --out r/a         margins of the damping loop\n"
+      "  slung tune scenarios/step_flight.yaml --out r/t            damping tuned for the vehicle\n"
       "  slung plot results                                        figures and results/index.html\n"
       "  slung fields                                              every scenario field, with "
       "defaults\n"
@@ -582,6 +610,29 @@ int run_main(int argc, char** argv) {
                     "Also find the critical G_d by simulation at three delays, next to the "
                     "predicted one");
   analyze->footer(kAnalyzeFooter);
+
+  std::string tune_file;
+  slung::io::TuneRequest tune_req;
+  auto* tune = app.add_subcommand(
+      "tune",
+      "Tune the swing damping for the scenario's vehicle, cable and autopilot lag, with "
+      "stated margins, and write the tuned scenario");
+  tune->add_option("scenario", tune_file, "Scenario YAML file")->required();
+  tune->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
+      ->type_name("PATH=VALUE")
+      ->allow_extra_args(false);
+  tune->add_option("--out", out, "Output directory (created if missing)")
+      ->required()
+      ->type_name("DIR");
+  tune->add_option("--gain-factor", tune_req.gain_factor,
+                   "The tuned loop must stay stable at this factor on G_d")
+      ->capture_default_str();
+  tune->add_option("--delay-factor", tune_req.delay_factor, "... and at this factor on tau_d")
+      ->capture_default_str();
+  tune->add_option("--cable-tolerance", tune_req.cable_tolerance,
+                   "... and with the true cable this fraction shorter or longer")
+      ->capture_default_str();
+  tune->footer(kTuneFooter);
 
   slung::campaign::CampaignRequest sw;
   auto* sweep = app.add_subcommand(
@@ -698,6 +749,7 @@ int run_main(int argc, char** argv) {
       return cmd_compare(compare_file, modes, modes_option->count() > 0, controllers, sets, out,
                          no_log);
     if (*analyze) return cmd_analyze(analyze_file, sets, out, analyze_req);
+    if (*tune) return cmd_tune(tune_file, sets, out, tune_req);
     if (*fields) return cmd_fields(md_fields);
     if (*cols) return cmd_columns(md_columns);
     if (*mets) return cmd_metrics(md_metrics);

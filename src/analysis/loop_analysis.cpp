@@ -387,6 +387,11 @@ double crossing(F&& stable, double lo, double hi, double tol) {
 
 }  // namespace
 
+namespace {
+LoopAnalysis analyze_from(const Config& config, const LoopAnalysisOptions& options, bool margins,
+                          const LoopModel* from);
+}  // namespace
+
 LoopModel linearize_loop(const Config& config, const LoopAnalysisOptions& options) {
   return linearize(config, options);
 }
@@ -397,8 +402,15 @@ double loop_spectral_radius(const Config& config, const LoopAnalysisOptions& opt
 }
 
 LoopAnalysis analyze_loop(const Config& config, const LoopAnalysisOptions& options, bool margins) {
+  return analyze_from(config, options, margins, nullptr);
+}
+
+namespace {
+
+LoopAnalysis analyze_from(const Config& config, const LoopAnalysisOptions& options, bool margins,
+                          const LoopModel* from) {
   LoopAnalysis r;
-  r.model = linearize(config, options);
+  r.model = linearize(config, options, from);
   r.gain_margin = r.delay_margin = r.delay_cut_margin = kNaN;
   if (!r.model.valid) return r;
   const Eigen::EigenSolver<Eigen::MatrixXd> es(r.model.A, true);
@@ -475,6 +487,8 @@ LoopAnalysis analyze_loop(const Config& config, const LoopAnalysisOptions& optio
   }
   return r;
 }
+
+}  // namespace
 
 Eigen::MatrixXd stability_map(const Config& config, const std::vector<double>& gains,
                               const std::vector<double>& delays,
@@ -569,6 +583,95 @@ double simulated_gain_margin(const Config& config, const LoopAnalysisOptions& op
   };
   if (!stable(lo)) return kNaN;
   return crossing(stable, lo, hi, tolerance);
+}
+
+TuneResult tune_damping(const Config& config, const TuneOptions& options) {
+  TuneResult t;
+  const SwingDampingParams& d0 = config.controller.damping;
+  if (config.controller.type != ControllerType::kBackstepping) {
+    t.why = std::string("tune models controller.type = backstepping only (this is ") +
+            to_string(config.controller.type) + ")";
+    return t;
+  }
+  // the loop without the feedback: its swing mode is what the shaper meets while the
+  // schedule holds the feedback off (the reference moving)
+  Config plain = config;
+  plain.controller.damping.mode.feedback = false;
+  plain.controller.damping.mode.sigmoid = false;
+  const LoopAnalysis open = analyze_loop(plain, {}, false);
+  if (!open.model.valid || open.swing_modes.empty()) {
+    t.why = open.model.valid ? "no swing mode found in the loop without feedback" : open.model.why;
+    return t;
+  }
+  t.plain_swing = open.swing_modes.front();
+  const double T = config.control_period;
+  const double period = 2.0 * std::numbers::pi / t.plain_swing.frequency;
+  t.before = analyze_loop(config, {}, d0.mode.feedback);
+
+  if (d0.mode.feedback) {
+    // every (G_d, tau_d) of the grid by the least damping of its swing modes
+    struct Candidate {
+      double gain, delay, damping;
+    };
+    std::vector<Candidate> grid;
+    Config c = config;
+    for (double g : options.gains)
+      for (double f : options.delay_fractions) {
+        const double tau = std::max(T, std::round(f * period / T) * T);
+        c.controller.damping.feedback_gain = g;
+        c.controller.damping.feedback_delay = tau;
+        const LoopAnalysis a = analyze_from(c, {}, false, &open.model);
+        ++t.evaluated;
+        if (!a.model.valid || !a.stable || a.swing_modes.size() < 2) continue;
+        grid.push_back({g, tau, a.swing_modes.front().damping_ratio});
+      }
+    std::sort(grid.begin(), grid.end(),
+              [](const Candidate& a, const Candidate& b) { return a.damping > b.damping; });
+    // the best that keeps the stated margins: stable at gain_factor x G_d, at
+    // delay_factor x tau_d, and on the cable +- cable_tolerance
+    for (const Candidate& k : grid) {
+      c.controller.damping.feedback_gain = k.gain;
+      c.controller.damping.feedback_delay = k.delay;
+      auto stable = [&](Config x, const LoopAnalysisOptions& o) {
+        const LoopAnalysis a = analyze_from(x, o, false, &open.model);
+        ++t.evaluated;
+        return a.model.valid && a.stable;
+      };
+      LoopAnalysisOptions more_gain, more_delay;
+      more_gain.gain_scale = options.gain_factor;
+      more_delay.extra_delay = (options.delay_factor - 1.0) * k.delay;
+      Config shorter = c, longer = c;
+      shorter.vehicle.system.load.length *= 1.0 - options.cable_tolerance;
+      longer.vehicle.system.load.length *= 1.0 + options.cable_tolerance;
+      if (stable(c, more_gain) && stable(c, more_delay) && stable(shorter, {}) &&
+          stable(longer, {})) {
+        t.feedback_gain = k.gain;
+        t.feedback_delay = k.delay;
+        t.found = true;
+        break;
+      }
+      ++t.rejected;
+    }
+    if (!t.found) {
+      t.why = "no (G_d, tau_d) of the grid keeps the stated margins";
+      return t;
+    }
+  } else {
+    t.found = true;
+  }
+  Config tuned = config;
+  tuned.controller.damping.feedback_gain = t.feedback_gain;
+  tuned.controller.damping.feedback_delay = t.feedback_delay;
+  t.after = analyze_loop(tuned, {}, d0.mode.feedback);
+  // the shaper's frequency and damping: the swing it meets while the reference moves
+  const bool feedback_in_motion = d0.mode.feedback && !d0.mode.sigmoid;
+  const SwingMode& m = feedback_in_motion && !t.after.swing_modes.empty()
+                           ? t.after.swing_modes.front()
+                           : t.plain_swing;
+  t.shaper_frequency = m.frequency;
+  t.shaper_zeta = std::clamp(m.damping_ratio, 0.0, 0.99);
+  t.shaper_from_feedback_loop = feedback_in_motion;
+  return t;
 }
 
 }  // namespace slung

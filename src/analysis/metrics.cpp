@@ -136,19 +136,17 @@ MetricsAccumulator::MetricsAccumulator(const AnalysisConfig& a)
       length_(a.cable_length),
       hover_force_(a.hover_force > 0.0 ? a.hover_force : 1.0),
       window_dt_(a.control_period),
-      gravity_(a.gravity > 0.0 ? a.gravity : 9.81) {
-  if (a.control_period > 0.0 && a.duration > 0.0 && a.duration / a.control_period < 1e8)
-    window_.reserve(static_cast<std::size_t>(a.duration / a.control_period) + 2);
-}
+      gravity_(a.gravity > 0.0 ? a.gravity : 9.81) {}
 
 namespace {
 
-// |sum_k x_k e^{-i w k dt}| by Goertzel's recurrence
-double dft_magnitude(const std::vector<Vec2>& x, int axis, double mean, double w, double dt) {
+// |sum_k x_k e^{-i w k dt}| by Goertzel's recurrence over the first n samples
+template <class Samples>
+double dft_magnitude(const Samples& x, std::size_t n, int axis, double mean, double w, double dt) {
   const double c = 2.0 * std::cos(w * dt);
   double s1 = 0.0, s2 = 0.0;
-  for (const Vec2& v : x) {
-    const double s0 = (v(axis) - mean) + c * s1 - s2;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double s0 = (x[k](axis) - mean) + c * s1 - s2;
     s2 = s1;
     s1 = s0;
   }
@@ -198,7 +196,21 @@ void MetricsAccumulator::add(const StepRecord& rec) {
     osc_phi2_ += a.phi * a.phi;
     osc_theta_ += a.theta;
     osc_theta2_ += a.theta * a.theta;
-    if (window_.size() < window_.capacity()) window_.push_back(Vec2(a.phi, a.theta));
+    pending_ += Vec2(a.phi, a.theta);
+    if (++pending_n_ == stride_) {
+      if (window_n_ == kWindow) {
+        for (std::size_t i = 0; i < kWindow / 2; ++i)
+          window_[i] = 0.5 * (window_[2 * i] + window_[2 * i + 1]);
+        window_n_ = kWindow / 2;
+        stride_ *= 2;
+        // what is pending was summed at the old stride: it now fills half a sample
+        pending_n_ = stride_ / 2;
+      } else {
+        window_[window_n_++] = pending_ / static_cast<double>(stride_);
+        pending_.setZero();
+        pending_n_ = 0;
+      }
+    }
   }
 
   // the benchmark's measures
@@ -270,16 +282,16 @@ RunMetrics MetricsAccumulator::finish() const {
     // 0.5-2.5 sqrt(g/L): a grid at a quarter of the DFT's bin 2 pi / (N dt), then a
     // golden-section search about the best grid point, so the peak is read at its own
     // frequency (no grid loss)
-    const std::size_t N = window_.size();
+    const std::size_t N = window_n_;
     if (N >= 8 && window_dt_ > 0.0) {
       Vec2 mean = Vec2::Zero();
-      for (const Vec2& v : window_) mean += v;
+      for (std::size_t i = 0; i < N; ++i) mean += window_[i];
       mean /= static_cast<double>(N);
-      const double dt = window_dt_;
+      const double dt = window_dt_ * static_cast<double>(stride_);
       auto amplitude = [&](double w) {
         return 2.0 *
-               std::hypot(dft_magnitude(window_, 0, mean(0), w, dt),
-                          dft_magnitude(window_, 1, mean(1), w, dt)) /
+               std::hypot(dft_magnitude(window_, N, 0, mean(0), w, dt),
+                          dft_magnitude(window_, N, 1, mean(1), w, dt)) /
                static_cast<double>(N);
       };
       const double w_p = std::sqrt(gravity_ / length_);

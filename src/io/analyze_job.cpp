@@ -208,4 +208,123 @@ AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeReque
   return out;
 }
 
+AnalyzeOutcome tune_to_directory(const Scenario& scenario, const TuneRequest& request,
+                                 const std::filesystem::path& dir) {
+  if (!(request.gain_factor >= 1.0) || !(request.delay_factor >= 1.0) ||
+      !(request.cable_tolerance >= 0.0 && request.cable_tolerance < 0.9))
+    throw OutputError(
+        "tune: --gain-factor and --delay-factor must be >= 1 and "
+        "--cable-tolerance in [0, 0.9) (got " +
+        text_of(request.gain_factor, "%g") + ", " + text_of(request.delay_factor, "%g") + ", " +
+        text_of(request.cable_tolerance, "%g") + ")");
+  const Config config = resolve(scenario);
+  TuneOptions o;
+  o.gain_factor = request.gain_factor;
+  o.delay_factor = request.delay_factor;
+  o.cable_tolerance = request.cable_tolerance;
+  prepare_output_directory(dir);
+  const TuneResult t = tune_damping(config, o);
+  AnalyzeOutcome out;
+  out.valid = t.found;
+  out.stable = t.found && t.after.stable;
+  const DampingMode& mode = config.controller.damping.mode;
+  const double T = config.control_period;
+  nlohmann::json j;
+  j["scenario"] = scenario.name;
+  j["damping_mode"] = to_string(mode);
+  j["found"] = t.found;
+  j["why"] = t.why;
+  j["required"] = {{"stable_at_gain_factor", o.gain_factor},
+                   {"stable_at_delay_factor", o.delay_factor},
+                   {"stable_with_cable_within", o.cable_tolerance}};
+  j["grid"] = {{"gains", o.gains},
+               {"delay_fractions_of_swing_period", o.delay_fractions},
+               {"linearizations", t.evaluated},
+               {"better_damped_but_rejected", t.rejected}};
+  auto summary = [&](const LoopAnalysis& a) {
+    nlohmann::json m;
+    m["stable"] = a.model.valid && a.stable;
+    m["spectral_radius"] = number(a.model.valid ? a.spectral_radius : std::nan(""));
+    m["feedback_gain"] = a.model.feedback_gain;
+    m["feedback_delay_s"] = a.model.feedback_delay;
+    m["gain_margin"] = number(a.gain_margin);
+    m["delay_margin_s"] = number(a.delay_margin);
+    nlohmann::json modes = nlohmann::json::array();
+    for (const auto& s : a.swing_modes) modes.push_back(mode_json(s, T));
+    m["swing_modes"] = modes;
+    return m;
+  };
+  std::string r;
+  char line[256];
+  std::snprintf(line, sizeof line, "%s: tuning damping %s for the vehicle\n", scenario.name.c_str(),
+                to_string(mode).c_str());
+  r += line;
+  if (!t.found) {
+    r += "  nothing chosen: " + t.why + "\n";
+    write_file(dir / "tune.json", j.dump(2) + "\n");
+    out.report = r;
+    return out;
+  }
+  j["before"] = summary(t.before);
+  j["after"] = summary(t.after);
+  j["plain_swing_mode"] = mode_json(t.plain_swing, T);
+  j["chosen"] = {{"damping.feedback_gain", t.feedback_gain},
+                 {"damping.feedback_delay", t.feedback_delay},
+                 {"damping.frequency", t.shaper_frequency},
+                 {"damping.zeta", t.shaper_zeta},
+                 {"shaper_from", t.shaper_from_feedback_loop ? "the swing mode with the feedback on"
+                                                             : "the swing mode without feedback "
+                                                               "(the schedule holds it off in "
+                                                               "motion, or there is none)"}};
+  Scenario tuned = scenario;
+  tuned.damping.omega_n = t.shaper_frequency;
+  tuned.damping.zeta = t.shaper_zeta;
+  if (mode.feedback) {
+    tuned.damping.feedback_gain = t.feedback_gain;
+    tuned.damping.feedback_delay = t.feedback_delay;
+  }
+  auto least = [](const LoopAnalysis& a) {
+    return a.swing_modes.empty() ? std::nan("") : a.swing_modes.front().damping_ratio;
+  };
+  std::snprintf(line, sizeof line,
+                "  the loop's swing mode without feedback: %.4f rad/s, damping ratio %.4f "
+                "(free pendulum %.4f rad/s)\n",
+                t.plain_swing.frequency, t.plain_swing.damping_ratio,
+                std::sqrt(config.vehicle.system.gravity / config.vehicle.system.load.length));
+  r += line;
+  if (mode.feedback) {
+    std::snprintf(line, sizeof line,
+                  "  configured: G_d %.4g, tau_d %.3f s: swing damping %.4f, gain margin %s, "
+                  "delay margin +%s s\n",
+                  t.before.model.feedback_gain, t.before.model.feedback_delay, least(t.before),
+                  text_of(t.before.gain_margin, "%.3f").c_str(),
+                  text_of(t.before.delay_margin, "%.2f").c_str());
+    r += line;
+    std::snprintf(line, sizeof line,
+                  "  tuned:      G_d %.4g, tau_d %.3f s: swing damping %.4f, gain margin %s, "
+                  "delay margin +%s s\n",
+                  t.feedback_gain, t.feedback_delay, least(t.after),
+                  text_of(t.after.gain_margin, "%.3f").c_str(),
+                  text_of(t.after.delay_margin, "%.2f").c_str());
+    r += line;
+    std::snprintf(line, sizeof line,
+                  "  kept: stable at %.3g x G_d, at %.3g x tau_d and with the cable %.0f %% "
+                  "shorter or longer (%d linearizations, %d better-damped candidates failed a "
+                  "margin)\n",
+                  o.gain_factor, o.delay_factor, 100.0 * o.cable_tolerance, t.evaluated,
+                  t.rejected);
+    r += line;
+  }
+  std::snprintf(line, sizeof line,
+                "  shaper: damping.frequency %.4f rad/s, damping.zeta %.4f (%s)\n",
+                t.shaper_frequency, t.shaper_zeta,
+                t.shaper_from_feedback_loop ? "the swing mode with the feedback on"
+                                            : "the swing mode without feedback");
+  r += line;
+  write_file(dir / "tuned.yaml", scenario_to_yaml(tuned));
+  write_file(dir / "tune.json", j.dump(2) + "\n");
+  out.report = r;
+  return out;
+}
+
 }  // namespace slung::io

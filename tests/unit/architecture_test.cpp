@@ -139,29 +139,34 @@ TEST(Metrics, SwingAboutItsMeanIsToldFromTheSteadyDeflection) {
   // in phi_L at 2.2 rad/s: the deflection is 5 deg, the oscillation RMS 2 / sqrt(2) deg, and
   // the spectral peak 2 deg at 2.2 rad/s. The peak is searched at its own frequency, so what
   // is left is the leakage of the mean's and the negative frequency's sidelobes over a
-  // window of 11 periods: below 1 % in amplitude and 0.5 % in frequency
-  AnalysisConfig a;
-  a.params.residual_window = ResidualWindow::kRoute;
-  a.cable_length = 4.2;
-  a.gravity = 9.81;
-  MetricsAccumulator acc(a);
-  const double d = std::numbers::pi / 180.0;
-  for (int k = 0; k <= 3000; ++k) {
-    StepRecord r;
-    r.k = static_cast<std::size_t>(k);
-    r.t = 0.02 * k;
-    r.nominal.dr = Vec3(1.0, 0.0, 0.0);  // moving: the route window is open from t = 0
-    LoadAngles l{3.0 * d + 2.0 * d * std::sin(2.2 * r.t), -4.0 * d,
-                 2.0 * d * 2.2 * std::cos(2.2 * r.t), 0.0};
-    r.plant = plant_state_from_angles(Vec3(0, 0, -10), Vec3::Zero(), l);
-    r.load = l;
-    acc.add(r);
+  // window of 11 periods: below 1 % in amplitude and 0.5 % in frequency. The 400 s run
+  // (20001 records) fills the fixed buffer 2.4 times over: its samples are means of 8
+  // records (0.16 s), a boxcar that keeps cos-like 99.5 % at 2.2 rad/s
+  for (int records : {3001, 20001}) {
+    AnalysisConfig a;
+    a.params.residual_window = ResidualWindow::kRoute;
+    a.cable_length = 4.2;
+    a.gravity = 9.81;
+    a.control_period = 0.02;
+    MetricsAccumulator acc(a);
+    const double d = std::numbers::pi / 180.0;
+    for (int k = 0; k < records; ++k) {
+      StepRecord r;
+      r.k = static_cast<std::size_t>(k);
+      r.t = 0.02 * k;
+      r.nominal.dr = Vec3(1.0, 0.0, 0.0);  // moving: the route window is open from t = 0
+      LoadAngles l{3.0 * d + 2.0 * d * std::sin(2.2 * r.t), -4.0 * d,
+                   2.0 * d * 2.2 * std::cos(2.2 * r.t), 0.0};
+      r.plant = plant_state_from_angles(Vec3(0, 0, -10), Vec3::Zero(), l);
+      r.load = l;
+      acc.add(r);
+    }
+    const RunMetrics m = acc.finish();
+    EXPECT_NEAR(m.swing_deflection_deg, 5.0, 1e-3) << records;
+    EXPECT_NEAR(m.oscillation_rms_deg, 2.0 / std::sqrt(2.0), 2e-3) << records;
+    EXPECT_NEAR(m.swing_band_frequency_rad_s, 2.2, 0.005 * 2.2) << records;
+    EXPECT_NEAR(m.swing_band_amplitude_deg, 2.0, 0.01 * 2.0) << records;
   }
-  const RunMetrics m = acc.finish();
-  EXPECT_NEAR(m.swing_deflection_deg, 5.0, 1e-3);
-  EXPECT_NEAR(m.oscillation_rms_deg, 2.0 / std::sqrt(2.0), 2e-3);
-  EXPECT_NEAR(m.swing_band_frequency_rad_s, 2.2, 0.005 * 2.2);
-  EXPECT_NEAR(m.swing_band_amplitude_deg, 2.0, 0.01 * 2.0);
 }
 
 TEST(AngleRateFilter, DifferentiatesAndNeverHoldsANaN) {

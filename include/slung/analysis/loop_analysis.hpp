@@ -121,4 +121,35 @@ double simulated_swing_growth(const Config& config, const LoopAnalysisOptions& o
 double simulated_gain_margin(const Config& config, const LoopAnalysisOptions& options = {},
                              double lo = 0.5, double hi = 4.0, double tolerance = 0.01);
 
+/// What `slung tune` searches and the margins it keeps.
+struct TuneOptions {
+  std::vector<double> gains = {0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5, 0.6, 0.8};
+  /// tau_d as fractions of the loop's swing period without feedback (the paper's (64) is
+  /// 0.325 of the free pendulum's)
+  std::vector<double> delay_fractions = {0.05, 0.1,  0.15, 0.2, 0.25, 0.3, 0.35,
+                                         0.4,  0.45, 0.5,  0.6, 0.7,  0.8};
+  double gain_factor = 2.0;      ///< stable at this factor on the chosen G_d
+  double delay_factor = 1.5;     ///< stable at this factor on the chosen tau_d
+  double cable_tolerance = 0.2;  ///< stable with the true cable this fraction shorter or longer
+};
+
+/// The tuning for the vehicle: the (G_d, tau_d) of the grid whose least-damped swing mode is
+/// the most damped among those that keep the margins, and the shaper's frequency and damping
+/// from the coupled closed-loop swing mode it meets (without feedback when the schedule turns
+/// it off in motion, with it otherwise).
+struct TuneResult {
+  bool found = false;
+  std::string why;                ///< why nothing was found
+  double feedback_gain = 0.0;     ///< G_d [-]
+  double feedback_delay = 0.0;    ///< tau_d [s] (whole periods)
+  double shaper_frequency = 0.0;  ///< damping.frequency [rad/s]
+  double shaper_zeta = 0.0;       ///< damping.zeta [-]
+  bool shaper_from_feedback_loop = false;
+  SwingMode plain_swing;       ///< the loop's swing mode without feedback
+  LoopAnalysis before, after;  ///< the configured and the tuned loop (with margins)
+  int evaluated = 0;           ///< linearizations done
+  int rejected = 0;            ///< better-damped candidates that failed a margin
+};
+TuneResult tune_damping(const Config& config, const TuneOptions& options = {});
+
 }  // namespace slung

@@ -125,10 +125,14 @@ class MetricsAccumulator {
   double outside_goal_t_ = 0.0;  // last time beyond 0.5 m of the goal (-1: never)
   bool ever_outside_ = false;
   double osc_phi_ = 0.0, osc_phi2_ = 0.0, osc_theta_ = 0.0, osc_theta2_ = 0.0;
-  // the load angles in the residual window, for their spectrum at finish() (room for the
-  // whole run reserved at construction, so add() never allocates; samples beyond it are
-  // left out of the spectrum)
-  std::vector<Vec2> window_;
+  // the load angles in the residual window, for their spectrum at finish(): at most
+  // kWindow samples, each the mean of `stride` records; when full, neighbours are averaged
+  // in pairs and the stride doubles (a boxcar of stride records: under 4 % loss at the
+  // swing band's top for runs up to 20x longer than the buffer)
+  static constexpr std::size_t kWindow = 4096;
+  std::array<Vec2, kWindow> window_{};
+  std::size_t window_n_ = 0, stride_ = 1, pending_n_ = 0;
+  Vec2 pending_ = Vec2::Zero();
   double window_dt_ = 0.0, gravity_ = 9.81;
   double tilt_sq_ = 0.0, tilt_max_ = 0.0, thrust_sq_ = 0.0, saturated_ = 0.0;
   double prev_t_ = 0.0;

@@ -27,4 +27,15 @@ struct AnalyzeOutcome {
 AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeRequest& request,
                                     const std::filesystem::path& dir);
 
+/// `slung tune`: the damping tuned for the scenario's vehicle (tune_damping()), written as
+/// DIR/tuned.yaml (the scenario with damping.frequency, zeta, feedback_gain and
+/// feedback_delay set), DIR/tune.json (what was chosen and why) and the printed report.
+struct TuneRequest {
+  double gain_factor = 2.0;
+  double delay_factor = 1.5;
+  double cable_tolerance = 0.2;
+};
+AnalyzeOutcome tune_to_directory(const Scenario& scenario, const TuneRequest& request,
+                                 const std::filesystem::path& dir);
+
 }  // namespace slung::io
