@@ -276,3 +276,33 @@ TEST(Cli, AnalyzeReportsTheLoopItsMarginsAndItsMaps) {
   EXPECT_TRUE(fs::is_regular_file(out / "figures" / "analysis_stability_map.png"));
   EXPECT_TRUE(fs::is_regular_file(out / "figures" / "analysis_eigenvalues.png"));
 }
+
+TEST(Cli, TuneWritesATunedScenarioThatRuns) {
+  const std::string quad = std::string(SLUNG_SOURCE_DIR) + "/scenarios/small_quad_flight.yaml";
+  const fs::path out = scratch("tune");
+  const Result ok =
+      run("tune " + quad + " --set damping.mode=zv+df+sigmoid --out " + out.string());
+  ASSERT_EQ(ok.code, 0) << ok.output;
+  EXPECT_NE(ok.output.find("tuned:"), std::string::npos) << ok.output;
+  std::ifstream js(out / "tune.json");
+  const nlohmann::json j = nlohmann::json::parse(js);
+  EXPECT_TRUE(j["found"].get<bool>());
+  EXPECT_GE(j["after"]["gain_margin"].get<double>(), 2.0);
+  const double g = j["chosen"]["damping.feedback_gain"].get<double>();
+  // the tuned scenario carries the choice and flies
+  const Result again = run("run " + (out / "tuned.yaml").string() + " --no-log --out " +
+                           scratch("tuned_run").string());
+  EXPECT_EQ(again.code, 0) << again.output;
+  std::ifstream ys(out / "tuned.yaml");
+  std::stringstream text;
+  text << ys.rdbuf();
+  EXPECT_NE(text.str().find("feedback_gain: " + j["chosen"]["damping.feedback_gain"].dump()),
+            std::string::npos)
+      << g;
+  // refused: a margin factor below 1, and a controller it does not model
+  EXPECT_EQ(run("tune " + quad + " --gain-factor 0.5 --out " + scratch("t2").string()).code, 2);
+  const Result pid =
+      run("tune " + quad + " --set controller.type=pid --out " + scratch("t3").string());
+  EXPECT_EQ(pid.code, 2) << pid.output;
+  EXPECT_NE(pid.output.find("backstepping only"), std::string::npos) << pid.output;
+}

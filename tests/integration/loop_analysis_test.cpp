@@ -160,3 +160,71 @@ TEST(LoopAnalysis, ALongerCableSwingsSlower) {
 
 }  // namespace
 }  // namespace slung
+
+namespace slung {
+namespace {
+
+// the tuned loop, simulated as flown (nonlinear, every part), from a 2 deg swing
+bool simulated_stable(const Config& c, double gain_scale = 1.0, double extra_delay = 0.0) {
+  LoopAnalysisOptions o;
+  o.gain_scale = gain_scale;
+  o.extra_delay = extra_delay;
+  return simulated_swing_growth(c, o) < 1.0;
+}
+
+Config with_tuning(Config c, const TuneResult& t) {
+  c.controller.damping.feedback_gain = t.feedback_gain;
+  c.controller.damping.feedback_delay = t.feedback_delay;
+  return c;
+}
+
+TEST(Tune, TheTunedDampingKeepsItsMarginsInSimulation) {
+  // issue 11: the tuned damping stays stable at 2x its gain, 1.5x its delay and on cables
+  // +-20 %, checked on the simulator (not only on the linear model that chose it)
+  const Config c = flight_config("zv+df+sigmoid");
+  const TuneResult t = tune_damping(c);
+  ASSERT_TRUE(t.found) << t.why;
+  ASSERT_FALSE(t.after.swing_modes.empty());
+  ASSERT_FALSE(t.before.swing_modes.empty());
+  // more damped than the paper's setting on this vehicle (measured 0.183 against 0.066)
+  EXPECT_GT(t.after.swing_modes.front().damping_ratio, t.before.swing_modes.front().damping_ratio);
+  EXPECT_GE(t.after.gain_margin, 2.0);
+  EXPECT_GE(t.after.delay_margin, 0.5 * t.feedback_delay);
+  const Config tuned = with_tuning(c, t);
+  EXPECT_TRUE(simulated_stable(tuned));
+  EXPECT_TRUE(simulated_stable(tuned, 2.0));
+  EXPECT_TRUE(simulated_stable(tuned, 1.0, 0.5 * t.feedback_delay));
+  for (double f : {0.8, 1.2}) {
+    Config cable = tuned;
+    cable.vehicle.system.load.length *= f;
+    EXPECT_TRUE(simulated_stable(cable)) << f;
+  }
+  // with the sigmoid the shaper meets the loop without feedback: its swing mode
+  EXPECT_FALSE(t.shaper_from_feedback_loop);
+  EXPECT_DOUBLE_EQ(t.shaper_frequency, t.plain_swing.frequency);
+}
+
+TEST(Tune, ASecondVehicleAndAModeWithoutTheSchedule) {
+  // the 1.2 kg quadrotor with 0.3 kg on 1.5 m, zv+df (df on in motion: the shaper takes the
+  // swing mode with the feedback), on a coarse grid to keep the test short
+  const Config c = resolve(io::load_scenario(
+      std::string(SLUNG_SOURCE_DIR) + "/scenarios/small_quad_flight.yaml", {"damping.mode=zv+df"}));
+  TuneOptions o;
+  o.gains = {0.1, 0.2, 0.3};
+  o.delay_fractions = {0.2, 0.3, 0.4};
+  const TuneResult t = tune_damping(c, o);
+  ASSERT_TRUE(t.found) << t.why;
+  EXPECT_TRUE(t.shaper_from_feedback_loop);
+  ASSERT_FALSE(t.after.swing_modes.empty());
+  EXPECT_DOUBLE_EQ(t.shaper_frequency, t.after.swing_modes.front().frequency);
+  const Config tuned = with_tuning(c, t);
+  EXPECT_TRUE(simulated_stable(tuned, 2.0));
+  EXPECT_TRUE(simulated_stable(tuned, 1.0, 0.5 * t.feedback_delay));
+  // a mode without df: only the shaper is tuned
+  const TuneResult s = tune_damping(flight_config("zvd"));
+  ASSERT_TRUE(s.found);
+  EXPECT_DOUBLE_EQ(s.shaper_frequency, s.plain_swing.frequency);
+}
+
+}  // namespace
+}  // namespace slung
