@@ -12,6 +12,7 @@
 #include "slung/model/attitude.hpp"
 #include "slung/shaping/delayed_feedback.hpp"
 #include "slung/shaping/sigmoid_schedule.hpp"
+#include "slung/shaping/swing_damping.hpp"
 #include "slung/sim/simulator.hpp"
 
 namespace slung {
@@ -50,6 +51,8 @@ class SampledLoop {
     sensors_ = c.sensors.enabled;
     const SwingDampingParams& d = c.controller.damping;
     feedback_ = d.mode.feedback;
+    motion_ = d.mode.feedback && d.mode.motion;
+    washout_ = d.motion_washout > 0.0 ? d.motion_washout / (d.motion_washout + T_) : 0.0;
     if (sensors_) {
       gnss_delay_ = static_cast<int>(std::max(0.0, std::round(c.sensors.gnss.latency / T_)));
       rates_ = AngleRateFilter(c.sensors.encoders.rate_filter_cutoff, T_);
@@ -82,8 +85,9 @@ class SampledLoop {
     Eigen::VectorXd x = initial();
     const int prefix = i_history_or_law();
     x.head(prefix) = y.head(prefix);
+    // at steady flight df's history holds the angles, dfm's the washed-out oscillation (0)
     for (int j = 0; j < (feedback_ ? history_ : 0); ++j)
-      x.segment<2>(i_history_ + 2 * j) = y.segment<2>(i_plant_ + 6);
+      x.segment<2>(i_history_ + 2 * j) = motion_ ? Vec2::Zero() : Vec2(y.segment<2>(i_plant_ + 6));
     x.tail<5>() = y.tail<5>();
     return x;
   }
@@ -143,18 +147,34 @@ class SampledLoop {
     ReferenceSample ref;
     ref.r = r0_;
     ref.dr = V_;
+    // dfm's input: the oscillating part (the quasi-static direction of a steady leg is that
+    // of ddr = 0, straight down) through the washout
+    Vec2 o = Vec2::Zero(), w = Vec2::Zero();
+    if (motion_) {
+      o = Vec2(std::sin(angles(1)), -std::sin(angles(0))) -
+          quasi_static_direction(Vec3::Zero(), c_.controller.damping.gravity);
+      w = washout_ * (x.segment<2>(i_history_) + o - x.segment<2>(i_washout_));
+    }
     if (feedback_ && feedback_scale != 0.0) {
       const SwingDampingParams& d = c_.controller.damping;
       DelayedFeedback df(gain_ * feedback_scale, delay_, d.feedback_length, T_,
                          d.feedback_smoothing);
       const int oldest = i_history_ + 2 * (history_ - 1);
-      df.reset(x(oldest), x(oldest + 1));
-      for (int j = history_ - 2; j >= 0; --j)
-        df.update(x(i_history_ + 2 * j), x(i_history_ + 2 * j + 1));
-      const ReferenceSample& xi = df.update(angles(0), angles(1));
-      ref.r += schedule_ * xi.r;
-      ref.dr += schedule_ * xi.dr;
-      ref.ddr += schedule_ * xi.ddr;
+      const ReferenceSample* xi = nullptr;
+      if (motion_) {
+        df.reset_direction(x.segment<2>(oldest));
+        for (int j = history_ - 2; j >= 0; --j)
+          df.update_direction(x.segment<2>(i_history_ + 2 * j));
+        xi = &df.update_direction(w);
+      } else {
+        df.reset(x(oldest), x(oldest + 1));
+        for (int j = history_ - 2; j >= 0; --j)
+          df.update(x(i_history_ + 2 * j), x(i_history_ + 2 * j + 1));
+        xi = &df.update(angles(0), angles(1));
+      }
+      ref.r += schedule_ * xi->r;
+      ref.dr += schedule_ * xi->dr;
+      ref.ddr += schedule_ * xi->ddr;
     }
 
     // Theorem 1 from its state, then Appendix A
@@ -199,10 +219,11 @@ class SampledLoop {
       out.segment<2>(i_filter_) = angles;
       out.segment<2>(i_filter_ + 2) = rates;
     }
+    if (motion_) out.segment<2>(i_washout_) = o;
     if (feedback_) {
       for (int j = history_ - 1; j >= 1; --j)
         out.segment<2>(i_history_ + 2 * j) = x.segment<2>(i_history_ + 2 * (j - 1));
-      out.segment<2>(i_history_) = angles;
+      out.segment<2>(i_history_) = motion_ ? w : angles;
     }
     out.segment<3>(i_law_) = u.wind_estimate_N;
     out.segment<2>(i_law_ + 3) = u.alpha45;
@@ -248,9 +269,14 @@ class SampledLoop {
       add("rate_filter_previous", 2);
       add("rate_filter_rates", 2);
     }
+    if (motion_) {
+      i_washout_ = n_;
+      add("washout_previous_input", 2);
+    }
     if (feedback_) {
       i_history_ = n_;
-      for (int j = 0; j < history_; ++j) add(("angles_k-" + std::to_string(j + 1)).c_str(), 2);
+      const std::string what = motion_ ? "oscillation_k-" : "angles_k-";
+      for (int j = 0; j < history_; ++j) add((what + std::to_string(j + 1)).c_str(), 2);
     }
     i_law_ = n_;
     add("w_hat", 3);
@@ -264,6 +290,9 @@ class SampledLoop {
   double T_ = 0.02;
   Vec3 V_ = Vec3::Zero(), r0_ = Vec3::Zero();
   bool attitude_loop_ = false, motors_ = false, sensors_ = false, feedback_ = false;
+  bool motion_ = false;
+  double washout_ = 0.0;
+  int i_washout_ = 0;
   bool force_limited_ = false;
   int gnss_delay_ = 0, history_ = 0;
   double delay_ = 0.0, gain_ = 0.0, schedule_ = 0.0;
@@ -664,7 +693,7 @@ TuneResult tune_damping(const Config& config, const TuneOptions& options) {
   tuned.controller.damping.feedback_delay = t.feedback_delay;
   t.after = analyze_loop(tuned, {}, d0.mode.feedback);
   // the shaper's frequency and damping: the swing it meets while the reference moves
-  const bool feedback_in_motion = d0.mode.feedback && !d0.mode.sigmoid;
+  const bool feedback_in_motion = d0.mode.feedback && (!d0.mode.sigmoid || d0.mode.motion);
   const SwingMode& m = feedback_in_motion && !t.after.swing_modes.empty()
                            ? t.after.swing_modes.front()
                            : t.plain_swing;

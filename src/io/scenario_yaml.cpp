@@ -713,6 +713,11 @@ void damping_fields(std::vector<Field>& v) {
                      "Half window of the least-squares fit that differentiates the delayed "
                      "angles (one step = central differences)",
                      [](Spec& s) -> double& { return s.s.damping.feedback_smoothing; }));
+  v.push_back(auto_scalar(
+      "damping.motion_washout", "s", positive(),
+      "dfm: time constant of the washout that takes the slow drift (steady drag deflection) "
+      "out of the oscillation it feeds back (auto = two swing periods, 4 pi / w_n)",
+      [](Spec& s) -> std::optional<double>& { return s.s.damping.motion_washout; }));
   v.push_back(scalar("damping.switch_time", "s", non_negative(),
                      "Blend time of a damping-mode switch in flight (0 = at once)",
                      [](Spec& s) -> double& { return s.s.damping.switch_time; }));

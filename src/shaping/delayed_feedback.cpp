@@ -19,7 +19,11 @@ DelayedFeedback::DelayedFeedback(double gain, double delay, double length, doubl
 }
 
 void DelayedFeedback::reset(double phi, double theta) {
-  std::fill(ring_.begin(), ring_.end(), Vec2(std::sin(theta), -std::sin(phi)));
+  reset_direction(Vec2(std::sin(theta), -std::sin(phi)));
+}
+
+void DelayedFeedback::reset_direction(const Vec2& s) {
+  std::fill(ring_.begin(), ring_.end(), s.allFinite() ? s : Vec2::Zero());
   head_ = 0;
   out_ = ReferenceSample{};
   const double k = gain_ * length_;
@@ -27,12 +31,15 @@ void DelayedFeedback::reset(double phi, double theta) {
 }
 
 const ReferenceSample& DelayedFeedback::update(double phi, double theta) {
+  return update_direction(Vec2(std::sin(theta), -std::sin(phi)));
+}
+
+const ReferenceSample& DelayedFeedback::update_direction(const Vec2& s) {
   const std::size_t n = ring_.size();
   const Vec2 previous = ring_[head_];
   head_ = (head_ + 1) % n;
   // a non-finite measurement repeats the previous sample: the output stays finite
-  ring_[head_] =
-      std::isfinite(phi) && std::isfinite(theta) ? Vec2(std::sin(theta), -std::sin(phi)) : previous;
+  ring_[head_] = s.allFinite() ? s : previous;
   // the delayed sample k-D and the quadratic fit over k-D-m .. k-D+m (orthogonal terms)
   const Vec2& mid = ring_[(head_ + n - delay_steps_) % n];
   const double m = static_cast<double>(m_);

@@ -27,20 +27,23 @@ std::optional<DampingMode> parse_damping_mode(const std::string& text) {
       m.shaper = shaper;
     } else if (part == "df" && !m.feedback) {
       m.feedback = true;
+    } else if (part == "dfm" && !m.feedback) {
+      m.feedback = m.motion = true;
     } else if (part == "sigmoid" && !m.sigmoid) {
       m.sigmoid = true;
     } else {
       return std::nullopt;
     }
   }
-  if (!any || (m.sigmoid && !m.feedback)) return std::nullopt;  // the schedule acts on df
+  // the schedule acts on df; dfm stays on in motion and takes none
+  if (!any || (m.sigmoid && (!m.feedback || m.motion))) return std::nullopt;
   return m;
 }
 
 std::string to_string(const DampingMode& m) {
   std::string out;
   if (m.shaper) out = to_string(*m.shaper);
-  if (m.feedback) out += out.empty() ? "df" : "+df";
+  if (m.feedback) out += std::string(out.empty() ? "" : "+") + (m.motion ? "dfm" : "df");
   if (m.sigmoid) out += "+sigmoid";
   return out.empty() ? "none" : out;
 }
@@ -50,9 +53,10 @@ const std::vector<std::string>& damping_mode_names() {
     std::vector<std::string> out;
     const std::optional<ShaperType> shapers[] = {std::nullopt, ShaperType::kZV, ShaperType::kZVD,
                                                  ShaperType::kEI};
-    for (int parts = 0; parts < 3; ++parts)  // shaper only, with df, with df + sigmoid
+    // shaper only, with df, with df + sigmoid, with dfm
+    for (int parts = 0; parts < 4; ++parts)
       for (const auto& shaper : shapers) {
-        const DampingMode m{shaper, parts >= 1, parts == 2};
+        const DampingMode m{shaper, parts >= 1, parts == 2, parts == 3};
         out.push_back(to_string(m));
       }
     return out;
@@ -62,7 +66,9 @@ const std::vector<std::string>& damping_mode_names() {
 
 const char* damping_mode_grammar() {
   return "none, or parts joined by '+' in any order: at most one input shaper (zv, zvd, ei), "
-         "df (delayed feedback), sigmoid (the schedule on df; needs df)";
+         "df (delayed feedback), sigmoid (the schedule on df; needs df), dfm (delayed "
+         "feedback on the oscillation about the quasi-static angle, on in motion; instead of "
+         "df, without sigmoid)";
 }
 
 double swing_damping_ratio(double length, double load_mass, double damping, double omega_n) {
@@ -73,6 +79,16 @@ void swing_tuning(double length, double load_mass, double damping, double gravit
                   double& zeta) {
   omega_n = std::sqrt(gravity / length);
   zeta = swing_damping_ratio(length, load_mass, damping, omega_n);
+}
+
+Vec2 quasi_static_direction(const Vec3& a, double gravity) {
+  const Vec3 apparent = gravity * Vec3::UnitZ() - a;
+  const double norm = apparent.norm();
+  if (!(norm > 1e-9) || !apparent.allFinite()) return Vec2::Zero();
+  const Vec3 n = apparent / norm;
+  // (sin theta, -sin phi) with theta = asin(n_x), phi = atan2(-n_y, n_z) (load_angles())
+  const double phi = std::atan2(-n.y(), n.z());
+  return Vec2(n.x(), -std::sin(phi));
 }
 
 namespace {
@@ -104,7 +120,12 @@ SwingDampingGenerator::SwingDampingGenerator(const SwingDampingParams& params, d
                InputShaper(shaper_for(params, ShaperType::kEI), dt)},
       feedback_filter_(params.feedback_gain, effective_delay(params), params.feedback_length, dt,
                        params.feedback_smoothing),
-      schedule_(params.sigmoid, dt) {}
+      motion_filter_(params.feedback_gain, effective_delay(params), params.feedback_length, dt,
+                     params.feedback_smoothing),
+      schedule_(params.sigmoid, dt),
+      washout_alpha_(params.motion_washout > 0.0
+                         ? params.motion_washout / (params.motion_washout + dt)
+                         : 0.0) {}
 
 const ShaperImpulses& SwingDampingGenerator::impulses(ShaperType type) const {
   return shapers_[index_of(type)].impulses();
@@ -118,13 +139,20 @@ void SwingDampingGenerator::set_mode(const DampingMode& mode) {
 void SwingDampingGenerator::finish_blends() {
   for (int i = 0; i < kShapers; ++i)
     blend_shaper_[i] = mode_.shaper && index_of(*mode_.shaper) == i ? 1.0 : 0.0;
-  blend_feedback_ = mode_.feedback ? 1.0 : 0.0;
+  blend_feedback_ = mode_.feedback && !mode_.motion ? 1.0 : 0.0;
+  blend_motion_ = mode_.motion ? 1.0 : 0.0;
   blend_sigmoid_ = mode_.sigmoid ? 1.0 : 0.0;
 }
 
 void SwingDampingGenerator::reset(const ReferenceSample& initial, double phi, double theta) {
   for (auto& s : shapers_) s.reset(initial);
   feedback_filter_.reset(phi, theta);
+  // dfm starts with no oscillation: the washout takes the initial swing as its drift
+  osc_previous_ =
+      Vec2(std::sin(theta), -std::sin(phi)) - quasi_static_direction(initial.ddr, params_.gravity);
+  if (!osc_previous_.allFinite()) osc_previous_.setZero();
+  washed_.setZero();
+  motion_filter_.reset_direction(washed_);
   schedule_.reset();
   // the configured mode is fully on from the start
   mode_ = params_.mode;
@@ -133,9 +161,9 @@ void SwingDampingGenerator::reset(const ReferenceSample& initial, double phi, do
   shaped_ = initial;
   feedback_ = feedback_filter_.output();
   const double g = blend_sigmoid_ * schedule_.gain() + (1.0 - blend_sigmoid_);
-  gain_ = blend_feedback_ * g;
+  gain_ = blend_feedback_ * g + blend_motion_;
   out_ = shaped_;
-  out_.r += gain_ * feedback_.r;
+  out_.r += blend_feedback_ * g * feedback_.r;
 }
 
 const ReferenceSample& SwingDampingGenerator::update(const ReferenceSample& nominal,
@@ -144,7 +172,9 @@ const ReferenceSample& SwingDampingGenerator::update(const ReferenceSample& nomi
   const double step = params_.switch_time > 0.0 ? dt_ / params_.switch_time : 1.0;
   for (int i = 0; i < kShapers; ++i)
     blend_shaper_[i] = ramp(blend_shaper_[i], mode_.shaper && index_of(*mode_.shaper) == i, step);
-  blend_feedback_ = ramp(blend_feedback_, mode_.feedback && feedback_available_, step);
+  blend_feedback_ =
+      ramp(blend_feedback_, mode_.feedback && !mode_.motion && feedback_available_, step);
+  blend_motion_ = ramp(blend_motion_, mode_.motion && feedback_available_, step);
   blend_sigmoid_ = ramp(blend_sigmoid_, mode_.sigmoid, step);
 
   // xi_I = xi * I (62); every shaper runs so that a switch finds its history full
@@ -162,12 +192,30 @@ const ReferenceSample& SwingDampingGenerator::update(const ReferenceSample& nomi
   feedback_ = feedback_filter_.update(phi, theta);
   const double S = schedule_.update(shaped_.ddr.norm());
   const double ws = smoothstep(blend_sigmoid_);
-  gain_ = smoothstep(blend_feedback_) * (ws * S + (1.0 - ws));
+  const double w_df = smoothstep(blend_feedback_) * (ws * S + (1.0 - ws));
+  // dfm: the same feedback of the oscillating part, o_k = s_k - s_qs(ddr_k), washed out of
+  // its drift by a first-order high-pass, w_k = a (w_{k-1} + o_k - o_{k-1}); always on
+  const Vec2 o = std::isfinite(phi) && std::isfinite(theta)
+                     ? Vec2(Vec2(std::sin(theta), -std::sin(phi)) -
+                            quasi_static_direction(shaped_.ddr, params_.gravity))
+                     : osc_previous_;
+  washed_ = washout_alpha_ * (washed_ + o - osc_previous_);
+  osc_previous_ = o;
+  const ReferenceSample& motion = motion_filter_.update_direction(washed_);
+  const double w_dfm = smoothstep(blend_motion_);
+  gain_ = w_df + w_dfm;
   out_ = shaped_;
-  if (gain_ == 0.0) return out_;
-  out_.r += gain_ * feedback_.r;
-  out_.dr += gain_ * feedback_.dr;
-  out_.ddr += gain_ * feedback_.ddr;
+  if (w_df != 0.0) {
+    out_.r += w_df * feedback_.r;
+    out_.dr += w_df * feedback_.dr;
+    out_.ddr += w_df * feedback_.ddr;
+  }
+  if (w_dfm != 0.0) {
+    out_.r += w_dfm * motion.r;
+    out_.dr += w_dfm * motion.dr;
+    out_.ddr += w_dfm * motion.ddr;
+    if (w_df == 0.0) feedback_ = motion;  // xi_D as logged: what is fed back
+  }
   return out_;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 #include "slung/shaping/delayed_feedback.hpp"
 
@@ -38,6 +39,8 @@ SwingDampingParams resolve_damping(const Scenario& s) {
   p.feedback_smoothing = d.feedback_smoothing;
   p.sigmoid = d.sigmoid;
   p.switch_time = d.switch_time;
+  p.motion_washout = d.motion_washout.value_or(2.0 * 2.0 * std::numbers::pi / p.omega_n);
+  p.gravity = s.system.gravity;
   return p;
 }
 

@@ -27,38 +27,47 @@ int index_of(const LoopModel& m, const std::string& name) {
   return -1;
 }
 
-TEST(LoopAnalysis, LinearModelPredictsTheSimulatedSmallSwing) {
+// the worst load-angle error of the linear model's prediction x* + A^k dx_0 of a 0.2 deg
+// swing against the Simulator, over 30 s (seven swing periods)
+double small_swing_error(const std::string& mode, bool with_drag) {
   // the as-flown loop (attitude loop with motor lag, GNSS latency 40 ms, encoder rate
-  // filter, zv+df+sigmoid) in calm air without noise, holding its start from a 0.2 deg swing
-  Config c = flight_config("zv+df+sigmoid");
+  // filter) in calm air without noise, holding its start
+  Config c = flight_config(mode);
   c.vehicle.wind.velocity_N.setZero();
   c.vehicle.wind_N.setZero();
   c.vehicle.wind.turbulence.wind_speed_20ft = 0.0;
   c.sensors.gnss.position_noise = c.sensors.gnss.velocity_noise = 0.0;
   c.sensors.encoders.noise = c.sensors.encoders.resolution = 0.0;
   c.controller.route.waypoints = {c.controller.initial_position_N};
+  // in calm air the drag, quadratic in airspeed, has no linear part: the model leaves out
+  // its damping, which grows with the amplitude (with it: 0.8 % error without df, where
+  // the swing does not decay). Without drag, what is compared is the loop's structure
+  if (!with_drag) c.vehicle.wind.drag_area = c.vehicle.wind.load_drag_area = 0.0;
   const double a = 0.2 * std::numbers::pi / 180.0;
   c.vehicle.initial.load = c.controller.initial_load = LoadAngles{a, -a, 0.0, 0.0};
-  c.steps = 1500;  // 30 s, seven swing periods
-
+  c.steps = 1500;
   const LoopModel m = linearize_loop(c);
-  ASSERT_TRUE(m.valid) << m.why;
-  // the start as the Simulator resets it: the swing in the plant, in the encoders' filter
-  // and in the whole angle history of the delayed feedback; alpha_4:5 at the (zero) rates
+  EXPECT_TRUE(m.valid) << m.why;
+  if (!m.valid) return 1.0;
+  // the start as the Simulator resets it: the swing in the plant and in the encoders'
+  // filter; df's history holds the initial angles, dfm's washout takes them as its drift
+  // (its history of washed-out oscillation starts at 0); alpha_4:5 at the (zero) rates
   Eigen::VectorXd x = m.x_star;
   const int phi = index_of(m, "phi_L"), theta = index_of(m, "theta_L");
-  ASSERT_GE(phi, 0);
   x(phi) = a;
   x(theta) = -a;
   const int filter = index_of(m, "rate_filter_previous[0]");
-  ASSERT_GE(filter, 0);
   x(filter) = a;
   x(filter + 1) = -a;
+  const int washout = index_of(m, "washout_previous_input[0]");
+  if (washout >= 0) {
+    x(washout) = std::sin(-a);  // (sin theta, -sin phi)
+    x(washout + 1) = -std::sin(a);
+  }
   for (std::size_t i = 0; i < m.state_names.size(); ++i) {
     const std::string& name = m.state_names[i];
     if (name.rfind("angles_k-", 0) == 0) x(static_cast<int>(i)) = name.ends_with("[0]") ? a : -a;
   }
-
   Simulator sim(c);
   Eigen::VectorXd dx = x - m.x_star;
   double worst = 0.0;
@@ -68,12 +77,21 @@ TEST(LoopAnalysis, LinearModelPredictsTheSimulatedSmallSwing) {
                       std::abs(rec.load.theta - (m.x_star(theta) + dx(theta)))});
     dx = m.A * dx;
   }
-  RecordProperty("worst_angle_error_rad", std::to_string(worst));
+  return worst / a;
+}
+
+TEST(LoopAnalysis, LinearModelPredictsTheSimulatedSmallSwing) {
   // the error of a linearization grows with the square of the amplitude: at 0.2 deg the
-  // neglected terms are ~ (0.0035 rad)^2 relative, and the remaining error is the float
-  // rounding of 1500 products with A; 1 % of the amplitude is far above both and far below
-  // the response's own change (the swing decays to a few % of a over the run)
-  EXPECT_LT(worst, 0.01 * a);
+  // neglected terms are ~ (0.0035 rad)^2 = 1.2e-5 relative, and the float rounding of 1500
+  // products with A is far below. Measured without drag: 1e-5 (zv+df+sigmoid, zv+dfm),
+  // 5e-5 (zv, whose swing does not decay); bound 1e-3. With drag (zv+df+sigmoid: 5e-4) the
+  // model misses the drag's amplitude-dependent damping; bound 1 %
+  for (const char* mode : {"zv+df+sigmoid", "zv+dfm", "zv"}) {
+    const double e = small_swing_error(mode, false);
+    RecordProperty(std::string("relative_error_") + mode, std::to_string(e));
+    EXPECT_LT(e, 1e-3) << mode;
+  }
+  EXPECT_LT(small_swing_error("zv+df+sigmoid", true), 0.01);
 }
 
 TEST(LoopAnalysis, PredictedGainBoundaryIsWhereSimulatedRunsStartToGrow) {

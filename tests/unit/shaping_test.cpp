@@ -230,12 +230,101 @@ TEST(SwingTuning, DampingRatioOfThePendulum) {
 
 TEST(DampingMode, ParsesEveryCombination) {
   EXPECT_EQ(to_string(*parse_damping_mode("none")), "none");
-  for (const char* m : {"zv", "zvd", "ei", "df", "df+sigmoid", "zv+df", "zvd+df", "ei+df",
-                        "zv+df+sigmoid", "zvd+df+sigmoid", "ei+df+sigmoid"})
+  for (const char* m :
+       {"zv", "zvd", "ei", "df", "df+sigmoid", "zv+df", "zvd+df", "ei+df", "zv+df+sigmoid",
+        "zvd+df+sigmoid", "ei+df+sigmoid", "dfm", "zv+dfm", "zvd+dfm", "ei+dfm"})
     EXPECT_EQ(to_string(*parse_damping_mode(m)), m);
   EXPECT_EQ(to_string(*parse_damping_mode("df+zv")), "zv+df");
-  for (const char* bad : {"", "zv+zvd", "sigmoid", "zv+sigmoid", "foo", "zv+", "df+df"})
+  EXPECT_EQ(to_string(*parse_damping_mode("dfm+zvd")), "zvd+dfm");
+  for (const char* bad : {"", "zv+zvd", "sigmoid", "zv+sigmoid", "foo", "zv+", "df+df", "df+dfm",
+                          "dfm+df", "dfm+sigmoid", "dfm+dfm"})
     EXPECT_FALSE(parse_damping_mode(bad)) << bad;
+  EXPECT_EQ(damping_mode_names().size(), 16u);  // 4 shaper choices x (alone, df, df+sigmoid, dfm)
+}
+
+TEST(MotionFeedback, TheQuasiStaticDirectionIsThatOfTheApparentGravity) {
+  // a pivot accelerating north at a: the load trails south, tan(theta) = -a / g exactly
+  const double g = 9.81;
+  EXPECT_EQ(quasi_static_direction(Vec3::Zero(), g), Vec2::Zero());
+  for (double a : {0.5, 2.0, -3.0}) {
+    const Vec2 s = quasi_static_direction(Vec3(a, 0.0, 0.0), g);
+    EXPECT_NEAR(s(0), -a / std::hypot(a, g), 1e-15);
+    EXPECT_NEAR(s(1), 0.0, 1e-15);
+    // east: phi > 0 is the load west, so the y component -sin(phi) is -a_e / |g e3 - a|
+    const Vec2 e = quasi_static_direction(Vec3(0.0, a, 0.0), g);
+    EXPECT_NEAR(e(1), -a / std::hypot(a, g), 1e-15);
+  }
+  // and it is the direction load_angles() reads back: the same convention as the feedback
+  const Vec3 acc(1.2, -0.7, 0.4);
+  const Vec3 n = (g * Vec3::UnitZ() - acc).normalized();
+  PlantState x;
+  x.n_N = n;
+  const LoadAngles l = load_angles(x);
+  const Vec2 s = quasi_static_direction(acc, g);
+  EXPECT_NEAR(s(0), std::sin(l.theta), 1e-14);
+  EXPECT_NEAR(s(1), -std::sin(l.phi), 1e-14);
+}
+
+TEST(MotionFeedback, FeedsBackTheOscillationNotTheDeflection) {
+  // dfm against df on three inputs (generator at 50 Hz, Table 1 tuning):
+  // 1. the reference accelerating steadily north at 1 m/s^2 and the load hanging at its
+  //    quasi-static angle: df feeds the deflection back (an offset G_d L sin theta), dfm
+  //    nothing; 2. a steady drag deflection of 5 deg in calm flight: dfm's washout lets it
+  //    through at first and drains it (time constant 4 pi / w_n = 8.2 s: under 1 % of df's
+  //    offset after 45 s); 3. a swing at w_n: dfm passes it as df does (washout gain
+  //    w tau / sqrt(1 + (w tau)^2) = 0.997)
+  auto generator = [](const char* mode) {
+    SwingDampingParams p;
+    p.mode = *parse_damping_mode(mode);
+    p.motion_washout = 2.0 * 2.0 * std::numbers::pi / p.omega_n;
+    p.switch_time = 0.0;
+    return SwingDampingGenerator(p, 0.02);
+  };
+  const double a = 1.0, g = 9.81;
+  const double theta_qs = std::asin(-a / std::hypot(a, g));
+  {
+    SwingDampingGenerator df = generator("df"), dfm = generator("dfm");
+    ReferenceSample ref;
+    ref.ddr = Vec3(a, 0.0, 0.0);
+    df.reset(ref, 0.0, theta_qs);
+    dfm.reset(ref, 0.0, theta_qs);
+    for (int k = 0; k < 500; ++k) {
+      df.update(ref, Vec3::Zero(), 0.0, theta_qs);
+      dfm.update(ref, Vec3::Zero(), 0.0, theta_qs);
+    }
+    EXPECT_NEAR(df.output().r.x(), 0.325 * 4.2 * std::sin(theta_qs), 1e-12);
+    EXPECT_NEAR(dfm.output().r.x(), 0.0, 1e-12);
+  }
+  {
+    SwingDampingGenerator df = generator("df"), dfm = generator("dfm");
+    const ReferenceSample ref;
+    const double d = 5.0 * std::numbers::pi / 180.0;
+    df.reset(ref, 0.0, 0.0);
+    dfm.reset(ref, 0.0, 0.0);
+    for (int k = 0; k < 2250; ++k) {  // 45 s
+      df.update(ref, Vec3::Zero(), 0.0, d);
+      dfm.update(ref, Vec3::Zero(), 0.0, d);
+    }
+    EXPECT_LT(std::abs(dfm.output().r.x()), 0.01 * std::abs(df.output().r.x()));
+  }
+  {
+    SwingDampingGenerator df = generator("df"), dfm = generator("dfm");
+    const ReferenceSample ref;
+    const double w = std::sqrt(9.81 / 4.2), A = 2.0 * std::numbers::pi / 180.0;
+    df.reset(ref, 0.0, 0.0);
+    dfm.reset(ref, 0.0, 0.0);
+    double peak_df = 0.0, peak_dfm = 0.0;
+    for (int k = 0; k < 6000; ++k) {  // 120 s; the last 30 s measured
+      const double th = A * std::sin(w * 0.02 * k);
+      df.update(ref, Vec3::Zero(), 0.0, th);
+      dfm.update(ref, Vec3::Zero(), 0.0, th);
+      if (k >= 4500) {
+        peak_df = std::max(peak_df, std::abs(df.output().r.x()));
+        peak_dfm = std::max(peak_dfm, std::abs(dfm.output().r.x()));
+      }
+    }
+    EXPECT_NEAR(peak_dfm / peak_df, 0.997, 0.005);
+  }
 }
 
 Scenario damped_step(const char* mode) {

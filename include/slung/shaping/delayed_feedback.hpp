@@ -38,6 +38,11 @@ class DelayedFeedback {
   /// A non-finite measurement repeats the previous one.
   const ReferenceSample& update(double phi, double theta);
 
+  /// The same with the stored quantity given directly: the cable direction's horizontal
+  /// part (sin theta_L, -sin phi_L), or what dfm feeds back in its place.
+  void reset_direction(const Vec2& s);
+  const ReferenceSample& update_direction(const Vec2& s);
+
   const ReferenceSample& output() const { return out_; }
   std::size_t delay_steps() const { return delay_steps_; }
   std::size_t half_window() const { return m_; }

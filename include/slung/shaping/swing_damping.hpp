@@ -25,12 +25,17 @@ struct DampingMode {
   std::optional<ShaperType> shaper;  ///< none = no input shaping
   bool feedback = false;             ///< delayed feedback (63)-(65)
   bool sigmoid = false;              ///< schedule S(p_k) on the feedback (66)-(68)
+  /// dfm: the delayed feedback on the oscillating part of the swing (the measured cable
+  /// direction less the quasi-static one of the reference's acceleration, washed out of
+  /// its slow drift), kept on in motion; replaces df and needs no schedule
+  bool motion = false;
 
   bool operator==(const DampingMode&) const = default;
 };
 
-/// "none", "zv", "zvd", "ei", "df", "zv+df", "zv+df+sigmoid", "df+sigmoid", ... (parts in
-/// any order, joined by '+'). Returns nullopt for an unknown or contradictory mode.
+/// "none", "zv", "zvd", "ei", "df", "zv+df", "zv+df+sigmoid", "df+sigmoid", "dfm", "zv+dfm",
+/// ... (parts in any order, joined by '+'). Returns nullopt for an unknown or contradictory
+/// mode.
 std::optional<DampingMode> parse_damping_mode(const std::string& text);
 std::string to_string(const DampingMode& mode);
 /// Every distinct mode in its canonical spelling: none, zv, zvd, ei, df, zv+df, ...
@@ -59,7 +64,16 @@ struct SwingDampingParams {
   /// Time over which a mode switch in flight blends the parts in and out [s]
   /// (smoothstep); 0 = switch at once.
   double switch_time = 2.0;
+  /// dfm: time constant of the washout that removes the slow drift (the steady drag
+  /// deflection) from the oscillating part [s] (> 0)
+  double motion_washout = 8.0;
+  double gravity = 9.81;  ///< g [m/s^2] (dfm's quasi-static cable direction)
 };
+
+/// The horizontal components (n_x, n_y), as the delayed feedback stores them
+/// (sin theta_L, -sin phi_L), of the cable direction a load hangs along at rest under a pivot
+/// accelerating at a [m/s^2]: n = (g e_D - a) / |g e_D - a|.
+Vec2 quasi_static_direction(const Vec3& acceleration_N, double gravity);
 
 /// The swing's damping ratio zeta = d / (2 m_L L^2 w_n) (docs/model.md, choice 5) for a cable
 /// length L [m], load mass m_L [kg], damping d [N m s/rad] and natural frequency w_n [rad/s].
@@ -93,6 +107,8 @@ class SwingDampingGenerator {
   const ReferenceSample& output() const { return out_; }
   const ReferenceSample& shaped() const { return shaped_; }      ///< xi_I (blend of shapers)
   const ReferenceSample& feedback() const { return feedback_; }  ///< xi_D (before weighting)
+  /// dfm's input: the oscillating part of the cable direction after the washout (x, y)
+  const Vec2& oscillation() const { return washed_; }
   /// Weight of xi_D in the output: S(p_k) with the schedule, 1 without it, 0 without df.
   double schedule_gain() const { return gain_; }
   const DampingMode& mode() const { return mode_; }
@@ -109,10 +125,13 @@ class SwingDampingGenerator {
   double dt_;
   InputShaper shapers_[kShapers];
   DelayedFeedback feedback_filter_;
+  DelayedFeedback motion_filter_;  // dfm: fed the washed-out oscillation
   SigmoidSchedule schedule_;
   // blend progress in [0, 1] of each shaper, of the feedback and of the schedule
   double blend_shaper_[kShapers] = {0.0, 0.0, 0.0};
-  double blend_feedback_ = 0.0, blend_sigmoid_ = 0.0;
+  double blend_feedback_ = 0.0, blend_sigmoid_ = 0.0, blend_motion_ = 0.0;
+  double washout_alpha_ = 1.0;
+  Vec2 osc_previous_ = Vec2::Zero(), washed_ = Vec2::Zero();
   bool feedback_available_ = true;
   ReferenceSample shaped_, feedback_, out_;
   double gain_ = 0.0;

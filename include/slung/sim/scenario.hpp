@@ -85,6 +85,8 @@ struct DampingSpec {
   double feedback_smoothing = 0.1;        ///< half window of the derivative fit [s]
   SigmoidScheduleParams sigmoid;
   double switch_time = 2.0;  ///< blend time of a mode switch in flight [s]
+  /// dfm's washout time constant [s]; auto = two swing periods, 2 (2 pi / w_n)
+  std::optional<double> motion_washout;
 };
 
 /// Dryden turbulence as written; the scale-length altitude may be left to resolve().
