@@ -197,8 +197,8 @@ BENCHMARK(BM_StepScenario60sWithCsvLog)
 
 }  // namespace
 
-void BM_StepFlightScenario60sWithCsvLog(benchmark::State& state) {
-  // scenarios/step_flight.yaml: attitude loop, sensors, Dryden gusts and drag, CSV log
+// scenarios/step_flight.yaml: attitude loop, sensors, Dryden gusts and drag
+Scenario step_flight_scenario() {
   Scenario s = step_scenario();
   s.wind_N.setZero();
   s.plant_type = PlantType::kAttitudeLoop;
@@ -211,6 +211,12 @@ void BM_StepFlightScenario60sWithCsvLog(benchmark::State& state) {
   s.wind_field.drag_area = 0.1;
   s.wind_field.load_drag_area = 0.01;
   s.wind_field.turbulence.wind_speed_20ft = 5.0;
+  return s;
+}
+
+void BM_StepFlightScenario60sWithCsvLog(benchmark::State& state) {
+  // step_flight with its CSV log
+  const Scenario s = step_flight_scenario();
   const auto file = std::filesystem::temp_directory_path() / "slung_bench_flight.csv";
   for (auto _ : state) {
     io::CsvLogWriter log(file);
@@ -226,16 +232,8 @@ BENCHMARK(BM_StepFlightScenario60sWithCsvLog)
 void BM_AnalyzeLoopStepFlight(benchmark::State& state) {
   // slung analyze on step_flight's loop (attitude loop, motor lag, GNSS latency, rate
   // filter, zv+df+sigmoid): the operating point, A (185 states) and its eigenvalues;
-  // range(0) = 1 adds the gain and delay margins
-  Scenario s = step_scenario();
-  s.wind_N.setZero();
-  s.plant_type = PlantType::kAttitudeLoop;
-  s.attitude_loop.motor_time_constant = 0.03;
-  s.sensors.enabled = true;
-  s.sensors.gnss = GnssInsParams{0.02, 0.02, 50.0, 0.04};
-  s.wind_field.velocity_N = Vec3(2.5, 2.5, 0.0);
-  s.wind_field.drag_area = 0.1;
-  s.wind_field.load_drag_area = 0.01;
+  // range(0) = 1 adds the gain and delay margins (noise and gusts are left out of it)
+  Scenario s = step_flight_scenario();
   s.damping.mode = *parse_damping_mode("zv+df+sigmoid");
   const Config c = resolve(s);
   for (auto _ : state) benchmark::DoNotOptimize(analyze_loop(c, {}, state.range(0) != 0));

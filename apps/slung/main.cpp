@@ -592,13 +592,17 @@ int run_main(int argc, char** argv) {
       "analyze",
       "Linearize the closed loop (sampled-data, as flown) about hover or a constant-velocity leg: "
       "eigenvalues, swing modes, margins, stability maps");
-  analyze->add_option("scenario", analyze_file, "Scenario YAML file")->required();
-  analyze->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
-      ->type_name("PATH=VALUE")
-      ->allow_extra_args(false);
-  analyze->add_option("--out", out, "Output directory (created if missing)")
-      ->required()
-      ->type_name("DIR");
+  // SCENARIO, --set and --out, as every command that reads one scenario takes them
+  auto scenario_options = [&](CLI::App* command, std::string& file) {
+    command->add_option("scenario", file, "Scenario YAML file")->required();
+    command->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
+        ->type_name("PATH=VALUE")
+        ->allow_extra_args(false);
+    command->add_option("--out", out, "Output directory (created if missing)")
+        ->required()
+        ->type_name("DIR");
+  };
+  scenario_options(analyze, analyze_file);
   analyze->add_option("--speed", analyze_req.speed,
                       "Linearize about a constant-velocity leg at this speed [m/s] along the "
                       "route's first leg (default: hover)");
@@ -617,13 +621,7 @@ int run_main(int argc, char** argv) {
       "tune",
       "Tune the swing damping for the scenario's vehicle, cable and autopilot lag, with "
       "stated margins, and write the tuned scenario");
-  tune->add_option("scenario", tune_file, "Scenario YAML file")->required();
-  tune->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
-      ->type_name("PATH=VALUE")
-      ->allow_extra_args(false);
-  tune->add_option("--out", out, "Output directory (created if missing)")
-      ->required()
-      ->type_name("DIR");
+  scenario_options(tune, tune_file);
   tune->add_option("--gain-factor", tune_req.gain_factor,
                    "The tuned loop must stay stable at this factor on G_d")
       ->capture_default_str();

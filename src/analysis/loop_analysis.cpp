@@ -46,6 +46,10 @@ class SampledLoop {
     T_ = c.control_period;
     V_ = o.velocity_N;
     r0_ = c.controller.initial_position_N;
+    // the body's attitude as a rotation from level at the set-point's yaw: small about the
+    // operating point whatever the yaw (a rotation vector of the attitude itself would wrap
+    // near 180 deg)
+    q_ref_ = quaternion_zyx(0.0, 0.0, c.controller.yaw);
     attitude_loop_ = c.vehicle.plant == PlantType::kAttitudeLoop;
     motors_ = attitude_loop_ && c.vehicle.attitude_loop.motor_time_constant > 0.0;
     sensors_ = c.sensors.enabled;
@@ -83,8 +87,13 @@ class SampledLoop {
   // the same): copied, the angle history filled with the current angles
   Eigen::VectorXd adopt(const Eigen::VectorXd& y) const {
     Eigen::VectorXd x = initial();
-    const int prefix = i_history_or_law();
+    // plant, body, GNSS line and rate filter: the same blocks in every such layout
+    const int prefix = motion_ ? i_washout_ : i_history_or_law();
     x.head(prefix) = y.head(prefix);
+    if (motion_) {  // dfm's washout input at steady flight: the cable direction itself
+      const Vec2 a = y.segment<2>(i_plant_ + 6);
+      x.segment<2>(i_washout_) = Vec2(std::sin(a(1)), -std::sin(a(0)));
+    }
     // at steady flight df's history holds the angles, dfm's the washed-out oscillation (0)
     for (int j = 0; j < (feedback_ ? history_ : 0); ++j)
       x.segment<2>(i_history_ + 2 * j) = motion_ ? Vec2::Zero() : Vec2(y.segment<2>(i_plant_ + 6));
@@ -104,7 +113,7 @@ class SampledLoop {
     Eigen::VectorXd x = Eigen::VectorXd::Zero(n_);
     x.segment<3>(i_plant_ + 3) = V_;
     if (attitude_loop_) {
-      x.segment<3>(i_att_) = rotation_vector(quaternion_zyx(0.0, 0.0, c_.controller.yaw));
+      x.segment<3>(i_att_).setZero();  // level at the set-point's yaw
       if (motors_) x(i_att_ + 6) = c_.vehicle.system.total_mass() * c_.vehicle.system.gravity;
     }
     for (int j = 0; j < gnss_delay_; ++j) x.segment<3>(i_gnss_ + 6 * j + 3) = V_;
@@ -121,7 +130,7 @@ class SampledLoop {
     const PlantState plant = plant_state_from_angles(p, v, load);
     AttitudeState att;
     if (attitude_loop_) {
-      att.q_NB = quaternion_of(x.segment<3>(i_att_));
+      att.q_NB = q_ref_ * quaternion_of(x.segment<3>(i_att_));
       att.omega_B = x.segment<3>(i_att_ + 3);
       if (motors_) {
         att.thrust = x(i_att_ + 6);
@@ -201,7 +210,7 @@ class SampledLoop {
     out.segment<4>(i_plant_ + 6) << a.phi, a.theta, a.phi_dot, a.theta_dot;
     if (attitude_loop_) {
       const AttitudeState& b = vehicle_.attitude();
-      out.segment<3>(i_att_) = rotation_vector(b.q_NB);
+      out.segment<3>(i_att_) = rotation_vector(q_ref_.conjugate() * b.q_NB);
       out.segment<3>(i_att_ + 3) = b.omega_B;
       if (motors_) {
         out(i_att_ + 6) = b.thrust;
@@ -289,6 +298,7 @@ class SampledLoop {
   AngleRateFilter rates_;
   double T_ = 0.02;
   Vec3 V_ = Vec3::Zero(), r0_ = Vec3::Zero();
+  Eigen::Quaterniond q_ref_ = Eigen::Quaterniond::Identity();
   bool attitude_loop_ = false, motors_ = false, sensors_ = false, feedback_ = false;
   bool motion_ = false;
   double washout_ = 0.0;
@@ -599,8 +609,11 @@ double simulated_swing_growth(const Config& config, const LoopAnalysisOptions& o
       std::min(q, static_cast<std::size_t>(std::ceil(2.0 * 2.0 * std::numbers::pi / w_p / T)) + 1);
   const double early = deviation(0, first), third = deviation(2 * q, 3 * q);
   const double late = deviation(3 * q, angles.size());
+  if (!(early > 0.0)) return kNaN;
+  // a swing decayed to rounding noise (1e-9 of the initial one) has no trend left to read
+  if (late < 1e-9 * early) return late / early;
   // grown beyond the initial swing, or still growing from the third quarter to the last
-  return early > 0.0 && third > 0.0 ? std::max(late / early, late / third) : kNaN;
+  return third > 0.0 ? std::max(late / early, late / third) : late / early;
 }
 
 double simulated_gain_margin(const Config& config, const LoopAnalysisOptions& options, double lo,
@@ -627,6 +640,7 @@ TuneResult tune_damping(const Config& config, const TuneOptions& options) {
   Config plain = config;
   plain.controller.damping.mode.feedback = false;
   plain.controller.damping.mode.sigmoid = false;
+  plain.controller.damping.mode.motion = false;
   const LoopAnalysis open = analyze_loop(plain, {}, false);
   if (!open.model.valid || open.swing_modes.empty()) {
     t.why = open.model.valid ? "no swing mode found in the loop without feedback" : open.model.why;

@@ -330,8 +330,12 @@ RunMetrics MetricsAccumulator::finish() const {
         best = peak;
         best_w = w_star;
       }
-      m.swing_band_amplitude_deg = best * kRadToDeg;
-      m.swing_band_frequency_rad_s = best_w;
+      // nothing read (a band above the samples' Nyquist frequency, or a window holding a
+      // non-finite angle): not defined
+      if (best >= 0.0 && lo < hi) {
+        m.swing_band_amplitude_deg = best * kRadToDeg;
+        m.swing_band_frequency_rad_s = best_w;
+      }
     }
   }
   m.tilt_rms_deg = std::sqrt(tilt_sq_ / n);

@@ -299,6 +299,8 @@ class AutopilotLink final : public LoopIo {
     times_.attitude -= start_phase_t;
     times_.load -= start_phase_t;
     heartbeat_t_ -= start_phase_t;
+    load_arrival_t_ -= start_phase_t;
+    used_arrival_t_ -= start_phase_t;
   }
 
   bool sense(StepRecord& rec) override {
@@ -318,15 +320,24 @@ class AutopilotLink final : public LoopIo {
     // load-angle rates by the shared filtered differentiation, over the interval between the
     // vehicle's own sample stamps: arrival times jitter (a step may find no new sample, or
     // two), and differencing on the flight clock would turn that into rate spikes. A step
-    // without a new sample keeps the rates
+    // without a new sample keeps the rates. A source that does not stamp is differenced
+    // over arrival times (two samples in one step: the filter waits for the next)
     if (load_new_) {
       const Vec2 angles(m_.load.phi, m_.load.theta);
-      if (have_angles_)
-        rates_.update(angles, 1e-6 * static_cast<double>(load_stamp_us_ - used_stamp_us_));
-      else
+      if (!have_angles_) {
         rates_.reset(angles);
-      have_angles_ = true;
-      used_stamp_us_ = load_stamp_us_;
+        have_angles_ = true;
+        used_stamp_us_ = load_stamp_us_;
+        used_arrival_t_ = load_arrival_t_;
+      } else {
+        const double dt = load_stamped_
+                              ? 1e-6 * static_cast<double>(load_stamp_us_ - used_stamp_us_)
+                              : load_arrival_t_ - used_arrival_t_;
+        if (rates_.update(angles, dt)) {
+          used_stamp_us_ = load_stamp_us_;
+          used_arrival_t_ = load_arrival_t_;
+        }
+      }
       load_new_ = false;
     }
     m_.load.phi_dot = rates_.rates()(0);
@@ -429,7 +440,11 @@ class AutopilotLink final : public LoopIo {
       mv::DebugVect d;
       mv::unpack(f.payload.data(), d);
       if (std::string_view(d.name.data(), 8) != "LOAD_ANG") return;
-      if (have_load_stamp_ && d.time_usec == load_stamp_us_) return;  // a duplicate
+      // the same stamp: with the same angles a duplicate (ignored); with others, a source
+      // that does not stamp its samples (time_usec 0 or constant): taken, its rates then
+      // over arrival times
+      const bool same_stamp = have_load_stamp_ && d.time_usec == load_stamp_us_;
+      if (same_stamp && d.x == last_load_x_ && d.y == last_load_y_) return;
       // a sample stamped before the last one taken is out of order (or the vehicle's clock
       // restarted): refused, so the rates are always taken forward in time
       if (!plausible_load(d.x, d.y, plausible_) ||
@@ -440,7 +455,11 @@ class AutopilotLink final : public LoopIo {
       }
       m_.load.phi = d.x;
       m_.load.theta = d.y;
+      last_load_x_ = d.x;
+      last_load_y_ = d.y;
+      load_stamped_ = !same_stamp;
       load_stamp_us_ = d.time_usec;
+      load_arrival_t_ = t;
       have_load_stamp_ = load_new_ = true;
       times_.load = t;
       times_.load_rejected = false;
@@ -463,6 +482,9 @@ class AutopilotLink final : public LoopIo {
   AngleRateFilter rates_;
   bool have_angles_ = false, load_new_ = false, have_load_stamp_ = false;
   std::uint64_t load_stamp_us_ = 0, used_stamp_us_ = 0;  // the vehicle's sample stamps [us]
+  bool load_stamped_ = true;  // the last sample's stamp moved on from the one before
+  double load_arrival_t_ = 0.0, used_arrival_t_ = 0.0;  // their arrival on the flight clock
+  float last_load_x_ = 0.0f, last_load_y_ = 0.0f;
   Measurement m_;
   LinkTimes times_;
   double yaw_ = 0.0;

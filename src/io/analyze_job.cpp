@@ -49,6 +49,8 @@ AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeReque
   const Config config = resolve(scenario);
   LoopAnalysisOptions options;
   if (request.speed != 0.0) {
+    if (config.controller.route.waypoints.empty())
+      throw OutputError("--speed: the scenario has no route to take a leg from");
     const Vec3 leg =
         config.controller.route.waypoints.front() - config.controller.initial_position_N;
     const Vec3 horizontal(leg.x(), leg.y(), 0.0);
@@ -90,6 +92,7 @@ AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeReque
       to_string(config.controller.type), to_string(d.mode).c_str(),
       request.speed != 0.0 ? ("leg at " + text_of(request.speed, "%g") + " m/s").c_str() : "hover");
   r += line;
+  write_file(dir / "scenario.yaml", scenario_to_yaml(scenario));
   if (!a.model.valid) {
     r += "not analyzed: " + a.model.why + "\n";
     write_file(dir / "analysis.json", j.dump(2) + "\n");
@@ -203,7 +206,6 @@ AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeReque
     }
   }
   write_file(dir / "analysis.json", j.dump(2) + "\n");
-  write_file(dir / "scenario.yaml", scenario_to_yaml(scenario));
   out.report = r;
   return out;
 }
@@ -283,6 +285,8 @@ AnalyzeOutcome tune_to_directory(const Scenario& scenario, const TuneRequest& re
     tuned.damping.feedback_gain = t.feedback_gain;
     tuned.damping.feedback_delay = t.feedback_delay;
   }
+  // dfm's washout at auto follows damping.frequency: pinned to what the loop was tuned with
+  if (mode.motion) tuned.damping.motion_washout = config.controller.damping.motion_washout;
   auto least = [](const LoopAnalysis& a) {
     return a.swing_modes.empty() ? std::nan("") : a.swing_modes.front().damping_ratio;
   };
@@ -310,7 +314,7 @@ AnalyzeOutcome tune_to_directory(const Scenario& scenario, const TuneRequest& re
     std::snprintf(line, sizeof line,
                   "  kept: stable at %.3g x G_d, at %.3g x tau_d and with the cable %.0f %% "
                   "shorter or longer (%d linearizations, %d better-damped candidates failed a "
-                  "margin)\n",
+                  "margin or could not be linearized)\n",
                   o.gain_factor, o.delay_factor, 100.0 * o.cable_tolerance, t.evaluated,
                   t.rejected);
     r += line;

@@ -299,6 +299,16 @@ TEST(Cli, TuneWritesATunedScenarioThatRuns) {
   EXPECT_NE(text.str().find("feedback_gain: " + j["chosen"]["damping.feedback_gain"].dump()),
             std::string::npos)
       << g;
+  // dfm: the washout (at auto it follows damping.frequency, which tune sets) is pinned to
+  // the value the loop was tuned with
+  const fs::path m = scratch("tune_dfm");
+  const Result dfm = run("tune " + quad + " --set damping.mode=zv+dfm --out " + m.string());
+  ASSERT_EQ(dfm.code, 0) << dfm.output;
+  std::ifstream ms(m / "tuned.yaml");
+  std::stringstream mt;
+  mt << ms.rdbuf();
+  EXPECT_EQ(mt.str().find("motion_washout: auto"), std::string::npos) << mt.str();
+  EXPECT_NE(mt.str().find("motion_washout: "), std::string::npos);
   // refused: a margin factor below 1, and a controller it does not model
   EXPECT_EQ(run("tune " + quad + " --gain-factor 0.5 --out " + scratch("t2").string()).code, 2);
   const Result pid =

@@ -139,9 +139,9 @@ TEST(Metrics, SwingAboutItsMeanIsToldFromTheSteadyDeflection) {
   // in phi_L at 2.2 rad/s: the deflection is 5 deg, the oscillation RMS 2 / sqrt(2) deg, and
   // the spectral peak 2 deg at 2.2 rad/s. The peak is searched at its own frequency, so what
   // is left is the leakage of the mean's and the negative frequency's sidelobes over a
-  // window of 11 periods: below 1 % in amplitude and 0.5 % in frequency. The 400 s run
-  // (20001 records) fills the fixed buffer 2.4 times over: its samples are means of 8
-  // records (0.16 s), a boxcar that keeps cos-like 99.5 % at 2.2 rad/s
+  // window of 21 periods: below 1 % in amplitude and 0.5 % in frequency. The 400 s run
+  // (20001 records) is 4.9 buffers long: its samples are means of 8 records (0.16 s), a
+  // boxcar that keeps 99.5 % at 2.2 rad/s (sin(x)/x at x = 2.2 x 0.16 / 2)
   for (int records : {3001, 20001}) {
     AnalysisConfig a;
     a.params.residual_window = ResidualWindow::kRoute;

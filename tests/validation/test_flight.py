@@ -44,6 +44,18 @@ class Flight(unittest.TestCase):
         return subprocess.run([SLUNG, "fly", scenario, "--connect", f"udp:127.0.0.1:{port}", "--speedup", SPEED,
                                "--out", out, *extra], capture_output=True, text=True, timeout=300)
 
+    def fly_scripted(self, scenario, port, peer, script, name):
+        """fly in real time against a scripted autopilot (script runs on its own thread);
+        returns the completed process and the output folder"""
+        th = threading.Thread(target=script)
+        th.start()
+        out = os.path.join(self.tmp, name)
+        r = subprocess.run([SLUNG, "fly", scenario, "--connect", f"udp:127.0.0.1:{port}", "--out", out,
+                            "--link-timeout", "0.5"], capture_output=True, text=True, timeout=60)
+        th.join()
+        peer.close()
+        return r, out
+
     def reference(self, scenario, out, *sets):
         r = subprocess.run([SLUNG, "run", scenario, "--set", "plant.type=attitude_loop", *sets, "--no-log", "--out", out],
                            capture_output=True, text=True)
@@ -141,13 +153,7 @@ class Flight(unittest.TestCase):
             peer.play(1.5, mavpeer.hover, custom_mode=5, with_state=False)
             peer.play(2.0, mavpeer.hover, custom_mode=4, with_state=False)
 
-        th = threading.Thread(target=script)
-        th.start()
-        out = os.path.join(self.tmp, "stale")
-        r = subprocess.run([SLUNG, "fly", scenario, "--connect", f"udp:127.0.0.1:{port}", "--out", out,
-                            "--link-timeout", "0.5"], capture_output=True, text=True, timeout=60)
-        th.join()
-        peer.close()
+        r, out = self.fly_scripted(scenario, port, peer, script, "stale")
         self.assertEqual(r.returncode, 4, r.stdout + r.stderr)
         with open(os.path.join(out, "fly.json")) as fh:
             fly = json.load(fh)
@@ -176,13 +182,7 @@ class Flight(unittest.TestCase):
                 time.sleep(0.04)
             peer.state(0.5, angles=(0.0, 0.0), stamp=0.5)  # stamped 3.5 s back
 
-        th = threading.Thread(target=script)
-        th.start()
-        out = os.path.join(self.tmp, "stamps")
-        r = subprocess.run([SLUNG, "fly", scenario, "--connect", f"udp:127.0.0.1:{port}", "--out", out,
-                            "--link-timeout", "0.5"], capture_output=True, text=True, timeout=60)
-        th.join()
-        peer.close()
+        r, out = self.fly_scripted(scenario, port, peer, script, "stamps")
         self.assertEqual(r.returncode, 4, r.stdout + r.stderr)  # the script ends: link lost
         with open(os.path.join(out, "fly.json")) as fh:
             fly = json.load(fh)
@@ -196,6 +196,38 @@ class Flight(unittest.TestCase):
         self.assertGreater(len(rates), 50)
         for rate in rates:
             self.assertAlmostEqual(rate, slope, delta=1e-4)
+
+    def test_a_source_that_does_not_stamp_still_flies(self):
+        # load angles with time_usec 0 throughout (an encoder reader that leaves it unset),
+        # the angle ramping at 0.1 rad/s, 50 Hz: taken (not dropped as duplicates), the rates
+        # over arrival times. The flight runs until the script stops (3 s); the rates follow
+        # the slope on average over 1-2.5 s within 10 % (arrival jitter of a Python sender)
+        scenario = os.path.join(ROOT, "scenarios", "step.yaml")
+        port = free_port()
+        peer = mavpeer.Peer(port)
+        slope = 0.1
+
+        def script():
+            peer.wait_for_fly()
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 3.0:
+                t = time.monotonic() - t0
+                peer.heartbeat(4)
+                peer.state(t, angles=(slope * t, 0.0), stamp=0.0)
+                time.sleep(0.02)
+
+        r, out = self.fly_scripted(scenario, port, peer, script, "unstamped")
+        self.assertEqual(r.returncode, 4, r.stdout + r.stderr)
+        with open(os.path.join(out, "fly.json")) as fh:
+            fly = json.load(fh)
+        self.assertEqual(fly["stop_reason"], "link lost (no state)")
+        self.assertGreater(fly["stopped_at_s"], 2.5)
+        self.assertEqual(fly["rejected_samples"]["load_angles"], 0)
+        with open(os.path.join(out, "log.csv")) as fh:
+            rows = list(csv.DictReader(fh))
+        rates = [float(row["dphi_L_radps"]) for row in rows if 1.0 <= float(row["t_s"]) <= 2.5]
+        self.assertGreater(len(rates), 50)
+        self.assertAlmostEqual(sum(rates) / len(rates), slope, delta=0.1 * slope)
 
     def test_refuses_to_start(self):
         scenario = os.path.join(ROOT, "scenarios", "step.yaml")

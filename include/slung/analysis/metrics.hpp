@@ -61,7 +61,10 @@ struct RunMetrics {
   double swing_deflection_deg = std::numeric_limits<double>::quiet_NaN();
   /// The oscillation at the swing frequency: the peak over 0.5-2.5 sqrt(g/L) of the
   /// amplitude spectrum of the load angles about their mean in the residual window [deg]
-  /// (2 |DFT| / N, phi_L and theta_L combined), and the frequency of that peak [rad/s]
+  /// (2 |DFT| / N, of phi_L and theta_L combined as hypot: a planar swing of amplitude A
+  /// reads A, a circular one sqrt(2) A), and the frequency of that peak [rad/s]; NaN if
+  /// the band lies above the samples' Nyquist frequency or the window holds a non-finite
+  /// angle
   double swing_band_amplitude_deg = std::numeric_limits<double>::quiet_NaN();
   double swing_band_frequency_rad_s = std::numeric_limits<double>::quiet_NaN();
   double tilt_rms_deg = 0.0;          ///< RMS tilt of the attitude set-point from level [deg]
@@ -127,8 +130,9 @@ class MetricsAccumulator {
   double osc_phi_ = 0.0, osc_phi2_ = 0.0, osc_theta_ = 0.0, osc_theta2_ = 0.0;
   // the load angles in the residual window, for their spectrum at finish(): at most
   // kWindow samples, each the mean of `stride` records; when full, neighbours are averaged
-  // in pairs and the stride doubles (a boxcar of stride records: under 4 % loss at the
-  // swing band's top for runs up to 20x longer than the buffer)
+  // in pairs and the stride doubles. A boxcar of stride records: at the band's top,
+  // 2.5 sqrt(g/L) (L = 4.2 m, 50 Hz), under 4 % loss up to stride 8 (windows up to 8x
+  // the buffer, 650 s), 23 % at stride 32; at sqrt(g/L) itself 4 % at stride 32
   static constexpr std::size_t kWindow = 4096;
   std::array<Vec2, kWindow> window_{};
   std::size_t window_n_ = 0, stride_ = 1, pending_n_ = 0;
