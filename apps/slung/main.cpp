@@ -377,14 +377,15 @@ int cmd_analyze(const std::string& file, const std::vector<std::string>& sets,
 
 constexpr const char* kTuneFooter =
     R"(Uses the loop analysis of `slung analyze` (docs/damping.md). For the scenario's
-damping.mode with df, every (G_d, tau_d) of a grid (G_d 0.05..0.8, tau_d 0.05..0.8 of the
-loop's swing period) is ranked by the damping ratio of its least-damped swing mode. The
-best one that stays stable at --gain-factor x G_d, at --delay-factor x tau_d and with the
-true cable --cable-tolerance shorter or longer is chosen. The shaper (damping.frequency,
+damping.mode with df or dfm, every (G_d, tau_d) of a grid (G_d 0.05..0.8, tau_d 0.05..0.8
+of the loop's swing period) is ranked by the damping ratio of its least-damped swing mode.
+The best one that stays stable at --gain-factor x G_d, at --delay-factor x tau_d and with
+the true cable --cable-tolerance shorter or longer is chosen. The shaper (damping.frequency,
 damping.zeta) is set to the coupled closed-loop swing mode it meets: the one without
-feedback when the sigmoid schedule holds df off in motion (or without df), the one with df
-otherwise. The schedule's own parameters are kept. Writes DIR/tuned.yaml (fly it with
-slung run / compare / fly) and DIR/tune.json. Exit code 2 if nothing can be chosen.
+feedback when the sigmoid schedule holds df off in motion (or without df), the one with the
+feedback on otherwise (df without the schedule, dfm). dfm's washout is written as tuned.
+The schedule's own parameters are kept. Writes DIR/tuned.yaml (fly it with slung run /
+compare / fly) and DIR/tune.json. Exit code 2 if nothing can be chosen.
   slung tune scenarios/step_flight.yaml --set damping.mode=zv+df+sigmoid --out r/tune
   slung compare r/tune/tuned.yaml --modes none,zv+df+sigmoid --out r/tuned
 )";
