@@ -160,73 +160,65 @@ class Flight(unittest.TestCase):
         self.assertEqual(fly["stop_reason"], "link lost (no state)")
         self.assertLess(fly["stopped_at_s"], 0.2)  # before the fix: 2.5 s (measured)
 
-    def test_load_rates_follow_the_vehicles_stamps_not_the_arrival(self):
-        # a scripted autopilot whose load angle ramps at 0.1 rad/s, sent in bursts: every
-        # 40 ms two samples stamped 20 ms apart, so a 50 Hz step finds none or two. The rates
-        # come from the stamps, so they are the ramp's slope at every step (differencing on
-        # the flight clock gave 0 and 0.2 rad/s in turn). Then one sample stamped in the past:
-        # refused and counted
+    def fly_load_ramp(self, name, tick, send, finish=None):
+        """fly against a scripted autopilot that, every `tick` [s] for 3 s, sends a heartbeat
+        and send(peer, elapsed), then finish(peer); returns the process, fly.json and the
+        logged dphi_L rates over 1-2.5 s (after the rate filter has forgotten its start at
+        rate 0: cutoff 3 Hz, time constant 53 ms; before the script stops)"""
         scenario = os.path.join(ROOT, "scenarios", "step.yaml")
         port = free_port()
         peer = mavpeer.Peer(port)
-        slope = 0.1
 
         def script():
             peer.wait_for_fly()
             t0 = time.monotonic()
             while time.monotonic() - t0 < 3.0:
-                t = 1.0 + time.monotonic() - t0  # the vehicle's clock reads 1 s at the start
                 peer.heartbeat(4)
-                for stamp in (t - 0.02, t):
-                    peer.state(stamp, angles=(slope * stamp, 0.0), stamp=stamp)
-                time.sleep(0.04)
-            peer.state(0.5, angles=(0.0, 0.0), stamp=0.5)  # stamped 3.5 s back
+                send(peer, time.monotonic() - t0)
+                time.sleep(tick)
+            if finish:
+                finish(peer)
 
-        r, out = self.fly_scripted(scenario, port, peer, script, "stamps")
+        r, out = self.fly_scripted(scenario, port, peer, script, name)
         self.assertEqual(r.returncode, 4, r.stdout + r.stderr)  # the script ends: link lost
         with open(os.path.join(out, "fly.json")) as fh:
             fly = json.load(fh)
-        self.assertGreaterEqual(fly["rejected_samples"]["load_angles"], 1)
         with open(os.path.join(out, "log.csv")) as fh:
             rows = list(csv.DictReader(fh))
-        # after 1 s (the rate filter has forgotten its start at rate 0: cutoff 3 Hz, time constant 53 ms) and until
-        # 2.5 s (before the script stops), every step's rate is the slope; float32 angles over
-        # 40 ms intervals: 1e-7 rad / 0.02 s = 5e-6 rad/s, the bound 1e-4
         rates = [float(row["dphi_L_radps"]) for row in rows if 1.0 <= float(row["t_s"]) <= 2.5]
         self.assertGreater(len(rates), 50)
+        return r, fly, rates
+
+    def test_load_rates_follow_the_vehicles_stamps_not_the_arrival(self):
+        # the load angle ramps at 0.1 rad/s, sent in bursts: every 40 ms two samples stamped
+        # 20 ms apart (the vehicle's clock reading 1 s at the start), so a 50 Hz step finds
+        # none or two. The rates come from the stamps, so they are the ramp's slope at every
+        # step (differencing on the flight clock gave 0 and 0.2 rad/s in turn); float32
+        # angles over 40 ms: 1e-7 rad / 0.02 s = 5e-6 rad/s, the bound 1e-4. Then one sample
+        # stamped in the past: refused and counted
+        slope = 0.1
+
+        def send(peer, elapsed):
+            for stamp in (1.0 + elapsed - 0.02, 1.0 + elapsed):
+                peer.state(stamp, angles=(slope * stamp, 0.0), stamp=stamp)
+
+        _, fly, rates = self.fly_load_ramp("stamps", 0.04, send,
+                                           lambda peer: peer.state(0.5, stamp=0.5))  # 3.5 s back
+        self.assertGreaterEqual(fly["rejected_samples"]["load_angles"], 1)
         for rate in rates:
             self.assertAlmostEqual(rate, slope, delta=1e-4)
 
     def test_a_source_that_does_not_stamp_still_flies(self):
         # load angles with time_usec 0 throughout (an encoder reader that leaves it unset),
-        # the angle ramping at 0.1 rad/s, 50 Hz: taken (not dropped as duplicates), the rates
-        # over arrival times. The flight runs until the script stops (3 s); the rates follow
-        # the slope on average over 1-2.5 s within 10 % (arrival jitter of a Python sender)
-        scenario = os.path.join(ROOT, "scenarios", "step.yaml")
-        port = free_port()
-        peer = mavpeer.Peer(port)
+        # ramping at 0.1 rad/s, 50 Hz: taken (not dropped as duplicates), the rates over
+        # arrival times. The flight runs until the script stops (3 s); the rates follow the
+        # slope on average within 10 % (arrival jitter of a Python sender)
         slope = 0.1
-
-        def script():
-            peer.wait_for_fly()
-            t0 = time.monotonic()
-            while time.monotonic() - t0 < 3.0:
-                t = time.monotonic() - t0
-                peer.heartbeat(4)
-                peer.state(t, angles=(slope * t, 0.0), stamp=0.0)
-                time.sleep(0.02)
-
-        r, out = self.fly_scripted(scenario, port, peer, script, "unstamped")
-        self.assertEqual(r.returncode, 4, r.stdout + r.stderr)
-        with open(os.path.join(out, "fly.json")) as fh:
-            fly = json.load(fh)
+        _, fly, rates = self.fly_load_ramp(
+            "unstamped", 0.02, lambda peer, e: peer.state(e, angles=(slope * e, 0.0), stamp=0.0))
         self.assertEqual(fly["stop_reason"], "link lost (no state)")
         self.assertGreater(fly["stopped_at_s"], 2.5)
         self.assertEqual(fly["rejected_samples"]["load_angles"], 0)
-        with open(os.path.join(out, "log.csv")) as fh:
-            rows = list(csv.DictReader(fh))
-        rates = [float(row["dphi_L_radps"]) for row in rows if 1.0 <= float(row["t_s"]) <= 2.5]
-        self.assertGreater(len(rates), 50)
         self.assertAlmostEqual(sum(rates) / len(rates), slope, delta=0.1 * slope)
 
     def test_refuses_to_start(self):
