@@ -70,8 +70,8 @@ struct SwingDampingParams {
   double gravity = 9.81;  ///< g [m/s^2] (dfm's quasi-static cable direction)
 };
 
-/// The horizontal components (n_x, n_y), as the delayed feedback stores them
-/// (sin theta_L, -sin phi_L), of the cable direction a load hangs along at rest under a pivot
+/// (sin theta_L, -sin phi_L), the quantity the delayed feedback stores (to first order the
+/// horizontal part of n), of the cable direction a load hangs along at rest under a pivot
 /// accelerating at a [m/s^2]: n = (g e_D - a) / |g e_D - a|.
 Vec2 quasi_static_direction(const Vec3& acceleration_N, double gravity);
 
