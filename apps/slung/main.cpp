@@ -539,15 +539,20 @@ int run_main(int argc, char** argv) {
   std::vector<std::string> files, sets;
   std::string out;
   bool no_log = false;
+  // SCENARIO, --set and --out, as every command that reads scenarios takes them
+  auto scenario_options = [&](CLI::App* command, auto& file,
+                              const char* what = "Scenario YAML file") {
+    command->add_option("scenario", file, what)->required();
+    command->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
+        ->type_name("PATH=VALUE")
+        ->allow_extra_args(false);
+    command->add_option("--out", out, "Output directory (created if missing)")
+        ->required()
+        ->type_name("DIR");
+  };
   auto* run =
       app.add_subcommand("run", "Run one or more scenarios in closed loop and write their outputs");
-  run->add_option("scenario", files, "Scenario YAML file(s)")->required();
-  run->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
-      ->type_name("PATH=VALUE")
-      ->allow_extra_args(false);
-  run->add_option("--out", out, "Output directory (created if missing)")
-      ->required()
-      ->type_name("DIR");
+  scenario_options(run, files, "Scenario YAML file(s)");
   run->add_flag("--no-log", no_log, "Skip the log (summary.json and scenario.yaml only)");
   std::string format = "csv";
   run->add_option(
@@ -593,16 +598,6 @@ int run_main(int argc, char** argv) {
       "analyze",
       "Linearize the closed loop (sampled-data, as flown) about hover or a constant-velocity leg: "
       "eigenvalues, swing modes, margins, stability maps");
-  // SCENARIO, --set and --out, as every command that reads one scenario takes them
-  auto scenario_options = [&](CLI::App* command, std::string& file) {
-    command->add_option("scenario", file, "Scenario YAML file")->required();
-    command->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
-        ->type_name("PATH=VALUE")
-        ->allow_extra_args(false);
-    command->add_option("--out", out, "Output directory (created if missing)")
-        ->required()
-        ->type_name("DIR");
-  };
   scenario_options(analyze, analyze_file);
   analyze->add_option("--speed", analyze_req.speed,
                       "Linearize about a constant-velocity leg at this speed [m/s] along the "

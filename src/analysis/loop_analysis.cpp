@@ -63,8 +63,8 @@ class SampledLoop {
     }
     if (feedback_) {
       // the generator's own delay (eq. (64) at auto), changed by the extra delay
-      const SwingDampingGenerator g(d, T_);
-      const double steps = std::max(1.0, std::round((g.feedback_delay() + o.extra_delay) / T_));
+      const double tau = static_cast<double>(delay_steps_for(effective_feedback_delay(d), T_)) * T_;
+      const double steps = std::max(1.0, std::round((tau + o.extra_delay) / T_));
       delay_ = steps * T_;
       gain_ = d.feedback_gain * o.gain_scale;
       const DelayedFeedback probe(gain_, delay_, d.feedback_length, T_, d.feedback_smoothing);
@@ -568,8 +568,8 @@ double simulated_swing_growth(const Config& config, const LoopAnalysisOptions& o
   const double T = c.control_period;
   SwingDampingParams& d = c.controller.damping;
   if (d.mode.feedback) {
-    const SwingDampingGenerator g(d, T);
-    d.feedback_delay = std::max(T, g.feedback_delay() + options.extra_delay);
+    const double tau = static_cast<double>(delay_steps_for(effective_feedback_delay(d), T)) * T;
+    d.feedback_delay = std::max(T, tau + options.extra_delay);
     d.feedback_gain *= options.gain_scale;
   }
   // hold the start: one waypoint there, a small swing, no gusts, no noise
@@ -675,7 +675,7 @@ TuneResult tune_damping(const Config& config, const TuneOptions& options) {
     for (const Candidate& k : grid) {
       c.controller.damping.feedback_gain = k.gain;
       c.controller.damping.feedback_delay = k.delay;
-      auto stable = [&](Config x, const LoopAnalysisOptions& o) {
+      auto stable = [&](const Config& x, const LoopAnalysisOptions& o) {
         const LoopAnalysis a = analyze_from(x, o, false, &open.model);
         ++t.evaluated;
         return a.model.valid && a.stable;

@@ -13,16 +13,15 @@ void AngleRateFilter::reset(const Vec2& angles, const Vec2& rates) {
   rates_ = rates;
 }
 
-bool AngleRateFilter::update(const Vec2& angles) {
-  if (!angles.allFinite()) return false;
-  rates_ = alpha_ * rates_ + (1.0 - alpha_) * (angles - previous_) / dt_;
-  previous_ = angles;
-  return true;
-}
+bool AngleRateFilter::update(const Vec2& angles) { return step(angles, alpha_, dt_); }
 
 bool AngleRateFilter::update(const Vec2& angles, double dt) {
-  if (!angles.allFinite() || !std::isfinite(dt) || !(dt > 0.0)) return false;
-  const double a = std::exp(-2.0 * std::numbers::pi * cutoff_ * dt);
+  if (!std::isfinite(dt) || !(dt > 0.0)) return false;
+  return step(angles, std::exp(-2.0 * std::numbers::pi * cutoff_ * dt), dt);
+}
+
+bool AngleRateFilter::step(const Vec2& angles, double a, double dt) {
+  if (!angles.allFinite()) return false;
   rates_ = a * rates_ + (1.0 - a) * (angles - previous_) / dt;
   previous_ = angles;
   return true;

@@ -8,10 +8,14 @@ namespace slung {
 
 double default_feedback_delay(double omega_d) { return 0.325 * 2.0 * std::numbers::pi / omega_d; }
 
+std::size_t delay_steps_for(double delay, double dt) {
+  return static_cast<std::size_t>(std::max(1.0, std::round(delay / dt)));
+}
+
 DelayedFeedback::DelayedFeedback(double gain, double delay, double length, double dt,
                                  double smoothing)
     : gain_(gain), length_(length), dt_(dt) {
-  delay_steps_ = static_cast<std::size_t>(std::max(1.0, std::round(delay / dt)));
+  delay_steps_ = delay_steps_for(delay, dt);
   m_ = static_cast<std::size_t>(std::max(1.0, std::round(smoothing / dt)));
   m_ = std::min(m_, delay_steps_);
   ring_.resize(delay_steps_ + m_ + 1);

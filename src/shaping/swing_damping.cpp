@@ -81,6 +81,11 @@ void swing_tuning(double length, double load_mass, double damping, double gravit
   zeta = swing_damping_ratio(length, load_mass, damping, omega_n);
 }
 
+double effective_feedback_delay(const SwingDampingParams& p) {
+  if (p.feedback_delay > 0.0) return p.feedback_delay;
+  return default_feedback_delay(p.omega_n * std::sqrt(1.0 - p.zeta * p.zeta));  // (64)
+}
+
 Vec2 quasi_static_direction(const Vec3& a, double gravity) {
   const Vec3 apparent = gravity * Vec3::UnitZ() - a;
   const double norm = apparent.norm();
@@ -93,16 +98,19 @@ Vec2 quasi_static_direction(const Vec3& a, double gravity) {
 
 namespace {
 
-double effective_delay(const SwingDampingParams& p) {
-  if (p.feedback_delay > 0.0) return p.feedback_delay;
-  return default_feedback_delay(p.omega_n * std::sqrt(1.0 - p.zeta * p.zeta));  // (64)
-}
-
 ShaperImpulses shaper_for(const SwingDampingParams& p, ShaperType type) {
   return design_shaper(type, p.omega_n, p.zeta, p.ei_tolerance);
 }
 
 int index_of(ShaperType type) { return static_cast<int>(type); }
+
+// r, dr, ddr of a feedback offset, weighted, onto a reference sample
+void add_offset(ReferenceSample& to, double weight, const ReferenceSample& offset) {
+  if (weight == 0.0) return;
+  to.r += weight * offset.r;
+  to.dr += weight * offset.dr;
+  to.ddr += weight * offset.ddr;
+}
 
 // move a blend progress towards its target by one step
 double ramp(double value, bool on, double step) {
@@ -118,10 +126,10 @@ SwingDampingGenerator::SwingDampingGenerator(const SwingDampingParams& params, d
       shapers_{InputShaper(shaper_for(params, ShaperType::kZV), dt),
                InputShaper(shaper_for(params, ShaperType::kZVD), dt),
                InputShaper(shaper_for(params, ShaperType::kEI), dt)},
-      feedback_filter_(params.feedback_gain, effective_delay(params), params.feedback_length, dt,
-                       params.feedback_smoothing),
-      motion_filter_(params.feedback_gain, effective_delay(params), params.feedback_length, dt,
-                     params.feedback_smoothing),
+      feedback_filter_(params.feedback_gain, effective_feedback_delay(params),
+                       params.feedback_length, dt, params.feedback_smoothing),
+      motion_filter_(params.feedback_gain, effective_feedback_delay(params), params.feedback_length,
+                     dt, params.feedback_smoothing),
       schedule_(params.sigmoid, dt),
       washout_alpha_(params.motion_washout > 0.0
                          ? params.motion_washout / (params.motion_washout + dt)
@@ -205,17 +213,9 @@ const ReferenceSample& SwingDampingGenerator::update(const ReferenceSample& nomi
   const double w_dfm = smoothstep(blend_motion_);
   gain_ = w_df + w_dfm;
   out_ = shaped_;
-  if (w_df != 0.0) {
-    out_.r += w_df * feedback_.r;
-    out_.dr += w_df * feedback_.dr;
-    out_.ddr += w_df * feedback_.ddr;
-  }
-  if (w_dfm != 0.0) {
-    out_.r += w_dfm * motion.r;
-    out_.dr += w_dfm * motion.dr;
-    out_.ddr += w_dfm * motion.ddr;
-    if (w_df == 0.0) feedback_ = motion;  // xi_D as logged: what is fed back
-  }
+  add_offset(out_, w_df, feedback_);
+  add_offset(out_, w_dfm, motion);
+  if (w_dfm != 0.0 && w_df == 0.0) feedback_ = motion;  // xi_D as logged: what is fed back
   return out_;
 }
 

@@ -27,6 +27,7 @@ class AngleRateFilter {
   const Vec2& rates() const { return rates_; }  ///< [rad/s]
 
  private:
+  bool step(const Vec2& angles, double a, double dt);  // the difference through the low-pass
   double cutoff_ = 0.0, alpha_ = 0.0, dt_ = 1.0;
   Vec2 previous_ = Vec2::Zero(), rates_ = Vec2::Zero();
 };

@@ -25,6 +25,10 @@ namespace slung {
 /// tau_d of eq. (64) [s] for a damped swing frequency w_d [rad/s].
 double default_feedback_delay(double omega_d);
 
+/// The delay a DelayedFeedback applies for a requested delay [s] at period dt [s]: whole
+/// periods, at least one.
+std::size_t delay_steps_for(double delay, double dt);
+
 class DelayedFeedback {
  public:
   /// gain G_d [-], delay tau_d [s], cable length L [m] of (63), control period dt [s], and

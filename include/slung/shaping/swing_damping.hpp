@@ -84,6 +84,10 @@ double swing_damping_ratio(double length, double load_mass, double damping, doub
 void swing_tuning(double length, double load_mass, double damping, double gravity, double& omega_n,
                   double& zeta);
 
+/// tau_d the generator's feedback uses before rounding [s]: feedback_delay, or eq. (64)
+/// from omega_n and zeta when it is 0.
+double effective_feedback_delay(const SwingDampingParams& params);
+
 class SwingDampingGenerator {
  public:
   /// Allocates the delay lines once; dt is the control period [s].
