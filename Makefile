@@ -22,6 +22,11 @@ deps:
 	  echo "installing:$$missing"; \
 	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; \
 	fi
+	@# npm packages (tools/web/package-lock.json): three.js for the replay page, the tests' MCAP
+	@# reader and Chromium driver
+	@cmp -s tools/web/package-lock.json tools/web/node_modules/.slung-installed || \
+	  { npm ci --prefix tools/web --no-audit --no-fund --loglevel=error && \
+	    cp tools/web/package-lock.json tools/web/node_modules/.slung-installed; }
 
 configure: deps
 	@[ -f $(BUILD)/build.ninja ] || cmake --preset $(PRESET) -DSLUNG_WERROR=ON

@@ -102,6 +102,10 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   # (serial: the hostile-autopilot cases time their stops in real time)
   slung_python_tests(trust ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_trust.py
     ENVIRONMENT "${cli};MPLBACKEND=Agg" RUN_SERIAL TIMEOUT 300)
+  # log.mcap read back by the official MCAP library (@mcap/core, npm: tools/web) and checked
+  # against log.csv
+  slung_python_tests(mcap ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_mcap.py
+    ENVIRONMENT "${cli};WEB_DIR=${PROJECT_SOURCE_DIR}/tools/web" TIMEOUT 300)
   # slung sweep: identical results over threads / MPI ranks / shards, distributions, resume
   # after a kill, failures as rows, bad specs
   slung_python_tests(sweep ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_sweep.py

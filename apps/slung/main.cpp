@@ -45,6 +45,8 @@ constexpr const char* kRunFooter =
                 steps with a fault status), with status_reason and status_time_s.
   log.mat       with --format mat or both: the same log as a MATLAB v5 file, one double
                 column vector per log column (load('log.mat'); plot(t_s, p_n_m)).
+  log.mcap      with --format mcap (e.g. --format csv,mcap): the log as MCAP for Foxglove
+                (3D: /tf and /slung/scene; plots: /slung/log.<column>) and PlotJuggler.
   scenario.yaml the effective scenario after --set, readable by `slung run`; values left
                 at auto stay auto, so re-running it with another cable re-derives them.
   resolved.yaml what resolve() derived (damping tuning, Dryden altitude, hover force, steps).
@@ -62,23 +64,12 @@ and reason are in summary.json and the table, and its metrics are shown as - / n
 unreadable file, output directory not writable), with a one-line message naming the
 field, the value and the allowed range, and no output written.)";
 
-slung::io::LogFormat parse_format(const std::string& f) {
-  if (f == "csv") return slung::io::LogFormat::kCsv;
-  if (f == "mat") return slung::io::LogFormat::kMat;
-  if (f == "both") return slung::io::LogFormat::kBoth;
-  throw slung::io::ScenarioError("--format " + f + ": expected csv, mat or both");
-}
-
 // exit status of run/compare when a run diverged or faulted (its outputs are written)
 constexpr int kExitRunFailed = 5;
 
 int cmd_run(const std::vector<std::string>& files, const std::vector<std::string>& sets,
             const std::string& out, bool no_log, const std::string& format_text) {
-  const slung::io::LogFormat format = parse_format(format_text);
-  if (format != slung::io::LogFormat::kCsv && !slung::io::mat_export_available())
-    throw slung::io::OutputError(
-        "--format " + format_text +
-        ": this slung was built without libmatio (install libmatio-dev and rebuild)");
+  const slung::io::LogFormat format = slung::io::parse_log_format(format_text);
   // validate everything before writing anything
   std::vector<slung::Scenario> scenarios;
   for (const auto& f : files) scenarios.push_back(slung::io::load_scenario(f, sets));
@@ -101,10 +92,7 @@ int cmd_run(const std::vector<std::string>& files, const std::vector<std::string
   std::fputs(slung::io::metrics_table(rows).c_str(), stdout);
   for (std::size_t i = 0; i < dirs.size(); ++i)
     std::printf("wrote %s/{%ssummary.json,scenario.yaml,resolved.yaml}\n", dirs[i].string().c_str(),
-                no_log                                 ? ""
-                : format == slung::io::LogFormat::kCsv ? "log.csv,"
-                : format == slung::io::LogFormat::kMat ? "log.mat,"
-                                                       : "log.csv,log.mat,");
+                no_log ? "" : format.files().c_str());
   for (const auto& [name, m] : rows)
     if (m.status != slung::RunStatus::kCompleted) return kExitRunFailed;
   return 0;
@@ -557,7 +545,8 @@ int run_main(int argc, char** argv) {
   std::string format = "csv";
   run->add_option(
          "--format", format,
-         "Log format: csv (log.csv), mat (log.mat, MATLAB v5: one variable per column), both")
+         "Log formats, a comma list: csv (log.csv), mat (log.mat, MATLAB v5: one variable per "
+         "column), mcap (log.mcap, for Foxglove and PlotJuggler); both = csv,mat")
       ->capture_default_str();
   run->footer(kRunFooter);
 

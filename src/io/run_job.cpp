@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "slung/io/log_csv.hpp"
+#include "slung/io/log_mcap.hpp"
 #include "slung/io/scenario_yaml.hpp"
 
 namespace slung::io {
@@ -47,28 +48,67 @@ void prepare_output_directory(const std::filesystem::path& dir) {
   std::filesystem::remove(probe, ec);
 }
 
+std::string LogFormat::files() const {
+  std::string out;
+  if (csv) out += "log.csv,";
+  if (mat) out += "log.mat,";
+  if (mcap) out += "log.mcap,";
+  return out;
+}
+
+LogFormat parse_log_format(const std::string& text) {
+  LogFormat f;
+  f.csv = false;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t comma = std::min(text.find(',', start), text.size());
+    const std::string item = text.substr(start, comma - start);
+    if (item == "csv")
+      f.csv = true;
+    else if (item == "mat")
+      f.mat = true;
+    else if (item == "mcap")
+      f.mcap = true;
+    else if (item == "both")
+      f.csv = f.mat = true;
+    else
+      throw ScenarioError("--format " + text + ": '" + item +
+                          "' is not a log format (a comma list of csv, mat, mcap; or both)");
+    start = comma + 1;
+  }
+  if (f.mat && !mat_export_available())
+    throw OutputError("--format " + text +
+                      ": this slung was built without libmatio (install libmatio-dev and rebuild)");
+  return f;
+}
+
 RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::path& dir,
                             bool write_log, LogFormat format) {
-  const bool csv = write_log && format != LogFormat::kMat;
-  const bool mat = write_log && format != LogFormat::kCsv;
+  const bool csv = write_log && format.csv;
+  const bool mat = write_log && format.mat;
+  const bool mcap = write_log && format.mcap;
   if (mat && !mat_export_available())
     throw OutputError(
         "--format mat: this slung was built without libmatio (install libmatio-dev and rebuild)");
   const Config config = resolve(scenario);
   // what a run writes, cleared first: no stale log or figures next to the new summary
-  remove_owned(dir,
-               {"log.csv", "log.mat", "summary.json", "scenario.yaml", "resolved.yaml", "figures"});
+  remove_owned(dir, {"log.csv", "log.mat", "log.mcap", "summary.json", "scenario.yaml",
+                     "resolved.yaml", "figures"});
   std::optional<CsvLogWriter> log;
   if (csv) log.emplace(dir / "log.csv");
+  std::optional<McapLogWriter> mcap_log;
+  if (mcap) mcap_log.emplace(dir / "log.mcap", config);
   std::vector<StepRecord> records;
   if (mat) records.reserve(config.steps + 1);
   RunMetrics m;
-  if (log || mat) {
+  if (log || mat || mcap_log) {
     m = run(config, [&](const StepRecord& r) {
       if (log) log->write(r);
+      if (mcap_log) mcap_log->write(r);
       if (mat) records.push_back(r);
     });
     if (mat) write_mat_log(dir / "log.mat", records);
+    if (mcap_log) mcap_log->close();
     if (log) log->close();
   } else {
     m = run(config);
@@ -119,16 +159,31 @@ constexpr Column kBenchmarkColumns[] = {
     {"swing_peak_deg", "%.2f"},           {"swing_residual_rms_deg", "%.3f"},
     {"oscillation_rms_deg", "%.3f"},      {"tilt_rms_deg", "%.2f"},
     {"thrust_dev_rms_pct", "%.2f", 10},   {"saturation_time_s", "%.2f"}};
-constexpr const char* kCompareKeys[] = {
-    "swing_peak_deg",       "swing_residual_rms_deg", "swing_residual_max_deg",
-    "swing_settle_time_s",  "tracking_error_mean_m",  "tracking_error_max_m",
-    "tracking_error_rms_m", "final_position_error_m", "reference_speed_peak_mps",
-    "arrival_lag_s",        "wind_estimate_error_N",  "swing_rms_deg",
-    "nominal_error_mean_m", "nominal_error_max_m",    "load_error_mean_m",
-    "load_error_max_m",     "time_to_goal_s",         "oscillation_rms_deg",
-    "swing_deflection_deg", "swing_band_amplitude_deg", "swing_band_frequency_rad_s",
-    "tilt_rms_deg",         "tilt_max_deg",           "thrust_dev_rms_pct",
-    "saturation_time_s"};
+constexpr const char* kCompareKeys[] = {"swing_peak_deg",
+                                        "swing_residual_rms_deg",
+                                        "swing_residual_max_deg",
+                                        "swing_settle_time_s",
+                                        "tracking_error_mean_m",
+                                        "tracking_error_max_m",
+                                        "tracking_error_rms_m",
+                                        "final_position_error_m",
+                                        "reference_speed_peak_mps",
+                                        "arrival_lag_s",
+                                        "wind_estimate_error_N",
+                                        "swing_rms_deg",
+                                        "nominal_error_mean_m",
+                                        "nominal_error_max_m",
+                                        "load_error_mean_m",
+                                        "load_error_max_m",
+                                        "time_to_goal_s",
+                                        "oscillation_rms_deg",
+                                        "swing_deflection_deg",
+                                        "swing_band_amplitude_deg",
+                                        "swing_band_frequency_rad_s",
+                                        "tilt_rms_deg",
+                                        "tilt_max_deg",
+                                        "thrust_dev_rms_pct",
+                                        "saturation_time_s"};
 
 const MetricInfo& metric(const char* name) {
   const MetricInfo* m = find_metric(name);

@@ -19,8 +19,16 @@ class OutputError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-/// Log formats of `slung run --format`.
-enum class LogFormat { kCsv, kMat, kBoth };
+/// Log formats of `slung run --format`: any of log.csv, log.mat, log.mcap.
+struct LogFormat {
+  bool csv = true, mat = false, mcap = false;
+  /// "csv,mcap" (a comma list of csv, mat, mcap; "both" = csv,mat), as the file names.
+  std::string files() const;
+};
+
+/// Parse --format: a comma list of csv, mat and mcap, or "both" (csv and mat). Throws
+/// ScenarioError naming the text and the choices; OutputError for mat without libmatio.
+LogFormat parse_log_format(const std::string& text);
 
 /// A scenario name as one safe folder name: characters other than letters, digits, '.', '_',
 /// '-' and '+' become '_', and "", "." and ".." become "_" (so outputs stay under --out).
@@ -29,10 +37,11 @@ std::string safe_file_name(const std::string& name);
 /// Create `dir` (and parents) and check that a file can be written there; throws OutputError.
 void prepare_output_directory(const std::filesystem::path& dir);
 
-/// Run one scenario, writing DIR/log.csv (when write_log), DIR/summary.json and
+/// Run one scenario, writing the log (when write_log: log.csv, log.mat, log.mcap as format
+/// says), DIR/summary.json and
 /// DIR/scenario.yaml (the effective scenario). Returns the metrics.
 RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::path& dir,
-                            bool write_log = true, LogFormat format = LogFormat::kCsv);
+                            bool write_log = true, LogFormat format = {});
 
 /// summary.json content.
 std::string summary_json(const Scenario& scenario, const RunMetrics& metrics);
