@@ -170,7 +170,7 @@ class MatTest(Base):
         self.assertTrue(os.path.exists(os.path.join(only, "log.mat")))
         r = slung("run", STEP, "--format", "xlsx", "--out", os.path.join(self.tmp, "x"))
         self.assertEqual(r.returncode, 2)
-        self.assertIn("expected csv, mat or both", r.stderr)
+        self.assertIn("'xlsx' is not a log format (a comma list of csv, mat, mcap; or both)", r.stderr)
 
 
 if __name__ == "__main__":

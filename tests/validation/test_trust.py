@@ -168,7 +168,7 @@ class Outputs(Case):
 
     def test_a_log_that_does_not_fit_is_absent_not_cut(self):
         with SmallDisk(self.out("disk"), "200k") as disk:
-            for fmt, name in (("csv", "log.csv"), ("mat", "log.mat")):
+            for fmt, name in (("csv", "log.csv"), ("mat", "log.mat"), ("mcap", "log.mcap")):
                 out = os.path.join(disk.path, fmt)
                 r = slung("run", STEP, "--out", out, "--format", fmt)
                 self.assert_write_error(r)
