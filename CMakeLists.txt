@@ -12,6 +12,7 @@ option(SLUNG_SANITIZE "Build with address and undefined-behaviour sanitizers" OF
 option(SLUNG_BUILD_TESTS "Build the test suite" ON)
 option(SLUNG_BUILD_BENCH "Build the benchmarks" ON)
 option(SLUNG_BUILD_APPS "Build the slung command-line tool" ON)
+option(SLUNG_BUILD_PYTHON "Build the Python bindings (pybind11)" ON)
 
 if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
   set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
@@ -87,6 +88,7 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/atomic_file.cpp
   )
   add_library(slung::io ALIAS slung_io)
+  set_target_properties(slung_io PROPERTIES POSITION_INDEPENDENT_CODE ON)  # the Python module links it
   target_include_directories(slung_io PUBLIC
     $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
@@ -111,6 +113,7 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
   # campaigns: sweeps, shards, resume (slung sweep)
   add_library(slung_campaign src/campaign/sweep.cpp src/campaign/campaign.cpp)
   add_library(slung::campaign ALIAS slung_campaign)
+  set_target_properties(slung_campaign PROPERTIES POSITION_INDEPENDENT_CODE ON)
   target_link_libraries(slung_campaign PUBLIC slung_io PRIVATE yaml-cpp nlohmann_json::nlohmann_json
                         $<BUILD_INTERFACE:slung_warnings>)
   target_compile_definitions(slung_campaign PRIVATE SLUNG_VERSION="${PROJECT_VERSION}")
@@ -140,6 +143,10 @@ if(SLUNG_BUILD_APPS)
   target_link_libraries(slung_cli PRIVATE slung_io slung_campaign slung_flight CLI11::CLI11 slung_warnings)
   target_compile_definitions(slung_cli PRIVATE SLUNG_VERSION="${PROJECT_VERSION}"
     SLUNG_TOOLS_DIR="${PROJECT_SOURCE_DIR}/tools" SLUNG_PYTHON="/usr/bin/python3")
+endif()
+
+if(SLUNG_BUILD_PYTHON AND (SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS))
+  add_subdirectory(python)
 endif()
 
 if(SLUNG_BUILD_TESTS)

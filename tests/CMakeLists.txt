@@ -106,6 +106,11 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   # against log.csv
   slung_python_tests(mcap ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_mcap.py
     ENVIRONMENT "${cli};WEB_DIR=${PROJECT_SOURCE_DIR}/tools/web" TIMEOUT 300)
+  # the Python bindings against the CLI, bit for bit; the example and docs/python.md run
+  if(TARGET slung_python)
+    slung_python_tests(python ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_python.py
+      ENVIRONMENT "${cli};PYTHONPATH=${SLUNG_PYTHON_PATH}" TIMEOUT 300)
+  endif()
   # slung sweep: identical results over threads / MPI ranks / shards, distributions, resume
   # after a kill, failures as rows, bad specs
   slung_python_tests(sweep ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_sweep.py

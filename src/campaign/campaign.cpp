@@ -126,13 +126,7 @@ void mpi_gather(const std::vector<RunRow>& rows, int rank, int size, const fs::p
 
 }  // namespace
 
-CampaignResult run_campaign(const CampaignRequest& c) {
-  int rank = 0, size = 1;
-  mpi_rank(rank, size);
-  CampaignResult result;
-  result.root = rank == 0;
-
-  // the campaign, validated before anything is written
+SweepPlan make_plan(const CampaignRequest& c) {
   SweepPlan plan;
   plan.scenario_file = c.scenario_file;
   plan.scenario_text = io::read_scenario_text(c.scenario_file);
@@ -161,6 +155,17 @@ CampaignResult run_campaign(const CampaignRequest& c) {
   (void)io::parse_scenario(plan.scenario_text, plan.sets, c.scenario_file,
                            fs::path(c.scenario_file).stem().string(),
                            fs::path(c.scenario_file).parent_path());
+  return plan;
+}
+
+CampaignResult run_campaign(const CampaignRequest& c) {
+  int rank = 0, size = 1;
+  mpi_rank(rank, size);
+  CampaignResult result;
+  result.root = rank == 0;
+
+  // the campaign, validated before anything is written
+  const SweepPlan plan = make_plan(c);
   SweepOptions o;
   o.threads = c.threads > 0 ? c.threads : std::max(1u, std::thread::hardware_concurrency());
   o.resume = c.resume;

@@ -43,6 +43,11 @@ std::uint64_t stable_hash(const std::string& text);
 std::string plan_json(const SweepPlan& plan, const std::vector<std::string>& vary,
                       const std::vector<std::string>& grid);
 
+/// The campaign's plan (the scenario file read, every --vary / --grid parsed, the size and
+/// thread count bounded, the base scenario checked); throws io::ScenarioError naming the
+/// argument. run_campaign() and the Python bindings start here.
+SweepPlan make_plan(const CampaignRequest& request);
+
 /// Run the campaign; throws io::ScenarioError (bad request) or io::OutputError (DIR).
 CampaignResult run_campaign(const CampaignRequest& request);
 

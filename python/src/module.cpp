@@ -1,0 +1,615 @@
+// slung's Python bindings (pybind11): the native part, `slung._slung`. The package
+// python/slung/__init__.py wraps it with documented, typed functions and classes; this file
+// only converts. Runs release the GIL; a Python controller takes it back for its own step.
+
+#include <pybind11/numpy.h>
+#include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
+
+#include <atomic>
+#include <cmath>
+#include <exception>
+#include <memory>
+#include <mutex>
+#include <thread>
+
+#include "slung/analysis/metrics.hpp"
+#include "slung/campaign/campaign.hpp"
+#include "slung/campaign/sweep.hpp"
+#include "slung/control/controllers.hpp"
+#include "slung/control/force_to_attitude.hpp"
+#include "slung/io/atomic_file.hpp"
+#include "slung/io/log_csv.hpp"
+#include "slung/io/run_job.hpp"
+#include "slung/io/scenario_yaml.hpp"
+#include "slung/model/plant.hpp"
+#include "slung/shaping/swing_damping.hpp"
+#include "slung/sim/simulator.hpp"
+
+namespace py = pybind11;
+using namespace slung;
+
+namespace {
+
+py::array_t<double> vec(const Eigen::VectorXd& v) {
+  py::array_t<double> a(v.size());
+  for (Eigen::Index i = 0; i < v.size(); ++i) a.mutable_at(i) = v(i);
+  return a;
+}
+
+Vec3 vec3_from(const py::handle& h, const char* what) {
+  const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(h);
+  if (!a || a.ndim() != 1 || a.shape(0) != 3)
+    throw py::value_error(std::string(what) + ": expected 3 numbers");
+  const Vec3 v(a.at(0), a.at(1), a.at(2));
+  if (!v.allFinite()) throw py::value_error(std::string(what) + ": not finite");
+  return v;
+}
+
+// metrics as summary.json has them: None where a value is not finite, and the results of a
+// run that did not complete as None
+py::dict metrics_dict(const RunMetrics& m) {
+  py::dict d;
+  const bool completed = m.status == RunStatus::kCompleted;
+  for (const MetricInfo& info : metric_table()) {
+    const double v = info.get(m);
+    d[info.name] = (completed || !info.result) && std::isfinite(v) ? py::object(py::float_(v))
+                                                                   : py::object(py::none());
+  }
+  d["status"] = to_string(m.status);
+  d["status_reason"] = m.status_reason;
+  d["status_time_s"] =
+      std::isfinite(m.status_time_s) ? py::object(py::float_(m.status_time_s)) : py::none();
+  return d;
+}
+
+// the log, column by column, as NumPy arrays named as in log.csv
+struct LogBuffer {
+  std::vector<double> values;  // row-major
+  std::size_t rows = 0;
+  void add(const StepRecord& r) {
+    io::log_values(r, values);
+    ++rows;
+  }
+  py::dict to_dict() const {
+    py::dict d;
+    const auto& cols = io::log_columns();
+    const std::size_t n = cols.size();
+    for (std::size_t c = 0; c < n; ++c) {
+      py::array_t<double> a(static_cast<py::ssize_t>(rows));
+      auto w = a.mutable_unchecked<1>();
+      for (std::size_t i = 0; i < rows; ++i) w(static_cast<py::ssize_t>(i)) = values[i * n + c];
+      d[cols[c].name.c_str()] = a;
+    }
+    return d;
+  }
+};
+
+py::dict record_dict(const StepRecord& r) {
+  std::vector<double> v;
+  io::log_values(r, v);
+  py::dict d;
+  const auto& cols = io::log_columns();
+  for (std::size_t i = 0; i < cols.size(); ++i) d[cols[i].name.c_str()] = v[i];
+  return d;
+}
+
+py::dict state_dict(const PlantState& s, double length) {
+  const LoadAngles a = load_angles(s);
+  py::dict d;
+  d["p_N"] = vec(s.p_N);
+  d["v_N"] = vec(s.v_N);
+  d["n_N"] = vec(s.n_N);
+  d["n_dot_N"] = vec(s.n_dot_N);
+  d["load_p_N"] = vec(s.p_N + length * s.n_N);
+  d["phi_L"] = a.phi;
+  d["theta_L"] = a.theta;
+  d["dphi_L"] = a.phi_dot;
+  d["dtheta_L"] = a.theta_dot;
+  return d;
+}
+
+py::dict measurement_dict(const Measurement& m) {
+  py::dict d;
+  d["p_N"] = vec(m.p_N);
+  d["v_N"] = vec(m.v_N);
+  d["phi_L"] = m.load.phi;
+  d["theta_L"] = m.load.theta;
+  d["dphi_L"] = m.load.phi_dot;
+  d["dtheta_L"] = m.load.theta_dot;
+  d["load_valid"] = m.load_valid;
+  d["payload_p_N"] = vec(m.payload_p_N);
+  d["payload_v_N"] = vec(m.payload_v_N);
+  d["payload_valid"] = m.payload_valid;
+  return d;
+}
+
+py::dict reference_dict(const ReferenceSample& r) {
+  py::dict d;
+  d["r"] = vec(r.r);
+  d["dr"] = vec(r.dr);
+  d["ddr"] = vec(r.ddr);
+  d["dddr"] = vec(r.dddr);
+  return d;
+}
+
+// ---- a position controller written in Python ----------------------------------------------
+
+// Calls obj.step(input: dict, dt) -> force (3 numbers, NED, N), and obj.start(input) if it
+// has one. An exception in Python is kept (the step holds its last force, status
+// numerical_failure) and raised again by the Simulator's step(); a force that is not three
+// finite numbers holds the last force with status invalid_input.
+class PythonController final : public Controller {
+ public:
+  explicit PythonController(py::object obj) : obj_(std::move(obj)) {}
+  ~PythonController() override {
+    py::gil_scoped_acquire gil;
+    obj_ = py::object();
+  }
+  void start(const ControllerInput& initial) override {
+    py::gil_scoped_acquire gil;
+    last_ = Vec3::Zero();
+    if (!py::hasattr(obj_, "start")) return;
+    try {
+      obj_.attr("start")(input_dict(initial));
+    } catch (py::error_already_set& e) {
+      keep(e);
+    }
+  }
+  ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& out) override {
+    py::gil_scoped_acquire gil;
+    ControlStatus status = ControlStatus::kOk;
+    if (error_) {
+      status = ControlStatus::kNumericalFailure;
+    } else {
+      try {
+        py::object f = obj_.attr("step")(input_dict(input), dt);
+        const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(f);
+        if (a && a.ndim() == 1 && a.shape(0) == 3 && Vec3(a.at(0), a.at(1), a.at(2)).allFinite())
+          last_ = Vec3(a.at(0), a.at(1), a.at(2));
+        else
+          status = ControlStatus::kInvalidInput;
+      } catch (py::error_already_set& e) {
+        keep(e);
+        status = ControlStatus::kNumericalFailure;
+      }
+    }
+    out.force_N = last_;
+    out.position_error = input.eta.head<3>() - input.reference.r;
+    out.status = status;
+    return status;
+  }
+  const char* name() const override { return "python"; }
+  bool failed() const { return error_ != nullptr; }
+  // raise a kept Python exception (with the GIL held)
+  void rethrow() {
+    if (!error_) return;
+    std::exception_ptr e = error_;
+    error_ = nullptr;
+    std::rethrow_exception(e);
+  }
+
+ private:
+  void keep(py::error_already_set& e) {
+    if (!error_) error_ = std::make_exception_ptr(std::move(e));
+  }
+  static py::dict input_dict(const ControllerInput& in) {
+    py::dict d;
+    d["t"] = in.t;
+    d["p_N"] = vec(in.eta.head<3>());
+    d["v_N"] = vec(in.nu.head<3>());
+    d["phi_L"] = in.eta(3);
+    d["theta_L"] = in.eta(4);
+    d["dphi_L"] = in.nu(3);
+    d["dtheta_L"] = in.nu(4);
+    d["payload_p_N"] = vec(in.payload_p_N);
+    d["payload_v_N"] = vec(in.payload_v_N);
+    d["reference"] = reference_dict(in.reference);
+    return d;
+  }
+  py::object obj_;
+  Vec3 last_ = Vec3::Zero();
+  std::exception_ptr error_;
+};
+
+// ---- the step-wise simulator -------------------------------------------------------------
+
+class PySimulator {
+ public:
+  PySimulator(const Scenario& scenario, py::object controller) : config_(resolve(scenario)) {
+    if (!controller.is_none()) {
+      auto c = std::make_unique<PythonController>(controller);
+      python_ = c.get();
+      sim_ = std::make_unique<Simulator>(config_, std::move(c));
+    } else {
+      sim_ = std::make_unique<Simulator>(config_);
+    }
+    reset();
+  }
+  void reset() {
+    sim_->reset();
+    acc_.emplace(config_.analysis);
+    status_ = RunStatus::kCompleted;
+    reason_ = "";
+    at_ = std::numeric_limits<double>::quiet_NaN();
+    stepped_ = false;
+  }
+  bool done() const { return sim_->done() || status_ == RunStatus::kDiverged; }
+  // one control step: the record of t_k as a dict of log columns; None when done
+  py::object step() {
+    if (done()) return py::none();
+    const StepRecord* r = nullptr;
+    {
+      py::gil_scoped_release release;
+      r = &sim_->step();
+    }
+    if (python_) python_->rethrow();
+    stepped_ = true;
+    add(*r);
+    return record_dict(*r);
+  }
+  // steps to the end: (log of the remaining steps, metrics of the whole run)
+  py::tuple run(bool log) {
+    LogBuffer buffer;
+    {
+      py::gil_scoped_release release;
+      while (!done()) {
+        const StepRecord& r = sim_->step();
+        if (python_ && python_->failed()) break;
+        stepped_ = true;
+        add(r);
+        if (log) buffer.add(r);
+      }
+    }
+    if (python_) python_->rethrow();
+    return py::make_tuple(buffer.to_dict(), metrics());
+  }
+  py::dict metrics() const {
+    RunMetrics m = acc_->finish();
+    RunStatus status = status_;
+    const char* reason = reason_;
+    if (status == RunStatus::kCompleted && m.controller_faults > 0) {
+      status = RunStatus::kFaulted;
+      reason = "control steps with a fault status";
+    }
+    m.status = status;
+    m.status_reason = reason;
+    m.status_time_s = at_;
+    return metrics_dict(m);
+  }
+  py::object record() const {
+    if (!stepped_) return py::none();
+    return record_dict(sim_->loop().record());
+  }
+  py::dict state() const {
+    const StepRecord& r = sim_->loop().record();
+    py::dict d = state_dict(r.plant, config_.vehicle.system.load.length);
+    d["t"] = r.t;
+    return d;
+  }
+  py::object measurement() const {
+    if (!stepped_) return py::none();
+    return measurement_dict(sim_->loop().record().measured);
+  }
+  void set_damping_mode(const std::string& name) {
+    const auto mode = parse_damping_mode(name);
+    if (!mode)
+      throw io::ScenarioError("damping mode '" + name + "' is not one (" + damping_mode_grammar() +
+                              ")");
+    sim_->set_damping_mode(*mode);
+  }
+  double time() const { return stepped_ ? sim_->loop().record().t : 0.0; }
+  double control_period() const { return config_.control_period; }
+  std::size_t steps() const { return config_.steps; }
+  std::string resolved_yaml() const { return io::resolved_to_yaml(config_); }
+
+ private:
+  void add(const StepRecord& r) {
+    acc_->add(r);
+    if (const char* why = divergence_of(r, config_.analysis.divergence)) {
+      status_ = RunStatus::kDiverged;
+      reason_ = why;
+      at_ = r.t;
+    }
+  }
+  Config config_;
+  std::unique_ptr<Simulator> sim_;
+  PythonController* python_ = nullptr;
+  std::optional<MetricsAccumulator> acc_;
+  RunStatus status_ = RunStatus::kCompleted;
+  const char* reason_ = "";
+  double at_ = 0.0;
+  bool stepped_ = false;
+};
+
+// ---- the vehicle alone: sense, then a command of the caller's ---------------------------
+
+class PyVehicle {
+ public:
+  explicit PyVehicle(const Scenario& scenario)
+      : config_(resolve(scenario)),
+        vehicle_(config_.vehicle, config_.sensors, config_.control_period) {
+    reset();
+  }
+  void reset() {
+    vehicle_.reset();
+    k_ = 0;
+    sensed_ = false;
+  }
+  py::dict sense() {
+    record_.k = k_;
+    record_.t = static_cast<double>(k_) * config_.control_period;
+    vehicle_.sense(record_);
+    sensed_ = true;
+    py::dict d = measurement_dict(record_.measured);
+    d["t"] = record_.t;
+    d["truth"] = state_dict(record_.plant, config_.vehicle.system.load.length);
+    return d;
+  }
+  // hold a force (NED, N) or an attitude set-point over one control period
+  py::dict actuate(py::object force, py::object attitude) {
+    if (!sensed_) throw py::value_error("actuate(): call sense() first, once per control step");
+    if (force.is_none() == attitude.is_none())
+      throw py::value_error(
+          "actuate(): give either force=[Fn, Fe, Fd] or attitude=(roll, pitch, "
+          "yaw, thrust)");
+    const AttitudeLimits& limits = config_.controller.attitude;
+    if (!force.is_none()) {
+      const Vec3 f = vec3_from(force, "force");
+      record_.control.force_N = f;
+      record_.attitude = force_to_attitude(f, config_.controller.yaw, limits);
+    } else {
+      const auto a =
+          py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(attitude);
+      if (!a || a.ndim() != 1 || a.shape(0) != 4)
+        throw py::value_error("attitude: expected (roll, pitch, yaw, thrust)");
+      AttitudeSetpoint s;
+      s.roll = a.at(0);
+      s.pitch = a.at(1);
+      s.yaw = a.at(2);
+      s.thrust = a.at(3);
+      if (!std::isfinite(s.roll) || !std::isfinite(s.pitch) || !std::isfinite(s.yaw) ||
+          !std::isfinite(s.thrust))
+        throw py::value_error("attitude: not finite");
+      if (s.thrust < limits.thrust_min || s.thrust > limits.thrust_max)
+        throw py::value_error("attitude: thrust " + std::to_string(s.thrust) + " is outside [" +
+                              std::to_string(limits.thrust_min) + ", " +
+                              std::to_string(limits.thrust_max) + "]");
+      s.thrust_force = s.thrust * thrust_coefficient(limits);
+      record_.attitude = s;
+      record_.control.force_N = attitude_to_force(s);
+    }
+    vehicle_.actuate(record_, false);
+    ++k_;
+    sensed_ = false;
+    py::dict d;
+    d["applied_force_N"] = vec(record_.applied_force_N);
+    d["wind_force_N"] = vec(record_.wind_force_N);
+    d["air_N"] = vec(record_.air_N);
+    d["attitude_rpy"] = vec(record_.attitude_rpy);
+    return d;
+  }
+  double time() const { return static_cast<double>(k_) * config_.control_period; }
+  double control_period() const { return config_.control_period; }
+  double hover_force() const { return config_.controller.attitude.hover_force; }
+  std::string plant() const {
+    return config_.vehicle.plant == PlantType::kAttitudeLoop ? "attitude_loop" : "ideal_force";
+  }
+
+ private:
+  Config config_;
+  SimulatedVehicle vehicle_;
+  StepRecord record_;
+  std::size_t k_ = 0;
+  bool sensed_ = false;
+};
+
+// ---- whole runs, on threads ---------------------------------------------------------------
+
+template <typename Job>
+void parallel(std::size_t n, std::size_t threads, Job&& job) {
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads = std::min(threads, std::max<std::size_t>(n, 1));
+  std::atomic<std::size_t> next{0};
+  std::exception_ptr error;
+  std::mutex lock;
+  auto worker = [&] {
+    for (std::size_t i; (i = next++) < n;) {
+      try {
+        job(i);
+      } catch (...) {
+        std::lock_guard<std::mutex> g(lock);
+        if (!error) error = std::current_exception();
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
+  worker();
+  for (auto& t : pool) t.join();
+  if (error) std::rethrow_exception(error);
+}
+
+py::tuple run_scenario_py(const Scenario& scenario, bool log) {
+  LogBuffer buffer;
+  RunMetrics m;
+  {
+    py::gil_scoped_release release;
+    const Config config = resolve(scenario);
+    if (log) buffer.values.reserve((config.steps + 1) * io::log_columns().size());
+    m = run(config, [&](const StepRecord& r) {
+      if (log) buffer.add(r);
+    });
+  }
+  return py::make_tuple(buffer.to_dict(), metrics_dict(m));
+}
+
+py::list compare_py(const Scenario& scenario, const std::vector<std::string>& modes,
+                    const std::vector<std::string>& controllers, std::size_t threads) {
+  for (const auto& name : modes)
+    if (!parse_damping_mode(name))
+      throw io::ScenarioError("modes: '" + name + "' is not a damping mode (" +
+                              damping_mode_grammar() + ")");
+  for (const auto& c : controllers)
+    if (!parse_feedback_controller(c))
+      throw io::ScenarioError("controllers: '" + c + "' is not a feedback controller (" +
+                              feedback_controller_list() + ")");
+  struct Job {
+    std::string controller, mode, label;
+    RunMetrics metrics;
+  };
+  std::vector<Job> jobs;
+  if (controllers.empty()) {
+    for (const auto& m : modes) jobs.push_back({to_string(scenario.controller_type), m, m, {}});
+  } else {
+    for (const auto& c : controllers)
+      for (const auto& m : modes) jobs.push_back({c, m, modes.size() == 1 ? c : c + "/" + m, {}});
+  }
+  {
+    py::gil_scoped_release release;
+    parallel(jobs.size(), threads, [&](std::size_t i) {
+      Scenario s = scenario;
+      s.damping.mode = *parse_damping_mode(jobs[i].mode);
+      s.controller_type = *parse_controller_type(jobs[i].controller);
+      s.name = scenario.name + "/" + jobs[i].label;
+      jobs[i].metrics = run_scenario(s);
+    });
+  }
+  py::list rows;
+  for (const Job& j : jobs) {
+    py::dict row = metrics_dict(j.metrics);
+    row["label"] = j.label;
+    row["controller"] = j.controller;
+    row["mode"] = j.mode;
+    rows.append(row);
+  }
+  return rows;
+}
+
+py::tuple sweep_py(const std::string& scenario_file, std::size_t runs, std::uint64_t seed,
+                   const std::vector<std::string>& vary, const std::vector<std::string>& grid,
+                   const std::vector<std::string>& sets, std::size_t threads) {
+  campaign::CampaignRequest request;
+  request.scenario_file = scenario_file;
+  request.runs = runs;
+  request.seed = seed;
+  request.vary = vary;
+  request.grid = grid;
+  request.sets = sets;
+  request.threads = threads;
+  const campaign::SweepPlan plan = campaign::make_plan(request);
+  std::vector<campaign::RunRow> rows(plan.total());
+  {
+    py::gil_scoped_release release;
+    parallel(rows.size(), threads,
+             [&](std::size_t i) { rows[i] = campaign::execute_run(plan, i); });
+  }
+  py::list out;
+  std::vector<std::string> names;
+  for (const auto& g : plan.grid) names.push_back(g.path);
+  for (const auto& v : plan.vary) names.push_back(v.path);
+  for (const auto& r : rows) {
+    py::dict row = metrics_dict(r.metrics);
+    row["index"] = r.index;
+    row["status"] = r.status;
+    row["reason"] = r.reason;
+    row["damping_mode"] = r.mode;
+    row["controller"] = r.controller;
+    row["load_length_m"] = r.load_length;
+    row["tuning_length_m"] = r.tuning_length;
+    py::dict values;
+    for (std::size_t k = 0; k < names.size() && k < r.values.size(); ++k)
+      values[names[k].c_str()] = r.values[k];
+    row["values"] = values;
+    out.append(row);
+  }
+  return py::make_tuple(out, campaign::aggregate_json(plan, rows), campaign::runs_csv_header(plan));
+}
+
+}  // namespace
+
+PYBIND11_MODULE(_slung, m) {
+  m.doc() = "slung's native part; use the package `slung` (python/slung/__init__.py)";
+  py::register_exception<io::ScenarioError>(m, "ScenarioError", PyExc_ValueError);
+  py::register_exception<io::OutputError>(m, "OutputError", PyExc_OSError);
+  py::register_exception<io::WriteError>(m, "WriteError", PyExc_OSError);
+
+  py::class_<Scenario>(m, "NativeScenario")
+      .def_readonly("name", &Scenario::name)
+      .def_readonly("description", &Scenario::description);
+  m.def("load_scenario", &io::load_scenario, py::arg("file"), py::arg("overrides"));
+  m.def(
+      "parse_scenario",
+      [](const std::string& text, const std::vector<std::string>& overrides,
+         const std::string& source, const std::string& name, const std::string& base_dir) {
+        return io::parse_scenario(text, overrides, source, name, base_dir);
+      },
+      py::arg("text"), py::arg("overrides"), py::arg("source"), py::arg("name"),
+      py::arg("base_dir"));
+  m.def("scenario_to_yaml", &io::scenario_to_yaml);
+  m.def("resolved_yaml", [](const Scenario& s) { return io::resolved_to_yaml(resolve(s)); });
+  m.def("run", &run_scenario_py, py::arg("scenario"), py::arg("log"));
+  m.def("compare", &compare_py, py::arg("scenario"), py::arg("modes"), py::arg("controllers"),
+        py::arg("threads"));
+  m.def("sweep", &sweep_py, py::arg("scenario_file"), py::arg("runs"), py::arg("seed"),
+        py::arg("vary"), py::arg("grid"), py::arg("sets"), py::arg("threads"));
+  m.def("run_to_directory",
+        [](const Scenario& s, const std::string& dir, const std::string& format) {
+          const io::LogFormat f = io::parse_log_format(format);
+          io::prepare_output_directory(dir);
+          RunMetrics metrics;
+          {
+            py::gil_scoped_release release;
+            metrics = io::run_to_directory(s, dir, true, f);
+          }
+          return metrics_dict(metrics);
+        });
+  m.def("columns", [] {
+    py::list out;
+    for (const auto& c : io::log_columns())
+      out.append(py::make_tuple(c.name, c.unit, c.description));
+    return out;
+  });
+  m.def("metrics_info", [] {
+    py::list out;
+    for (const MetricInfo& i : metric_table())
+      out.append(py::make_tuple(i.name, i.unit, i.description));
+    return out;
+  });
+  m.def("fields", [] {
+    py::list out;
+    for (const auto& f : io::scenario_fields())
+      out.append(py::make_tuple(f.path, f.type, f.unit, f.range, f.default_text, f.description));
+    return out;
+  });
+  m.def("damping_mode_grammar", [] { return std::string(damping_mode_grammar()); });
+  m.def("feedback_controllers", [] { return std::string(feedback_controller_list()); });
+  m.attr("version") = io::version();
+
+  py::class_<PySimulator>(m, "NativeSimulator")
+      .def(py::init<const Scenario&, py::object>(), py::arg("scenario"), py::arg("controller"))
+      .def("reset", &PySimulator::reset)
+      .def("step", &PySimulator::step)
+      .def("run", &PySimulator::run, py::arg("log"))
+      .def("metrics", &PySimulator::metrics)
+      .def("record", &PySimulator::record)
+      .def("state", &PySimulator::state)
+      .def("measurement", &PySimulator::measurement)
+      .def("set_damping_mode", &PySimulator::set_damping_mode)
+      .def_property_readonly("done", &PySimulator::done)
+      .def_property_readonly("time", &PySimulator::time)
+      .def_property_readonly("control_period", &PySimulator::control_period)
+      .def_property_readonly("steps", &PySimulator::steps)
+      .def("resolved_yaml", &PySimulator::resolved_yaml);
+
+  py::class_<PyVehicle>(m, "NativeVehicle")
+      .def(py::init<const Scenario&>(), py::arg("scenario"))
+      .def("reset", &PyVehicle::reset)
+      .def("sense", &PyVehicle::sense)
+      .def("actuate", &PyVehicle::actuate, py::arg("force"), py::arg("attitude"))
+      .def_property_readonly("time", &PyVehicle::time)
+      .def_property_readonly("control_period", &PyVehicle::control_period)
+      .def_property_readonly("hover_force", &PyVehicle::hover_force)
+      .def_property_readonly("plant", &PyVehicle::plant);
+}
