@@ -111,6 +111,9 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
     slung_python_tests(python ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_python.py
       ENVIRONMENT "${cli};PYTHONPATH=${SLUNG_PYTHON_PATH}" TIMEOUT 300)
   endif()
+  # the 3D replay page in headless Chromium: no console error, the load where the log says
+  slung_python_tests(replay ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_replay.py
+    ENVIRONMENT "${cli};WEB_DIR=${PROJECT_SOURCE_DIR}/tools/web" TIMEOUT 300)
   # slung sweep: identical results over threads / MPI ranks / shards, distributions, resume
   # after a kill, failures as rows, bad specs
   slung_python_tests(sweep ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_sweep.py

@@ -18,6 +18,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import psd  # noqa: E402
+import replay  # noqa: E402
 
 import matplotlib  # noqa: E402
 
@@ -482,7 +483,15 @@ def plot_target(src, out, pdf):
     fig_shapers(fd, out, pdf, written)
     fig_shaped_step(fd, out, pdf, written)
     fig_sigmoid(fd, out, pdf, written)
-    return {"kind": kind, "info": info, "figures": written, "src": src}
+    page = None
+    if replay.available():
+        dirs = [os.path.join(src, label) for label, _, _ in runs] if kind == "compare" else [src]
+        page = replay.write_replay(out, str(info.get("scenario", src)),
+                                   [(label, d, log) for (label, log, _), d in zip(runs, dirs)], write_atomically)
+    else:
+        print(f"slung plot: warning: no 3D replay for {src}: three.js is missing ({replay.three_js_path()}; "
+              "`make deps` installs it)", file=sys.stderr)
+    return {"kind": kind, "info": info, "figures": written, "src": src, "replay": page}
 
 
 # ---- the report ----------------------------------------------------------------------
@@ -507,6 +516,11 @@ def write_index(out_root, results, version):
         rel = os.path.relpath(res["src"], out_root) if os.path.isabs(out_root) else res["src"]
         title = html.escape(res["info"].get("scenario", rel))
         parts.append(f'<section><h2>{title} <small>({res["kind"]}: {html.escape(res["src"])})</small></h2>')
+        if res.get("replay"):
+            href = html.escape(os.path.relpath(res["replay"], out_root))
+            parts.append(f'<p><a class="replay" href="{href}">3D replay</a> (the flight in 3D: time slider, '
+                         'play and speed' + (', the runs side by side in sync' if res["kind"] == "compare" else '') +
+                         ')</p>')
         if res["kind"] == "sweep":
             rows = []
             for name, g in res["aggregate"].get("groups", {}).items():
