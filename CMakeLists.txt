@@ -79,6 +79,7 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/scenario_yaml.cpp
     src/io/log_csv.cpp
     src/io/log_mcap.cpp
+    src/io/progress.cpp
     src/io/summary_json.cpp
     src/io/run_job.cpp
     src/io/analyze_job.cpp

@@ -53,6 +53,9 @@ figures: demo
 	cp results/step_damped/figures/compare_fig08_load_angles.png docs/figures/step_load_angles.png
 	cp results/step_damped/figures/compare_fig05_distance.png docs/figures/step_distance.png
 	cp results/figure8/figures/compare_fig19_path_ne.png docs/figures/figure8_path.png
+	@# the replay page in headless Chromium at t = 62 s (tests/validation/replay_check.cjs)
+	node tests/validation/replay_check.cjs tools/web results/figure8_flight/figures/replay.html docs/figures 62 >/dev/null
+	mv docs/figures/replay_t62.png docs/figures/replay_figure8_flight.png
 
 test: build
 	ctest --test-dir $(BUILD) --output-on-failure -j $(JOBS)

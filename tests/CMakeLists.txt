@@ -114,6 +114,10 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   # the 3D replay page in headless Chromium: no console error, the load where the log says
   slung_python_tests(replay ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_replay.py
     ENVIRONMENT "${cli};WEB_DIR=${PROJECT_SOURCE_DIR}/tools/web" TIMEOUT 300)
+  # progress lines on a (pseudo) terminal, warnings before huge logs and long sweeps, --best,
+  # heat maps (serial: the long run and fly measure their own pace)
+  slung_python_tests(progress ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_progress.py
+    ENVIRONMENT "${cli};MPLBACKEND=Agg" RUN_SERIAL TIMEOUT 300)
   # slung sweep: identical results over threads / MPI ranks / shards, distributions, resume
   # after a kill, failures as rows, bad specs
   slung_python_tests(sweep ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_sweep.py

@@ -276,6 +276,89 @@ def fig_sigmoid(fd, out, pdf, written):
 
 # ---- a sweep (slung sweep) ------------------------------------------------------------
 
+def grid_axes(src):
+    """The two --grid parameters of a sweep and their values in grid order, or None."""
+    path = os.path.join(src, "sweep.json")
+    if not os.path.isfile(path):
+        return None
+    grids = load_json(path).get("grid") or []
+    if len(grids) != 2:
+        return None
+    import yaml  # Debian's python3-yaml
+    axes = []
+    for g in grids:
+        name, _, values = g.partition("=")
+        try:
+            vals = yaml.safe_load(values)
+        except yaml.YAMLError as e:
+            raise InputError(f"{path}: grid {g!r} is not a YAML list ({e})")
+        if not isinstance(vals, list) or not vals:
+            raise InputError(f"{path}: grid {g!r} is not a list")
+        axes.append((name, [str(v) for v in vals]))
+    return axes
+
+
+def fig_grid_heat_maps(src, rows, out, pdf, written):
+    """Two-parameter grids: the median over a cell's completed runs of the ranked metric
+    (best.json), the residual swing, the oscillation about the mean and the tracking error,
+    as heat maps with the values written in the cells; the best cell starred, cells with
+    runs that did not complete marked."""
+    axes = grid_axes(src)
+    if axes is None:
+        return
+    (xname, xvals), (yname, yvals) = axes
+    best_path = os.path.join(src, "best.json")
+    best = load_json(best_path) if os.path.isfile(best_path) else None
+    metrics = ["swing_residual_rms_deg", "oscillation_rms_deg", "tracking_error_mean_m"]
+    if best and best.get("metric") in rows[0] and best["metric"] not in metrics:
+        metrics.insert(0, best["metric"])
+    # runs.csv quotes the grid values as given; match them as text after YAML's reading
+    import yaml
+    def key(v):
+        try:
+            return str(yaml.safe_load(v))
+        except yaml.YAMLError:
+            return v
+    xk, yk = [key(v) for v in xvals], [key(v) for v in yvals]
+    for metric in metrics:
+        if metric not in rows[0]:
+            continue
+        grid = np.full((len(yk), len(xk)), np.nan)
+        failed = np.zeros((len(yk), len(xk)), dtype=int)
+        for j, yv in enumerate(yk):
+            for i, xv in enumerate(xk):
+                cell = [r for r in rows if key(r[xname]) == xv and key(r[yname]) == yv]
+                vals = [float(r[metric]) for r in cell if r["status"] == "completed" and r[metric] != ""]
+                failed[j, i] = sum(1 for r in cell if r["status"] != "completed")
+                if vals:
+                    grid[j, i] = float(np.median(vals))
+        fig, ax = plt.subplots(figsize=WIDE)
+        im = ax.imshow(grid, origin="lower", aspect="auto", cmap="viridis")
+        fig.colorbar(im, ax=ax, label=metric)
+        ax.set_xticks(range(len(xvals)), xvals)
+        ax.set_yticks(range(len(yvals)), yvals)
+        finite = grid[np.isfinite(grid)]
+        mid = (finite.min() + finite.max()) / 2 if finite.size else 0.0
+        for j in range(len(yk)):
+            for i in range(len(xk)):
+                text = "-" if not np.isfinite(grid[j, i]) else f"{grid[j, i]:.3g}"
+                if failed[j, i]:
+                    text += f"\n{failed[j, i]} failed"
+                ax.text(i, j, text, ha="center", va="center", fontsize=8,
+                        color="white" if np.isfinite(grid[j, i]) and grid[j, i] < mid else "black")
+        if finite.size:
+            maximize = bool(best and best.get("metric") == metric and best.get("maximize"))
+            flat = np.where(np.isfinite(grid), grid, -np.inf if maximize else np.inf)
+            j, i = np.unravel_index(np.argmax(flat) if maximize else np.argmin(flat), grid.shape)
+            ax.plot(i + 0.35, j + 0.3, marker="*", ms=14, mfc="red", mec="white", mew=0.8)
+        ax.set_xlabel(xname)
+        ax.set_ylabel(yname)
+        ax.set_title(f"{metric}: median over each cell's runs ({'greatest' if best and best.get('metric') == metric and best.get('maximize') else 'least'} starred)",
+                     fontsize=10)
+        fig.tight_layout()
+        save(fig, out, f"sweep_heat_map_{metric}", pdf, written)
+
+
 def plot_sweep(src, out, pdf):
     agg = load_json(os.path.join(src, "aggregate.json"))
     path = os.path.join(src, "runs.csv")
@@ -324,6 +407,7 @@ def plot_sweep(src, out, pdf):
             ax.hist(runs["tracking_error_mean_m"][sel], bins=20, histtype="step", label=m)
     finish(ax, "mean tracking error |p - r| [m]", "runs", "Tracking error over the campaign")
     save(fig, out, "sweep_tracking_error_hist", pdf, written)
+    fig_grid_heat_maps(src, table_rows, out, pdf, written)
     n_bad = int(np.sum(~ok))
     info = {"scenario": agg.get("scenario"), "runs": agg.get("runs"), "seed": agg.get("seed"),
             "not_ok": n_bad, "slung_version": agg.get("slung_version")}

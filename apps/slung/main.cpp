@@ -12,6 +12,8 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <string>
@@ -23,6 +25,7 @@
 #include "slung/io/analyze_job.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/io/plot.hpp"
+#include "slung/io/progress.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
 #include "slung/shaping/swing_damping.hpp"
@@ -64,6 +67,13 @@ and reason are in summary.json and the table, and its metrics are shown as - / n
 unreadable file, output directory not writable), with a one-line message naming the
 field, the value and the allowed range, and no output written.)";
 
+// progress on a terminal, unless --quiet (each long-running command has the flag)
+bool g_quiet = false;
+bool show_progress() { return !g_quiet && slung::io::stderr_is_terminal(); }
+void warn(const std::string& text) {
+  if (!text.empty()) std::fprintf(stderr, "slung: warning: %s\n", text.c_str());
+}
+
 // exit status of run/compare when a run diverged or faulted (its outputs are written)
 constexpr int kExitRunFailed = 5;
 
@@ -83,12 +93,21 @@ int cmd_run(const std::vector<std::string>& files, const std::vector<std::string
     dirs.push_back(scenarios.size() == 1 ? fs::path(out)
                                          : fs::path(out) / slung::io::safe_file_name(s.name));
   }
+  for (std::size_t i = 0; i < scenarios.size(); ++i)
+    if (!no_log) warn(slung::io::check_log_size(scenarios[i], format, dirs[i]));
   for (const auto& d : dirs) slung::io::prepare_output_directory(d);
 
   std::vector<std::pair<std::string, slung::RunMetrics>> rows;
-  for (std::size_t i = 0; i < scenarios.size(); ++i)
+  for (std::size_t i = 0; i < scenarios.size(); ++i) {
+    // progress for runs that take a while (over 3 s, by a probe of 0.5 simulated seconds)
+    std::optional<slung::io::Progress> progress;
+    if (show_progress() && slung::io::estimate_wall_seconds(scenarios[i], 0.5) > 3.0)
+      progress.emplace("run " + scenarios[i].name, "s", scenarios[i].simulation.duration, true);
+    std::function<void(double)> on_time;
+    if (progress) on_time = [&](double t) { progress->update(t); };
     rows.emplace_back(scenarios[i].name,
-                      slung::io::run_to_directory(scenarios[i], dirs[i], !no_log, format));
+                      slung::io::run_to_directory(scenarios[i], dirs[i], !no_log, format, on_time));
+  }
   std::fputs(slung::io::metrics_table(rows).c_str(), stdout);
   for (std::size_t i = 0; i < dirs.size(); ++i)
     std::printf("wrote %s/{%ssummary.json,scenario.yaml,resolved.yaml}\n", dirs[i].string().c_str(),
@@ -180,8 +199,16 @@ int cmd_compare(const std::string& file, const std::string& modes_text, bool mod
   const slung::Scenario scenario = slung::io::load_scenario(file, sets);
   // controllers without --modes: each in the scenario's own damping mode
   if (!controllers.empty() && !modes_given) modes = {slung::to_string(scenario.damping.mode)};
+  const std::size_t n_runs = modes.size() * std::max<std::size_t>(1, controllers.size());
+  if (!no_log) warn(slung::io::check_log_size(scenario, {}, out, n_runs));
   slung::io::prepare_output_directory(out);
-  const auto rows = slung::io::run_compare(scenario, modes, out, !no_log, controllers);
+  std::optional<slung::io::Progress> progress;
+  if (show_progress())
+    progress.emplace("compare " + scenario.name, "runs", static_cast<double>(n_runs), true);
+  std::function<void(double)> on_runs;
+  if (progress) on_runs = [&](double done) { progress->update(done); };
+  const auto rows = slung::io::run_compare(scenario, modes, out, !no_log, controllers, on_runs);
+  if (progress) progress->finish();
   if (controllers.empty()) {
     std::printf("%s: damping modes compared\n", scenario.name.c_str());
     std::fputs(slung::io::compare_table(rows).c_str(), stdout);
@@ -211,10 +238,15 @@ constexpr const char* kPlotFooter =
             controllers, bars of the benchmark metrics (compare_benchmark)
   static:   reference-model step with and without saturation (4), shaper impulses and
             sensitivity (9), shaped step (10), the sigmoid (13)
+  replay:   replay.html, the flight in 3D (three.js inlined; runs of a comparison side by
+            side in sync; slider, play, speed), linked from index.html
+  sweep:    residual swing against cable error, tracking-error histograms, and heat maps of
+            each metric over a two-parameter --grid
 into OUT/<relative path>/figures/ (OUT defaults to DIR), and writes OUT/index.html: one
 self-contained page (images embedded) with every figure, the compare tables, the scenario
 parameters and the slung version.
-Needs /usr/bin/python3 with python3-matplotlib and python3-numpy (Debian).
+Needs /usr/bin/python3 with python3-matplotlib, python3-numpy and python3-yaml (Debian), and
+for the replay three.js (npm, `make deps`; SLUNG_THREE_JS names another three.module.min.js).
 Exit status 2 when DIR holds no slung output or a run has no log.csv.)";
 
 // the plotting scripts: $SLUNG_TOOLS_DIR, the source tree slung was built from, or the
@@ -263,16 +295,55 @@ values, every metric), aggregate.json (mean, std, p5/p50/p95, min/max per metric
 per damping mode, per controller and per controller and mode), sweep.json (the campaign), parts/*.csv (rows as they finish). Failed runs
 (invalid values, divergence, controller faults) are rows with a status and the sweep goes
 on. --resume continues an interrupted campaign: no run lost, none repeated.
-Figures: slung plot DIR.)";
+--best METRIC ranks the completed runs (least first; METRIC:max for the greatest) once the
+campaign is complete: it prints the best --best-count and writes best.csv (runs.csv's rows,
+best first) and best.json. Before the runs, a probe of 2 simulated seconds estimates the
+time: a sweep of over an hour is warned of. On a terminal a progress line shows runs done,
+the rate and the time left (--quiet: none).
+Figures: slung plot DIR (heat maps of each metric over a two-parameter --grid).)";
 
-int cmd_sweep(const slung::campaign::CampaignRequest& request) {
+int cmd_sweep(slung::campaign::CampaignRequest request) {
+  std::optional<slung::io::Progress> progress;
+  request.on_start = [&](std::size_t pending, std::size_t threads,
+                         const slung::campaign::SweepPlan& plan) {
+    if (pending == 0) return;
+    // warn before a campaign of hours: one probe run of 2 simulated seconds says how long
+    const double per_run = slung::campaign::estimate_run_seconds(plan);
+    const double total =
+        per_run * static_cast<double>(pending) / static_cast<double>(std::min(threads, pending));
+    if (total > 3600.0)
+      warn("this sweep will take about " + slung::io::format_duration(total) + " (" +
+           std::to_string(pending) + " runs of about " + slung::io::format_duration(per_run) +
+           " on " + std::to_string(threads) +
+           " threads, from a probe); --shard or mpirun spreads it over machines");
+    if (show_progress()) progress.emplace("sweep", "runs", static_cast<double>(pending), true);
+  };
+  request.progress = [&](std::size_t done) {
+    if (progress) progress->update(static_cast<double>(done));
+  };
   const slung::campaign::CampaignResult r = slung::campaign::run_campaign(request);
+  if (progress) progress->finish();
   if (!r.root) return 0;
   for (const auto& line : r.only_lines) std::puts(line.c_str());
   std::printf("%zu runs here (%zu not completed), %zu of %zu in %s\n", r.ran, r.failed, r.done,
               r.total, request.out.c_str());
+  if (r.complete && !request.best.empty()) {
+    std::printf("best %zu by %s:\n", r.best.size(), request.best.c_str());
+    const bool maximize = request.best.ends_with(":max");
+    const std::string metric =
+        maximize ? request.best.substr(0, request.best.size() - 4) : request.best;
+    std::printf("%5s %6s", "rank", "run");
+    for (const auto& c : r.best_columns) std::printf("  %s", c.c_str());
+    std::printf("  %s\n", metric.c_str());
+    for (std::size_t k = 0; k < r.best.size(); ++k) {
+      std::printf("%5zu %6zu", k + 1, r.best[k].index);
+      for (const auto& v : r.best[k].values) std::printf("  %s", v.c_str());
+      std::printf("  %.6g\n", slung::find_metric(metric.c_str())->get(r.best[k].metrics));
+    }
+  }
   if (r.complete)
-    std::printf("wrote %s/{runs.csv,aggregate.json}\n", request.out.c_str());
+    std::printf("wrote %s/{runs.csv,aggregate.json%s}\n", request.out.c_str(),
+                request.best.empty() ? "" : ",best.csv,best.json");
   else
     std::printf("incomplete: run the remaining shards, or --resume\n");
   return 0;
@@ -317,7 +388,24 @@ int cmd_fly(BridgeCli& c) {
   slung::flight::parse_udp_address(c.o.address, c.o.allow_remote, host, port);
   const slung::Scenario s = slung::io::load_scenario(c.file, c.sets);
   slung::flight::FlyReport r;
+  // flight time, the active waypoint and the swing; update() only stores numbers, so the
+  // control loop never waits on the terminal
+  std::optional<slung::io::Progress> progress;
+  if (show_progress()) {
+    const double duration = c.o.duration > 0.0 ? c.o.duration : s.simulation.duration;
+    const std::size_t waypoints = s.route.waypoints.size();
+    progress.emplace("fly", "s", duration, true, [waypoints](double waypoint, double swing) {
+      char b[96];
+      std::snprintf(b, sizeof b, "waypoint %.0f/%zu, swing %.1f deg", waypoint + 1, waypoints,
+                    swing);
+      return std::string(b);
+    });
+    c.o.progress = [&progress](double t, std::size_t waypoint, double swing_deg) {
+      progress->update(t, static_cast<double>(waypoint), swing_deg);
+    };
+  }
   const int rc = slung::flight::fly(s, c.o, c.out, r);
+  if (progress) progress->finish();
   std::printf(
       "%s after %.2f s (%zu set-points); loop jitter mean %.0f us, p99 %.0f us, max %.0f us\n",
       r.stop_reason.c_str(), r.stopped_at, r.setpoints_sent, r.loop_jitter_mean_us,
@@ -548,6 +636,7 @@ int run_main(int argc, char** argv) {
          "Log formats, a comma list: csv (log.csv), mat (log.mat, MATLAB v5: one variable per "
          "column), mcap (log.mcap, for Foxglove and PlotJuggler); both = csv,mat")
       ->capture_default_str();
+  run->add_flag("--quiet,-q", g_quiet, "No progress line on a terminal");
   run->footer(kRunFooter);
 
   std::string compare_file, modes = "none,zv,zvd,ei,df,zv+df,zv+df+sigmoid";
@@ -568,6 +657,7 @@ int run_main(int argc, char** argv) {
       ->required()
       ->type_name("DIR");
   compare->add_flag("--no-log", no_log, "Skip the per-mode log.csv");
+  compare->add_flag("--quiet,-q", g_quiet, "No progress line on a terminal");
   compare->footer(std::string(kCompareFooter) + modes_help());
 
   std::string plot_dir, plot_out;
@@ -646,6 +736,14 @@ int run_main(int argc, char** argv) {
       ->check(whole_in(0, slung::campaign::kMaxRuns))
       ->allow_extra_args(false);
   sweep->add_flag("--resume", sw.resume, "Continue an interrupted campaign in --out");
+  sweep
+      ->add_option("--best", sw.best,
+                   "Rank the completed runs by this metric (least first; METRIC:max for the "
+                   "greatest): print them, write best.csv and best.json")
+      ->type_name("METRIC[:max]");
+  sweep->add_option("--best-count", sw.best_count, "How many runs --best keeps")
+      ->capture_default_str();
+  sweep->add_flag("--quiet,-q", g_quiet, "No progress line on a terminal");
   sweep->add_option("--out", sw.out, "Output directory")->required()->type_name("DIR");
   sweep->footer(kSweepFooter);
 
@@ -678,6 +776,7 @@ int run_main(int argc, char** argv) {
                   "Run the clock faster (testing against slung sitl only)")
       ->check(number_in(0.0, 1000.0, true))
       ->capture_default_str();
+  fly->add_flag("--quiet,-q", g_quiet, "No progress line on a terminal");
   fly->footer(kFlyFooter);
   auto* sitl = app.add_subcommand(
       "sitl", "Serve slung's simulated vehicle over MAVLink, like ArduCopter GUIDED");

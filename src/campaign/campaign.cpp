@@ -151,12 +151,44 @@ SweepPlan make_plan(const CampaignRequest& c) {
     if (i >= plan.total())
       throw io::ScenarioError("--only " + std::to_string(i) + ": the campaign has runs 0 to " +
                               std::to_string(plan.total() - 1));
+  if (!c.best.empty()) {  // a metric it knows, before any run
+    const bool maximize = c.best.size() > 4 && c.best.ends_with(":max");
+    (void)best_runs({}, maximize ? c.best.substr(0, c.best.size() - 4) : c.best, maximize, 1);
+    if (c.best_count == 0) throw io::ScenarioError("--best-count 0: at least 1");
+  }
   // the base scenario itself must be valid
   (void)io::parse_scenario(plan.scenario_text, plan.sets, c.scenario_file,
                            fs::path(c.scenario_file).stem().string(),
                            fs::path(c.scenario_file).parent_path());
   return plan;
 }
+
+namespace {
+
+// --best METRIC[:max] of a complete campaign: DIR/best.csv (runs.csv's rows, best first) and
+// DIR/best.json (the ranking and what it ranked by)
+void write_best(const SweepPlan& plan, const fs::path& dir, const CampaignRequest& c,
+                CampaignResult& result) {
+  const bool maximize = c.best.size() > 4 && c.best.ends_with(":max");
+  const std::string metric = maximize ? c.best.substr(0, c.best.size() - 4) : c.best;
+  result.best = best_runs(read_rows(dir / "runs.csv", plan), metric, maximize, c.best_count);
+  for (const auto& g : plan.grid) result.best_columns.push_back(g.path);
+  for (const auto& v : plan.vary) result.best_columns.push_back(v.path);
+  std::string csv = runs_csv_header(plan);
+  nlohmann::json j;
+  j["metric"] = metric;
+  j["maximize"] = maximize;
+  j["count"] = c.best_count;
+  j["runs"] = nlohmann::json::array();
+  for (const RunRow& r : result.best) {
+    csv += runs_csv_row(r);
+    j["runs"].push_back(r.index);
+  }
+  io::write_file(dir / "best.csv", csv);
+  io::write_file(dir / "best.json", j.dump(2) + "\n");
+}
+
+}  // namespace
 
 CampaignResult run_campaign(const CampaignRequest& c) {
   int rank = 0, size = 1;
@@ -205,6 +237,8 @@ CampaignResult run_campaign(const CampaignRequest& c) {
   }
   const std::vector<std::size_t> pending = pending_runs(plan, dir, o);
   mpi_barrier(size);  // everyone has read the done set
+  if (rank == 0 && c.on_start) c.on_start(pending.size(), o.threads, plan);
+  if (rank == 0) o.progress = c.progress;
   const auto rows = run_indices(plan, pending, dir, o);
   mpi_gather(rows, rank, size, dir);
   if (rank != 0) return result;
@@ -213,6 +247,7 @@ CampaignResult run_campaign(const CampaignRequest& c) {
     if (r.status != "completed") ++result.failed;
   result.total = plan.total();
   result.complete = merge_sweep(plan, dir, result.done);
+  if (result.complete && !c.best.empty()) write_best(plan, dir, c, result);
   return result;
 }
 

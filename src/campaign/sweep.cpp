@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <atomic>
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -457,6 +458,7 @@ std::vector<RunRow> run_indices(const SweepPlan& plan, const std::vector<std::si
         break;
       }
       rows.push_back(std::move(r));
+      if (o.progress) o.progress(rows.size());
     }
   };
   std::vector<std::thread> pool;
@@ -485,6 +487,43 @@ bool merge_sweep(const SweepPlan& plan, const std::filesystem::path& dir, std::s
   io::write_file(dir / "runs.csv", csv);
   io::write_file(dir / "aggregate.json", aggregate_json(plan, rows));
   return true;
+}
+
+}  // namespace slung::campaign
+
+namespace slung::campaign {
+
+std::vector<RunRow> best_runs(std::vector<RunRow> rows, const std::string& metric, bool maximize,
+                              std::size_t n) {
+  const MetricInfo* info = nullptr;
+  std::string names;
+  for (const MetricInfo* m : metrics()) {
+    if (metric == m->name) info = m;
+    names += std::string(names.empty() ? "" : ", ") + m->name;
+  }
+  if (info == nullptr)
+    throw io::ScenarioError("--best " + metric + ": not a campaign metric (" + names + ")");
+  std::erase_if(rows, [&](const RunRow& r) {
+    return r.status != "completed" || !std::isfinite(info->get(r.metrics));
+  });
+  std::stable_sort(rows.begin(), rows.end(), [&](const RunRow& a, const RunRow& b) {
+    const double x = info->get(a.metrics), y = info->get(b.metrics);
+    return maximize ? x > y : x < y;
+  });
+  if (rows.size() > n) rows.resize(n);
+  return rows;
+}
+
+double estimate_run_seconds(const SweepPlan& plan, double probe_duration) {
+  const Scenario base =
+      io::parse_scenario(plan.scenario_text, plan.sets, plan.scenario_file.string(),
+                         plan.scenario_file.stem().string(), plan.scenario_file.parent_path());
+  Scenario probe = base;
+  probe.simulation.duration = std::min(base.simulation.duration, probe_duration);
+  const auto t0 = std::chrono::steady_clock::now();
+  (void)run_scenario(probe);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return wall * base.simulation.duration / probe.simulation.duration;
 }
 
 }  // namespace slung::campaign

@@ -603,8 +603,10 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
   std::vector<StepRecord> records;
   records.reserve(config.steps + 1);
   link.start(Clock::now(), now_s(t_start, o.speedup));
-  report.metrics =
-      run_loop(loop, config.analysis, [&](const StepRecord& r) { records.push_back(r); });
+  report.metrics = run_loop(loop, config.analysis, [&](const StepRecord& r) {
+    records.push_back(r);
+    if (o.progress) o.progress(r.t, r.waypoint_index, swing_angle(r.plant) * kRadToDeg);
+  });
   // the link's stop, else the run loop's (a diverged measured state), else completed
   if (link.stop() != StopReason::kNone)
     report.stop = link.stop();

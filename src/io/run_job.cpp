@@ -1,10 +1,12 @@
 #include "slung/io/run_job.hpp"
 
 #include <cerrno>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <optional>
 
@@ -82,8 +84,68 @@ LogFormat parse_log_format(const std::string& text) {
   return f;
 }
 
+double estimated_log_bytes(const Scenario& scenario, LogFormat f) {
+  const Config config = resolve(scenario);
+  const double rows = static_cast<double>(config.steps) + 1.0;
+  const double cols = static_cast<double>(log_columns().size());
+  double bytes = 0.0;
+  if (f.csv) bytes += rows * cols * 16.0;
+  if (f.mat) bytes += rows * cols * 8.0;
+  if (f.mcap) bytes += rows * 5100.0;
+  return bytes;
+}
+
+std::string check_log_size(const Scenario& scenario, LogFormat format,
+                           const std::filesystem::path& dir, std::size_t runs) {
+  const double one = estimated_log_bytes(scenario, format);
+  const double all = one * static_cast<double>(runs);
+  const Config config = resolve(scenario);
+  auto size = [](double bytes) {
+    char b[32];
+    if (bytes >= 1e9)
+      std::snprintf(b, sizeof b, "%.3g GB", bytes / 1e9);
+    else
+      std::snprintf(b, sizeof b, "%.3g MB", bytes / 1e6);
+    return std::string(b);
+  };
+  const std::string rows = std::to_string(config.steps + 1) + (runs == 1 ? " rows" : " rows each") +
+                           ": simulation.duration x control_rate";
+  std::error_code ec;
+  std::filesystem::path probe = dir;
+  while (!probe.empty() && !std::filesystem::exists(probe, ec)) probe = probe.parent_path();
+  const auto space = std::filesystem::space(probe.empty() ? "." : probe, ec);
+  const double free_bytes =
+      ec ? std::numeric_limits<double>::infinity() : static_cast<double>(space.available);
+  const std::string free_text =
+      ec ? std::string("?") : std::to_string(space.available / 1000000) + " MB";
+  // a log that cannot fit is refused; logs that would take half of the free space or more
+  // than a GiB are warned of
+  if (one > free_bytes)
+    throw OutputError(scenario.name + ": the log would take about " + size(one) + " (" + rows +
+                      "), more than the " + free_text + " free in " + dir.string() +
+                      "; shorten simulation.duration, lower simulation.control_rate, or --no-log");
+  if (all > 1024.0 * 1024.0 * 1024.0 || all > 0.5 * free_bytes)
+    return scenario.name + ": " +
+           (runs == 1 ? "the log will take about " + size(all) + " (" + rows + ")"
+                      : "the logs of " + std::to_string(runs) + " runs will take about " +
+                            size(all) + " (" + rows + ")") +
+           " of the " + free_text + " free in " + dir.string() +
+           "; --no-log skips it, or shorten simulation.duration";
+  return "";
+}
+
+double estimate_wall_seconds(const Scenario& scenario, double probe_duration) {
+  Scenario probe = scenario;
+  probe.simulation.duration = std::min(scenario.simulation.duration, probe_duration);
+  const auto t0 = std::chrono::steady_clock::now();
+  (void)run_scenario(probe);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return wall * scenario.simulation.duration / probe.simulation.duration;
+}
+
 RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::path& dir,
-                            bool write_log, LogFormat format) {
+                            bool write_log, LogFormat format,
+                            const std::function<void(double t)>& progress) {
   const bool csv = write_log && format.csv;
   const bool mat = write_log && format.mat;
   const bool mcap = write_log && format.mcap;
@@ -101,11 +163,12 @@ RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::pat
   std::vector<StepRecord> records;
   if (mat) records.reserve(config.steps + 1);
   RunMetrics m;
-  if (log || mat || mcap_log) {
+  if (log || mat || mcap_log || progress) {
     m = run(config, [&](const StepRecord& r) {
       if (log) log->write(r);
       if (mcap_log) mcap_log->write(r);
       if (mat) records.push_back(r);
+      if (progress && r.k % 64 == 0) progress(r.t);
     });
     if (mat) write_mat_log(dir / "log.mat", records);
     if (mcap_log) mcap_log->close();
@@ -195,7 +258,8 @@ const MetricInfo& metric(const char* name) {
 
 std::vector<std::pair<std::string, RunMetrics>> run_compare(
     const Scenario& scenario, const std::vector<std::string>& modes,
-    const std::filesystem::path& dir, bool write_log, const std::vector<std::string>& controllers) {
+    const std::filesystem::path& dir, bool write_log, const std::vector<std::string>& controllers,
+    const std::function<void(double runs_done)>& progress) {
   std::vector<std::pair<std::string, RunMetrics>> rows;
   struct Run {
     std::string controller, mode, label;  // label: the run's folder under dir
@@ -231,7 +295,12 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(
     s.name = scenario.name + "/" + r.label;
     const std::filesystem::path sub = dir / r.label;
     prepare_output_directory(sub);
-    rows.emplace_back(r.label, run_to_directory(s, sub, write_log));
+    const double before = static_cast<double>(rows.size());
+    const double duration = s.simulation.duration;
+    std::function<void(double)> within;
+    if (progress) within = [&](double t) { progress(before + std::min(t / duration, 1.0)); };
+    rows.emplace_back(r.label, run_to_directory(s, sub, write_log, {}, within));
+    if (progress) progress(static_cast<double>(rows.size()));
   }
   // compare.csv and compare.json: one row per run
   std::string csv = "label,controller,mode,status";

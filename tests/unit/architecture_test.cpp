@@ -4,14 +4,18 @@
 
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <limits>
 #include <memory>
 #include <numbers>
+#include <thread>
 
 #include "slung/analysis/metrics.hpp"
 #include "slung/control/angle_rate_filter.hpp"
 #include "slung/control/flight_controller.hpp"
 #include "slung/flight/safety.hpp"
+#include "slung/io/progress.hpp"
 #include "slung/sim/config.hpp"
 #include "slung/sim/simulator.hpp"
 
@@ -244,3 +248,34 @@ TEST(FlightSafety, StopReasonsAsPureFunctions) {
 
 }  // namespace
 }  // namespace slung
+
+// ---- progress on a terminal (slung/io/progress.hpp) ------------------------------------------
+
+TEST(Progress, DurationsReadAsClockTimes) {
+  EXPECT_EQ(slung::io::format_duration(0.0), "0:00");
+  EXPECT_EQ(slung::io::format_duration(59.2), "1:00");  // rounded up: never promises too little
+  EXPECT_EQ(slung::io::format_duration(61.0), "1:01");
+  EXPECT_EQ(slung::io::format_duration(3600.0), "1:00:00");
+  EXPECT_EQ(slung::io::format_duration(3 * 3600.0 + 125.0), "3:02:05");
+  EXPECT_EQ(slung::io::format_duration(-1.0), "?");
+  EXPECT_EQ(slung::io::format_duration(std::numeric_limits<double>::infinity()), "?");
+}
+
+TEST(Progress, TheLineSaysWhatIsDoneAndWhatIsLeft) {
+  // not enabled: nothing is drawn, but the line is there to read
+  slung::io::Progress p("sweep", "runs", 40, false, [](double a, double b) {
+    return "a=" + std::to_string(static_cast<int>(a)) + " b=" + std::to_string(static_cast<int>(b));
+  });
+  EXPECT_FALSE(p.enabled());
+  EXPECT_EQ(p.line().rfind("sweep: 0/40 runs (0 %)", 0), 0u) << p.line();
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  p.update(10, 3, 4);
+  const std::string line = p.line();
+  EXPECT_NE(line.find("sweep: 10/40 runs (25 %), "), std::string::npos) << line;
+  EXPECT_NE(line.find(" runs/s, "), std::string::npos) << line;
+  EXPECT_NE(line.find(" left, a=3 b=4"), std::string::npos) << line;
+  slung::io::Progress t("run", "s", 100.0, false);
+  t.update(25.0);
+  EXPECT_NE(t.line().find("run: 25.0/100.0 s (25 %)"), std::string::npos) << t.line();
+  EXPECT_NE(t.line().find("x real time"), std::string::npos) << t.line();
+}

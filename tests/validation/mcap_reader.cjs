@@ -6,8 +6,8 @@ const path = require("path");
 const fs = require("fs");
 const nodeDir = process.argv[2];
 const file = process.argv[3];
-const mcap = require(path.join(nodeDir, "node_modules", "@mcap", "core"));
-const { crc32 } = require(path.join(nodeDir, "node_modules", "@foxglove", "crc"));
+const mcap = require(path.resolve(nodeDir, "node_modules", "@mcap", "core"));
+const { crc32 } = require(path.resolve(nodeDir, "node_modules", "@foxglove", "crc"));
 
 async function main() {
   const bytes = fs.readFileSync(file);

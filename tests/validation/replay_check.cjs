@@ -4,7 +4,7 @@
 // its camera, and a screenshot. Usage: node replay_check.cjs WEB_DIR PAGE OUT_DIR T1 [T2 ...]
 const path = require("path");
 const [webDir, page, outDir, ...times] = process.argv.slice(2);
-const { chromium } = require(path.join(webDir, "node_modules", "playwright-core"));
+const { chromium } = require(path.resolve(webDir, "node_modules", "playwright-core"));
 
 (async () => {
   const browser = await chromium.launch({

@@ -136,7 +136,9 @@ class Outputs(Case):
     def assert_write_error(self, r):
         self.assertEqual(r.returncode, 1, r.stdout + r.stderr)
         self.assertIn("No space left on device", r.stderr)
-        self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+        # one line for the error (a warning of the log's size may come before it)
+        errors = [x for x in r.stderr.strip().splitlines() if not x.startswith("slung: warning: ")]
+        self.assertEqual(len(errors), 1, r.stderr)
 
     def assert_no_partial(self, folder):
         for root, _, files in os.walk(folder):
@@ -166,21 +168,39 @@ class Outputs(Case):
             self.assertEqual(sorted(idx), list(range(600)))
             self.assert_no_partial(out)
 
-    def test_a_log_that_does_not_fit_is_absent_not_cut(self):
+    def test_a_log_that_cannot_fit_is_refused_before_anything_is_written(self):
         with SmallDisk(self.out("disk"), "200k") as disk:
-            for fmt, name in (("csv", "log.csv"), ("mat", "log.mat"), ("mcap", "log.mcap")):
+            for fmt in ("csv", "mat", "mcap"):
                 out = os.path.join(disk.path, fmt)
                 r = slung("run", STEP, "--out", out, "--format", fmt)
+                self.assertEqual(r.returncode, 2, r.stderr)
+                self.assertRegex(r.stderr, r"the log would take about [\d.]+ MB \(3001 rows.*, more than the 0 MB free")
+                self.assertFalse(os.path.exists(out))
+
+    def test_a_log_that_does_not_fit_is_absent_not_cut(self):
+        # each log fits the disk alone (the check before the runs passes), two do not: the
+        # second run's write fails (sizes: step 2.6 / 1.5 / 13.4 MB, step_damped 2.8 / 1.5 /
+        # 13.8 MB as csv / mat / mcap)
+        damped = os.path.join(os.path.dirname(STEP), "step_damped.yaml")
+        for fmt, name, size in (("csv", "log.csv", "4m"), ("mat", "log.mat", "2500k"), ("mcap", "log.mcap", "20m")):
+            with SmallDisk(self.out("disk"), size) as disk:
+                out = os.path.join(disk.path, fmt)
+                r = slung("run", STEP, damped, "--out", out, "--format", fmt)
                 self.assert_write_error(r)
                 self.assertIn(name, r.stderr)
-                self.assertFalse(os.path.exists(os.path.join(out, name)))
-                self.assertFalse(os.path.exists(os.path.join(out, "summary.json")))
+                self.assertTrue(os.path.exists(os.path.join(out, "step", "summary.json")))
+                self.assertFalse(os.path.exists(os.path.join(out, "step_damped", name)))
+                self.assertFalse(os.path.exists(os.path.join(out, "step_damped", "summary.json")))
                 self.assert_no_partial(out)
 
     def test_compare_on_a_full_disk_fails(self):
-        with SmallDisk(self.out("disk"), "300k") as disk:
+        # one run's log fits (the check before the runs passes), four do not
+        with SmallDisk(self.out("disk"), "5m") as disk:
             out = os.path.join(disk.path, "cmp")
             r = slung("compare", STEP, "--modes", "none,zv,zvd,ei", "--out", out)
+            # warned of before the runs: four logs take more than half of the disk
+            self.assertRegex(r.stderr.split("\n")[0],
+                             r"^slung: warning: step: the logs of 4 runs will take about [\d.]+ MB \(3001 rows each")
             self.assert_write_error(r)
             self.assertFalse(os.path.exists(os.path.join(out, "compare.json")))
             self.assert_no_partial(out)

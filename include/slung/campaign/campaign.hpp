@@ -4,6 +4,7 @@
 // with rank 0 gathering), merge the part files. What the CLI prints comes back as data.
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -23,14 +24,26 @@ struct CampaignRequest {
   std::vector<std::string> vary, grid, sets;
   std::vector<std::size_t> only;
   bool resume = false;
+  /// --best METRIC[:max]: when the campaign is complete, rank its completed runs by this
+  /// metric (least first; greatest with :max), print the best and write DIR/best.csv and
+  /// DIR/best.json
+  std::string best;
+  std::size_t best_count = 10;
+  /// called on rank 0 once the runs to do are known, before any runs: how many, on how
+  /// many threads here, and the plan (for a time estimate)
+  std::function<void(std::size_t pending, std::size_t threads, const SweepPlan& plan)> on_start;
+  /// called after each run finished here, with the runs finished so far
+  std::function<void(std::size_t done)> progress;
 };
 
 struct CampaignResult {
-  bool root = true;                     ///< false on MPI ranks other than 0 (print nothing)
-  std::vector<std::string> only_lines;  ///< "run i: --set ..." for --only
-  std::size_t ran = 0, failed = 0;      ///< runs of this call, and those not completed
-  std::size_t done = 0, total = 0;      ///< rows merged so far, of the campaign's total
-  bool complete = false;                ///< runs.csv and aggregate.json written
+  bool root = true;                       ///< false on MPI ranks other than 0 (print nothing)
+  std::vector<std::string> only_lines;    ///< "run i: --set ..." for --only
+  std::size_t ran = 0, failed = 0;        ///< runs of this call, and those not completed
+  std::size_t done = 0, total = 0;        ///< rows merged so far, of the campaign's total
+  bool complete = false;                  ///< runs.csv and aggregate.json written
+  std::vector<RunRow> best;               ///< with --best on a complete campaign, best first
+  std::vector<std::string> best_columns;  ///< the varied paths, for printing the best
 };
 
 /// --shard i/K with 0 <= i < K; throws io::ScenarioError naming the argument.

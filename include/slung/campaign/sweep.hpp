@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -77,6 +78,9 @@ struct SweepOptions {
   bool resume = false;
   std::string part_tag = "local";  ///< name of this process's part file
   std::vector<std::size_t> only;   ///< if set, exactly these indices
+  /// called after each finished row (with the rows done by this call so far), under the
+  /// lock that orders the part file; keep it short
+  std::function<void(std::size_t done)> progress;
 };
 
 /// Indices still to run: all of this shard's minus those in DIR/parts/*.csv (with resume).
@@ -91,5 +95,15 @@ std::vector<RunRow> run_indices(const SweepPlan& plan, const std::vector<std::si
 /// Merge DIR/parts/*.csv. When every index is present, write DIR/runs.csv (sorted by index)
 /// and DIR/aggregate.json and return true; else return false (shards still to come).
 bool merge_sweep(const SweepPlan& plan, const std::filesystem::path& dir, std::size_t& done);
+
+/// The n completed runs with the least metric (the greatest with maximize), best first; runs
+/// without a value are left out. Throws io::ScenarioError when metric is not a campaign
+/// metric (the message lists them).
+std::vector<RunRow> best_runs(std::vector<RunRow> rows, const std::string& metric, bool maximize,
+                              std::size_t n);
+
+/// Wall time [s] one run of the plan takes on one thread, from a probe: the base scenario
+/// (with the plan's --set) run for min(duration, probe_duration) simulated seconds, scaled.
+double estimate_run_seconds(const SweepPlan& plan, double probe_duration = 2.0);
 
 }  // namespace slung::campaign

@@ -6,6 +6,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <string>
 
 #include "slung/analysis/metrics.hpp"
@@ -25,6 +26,10 @@ struct BridgeOptions {
   double start_tolerance =
       2.0;                ///< [m] the vehicle must start this close to simulation.initial.position
   double duration = 0.0;  ///< [s] 0 = simulation.duration
+  /// called each control step of the flight with the flight time [s], the active waypoint
+  /// and the swing [deg]; it runs in the control loop, so it must not block (the CLI's
+  /// progress line only stores the numbers)
+  std::function<void(double t, std::size_t waypoint, double swing_deg)> progress;
 };
 
 /// Parse udp:HOST:PORT; throws ScenarioError naming the address.

@@ -3,6 +3,7 @@
 // scenario.yaml) into a directory.
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -40,8 +41,24 @@ void prepare_output_directory(const std::filesystem::path& dir);
 /// Run one scenario, writing the log (when write_log: log.csv, log.mat, log.mcap as format
 /// says), DIR/summary.json and
 /// DIR/scenario.yaml (the effective scenario). Returns the metrics.
+/// progress, if given, is called with the simulated time every 64 control steps.
 RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::path& dir,
-                            bool write_log = true, LogFormat format = {});
+                            bool write_log = true, LogFormat format = {},
+                            const std::function<void(double t)>& progress = {});
+
+/// About how many bytes the run's log files take on disk: rows x columns x the bytes a
+/// value takes in each format, as measured on the shipped scenarios (csv 16, mat 8; mcap
+/// 5.1 kB a row).
+double estimated_log_bytes(const Scenario& scenario, LogFormat format);
+
+/// Check the logs of `runs` runs of the scenario against the disk before anything is
+/// written: a warning (returned, "" if none) when they take over 1 GiB or half the space
+/// free under dir, OutputError when one log would not fit in that space.
+std::string check_log_size(const Scenario& scenario, LogFormat format,
+                           const std::filesystem::path& dir, std::size_t runs = 1);
+
+/// Wall time [s] the run takes here, from a probe of min(duration, probe) simulated seconds.
+double estimate_wall_seconds(const Scenario& scenario, double probe_duration = 2.0);
 
 /// summary.json content.
 std::string summary_json(const Scenario& scenario, const RunMetrics& metrics);
@@ -51,10 +68,12 @@ std::string summary_json(const Scenario& scenario, const RunMetrics& metrics);
 /// With controllers (controller.type names), once per controller and mode, into
 /// DIR/<controller>/ (one mode) or DIR/<controller>/<mode>/; the row's label is that folder.
 /// Returns (label, metrics) in the order given (controllers outer, modes inner).
+/// progress, if given, is called with the runs done (fractional within a run).
 std::vector<std::pair<std::string, RunMetrics>> run_compare(
     const Scenario& scenario, const std::vector<std::string>& modes,
     const std::filesystem::path& dir, bool write_log = true,
-    const std::vector<std::string>& controllers = {});
+    const std::vector<std::string>& controllers = {},
+    const std::function<void(double runs_done)>& progress = {});
 
 /// The damping comparison table (swing peak, residual RMS/max, settling time, tracking
 /// error, reference-speed peak, arrival lag, residual against `none` when present).
