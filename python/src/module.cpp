@@ -267,15 +267,7 @@ class PySimulator {
   }
   py::dict metrics() const {
     RunMetrics m = acc_->finish();
-    RunStatus status = status_;
-    const char* reason = reason_;
-    if (status == RunStatus::kCompleted && m.controller_faults > 0) {
-      status = RunStatus::kFaulted;
-      reason = "control steps with a fault status";
-    }
-    m.status = status;
-    m.status_reason = reason;
-    m.status_time_s = at_;
+    set_run_status(m, status_, reason_, at_);
     return metrics_dict(m);
   }
   py::object record() const {

@@ -518,12 +518,7 @@ double estimate_run_seconds(const SweepPlan& plan, double probe_duration) {
   const Scenario base =
       io::parse_scenario(plan.scenario_text, plan.sets, plan.scenario_file.string(),
                          plan.scenario_file.stem().string(), plan.scenario_file.parent_path());
-  Scenario probe = base;
-  probe.simulation.duration = std::min(base.simulation.duration, probe_duration);
-  const auto t0 = std::chrono::steady_clock::now();
-  (void)run_scenario(probe);
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return wall * base.simulation.duration / probe.simulation.duration;
+  return io::estimate_wall_seconds(base, probe_duration);
 }
 
 }  // namespace slung::campaign

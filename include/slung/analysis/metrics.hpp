@@ -154,6 +154,18 @@ inline void stamp_wall_time(RunMetrics& m, std::chrono::steady_clock::time_point
   m.realtime_factor = m.wall_time_s > 0.0 ? duration / m.wall_time_s : 0.0;
 }
 
+/// The run's status on its metrics: as the loop ended (completed, stopped, diverged at
+/// `at`), and faulted when a completed run had control steps with a fault status.
+inline void set_run_status(RunMetrics& m, RunStatus status, const char* reason, double at) {
+  if (status == RunStatus::kCompleted && m.controller_faults > 0) {
+    status = RunStatus::kFaulted;
+    reason = "control steps with a fault status";
+  }
+  m.status = status;
+  m.status_reason = reason;
+  m.status_time_s = at;
+}
+
 /// Run a loop to its end, calling observer(const StepRecord&) at every record: metrics of
 /// every record produced, the status (a diverged run stops at the first diverged record; a
 /// faulted one goes on), the wall time.
@@ -182,13 +194,7 @@ RunMetrics run_loop(ClosedLoop& loop, const AnalysisConfig& analysis, Observer&&
     }
   }
   RunMetrics m = acc.finish();
-  if (status == RunStatus::kCompleted && m.controller_faults > 0) {
-    status = RunStatus::kFaulted;
-    reason = "control steps with a fault status";
-  }
-  m.status = status;
-  m.status_reason = reason;
-  m.status_time_s = at;
+  set_run_status(m, status, reason, at);
   stamp_wall_time(m, t0, analysis.duration);
   return m;
 }
