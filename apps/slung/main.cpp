@@ -390,21 +390,38 @@ int cmd_fly(BridgeCli& c) {
   slung::flight::FlyReport r;
   // flight time, the active waypoint and the swing; update() only stores numbers, so the
   // control loop never waits on the terminal
-  std::optional<slung::io::Progress> progress;
+  std::optional<slung::io::Progress> progress, waiting;
   if (show_progress()) {
+    // before the start: the time waited and what is missing (the refusal it would be)
+    const double timeout = c.o.start_timeout >= 0.0 ? c.o.start_timeout : s.flight.start_timeout;
+    waiting.emplace(
+        "fly: waiting for the vehicle", "s", timeout, true,
+        [](double why, double) {
+          return std::string(slung::flight::to_string(
+              static_cast<slung::flight::StopReason>(static_cast<int>(why))));
+        },
+        true);
+    c.o.waiting = [&waiting](double waited, slung::flight::StopReason why) {
+      waiting->update(waited, static_cast<double>(static_cast<int>(why)));
+    };
     const double duration = c.o.duration > 0.0 ? c.o.duration : s.simulation.duration;
     const std::size_t waypoints = s.route.waypoints.size();
-    progress.emplace("fly", "s", duration, true, [waypoints](double waypoint, double swing) {
-      char b[96];
-      std::snprintf(b, sizeof b, "waypoint %.0f/%zu, swing %.1f deg", waypoint + 1, waypoints,
-                    swing);
-      return std::string(b);
-    });
-    c.o.progress = [&progress](double t, std::size_t waypoint, double swing_deg) {
+    progress.emplace(
+        "fly", "s", duration, true,
+        [waypoints](double waypoint, double swing) {
+          char b[96];
+          std::snprintf(b, sizeof b, "waypoint %.0f/%zu, swing %.1f deg", waypoint + 1, waypoints,
+                        swing);
+          return std::string(b);
+        },
+        true);  // drawn once the flight starts
+    c.o.progress = [&progress, &waiting](double t, std::size_t waypoint, double swing_deg) {
+      waiting->close();  // the flight has started (close() does not wait for the terminal)
       progress->update(t, static_cast<double>(waypoint), swing_deg);
     };
   }
   const int rc = slung::flight::fly(s, c.o, c.out, r);
+  if (waiting) waiting->finish();
   if (progress) progress->finish();
   std::printf(
       "%s after %.2f s (%zu set-points); loop jitter mean %.0f us, p99 %.0f us, max %.0f us\n",

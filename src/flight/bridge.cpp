@@ -571,6 +571,7 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
     const StopReason why =
         check_start(link.have_heartbeat(), commandable(e, link.mode()), link.times());
     if (why == StopReason::kNone) break;
+    if (o.waiting) o.waiting(t / o.speedup, why);
     if (t > e.start_timeout * o.speedup || g_stop) {
       report.stop = g_stop ? StopReason::kInterrupted : why;
       report.stop_reason =

@@ -21,13 +21,14 @@ std::string format_duration(double seconds) {
 bool stderr_is_terminal() { return ::isatty(STDERR_FILENO) == 1; }
 
 Progress::Progress(std::string label, std::string unit, double total, bool enabled,
-                   std::function<std::string(double, double)> detail)
+                   std::function<std::string(double, double)> detail, bool quiet_until_update)
     : label_(std::move(label)),
       unit_(std::move(unit)),
       total_(total),
       enabled_(enabled),
       detail_(std::move(detail)),
-      start_(std::chrono::steady_clock::now()) {
+      start_(std::chrono::steady_clock::now()),
+      quiet_until_update_(quiet_until_update) {
   if (enabled_) thread_ = std::thread([this] { loop(); });
 }
 
@@ -37,6 +38,12 @@ void Progress::update(double done, double a, double b) noexcept {
   a_.store(a, std::memory_order_relaxed);
   b_.store(b, std::memory_order_relaxed);
   done_.store(done, std::memory_order_release);
+  updated_.store(true, std::memory_order_release);
+}
+
+void Progress::close() noexcept {
+  closing_.store(true, std::memory_order_release);
+  wake_.notify_all();
 }
 
 std::string Progress::line() const {
@@ -70,15 +77,23 @@ std::string Progress::line() const {
 
 void Progress::loop() {
   std::unique_lock<std::mutex> g(lock_);
+  bool drawn = false;
   for (;;) {
-    const std::string text = line();
-    std::fprintf(stderr, "\r%s\033[K", text.c_str());
-    std::fflush(stderr);
-    if (stop_) break;
-    wake_.wait_for(g, std::chrono::milliseconds(250), [this] { return stop_; });
+    const bool last = stop_ || closing_.load(std::memory_order_acquire);
+    if (!quiet_until_update_ || updated_.load(std::memory_order_acquire)) {
+      const std::string text = line();
+      std::fprintf(stderr, "\r%s\033[K", text.c_str());
+      std::fflush(stderr);
+      drawn = true;
+    }
+    if (last) break;
+    wake_.wait_for(g, std::chrono::milliseconds(250),
+                   [this] { return stop_ || closing_.load(std::memory_order_acquire); });
   }
-  std::fputc('\n', stderr);
-  std::fflush(stderr);
+  if (drawn) {
+    std::fputc('\n', stderr);
+    std::fflush(stderr);
+  }
 }
 
 void Progress::finish() {

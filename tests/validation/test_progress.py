@@ -132,6 +132,11 @@ class Progress(Base):
         self.assertEqual(rc, 0, text)
         self.assert_progress(text, "fly", "s", "/6.0 s")
         self.assertRegex(text, r"waypoint 1/1, swing [\d.]+ deg")
+        # no vehicle at all: the line says what fly waits for, until the start timeout
+        rc, text = on_terminal([SLUNG, "fly", scenario, "--connect", f"udp:127.0.0.1:{free_port()}",
+                                "--start-timeout", "1.5", "--out", self.out("nobody")])
+        self.assertEqual(rc, 3, text)
+        self.assertRegex(text, r"\rfly: waiting for the vehicle: [\d.]+/1.5 s \(\d+ %\).*, refused: no heartbeat")
 
 
 class Warnings(Base):

@@ -30,6 +30,9 @@ struct BridgeOptions {
   /// and the swing [deg]; it runs in the control loop, so it must not block (the CLI's
   /// progress line only stores the numbers)
   std::function<void(double t, std::size_t waypoint, double swing_deg)> progress;
+  /// called while waiting for the vehicle before the start, with the time waited [s] and
+  /// what is still missing (a refusal's reason: no heartbeat, not in the mode, no data)
+  std::function<void(double waited, StopReason missing)> waiting;
 };
 
 /// Parse udp:HOST:PORT; throws ScenarioError naming the address.

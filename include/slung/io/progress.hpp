@@ -27,16 +27,22 @@ class Progress {
   /// label leads the line ("sweep"); unit names what is counted ("runs", "s"); total is how
   /// many there are. detail(a, b), if given, formats the two extra numbers of update() (on
   /// the printing thread).
+  /// quiet_until_update: draw nothing before the first update() (a line that waits for its
+  /// work to start, as fly's flight line waits for the vehicle).
   Progress(std::string label, std::string unit, double total, bool enabled,
-           std::function<std::string(double, double)> detail = {});
+           std::function<std::string(double, double)> detail = {}, bool quiet_until_update = false);
   ~Progress();  ///< finish()
   Progress(const Progress&) = delete;
   Progress& operator=(const Progress&) = delete;
 
   /// done of total so far, and two numbers for the detail; never blocks, never allocates.
   void update(double done, double a = 0.0, double b = 0.0) noexcept;
-  /// Stop redrawing and leave the last line on the terminal (idempotent).
+  /// Stop redrawing and leave the last line on the terminal (idempotent; waits for the
+  /// drawing thread).
   void finish();
+  /// Ask the drawing thread to draw its last line and stop, without waiting for it (for a
+  /// real-time loop); finish() or the destructor joins it later.
+  void close() noexcept;
   bool enabled() const { return enabled_; }
 
   /// The line as drawn now (without the carriage return); for tests.
@@ -50,6 +56,8 @@ class Progress {
   std::function<std::string(double, double)> detail_;
   std::chrono::steady_clock::time_point start_;
   std::atomic<double> done_{0.0}, a_{0.0}, b_{0.0};
+  std::atomic<bool> updated_{false}, closing_{false};
+  bool quiet_until_update_ = false;
   std::mutex lock_;
   std::condition_variable wake_;
   bool stop_ = false, finished_ = false;
