@@ -204,8 +204,18 @@ window.slungReplay = {
   setTime(t) { playing = false; setTime(t); return views.map((v) => v.frame); },
   time: () => time,
   frame: (i) => views[i].frame,
-  loadNed: (i) => vec(views[i].run.load, views[i].frame),
-  uavNed: (i) => vec(views[i].run.p, views[i].frame),
+  // what is drawn, read back from the scene's objects (three.js -> NED)
+  loadNed: (i) => { const p = views[i].load.position; return [-p.z, p.x, -p.y]; },
+  uavNed: (i) => { const p = new THREE.Vector3().setFromMatrixPosition(views[i].uav.matrix); return [-p.z, p.x, -p.y]; },
+  // the airframe's body axes (x nose, y right, z down) as drawn, in NED
+  uavAxesNed(i) {
+    const m = views[i].uav.matrix, out = [];
+    for (const axis of [new THREE.Vector3(1, 0, 0), new THREE.Vector3(0, 1, 0), new THREE.Vector3(0, 0, 1)]) {
+      const w = axis.clone().transformDirection(m);
+      out.push([-w.z, w.x, -w.y]);
+    }
+    return out;
+  },
   viewport: (i) => layout()[i],
   viewProjection(i) {
     const r = layout()[i];

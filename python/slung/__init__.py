@@ -192,8 +192,13 @@ class Simulator:
     dr, ddr, dddr: the reference model's output after swing damping). slung's reference
     model, swing damping (damping.mode), force-to-attitude mapping, autopilot, plant,
     sensors and wind stay around it. A force that is not three finite numbers holds the last
-    one (status invalid_input in the log); an exception in your step stops the run and is
-    raised from step()/run().
+    one (status invalid_input in the log); one longer than the vehicle's full thrust is
+    scaled to it (force_limited); an exception in your step stops the run (status stopped,
+    with the exception as the reason) and is raised from step()/run(). Your controller runs
+    with the GIL and may allocate: it is outside slung's real-time guarantees.
+
+    One thread at a time steps a Simulator (others wait); separate Simulators run on
+    threads in parallel.
 
         sim = slung.Simulator(scenario, controller=MyController())
         while not sim.done:
@@ -243,9 +248,9 @@ class Simulator:
         """The last record (dict of log columns), None before the first step."""
         return self._sim.record()
 
-    def state(self) -> Dict[str, Any]:
+    def state(self) -> Optional[Dict[str, Any]]:
         """The true state at the last record: p_N, v_N, n_N (cable direction), n_dot_N,
-        load_p_N, phi_L, theta_L, dphi_L, dtheta_L, t."""
+        load_p_N, phi_L, theta_L, dphi_L, dtheta_L, t; None before the first step."""
         return self._sim.state()
 
     def measurement(self) -> Optional[Dict[str, Any]]:
@@ -257,7 +262,8 @@ class Simulator:
         self._sim.set_damping_mode(mode)
 
     def metrics(self) -> Dict[str, Any]:
-        """The metrics of the records so far (summary.json's names; status)."""
+        """The metrics of the records so far (summary.json's names; status; the timings
+        wall_time_s and realtime_factor are None: a stepped run is not timed)."""
         return self._sim.metrics()
 
     def resolved_yaml(self) -> str:
@@ -273,9 +279,10 @@ class Vehicle:
         v.actuate(force=[0, 0, -v.hover_force])
 
     force is F in NED [N] (mapped to an attitude set-point by Appendix A for an
-    attitude-loop plant); attitude is (roll, pitch, yaw [rad], thrust in [thrust_min,
-    thrust_max]). A command that is not finite, or a thrust out of range, raises ValueError
-    and is not applied."""
+    attitude-loop plant), at most the vehicle's full thrust; attitude is (roll, pitch, yaw
+    [rad], thrust in [thrust_min, thrust_max]) with a tilt within max_tilt. A command that is
+    not finite or out of those limits raises ValueError and is not applied; so do sense()
+    twice or actuate() without sense()."""
 
     def __init__(self, scenario: Union[Scenario, PathLike]) -> None:
         self.scenario = _scenario(scenario)
@@ -314,15 +321,26 @@ class Vehicle:
         return self._v.plant
 
 
-def compare(scenario: Union[Scenario, PathLike], modes: Sequence[str] = ("none", "zv", "zvd", "ei", "df", "zv+df",
-                                                                         "zv+df+sigmoid"),
+_ALL_MODES = ("none", "zv", "zvd", "ei", "df", "zv+df", "zv+df+sigmoid")
+
+
+def _count(name: str, value: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+        raise ValueError(f"{name}: {value!r}: expected a whole number >= 0")
+    return value
+
+
+def compare(scenario: Union[Scenario, PathLike], modes: Optional[Sequence[str]] = None,
             controllers: Sequence[str] = (), threads: int = 0) -> List[Dict[str, Any]]:
     """`slung compare` in memory: the scenario once per damping mode (and per controller if
-    given), on `threads` threads (0: all cores). One dict per run, in the order given
-    (controllers outer): label, controller, mode, status and every metric -- the values of
-    compare.json."""
+    given), on `threads` threads (0: all cores). modes defaults as on the command line: the
+    seven paper modes, or with controllers the scenario's own mode. One dict per run, in the
+    order given (controllers outer): label, controller, mode, status and every metric -- the
+    values of compare.json."""
     s = _scenario(scenario)
-    return _slung.compare(s._native, list(modes), list(controllers), int(threads))
+    if modes is None:
+        modes = [s.to_dict()["damping"]["mode"]] if controllers else list(_ALL_MODES)
+    return _slung.compare(s._native, list(modes), list(controllers), _count("threads", threads))
 
 
 @dataclass
@@ -337,9 +355,9 @@ class SweepResult:
 
     def best(self, metric: str, n: int = 5, maximize: bool = False) -> List[Dict[str, Any]]:
         """The n completed runs with the least (or, maximize=True, the greatest) metric."""
+        if metric not in {m[0] for m in _slung.metrics_info()}:
+            raise KeyError(f"{metric}: not a metric (slung.metrics_info() lists them)")
         ok = [r for r in self.rows if r["status"] == "completed" and r.get(metric) is not None]
-        if ok and metric not in ok[0]:
-            raise KeyError(metric)
         return sorted(ok, key=lambda r: r[metric], reverse=maximize)[:n]
 
 
@@ -349,8 +367,8 @@ def sweep(scenario_file: PathLike, runs: int = 1, seed: int = 1, vary: Sequence[
     """`slung sweep` in memory: run i draws only from (seed, i), so each row equals the CLI's
     runs.csv row i. vary: "path=uniform(a,b)", normal, loguniform, choice(...); grid:
     "path=[v1,v2]"; sets: overrides for every run. threads 0: all cores."""
-    rows, aggregate, header = _slung.sweep(_os.fspath(scenario_file), int(runs), int(seed), list(vary), list(grid),
-                                           _overrides(sets), int(threads))
+    rows, aggregate, header = _slung.sweep(_os.fspath(scenario_file), _count("runs", runs), _count("seed", seed),
+                                           list(vary), list(grid), _overrides(sets), _count("threads", threads))
     return SweepResult(rows, _json.loads(aggregate), header)
 
 

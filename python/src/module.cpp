@@ -6,12 +6,14 @@
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 #include <pybind11/stl/filesystem.h>
+#include <unistd.h>
 
 #include <atomic>
 #include <cmath>
 #include <exception>
 #include <memory>
 #include <mutex>
+#include <system_error>
 #include <thread>
 
 #include "slung/analysis/metrics.hpp"
@@ -142,7 +144,10 @@ py::dict reference_dict(const ReferenceSample& r) {
 // finite numbers holds the last force with status invalid_input.
 class PythonController final : public Controller {
  public:
-  explicit PythonController(py::object obj) : obj_(std::move(obj)) {}
+  /// max_force: the vehicle's thrust at full throttle [N]; a longer force is scaled to it
+  /// (status force_limited), as no airframe can produce more
+  PythonController(py::object obj, double max_force)
+      : obj_(std::move(obj)), max_force_(max_force) {}
   ~PythonController() override {
     py::gil_scoped_acquire gil;
     obj_ = py::object();
@@ -160,16 +165,22 @@ class PythonController final : public Controller {
   ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& out) override {
     py::gil_scoped_acquire gil;
     ControlStatus status = ControlStatus::kOk;
-    if (error_) {
+    if (failed_) {
       status = ControlStatus::kNumericalFailure;
     } else {
       try {
         py::object f = obj_.attr("step")(input_dict(input), dt);
         const auto a = py::array_t<double, py::array::c_style | py::array::forcecast>::ensure(f);
-        if (a && a.ndim() == 1 && a.shape(0) == 3 && Vec3(a.at(0), a.at(1), a.at(2)).allFinite())
+        if (a && a.ndim() == 1 && a.shape(0) == 3 && Vec3(a.at(0), a.at(1), a.at(2)).allFinite()) {
           last_ = Vec3(a.at(0), a.at(1), a.at(2));
-        else
+          const double n = last_.stableNorm();  // no overflow for |F| near 1e308
+          if (n > max_force_) {
+            last_ *= max_force_ / n;
+            status = ControlStatus::kForceLimited;
+          }
+        } else {
           status = ControlStatus::kInvalidInput;
+        }
       } catch (py::error_already_set& e) {
         keep(e);
         status = ControlStatus::kNumericalFailure;
@@ -181,18 +192,27 @@ class PythonController final : public Controller {
     return status;
   }
   const char* name() const override { return "python"; }
-  bool failed() const { return error_ != nullptr; }
-  // raise a kept Python exception (with the GIL held)
+  /// True once the Python step raised: the run stops there (sticky until reset).
+  bool failed() const { return failed_; }
+  void clear() {
+    failed_ = false;
+    error_ = nullptr;
+  }
+  /// Raise the kept Python exception once (with the GIL held); failed() stays true.
   void rethrow() {
     if (!error_) return;
     std::exception_ptr e = error_;
     error_ = nullptr;
     std::rethrow_exception(e);
   }
+  const std::string& what() const { return what_; }
 
  private:
   void keep(py::error_already_set& e) {
-    if (!error_) error_ = std::make_exception_ptr(std::move(e));
+    if (failed_) return;
+    failed_ = true;
+    what_ = std::string("the Python controller raised ") + e.what();
+    error_ = std::make_exception_ptr(std::move(e));
   }
   static py::dict input_dict(const ControllerInput& in) {
     py::dict d;
@@ -209,9 +229,32 @@ class PythonController final : public Controller {
     return d;
   }
   py::object obj_;
+  double max_force_;
   Vec3 last_ = Vec3::Zero();
   std::exception_ptr error_;
+  bool failed_ = false;
+  std::string what_;
 };
+
+double max_thrust_force(const Config& c) {
+  return c.controller.attitude.thrust_max * thrust_coefficient(c.controller.attitude);
+}
+
+// a log that is kept in memory (as NumPy arrays) must fit in it
+void check_log_memory(const Config& config) {
+  const double bytes = static_cast<double>(config.steps + 1) *
+                       static_cast<double>(io::log_columns().size()) * 8.0 * 2.0;  // + arrays
+  const double ram =
+      static_cast<double>(::sysconf(_SC_PHYS_PAGES)) * static_cast<double>(::sysconf(_SC_PAGESIZE));
+  if (ram > 0.0 && bytes > 0.5 * ram) {
+    char b[64];
+    std::snprintf(b, sizeof b, "%.3g GB", bytes / 1e9);
+    throw io::OutputError("the log of " + std::to_string(config.steps + 1) +
+                          " rows would take about " + b +
+                          " of memory, more than half of it; "
+                          "run(log=False), or shorten simulation.duration");
+  }
+}
 
 // ---- the step-wise simulator -------------------------------------------------------------
 
@@ -219,68 +262,80 @@ class PySimulator {
  public:
   PySimulator(const Scenario& scenario, py::object controller) : config_(resolve(scenario)) {
     if (!controller.is_none()) {
-      auto c = std::make_unique<PythonController>(controller);
+      auto c = std::make_unique<PythonController>(controller, max_thrust_force(config_));
       python_ = c.get();
       sim_ = std::make_unique<Simulator>(config_, std::move(c));
     } else {
       sim_ = std::make_unique<Simulator>(config_);
     }
-    reset();
+    reset_locked();
   }
   void reset() {
-    sim_->reset();
-    acc_.emplace(config_.analysis);
-    status_ = RunStatus::kCompleted;
-    reason_ = "";
-    at_ = std::numeric_limits<double>::quiet_NaN();
-    stepped_ = false;
+    auto g = lock();
+    reset_locked();
   }
-  bool done() const { return sim_->done() || status_ == RunStatus::kDiverged; }
+  bool done() {
+    auto g = lock();
+    return done_locked();
+  }
   // one control step: the record of t_k as a dict of log columns; None when done
   py::object step() {
-    if (done()) return py::none();
+    auto g = lock();
+    if (done_locked()) return py::none();
     const StepRecord* r = nullptr;
     {
       py::gil_scoped_release release;
       r = &sim_->step();
     }
-    if (python_) python_->rethrow();
+    if (python_ && python_->failed()) {
+      stop_for_python(r->t);
+      python_->rethrow();
+      return py::none();
+    }
     stepped_ = true;
     add(*r);
     return record_dict(*r);
   }
   // steps to the end: (log of the remaining steps, metrics of the whole run)
   py::tuple run(bool log) {
+    auto g = lock();
+    if (log) check_log_memory(config_);
     LogBuffer buffer;
     {
       py::gil_scoped_release release;
-      while (!done()) {
+      while (!done_locked()) {
         const StepRecord& r = sim_->step();
-        if (python_ && python_->failed()) break;
+        if (python_ && python_->failed()) {
+          stop_for_python(r.t);
+          break;
+        }
         stepped_ = true;
         add(r);
         if (log) buffer.add(r);
       }
     }
     if (python_) python_->rethrow();
-    return py::make_tuple(buffer.to_dict(), metrics());
+    return py::make_tuple(buffer.to_dict(), metrics_locked());
   }
-  py::dict metrics() const {
-    RunMetrics m = acc_->finish();
-    set_run_status(m, status_, reason_, at_);
-    return metrics_dict(m);
+  py::dict metrics() {
+    auto g = lock();
+    return metrics_locked();
   }
-  py::object record() const {
+  py::object record() {
+    auto g = lock();
     if (!stepped_) return py::none();
     return record_dict(sim_->loop().record());
   }
-  py::dict state() const {
+  py::object state() {
+    auto g = lock();
+    if (!stepped_) return py::none();
     const StepRecord& r = sim_->loop().record();
     py::dict d = state_dict(r.plant, config_.vehicle.system.load.length);
     d["t"] = r.t;
     return d;
   }
-  py::object measurement() const {
+  py::object measurement() {
+    auto g = lock();
     if (!stepped_) return py::none();
     return measurement_dict(sim_->loop().record().measured);
   }
@@ -289,16 +344,52 @@ class PySimulator {
     if (!mode)
       throw io::ScenarioError("damping mode '" + name + "' is not one (" + damping_mode_grammar() +
                               ")");
+    auto g = lock();
     sim_->set_damping_mode(*mode);
   }
-  double time() const { return stepped_ ? sim_->loop().record().t : 0.0; }
+  double time() {
+    auto g = lock();
+    return stepped_ ? sim_->loop().record().t : 0.0;
+  }
   double control_period() const { return config_.control_period; }
   std::size_t steps() const { return config_.steps; }
   std::string resolved_yaml() const { return io::resolved_to_yaml(config_); }
 
  private:
+  // one Python thread at a time in this simulator; taken with the GIL released, so that a
+  // thread waiting here never holds the GIL that the stepping thread's controller needs
+  std::unique_lock<std::mutex> lock() {
+    py::gil_scoped_release release;
+    return std::unique_lock<std::mutex>(mutex_);
+  }
+  void reset_locked() {
+    sim_->reset();
+    if (python_) python_->clear();
+    acc_.emplace(config_.analysis);
+    status_ = RunStatus::kCompleted;
+    reason_.clear();
+    at_ = std::numeric_limits<double>::quiet_NaN();
+    stepped_ = false;
+  }
+  bool done_locked() const {
+    return sim_->done() || status_ == RunStatus::kDiverged || status_ == RunStatus::kStopped;
+  }
+  // a Python controller that raised stops the run there: status stopped, with its message
+  void stop_for_python(double t) {
+    if (status_ == RunStatus::kStopped) return;
+    status_ = RunStatus::kStopped;
+    reason_ = python_->what();
+    at_ = t;
+  }
+  py::dict metrics_locked() const {
+    RunMetrics m = acc_->finish();
+    set_run_status(m, status_, reason_.c_str(), at_);
+    m.wall_time_s = m.realtime_factor = std::numeric_limits<double>::quiet_NaN();  // not timed
+    return metrics_dict(m);
+  }
   void add(const StepRecord& r) {
     acc_->add(r);
+    if (status_ != RunStatus::kCompleted) return;
     if (const char* why = divergence_of(r, config_.analysis.divergence)) {
       status_ = RunStatus::kDiverged;
       reason_ = why;
@@ -310,9 +401,10 @@ class PySimulator {
   PythonController* python_ = nullptr;
   std::optional<MetricsAccumulator> acc_;
   RunStatus status_ = RunStatus::kCompleted;
-  const char* reason_ = "";
+  std::string reason_;
   double at_ = 0.0;
   bool stepped_ = false;
+  std::mutex mutex_;
 };
 
 // ---- the vehicle alone: sense, then a command of the caller's ---------------------------
@@ -330,6 +422,9 @@ class PyVehicle {
     sensed_ = false;
   }
   py::dict sense() {
+    if (sensed_)
+      throw py::value_error("sense(): already called for t = " + std::to_string(record_.t) +
+                            " s; actuate() first (each sense() moves the sensors' noise on)");
     record_.k = k_;
     record_.t = static_cast<double>(k_) * config_.control_period;
     vehicle_.sense(record_);
@@ -349,6 +444,11 @@ class PyVehicle {
     const AttitudeLimits& limits = config_.controller.attitude;
     if (!force.is_none()) {
       const Vec3 f = vec3_from(force, "force");
+      const double max_force = max_thrust_force(config_);
+      if (f.stableNorm() > max_force)
+        throw py::value_error("force: |F| = " + std::to_string(f.stableNorm()) +
+                              " N is more than the vehicle's full thrust " +
+                              std::to_string(max_force) + " N (plant.* thrust_max x k_f)");
       record_.control.force_N = f;
       record_.attitude = force_to_attitude(f, config_.controller.yaw, limits);
     } else {
@@ -364,6 +464,11 @@ class PyVehicle {
       if (!std::isfinite(s.roll) || !std::isfinite(s.pitch) || !std::isfinite(s.yaw) ||
           !std::isfinite(s.thrust))
         throw py::value_error("attitude: not finite");
+      const double tilt = std::acos(std::clamp(std::cos(s.roll) * std::cos(s.pitch), -1.0, 1.0));
+      if (tilt > limits.max_tilt + 1e-12)
+        throw py::value_error("attitude: tilt " + std::to_string(tilt * kRadToDeg) +
+                              " deg is more than the limit " +
+                              std::to_string(limits.max_tilt * kRadToDeg) + " deg");
       if (s.thrust < limits.thrust_min || s.thrust > limits.thrust_max)
         throw py::value_error("attitude: thrust " + std::to_string(s.thrust) + " is outside [" +
                               std::to_string(limits.thrust_min) + ", " +
@@ -417,7 +522,11 @@ void parallel(std::size_t n, std::size_t threads, Job&& job) {
     }
   };
   std::vector<std::thread> pool;
-  for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
+  try {
+    for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
+  } catch (const std::system_error&) {
+    // no more threads to be had: the ones started, and this one, do the work
+  }
   worker();
   for (auto& t : pool) t.join();
   if (error) std::rethrow_exception(error);
@@ -426,6 +535,7 @@ void parallel(std::size_t n, std::size_t threads, Job&& job) {
 py::tuple run_scenario_py(const Scenario& scenario, bool log) {
   LogBuffer buffer;
   RunMetrics m;
+  if (log) check_log_memory(resolve(scenario));
   {
     py::gil_scoped_release release;
     const Config config = resolve(scenario);

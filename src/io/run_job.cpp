@@ -168,7 +168,7 @@ RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::pat
       if (log) log->write(r);
       if (mcap_log) mcap_log->write(r);
       if (mat) records.push_back(r);
-      if (progress && r.k % 64 == 0) progress(r.t);
+      if (progress && (r.k % 64 == 0 || r.k == config.steps)) progress(r.t);
     });
     if (mat) write_mat_log(dir / "log.mat", records);
     if (mcap_log) mcap_log->close();

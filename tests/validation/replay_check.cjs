@@ -36,6 +36,7 @@ const { chromium } = require(path.resolve(webDir, "node_modules", "playwright-co
     const frames = await p.evaluate((t) => window.slungReplay.setTime(t), Number(t));
     const views = await p.evaluate(() => window.slungReplay.runs.map((_, i) => ({
       load: window.slungReplay.loadNed(i), uav: window.slungReplay.uavNed(i), frame: window.slungReplay.frame(i),
+      axes: window.slungReplay.uavAxesNed(i),
       viewport: window.slungReplay.viewport(i), viewProjection: window.slungReplay.viewProjection(i) })));
     const file = path.join(outDir, `replay_t${t}.png`);
     await p.screenshot({ path: file });

@@ -58,9 +58,12 @@ class Base(unittest.TestCase):
             self.assertTrue(np.array_equal(log[name], columns[name], equal_nan=True), name)
 
     def assert_metrics_equal(self, metrics, summary):
-        for name, value in summary.items():
-            if name in metrics and name not in TIMINGS:
-                self.assertEqual(metrics[name], value, name)
+        # every metric slung has, in both, equal (summary.json also holds non-metric keys)
+        names = {m[0] for m in slung.metrics_info()}
+        self.assertLessEqual(names, set(metrics))
+        for name in names - TIMINGS:
+            if name in summary:
+                self.assertEqual(metrics[name], summary[name], name)
 
 
 class Run(Base):
@@ -213,8 +216,48 @@ class Stepwise(Base):
         sim = slung.Simulator(s, controller=Raises())
         with self.assertRaisesRegex(RuntimeError, "my controller broke"):
             sim.run()
+        # the run stopped there, and says why
+        self.assertTrue(sim.done)
+        self.assertIsNone(sim.step())
+        stopped = sim.metrics()
+        self.assertEqual(stopped["status"], "stopped")
+        self.assertIn("my controller broke", stopped["status_reason"])
+        self.assertAlmostEqual(stopped["status_time_s"], 0.52, places=9)
+        self.assertEqual(sim.run().log["t_s"].size, 0)
+        sim = slung.Simulator(s, controller=Raises())  # the same through step()
+        with self.assertRaisesRegex(RuntimeError, "my controller broke"):
+            while sim.step() is not None:
+                pass
+        self.assertTrue(sim.done)
         with self.assertRaises(TypeError):
             slung.Simulator(s, controller=object())
+
+        class Huge(Hover):
+            def step(self, measured, dt):
+                return [1e300, 1e300, -1e300]
+
+        res = slung.Simulator(s, controller=Huge()).run()
+        # scaled to the vehicle's full thrust (thrust_max k_f), flagged force_limited
+        full = 0.95 * 2.75 * 9.81 / 0.5  # thrust_max hover_force / hover_thrust (defaults)
+        F = np.column_stack([res.log[f"F_{a}_N"] for a in "ned"])
+        self.assertTrue(np.all(np.isfinite(F)))
+        np.testing.assert_allclose(np.linalg.norm(F, axis=1), full, rtol=1e-9)
+        self.assertTrue(np.all(res.log["status"] == 1))
+
+    def test_one_simulator_shared_by_threads_steps_each_record_once(self):
+        import threading
+        s = slung.Scenario.load(STEP, {"simulation.duration": 20})
+        whole = slung.run(s)
+        sim = slung.Simulator(s)
+        logs = []
+        threads = [threading.Thread(target=lambda: logs.append(sim.run().log)) for _ in range(4)]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join()
+        self.assertEqual(sum(len(x["t_s"]) for x in logs), len(whole.log["t_s"]))
+        self.assert_metrics_equal(sim.metrics(), whole.metrics)
+        self.assertIsNone(slung.Simulator(s).state())  # nothing stepped yet
 
     def test_the_vehicle_alone_swings_at_the_free_floating_frequency(self):
         # hover thrust (m_c + m_L) g exactly, no wind, a 5 deg swing: the pendulum under a
@@ -245,7 +288,14 @@ class Stepwise(Base):
             v.actuate(force=[math.nan, 0, 0])
         with self.assertRaises(ValueError):
             v.actuate(attitude=(0, 0, 0, 1.5))
+        with self.assertRaisesRegex(ValueError, "tilt"):
+            v.actuate(attitude=(1.0, 0.0, 0.0, 0.5))  # 57 deg, beyond max_tilt 35 deg
+        with self.assertRaisesRegex(ValueError, "full thrust"):
+            v.actuate(force=[0.0, 0.0, -1e4])
         v.actuate(attitude=(0.0, 0.0, 0.0, 0.5))
+        v.sense()
+        with self.assertRaisesRegex(ValueError, "already called"):
+            v.sense()
 
 
 class Campaigns(Base):
@@ -261,6 +311,13 @@ class Campaigns(Base):
                 self.assertEqual(ours[k], v, k)
         rows = slung.compare(STEP, modes=["none"], controllers=["backstepping", "pid"], threads=2)
         self.assertEqual([x["label"] for x in rows], ["backstepping", "pid"])
+        # controllers without modes: the scenario's own mode, as on the command line
+        damped = os.path.join(SC, "step_damped.yaml")
+        rows = slung.compare(damped, controllers=["backstepping", "pid"], threads=2)
+        own = slung.Scenario.load(damped).to_dict()["damping"]["mode"]
+        self.assertEqual([(x["label"], x["mode"]) for x in rows], [("backstepping", own), ("pid", own)])
+        with self.assertRaisesRegex(ValueError, "threads: -1: expected a whole number >= 0"):
+            slung.compare(STEP, modes=["none"], threads=-1)
 
     def test_sweep_rows_equal_runs_csv(self):
         args = ["--runs", "3", "--seed", "7", "--vary", "load.length=uniform(3.4,5.0)", "--grid",
@@ -288,6 +345,8 @@ class Campaigns(Base):
         self.assertLessEqual(best[0]["swing_residual_rms_deg"], best[1]["swing_residual_rms_deg"])
         with self.assertRaises(slung.ScenarioError):
             slung.sweep(STEP, runs=0)
+        with self.assertRaises(KeyError):
+            res.best("swing_bogus")
 
 
 class Docs(unittest.TestCase):

@@ -14,6 +14,7 @@ import tempfile
 import unittest
 
 import numpy as np
+from scipy.spatial.transform import Rotation
 import yaml
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -87,10 +88,16 @@ class Replay(unittest.TestCase):
                 k = view["frame"]
                 self.assertEqual(k, math.floor(shot["t"] / (dt * stride) + 1e-9))
                 row = k * stride
-                # the page keeps millimetres
-                np.testing.assert_allclose(view["load"], load_ned(self.logs[i], row, self.length), atol=6e-5)
+                # read back from the drawn objects: the page rounds to 0.1 mm (4 decimals) and
+                # three.js holds float32 (1e-6 relative: 3e-5 m at 30 m)
+                np.testing.assert_allclose(view["load"], load_ned(self.logs[i], row, self.length), atol=1e-4)
                 np.testing.assert_allclose(view["uav"], [self.logs[i][c][row] for c in ("p_n_m", "p_e_m", "p_d_m")],
-                                           atol=6e-5)
+                                           atol=1e-4)
+                # the airframe's axes as drawn = the columns of R(yaw, pitch, roll) from the log
+                # (Z-Y-X, body FRD to NED; scipy's own composition), to float32 and 5 decimals
+                rpy = [self.logs[i][c][row] for c in ("roll_rad", "pitch_rad", "yaw_rad")]
+                R = Rotation.from_euler("ZYX", rpy[::-1]).as_matrix()
+                np.testing.assert_allclose(np.array(view["axes"]).T, R, atol=1e-4)
         # the damping modes really differ at 33.3 s (side by side, not one run twice)
         last = self.result["shots"][-1]["views"]
         self.assertGreater(np.linalg.norm(np.subtract(last[0]["load"], last[1]["load"])), 0.05)
