@@ -91,7 +91,11 @@ double estimated_log_bytes(const Scenario& scenario, LogFormat f) {
   double bytes = 0.0;
   if (f.csv) bytes += rows * cols * 16.0;
   if (f.mat) bytes += rows * cols * 8.0;
-  if (f.mcap) bytes += rows * 5100.0;
+  // mcap: the row, the frames and the scene (5.1 kB), and the route once a second (about
+  // 180 bytes a waypoint)
+  if (f.mcap)
+    bytes += rows * 5100.0 + static_cast<double>(scenario.route.waypoints.size()) * 180.0 *
+                                 (config.control_period * rows + 1.0);
   return bytes;
 }
 

@@ -209,7 +209,8 @@ class Best(Base):
             rows2 = list(csv.DictReader(fh))
         self.assertTrue(worst["maximize"])
         self.assertEqual(worst["runs"], [int(x["index"]) for x in
-                                         sorted(rows2, key=lambda x: -float(x["tracking_error_mean_m"]))[:2]])
+                                         sorted((x for x in rows2 if x["status"] == "completed"),
+                                                key=lambda x: -float(x["tracking_error_mean_m"]))[:2]])
         # heat maps for the two grid parameters
         p = piped([SLUNG, "plot", out])
         self.assertEqual(p.returncode, 0, p.stderr)

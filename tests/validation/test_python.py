@@ -367,8 +367,18 @@ class Docs(unittest.TestCase):
             ns = runpy.run_path(os.path.join(ROOT, "python", "examples", "damp_swing.py"), run_name="example")
             rows = ns["main"]()
         self.assertIn("cuts the residual swing by", out.getvalue())
-        # the swing feedback removes more than 90 % of the residual swing (measured: 98.5 %)
+        # the swing feedback removes more than 90 % of the residual swing
         self.assertLess(rows[0.5]["swing_residual_rms_deg"], 0.1 * rows[0.0]["swing_residual_rms_deg"])
+        # and the numbers docs/python.md and README.md quote are these
+        quoted = (f'{rows[0.0]["swing_residual_rms_deg"]:.3f} deg', f'{rows[0.5]["swing_residual_rms_deg"]:.3f} deg',
+                  f'{100 * (1 - rows[0.5]["swing_residual_rms_deg"] / rows[0.0]["swing_residual_rms_deg"]):.1f} %')
+        for doc in ("docs/python.md", "README.md"):
+            with open(os.path.join(ROOT, doc)) as fh:
+                text = " ".join(fh.read().split())
+            for q in quoted[:2]:
+                self.assertIn(q, text, doc)
+        with open(os.path.join(ROOT, "docs", "python.md")) as fh:
+            self.assertIn(quoted[2] + " cut", " ".join(fh.read().split()))
 
     def test_docs_python_md_example_runs(self):
         # every ```python block of docs/python.md, in order, in one namespace

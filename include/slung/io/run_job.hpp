@@ -46,9 +46,9 @@ RunMetrics run_to_directory(const Scenario& scenario, const std::filesystem::pat
                             bool write_log = true, LogFormat format = {},
                             const std::function<void(double t)>& progress = {});
 
-/// About how many bytes the run's log files take on disk: rows x columns x the bytes a
-/// value takes in each format, as measured on the shipped scenarios (csv 16, mat 8; mcap
-/// 5.1 kB a row).
+/// About how many bytes the run's log files take on disk, an upper estimate: rows x columns
+/// x the bytes a value takes in each format, as measured on the shipped scenarios (csv at
+/// most 16, mat 8; mcap 5.1 kB a row and the route's waypoints once a second).
 double estimated_log_bytes(const Scenario& scenario, LogFormat format);
 
 /// Check the logs of `runs` runs of the scenario against the disk before anything is
