@@ -29,6 +29,9 @@ sensors:
   gnss: {position_noise: 0.02, velocity_noise: 0.02, rate: 50.0, latency: 0.04}
   encoders: {noise_deg: 0.1, resolution_deg: 0.0879, rate: 50.0, rate_filter_cutoff: 3.0}
   payload: {enabled: true, position_noise: 0.1, velocity_noise: 0.05, rate: 10.0, latency: 0.1}  # its GNSS
+  # the autopilot's IMU as it reports it (filtered, 50 Hz; docs/validation.md)
+  imu: {enabled: true, rate: 50.0, accel_noise: 0.05, accel_bias: 0.05, accel_bias_drift: 0.002,
+        gyro_noise: 0.005, gyro_bias: 0.002, gyro_bias_drift: 0.0001}
 mission:
   type: step
   step: [10.0, 0.0, 0.0]

@@ -107,6 +107,17 @@ const std::vector<Column>& columns() {
         [](const StepRecord& r) { return r.measured.load.theta; });
     add("load_sensor_valid", "-", "1 while the load-angle encoders deliver, 0 during a dropout",
         [](const StepRecord& r) { return r.measured.load_valid ? 1.0 : 0.0; });
+    const char* body[3] = {"x", "y", "z"};
+    const char* body_words[3] = {"forward", "right", "down"};
+    for (int i = 0; i < 3; ++i)
+      add(std::string("imu_f_") + body[i] + "_mps2", "m/s^2",
+          std::string("measured specific force (IMU), body ") + body_words[i] +
+              " (sensors.imu; 0 without an IMU)",
+          [i](const StepRecord& r) { return r.measured.specific_force_B(i); });
+    for (int i = 0; i < 3; ++i)
+      add(std::string("imu_w_") + body[i] + "_radps", "rad/s",
+          std::string("measured body rate (gyro), about body ") + body[i],
+          [i](const StepRecord& r) { return r.measured.rate_B(i); });
     for (int i = 0; i < 3; ++i)
       add(std::string("F_applied_") + axes[i] + "_N", "N",
           std::string("force the plant receives (F, or the thrust of the attitude loop), ") +

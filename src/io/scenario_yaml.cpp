@@ -926,6 +926,43 @@ void sensor_fields(std::vector<Field>& v) {
   v.push_back(scalar("sensors.payload.latency", "s", Range{0.0, 10.0, false, false},
                      "Payload GNSS delay, rounded to whole control steps",
                      [](Spec& s) -> double& { return s.s.sensors.payload.latency; }));
+  {
+    Field f;
+    f.info = {"sensors.imu.enabled",
+              "bool",
+              "-",
+              "true | false",
+              "",
+              "The autopilot's IMU in the measurement (specific force and body rates in body axes, "
+              "with the attitude); false: none (with sensors.enabled false the truth)"};
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      s.s.sensors.imu.enabled = read_bool(n, "sensors.imu.enabled");
+    };
+    f.emit = [](const Spec& s) { return std::string(s.s.sensors.imu.enabled ? "true" : "false"); };
+    v.push_back(f);
+  }
+  v.push_back(scalar("sensors.imu.rate", "Hz", non_negative(),
+                     "IMU sample rate as the autopilot reports it, held between samples (0 = every "
+                     "control step)",
+                     [](Spec& s) -> double& { return s.s.sensors.imu.rate; }));
+  v.push_back(scalar("sensors.imu.accel_noise", "m/s^2", non_negative(),
+                     "Accelerometer noise, 1-sigma per axis and sample",
+                     [](Spec& s) -> double& { return s.s.sensors.imu.accel_noise; }));
+  v.push_back(scalar("sensors.imu.accel_bias", "m/s^2", non_negative(),
+                     "Accelerometer bias, 1-sigma per axis, drawn once per run",
+                     [](Spec& s) -> double& { return s.s.sensors.imu.accel_bias; }));
+  v.push_back(scalar("sensors.imu.accel_bias_drift", "m/s^2/sqrt(s)", non_negative(),
+                     "Accelerometer bias random walk",
+                     [](Spec& s) -> double& { return s.s.sensors.imu.accel_bias_drift; }));
+  v.push_back(scalar("sensors.imu.gyro_noise", "rad/s", non_negative(),
+                     "Gyro noise, 1-sigma per axis and sample",
+                     [](Spec& s) -> double& { return s.s.sensors.imu.gyro_noise; }));
+  v.push_back(scalar("sensors.imu.gyro_bias", "rad/s", non_negative(),
+                     "Gyro bias, 1-sigma per axis, drawn once per run",
+                     [](Spec& s) -> double& { return s.s.sensors.imu.gyro_bias; }));
+  v.push_back(scalar("sensors.imu.gyro_bias_drift", "rad/s/sqrt(s)", non_negative(),
+                     "Gyro bias random walk",
+                     [](Spec& s) -> double& { return s.s.sensors.imu.gyro_bias_drift; }));
 }
 
 // analysis.*: the windows of the metrics

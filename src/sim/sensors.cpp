@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "slung/core/math.hpp"
+#include "slung/model/attitude.hpp"
 
 namespace slung {
 
@@ -42,11 +43,46 @@ void PositionVelocitySensor::measure(const Vec3& p, const Vec3& v, double t, Nor
 
 namespace {
 constexpr std::uint64_t kPayloadStream = 0x9e3779b97f4a7c15ull;  // seed offset of its noise
+constexpr std::uint64_t kImuStream = 0xd1b54a32d192ed03ull;      // the IMU's own stream
 
 GnssInsParams receiver(const PayloadGnssParams& p) {
   return GnssInsParams{p.position_noise, p.velocity_noise, p.rate, p.latency};
 }
 }  // namespace
+
+// ---- the IMU ------------------------------------------------------------------------------
+
+Imu::Imu(const ImuParams& params, double dt, std::uint64_t seed)
+    : params_(params), dt_(dt), seed_(seed), rng_(seed) {
+  reset();
+}
+
+void Imu::reset() {
+  rng_.seed(seed_);
+  for (int i = 0; i < 3; ++i) accel_bias_(i) = params_.accel_bias * rng_.normal();
+  for (int i = 0; i < 3; ++i) gyro_bias_(i) = params_.gyro_bias * rng_.normal();
+  next_ = 0.0;
+}
+
+void Imu::measure(const ImuTruth& truth, double t, Vec3& f_B, Vec3& w_B) {
+  const double eps = 1e-9 * dt_;
+  if (params_.rate <= 0.0 || t + eps >= next_) {
+    // the bias walks over the time since the last sample, then the sample's white noise
+    const double since = params_.rate > 0.0 ? 1.0 / params_.rate : dt_;
+    const double walk = t > eps ? std::sqrt(since) : 0.0;
+    for (int i = 0; i < 3; ++i) accel_bias_(i) += params_.accel_bias_drift * walk * rng_.normal();
+    for (int i = 0; i < 3; ++i) gyro_bias_(i) += params_.gyro_bias_drift * walk * rng_.normal();
+    for (int i = 0; i < 3; ++i)
+      held_f_(i) = truth.specific_force_B(i) + accel_bias_(i) + params_.accel_noise * rng_.normal();
+    for (int i = 0; i < 3; ++i)
+      held_w_(i) = truth.rate_B(i) + gyro_bias_(i) + params_.gyro_noise * rng_.normal();
+    if (params_.rate > 0.0) next_ += 1.0 / params_.rate;
+  }
+  f_B = held_f_;
+  w_B = held_w_;
+}
+
+// ---- the suite --------------------------------------------------------------------------
 
 SensorSuite::SensorSuite(const SensorParams& params, double dt, double cable_length)
     : params_(params),
@@ -56,7 +92,8 @@ SensorSuite::SensorSuite(const SensorParams& params, double dt, double cable_len
       length_(cable_length),
       payload_rng_(params.seed ^ kPayloadStream),
       payload_(receiver(params.payload), dt),
-      rates_(params.encoders.rate_filter_cutoff, dt) {}
+      rates_(params.encoders.rate_filter_cutoff, dt),
+      imu_(params.imu, dt, params.seed ^ kImuStream) {}
 
 void SensorSuite::reset(const PlantState& x) {
   rng_.seed(params_.seed);
@@ -68,19 +105,39 @@ void SensorSuite::reset(const PlantState& x) {
   dropout_since_ = -1.0;
   payload_rng_.seed(params_.seed ^ kPayloadStream);
   payload_.reset(x.p_N + length_ * x.n_N, x.v_N + length_ * x.n_dot_N);
-  out_ =
-      Measurement{x.p_N, x.v_N, a, true, payload_.position(), payload_.velocity(), length_ > 0.0};
+  imu_.reset();
+  out_ = Measurement{};
+  out_.p_N = x.p_N;
+  out_.v_N = x.v_N;
+  out_.load = a;
+  out_.payload_p_N = payload_.position();
+  out_.payload_v_N = payload_.velocity();
+  out_.payload_valid = length_ > 0.0;
+}
+
+const Measurement& SensorSuite::measure_imu(const ImuTruth& truth, double t) {
+  out_.imu_valid = !params_.enabled || params_.imu.enabled;
+  out_.attitude_rpy = euler_zyx(truth.q_NB);
+  if (!params_.enabled) {
+    out_.specific_force_B = truth.specific_force_B;
+    out_.rate_B = truth.rate_B;
+  } else if (params_.imu.enabled) {
+    imu_.measure(truth, t, out_.specific_force_B, out_.rate_B);
+  } else {
+    out_.specific_force_B = out_.rate_B = Vec3::Zero();
+  }
+  return out_;
 }
 
 const Measurement& SensorSuite::measure(const PlantState& x, double t) {
   if (!params_.enabled) {
-    out_ = Measurement{x.p_N,
-                       x.v_N,
-                       load_angles(x),
-                       true,
-                       x.p_N + length_ * x.n_N,
-                       x.v_N + length_ * x.n_dot_N,
-                       length_ > 0.0};
+    out_.p_N = x.p_N;
+    out_.v_N = x.v_N;
+    out_.load = load_angles(x);
+    out_.load_valid = true;
+    out_.payload_p_N = x.p_N + length_ * x.n_N;
+    out_.payload_v_N = x.v_N + length_ * x.n_dot_N;
+    out_.payload_valid = length_ > 0.0;
     return out_;
   }
   const EncoderParams& e = params_.encoders;

@@ -20,6 +20,27 @@ void VehicleModel::reset() {
   attitude_.q_NB = quaternion_zyx(0.0, 0.0, c.yaw);
   attitude_.thrust = c.system.total_mass() * c.system.gravity;
   air_N_ = c.wind.velocity_N + turbulence_.gust_N();
+  v_before_ = plant_.v_N;
+  advanced_ = 0.0;
+  q_setpoint_ = q_setpoint_before_ = attitude_.q_NB;
+}
+
+ImuTruth VehicleModel::imu_truth() const {
+  const Vec3 g_N(0.0, 0.0, config_.system.gravity);
+  const Vec3 f_N = advanced_ > 0.0 ? Vec3((plant_.v_N - v_before_) / advanced_ - g_N) : Vec3(-g_N);
+  ImuTruth t;
+  if (config_.plant == PlantType::kAttitudeLoop) {
+    t.q_NB = attitude_.q_NB;
+    t.rate_B = attitude_.omega_B;
+  } else {
+    t.q_NB = q_setpoint_;
+    if (advanced_ > 0.0) {  // the rotation from the set-point before to now, over the period
+      const Eigen::AngleAxisd turn(q_setpoint_before_.conjugate() * q_setpoint_);
+      t.rate_B = turn.axis() * (turn.angle() / advanced_);
+    }
+  }
+  t.specific_force_B = t.q_NB.conjugate() * f_N;
+  return t;
 }
 
 void VehicleModel::set_state(const PlantState& plant, const AttitudeState& attitude) {
@@ -45,6 +66,10 @@ Vec3 VehicleModel::applied_force(const Vec3& force_N) const {
 void VehicleModel::advance(const Vec3& force_N, const AttitudeSetpoint& sp, int substeps) {
   const VehicleConfig& c = config_;
   const double dt = c.plant_period;
+  v_before_ = plant_.v_N;
+  advanced_ = dt * substeps;
+  q_setpoint_before_ = q_setpoint_;
+  q_setpoint_ = quaternion_zyx(sp.roll, sp.pitch, sp.yaw);
   for (int i = 0; i < substeps; ++i) {
     if (c.plant == PlantType::kAttitudeLoop) {
       // the autopilot at the plant rate: command, motors, then thrust and body together
@@ -80,7 +105,8 @@ bool SimulatedVehicle::sense(StepRecord& rec) {
   const PlantState& plant = vehicle_.plant();
   rec.plant = plant;
   rec.load = load_angles(plant);
-  rec.measured = sensors_.measure(plant, rec.t);
+  sensors_.measure(plant, rec.t);
+  rec.measured = sensors_.measure_imu(vehicle_.imu_truth(), rec.t);
   return true;
 }
 

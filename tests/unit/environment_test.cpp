@@ -8,8 +8,12 @@
 #include <vector>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/model/attitude.hpp"
 #include "slung/model/wind.hpp"
+#include "slung/sim/config.hpp"
+#include "slung/sim/scenario.hpp"
 #include "slung/sim/sensors.hpp"
+#include "slung/sim/simulator.hpp"
 
 namespace slung {
 namespace {
@@ -228,6 +232,167 @@ TEST(Sensors, DropoutFadesTheEstimateAndTheFeedbackAndTheControllerFlies) {
   EXPECT_EQ(max_est, 0.0);  // faded to hanging straight after dropout_fade
   EXPECT_EQ(m.controller_faults, 0u);
   EXPECT_LT(m.final_position_error_m, 0.05);
+}
+
+}  // namespace
+}  // namespace slung
+
+// ---- the IMU ------------------------------------------------------------------------------
+
+namespace slung {
+namespace {
+
+TEST(Imu, NoiseBiasAndBiasWalkHaveTheirStatistics) {
+  ImuParams p;
+  p.enabled = true;
+  p.accel_noise = 0.05;
+  p.gyro_noise = 0.004;
+  const double dt = 0.02;
+  const int n = 40000;
+  ImuTruth truth;
+  truth.specific_force_B = Vec3(0.3, -0.2, -9.81);
+  truth.rate_B = Vec3(0.01, 0.02, -0.03);
+  // white noise only: its standard deviation (standard error sigma / sqrt(6n) = 0.2 %)
+  {
+    Imu imu(p, dt, 11);
+    double sf = 0.0, sw = 0.0, mean = 0.0;
+    Vec3 f, w;
+    for (int k = 0; k < n; ++k) {
+      imu.measure(truth, dt * k, f, w);
+      sf += (f - truth.specific_force_B).squaredNorm();
+      sw += (w - truth.rate_B).squaredNorm();
+      mean += (f - truth.specific_force_B).x();
+    }
+    EXPECT_NEAR(std::sqrt(sf / (3 * n)), 0.05, 0.05 * 0.02);
+    EXPECT_NEAR(std::sqrt(sw / (3 * n)), 0.004, 0.004 * 0.02);
+    EXPECT_NEAR(mean / n, 0.0, 5 * 0.05 / std::sqrt(n));
+  }
+  // a constant bias, drawn once per run: over 400 runs (seeds) its spread is accel_bias
+  {
+    ImuParams b;
+    b.enabled = true;
+    b.accel_bias = 0.1;
+    b.gyro_bias = 0.002;
+    double sa = 0.0, sg = 0.0;
+    const int runs = 400;
+    for (int r = 0; r < runs; ++r) {
+      Imu imu(b, dt, 1000 + r);
+      Vec3 f0, w0, f1, w1;
+      imu.measure(truth, 0.0, f0, w0);
+      imu.measure(truth, 50.0, f1, w1);
+      ASSERT_EQ(f0, f1);  // no walk, no noise: the same bias all run
+      sa += (f0 - truth.specific_force_B).squaredNorm();
+      sg += (w0 - truth.rate_B).squaredNorm();
+    }
+    // 3 x 400 draws: standard error of the std estimate 2 %; 10 % is five of them
+    EXPECT_NEAR(std::sqrt(sa / (3 * runs)), 0.1, 0.01);
+    EXPECT_NEAR(std::sqrt(sg / (3 * runs)), 0.002, 0.0002);
+  }
+  // the bias walk: after T seconds its variance is drift^2 T (over 400 runs)
+  {
+    ImuParams d;
+    d.enabled = true;
+    d.accel_bias_drift = 0.01;
+    const double T = 100.0;
+    double s2 = 0.0;
+    const int runs = 400;
+    for (int r = 0; r < runs; ++r) {
+      Imu imu(d, dt, 5000 + r);
+      Vec3 f, w;
+      for (int k = 0; dt * k <= T + 1e-9; ++k) imu.measure(truth, dt * k, f, w);
+      s2 += (f - truth.specific_force_B).squaredNorm();
+    }
+    EXPECT_NEAR(std::sqrt(s2 / (3 * runs)), 0.01 * std::sqrt(T), 0.1 * 0.01 * std::sqrt(T));
+  }
+}
+
+TEST(Imu, SamplesAtItsRateAndHolds) {
+  ImuParams p;
+  p.enabled = true;
+  p.rate = 10.0;  // every 5th step at 50 Hz
+  p.accel_noise = 0.1;
+  Imu imu(p, 0.02, 3);
+  ImuTruth truth;
+  Vec3 f, w, last;
+  int changes = 0;
+  for (int k = 0; k < 500; ++k) {
+    imu.measure(truth, 0.02 * k, f, w);
+    if (k > 0 && f != last) ++changes;
+    last = f;
+  }
+  EXPECT_EQ(changes, 99);  // samples at 0, 0.1, ..., 9.9 s: 100, so 99 changes after the first
+}
+
+// The accelerometer of the simulated vehicle reads the cable's pull: with hover thrust on the
+// ideal-force plant and a free swing, m_c (a - g) = F + T n + wind, so the period-averaged
+// specific force equals the mean of (F + T n) / m_c over the period, computed here from the
+// plant's own tension formula at the plant steps (an independent path: the IMU differences
+// the velocity).
+TEST(Imu, TheVehiclesAccelerometerReadsThePullOfTheCable) {
+  VehicleConfig c;
+  c.initial.position_N = Vec3(0, 0, -10);
+  c.initial.load = LoadAngles{0.1, -0.15, 0.0, 0.0};
+  c.system.load.damping = 0.0;
+  VehicleModel v(c);
+  const double g = c.system.gravity, mc = c.system.vehicle.mass;
+  const Vec3 F(0.0, 0.0, -c.system.total_mass() * g);
+  AttitudeSetpoint sp;
+  // at rest before any step: -g vertically
+  EXPECT_NEAR((v.imu_truth().specific_force_B - Vec3(0, 0, -g)).norm(), 0.0, 1e-15);
+  double worst = 0.0, pull = 0.0;
+  for (int k = 0; k < 200; ++k) {
+    Vec3 mean = Vec3::Zero();
+    // the same plant steps as advance() (RK4 at plant_period), tension at each step's start
+    // and end (trapezoid)
+    VehicleModel probe = v;
+    for (int i = 0; i < c.substeps; ++i) {
+      const PlantState& x0 = probe.plant();
+      const Vec3 f0 = (F + cable_tension(x0, probe.wind_input(F), c.system) * x0.n_N) / mc;
+      probe.advance(F, sp, 1);
+      const PlantState& x1 = probe.plant();
+      const Vec3 f1 = (F + cable_tension(x1, probe.wind_input(F), c.system) * x1.n_N) / mc;
+      mean += 0.5 * (f0 + f1) / c.substeps;
+    }
+    v.advance(F, sp, c.substeps);
+    const Vec3 imu = v.imu_truth().specific_force_B;  // level: body = NED
+    worst = std::max(worst, (imu - mean).norm());
+    pull = std::max(pull, mean.head<2>().norm());
+  }
+  EXPECT_GT(pull, 0.15);  // m_L g sin(0.18 rad) / m_c = 0.17 m/s^2 at the start
+  // the trapezoid's error over a 1 ms step of a 1.5 rad/s swing is O(dt^2 w^2 |T n| / m_c):
+  // about 1e-6 m/s^2; the swing's pull itself is about 0.1 m/s^2
+  EXPECT_LT(worst, 1e-5);
+}
+
+TEST(Imu, TheAttitudeLoopsGyroAndAttitudeReachTheMeasurement) {
+  Config cfg = resolve(Scenario{});
+  cfg.vehicle.plant = PlantType::kAttitudeLoop;
+  cfg.sensors.enabled = true;
+  cfg.sensors.imu.enabled = true;
+  SimulatedVehicle sim(cfg.vehicle, cfg.sensors, cfg.control_period);
+  StepRecord rec;
+  rec.attitude.roll = 0.1;
+  rec.attitude.thrust = cfg.controller.attitude.hover_thrust;
+  rec.attitude.thrust_force = cfg.controller.attitude.hover_force;
+  for (int k = 0; k < 50; ++k) {
+    rec.t = k * cfg.control_period;
+    ASSERT_TRUE(sim.sense(rec));
+    sim.actuate(rec, false);
+  }
+  rec.t = 50 * cfg.control_period;
+  sim.sense(rec);
+  const AttitudeState& a = sim.vehicle().attitude();
+  EXPECT_TRUE(rec.measured.imu_valid);
+  // no noise configured: the gyro reads the body rates, the attitude the autopilot's
+  EXPECT_NEAR((rec.measured.rate_B - a.omega_B).norm(), 0.0, 1e-15);
+  EXPECT_NEAR((rec.measured.attitude_rpy - euler_zyx(a.q_NB)).norm(), 0.0, 1e-15);
+  EXPECT_NEAR(rec.measured.attitude_rpy.x(), 0.1, 0.01);  // it rolled to the set-point
+  // without an IMU the measurement says so
+  cfg.sensors.imu.enabled = false;
+  SimulatedVehicle blind(cfg.vehicle, cfg.sensors, cfg.control_period);
+  rec.t = 0.0;
+  blind.sense(rec);
+  EXPECT_FALSE(rec.measured.imu_valid);
 }
 
 }  // namespace

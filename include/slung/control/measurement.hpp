@@ -18,6 +18,12 @@ struct Measurement {
   Vec3 payload_p_N = Vec3::Zero();  ///< [m]
   Vec3 payload_v_N = Vec3::Zero();  ///< [m/s]
   bool payload_valid = false;
+  /// the autopilot's IMU and attitude (sensors.imu): specific force and body rates in body
+  /// axes (FRD), the attitude as roll, pitch, yaw; valid only with an IMU
+  Vec3 specific_force_B = Vec3::Zero();  ///< [m/s^2]
+  Vec3 rate_B = Vec3::Zero();            ///< [rad/s]
+  Vec3 attitude_rpy = Vec3::Zero();      ///< [rad]
+  bool imu_valid = false;
 };
 
 }  // namespace slung

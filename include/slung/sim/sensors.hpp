@@ -5,6 +5,7 @@
 // measured angles. With `enabled = false` the controller sees the true state (the paper's
 // simulation).
 
+#include <Eigen/Geometry>
 #include <cstddef>
 #include <cstdint>
 #include <vector>
@@ -44,12 +45,58 @@ struct PayloadGnssParams {
   double latency = 0.0;         ///< delay [s], rounded to whole control steps
 };
 
+/// The autopilot's inertial measurement unit, as it reports it: the accelerometer's
+/// specific force and the gyro's body rates in body axes (FRD), each with white noise, a
+/// constant bias drawn once per run and a bias random walk, sampled at its rate and held
+/// between samples. The specific force is the average over the control period before the
+/// sample (a delta-velocity IMU: (v_k - v_{k-1}) / T - g in NED, rotated into the body at
+/// t_k), so it carries the cable's pull on the UAV that the swing estimator reads.
+struct ImuParams {
+  bool enabled = false;           ///< false: no IMU in the measurement (imu_valid false)
+  double rate = 0.0;              ///< sample rate [Hz] (0 = every control step)
+  double accel_noise = 0.0;       ///< 1-sigma per axis and sample [m/s^2]
+  double accel_bias = 0.0;        ///< 1-sigma of the bias per axis, drawn once [m/s^2]
+  double accel_bias_drift = 0.0;  ///< bias random walk [m/s^2 / sqrt(s)]
+  double gyro_noise = 0.0;        ///< 1-sigma per axis and sample [rad/s]
+  double gyro_bias = 0.0;         ///< 1-sigma of the bias per axis, drawn once [rad/s]
+  double gyro_bias_drift = 0.0;   ///< bias random walk [rad/s / sqrt(s)]
+};
+
 struct SensorParams {
   bool enabled = false;
   GnssInsParams gnss;
   EncoderParams encoders;
   PayloadGnssParams payload;
+  ImuParams imu;
   std::uint64_t seed = 1;
+};
+
+/// What an ideal IMU would read at a sample: the period-averaged specific force and the
+/// body rates, in body axes, and the attitude (body to NED) they are resolved in.
+struct ImuTruth {
+  Vec3 specific_force_B = Vec3::Zero();  ///< [m/s^2]
+  Vec3 rate_B = Vec3::Zero();            ///< [rad/s]
+  Eigen::Quaterniond q_NB = Eigen::Quaterniond::Identity();
+};
+
+/// The IMU: its own random stream (so that adding it changes no other sensor's noise).
+class Imu {
+ public:
+  Imu(const ImuParams& params, double dt, std::uint64_t seed);
+  void reset();
+  /// One control step at time t [s]: sample the truth if due and return what it reports.
+  void measure(const ImuTruth& truth, double t, Vec3& specific_force_B, Vec3& rate_B);
+  const Vec3& accel_bias() const { return accel_bias_; }
+  const Vec3& gyro_bias() const { return gyro_bias_; }
+
+ private:
+  ImuParams params_;
+  double dt_;
+  std::uint64_t seed_;
+  NormalRandom rng_;
+  Vec3 accel_bias_ = Vec3::Zero(), gyro_bias_ = Vec3::Zero();
+  Vec3 held_f_ = Vec3::Zero(), held_w_ = Vec3::Zero();
+  double next_ = 0.0;
 };
 
 /// A position-velocity receiver: white noise, sampled at its rate and held between samples,
@@ -85,6 +132,10 @@ class SensorSuite {
 
   /// Measure the true state at control step k (time t [s]).
   const Measurement& measure(const PlantState& truth, double t);
+  /// The same step's IMU sample and attitude (after measure()); the truth when sensors are
+  /// off, nothing when the IMU is.
+  const Measurement& measure_imu(const ImuTruth& truth, double t);
+  const Imu& imu() const { return imu_; }
 
   const Measurement& last() const { return out_; }
   std::size_t gnss_delay_steps() const { return gnss_.delay_steps(); }
@@ -102,6 +153,7 @@ class SensorSuite {
   AngleRateFilter rates_;
   Vec2 last_valid_ = Vec2::Zero();
   double dropout_since_ = -1.0;
+  Imu imu_;
   Measurement out_;
 };
 

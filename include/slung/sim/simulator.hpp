@@ -58,6 +58,11 @@ class VehicleModel {
 
   const PlantState& plant() const { return plant_; }
   const AttitudeState& attitude() const { return attitude_; }
+  /// What an ideal IMU reads now: the specific force averaged over the last advance() and
+  /// the body rates, in the body axes of the attitude now (the attitude loop's; with the
+  /// ideal-force plant, the set-point's, and rates from its change). At rest before the first
+  /// advance(): -g along the vertical.
+  ImuTruth imu_truth() const;
   const Vec3& air_N() const { return air_N_; }
   const VehicleConfig& config() const { return config_; }
   /// F plus the wind forces on UAV and load at the current state.
@@ -71,6 +76,12 @@ class VehicleModel {
   PlantState plant_;
   AttitudeState attitude_;
   Vec3 air_N_ = Vec3::Zero();
+  // for the IMU: the velocity before the last advance() and its length; the ideal-force
+  // plant's attitude (its set-point) now and one advance() before
+  Vec3 v_before_ = Vec3::Zero();
+  double advanced_ = 0.0;
+  Eigen::Quaterniond q_setpoint_ = Eigen::Quaterniond::Identity();
+  Eigen::Quaterniond q_setpoint_before_ = Eigen::Quaterniond::Identity();
 };
 
 /// The simulated plant side: the vehicle model seen through the sensors.
