@@ -46,6 +46,7 @@ add_library(slung
   src/control/backstepping.cpp
   src/control/force_to_attitude.cpp
   src/control/angle_rate_filter.cpp
+  src/control/swing_estimator.cpp
   src/control/open_loop.cpp
   src/control/cascade_pid.cpp
   src/control/ardupilot_slung.cpp

@@ -14,6 +14,7 @@
 #include "slung/control/backstepping.hpp"
 #include "slung/control/flight_controller.hpp"
 #include "slung/control/force_to_attitude.hpp"
+#include "slung/control/swing_estimator.hpp"
 #include "slung/core/math.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/model/kane.hpp"
@@ -138,6 +139,21 @@ void BM_ForceToAttitude(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_ForceToAttitude)->ComputeStatistics("max", max_of);
+
+// one control step of the swing estimator (control/swing_estimator.hpp): predict by RK4 with
+// a central-difference Jacobian (13 derivative evaluations x 4), correct with 2 axes
+static void BM_SwingEstimatorUpdate(benchmark::State& state) {
+  slung::SwingEstimator est(slung::SwingEstimatorParams{});
+  est.reset(slung::LoadAngles{0.1, -0.05, 0.0, 0.0});
+  double t = 0.0;
+  for (auto _ : state) {
+    t += 0.02;
+    const slung::Vec3 f(0.3 * std::sin(1.5 * t), -0.2 * std::cos(1.5 * t), -9.81);
+    est.update(f, slung::Vec3(0.01, -0.02, 0.3), 0.02);
+    benchmark::DoNotOptimize(est.state());
+  }
+}
+BENCHMARK(BM_SwingEstimatorUpdate)->ComputeStatistics("max", max_of);
 
 void BM_SwingDampingGenerator(benchmark::State& state) {
   // the whole Fig. 14 generator (ZV shaper + delayed feedback + sigmoid), 50 Hz

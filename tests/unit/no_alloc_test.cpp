@@ -4,12 +4,14 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdlib>
 #include <new>
 
 #include "slung/analysis/metrics.hpp"
 #include "slung/control/backstepping.hpp"
 #include "slung/control/force_to_attitude.hpp"
+#include "slung/control/swing_estimator.hpp"
 #include "slung/model/plant.hpp"
 #include "slung/sim/simulator.hpp"
 
@@ -101,6 +103,25 @@ TEST(NoAllocation, EveryBaselineControllersRun) {
     EXPECT_EQ(g_allocations.load() - before, 0) << to_string(type);
     EXPECT_EQ(m.status, RunStatus::kCompleted) << to_string(type);
   }
+}
+
+}  // namespace
+}  // namespace slung
+
+namespace slung {
+namespace {
+
+TEST(NoAllocation, TheSwingEstimatorsStep) {
+  SwingEstimator est(SwingEstimatorParams{});
+  est.reset(LoadAngles{0.1, -0.05, 0.0, 0.0});
+  const long before = g_allocations.load();
+  for (int k = 0; k < 1000; ++k) {
+    const double t = 0.02 * k;
+    est.update(Vec3(0.3 * std::sin(1.5 * t), -0.2 * std::cos(1.5 * t), -9.81),
+               Vec3(0.01, -0.02, 0.3), 0.02);
+  }
+  EXPECT_TRUE(std::isfinite(est.angles().phi));
+  EXPECT_EQ(g_allocations.load() - before, 0);
 }
 
 }  // namespace

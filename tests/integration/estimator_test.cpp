@@ -1,0 +1,139 @@
+// The swing estimator (control/swing_estimator.hpp) against the simulated truth: the load's
+// angles from the UAV's IMU and attitude alone, in the flight scenarios.
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+#include "slung/analysis/metrics.hpp"
+#include "slung/control/swing_estimator.hpp"
+#include "slung/core/math.hpp"
+#include "slung/io/scenario_yaml.hpp"
+#include "slung/sim/simulator.hpp"
+
+namespace slung {
+namespace {
+
+struct Errors {
+  double angle_rms_deg = 0, angle_max_deg = 0, rate_rms_degps = 0;
+  double tail_bias_deg = 0;  ///< |mean angle error| over the last 10 s (the load at rest)
+  std::size_t skipped = 0;
+};
+
+Errors fly(const std::string& file, const std::vector<std::string>& sets = {}) {
+  const Scenario s = io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/" + file, sets);
+  const Config c = resolve(s);
+  Simulator sim(c);
+  SwingEstimatorParams p;
+  p.load_length = c.controller.model.load.length;
+  p.load_mass = c.controller.model.load.mass;
+  p.vehicle_mass = c.controller.model.vehicle.mass;
+  p.gravity = c.controller.model.gravity;
+  p.accel_noise = std::max(c.sensors.imu.accel_noise, 0.01);
+  SwingEstimator est(p);
+  Errors e;
+  double sa = 0, sr = 0;
+  std::size_t n = 0, tail = 0;
+  Vec2 tail_sum = Vec2::Zero();
+  while (!sim.done()) {
+    const StepRecord& r = sim.step();
+    est.update(r.measured.specific_force_B, r.measured.attitude_rpy, c.control_period);
+    const LoadAngles a = est.angles();
+    EXPECT_TRUE(std::isfinite(a.phi) && std::isfinite(a.theta) && std::isfinite(a.phi_dot) &&
+                std::isfinite(a.theta_dot));
+    if (r.t < 5.0) continue;  // the first 5 s: converging from hanging straight
+    const double ep = (a.phi - r.load.phi) * kRadToDeg, et = (a.theta - r.load.theta) * kRadToDeg;
+    const double rp = (a.phi_dot - r.load.phi_dot) * kRadToDeg,
+                 rt = (a.theta_dot - r.load.theta_dot) * kRadToDeg;
+    sa += ep * ep + et * et;
+    sr += rp * rp + rt * rt;
+    e.angle_max_deg = std::max({e.angle_max_deg, std::abs(ep), std::abs(et)});
+    ++n;
+    if (r.t > c.simulation.duration - 10.0) {
+      tail_sum += Vec2(ep, et);
+      ++tail;
+    }
+  }
+  e.tail_bias_deg = (tail_sum / static_cast<double>(tail)).norm();
+  e.angle_rms_deg = std::sqrt(sa / (2.0 * static_cast<double>(n)));
+  e.rate_rms_degps = std::sqrt(sr / (2.0 * static_cast<double>(n)));
+  e.skipped = est.skipped();
+  std::printf(
+      "%s: angle RMS %.3f deg, max %.3f deg, rate RMS %.3f deg/s, mean over the last 10 s "
+      "%.3f deg, skipped %zu\n",
+      file.c_str(), e.angle_rms_deg, e.angle_max_deg, e.rate_rms_degps, e.tail_bias_deg, e.skipped);
+  return e;
+}
+
+// Without noise or wind the filter's model is the plant's (eqs. (12)-(19), the attitude loop
+// only rotating the thrust): the estimate follows the 20 deg swing of the step to within the
+// model's own simplifications (the cable damping d and the attitude's half-period lag
+// against the averaged specific force). Measured: 0.081 deg RMS, 0.74 deg max.
+TEST(SwingEstimator, FollowsTheSwingFromTheImuAloneWithoutNoiseOrWind) {
+  const Errors e =
+      fly("step_flight.yaml", {"sensors.enabled=false", "wind.turbulence.w20=0",
+                               "wind.load_drag_area=0", "wind.drag_area=0", "load.damping=0"});
+  EXPECT_LT(e.angle_rms_deg, 0.1);
+  EXPECT_LT(e.angle_max_deg, 1.0);
+  EXPECT_LT(e.rate_rms_degps, 0.2);
+  EXPECT_EQ(e.skipped, 0u);
+}
+
+// The flight scenario's IMU noise, bias and walk and its Dryden gusts on the UAV's drag, with
+// no drag on the load: about 1 deg RMS (measured 0.95 deg, max 3.7 deg, rates 1.5 deg/s).
+// The gusts' force on the UAV reads like a swing of up to 10 deg on the accelerometer; the
+// pendulum's dynamics tell them apart. Bounds: 30 % above what was measured.
+TEST(SwingEstimator, SeparatesTheSwingFromGustsAndImuErrors) {
+  const Errors e = fly("step_flight.yaml", {"wind.load_drag_area=0"});
+  EXPECT_LT(e.angle_rms_deg, 1.3);
+  EXPECT_LT(e.angle_max_deg, 5.0);
+  EXPECT_LT(e.rate_rms_degps, 2.1);
+  EXPECT_EQ(e.skipped, 0u);
+}
+
+// What the accelerometer cannot see: a steady force on the load (its drag in the mean wind)
+// deflects the cable, and at rest the UAV then feels T n + its own drag = the sum of both
+// drags, whatever the split. The deflection from the load's drag is therefore not observable
+// without excitation, and the estimate misses it. At the end of the step (the load at rest,
+// no gusts): 0.5 rho CdA |v|^2 = 0.077 N on the load in 3.54 m/s of wind deflects it by
+// atan(0.077 / (m_L g)) = 1.79 deg, and the estimate's mean error is that within 20 %
+// (measured 1.47 deg). The accelerometer's own bias is unobservable the same way: it tilts
+// the effective gravity the pendulum hangs along (0.05 m/s^2: 0.3 deg). With neither, the
+// mean error is under 0.2 deg.
+TEST(SwingEstimator, ASteadyForceOnTheLoadIsNotObservable) {
+  const double v2 = 2.5 * 2.5 * 2;  // wind.velocity [2.5, 2.5, 0] of step_flight
+  const double drag = 0.5 * 1.225 * 0.01 * v2;
+  const double deflection = std::atan(drag / (0.25 * 9.81)) * kRadToDeg;
+  const Errors with = fly("step_flight.yaml", {"wind.turbulence.w20=0"});
+  EXPECT_NEAR(with.tail_bias_deg, deflection, 0.2 * deflection);
+  const Errors without =
+      fly("step_flight.yaml", {"wind.turbulence.w20=0", "wind.load_drag_area=0",
+                               "sensors.imu.accel_bias=0", "sensors.imu.accel_bias_drift=0"});
+  EXPECT_LT(without.tail_bias_deg, 0.2);
+}
+
+TEST(SwingEstimator, BadInputIsSkippedAndTheEstimateStaysFinite) {
+  SwingEstimator est(SwingEstimatorParams{});
+  est.reset(LoadAngles{0.1, -0.05, 0.0, 0.0});
+  const LoadAngles a0 = est.angles();
+  EXPECT_NEAR(a0.phi, 0.1, 1e-12);
+  EXPECT_NEAR(a0.theta, -0.05, 1e-12);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  est.update(Vec3(nan, 0, -9.81), Vec3::Zero(), 0.02);
+  est.update(Vec3(0, 0, -9.81), Vec3(0, std::numeric_limits<double>::infinity(), 0), 0.02);
+  est.update(Vec3(0, 0, -9.81), Vec3::Zero(), 0.0);
+  est.update(Vec3(0, 0, -9.81), Vec3::Zero(), nan);
+  EXPECT_EQ(est.skipped(), 4u);
+  EXPECT_EQ(est.angles().phi, a0.phi);  // skipped: nothing moved
+  // absurd but finite readings: the estimate stays inside the unit disc and finite
+  for (int k = 0; k < 500; ++k) est.update(Vec3(1e6, -1e6, 1e6), Vec3(3, -3, 3), 0.02);
+  const LoadAngles a = est.angles();
+  EXPECT_TRUE(std::isfinite(a.phi) && std::isfinite(a.theta) && std::isfinite(a.phi_dot) &&
+              std::isfinite(a.theta_dot));
+  EXPECT_TRUE(est.covariance().allFinite());
+}
+
+}  // namespace
+}  // namespace slung
