@@ -118,6 +118,12 @@ const std::vector<Column>& columns() {
       add(std::string("imu_w_") + body[i] + "_radps", "rad/s",
           std::string("measured body rate (gyro), about body ") + body[i],
           [i](const StepRecord& r) { return r.measured.rate_B(i); });
+    add("est_sigma_phi_L_rad", "rad",
+        "1-sigma of the estimated phi_L (estimator.type imu: phi_L_meas_rad is the estimate; 0 "
+        "with encoders)",
+        [](const StepRecord& r) { return r.estimate_sigma.x(); });
+    add("est_sigma_theta_L_rad", "rad", "1-sigma of the estimated theta_L",
+        [](const StepRecord& r) { return r.estimate_sigma.y(); });
     for (int i = 0; i < 3; ++i)
       add(std::string("F_applied_") + axes[i] + "_N", "N",
           std::string("force the plant receives (F, or the thrust of the attitude loop), ") +

@@ -963,6 +963,28 @@ void sensor_fields(std::vector<Field>& v) {
   v.push_back(scalar("sensors.imu.gyro_bias_drift", "rad/s/sqrt(s)", non_negative(),
                      "Gyro bias random walk",
                      [](Spec& s) -> double& { return s.s.sensors.imu.gyro_bias_drift; }));
+  v.push_back(choice(
+      "estimator.type", {"encoders", "imu"},
+      "Where the controller's load angles come from: the encoders under the UAV (the paper's), or "
+      "the swing estimator on the autopilot's IMU and attitude, no payload sensor "
+      "(docs/estimation.md; needs sensors.imu.enabled, or sensors.enabled false)",
+      [](Spec& s, const std::string& c) {
+        s.s.sensors.load_angles = c == "imu" ? LoadAngleSource::kImu : LoadAngleSource::kEncoders;
+      },
+      [](const Spec& s) {
+        return std::string(s.s.sensors.load_angles == LoadAngleSource::kImu ? "imu" : "encoders");
+      }));
+  v.push_back(scalar("estimator.swing_noise", "1/s^2/sqrt(Hz)", non_negative(),
+                     "Swing estimator: process noise on the cable direction's acceleration",
+                     [](Spec& s) -> double& { return s.s.sensors.estimator.swing_noise; }));
+  v.push_back(
+      scalar("estimator.bias_walk", "m/s^2/sqrt(s)", non_negative(),
+             "Swing estimator: random walk of the disturbance on the UAV (gusts on its drag, "
+             "the accelerometer's bias)",
+             [](Spec& s) -> double& { return s.s.sensors.estimator.bias_walk; }));
+  v.push_back(scalar("estimator.accel_noise", "m/s^2", positive(),
+                     "Swing estimator: the accelerometer noise per sample it assumes",
+                     [](Spec& s) -> double& { return s.s.sensors.estimator.accel_noise; }));
 }
 
 // analysis.*: the windows of the metrics
@@ -1199,6 +1221,10 @@ void check_cross_fields(Spec& spec) {
     s.open_loop = read_force_history(file, "controller.open_loop_file");
     s.open_loop.source = std::filesystem::absolute(file).lexically_normal().string();
   }
+  if (s.sensors.load_angles == LoadAngleSource::kImu && s.sensors.enabled && !s.sensors.imu.enabled)
+    fail(
+        "estimator.type = imu needs the IMU: set sensors.imu.enabled = true (or sensors.enabled "
+        "= false for the true specific force)");
   const EncoderParams& enc = s.sensors.encoders;
   if (enc.dropout_start >= 0.0 && !(enc.dropout_end > enc.dropout_start))
     fail("sensors.encoders.dropout_end = " + num_text(enc.dropout_end) +

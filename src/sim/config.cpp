@@ -106,6 +106,12 @@ Config resolve(const Scenario& s) {
   v.plant_period = c.control_period / substeps;
 
   c.sensors = s.sensors;
+  // the swing estimator believes the controllers' model of the load (controller.model.*)
+  SwingEstimatorParams& e = c.sensors.estimator;
+  e.load_length = c.controller.model.load.length;
+  e.load_mass = c.controller.model.load.mass;
+  e.vehicle_mass = c.controller.model.vehicle.mass;
+  e.gravity = c.controller.model.gravity;
 
   AnalysisConfig& a = c.analysis;
   a.params = s.analysis;

@@ -137,3 +137,43 @@ TEST(SwingEstimator, BadInputIsSkippedAndTheEstimateStaysFinite) {
 
 }  // namespace
 }  // namespace slung
+
+namespace slung {
+namespace {
+
+RunMetrics run_file(const std::string& file, const std::vector<std::string>& sets) {
+  return run_scenario(
+      io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/" + file, sets));
+}
+
+// estimator.type imu: the controller and the damping fly on the estimate, no encoder read.
+// On step_flight the paper's damping (zv+df+sigmoid) keeps 85 % of the oscillation cut it
+// gets with encoders (against `none` on encoders, same seeds; the issue asks 80 %). Measured:
+// oscillation about the mean 2.385 deg (none, encoders), 0.656 (damped, encoders), 0.911
+// (damped, estimate).
+TEST(SwingEstimator, ThePapersDampingFliesOnTheEstimate) {
+  const double none = run_file("step_flight.yaml", {}).oscillation_rms_deg;
+  const double enc =
+      run_file("step_flight.yaml", {"damping.mode=zv+df+sigmoid"}).oscillation_rms_deg;
+  const RunMetrics imu =
+      run_file("step_flight.yaml", {"damping.mode=zv+df+sigmoid", "estimator.type=imu"});
+  EXPECT_EQ(imu.status, RunStatus::kCompleted);
+  const double kept = (none - imu.oscillation_rms_deg) / (none - enc);
+  std::printf("oscillation: none %.3f, encoders %.3f, estimate %.3f deg: %.0f %% of the cut\n",
+              none, enc, imu.oscillation_rms_deg, 100 * kept);
+  EXPECT_GT(kept, 0.8);
+}
+
+TEST(SwingEstimator, TheScenarioSaysWhatTheEstimatorNeeds) {
+  try {
+    (void)io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml",
+                            {"estimator.type=imu", "sensors.imu.enabled=false"});
+    FAIL() << "accepted an estimator without an IMU";
+  } catch (const io::ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("estimator.type = imu needs the IMU"), std::string::npos)
+        << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace slung

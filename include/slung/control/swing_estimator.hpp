@@ -36,7 +36,7 @@ struct SwingEstimatorParams {
   double bias_walk = 0.15;
   double initial_angle = 0.2;  ///< 1-sigma of the initial n_h [-] (about 11 deg)
   double initial_rate = 0.2;   ///< 1-sigma of the initial u [1/s]
-  double initial_bias = 0.5;   ///< 1-sigma of the initial b [m/s^2]
+  double initial_bias = 2.0;   ///< 1-sigma of the initial b [m/s^2] (a wind force of 5 N on 2.5 kg)
 };
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;

@@ -12,6 +12,7 @@
 
 #include "slung/control/angle_rate_filter.hpp"
 #include "slung/control/measurement.hpp"
+#include "slung/control/swing_estimator.hpp"
 #include "slung/core/types.hpp"
 #include "slung/model/plant.hpp"
 #include "slung/model/wind.hpp"
@@ -62,6 +63,12 @@ struct ImuParams {
   double gyro_bias_drift = 0.0;   ///< bias random walk [rad/s / sqrt(s)]
 };
 
+/// Where the controller's load angles come from (estimator.type).
+enum class LoadAngleSource : unsigned char {
+  kEncoders,  ///< the encoders under the UAV (the paper's)
+  kImu,       ///< SwingEstimator on the autopilot's IMU and attitude (no payload sensor)
+};
+
 struct SensorParams {
   bool enabled = false;
   GnssInsParams gnss;
@@ -69,6 +76,8 @@ struct SensorParams {
   PayloadGnssParams payload;
   ImuParams imu;
   std::uint64_t seed = 1;
+  LoadAngleSource load_angles = LoadAngleSource::kEncoders;
+  SwingEstimatorParams estimator;  ///< with kImu (its model resolved from controller.model)
 };
 
 /// What an ideal IMU would read at a sample: the period-averaged specific force and the
