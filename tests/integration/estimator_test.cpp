@@ -70,7 +70,7 @@ Errors fly(const std::string& file, const std::vector<std::string>& sets = {}) {
 // Without noise or wind the filter's model is the plant's (eqs. (12)-(19), the attitude loop
 // only rotating the thrust): the estimate follows the 20 deg swing of the step to within the
 // model's own simplifications (the cable damping d and the attitude's half-period lag
-// against the averaged specific force). Measured: 0.081 deg RMS, 0.74 deg max.
+// against the averaged specific force). Measured: 0.081 deg RMS, 0.75 deg max.
 TEST(SwingEstimator, FollowsTheSwingFromTheImuAloneWithoutNoiseOrWind) {
   const Errors e =
       fly("step_flight.yaml", {"sensors.enabled=false", "wind.turbulence.w20=0",
@@ -82,7 +82,7 @@ TEST(SwingEstimator, FollowsTheSwingFromTheImuAloneWithoutNoiseOrWind) {
 }
 
 // The flight scenario's IMU noise, bias and walk and its Dryden gusts on the UAV's drag, with
-// no drag on the load: about 1 deg RMS (measured 0.95 deg, max 3.7 deg, rates 1.5 deg/s).
+// no drag on the load: about 1 deg RMS (measured 0.95 deg, max 3.6 deg, rates 1.5 deg/s).
 // The gusts' force on the UAV reads like a swing of up to 10 deg on the accelerometer; the
 // pendulum's dynamics tell them apart. Bounds: 30 % above what was measured.
 TEST(SwingEstimator, SeparatesTheSwingFromGustsAndImuErrors) {
@@ -112,6 +112,17 @@ TEST(SwingEstimator, ASteadyForceOnTheLoadIsNotObservable) {
       fly("step_flight.yaml", {"wind.turbulence.w20=0", "wind.load_drag_area=0",
                                "sensors.imu.accel_bias=0", "sensors.imu.accel_bias_drift=0"});
   EXPECT_LT(without.tail_bias_deg, 0.2);
+}
+
+// In continuous motion (figure8_flight, the flight IMU, gusts, drag on the load) the error
+// is larger than at hover: measured 1.63 deg RMS, 6.2 deg max, 1.2 deg/s. The filter stays
+// on track (nothing skipped) and within twice the hover's bounds; the 1 deg is not
+// met here (docs/estimation.md).
+TEST(SwingEstimator, InContinuousMotion) {
+  const Errors e = fly("figure8_flight.yaml", {});
+  EXPECT_LT(e.angle_rms_deg, 2.2);
+  EXPECT_LT(e.angle_max_deg, 8.0);
+  EXPECT_EQ(e.skipped, 0u);
 }
 
 TEST(SwingEstimator, BadInputIsSkippedAndTheEstimateStaysFinite) {
