@@ -293,7 +293,8 @@ class Vehicle:
 
     def sense(self) -> Dict[str, Any]:
         """The measurement at the current time: p_N, v_N, phi_L, theta_L, dphi_L, dtheta_L,
-        load_valid, payload_*, t, and truth (the true state)."""
+        load_valid, payload_*, the IMU (specific_force_B, rate_B, attitude_rpy, imu_valid),
+        t, and truth (the true state)."""
         return self._v.sense()
 
     def actuate(self, force: Optional[Sequence[float]] = None,

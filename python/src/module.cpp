@@ -124,6 +124,10 @@ py::dict measurement_dict(const Measurement& m) {
   d["payload_p_N"] = vec(m.payload_p_N);
   d["payload_v_N"] = vec(m.payload_v_N);
   d["payload_valid"] = m.payload_valid;
+  d["specific_force_B"] = vec(m.specific_force_B);  // the IMU (sensors.imu), body axes
+  d["rate_B"] = vec(m.rate_B);
+  d["attitude_rpy"] = vec(m.attitude_rpy);
+  d["imu_valid"] = m.imu_valid;
   return d;
 }
 

@@ -154,6 +154,8 @@ class Stepwise(Base):
         st, last = sim.state(), rows[-1]
         self.assertEqual(list(st["p_N"]), [last["p_n_m"], last["p_e_m"], last["p_d_m"]])
         self.assertEqual(sim.measurement()["phi_L"], last["phi_L_meas_rad"])
+        self.assertEqual(list(sim.measurement()["specific_force_B"]),
+                         [last["imu_f_x_mps2"], last["imu_f_y_mps2"], last["imu_f_z_mps2"]])
         self.assertAlmostEqual(np.linalg.norm(st["load_p_N"] - st["p_N"]), 4.2, places=12)
         # reset repeats the run exactly (noise and gusts included)
         sim.reset()
