@@ -70,7 +70,7 @@ Errors fly(const std::string& file, const std::vector<std::string>& sets = {}) {
 // Without noise or wind the filter's model is the plant's (eqs. (12)-(19), the attitude loop
 // only rotating the thrust): the estimate follows the 20 deg swing of the step to within the
 // model's own simplifications (the cable damping d and the attitude's half-period lag
-// against the averaged specific force). Measured: 0.081 deg RMS, 0.75 deg max.
+// against the averaged specific force). Measured: 0.041 deg RMS, 0.23 deg max.
 TEST(SwingEstimator, FollowsTheSwingFromTheImuAloneWithoutNoiseOrWind) {
   const Errors e =
       fly("step_flight.yaml", {"sensors.enabled=false", "wind.turbulence.w20=0",
@@ -82,14 +82,14 @@ TEST(SwingEstimator, FollowsTheSwingFromTheImuAloneWithoutNoiseOrWind) {
 }
 
 // The flight scenario's IMU noise, bias and walk and its Dryden gusts on the UAV's drag, with
-// no drag on the load: about 1 deg RMS (measured 0.95 deg, max 3.6 deg, rates 1.5 deg/s).
+// no drag on the load: under 1 deg RMS (measured 0.88 deg, max 2.2 deg, rates 1.4 deg/s).
 // The gusts' force on the UAV reads like a swing of up to 10 deg on the accelerometer; the
-// pendulum's dynamics tell them apart. Bounds: 30 % above what was measured.
+// pendulum's dynamics tell them apart. Bounds: the issue's (1 deg RMS, 3 deg max, 3 deg/s).
 TEST(SwingEstimator, SeparatesTheSwingFromGustsAndImuErrors) {
   const Errors e = fly("step_flight.yaml", {"wind.load_drag_area=0"});
-  EXPECT_LT(e.angle_rms_deg, 1.3);
-  EXPECT_LT(e.angle_max_deg, 5.0);
-  EXPECT_LT(e.rate_rms_degps, 2.1);
+  EXPECT_LT(e.angle_rms_deg, 1.0);
+  EXPECT_LT(e.angle_max_deg, 3.0);
+  EXPECT_LT(e.rate_rms_degps, 3.0);
   EXPECT_EQ(e.skipped, 0u);
 }
 
@@ -115,7 +115,7 @@ TEST(SwingEstimator, ASteadyForceOnTheLoadIsNotObservable) {
 }
 
 // In continuous motion (figure8_flight, the flight IMU, gusts, drag on the load) the error
-// is larger than at hover: measured 1.63 deg RMS, 6.2 deg max, 1.2 deg/s. The filter stays
+// is larger than at hover: measured 1.62 deg RMS, 6.2 deg max, 1.2 deg/s. The filter stays
 // on track (nothing skipped) and within twice the hover's bounds; the issue's 1 deg is not
 // met here (docs/estimation.md).
 TEST(SwingEstimator, InContinuousMotion) {
@@ -158,21 +158,25 @@ RunMetrics run_file(const std::string& file, const std::vector<std::string>& set
 }
 
 // estimator.type imu: the controller and the damping fly on the estimate, no encoder read.
-// On step_flight the paper's damping (zv+df+sigmoid) keeps 85 % of the oscillation cut it
-// gets with encoders (against `none` on encoders, same seeds; the issue asks 80 %). Measured:
-// oscillation about the mean 2.385 deg (none, encoders), 0.656 (damped, encoders), 0.911
-// (damped, estimate).
-TEST(SwingEstimator, ThePapersDampingFliesOnTheEstimate) {
-  const double none = run_file("step_flight.yaml", {}).oscillation_rms_deg;
-  const double enc =
-      run_file("step_flight.yaml", {"damping.mode=zv+df+sigmoid"}).oscillation_rms_deg;
-  const RunMetrics imu =
-      run_file("step_flight.yaml", {"damping.mode=zv+df+sigmoid", "estimator.type=imu"});
-  EXPECT_EQ(imu.status, RunStatus::kCompleted);
-  const double kept = (none - imu.oscillation_rms_deg) / (none - enc);
-  std::printf("oscillation: none %.3f, encoders %.3f, estimate %.3f deg: %.0f %% of the cut\n",
-              none, enc, imu.oscillation_rms_deg, 100 * kept);
-  EXPECT_GT(kept, 0.8);
+// The issue asks that damping on the estimate keep 80 % of the cut of the oscillation about
+// the mean that it gets with encoders (against `none` on encoders, same seeds). Measured
+// (none / damped on encoders / damped on the estimate, deg): step_flight zv+df+sigmoid
+// 2.385 / 0.656 / 0.907 (85 %), zvd+dfm 2.385 / 0.630 / 0.930 (83 %); figure8_flight
+// zv+df+sigmoid 7.471 / 2.538 / 2.493 (101 %), zvd+dfm 7.471 / 1.884 / 2.098 (96 %).
+TEST(SwingEstimator, TheDampingFliesOnTheEstimate) {
+  for (const char* file : {"step_flight.yaml", "figure8_flight.yaml"}) {
+    const double none = run_file(file, {"damping.mode=none"}).oscillation_rms_deg;
+    for (const char* mode : {"zv+df+sigmoid", "zvd+dfm"}) {
+      const std::string m = std::string("damping.mode=") + mode;
+      const double enc = run_file(file, {m}).oscillation_rms_deg;
+      const RunMetrics imu = run_file(file, {m, "estimator.type=imu"});
+      EXPECT_EQ(imu.status, RunStatus::kCompleted) << file << " " << mode;
+      const double kept = (none - imu.oscillation_rms_deg) / (none - enc);
+      std::printf("%s %s: oscillation none %.3f, encoders %.3f, estimate %.3f deg: %.0f %%\n", file,
+                  mode, none, enc, imu.oscillation_rms_deg, 100 * kept);
+      EXPECT_GT(kept, 0.8) << file << " " << mode;
+    }
+  }
 }
 
 TEST(SwingEstimator, TheScenarioSaysWhatTheEstimatorNeeds) {

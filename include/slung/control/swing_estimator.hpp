@@ -34,9 +34,9 @@ struct SwingEstimatorParams {
   /// random walk of b [m/s^2 / sqrt(s)]: gusts move the UAV's drag this fast (Dryden W20 =
   /// 5 m/s on 0.1 m^2 of drag area; docs/estimation.md)
   double bias_walk = 0.15;
-  double initial_angle = 0.2;  ///< 1-sigma of the initial n_h [-] (about 11 deg)
-  double initial_rate = 0.2;   ///< 1-sigma of the initial u [1/s]
-  double initial_bias = 2.0;   ///< 1-sigma of the initial b [m/s^2] (a wind force of 5 N on 2.5 kg)
+  double initial_angle = 0.02;  ///< 1-sigma of the initial n_h [-] (about 1 deg: at rest, hanging)
+  double initial_rate = 0.05;   ///< 1-sigma of the initial u [1/s]
+  double initial_bias = 2.0;  ///< 1-sigma of the initial b [m/s^2] (a wind force of 5 N on 2.5 kg)
 };
 
 using Vec6 = Eigen::Matrix<double, 6, 1>;
