@@ -553,41 +553,21 @@ py::tuple run_scenario_py(const Scenario& scenario, bool log) {
 
 py::list compare_py(const Scenario& scenario, const std::vector<std::string>& modes,
                     const std::vector<std::string>& controllers, std::size_t threads) {
-  for (const auto& name : modes)
-    if (!parse_damping_mode(name))
-      throw io::ScenarioError("modes: '" + name + "' is not a damping mode (" +
-                              damping_mode_grammar() + ")");
-  for (const auto& c : controllers)
-    if (!parse_feedback_controller(c))
-      throw io::ScenarioError("controllers: '" + c + "' is not a feedback controller (" +
-                              feedback_controller_list() + ")");
-  struct Job {
-    std::string controller, mode, label;
-    RunMetrics metrics;
-  };
-  std::vector<Job> jobs;
-  if (controllers.empty()) {
-    for (const auto& m : modes) jobs.push_back({to_string(scenario.controller_type), m, m, {}});
-  } else {
-    for (const auto& c : controllers)
-      for (const auto& m : modes) jobs.push_back({c, m, modes.size() == 1 ? c : c + "/" + m, {}});
-  }
+  // the CLI's runs and checks; errors name the Python arguments
+  const std::vector<io::CompareRun> runs =
+      io::compare_runs(scenario, modes, controllers, "modes", "controllers");
+  std::vector<RunMetrics> metrics(runs.size());
   {
     py::gil_scoped_release release;
-    parallel(jobs.size(), threads, [&](std::size_t i) {
-      Scenario s = scenario;
-      s.damping.mode = *parse_damping_mode(jobs[i].mode);
-      s.controller_type = *parse_controller_type(jobs[i].controller);
-      s.name = scenario.name + "/" + jobs[i].label;
-      jobs[i].metrics = run_scenario(s);
-    });
+    parallel(runs.size(), threads,
+             [&](std::size_t i) { metrics[i] = run_scenario(runs[i].scenario); });
   }
   py::list rows;
-  for (const Job& j : jobs) {
-    py::dict row = metrics_dict(j.metrics);
-    row["label"] = j.label;
-    row["controller"] = j.controller;
-    row["mode"] = j.mode;
+  for (std::size_t i = 0; i < runs.size(); ++i) {
+    py::dict row = metrics_dict(metrics[i]);
+    row["label"] = runs[i].label;
+    row["controller"] = runs[i].controller;
+    row["mode"] = runs[i].mode;
     rows.append(row);
   }
   return rows;

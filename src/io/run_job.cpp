@@ -260,43 +260,54 @@ const MetricInfo& metric(const char* name) {
 
 }  // namespace
 
+std::vector<CompareRun> compare_runs(const Scenario& scenario,
+                                     const std::vector<std::string>& modes,
+                                     const std::vector<std::string>& controllers,
+                                     const std::string& modes_arg,
+                                     const std::string& controllers_arg) {
+  for (const auto& name : modes)
+    if (!parse_damping_mode(name))
+      throw ScenarioError(modes_arg + ": '" + name + "' is not a damping mode (" +
+                          damping_mode_grammar() + ")");
+  for (const auto& c : controllers)
+    if (!parse_feedback_controller(c))
+      throw ScenarioError(controllers_arg + ": '" + c + "' is not a feedback controller (" +
+                          feedback_controller_list() + ")");
+  for (std::size_t i = 0; i < modes.size(); ++i)
+    for (std::size_t k = i + 1; k < modes.size(); ++k)
+      if (modes[i] == modes[k])
+        throw ScenarioError(modes_arg + ": '" + modes[i] + "' appears twice");
+  for (std::size_t i = 0; i < controllers.size(); ++i)
+    for (std::size_t k = i + 1; k < controllers.size(); ++k)
+      if (controllers[i] == controllers[k])
+        throw ScenarioError(controllers_arg + ": '" + controllers[i] + "' appears twice");
+  std::vector<CompareRun> runs;
+  auto add = [&](const std::string& c, const std::string& m, const std::string& label) {
+    CompareRun r{c, m, label, scenario};
+    r.scenario.damping.mode = *parse_damping_mode(m);
+    r.scenario.controller_type = *parse_controller_type(c);
+    r.scenario.name = scenario.name + "/" + label;
+    runs.push_back(std::move(r));
+  };
+  // without controllers: the scenario's own, in folders named by mode
+  if (controllers.empty()) {
+    for (const auto& m : modes) add(to_string(scenario.controller_type), m, m);
+  } else {
+    for (const auto& c : controllers)
+      for (const auto& m : modes) add(c, m, modes.size() == 1 ? c : c + "/" + m);
+  }
+  return runs;
+}
+
 std::vector<std::pair<std::string, RunMetrics>> run_compare(
     const Scenario& scenario, const std::vector<std::string>& modes,
     const std::filesystem::path& dir, bool write_log, const std::vector<std::string>& controllers,
     const std::function<void(double runs_done)>& progress) {
   std::vector<std::pair<std::string, RunMetrics>> rows;
-  struct Run {
-    std::string controller, mode, label;  // label: the run's folder under dir
-  };
-  std::vector<Run> runs;
-  for (const auto& name : modes)
-    if (!parse_damping_mode(name))
-      throw ScenarioError("--modes: '" + name + "' is not a damping mode (" +
-                          damping_mode_grammar() + ")");
-  for (const auto& c : controllers)
-    if (!parse_feedback_controller(c))
-      throw ScenarioError("--controllers: '" + c + "' is not a feedback controller (" +
-                          feedback_controller_list() + ")");
-  for (std::size_t i = 0; i < modes.size(); ++i)
-    for (std::size_t k = i + 1; k < modes.size(); ++k)
-      if (modes[i] == modes[k]) throw ScenarioError("--modes: '" + modes[i] + "' appears twice");
-  for (std::size_t i = 0; i < controllers.size(); ++i)
-    for (std::size_t k = i + 1; k < controllers.size(); ++k)
-      if (controllers[i] == controllers[k])
-        throw ScenarioError("--controllers: '" + controllers[i] + "' appears twice");
+  const std::vector<CompareRun> runs = compare_runs(scenario, modes, controllers);
   remove_owned(dir, {"compare.csv", "compare.json", "figures"});
-  // without controllers: the scenario's own, in folders named by mode
-  if (controllers.empty()) {
-    for (const auto& m : modes) runs.push_back({to_string(scenario.controller_type), m, m});
-  } else {
-    for (const auto& c : controllers)
-      for (const auto& m : modes) runs.push_back({c, m, modes.size() == 1 ? c : c + "/" + m});
-  }
-  for (const Run& r : runs) {
-    Scenario s = scenario;
-    s.damping.mode = *parse_damping_mode(r.mode);
-    s.controller_type = *parse_controller_type(r.controller);
-    s.name = scenario.name + "/" + r.label;
+  for (const CompareRun& r : runs) {
+    const Scenario& s = r.scenario;
     const std::filesystem::path sub = dir / r.label;
     prepare_output_directory(sub);
     const double before = static_cast<double>(rows.size());

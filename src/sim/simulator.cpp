@@ -68,8 +68,10 @@ void VehicleModel::advance(const Vec3& force_N, const AttitudeSetpoint& sp, int 
   const double dt = c.plant_period;
   v_before_ = plant_.v_N;
   advanced_ = dt * substeps;
-  q_setpoint_before_ = q_setpoint_;
-  q_setpoint_ = quaternion_zyx(sp.roll, sp.pitch, sp.yaw);
+  if (c.plant == PlantType::kIdealForce) {  // its attitude is the set-point's (for the IMU)
+    q_setpoint_before_ = q_setpoint_;
+    q_setpoint_ = quaternion_zyx(sp.roll, sp.pitch, sp.yaw);
+  }
   for (int i = 0; i < substeps; ++i) {
     if (c.plant == PlantType::kAttitudeLoop) {
       // the autopilot at the plant rate: command, motors, then thrust and body together

@@ -63,6 +63,23 @@ double estimate_wall_seconds(const Scenario& scenario, double probe_duration = 2
 /// summary.json content.
 std::string summary_json(const Scenario& scenario, const RunMetrics& metrics);
 
+/// One run of a comparison: its controller and mode, its label (the folder under --out,
+/// and the row's name), and the scenario it runs.
+struct CompareRun {
+  std::string controller, mode, label;
+  Scenario scenario;
+};
+
+/// The runs of `slung compare` (and Python's compare()), checked: every mode and controller
+/// known, none twice (the errors name modes_arg / controllers_arg). Without controllers, the
+/// scenario's own in folders named by mode; with them, controllers outer, modes inner, in
+/// DIR/<controller> (one mode) or DIR/<controller>/<mode>.
+std::vector<CompareRun> compare_runs(const Scenario& scenario,
+                                     const std::vector<std::string>& modes,
+                                     const std::vector<std::string>& controllers,
+                                     const std::string& modes_arg = "--modes",
+                                     const std::string& controllers_arg = "--controllers");
+
 /// `slung compare`: the scenario once per damping mode, each into DIR/<mode>/ (log.csv when
 /// write_log, summary.json, scenario.yaml), plus DIR/compare.csv and DIR/compare.json.
 /// With controllers (controller.type names), once per controller and mode, into
