@@ -31,6 +31,16 @@ FlightController::FlightController(const FlightControllerConfig& config,
       route_(config_.route),
       controller_(controller ? std::move(controller) : make_controller(config_)),
       damping_(config_.damping, config_.control_period) {
+  if (config_.estimator.source != LoadAngleSource::kEncoders) {
+    SwingEstimatorParams loop = config_.estimator.filter;
+    // the loop's filter reads body x and y only: body z against the commanded thrust is off
+    // by the motors' lag whenever the thrust moves (the damping moves it all the time), and
+    // that error, fed to the angles, was measured to make the damped loop swing
+    loop.identify = false;
+    loop.use_thrust = false;
+    estimator_.emplace(loop);
+    if (config_.estimator.filter.identify) identifier_.emplace(config_.estimator.filter);
+  }
   reset();
 }
 
@@ -39,6 +49,12 @@ void FlightController::reset() {
   reference_.reset(config_.initial_position_N);
   damping_.reset(reference_.sample(), load.phi, load.theta);
   route_.reset();
+  if (retunes_ > 0)  // back to the configured tuning
+    (void)damping_.retune(config_.damping.tuning_length, config_.damping.tuning_mass, false);
+  retunes_ = 0;
+  previous_thrust_N_ = 0.0;
+  if (estimator_) estimator_->reset();  // it knows nothing of the initial swing
+  if (identifier_) identifier_->reset();
   ControllerInput initial;
   initial.eta << config_.initial_position_N, load.phi, load.theta;
   initial.nu << Vec3::Zero(), load.phi_dot, load.theta_dot;
@@ -46,9 +62,11 @@ void FlightController::reset() {
   command_ = FlightCommand{};
 }
 
-const FlightCommand& FlightController::update(double t, const Measurement& m) {
+const FlightCommand& FlightController::update(double t, const Measurement& measured) {
   const double dt = config_.control_period;
   FlightCommand& c = command_;
+  Measurement m = measured;
+  estimate_load(m);
   ControllerInput in;
   in.t = t;
   in.eta << m.p_N, m.load.phi, m.load.theta;
@@ -79,7 +97,55 @@ const FlightCommand& FlightController::update(double t, const Measurement& m) {
 
   // the reference model on to the next control step
   reference_.update(c.target_N, dt);
+  previous_thrust_N_ = c.attitude.thrust_force;
   return c;
+}
+
+void FlightController::estimate_load(Measurement& m) {
+  LoadEstimate& e = command_.estimate;
+  e.tuning_length = damping_.params().tuning_length;
+  if (!estimator_) {
+    e.load = m.load;
+    e.length = config_.model.load.length;
+    e.load_mass = config_.model.load.mass;
+    return;
+  }
+  const LoadEstimatorConfig& ec = config_.estimator;
+  SwingEstimator& est = *estimator_;
+  const double dt = config_.control_period;
+  const bool encoders = ec.source == LoadAngleSource::kImuAndEncoders && m.load_valid;
+  if (m.imu_valid) est.update(m.specific_force_B, m.attitude_rpy, dt, previous_thrust_N_);
+  if (encoders) est.correct_angles(m.load, ec.encoder_noise);
+  const SwingEstimator& view = identifier_ ? *identifier_ : est;
+  if (identifier_) {
+    // identify the cable only at hover: the nominal reference at rest (last step's)
+    const SwingState& x = est.state();
+    const double w2 = config_.model.gravity / est.length();
+    const double amplitude = std::sqrt(x.head<2>().squaredNorm() + x.segment<2>(2).squaredNorm() / w2);
+    identifier_->hold_parameters(!(command_.nominal.dr.norm() < ec.identify_speed &&
+                                   amplitude > ec.identify_amplitude));
+    if (m.imu_valid)
+      identifier_->update(m.specific_force_B, m.attitude_rpy, dt, previous_thrust_N_);
+    if (encoders) identifier_->correct_angles(m.load, ec.encoder_noise);
+    e.identifying = m.imu_valid && !identifier_->parameters_held();
+  }
+  m.load = est.angles();
+  m.load_valid = m.imu_valid || encoders;
+  e.load = m.load;
+  e.sigma = est.angle_sigma();
+  e.length = view.length();
+  e.length_sigma = view.length_sigma();
+  e.load_mass = view.load_mass();
+  e.load_mass_sigma = view.load_mass_sigma();
+  // once the identified cable is trusted and differs from the one flown on: the loop's
+  // filter believes it, and the damping retunes to it
+  if (identifier_ && e.length_sigma < ec.retune_sigma * e.length &&
+      std::abs(e.length - est.length()) > ec.retune_threshold * est.length()) {
+    est.set_model(e.length, e.load_mass);
+    if (ec.retune_damping && damping_.retune(e.length, e.load_mass)) ++retunes_;
+  }
+  e.tuning_length = damping_.params().tuning_length;
+  e.retunes = retunes_;
 }
 
 }  // namespace slung

@@ -1,5 +1,6 @@
 #include "slung/control/swing_estimator.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "slung/model/attitude.hpp"
@@ -7,54 +8,117 @@
 namespace slung {
 namespace {
 
+using Jacobian3 = Eigen::Matrix<double, 3, kSwingStates>;
+using Jacobian2 = Eigen::Matrix<double, 2, kSwingStates>;
+
 // n_z of a state, kept away from 0 (the estimator is for loads below the UAV)
-double nz_of(const Vec6& x) {
+double nz_of(const SwingState& x) {
   const double h2 = x(0) * x(0) + x(1) * x(1);
   return std::sqrt(std::max(1.0 - h2, 1e-4));
 }
 
-Vec3 direction(const Vec6& x) { return Vec3(x(0), x(1), nz_of(x)); }
+Vec3 direction(const SwingState& x) { return Vec3(x(0), x(1), nz_of(x)); }
 
 // dn/dt: the horizontal rates and the vertical one that keeps |n| = 1
-Vec3 direction_rate(const Vec6& x) {
+Vec3 direction_rate(const SwingState& x) {
   const double nz = nz_of(x);
   return Vec3(x(2), x(3), -(x(0) * x(2) + x(1) * x(3)) / nz);
 }
 
 }  // namespace
 
+const char* to_string(LoadAngleSource source) {
+  switch (source) {
+    case LoadAngleSource::kImu:
+      return "imu";
+    case LoadAngleSource::kImuAndEncoders:
+      return "imu+encoders";
+    case LoadAngleSource::kEncoders:
+      break;
+  }
+  return "encoders";
+}
+
 SwingEstimator::SwingEstimator(const SwingEstimatorParams& params) : p_(params) { reset(); }
 
 void SwingEstimator::reset(const LoadAngles& a) {
   const Vec3 n(std::sin(a.theta), -std::sin(a.phi) * std::cos(a.theta),
                std::cos(a.phi) * std::cos(a.theta));
-  x_ = Vec6::Zero();
+  x_ = SwingState::Zero();
   x_(0) = n.x();
   x_(1) = n.y();
-  P_ = Mat6::Zero();
+  x_(6) = p_.load_length;
+  x_(7) = p_.load_mass / p_.vehicle_mass;
+  P_ = SwingCovariance::Zero();
   const double sa = p_.initial_angle, sr = p_.initial_rate, sb = p_.initial_bias;
-  P_.diagonal() << sa * sa, sa * sa, sr * sr, sr * sr, sb * sb, sb * sb;
+  const double sl = p_.identify ? p_.initial_length_spread * x_(6) : 0.0;
+  const double sm = p_.identify ? p_.initial_mass_spread * x_(7) : 0.0;
+  P_.diagonal() << sa * sa, sa * sa, sr * sr, sr * sr, sb * sb, sb * sb, sl * sl, sm * sm;
   skipped_ = 0;
 }
 
-// d/dt (n_h, u, b): the pendulum under the measured effective gravity s; b a random walk
-Vec6 SwingEstimator::derivative(const Vec6& x, const Vec3& s) const {
+void SwingEstimator::set_model(double length, double load_mass) {
+  if (!std::isfinite(length) || !(length > 0.0) || !std::isfinite(load_mass) || !(load_mass >= 0.0))
+    return;
+  x_(6) = length;
+  x_(7) = load_mass / p_.vehicle_mass;
+  P_.row(6).setZero();
+  P_.col(6).setZero();
+  P_.row(7).setZero();
+  P_.col(7).setZero();
+}
+
+// d/dt (n_h, u, b, L, mu): the pendulum of length L under the measured effective gravity s;
+// b, L and mu random walks
+SwingState SwingEstimator::derivative(const SwingState& x, const Vec3& s) const {
   const Vec3 n = direction(x), nd = direction_rate(x);
-  const Vec3 ndd = (s - n * n.dot(s)) / p_.load_length - nd.squaredNorm() * n;
-  Vec6 d;
-  d << x(2), x(3), ndd.x(), ndd.y(), 0.0, 0.0;
+  const Vec3 ndd = (s - n * n.dot(s)) / x(6) - nd.squaredNorm() * n;
+  SwingState d = SwingState::Zero();
+  d(0) = x(2);
+  d(1) = x(3);
+  d(2) = ndd.x();
+  d(3) = ndd.y();
   return d;
 }
 
-// the accelerometer's body x and y: the cable's pull and the disturbance, not the thrust
-Vec2 SwingEstimator::measurement(const Vec6& x, const Vec3& s, const Mat3& R_NB) const {
+// the accelerometer: the cable's pull T n / m_c and the disturbance, without the thrust
+// (which only body z reads)
+Vec3 SwingEstimator::measurement(const SwingState& x, const Vec3& s, const Mat3& R_NB) const {
   const Vec3 n = direction(x), nd = direction_rate(x);
-  const double tension = p_.load_mass * (n.dot(s) + p_.load_length * nd.squaredNorm());
-  const Vec3 f_N = tension * n / p_.vehicle_mass + Vec3(x(4), x(5), 0.0);
-  return (R_NB.transpose() * f_N).head<2>();
+  const double pull = x(7) * (n.dot(s) + x(6) * nd.squaredNorm());  // T / m_c
+  const Vec3 f_N = pull * n + Vec3(x(4), x(5), 0.0);
+  return R_NB.transpose() * f_N;
 }
 
-void SwingEstimator::update(const Vec3& f_B, const Vec3& rpy, double dt) {
+bool SwingEstimator::admissible(const SwingState& x) const {
+  return x.allFinite() && x.head<2>().squaredNorm() < 0.99 && x(6) > 0.0 && x(7) >= 0.0;
+}
+
+template <int Rows>
+bool SwingEstimator::correct(SwingState& x, SwingCovariance& P,
+                             const Eigen::Matrix<double, Rows, 1>& y,
+                             const Eigen::Matrix<double, Rows, kSwingStates>& H,
+                             const Eigen::Matrix<double, Rows, Rows>& R) const {
+  const Eigen::Matrix<double, Rows, Rows> S = H * P * H.transpose() + R;
+  const double det = S.determinant();
+  if (!std::isfinite(det) || det <= 1e-300) return false;
+  Eigen::Matrix<double, kSwingStates, Rows> K = P * H.transpose() * S.inverse();
+  if (parameters_held()) K.template bottomRows<2>().setZero();  // L and mu considered, not corrected
+  SwingState xc = x + K * y;
+  // the identified values stay in their stated range around the configured ones
+  xc(6) = std::clamp(xc(6), p_.min_fraction * p_.load_length, p_.max_fraction * p_.load_length);
+  const double mu0 = p_.load_mass / p_.vehicle_mass;
+  xc(7) = std::clamp(xc(7), p_.min_fraction * mu0, p_.max_fraction * mu0);
+  // Joseph form: P stays symmetric positive semi-definite
+  const SwingCovariance IKH = SwingCovariance::Identity() - K * H;
+  const SwingCovariance Pc = IKH * P * IKH.transpose() + K * R * K.transpose();
+  if (!admissible(xc) || !Pc.allFinite()) return false;
+  x = xc;
+  P = 0.5 * (Pc + Pc.transpose());
+  return true;
+}
+
+void SwingEstimator::update(const Vec3& f_B, const Vec3& rpy, double dt, double thrust_N) {
   if (!f_B.allFinite() || !rpy.allFinite() || !(dt > 0.0) || dt > 1.0) {
     ++skipped_;
     return;
@@ -63,65 +127,88 @@ void SwingEstimator::update(const Vec3& f_B, const Vec3& rpy, double dt) {
   const Vec3 s = -(R_NB * f_B);  // g e_z - a_p: the effective gravity at the suspension point
 
   // predict: RK4 of the mean, the Jacobian by central differences, F = I + A dt
-  auto rk4 = [&](const Vec6& x0) {
-    const Vec6 k1 = derivative(x0, s);
-    const Vec6 k2 = derivative(x0 + 0.5 * dt * k1, s);
-    const Vec6 k3 = derivative(x0 + 0.5 * dt * k2, s);
-    const Vec6 k4 = derivative(x0 + dt * k3, s);
-    return Vec6(x0 + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4));
+  auto rk4 = [&](const SwingState& x0) {
+    const SwingState k1 = derivative(x0, s);
+    const SwingState k2 = derivative(x0 + 0.5 * dt * k1, s);
+    const SwingState k3 = derivative(x0 + 0.5 * dt * k2, s);
+    const SwingState k4 = derivative(x0 + dt * k3, s);
+    return SwingState(x0 + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4));
   };
-  Mat6 F;
-  for (int j = 0; j < 6; ++j) {
-    const double h = 1e-6;
-    Vec6 xp = x_, xm = x_;
+  SwingCovariance F;
+  for (int j = 0; j < kSwingStates; ++j) {
+    const double h = 1e-6 * std::max(1.0, std::abs(x_(j)));
+    SwingState xp = x_, xm = x_;
     xp(j) += h;
     xm(j) -= h;
     F.col(j) = (rk4(xp) - rk4(xm)) / (2.0 * h);
   }
-  Vec6 x = rk4(x_);
-  Mat6 Q = Mat6::Zero();
+  SwingState x = rk4(x_);
+  SwingCovariance Q = SwingCovariance::Zero();
   // white acceleration on u (and the accelerometer's noise through s / L), a walk on b
   const double qu =
-      p_.swing_noise * p_.swing_noise + std::pow(p_.accel_noise / p_.load_length, 2.0) * dt;
+      p_.swing_noise * p_.swing_noise + std::pow(p_.accel_noise / x_(6), 2.0) * dt;
   Q(2, 2) = Q(3, 3) = qu * dt;
   Q(0, 0) = Q(1, 1) = qu * dt * dt * dt / 3.0;
   Q(0, 2) = Q(2, 0) = Q(1, 3) = Q(3, 1) = qu * dt * dt / 2.0;
   Q(4, 4) = Q(5, 5) = p_.bias_walk * p_.bias_walk * dt;
-  Mat6 P = F * P_ * F.transpose() + Q;
+  if (!parameters_held()) {
+    const double wl = p_.parameter_walk * p_.load_length;
+    const double wm = p_.parameter_walk * p_.load_mass / p_.vehicle_mass;
+    Q(6, 6) = wl * wl * dt;
+    Q(7, 7) = wm * wm * dt;
+  }
+  SwingCovariance P = F * P_ * F.transpose() + Q;
 
-  // correct with the accelerometer's body x and y
-  const Vec2 z = f_B.head<2>();
-  Eigen::Matrix<double, 2, 6> H;
-  for (int j = 0; j < 6; ++j) {
-    const double h = 1e-6;
-    Vec6 xp = x, xm = x;
+  // correct with the accelerometer's body x and y (and z against the thrust)
+  Jacobian3 H;
+  for (int j = 0; j < kSwingStates; ++j) {
+    const double h = 1e-6 * std::max(1.0, std::abs(x(j)));
+    SwingState xp = x, xm = x;
     xp(j) += h;
     xm(j) -= h;
     H.col(j) = (measurement(xp, s, R_NB) - measurement(xm, s, R_NB)) / (2.0 * h);
   }
-  const Mat2 Rm = Mat2::Identity() * (p_.accel_noise * p_.accel_noise);
-  const Mat2 S = H * P * H.transpose() + Rm;
-  const double det = S.determinant();
-  if (std::isfinite(det) && det > 1e-300) {
-    const Eigen::Matrix<double, 6, 2> K = P * H.transpose() * S.inverse();
-    const Vec6 xc = x + K * (z - measurement(x, s, R_NB));
-    // Joseph form: P stays symmetric positive semi-definite
-    const Mat6 IKH = Mat6::Identity() - K * H;
-    const Mat6 Pc = IKH * P * IKH.transpose() + K * Rm * K.transpose();
-    if (xc.allFinite() && Pc.allFinite() && xc.head<2>().squaredNorm() < 0.99) {
-      x = xc;
-      P = 0.5 * (Pc + Pc.transpose());
-    } else {
-      ++skipped_;
-    }
+  Vec3 y = f_B - measurement(x, s, R_NB);
+  const bool thrust_known =
+      p_.use_thrust && std::isfinite(thrust_N) && thrust_N > 0.0 && thrust_N < 1e6;
+  bool applied = false;
+  if (thrust_known) {
+    y.z() += thrust_N / p_.vehicle_mass;  // body z reads -thrust / m_c as well
+    Mat3 R = Mat3::Zero();
+    R.diagonal() << p_.accel_noise * p_.accel_noise, p_.accel_noise * p_.accel_noise,
+        p_.thrust_noise * p_.thrust_noise + p_.accel_noise * p_.accel_noise;
+    applied = correct<3>(x, P, y, H, R);
   } else {
-    ++skipped_;
+    const Mat2 R = Mat2::Identity() * (p_.accel_noise * p_.accel_noise);
+    applied = correct<2>(x, P, Vec2(y.head<2>()), Jacobian2(H.topRows<2>()), R);
   }
-  if (x.allFinite() && P.allFinite() && x.head<2>().squaredNorm() < 0.99) {
+  if (!applied) ++skipped_;
+  if (admissible(x) && P.allFinite()) {
     x_ = x;
     P_ = P;
   } else {
     ++skipped_;  // held: the last estimate stands
+  }
+}
+
+void SwingEstimator::correct_angles(const LoadAngles& a, double noise) {
+  if (!std::isfinite(a.phi) || !std::isfinite(a.theta) || !(noise > 0.0) ||
+      std::abs(a.phi) > 1.4 || std::abs(a.theta) > 1.4) {
+    ++skipped_;
+    return;
+  }
+  // the encoders read n_h = (sin theta, -sin phi cos theta) directly
+  const Vec2 z(std::sin(a.theta), -std::sin(a.phi) * std::cos(a.theta));
+  Jacobian2 H = Jacobian2::Zero();
+  H(0, 0) = H(1, 1) = 1.0;
+  const Mat2 R = Mat2::Identity() * (noise * noise);
+  SwingState x = x_;
+  SwingCovariance P = P_;
+  if (correct<2>(x, P, Vec2(z - x.head<2>()), H, R)) {
+    x_ = x;
+    P_ = P;
+  } else {
+    ++skipped_;
   }
 }
 
@@ -141,6 +228,12 @@ Vec2 SwingEstimator::angle_sigma() const {
   // to first order at small angles: theta ~ n_x, phi ~ -n_y / n_z
   const double nz = nz_of(x_);
   return Vec2(std::sqrt(std::max(P_(1, 1), 0.0)) / nz, std::sqrt(std::max(P_(0, 0), 0.0)));
+}
+
+double SwingEstimator::length_sigma() const { return std::sqrt(std::max(P_(6, 6), 0.0)); }
+
+double SwingEstimator::load_mass_sigma() const {
+  return std::sqrt(std::max(P_(7, 7), 0.0)) * p_.vehicle_mass;
 }
 
 }  // namespace slung

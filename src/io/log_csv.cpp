@@ -118,12 +118,34 @@ const std::vector<Column>& columns() {
       add(std::string("imu_w_") + body[i] + "_radps", "rad/s",
           std::string("measured body rate (gyro), about body ") + body[i],
           [i](const StepRecord& r) { return r.measured.rate_B(i); });
-    add("est_sigma_phi_L_rad", "rad",
-        "1-sigma of the estimated phi_L (estimator.type imu: phi_L_meas_rad is the estimate; 0 "
-        "with encoders)",
-        [](const StepRecord& r) { return r.estimate_sigma.x(); });
+    add("est_phi_L_rad", "rad",
+        "phi_L the controller and the damping used: the swing estimator's (estimator.type imu, "
+        "imu+encoders), the encoders' otherwise",
+        [](const StepRecord& r) { return r.estimate.load.phi; });
+    add("est_theta_L_rad", "rad", "theta_L the controller and the damping used",
+        [](const StepRecord& r) { return r.estimate.load.theta; });
+    add("est_phi_L_dot_radps", "rad/s", "dphi_L/dt the controller used",
+        [](const StepRecord& r) { return r.estimate.load.phi_dot; });
+    add("est_theta_L_dot_radps", "rad/s", "dtheta_L/dt the controller used",
+        [](const StepRecord& r) { return r.estimate.load.theta_dot; });
+    add("est_sigma_phi_L_rad", "rad", "1-sigma of the estimated phi_L (0 with encoders alone)",
+        [](const StepRecord& r) { return r.estimate.sigma.x(); });
     add("est_sigma_theta_L_rad", "rad", "1-sigma of the estimated theta_L",
-        [](const StepRecord& r) { return r.estimate_sigma.y(); });
+        [](const StepRecord& r) { return r.estimate.sigma.y(); });
+    add("est_L_m", "m",
+        "cable length the swing estimator holds (identified with estimator.identify; the "
+        "configured one otherwise)",
+        [](const StepRecord& r) { return r.estimate.length; });
+    add("est_sigma_L_m", "m", "1-sigma of est_L_m (0 when not identified)",
+        [](const StepRecord& r) { return r.estimate.length_sigma; });
+    add("est_m_L_kg", "kg", "payload mass the swing estimator holds",
+        [](const StepRecord& r) { return r.estimate.load_mass; });
+    add("est_sigma_m_L_kg", "kg", "1-sigma of est_m_L_kg (0 when not identified)",
+        [](const StepRecord& r) { return r.estimate.load_mass_sigma; });
+    add("damping_L_m", "m",
+        "cable length the input shaper and the delayed feedback are tuned for now (retuned to "
+        "est_L_m with estimator.retune_damping)",
+        [](const StepRecord& r) { return r.estimate.tuning_length; });
     for (int i = 0; i < 3; ++i)
       add(std::string("F_applied_") + axes[i] + "_N", "N",
           std::string("force the plant receives (F, or the thrust of the attitude loop), ") +

@@ -387,6 +387,10 @@ void plant_fields(std::vector<Field>& v) {
   v.push_back(scalar("plant.attitude.motor_time_constant", "s", non_negative(),
                      "First-order motor lag of thrust and torque (0 = none)",
                      [](Spec& s) -> double& { return s.s.attitude_loop.motor_time_constant; }));
+  v.push_back(scalar("plant.attitude.thrust_scale", "-", Range{0.5, 2.0, false, false},
+                     "Thrust the motors produce per newton the autopilot commands (1 = the "
+                     "thrust map k_f is exact; 1.03 = 3 % more than the controller believes)",
+                     [](Spec& s) -> double& { return s.s.attitude_loop.thrust_scale; }));
 }
 
 // vehicle.*, load.*, environment.*, wind.*: the physical system (Table 1)
@@ -964,27 +968,69 @@ void sensor_fields(std::vector<Field>& v) {
                      "Gyro bias random walk",
                      [](Spec& s) -> double& { return s.s.sensors.imu.gyro_bias_drift; }));
   v.push_back(choice(
-      "estimator.type", {"encoders", "imu"},
-      "Where the controller's load angles come from: the encoders under the UAV (the paper's), or "
-      "the swing estimator on the autopilot's IMU and attitude, no payload sensor "
-      "(docs/estimation.md; needs sensors.imu.enabled, or sensors.enabled false)",
+      "estimator.type", {"encoders", "imu", "imu+encoders"},
+      "Where the controller's load angles come from: the encoders under the UAV (the paper's), "
+      "the swing estimator on the autopilot's IMU and attitude with no payload sensor, or the "
+      "estimator with the encoders fused in (docs/estimation.md; imu needs "
+      "sensors.imu.enabled, or sensors.enabled false)",
       [](Spec& s, const std::string& c) {
-        s.s.sensors.load_angles = c == "imu" ? LoadAngleSource::kImu : LoadAngleSource::kEncoders;
+        s.s.sensors.estimator.source = c == "imu"            ? LoadAngleSource::kImu
+                                       : c == "imu+encoders" ? LoadAngleSource::kImuAndEncoders
+                                                             : LoadAngleSource::kEncoders;
       },
-      [](const Spec& s) {
-        return std::string(s.s.sensors.load_angles == LoadAngleSource::kImu ? "imu" : "encoders");
-      }));
+      [](const Spec& s) { return std::string(to_string(s.s.sensors.estimator.source)); }));
+  auto flag = [&v](const char* path, const char* description, bool& (*get)(Spec&)) {
+    Field f;
+    f.info = {path, "bool", "-", "true | false", "", description};
+    const std::string name = path;
+    f.apply = [name, get](const YAML::Node& n, Spec& s) { get(s) = read_bool(n, name); };
+    f.emit = [get](const Spec& s) {
+      return std::string(get(const_cast<Spec&>(s)) ? "true" : "false");
+    };
+    v.push_back(f);
+  };
+  flag("estimator.identify",
+       "Swing estimator: identify the cable length and the payload mass in flight (from the "
+       "swing's frequency and the static tension, at hover), starting from controller.model",
+       [](Spec& s) -> bool& { return s.s.sensors.estimator.filter.identify; });
+  flag("estimator.retune_damping",
+       "Retune the input shaper and the delayed feedback to the identified cable (with "
+       "estimator.identify)",
+       [](Spec& s) -> bool& { return s.s.sensors.estimator.retune_damping; });
+  flag("estimator.use_thrust",
+       "Swing estimator: read the accelerometer's body z against the commanded thrust (the "
+       "payload mass from the static tension; needs a calibrated thrust map)",
+       [](Spec& s) -> bool& { return s.s.sensors.estimator.filter.use_thrust; });
   v.push_back(scalar("estimator.swing_noise", "1/s^2/sqrt(Hz)", non_negative(),
                      "Swing estimator: process noise on the cable direction's acceleration",
-                     [](Spec& s) -> double& { return s.s.sensors.estimator.swing_noise; }));
+                     [](Spec& s) -> double& { return s.s.sensors.estimator.filter.swing_noise; }));
   v.push_back(
       scalar("estimator.bias_walk", "m/s^2/sqrt(s)", non_negative(),
              "Swing estimator: random walk of the disturbance on the UAV (gusts on its drag, "
              "the accelerometer's bias)",
-             [](Spec& s) -> double& { return s.s.sensors.estimator.bias_walk; }));
+             [](Spec& s) -> double& { return s.s.sensors.estimator.filter.bias_walk; }));
   v.push_back(scalar("estimator.accel_noise", "m/s^2", positive(),
                      "Swing estimator: the accelerometer noise per sample it assumes",
-                     [](Spec& s) -> double& { return s.s.sensors.estimator.accel_noise; }));
+                     [](Spec& s) -> double& { return s.s.sensors.estimator.filter.accel_noise; }));
+  v.push_back(scalar(
+      "estimator.thrust_noise", "m/s^2", positive(),
+      "Swing estimator: 1-sigma of body z against thrust / m_c (vertical gusts, motor lag)",
+      [](Spec& s) -> double& { return s.s.sensors.estimator.filter.thrust_noise; }));
+  v.push_back(scalar("estimator.encoder_noise", "rad", positive(),
+                     "Swing estimator: 1-sigma of the encoder angles it fuses (imu+encoders)",
+                     [](Spec& s) -> double& { return s.s.sensors.estimator.encoder_noise; }));
+  v.push_back(scalar("estimator.identify_speed", "m/s", Range{0.0, kInf, false, true, true},
+                     "Swing estimator: identify L and m_L only while the nominal reference is "
+                     "slower than this (inf: always)",
+                     [](Spec& s) -> double& { return s.s.sensors.estimator.identify_speed; }));
+  v.push_back(scalar("estimator.identify_amplitude", "rad", non_negative(),
+                     "Swing estimator: identify L and m_L only while the swing's amplitude "
+                     "exceeds this",
+                     [](Spec& s) -> double& { return s.s.sensors.estimator.identify_amplitude; }));
+  v.push_back(scalar("estimator.parameter_walk", "1/sqrt(s)", non_negative(),
+                     "Swing estimator: random walk of the identified L and m_L, a fraction of "
+                     "the configured values per sqrt(s)",
+                     [](Spec& s) -> double& { return s.s.sensors.estimator.filter.parameter_walk; }));
 }
 
 // analysis.*: the windows of the metrics
@@ -1221,10 +1267,12 @@ void check_cross_fields(Spec& spec) {
     s.open_loop = read_force_history(file, "controller.open_loop_file");
     s.open_loop.source = std::filesystem::absolute(file).lexically_normal().string();
   }
-  if (s.sensors.load_angles == LoadAngleSource::kImu && s.sensors.enabled && !s.sensors.imu.enabled)
+  if (s.sensors.estimator.source != LoadAngleSource::kEncoders && s.sensors.enabled &&
+      !s.sensors.imu.enabled)
     fail(
-        "estimator.type = imu needs the IMU: set sensors.imu.enabled = true (or sensors.enabled "
-        "= false for the true specific force)");
+        "estimator.type = " + std::string(to_string(s.sensors.estimator.source)) +
+        " needs the IMU: set sensors.imu.enabled = true (or sensors.enabled = false for the "
+        "true specific force)");
   const EncoderParams& enc = s.sensors.encoders;
   if (enc.dropout_start >= 0.0 && !(enc.dropout_end > enc.dropout_start))
     fail("sensors.encoders.dropout_end = " + num_text(enc.dropout_end) +

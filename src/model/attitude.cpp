@@ -22,7 +22,7 @@ Vec3 thrust_force(const AttitudeState& s) { return s.q_NB * Vec3(0.0, 0.0, -s.th
 
 void attitude_command(const AttitudeState& s, const AttitudeSetpoint& sp,
                       const AttitudeLoopParams& p, double& thrust, Vec3& torque_B) {
-  thrust = sp.thrust_force;
+  thrust = sp.thrust_force * p.thrust_scale;
   // angle error as a body-frame rotation vector (shortest way)
   Eigen::Quaterniond qe = s.q_NB.conjugate() * quaternion_zyx(sp.roll, sp.pitch, sp.yaw);
   if (qe.w() < 0.0) qe.coeffs() = -qe.coeffs();

@@ -13,13 +13,30 @@ std::size_t delay_steps_for(double delay, double dt) {
 }
 
 DelayedFeedback::DelayedFeedback(double gain, double delay, double length, double dt,
-                                 double smoothing)
+                                 double smoothing, double max_delay)
     : gain_(gain), length_(length), dt_(dt) {
   delay_steps_ = delay_steps_for(delay, dt);
+  previous_delay_steps_ = delay_steps_;
+  previous_length_ = length_;
   m_ = static_cast<std::size_t>(std::max(1.0, std::round(smoothing / dt)));
   m_ = std::min(m_, delay_steps_);
-  ring_.resize(delay_steps_ + m_ + 1);
+  const std::size_t longest = std::max(delay_steps_, delay_steps_for(max_delay, dt));
+  ring_.resize(longest + m_ + 1);
   reset(0.0, 0.0);
+}
+
+bool DelayedFeedback::retune(double delay, double length, double blend_time) {
+  if (!(delay > 0.0) || !std::isfinite(delay) || !(length > 0.0) || !std::isfinite(length))
+    return false;
+  const std::size_t steps = delay_steps_for(delay, dt_);
+  if (steps < m_ || steps + m_ + 1 > ring_.size()) return false;
+  previous_delay_steps_ = delay_steps_;
+  previous_length_ = length_;
+  delay_steps_ = steps;
+  length_ = length;
+  fade_ = blend_time > 0.0 ? 0.0 : 1.0;
+  fade_step_ = blend_time > 0.0 ? dt_ / blend_time : 1.0;
+  return true;
 }
 
 void DelayedFeedback::reset(double phi, double theta) {
@@ -29,6 +46,7 @@ void DelayedFeedback::reset(double phi, double theta) {
 void DelayedFeedback::reset_direction(const Vec2& s) {
   std::fill(ring_.begin(), ring_.end(), s.allFinite() ? s : Vec2::Zero());
   head_ = 0;
+  fade_ = 1.0;
   out_ = ReferenceSample{};
   const double k = gain_ * length_;
   out_.r << k * ring_[0](0), k * ring_[0](1), 0.0;
@@ -44,28 +62,46 @@ const ReferenceSample& DelayedFeedback::update_direction(const Vec2& s) {
   head_ = (head_ + 1) % n;
   // a non-finite measurement repeats the previous sample: the output stays finite
   ring_[head_] = s.allFinite() ? s : previous;
+  if (fade_ < 1.0) {
+    fade_ = std::min(1.0, fade_ + fade_step_);
+    const double w = fade_ * fade_ * (3.0 - 2.0 * fade_);
+    const ReferenceSample a = evaluate(delay_steps_, length_);
+    const ReferenceSample b = evaluate(previous_delay_steps_, previous_length_);
+    out_.r = w * a.r + (1.0 - w) * b.r;
+    out_.dr = w * a.dr + (1.0 - w) * b.dr;
+    out_.ddr = w * a.ddr + (1.0 - w) * b.ddr;
+    out_.dddr.setZero();
+  } else {
+    out_ = evaluate(delay_steps_, length_);
+  }
+  return out_;
+}
+
+ReferenceSample DelayedFeedback::evaluate(std::size_t delay_steps, double length) const {
+  const std::size_t n = ring_.size();
   // the delayed sample k-D and the quadratic fit over k-D-m .. k-D+m (orthogonal terms)
-  const Vec2& mid = ring_[(head_ + n - delay_steps_) % n];
+  const Vec2& mid = ring_[(head_ + n - delay_steps) % n];
   const double m = static_cast<double>(m_);
   const double p2_mean = m * (m + 1.0) / 3.0;
   Vec2 s1 = Vec2::Zero(), s2 = Vec2::Zero();
   double n1 = 0.0, n2 = 0.0;
   for (std::size_t i = 0; i <= 2 * m_; ++i) {
     const double j = static_cast<double>(i) - m;  // > 0: newer
-    const Vec2& x = ring_[(head_ + n - (delay_steps_ + m_ - i)) % n];
+    const Vec2& x = ring_[(head_ + n - (delay_steps + m_ - i)) % n];
     const double p2 = j * j - p2_mean;
     s1 += j * x;
     s2 += p2 * x;
     n1 += j * j;
     n2 += p2 * p2;
   }
-  const double k = gain_ * length_;
+  const double k = gain_ * length;
   const Vec2 d1 = s1 / (n1 * dt_), d2 = 2.0 * s2 / (n2 * dt_ * dt_);
-  out_.r << k * mid(0), k * mid(1), 0.0;  // (63)
-  out_.dr << k * d1(0), k * d1(1), 0.0;
-  out_.ddr << k * d2(0), k * d2(1), 0.0;
-  out_.dddr.setZero();
-  return out_;
+  ReferenceSample out;
+  out.r << k * mid(0), k * mid(1), 0.0;  // (63)
+  out.dr << k * d1(0), k * d1(1), 0.0;
+  out.ddr << k * d2(0), k * d2(1), 0.0;
+  out.dddr.setZero();
+  return out;
 }
 
 }  // namespace slung

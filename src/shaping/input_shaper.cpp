@@ -61,8 +61,10 @@ double residual_vibration(const ShaperImpulses& s, double omega, double zeta) {
   return std::exp(-zeta * omega * s.duration()) * std::abs(sum);
 }
 
-InputShaper::InputShaper(const ShaperImpulses& impulses, double dt) : impulses_(impulses), dt_(dt) {
-  const auto steps = static_cast<std::size_t>(std::ceil(impulses_.duration() / dt_)) + 2;
+InputShaper::InputShaper(const ShaperImpulses& impulses, double dt, double max_duration)
+    : impulses_(impulses), previous_(impulses), dt_(dt) {
+  const double longest = std::max(impulses_.duration(), max_duration);
+  const auto steps = static_cast<std::size_t>(std::ceil(longest / dt_)) + 2;
   ring_.resize(steps);
   reset(ReferenceSample{});
 }
@@ -74,6 +76,28 @@ void InputShaper::reset(const ReferenceSample& initial) {
   head_ = 0;
   filled_ = 0;
   out_ = initial;
+  fade_ = 1.0;
+}
+
+bool InputShaper::retune(const ShaperImpulses& impulses, double blend_time) {
+  if (!(impulses.duration() / dt_ + 2.0 <= static_cast<double>(ring_.size()))) return false;
+  previous_ = impulses_;
+  impulses_ = impulses;
+  fade_ = blend_time > 0.0 ? 0.0 : 1.0;
+  fade_step_ = blend_time > 0.0 ? dt_ / blend_time : 1.0;
+  return true;
+}
+
+void InputShaper::convolve(const ShaperImpulses& impulses, double weight) {
+  for (int i = 0; i < impulses.count; ++i) {
+    const auto k = static_cast<std::size_t>(i);
+    const ReferenceSample d = delayed(impulses.time[k]);
+    const double a = weight * impulses.amplitude[k];
+    out_.r += a * d.r;
+    out_.dr += a * d.dr;
+    out_.ddr += a * d.ddr;
+    out_.dddr += a * d.dddr;
+  }
 }
 
 ReferenceSample InputShaper::delayed(double delay) const {
@@ -101,14 +125,14 @@ const ReferenceSample& InputShaper::update(const ReferenceSample& unshaped, cons
   filled_ = std::min(filled_ + 1, ring_.size());
   out_ = ReferenceSample{};
   out_.r.setZero();
-  for (int i = 0; i < impulses_.count; ++i) {
-    const auto k = static_cast<std::size_t>(i);
-    const ReferenceSample d = delayed(impulses_.time[k]);
-    const double a = impulses_.amplitude[k];
-    out_.r += a * d.r;
-    out_.dr += a * d.dr;
-    out_.ddr += a * d.ddr;
-    out_.dddr += a * d.dddr;
+  if (fade_ < 1.0) {
+    // a retune's cross-fade: the weights sum to 1, so a reference at rest stays at rest
+    fade_ = std::min(1.0, fade_ + fade_step_);
+    const double w = fade_ * fade_ * (3.0 - 2.0 * fade_);
+    convolve(impulses_, w);
+    convolve(previous_, 1.0 - w);
+  } else {
+    convolve(impulses_, 1.0);
   }
   return out_;
 }

@@ -119,21 +119,63 @@ double ramp(double value, bool on, double step) {
 
 }  // namespace
 
+// how much longer than at the tuning the delays may grow for a cable max_factor times longer
+// (the period grows as sqrt(L); 10 % for the damping's change of the frequency)
+double delay_capacity(double max_factor) { return 1.1 * std::sqrt(std::max(max_factor, 1.0)); }
+
 SwingDampingGenerator::SwingDampingGenerator(const SwingDampingParams& params, double dt)
     : params_(params),
+      max_length_(params.max_retune_factor * params.tuning_length),
       mode_(params.mode),
       dt_(dt),
-      shapers_{InputShaper(shaper_for(params, ShaperType::kZV), dt),
-               InputShaper(shaper_for(params, ShaperType::kZVD), dt),
-               InputShaper(shaper_for(params, ShaperType::kEI), dt)},
+      shapers_{InputShaper(shaper_for(params, ShaperType::kZV), dt,
+                           delay_capacity(params.max_retune_factor) *
+                               shaper_for(params, ShaperType::kZV).duration()),
+               InputShaper(shaper_for(params, ShaperType::kZVD), dt,
+                           delay_capacity(params.max_retune_factor) *
+                               shaper_for(params, ShaperType::kZVD).duration()),
+               InputShaper(shaper_for(params, ShaperType::kEI), dt,
+                           delay_capacity(params.max_retune_factor) *
+                               shaper_for(params, ShaperType::kEI).duration())},
       feedback_filter_(params.feedback_gain, effective_feedback_delay(params),
-                       params.feedback_length, dt, params.feedback_smoothing),
+                       params.feedback_length, dt, params.feedback_smoothing,
+                       delay_capacity(params.max_retune_factor) * effective_feedback_delay(params)),
       motion_filter_(params.feedback_gain, effective_feedback_delay(params), params.feedback_length,
-                     dt, params.feedback_smoothing),
+                     dt, params.feedback_smoothing,
+                     delay_capacity(params.max_retune_factor) * effective_feedback_delay(params)),
       schedule_(params.sigmoid, dt),
       washout_alpha_(params.motion_washout > 0.0
                          ? params.motion_washout / (params.motion_washout + dt)
                          : 0.0) {}
+
+bool SwingDampingGenerator::retune(double length, double load_mass, bool blend) {
+  if (!std::isfinite(length) || !(length > 0.0) || length > max_length_ * (1.0 + 1e-9) ||
+      !std::isfinite(load_mass) || !(load_mass > 0.0))
+    return false;
+  SwingDampingParams p = params_;
+  p.tuning_length = length;
+  p.tuning_mass = load_mass;
+  p.omega_n = std::sqrt(p.gravity / length);
+  p.zeta = std::min(swing_damping_ratio(length, load_mass, p.cable_damping, p.omega_n), 0.9);
+  p.feedback_delay = default_feedback_delay(p.omega_n * std::sqrt(1.0 - p.zeta * p.zeta));
+  p.feedback_length = length;
+  const double blend_time = blend ? params_.switch_time : 0.0;
+  InputShaper* shaper[kShapers] = {&shapers_[0], &shapers_[1], &shapers_[2]};
+  const ShaperType types[kShapers] = {ShaperType::kZV, ShaperType::kZVD, ShaperType::kEI};
+  // all or nothing: check that every part holds the new delays first
+  for (int i = 0; i < kShapers; ++i)
+    if (shaper_for(p, types[i]).duration() > shaper[i]->max_duration()) return false;
+  if (p.feedback_delay > feedback_filter_.max_delay() ||
+      p.feedback_delay > motion_filter_.max_delay())
+    return false;
+  for (int i = 0; i < kShapers; ++i)
+    if (!shaper[i]->retune(shaper_for(p, types[i]), blend_time)) return false;
+  if (!feedback_filter_.retune(p.feedback_delay, p.feedback_length, blend_time) ||
+      !motion_filter_.retune(p.feedback_delay, p.feedback_length, blend_time))
+    return false;
+  params_ = p;
+  return true;
+}
 
 const ShaperImpulses& SwingDampingGenerator::impulses(ShaperType type) const {
   return shapers_[index_of(type)].impulses();

@@ -34,6 +34,8 @@ SwingDampingParams resolve_damping(const Scenario& s) {
                          ? *d.feedback_delay
                          : default_feedback_delay(p.omega_n * std::sqrt(1.0 - p.zeta * p.zeta));
   p.feedback_length = d.feedback_length.value_or(p.tuning_length);
+  p.tuning_mass = mass;
+  p.cable_damping = s.system.load.damping;
   p.ei_tolerance = d.ei_tolerance;
   p.feedback_gain = d.feedback_gain;
   p.feedback_smoothing = d.feedback_smoothing;
@@ -106,8 +108,10 @@ Config resolve(const Scenario& s) {
   v.plant_period = c.control_period / substeps;
 
   c.sensors = s.sensors;
-  // the swing estimator believes the controllers' model of the load (controller.model.*)
-  SwingEstimatorParams& e = c.sensors.estimator;
+  // the swing estimator runs in the flight controller and believes its model of the load
+  // (controller.model.*)
+  f.estimator = s.sensors.estimator;
+  SwingEstimatorParams& e = f.estimator.filter;
   e.load_length = c.controller.model.load.length;
   e.load_mass = c.controller.model.load.mass;
   e.vehicle_mass = c.controller.model.vehicle.mass;

@@ -96,14 +96,12 @@ SimulatedVehicle::SimulatedVehicle(const VehicleConfig& vehicle, const SensorPar
     : vehicle_(vehicle),
       sensors_(sensors, control_period, vehicle.system.load.length),
       dt_(control_period) {
-  if (sensors.load_angles == LoadAngleSource::kImu) estimator_.emplace(sensors.estimator);
   reset();
 }
 
 void SimulatedVehicle::reset() {
   vehicle_.reset();
   sensors_.reset(vehicle_.plant());
-  if (estimator_) estimator_->reset();  // it knows nothing of the initial swing
 }
 
 bool SimulatedVehicle::sense(StepRecord& rec) {
@@ -113,14 +111,6 @@ bool SimulatedVehicle::sense(StepRecord& rec) {
   rec.load = load_angles(plant);
   sensors_.measure(plant, rec.t);
   rec.measured = sensors_.measure_imu(vehicle_.imu_truth(), rec.t);
-  if (estimator_) {
-    // the load from the UAV's own IMU: one filter step per control step
-    if (rec.measured.imu_valid)
-      estimator_->update(rec.measured.specific_force_B, rec.measured.attitude_rpy, dt_);
-    rec.measured.load = estimator_->angles();
-    rec.measured.load_valid = rec.measured.imu_valid;
-    rec.estimate_sigma = estimator_->angle_sigma();
-  }
   return true;
 }
 

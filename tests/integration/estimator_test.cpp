@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <limits>
 
 #include "slung/analysis/metrics.hpp"
@@ -187,6 +188,56 @@ TEST(SwingEstimator, TheScenarioSaysWhatTheEstimatorNeeds) {
   } catch (const io::ScenarioError& e) {
     EXPECT_NE(std::string(e.what()).find("estimator.type = imu needs the IMU"), std::string::npos)
         << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace slung
+
+namespace slung {
+namespace {
+
+TEST(SwingEstimatorExplore, Identify) {
+  const char* env = std::getenv("XSETS");
+  std::vector<std::string> sets;
+  if (env) {
+    std::string e = env;
+    std::size_t a = 0;
+    while (a < e.size()) {
+      std::size_t b = e.find(' ', a);
+      if (b == std::string::npos) b = e.size();
+      sets.push_back(e.substr(a, b - a));
+      a = b + 1;
+    }
+  }
+  for (const char* file : {"step_flight.yaml", "figure8_flight.yaml"}) {
+    for (double lf : {0.8, 1.2}) {
+      for (double mf : {0.8, 1.2}) {
+        const Scenario s =
+            io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/" + file, sets);
+        const Config c = resolve(s);
+        Simulator sim(c);
+        SwingEstimatorParams p;
+        p.load_length = lf * c.vehicle.system.load.length;
+        p.load_mass = mf * c.vehicle.system.load.mass;
+        p.vehicle_mass = c.controller.model.vehicle.mass;
+        p.accel_noise = std::max(c.sensors.imu.accel_noise, 0.01);
+        p.identify = true;
+        SwingEstimator est(p);
+        std::printf("%s L x%.1f m x%.1f:", file, lf, mf);
+        double thrust = std::getenv("NOTHRUST") ? 0.0 : c.vehicle.system.total_mass() * 9.81;
+        while (!sim.done()) {
+          const StepRecord& r = sim.step();
+          est.update(r.measured.specific_force_B, r.measured.attitude_rpy, c.control_period,
+                     thrust);
+          thrust = r.attitude.thrust_force;
+          if (r.k % 250 == 0)
+            std::printf(" t%.0f L%.3f(%.3f) m%.3f(%.3f)", r.t, est.length(), est.length_sigma(),
+                        est.load_mass(), est.load_mass_sigma());
+        }
+        std::printf("\n");
+      }
+    }
   }
 }
 

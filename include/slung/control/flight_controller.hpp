@@ -8,12 +8,14 @@
 
 #include <cstddef>
 #include <memory>
+#include <optional>
 
 #include "slung/control/controller.hpp"
 #include "slung/control/controllers.hpp"
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/control/measurement.hpp"
 #include "slung/control/open_loop.hpp"
+#include "slung/control/swing_estimator.hpp"
 #include "slung/guidance/reference_model.hpp"
 #include "slung/guidance/route.hpp"
 #include "slung/shaping/swing_damping.hpp"
@@ -36,6 +38,23 @@ struct FlightControllerConfig {
   double control_period = 0.02;               ///< [s]
   Vec3 initial_position_N = Vec3(0, 0, -10);  ///< where the reference starts [m]
   LoadAngles initial_load;                    ///< the swing at t = 0
+  /// where the load angles come from: the measurement's (encoders), or the swing estimator
+  /// on the IMU and attitude (docs/estimation.md)
+  LoadEstimatorConfig estimator;
+};
+
+/// The load as the controller and the damping used it in a step.
+struct LoadEstimate {
+  LoadAngles load;           ///< the angles and rates used (the estimate, or the encoders')
+  Vec2 sigma = Vec2::Zero();  ///< 1-sigma of phi_L, theta_L [rad] (0: the encoders alone)
+  double length = 0.0;       ///< cable length the estimator holds [m] (the configured one
+                             ///< unless it identifies it)
+  double length_sigma = 0.0;     ///< its 1-sigma [m]
+  double load_mass = 0.0;        ///< payload mass the estimator holds [kg]
+  double load_mass_sigma = 0.0;  ///< its 1-sigma [kg]
+  double tuning_length = 0.0;    ///< cable length the damping is tuned for now [m]
+  bool identifying = false;      ///< the estimator corrected L and m_L in this step
+  std::size_t retunes = 0;       ///< damping retunes so far
 };
 
 /// One control step's output: the reference and damping it used, the force and the
@@ -49,6 +68,7 @@ struct FlightCommand {
   Vec3 feedback_offset_N = Vec3::Zero();  ///< xi_D position part [m] (before S)
   ControllerOutput control;               ///< F, w_hat, alpha_4:5, errors, status
   AttitudeSetpoint attitude;              ///< Appendix A set-point for F
+  LoadEstimate estimate;                  ///< the load angles used, and the estimator's view
 };
 
 /// The controller a configuration names (allocates; call outside the loop).
@@ -73,15 +93,28 @@ class FlightController {
   const WaypointRoute& route() const { return route_; }
   const SwingDampingGenerator& damping() const { return damping_; }
   const Controller& controller() const { return *controller_; }
+  /// The swing estimator (estimator.type imu or imu+encoders), or null.
+  const SwingEstimator* estimator() const { return estimator_ ? &*estimator_ : nullptr; }
   /// Change the swing-damping mode in flight (blended over damping.switch_time).
   void set_damping_mode(const DampingMode& mode) { damping_.set_mode(mode); }
 
  private:
+  // the load angles the step uses: the measurement's, or the swing estimator's (which then
+  // replace them in m); fills command_.estimate and retunes the damping
+  void estimate_load(Measurement& m);
+
   FlightControllerConfig config_;
   ReferenceModel reference_;
   WaypointRoute route_;
   std::unique_ptr<Controller> controller_;
   SwingDampingGenerator damping_;
+  std::optional<SwingEstimator> estimator_;
+  // with estimator.identify: a second filter that identifies L and m_L beside the one the
+  // loop flies on, so that its transients never reach the loop; once trusted they retune
+  // the loop's filter and the damping
+  std::optional<SwingEstimator> identifier_;
+  double previous_thrust_N_ = 0.0;  // the thrust commanded over the step the IMU measured
+  std::size_t retunes_ = 0;
   FlightCommand command_;
 };
 

@@ -2,17 +2,20 @@
 // The load's swing from the UAV's own measurements, without a payload sensor: an extended
 // Kalman filter on the cable direction, driven and corrected by the autopilot's IMU.
 //
-// State x = (n_x, n_y, u_x, u_y, b_x, b_y): the horizontal components of the cable's unit
-// vector n (UAV to load, NED), their rates u = d(n_h)/dt, and a slowly varying disturbance
+// State x = (n_x, n_y, u_x, u_y, b_x, b_y, L, mu): the horizontal components of the cable's
+// unit vector n (UAV to load, NED), their rates u = d(n_h)/dt, a slowly varying disturbance
 // b (the wind's force on the UAV per unit mass and the accelerometer's bias, NED
-// horizontal, m/s^2).
+// horizontal, m/s^2), the cable length L [m] and the mass ratio mu = m_L / m_c. L and mu are
+// constants the filter identifies when `identify` is on (from the swing's frequency and the
+// cable's pull during manoeuvres); otherwise their covariance is zero and they stay as
+// configured.
 //
 // Process (the pendulum of eqs. (12)-(19) under a moving suspension point, point mass on a
 // rigid cable): with s = g e_z - a_p = -f_N the measured specific force turned into NED
 // (f_N = R_NB f_B),  d2n/dt2 = (1/L) (I - n n^T) s - |dn/dt|^2 n,  n_z = sqrt(1 - |n_h|^2).
 // Measurement: the accelerometer's body x and y axes read the cable's pull and the wind
 // but not the thrust (along body z):  z = [R_NB^T (T n / m_c + b)]_{x,y},  with the
-// tension T = m_L (n . s + L |dn/dt|^2). docs/estimation.md has the derivation and what
+// tension T = m_L (n . s + L |dn/dt|^2) = m_c mu (n . s + L |dn/dt|^2). docs/estimation.md has the derivation and what
 // can and cannot be observed.
 //
 // A step never allocates, never throws, and never returns a non-finite estimate: an input
@@ -37,10 +40,53 @@ struct SwingEstimatorParams {
   double initial_angle = 0.02;  ///< 1-sigma of the initial n_h [-] (about 1 deg: at rest, hanging)
   double initial_rate = 0.05;   ///< 1-sigma of the initial u [1/s]
   double initial_bias = 2.0;  ///< 1-sigma of the initial b [m/s^2] (a wind force of 5 N on 2.5 kg)
+  /// identify the cable length and the payload mass online (states L and mu)
+  bool identify = false;
+  double initial_length_spread = 0.25;  ///< 1-sigma of the initial L, a fraction of load_length
+  double initial_mass_spread = 0.5;     ///< 1-sigma of the initial m_L, a fraction of load_mass
+  /// random walk of L and mu, a fraction of their initial value per sqrt(s): keeps the
+  /// filter open to a change (a load picked up) and its variance from collapsing
+  double parameter_walk = 0.002;
+  /// the range the identified values are held in, as a fraction of the configured ones
+  double min_fraction = 0.5;
+  double max_fraction = 2.0;
+  /// correct with the accelerometer's body z and the commanded thrust (update()'s thrust_N)
+  bool use_thrust = true;
+  /// 1-sigma of body z against thrust / m_c [m/s^2]: vertical gusts on the UAV, the motors'
+  /// lag, the thrust map's error
+  double thrust_noise = 0.1;
 };
 
-using Vec6 = Eigen::Matrix<double, 6, 1>;
-using Mat6 = Eigen::Matrix<double, 6, 6>;
+/// Where the flight controller's load angles come from (estimator.type).
+enum class LoadAngleSource : unsigned char {
+  kEncoders,        ///< the encoders under the UAV (the paper's)
+  kImu,             ///< SwingEstimator on the autopilot's IMU and attitude (no payload sensor)
+  kImuAndEncoders,  ///< SwingEstimator with the encoders' angles fused in when they deliver
+};
+const char* to_string(LoadAngleSource source);
+
+/// The estimator as the flight controller runs it.
+struct LoadEstimatorConfig {
+  LoadAngleSource source = LoadAngleSource::kEncoders;
+  SwingEstimatorParams filter;
+  double encoder_noise = 0.005;  ///< 1-sigma of the fused encoder angles [rad]
+  /// retune the input shaper and the delayed feedback to the identified cable and payload
+  /// (filter.identify) once they are known to within retune_sigma and differ from the
+  /// tuning by more than retune_threshold
+  bool retune_damping = true;
+  double retune_sigma = 0.03;      ///< 1-sigma of L, a fraction of L, below which L is trusted
+  double retune_threshold = 0.02;  ///< relative change of L that retunes [-]
+  /// identify only while the nominal reference is at rest (|dr| below this [m/s]): in
+  /// motion the load's drag and the manoeuvre's forced response bias L
+  double identify_speed = 0.05;
+  /// ... and while the swing's amplitude sqrt(|n_h|^2 + |n_h'|^2 / w^2) exceeds this [rad]:
+  /// a small swing carries too little of the pendulum's frequency against the gusts
+  double identify_amplitude = 0.05;
+};
+
+inline constexpr int kSwingStates = 8;
+using SwingState = Eigen::Matrix<double, kSwingStates, 1>;
+using SwingCovariance = Eigen::Matrix<double, kSwingStates, kSwingStates>;
 
 class SwingEstimator {
  public:
@@ -48,25 +94,54 @@ class SwingEstimator {
   /// Start hanging straight and still (or at the given angles), with the initial spread.
   void reset(const LoadAngles& initial = {});
   /// One step of dt [s] with the IMU's specific force and the attitude (roll, pitch, yaw)
-  /// it is resolved in: predict, then correct with its body x/y axes.
-  void update(const Vec3& specific_force_B, const Vec3& attitude_rpy, double dt);
+  /// it is resolved in: predict, then correct with its body x/y axes. With the thrust the
+  /// autopilot was commanded over the step [N] (finite and > 0) and use_thrust, body z too:
+  /// it reads the thrust less the cable's pull, which makes the payload mass observable at
+  /// hover (the static tension).
+  void update(const Vec3& specific_force_B, const Vec3& attitude_rpy, double dt,
+              double thrust_N = 0.0);
+  /// Believe another cable length [m] and payload mass [kg] from now on (the identified
+  /// ones, once trusted), with no spread on them; the swing's state is kept.
+  void set_model(double length, double load_mass);
+  /// Hold the cable length and payload mass (their gain zeroed, a Schmidt "consider"
+  /// correction) while true; they are identified only while false and params.identify.
+  void hold_parameters(bool held) { held_ = held; }
+  bool parameters_held() const { return held_ || !p_.identify; }
+  /// Fuse a measurement of the load angles (encoders) of 1-sigma noise [rad], after
+  /// update(): a correction of n_h. A non-finite angle is skipped.
+  void correct_angles(const LoadAngles& measured, double noise);
 
   /// phi_L, theta_L and their rates from the estimate.
   LoadAngles angles() const;
-  const Vec6& state() const { return x_; }
-  const Mat6& covariance() const { return P_; }
+  const SwingState& state() const { return x_; }
+  const SwingCovariance& covariance() const { return P_; }
   /// 1-sigma of phi_L and theta_L [rad] (from P, to first order).
   Vec2 angle_sigma() const;
+  /// The cable length [m] and payload mass [kg] the filter holds (the configured ones
+  /// unless it identifies them), and their 1-sigma.
+  double length() const { return x_(6); }
+  double load_mass() const { return x_(7) * p_.vehicle_mass; }
+  double length_sigma() const;
+  double load_mass_sigma() const;
+  const SwingEstimatorParams& params() const { return p_; }
   /// Steps whose input was not finite (skipped), and corrections not applied (an
   /// ill-conditioned innovation).
   std::size_t skipped() const { return skipped_; }
 
  private:
-  Vec6 derivative(const Vec6& x, const Vec3& s) const;
-  Vec2 measurement(const Vec6& x, const Vec3& s, const Mat3& R_NB) const;
+  SwingState derivative(const SwingState& x, const Vec3& s) const;
+  // the accelerometer's three axes without the thrust (body z then adds -thrust / m_c)
+  Vec3 measurement(const SwingState& x, const Vec3& s, const Mat3& R_NB) const;
+  // the Joseph-form correction with innovation y, Jacobian H and noise R; false if not applied
+  template <int Rows>
+  bool correct(SwingState& x, SwingCovariance& P, const Eigen::Matrix<double, Rows, 1>& y,
+               const Eigen::Matrix<double, Rows, kSwingStates>& H,
+               const Eigen::Matrix<double, Rows, Rows>& R) const;
+  bool admissible(const SwingState& x) const;
   SwingEstimatorParams p_;
-  Vec6 x_ = Vec6::Zero();
-  Mat6 P_ = Mat6::Identity();
+  SwingState x_ = SwingState::Zero();
+  SwingCovariance P_ = SwingCovariance::Identity();
+  bool held_ = false;
   std::size_t skipped_ = 0;
 };
 

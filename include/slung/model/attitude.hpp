@@ -22,6 +22,8 @@ struct AttitudeLoopParams {
   double max_yaw_rate = 1.5;              ///< yaw rate limit [rad/s]
   double rate_bandwidth = 25.0;      ///< rate loop: torque = J bw (w_cmd - w) + w x J w [rad/s]
   double motor_time_constant = 0.0;  ///< first-order lag of thrust and torque [s] (0 = none)
+  /// thrust produced per newton commanded [-]: an error of the thrust map k_f (1 = exact)
+  double thrust_scale = 1.0;
 };
 
 struct AttitudeState {

@@ -33,7 +33,14 @@ class DelayedFeedback {
  public:
   /// gain G_d [-], delay tau_d [s], cable length L [m] of (63), control period dt [s], and
   /// the derivative fit's half window [s] (rounded to m >= 1 steps, at most D).
-  DelayedFeedback(double gain, double delay, double length, double dt, double smoothing = 0.0);
+  /// max_delay [s]: the longest delay retune() may ask for (the ring is sized for it).
+  DelayedFeedback(double gain, double delay, double length, double dt, double smoothing = 0.0,
+                  double max_delay = 0.0);
+
+  /// A new delay [s] and cable length [m] in flight (a retuned swing), cross-faded from the
+  /// old ones over blend_time [s] (smoothstep; 0 = at once). False, and nothing changed, if
+  /// the delay is beyond what the ring holds.
+  bool retune(double delay, double length, double blend_time);
 
   /// Fill the angle history with constant angles (the load as it hangs at the start).
   void reset(double phi, double theta);
@@ -51,10 +58,20 @@ class DelayedFeedback {
   std::size_t delay_steps() const { return delay_steps_; }
   std::size_t half_window() const { return m_; }
   double delay() const { return static_cast<double>(delay_steps_) * dt_; }
+  /// The longest delay retune() accepts [s] (less half a step: it rounds to whole steps).
+  double max_delay() const {
+    return (static_cast<double>(ring_.size() - m_ - 1) - 0.5) * dt_;
+  }
 
  private:
+  // xi_D from the history with a delay of D steps and cable length L
+  ReferenceSample evaluate(std::size_t delay_steps, double length) const;
+
   double gain_, length_, dt_;
   std::size_t delay_steps_;
+  std::size_t previous_delay_steps_ = 0;  // faded out after a retune
+  double previous_length_ = 0.0;
+  double fade_ = 1.0, fade_step_ = 1.0;
   std::size_t m_ = 1;
   std::vector<Vec2> ring_;  // (sin theta, -sin phi) history
   std::size_t head_ = 0;

@@ -52,8 +52,14 @@ struct ReferenceHistorySample {
 
 class InputShaper {
  public:
-  /// dt: the control period [s]. The ring buffer is allocated here, once.
-  InputShaper(const ShaperImpulses& impulses, double dt);
+  /// dt: the control period [s]. The ring buffer is allocated here, once, for the longer of
+  /// the impulses' duration and max_duration [s] (what retune() may ask for).
+  InputShaper(const ShaperImpulses& impulses, double dt, double max_duration = 0.0);
+
+  /// New impulses in flight (a retuned swing frequency), cross-faded from the old ones over
+  /// blend_time [s] (smoothstep; 0 = at once). The history is kept. False, and nothing
+  /// changed, if they last longer than the ring holds.
+  bool retune(const ShaperImpulses& impulses, double blend_time);
 
   /// Fill the history with a reference at rest (or any constant sample).
   void reset(const ReferenceSample& initial);
@@ -62,12 +68,18 @@ class InputShaper {
   const ReferenceSample& update(const ReferenceSample& unshaped, const Vec3& snap);
 
   const ShaperImpulses& impulses() const { return impulses_; }
+  /// The longest impulse duration the ring holds [s].
+  double max_duration() const { return static_cast<double>(ring_.size() - 2) * dt_; }
   const ReferenceSample& output() const { return out_; }
 
  private:
   ReferenceSample delayed(double delay) const;
+  void convolve(const ShaperImpulses& impulses, double weight);
 
   ShaperImpulses impulses_;
+  ShaperImpulses previous_;  // the impulses faded out after a retune
+  double fade_ = 1.0;        // progress of the cross-fade in [0, 1]
+  double fade_step_ = 1.0;
   double dt_;
   std::vector<ReferenceHistorySample> ring_;
   std::size_t head_ = 0;    // index of the newest sample

@@ -50,6 +50,13 @@ struct SwingDampingParams {
   /// Cable length the generator is tuned for [m] (w_n, zeta and the feedback length follow
   /// from it when left at auto; informational here).
   double tuning_length = 4.2;
+  /// Payload mass [kg] and cable damping d [N m s/rad] the tuning assumes (zeta of a
+  /// retuned cable follows from them: swing_damping_ratio()).
+  double tuning_mass = 0.25;
+  double cable_damping = 0.0;
+  /// The longest cable retune() may ask for, a multiple of tuning_length (the delay lines
+  /// are sized for it).
+  double max_retune_factor = 2.0;
   /// Swing natural frequency w_n the generator is tuned for [rad/s] (> 0).
   double omega_n = 1.5283;  // about sqrt(9.81 / 4.2), the Table 1 cable
   /// Swing damping ratio the shaper assumes [-] in [0, 1).
@@ -100,6 +107,14 @@ class SwingDampingGenerator {
   /// the parts are blended in and out over switch_time, so r stays continuous.
   void set_mode(const DampingMode& mode);
 
+  /// Retune in flight to a cable length [m] and payload mass [kg] (identified by the swing
+  /// estimator): w_n = sqrt(g / L), zeta, tau_d of eq. (64) and the feedback's L follow, as
+  /// the scenario's auto would give them; the shapers and the delayed feedback cross-fade
+  /// from the old tuning over switch_time (blend false: at once). False, and nothing
+  /// changed, for a length outside (0, max_retune_factor * the configured one] or a
+  /// non-finite value.
+  bool retune(double length, double load_mass, bool blend = true);
+
   /// Whether the load angles are measured now. While they are not (a sensor dropout) the
   /// delayed feedback fades out over switch_time, and back in once they return.
   void set_feedback_available(bool available) { feedback_available_ = available; }
@@ -125,6 +140,7 @@ class SwingDampingGenerator {
 
   static constexpr int kShapers = 3;  // ZV, ZVD, EI
   SwingDampingParams params_;
+  double max_length_;  // what the delay lines hold
   DampingMode mode_;
   double dt_;
   InputShaper shapers_[kShapers];

@@ -63,12 +63,6 @@ struct ImuParams {
   double gyro_bias_drift = 0.0;   ///< bias random walk [rad/s / sqrt(s)]
 };
 
-/// Where the controller's load angles come from (estimator.type).
-enum class LoadAngleSource : unsigned char {
-  kEncoders,  ///< the encoders under the UAV (the paper's)
-  kImu,       ///< SwingEstimator on the autopilot's IMU and attitude (no payload sensor)
-};
-
 struct SensorParams {
   bool enabled = false;
   GnssInsParams gnss;
@@ -76,8 +70,9 @@ struct SensorParams {
   PayloadGnssParams payload;
   ImuParams imu;
   std::uint64_t seed = 1;
-  LoadAngleSource load_angles = LoadAngleSource::kEncoders;
-  SwingEstimatorParams estimator;  ///< with kImu (its model resolved from controller.model)
+  /// estimator.*: where the flight controller's load angles come from, and the swing
+  /// estimator's settings (the model it believes is resolved from controller.model)
+  LoadEstimatorConfig estimator;
 };
 
 /// What an ideal IMU would read at a sample: the period-averaged specific force and the

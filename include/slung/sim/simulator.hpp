@@ -30,8 +30,6 @@ struct StepRecord : FlightCommand {
   Vec3 applied_force_N = Vec3::Zero();  ///< force the plant receives at t_k [N] (F, or the thrust)
   Vec3 attitude_rpy = Vec3::Zero();     ///< actual roll, pitch, yaw at t_k [rad]
   Vec3 wind_force_N = Vec3::Zero();     ///< total wind force on the UAV at t_k [N]
-  /// 1-sigma of the estimated phi_L, theta_L [rad] (estimator.type imu; 0 with encoders)
-  Vec2 estimate_sigma = Vec2::Zero();
 };
 
 /// The plant side of a closed loop.
@@ -93,8 +91,7 @@ class SimulatedVehicle final : public LoopIo {
   SimulatedVehicle(const VehicleConfig& vehicle, const SensorParams& sensors,
                    double control_period);
   void reset();
-  /// The measurement at record.t; with estimator.type imu its load angles and rates are the
-  /// SwingEstimator's, from the IMU and the attitude (the encoders unused).
+  /// The measurement at record.t (the swing estimator, if any, runs in the flight controller).
   bool sense(StepRecord& record) override;
   void actuate(StepRecord& record, bool last) override;
   const VehicleModel& vehicle() const { return vehicle_; }
@@ -103,7 +100,6 @@ class SimulatedVehicle final : public LoopIo {
   VehicleModel vehicle_;
   SensorSuite sensors_;
   double dt_;
-  std::optional<SwingEstimator> estimator_;
 };
 
 /// Sense, control, act: steps + 1 records, t_k = k * control_period.
