@@ -5,7 +5,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 
 #include "slung/analysis/metrics.hpp"
@@ -197,47 +196,80 @@ TEST(SwingEstimator, TheScenarioSaysWhatTheEstimatorNeeds) {
 namespace slung {
 namespace {
 
-TEST(SwingEstimatorExplore, Identify) {
-  const char* env = std::getenv("XSETS");
-  std::vector<std::string> sets;
-  if (env) {
-    std::string e = env;
-    std::size_t a = 0;
-    while (a < e.size()) {
-      std::size_t b = e.find(' ', a);
-      if (b == std::string::npos) b = e.size();
-      sets.push_back(e.substr(a, b - a));
-      a = b + 1;
+struct Identified {
+  double start = -1.0;  ///< first step the identifier corrected L and m_L [s]
+  double length = 0.0, load_mass = 0.0;  ///< 20 s later
+  double final_length = 0.0, final_mass = 0.0;
+  std::size_t retunes = 0;
+  double final_tuning = 0.0;
+  RunStatus status = RunStatus::kCompleted;
+};
+
+Identified identify(const std::string& file, const std::vector<std::string>& sets) {
+  std::vector<std::string> all = {"estimator.type=imu", "estimator.identify=true"};
+  all.insert(all.end(), sets.begin(), sets.end());
+  const Scenario s = io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/" + file, all);
+  Simulator sim(resolve(s));
+  Identified id;
+  while (!sim.done()) {
+    const StepRecord& r = sim.step();
+    if (id.start < 0.0 && r.estimate.identifying) id.start = r.t;
+    if (id.start >= 0.0 && id.length == 0.0 && r.t >= id.start + 20.0) {
+      id.length = r.estimate.length;
+      id.load_mass = r.estimate.load_mass;
+    }
+    id.final_length = r.estimate.length;
+    id.final_mass = r.estimate.load_mass;
+    id.retunes = r.estimate.retunes;
+    id.final_tuning = r.estimate.tuning_length;
+  }
+  std::printf("%s:", file.c_str());
+  for (const auto& x : sets) std::printf(" %s", x.c_str());
+  std::printf(": identifying from %.2f s; 20 s later L %.3f m, m_L %.4f kg; at the end L %.3f m, "
+              "m_L %.4f kg, damping tuned for %.3f m after %zu retunes\n",
+              id.start, id.length, id.load_mass, id.final_length, id.final_mass, id.final_tuning,
+              id.retunes);
+  return id;
+}
+
+// The identification target, where the filter's model holds: the paper's step
+// (true specific force, no gusts; the cable's own damping d is the one thing the filter
+// does not model), the controller, the damping's tuning and the estimator all believing a
+// cable and a payload 20 % off (4.2 m and 0.25 kg in truth). After 20 s of swing the cable
+// is within 5 % and the payload within 10 % (measured: L 4.12-4.19 m, m_L 0.250 kg).
+TEST(SwingEstimator, IdentifiesTheCableAndThePayloadFromA20PercentWrongGuess) {
+  for (const char* length : {"3.36", "5.04"}) {
+    for (const char* mass : {"0.2", "0.3"}) {
+      const Identified id = identify(
+          "step.yaml", {std::string("controller.model.load_length=") + length,
+                        std::string("controller.model.load_mass=") + mass, "damping.mode=none"});
+      ASSERT_GE(id.start, 0.0) << length << " " << mass;
+      EXPECT_NEAR(id.length, 4.2, 0.05 * 4.2) << length << " " << mass;
+      EXPECT_NEAR(id.load_mass, 0.25, 0.1 * 0.25) << length << " " << mass;
     }
   }
-  for (const char* file : {"step_flight.yaml", "figure8_flight.yaml"}) {
-    for (double lf : {0.8, 1.2}) {
-      for (double mf : {0.8, 1.2}) {
-        const Scenario s =
-            io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/" + file, sets);
-        const Config c = resolve(s);
-        Simulator sim(c);
-        SwingEstimatorParams p;
-        p.load_length = lf * c.vehicle.system.load.length;
-        p.load_mass = mf * c.vehicle.system.load.mass;
-        p.vehicle_mass = c.controller.model.vehicle.mass;
-        p.accel_noise = std::max(c.sensors.imu.accel_noise, 0.01);
-        p.identify = true;
-        SwingEstimator est(p);
-        std::printf("%s L x%.1f m x%.1f:", file, lf, mf);
-        double thrust = std::getenv("NOTHRUST") ? 0.0 : c.vehicle.system.total_mass() * 9.81;
-        while (!sim.done()) {
-          const StepRecord& r = sim.step();
-          est.update(r.measured.specific_force_B, r.measured.attitude_rpy, c.control_period,
-                     thrust);
-          thrust = r.attitude.thrust_force;
-          if (r.k % 250 == 0)
-            std::printf(" t%.0f L%.3f(%.3f) m%.3f(%.3f)", r.t, est.length(), est.length_sigma(),
-                        est.load_mass(), est.load_mass_sigma());
-        }
-        std::printf("\n");
-      }
-    }
+}
+
+// In flight (step_flight: the IMU's noise, bias and walk, gusts on the UAV and the load)
+// the identification misses the target: from 3.36 m the cable ends at 4.52 m
+// (+8 %); from 5.04 m it is at 4.84 m 20 s on and 5.18 m at the end (+23 %); the payload
+// ends at 0.29 kg (+16 %: body z against the thrust reads the accelerometer's z bias as
+// tension; docs/estimation.md). The filter's spread stays above the 3 % that retunes, so
+// the loop keeps the configured cable, and the damping on the estimate is exactly what it
+// is without identification.
+TEST(SwingEstimator, InGustsTheIdentificationStaysOutOfTheLoop) {
+  for (const char* length : {"3.36", "5.04"}) {
+    const std::string l = std::string("controller.model.load_length=") + length;
+    const Identified id = identify("step_flight.yaml", {l, "damping.mode=none"});
+    EXPECT_EQ(id.retunes, 0u) << length;
+    const RunMetrics with = run_scenario(io::load_scenario(
+        std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml",
+        {l, "damping.mode=zv+df+sigmoid", "estimator.type=imu", "estimator.identify=true"}));
+    const RunMetrics without = run_scenario(
+        io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml",
+                          {l, "damping.mode=zv+df+sigmoid", "estimator.type=imu"}));
+    EXPECT_EQ(with.status, RunStatus::kCompleted);
+    EXPECT_DOUBLE_EQ(with.oscillation_rms_deg, without.oscillation_rms_deg) << length;
   }
 }
 

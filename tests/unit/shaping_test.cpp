@@ -401,5 +401,66 @@ TEST(Generator, ModeSwitchesInFlightAreBlended) {
   EXPECT_LT(smooth, 0.05 * abrupt);
 }
 
+// Retuning to another cable in flight (the swing estimator's identified one): the impulses
+// and the feedback delay become those of the new cable, and the cross-fade keeps r as
+// continuous as a mode switch, where retuning at once jumps by the change of the shaper's
+// lag. Measured on a 2 m/s ramp with a 6 deg swing, 4.2 m -> 5.04 m: worst step defect
+// 0.0032 m blended, 0.187 m at once (the ZV's second impulse moves 0.20 s later: times
+// 2 m/s, weighted 1/2, 0.20 m).
+double worst_retune_defect(bool blend) {
+  SwingDampingParams p;
+  p.mode = *parse_damping_mode("zv+df");
+  p.tuning_length = 4.2;
+  p.tuning_mass = 0.25;
+  p.omega_n = std::sqrt(9.81 / 4.2);
+  p.feedback_delay = default_feedback_delay(p.omega_n);
+  const double dt = 0.02;
+  SwingDampingGenerator g(p, dt);
+  ReferenceSample nominal;
+  g.reset(nominal, 0.0, 0.0);
+  ReferenceSample prev;
+  double worst = 0.0;
+  for (int k = 0; k < 1500; ++k) {
+    const double t = k * dt;
+    nominal.r = Vec3(2.0 * t, 0.0, -10.0);
+    nominal.dr = Vec3(2.0, 0.0, 0.0);
+    const double swing = 0.1 * std::sin(1.5 * t);
+    if (k == 600) {
+      EXPECT_TRUE(g.retune(5.04, 0.25, blend));
+    }
+    const ReferenceSample& r = g.update(nominal, Vec3::Zero(), swing, 0.5 * swing);
+    if (k > 590) worst = std::max(worst, (r.r - prev.r - 0.5 * dt * (r.dr + prev.dr)).norm());
+    prev = r;
+  }
+  return worst;
+}
+
+TEST(Generator, RetunesToAnotherCableInFlight) {
+  SwingDampingParams p;
+  p.tuning_length = 4.2;
+  p.omega_n = std::sqrt(9.81 / 4.2);
+  p.feedback_delay = default_feedback_delay(p.omega_n);
+  SwingDampingGenerator g(p, 0.02);
+  ASSERT_TRUE(g.retune(5.04, 0.25));
+  const double w = std::sqrt(9.81 / 5.04);
+  EXPECT_NEAR(g.params().omega_n, w, 1e-12);
+  EXPECT_NEAR(g.impulses(ShaperType::kZV).time[1], std::numbers::pi / w, 1e-12);
+  EXPECT_NEAR(g.feedback_delay(), default_feedback_delay(w), 0.5 * 0.02);
+  EXPECT_DOUBLE_EQ(g.params().feedback_length, 5.04);
+  // beyond what the delay lines hold (2x the configured cable), or nonsense: refused
+  EXPECT_FALSE(g.retune(8.5, 0.25));
+  EXPECT_FALSE(g.retune(std::nan(""), 0.25));
+  EXPECT_FALSE(g.retune(4.0, -1.0));
+  EXPECT_DOUBLE_EQ(g.params().tuning_length, 5.04);
+  EXPECT_TRUE(g.retune(8.4, 0.25));  // the longest it takes
+
+  const double blended = worst_retune_defect(true);
+  const double abrupt = worst_retune_defect(false);
+  std::printf("retune 4.2 -> 5.04 m on a 2 m/s ramp: worst step defect %.4f m blended, %.4f m at once\n",
+              blended, abrupt);
+  EXPECT_GT(abrupt, 0.03);  // the check can fail: at once it jumps
+  EXPECT_LT(blended, 0.1 * abrupt);
+}
+
 }  // namespace
 }  // namespace slung
