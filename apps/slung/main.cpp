@@ -435,12 +435,13 @@ int cmd_fly(BridgeCli& c) {
 int cmd_sitl(BridgeCli& c) {
   if (!c.address.empty()) c.o.address = c.address;
   const slung::Scenario s = slung::io::load_scenario(c.file, c.sets);
-  std::printf("sitl: %s on %s (attitude-loop plant, %s custom mode %u)\n", s.name.c_str(),
+  std::printf("sitl: %s on %s (attitude-loop plant, %s custom mode %u%s)\n", s.name.c_str(),
               c.o.address.c_str(),
               s.flight.autopilot == slung::FlightParams::Autopilot::kPx4
                   ? "PX4, OFFBOARD after 1 s of set-points;"
                   : "ArduPilot GUIDED,",
-              static_cast<unsigned>(c.o.guided_mode >= 0 ? c.o.guided_mode : s.flight.mode_number));
+              static_cast<unsigned>(c.o.guided_mode >= 0 ? c.o.guided_mode : s.flight.mode_number),
+              c.o.load_sensor ? "" : ", no load sensor");
   std::fflush(stdout);
   return slung::flight::sitl(s, c.o);
 }
@@ -765,6 +766,7 @@ int run_main(int argc, char** argv) {
   sweep->footer(kSweepFooter);
 
   BridgeCli fly_cli, sitl_cli;
+  bool no_load_sensor = false;
   auto* fly = app.add_subcommand(
       "fly", "Fly the scenario against an autopilot over MAVLink (ArduPilot GUIDED)");
   fly->add_option("scenario", fly_cli.file, "Scenario YAML file")->required();
@@ -800,6 +802,9 @@ int run_main(int argc, char** argv) {
   sitl->add_option("scenario", sitl_cli.file, "Scenario YAML file")->required();
   sitl->add_option("--listen", sitl_cli.address, "Where to listen, udp:HOST:PORT")->required();
   sitl->add_flag("--allow-remote", sitl_cli.o.allow_remote, "Allow a non-loopback address");
+  sitl->add_flag("--no-load-sensor", no_load_sensor,
+                 "Serve no load-angle encoders (LOAD_ANG), only the IMU (HIGHRES_IMU) and the "
+                 "state: a vehicle without a payload sensor, to fly with estimator.type imu");
   sitl->add_option("--mode-number", sitl_cli.o.guided_mode,
                    "ArduPilot custom_mode to report (default: flight.mode_number)")
       ->check(whole_in(0, 4294967295ull));
@@ -843,7 +848,10 @@ int run_main(int argc, char** argv) {
     if (*plot) return cmd_plot(plot_dir, plot_out, pdf);
     if (*sweep) return cmd_sweep(sw);
     if (*fly) return cmd_fly(fly_cli);
-    if (*sitl) return cmd_sitl(sitl_cli);
+    if (*sitl) {
+      sitl_cli.o.load_sensor = !no_load_sensor;
+      return cmd_sitl(sitl_cli);
+    }
     if (*compare)
       return cmd_compare(compare_file, modes, modes_option->count() > 0, controllers, sets, out,
                          no_log);

@@ -121,9 +121,10 @@ void FlightController::estimate_load(Measurement& m) {
     // identify the cable only at hover: the nominal reference at rest (last step's)
     const SwingState& x = est.state();
     const double w2 = config_.model.gravity / est.length();
-    const double amplitude = std::sqrt(x.head<2>().squaredNorm() + x.segment<2>(2).squaredNorm() / w2);
-    identifier_->hold_parameters(!(command_.nominal.dr.norm() < ec.identify_speed &&
-                                   amplitude > ec.identify_amplitude));
+    const double amplitude =
+        std::sqrt(x.head<2>().squaredNorm() + x.segment<2>(2).squaredNorm() / w2);
+    identifier_->hold_parameters(
+        !(command_.nominal.dr.norm() < ec.identify_speed && amplitude > ec.identify_amplitude));
     if (m.imu_valid)
       identifier_->update(m.specific_force_B, m.attitude_rpy, dt, previous_thrust_N_);
     if (encoders) identifier_->correct_angles(m.load, ec.encoder_noise);

@@ -103,7 +103,8 @@ bool SwingEstimator::correct(SwingState& x, SwingCovariance& P,
   const double det = S.determinant();
   if (!std::isfinite(det) || det <= 1e-300) return false;
   Eigen::Matrix<double, kSwingStates, Rows> K = P * H.transpose() * S.inverse();
-  if (parameters_held()) K.template bottomRows<2>().setZero();  // L and mu considered, not corrected
+  if (parameters_held())
+    K.template bottomRows<2>().setZero();  // L and mu considered, not corrected
   SwingState xc = x + K * y;
   // the identified values stay in their stated range around the configured ones
   xc(6) = std::clamp(xc(6), p_.min_fraction * p_.load_length, p_.max_fraction * p_.load_length);
@@ -145,8 +146,7 @@ void SwingEstimator::update(const Vec3& f_B, const Vec3& rpy, double dt, double 
   SwingState x = rk4(x_);
   SwingCovariance Q = SwingCovariance::Zero();
   // white acceleration on u (and the accelerometer's noise through s / L), a walk on b
-  const double qu =
-      p_.swing_noise * p_.swing_noise + std::pow(p_.accel_noise / x_(6), 2.0) * dt;
+  const double qu = p_.swing_noise * p_.swing_noise + std::pow(p_.accel_noise / x_(6), 2.0) * dt;
   Q(2, 2) = Q(3, 3) = qu * dt;
   Q(0, 0) = Q(1, 1) = qu * dt * dt * dt / 3.0;
   Q(0, 2) = Q(2, 0) = Q(1, 3) = Q(3, 1) = qu * dt * dt / 2.0;
@@ -192,8 +192,8 @@ void SwingEstimator::update(const Vec3& f_B, const Vec3& rpy, double dt, double 
 }
 
 void SwingEstimator::correct_angles(const LoadAngles& a, double noise) {
-  if (!std::isfinite(a.phi) || !std::isfinite(a.theta) || !(noise > 0.0) ||
-      std::abs(a.phi) > 1.4 || std::abs(a.theta) > 1.4) {
+  if (!std::isfinite(a.phi) || !std::isfinite(a.theta) || !(noise > 0.0) || std::abs(a.phi) > 1.4 ||
+      std::abs(a.theta) > 1.4) {
     ++skipped_;
     return;
   }

@@ -239,13 +239,29 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
                           static_cast<float>(rpy.z()), static_cast<float>(w.x()),
                           static_cast<float>(w.y()), static_cast<float>(w.z())},
              seq, 1, 1);
-    const LoadAngles a = load_angles(x);
-    mv::DebugVect enc;
-    enc.time_usec = static_cast<std::uint64_t>(std::llround(t * 1e6));
-    enc.x = static_cast<float>(a.phi);
-    enc.y = static_cast<float>(a.theta);
-    std::copy_n("LOAD_ANG", 8, enc.name.begin());
-    send_msg(udp, enc, seq, 1, 1);
+    const auto us = static_cast<std::uint64_t>(std::llround(t * 1e6));
+    if (o.load_sensor) {
+      const LoadAngles a = load_angles(x);
+      mv::DebugVect enc;
+      enc.time_usec = us;
+      enc.x = static_cast<float>(a.phi);
+      enc.y = static_cast<float>(a.theta);
+      std::copy_n("LOAD_ANG", 8, enc.name.begin());
+      send_msg(udp, enc, seq, 1, 1);
+    }
+    // the IMU as the autopilot streams it (HIGHRES_IMU): the specific force averaged over
+    // the last step and the body rates, body FRD
+    const ImuTruth imu = vehicle.imu_truth();
+    mv::HighresImu hi;
+    hi.time_usec = us;
+    hi.xacc = static_cast<float>(imu.specific_force_B.x());
+    hi.yacc = static_cast<float>(imu.specific_force_B.y());
+    hi.zacc = static_cast<float>(imu.specific_force_B.z());
+    hi.xgyro = static_cast<float>(imu.rate_B.x());
+    hi.ygyro = static_cast<float>(imu.rate_B.y());
+    hi.zgyro = static_cast<float>(imu.rate_B.z());
+    hi.fields_updated = 0x3F;
+    send_msg(udp, hi, seq, 1, 1);
     if (k % static_cast<std::size_t>(s.simulation.control_rate) == 0)
       send_msg(udp,
                e.px4 ? mv::Heartbeat{offboard ? kPx4Offboard : kPx4Posctl, 2, 12, 0x89, 4, 3}
@@ -271,7 +287,9 @@ class AutopilotLink final : public LoopIo {
         seq_(seq),
         config_(config),
         e_(e),
-        limits_{e.link_timeout, e.swing_limit_deg, e.heartbeat_timeout},
+        limits_{e.link_timeout, e.swing_limit_deg, e.heartbeat_timeout,
+                config.controller.estimator.source == LoadAngleSource::kEncoders,
+                config.controller.estimator.source != LoadAngleSource::kEncoders},
         speedup_(speedup),
         rates_(config.sensors.encoders.rate_filter_cutoff, config.control_period) {
     jitter_.reserve(steps + 1);
@@ -298,6 +316,7 @@ class AutopilotLink final : public LoopIo {
     times_.state -= start_phase_t;
     times_.attitude -= start_phase_t;
     times_.load -= start_phase_t;
+    times_.imu -= start_phase_t;
     heartbeat_t_ -= start_phase_t;
     load_arrival_t_ -= start_phase_t;
     used_arrival_t_ -= start_phase_t;
@@ -310,9 +329,12 @@ class AutopilotLink final : public LoopIo {
     woke_ = Clock::now();
     jitter_.push_back(std::chrono::duration<double, std::micro>(woke_ - due).count());
     drain(rec.t);
+    // the swing the limit applies to: the encoders', or the swing estimator's of the last
+    // step (the record carries the flight controller's last command)
+    const bool estimated = limits_.need_imu;
+    const LoadAngles& seen = estimated ? rec.estimate.load : m_.load;
     const double swing =
-        std::acos(std::clamp(std::cos(m_.load.phi) * std::cos(m_.load.theta), -1.0, 1.0)) *
-        kRadToDeg;
+        std::acos(std::clamp(std::cos(seen.phi) * std::cos(seen.theta), -1.0, 1.0)) * kRadToDeg;
     stop_ = check_flight(rec.t, times_, swing, g_stop != 0, limits_);
     if (stop_ == StopReason::kNone)
       stop_ = check_vehicle(rec.t, heartbeat_t_, commandable(e_, mode_), limits_);
@@ -342,10 +364,13 @@ class AutopilotLink final : public LoopIo {
     }
     m_.load.phi_dot = rates_.rates()(0);
     m_.load.theta_dot = rates_.rates()(1);
-    m_.load_valid = true;
+    // without encoders (estimator.type imu) the load angles are not measured; with them the
+    // safety stop has already checked that they are fresh
+    m_.load_valid = rec.t - times_.load <= limits_.link_timeout;
+    m_.imu_valid = rec.t - times_.imu <= limits_.link_timeout;
     rec.measured = m_;
-    rec.plant = plant_state_from_angles(m_.p_N, m_.v_N, m_.load);
-    rec.load = m_.load;
+    rec.plant = plant_state_from_angles(m_.p_N, m_.v_N, estimated ? rec.estimate.load : m_.load);
+    rec.load = estimated ? rec.estimate.load : m_.load;
     return true;
   }
 
@@ -382,6 +407,8 @@ class AutopilotLink final : public LoopIo {
   std::size_t rejected_state() const { return rejected_state_; }
   std::size_t rejected_attitude() const { return rejected_attitude_; }
   std::size_t rejected_load() const { return rejected_load_; }
+  std::size_t rejected_imu() const { return rejected_imu_; }
+  const SafetyLimits& limits() const { return limits_; }
   StopReason stop() const { return stop_; }
   std::size_t setpoints() const { return setpoints_; }
   const std::vector<double>& jitter() const { return jitter_; }
@@ -435,7 +462,22 @@ class AutopilotLink final : public LoopIo {
         return;
       }
       yaw_ = a.yaw;
+      m_.attitude_rpy = Vec3(a.roll, a.pitch, a.yaw);
       times_.attitude = t;
+    } else if (f.msgid == mv::HighresImu::kId) {
+      mv::HighresImu h;
+      mv::unpack(f.payload.data(), h);
+      const Vec3 f_B(h.xacc, h.yacc, h.zacc), w_B(h.xgyro, h.ygyro, h.zgyro);
+      // the accelerometer and gyro fields must be there (bits 0..5) and plausible
+      if ((h.fields_updated & 0x3F) != 0x3F || !plausible_imu(f_B, w_B, plausible_)) {
+        ++rejected_imu_;
+        times_.imu_rejected = true;
+        return;
+      }
+      m_.specific_force_B = f_B;
+      m_.rate_B = w_B;
+      times_.imu = t;
+      times_.imu_rejected = false;
     } else if (f.msgid == mv::DebugVect::kId) {
       mv::DebugVect d;
       mv::unpack(f.payload.data(), d);
@@ -477,7 +519,8 @@ class AutopilotLink final : public LoopIo {
   PlausibleLimits plausible_;
   std::uint8_t vehicle_sysid_ = 0, vehicle_compid_ = 0;
   double heartbeat_t_ = -1e9;
-  std::size_t foreign_ = 0, rejected_state_ = 0, rejected_attitude_ = 0, rejected_load_ = 0;
+  std::size_t foreign_ = 0, rejected_state_ = 0, rejected_attitude_ = 0, rejected_load_ = 0,
+              rejected_imu_ = 0;
   double speedup_;
   AngleRateFilter rates_;
   bool have_angles_ = false, load_new_ = false, have_load_stamp_ = false;
@@ -552,7 +595,8 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
     j["ignored_frames_from_others"] = link.foreign();
     j["rejected_samples"] = {{"state", link.rejected_state()},
                              {"attitude", link.rejected_attitude()},
-                             {"load_angles", link.rejected_load()}};
+                             {"load_angles", link.rejected_load()},
+                             {"imu", link.rejected_imu()}};
     j["loop_jitter_us"] = {{"mean", report.loop_jitter_mean_us},
                            {"p99", report.loop_jitter_p99_us},
                            {"max", report.loop_jitter_max_us}};
@@ -568,8 +612,8 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
     hold.target_system = link.vehicle_sysid();
     hold.target_component = link.vehicle_compid();
     if (e.px4 && i % 4 == 0 && link.have_heartbeat()) send_msg(udp, hold, seq, 255, 190);
-    const StopReason why =
-        check_start(link.have_heartbeat(), commandable(e, link.mode()), link.times());
+    const StopReason why = check_start(link.have_heartbeat(), commandable(e, link.mode()),
+                                       link.times(), link.limits());
     if (why == StopReason::kNone) break;
     if (o.waiting) o.waiting(t / o.speedup, why);
     if (t > e.start_timeout * o.speedup || g_stop) {

@@ -26,6 +26,7 @@ constexpr MessageInfo kMessages[] = {
     {77, 143, 3, 10, "COMMAND_ACK"},
     {82, 49, 39, 51, "SET_ATTITUDE_TARGET"},
     {83, 22, 37, 37, "ATTITUDE_TARGET"},
+    {105, 93, 62, 63, "HIGHRES_IMU"},
     {250, 49, 30, 30, "DEBUG_VECT"},
     {251, 170, 18, 18, "NAMED_VALUE_FLOAT"},
     {253, 83, 51, 54, "STATUSTEXT"},
@@ -221,6 +222,27 @@ void unpack(const std::uint8_t* p, NamedValueFloat& m) {
   r.get(m.name);
 }
 
+// HIGHRES_IMU: already in wire order (uint64, the floats, uint16), then the extension
+std::size_t pack(const HighresImu& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.time_usec);
+  for (float v : {m.xacc, m.yacc, m.zacc, m.xgyro, m.ygyro, m.zgyro, m.xmag, m.ymag, m.zmag,
+                  m.abs_pressure, m.diff_pressure, m.pressure_alt, m.temperature})
+    w.put(v);
+  w.put(m.fields_updated);
+  w.put(m.id);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, HighresImu& m) {
+  Reader r{p};
+  r.get(m.time_usec);
+  for (float* v : {&m.xacc, &m.yacc, &m.zacc, &m.xgyro, &m.ygyro, &m.zgyro, &m.xmag, &m.ymag,
+                   &m.zmag, &m.abs_pressure, &m.diff_pressure, &m.pressure_alt, &m.temperature})
+    r.get(*v);
+  r.get(m.fields_updated);
+  r.get(m.id);
+}
+
 std::size_t pack(const StatusText& m, std::uint8_t* out) {
   Writer w{out};
   w.put(m.severity);
@@ -282,6 +304,8 @@ template std::size_t encode(const DebugVect&, std::uint8_t, std::uint8_t, std::u
 template std::size_t encode(const NamedValueFloat&, std::uint8_t, std::uint8_t, std::uint8_t,
                             std::uint8_t*);
 template std::size_t encode(const StatusText&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const HighresImu&, std::uint8_t, std::uint8_t, std::uint8_t,
                             std::uint8_t*);
 
 bool Parser::push(std::uint8_t byte) {

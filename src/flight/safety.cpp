@@ -38,6 +38,12 @@ const char* to_string(StopReason r) {
       return "refused: no position, attitude and load-angle data";
     case StopReason::kRefusedFarFromStart:
       return "refused: the vehicle is not at simulation.initial.position";
+    case StopReason::kImuTimeout:
+      return "link lost (no IMU)";
+    case StopReason::kBadImu:
+      return "bad data (IMU samples rejected)";
+    case StopReason::kRefusedNoImu:
+      return "refused: no position, attitude and IMU data";
   }
   return "unknown";
 }
@@ -51,6 +57,7 @@ int exit_code(StopReason r) {
     case StopReason::kRefusedMode:
     case StopReason::kRefusedNoData:
     case StopReason::kRefusedFarFromStart:
+    case StopReason::kRefusedNoImu:
       return 3;
     default:
       return 4;
@@ -63,8 +70,10 @@ StopReason check_flight(double t, const LinkTimes& times, double swing_deg, bool
   // written so that a NaN time or swing stops too
   if (!(t - times.state <= limits.link_timeout) || !(t - times.attitude <= limits.link_timeout))
     return times.state_rejected ? StopReason::kBadState : StopReason::kStateTimeout;
-  if (!(t - times.load <= limits.link_timeout))
+  if (limits.need_load_angles && !(t - times.load <= limits.link_timeout))
     return times.load_rejected ? StopReason::kBadLoad : StopReason::kLoadTimeout;
+  if (limits.need_imu && !(t - times.imu <= limits.link_timeout))
+    return times.imu_rejected ? StopReason::kBadImu : StopReason::kImuTimeout;
   if (!(swing_deg <= limits.swing_limit_deg)) return StopReason::kSwingLimit;
   return StopReason::kNone;
 }
@@ -95,12 +104,19 @@ bool plausible_load(double phi, double theta, const PlausibleLimits& lim) {
   return std::abs(phi) < lim.load_angle_rad && std::abs(theta) < lim.load_angle_rad;
 }
 
-StopReason check_start(bool have_heartbeat, bool commandable_mode, const LinkTimes& times) {
+StopReason check_start(bool have_heartbeat, bool commandable_mode, const LinkTimes& times,
+                       const SafetyLimits& needs) {
   if (!have_heartbeat) return StopReason::kRefusedNoHeartbeat;
   if (!commandable_mode) return StopReason::kRefusedMode;
-  if (times.state < -1.0 || times.attitude < -1.0 || times.load < -1.0)
+  if (times.state < -1.0 || times.attitude < -1.0 || (needs.need_load_angles && times.load < -1.0))
     return StopReason::kRefusedNoData;
+  if (needs.need_imu && times.imu < -1.0) return StopReason::kRefusedNoImu;
   return StopReason::kNone;
+}
+
+bool plausible_imu(const Vec3& f, const Vec3& w, const PlausibleLimits& lim) {
+  return f.allFinite() && w.allFinite() && f.norm() <= lim.specific_force_mps2 &&
+         w.norm() <= lim.rate_radps;
 }
 
 }  // namespace slung::flight

@@ -1012,10 +1012,10 @@ void sensor_fields(std::vector<Field>& v) {
   v.push_back(scalar("estimator.accel_noise", "m/s^2", positive(),
                      "Swing estimator: the accelerometer noise per sample it assumes",
                      [](Spec& s) -> double& { return s.s.sensors.estimator.filter.accel_noise; }));
-  v.push_back(scalar(
-      "estimator.thrust_noise", "m/s^2", positive(),
-      "Swing estimator: 1-sigma of body z against thrust / m_c (vertical gusts, motor lag)",
-      [](Spec& s) -> double& { return s.s.sensors.estimator.filter.thrust_noise; }));
+  v.push_back(
+      scalar("estimator.thrust_noise", "m/s^2", positive(),
+             "Swing estimator: 1-sigma of body z against thrust / m_c (vertical gusts, motor lag)",
+             [](Spec& s) -> double& { return s.s.sensors.estimator.filter.thrust_noise; }));
   v.push_back(scalar("estimator.encoder_noise", "rad", positive(),
                      "Swing estimator: 1-sigma of the encoder angles it fuses (imu+encoders)",
                      [](Spec& s) -> double& { return s.s.sensors.estimator.encoder_noise; }));
@@ -1027,10 +1027,11 @@ void sensor_fields(std::vector<Field>& v) {
                      "Swing estimator: identify L and m_L only while the swing's amplitude "
                      "exceeds this",
                      [](Spec& s) -> double& { return s.s.sensors.estimator.identify_amplitude; }));
-  v.push_back(scalar("estimator.parameter_walk", "1/sqrt(s)", non_negative(),
-                     "Swing estimator: random walk of the identified L and m_L, a fraction of "
-                     "the configured values per sqrt(s)",
-                     [](Spec& s) -> double& { return s.s.sensors.estimator.filter.parameter_walk; }));
+  v.push_back(
+      scalar("estimator.parameter_walk", "1/sqrt(s)", non_negative(),
+             "Swing estimator: random walk of the identified L and m_L, a fraction of "
+             "the configured values per sqrt(s)",
+             [](Spec& s) -> double& { return s.s.sensors.estimator.filter.parameter_walk; }));
 }
 
 // analysis.*: the windows of the metrics
@@ -1269,10 +1270,9 @@ void check_cross_fields(Spec& spec) {
   }
   if (s.sensors.estimator.source != LoadAngleSource::kEncoders && s.sensors.enabled &&
       !s.sensors.imu.enabled)
-    fail(
-        "estimator.type = " + std::string(to_string(s.sensors.estimator.source)) +
-        " needs the IMU: set sensors.imu.enabled = true (or sensors.enabled = false for the "
-        "true specific force)");
+    fail("estimator.type = " + std::string(to_string(s.sensors.estimator.source)) +
+         " needs the IMU: set sensors.imu.enabled = true (or sensors.enabled = false for the "
+         "true specific force)");
   const EncoderParams& enc = s.sensors.encoders;
   if (enc.dropout_start >= 0.0 && !(enc.dropout_end > enc.dropout_start))
     fail("sensors.encoders.dropout_end = " + num_text(enc.dropout_end) +

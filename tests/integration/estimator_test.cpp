@@ -197,7 +197,7 @@ namespace slung {
 namespace {
 
 struct Identified {
-  double start = -1.0;  ///< first step the identifier corrected L and m_L [s]
+  double start = -1.0;                   ///< first step the identifier corrected L and m_L [s]
   double length = 0.0, load_mass = 0.0;  ///< 20 s later
   double final_length = 0.0, final_mass = 0.0;
   std::size_t retunes = 0;
@@ -225,10 +225,11 @@ Identified identify(const std::string& file, const std::vector<std::string>& set
   }
   std::printf("%s:", file.c_str());
   for (const auto& x : sets) std::printf(" %s", x.c_str());
-  std::printf(": identifying from %.2f s; 20 s later L %.3f m, m_L %.4f kg; at the end L %.3f m, "
-              "m_L %.4f kg, damping tuned for %.3f m after %zu retunes\n",
-              id.start, id.length, id.load_mass, id.final_length, id.final_mass, id.final_tuning,
-              id.retunes);
+  std::printf(
+      ": identifying from %.2f s; 20 s later L %.3f m, m_L %.4f kg; at the end L %.3f m, "
+      "m_L %.4f kg, damping tuned for %.3f m after %zu retunes\n",
+      id.start, id.length, id.load_mass, id.final_length, id.final_mass, id.final_tuning,
+      id.retunes);
   return id;
 }
 

@@ -101,6 +101,21 @@ TEST(Mavlink, CrcExtraFollowsFromTheMessageDefinitions) {
                                          {"float", "body_yaw_rate", 0},
                                          {"float", "thrust", 0},
                                          {"uint8_t", "type_mask", 0}})},
+      {105, crc_extra("HIGHRES_IMU", {{"uint64_t", "time_usec", 0},
+                                      {"float", "xacc", 0},
+                                      {"float", "yacc", 0},
+                                      {"float", "zacc", 0},
+                                      {"float", "xgyro", 0},
+                                      {"float", "ygyro", 0},
+                                      {"float", "zgyro", 0},
+                                      {"float", "xmag", 0},
+                                      {"float", "ymag", 0},
+                                      {"float", "zmag", 0},
+                                      {"float", "abs_pressure", 0},
+                                      {"float", "diff_pressure", 0},
+                                      {"float", "pressure_alt", 0},
+                                      {"float", "temperature", 0},
+                                      {"uint16_t", "fields_updated", 0}})},
       {250, crc_extra("DEBUG_VECT", {{"uint64_t", "time_usec", 0},
                                      {"float", "x", 0},
                                      {"float", "y", 0},
@@ -214,6 +229,22 @@ TEST(Mavlink, EveryMessageRoundTrips) {
     const CommandLong c2 = round_trip(c, seq);
     EXPECT_EQ(c2.param, c.param);
     EXPECT_EQ(c2.command, 176);
+    HighresImu imu;
+    imu.time_usec = 123456789012ull;
+    imu.xacc = u(rng);
+    imu.zacc = -9.81f;
+    imu.zgyro = u(rng);
+    imu.temperature = 31.5f;
+    imu.fields_updated = 0x3F;
+    imu.id = 1;
+    const HighresImu imu2 = round_trip(imu, seq);
+    EXPECT_EQ(imu2.time_usec, imu.time_usec);
+    EXPECT_EQ(imu2.xacc, imu.xacc);
+    EXPECT_EQ(imu2.zacc, imu.zacc);
+    EXPECT_EQ(imu2.zgyro, imu.zgyro);
+    EXPECT_EQ(imu2.temperature, imu.temperature);
+    EXPECT_EQ(imu2.fields_updated, 0x3F);
+    EXPECT_EQ(imu2.id, 1);
     CommandAck ack{400, 4, 50, -7, 255, 190};
     const CommandAck ack2 = round_trip(ack, seq);
     EXPECT_EQ(ack2.result_param2, -7);

@@ -456,8 +456,9 @@ TEST(Generator, RetunesToAnotherCableInFlight) {
 
   const double blended = worst_retune_defect(true);
   const double abrupt = worst_retune_defect(false);
-  std::printf("retune 4.2 -> 5.04 m on a 2 m/s ramp: worst step defect %.4f m blended, %.4f m at once\n",
-              blended, abrupt);
+  std::printf(
+      "retune 4.2 -> 5.04 m on a 2 m/s ramp: worst step defect %.4f m blended, %.4f m at once\n",
+      blended, abrupt);
   EXPECT_GT(abrupt, 0.03);  // the check can fail: at once it jumps
   EXPECT_LT(blended, 0.1 * abrupt);
 }

@@ -94,6 +94,39 @@ class Flight(unittest.TestCase):
     def test_figure8_matches_the_in_process_run(self):
         self.check_against_run("figure8.yaml")
 
+    def test_without_a_payload_sensor_on_the_imu(self):
+        # issue 13: a vehicle with no load-angle encoders (sitl --no-load-sensor) flown with
+        # the swing estimator on HIGHRES_IMU and ATTITUDE. The bridge's swing metrics are
+        # then the estimate's (it has no truth), the in-process run's the truth's; with the
+        # link's extra period of latency and float32 the damped step agrees with the
+        # in-process run on the estimate to 15 % on tracking, 10 % on the swing (measured:
+        # tracking 0.0308 m both, swing peak 10.27 against 9.97 deg, RMS 2.10 against 2.11)
+        scenario = os.path.join(ROOT, "scenarios", "step.yaml")
+        sets = ("--set", "estimator.type=imu", "--set", "damping.mode=zv+df+sigmoid")
+        port = free_port()
+        self.sitl(scenario, port, "--no-load-sensor")
+        out = os.path.join(self.tmp, "fly_imu")
+        r = self.fly(scenario, port, out, *sets)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        with open(os.path.join(out, "summary.json")) as fh:
+            flown = json.load(fh)
+        ref = self.reference(scenario, os.path.join(self.tmp, "ref_imu"), *sets)
+        print("\nflown on the IMU / in process:", {k: (round(flown[k], 4), round(ref[k], 4)) for k in (
+            "tracking_error_mean_m", "swing_peak_deg", "swing_rms_deg")})
+        for key, rel in (("tracking_error_mean_m", 0.15), ("tracking_error_rms_m", 0.15),
+                         ("swing_peak_deg", 0.10), ("swing_rms_deg", 0.10)):
+            self.assertAlmostEqual(flown[key], ref[key], delta=rel * ref[key], msg=key)
+        with open(os.path.join(out, "fly.json")) as fh:
+            fly = json.load(fh)
+        self.assertEqual(fly["rejected_samples"]["imu"], 0)
+        self.assertEqual(fly["setpoints_sent"], flown["samples"])
+        # the paper's encoders are what the default needs: against this vehicle fly refuses
+        port = free_port()
+        self.sitl(scenario, port, "--no-load-sensor")
+        r = self.fly(scenario, port, os.path.join(self.tmp, "fly_enc"), "--start-timeout", "1")
+        self.assertEqual(r.returncode, 3, r.stdout + r.stderr)
+        self.assertIn("load-angle data", r.stdout + r.stderr)
+
     def test_the_baselines_fly_over_the_link_as_in_process(self):
         # fly takes any controller.type
         for c in ("lqr", "geometric"):

@@ -45,10 +45,10 @@ struct FlightControllerConfig {
 
 /// The load as the controller and the damping used it in a step.
 struct LoadEstimate {
-  LoadAngles load;           ///< the angles and rates used (the estimate, or the encoders')
-  Vec2 sigma = Vec2::Zero();  ///< 1-sigma of phi_L, theta_L [rad] (0: the encoders alone)
-  double length = 0.0;       ///< cable length the estimator holds [m] (the configured one
-                             ///< unless it identifies it)
+  LoadAngles load;               ///< the angles and rates used (the estimate, or the encoders')
+  Vec2 sigma = Vec2::Zero();     ///< 1-sigma of phi_L, theta_L [rad] (0: the encoders alone)
+  double length = 0.0;           ///< cable length the estimator holds [m] (the configured one
+                                 ///< unless it identifies it)
   double length_sigma = 0.0;     ///< its 1-sigma [m]
   double load_mass = 0.0;        ///< payload mass the estimator holds [kg]
   double load_mass_sigma = 0.0;  ///< its 1-sigma [kg]

@@ -15,8 +15,8 @@
 // (f_N = R_NB f_B),  d2n/dt2 = (1/L) (I - n n^T) s - |dn/dt|^2 n,  n_z = sqrt(1 - |n_h|^2).
 // Measurement: the accelerometer's body x and y axes read the cable's pull and the wind
 // but not the thrust (along body z):  z = [R_NB^T (T n / m_c + b)]_{x,y},  with the
-// tension T = m_L (n . s + L |dn/dt|^2) = m_c mu (n . s + L |dn/dt|^2). docs/estimation.md has the derivation and what
-// can and cannot be observed.
+// tension T = m_L (n . s + L |dn/dt|^2) = m_c mu (n . s + L |dn/dt|^2). docs/estimation.md has the
+// derivation and what can and cannot be observed.
 //
 // A step never allocates, never throws, and never returns a non-finite estimate: an input
 // that is not finite is skipped (the estimate predicted on), a state that would leave the

@@ -26,6 +26,9 @@ struct BridgeOptions {
   double start_tolerance =
       2.0;                ///< [m] the vehicle must start this close to simulation.initial.position
   double duration = 0.0;  ///< [s] 0 = simulation.duration
+  /// sitl: serve the load-angle encoders (DEBUG_VECT LOAD_ANG); false: a vehicle without a
+  /// payload sensor, flown with estimator.type imu (HIGHRES_IMU is always served)
+  bool load_sensor = true;
   /// called each control step of the flight with the flight time [s], the active waypoint
   /// and the swing [deg]; it runs in the control loop, so it must not block (the CLI's
   /// progress line only stores the numbers)

@@ -89,6 +89,16 @@ struct DebugVect {
   float x = 0, y = 0, z = 0;
   std::array<char, 10> name{};
 };
+struct HighresImu {
+  static constexpr std::uint32_t kId = 105;
+  std::uint64_t time_usec = 0;
+  float xacc = 0, yacc = 0, zacc = 0;     ///< [m/s^2], body FRD
+  float xgyro = 0, ygyro = 0, zgyro = 0;  ///< [rad/s]
+  float xmag = 0, ymag = 0, zmag = 0;     ///< [gauss]
+  float abs_pressure = 0, diff_pressure = 0, pressure_alt = 0, temperature = 0;
+  std::uint16_t fields_updated = 0;  ///< bit 0..5: xacc..zgyro
+  std::uint8_t id = 0;               // extension
+};
 struct NamedValueFloat {
   static constexpr std::uint32_t kId = 251;
   std::uint32_t time_boot_ms = 0;
@@ -113,6 +123,7 @@ std::size_t pack(const SetAttitudeTarget& m, std::uint8_t* out);
 std::size_t pack(const AttitudeTarget& m, std::uint8_t* out);
 std::size_t pack(const DebugVect& m, std::uint8_t* out);
 std::size_t pack(const NamedValueFloat& m, std::uint8_t* out);
+std::size_t pack(const HighresImu& m, std::uint8_t* out);
 std::size_t pack(const StatusText& m, std::uint8_t* out);
 
 /// Decode a payload (zero-filled to the message's full length by the caller).
@@ -125,6 +136,7 @@ void unpack(const std::uint8_t* p, SetAttitudeTarget& m);
 void unpack(const std::uint8_t* p, AttitudeTarget& m);
 void unpack(const std::uint8_t* p, DebugVect& m);
 void unpack(const std::uint8_t* p, NamedValueFloat& m);
+void unpack(const std::uint8_t* p, HighresImu& m);
 void unpack(const std::uint8_t* p, StatusText& m);
 
 /// A decoded frame: header fields and the payload zero-filled to max_length.

@@ -26,6 +26,9 @@ enum class StopReason : unsigned char {
   kRefusedMode,          ///< the vehicle is not in the commanded mode
   kRefusedNoData,        ///< no position, attitude and load-angle data before the start timeout
   kRefusedFarFromStart,  ///< the vehicle is not at simulation.initial.position
+  kImuTimeout,           ///< IMU samples older than the link timeout (estimator.type imu)
+  kBadImu,               ///< IMU samples kept arriving but were rejected
+  kRefusedNoImu,         ///< no position, attitude and IMU data before the start timeout
 };
 /// The text of fly.json's stop_reason ("completed", "link lost (no state)", ...).
 const char* to_string(StopReason reason);
@@ -37,12 +40,18 @@ int exit_code(StopReason reason);
 struct LinkTimes {
   double state = -1e9, attitude = -1e9, load = -1e9;
   bool state_rejected = false, load_rejected = false;
+  double imu = -1e9;  ///< HIGHRES_IMU
+  bool imu_rejected = false;
 };
 
 struct SafetyLimits {
   double link_timeout = 0.5;       ///< [s]
   double swing_limit_deg = 45.0;   ///< [deg]
   double heartbeat_timeout = 3.0;  ///< [s]
+  /// which streams the flight needs: the load angles (encoders) for estimator.type
+  /// encoders, the IMU for the swing estimator (imu, imu+encoders)
+  bool need_load_angles = true;
+  bool need_imu = false;
 };
 
 /// In flight at time t [s]: kNone, or why commanding must stop now. Data older than the link
@@ -61,7 +70,12 @@ struct PlausibleLimits {
   double speed_mps = 100.0;    ///< |v| [m/s], and the speed a position jump may imply
   double jump_margin_m = 5.0;  ///< [m] allowed on top of speed x time between samples
   double load_angle_rad = 1.5707963267948966;  ///< |phi_L|, |theta_L| below 90 deg
+  double specific_force_mps2 = 160.0;  ///< |f| of an IMU sample (16 g, an accelerometer's range)
+  double rate_radps = 35.0;            ///< |w| of an IMU sample (2000 deg/s, a gyro's range)
 };
+
+/// A HIGHRES_IMU sample is usable: finite, within the sensors' ranges.
+bool plausible_imu(const Vec3& specific_force_B, const Vec3& rate_B, const PlausibleLimits& limits);
 
 /// A LOCAL_POSITION_NED sample is usable: finite, within the bounds, and (given the last
 /// accepted position `last_p_N` from `dt` [s] earlier, dt >= 0) no jump beyond
@@ -75,6 +89,8 @@ bool plausible_load(double phi, double theta, const PlausibleLimits& limits);
 
 /// Before the start: kNone once the vehicle may be commanded; else what is missing (the
 /// caller refuses with it once the start timeout has passed).
-StopReason check_start(bool have_heartbeat, bool commandable_mode, const LinkTimes& times);
+/// The streams needed are those of `needs` (need_load_angles, need_imu).
+StopReason check_start(bool have_heartbeat, bool commandable_mode, const LinkTimes& times,
+                       const SafetyLimits& needs = {});
 
 }  // namespace slung::flight

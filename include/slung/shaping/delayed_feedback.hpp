@@ -59,9 +59,7 @@ class DelayedFeedback {
   std::size_t half_window() const { return m_; }
   double delay() const { return static_cast<double>(delay_steps_) * dt_; }
   /// The longest delay retune() accepts [s] (less half a step: it rounds to whole steps).
-  double max_delay() const {
-    return (static_cast<double>(ring_.size() - m_ - 1) - 0.5) * dt_;
-  }
+  double max_delay() const { return (static_cast<double>(ring_.size() - m_ - 1) - 0.5) * dt_; }
 
  private:
   // xi_D from the history with a delay of D steps and cable length L
