@@ -157,6 +157,55 @@ def fig_load_angles(runs, figdata, out, pdf, written, name):
     save(fig, out, name, pdf, written)
 
 
+def estimated(log):
+    """whether a run flew on the swing estimator (estimator.type imu or imu+encoders)"""
+    names = log.dtype.names
+    return "est_sigma_phi_L_rad" in names and "est_phi_L_rad" in names and \
+        float(np.max(np.abs(log["est_sigma_phi_L_rad"]))) > 0.0
+
+
+def fig_estimate(runs, figdata, out, pdf, written, name):
+    """the swing estimator against the truth (issue 13): the angles with their 2-sigma band,
+    the error, and the cable length it holds (identified or not) against the true one"""
+    runs = [r for r in runs if estimated(r[1])]
+    if not runs:
+        return
+    fig = plt.figure(figsize=TALL)
+    ax_phi = fig.add_subplot(4, 1, 1)
+    ax_th = fig.add_subplot(4, 1, 2, sharex=ax_phi)
+    ax_err = fig.add_subplot(4, 1, 3, sharex=ax_phi)
+    ax_len = fig.add_subplot(4, 1, 4, sharex=ax_phi)
+    true_length = 9.81 / figdata["omega_n_true"] ** 2 if figdata.get("omega_n_true") else None
+    for i, (label, log, _) in enumerate(runs):
+        t = log["t_s"]
+        c = f"C{i}"
+        for ax, angle, sigma in ((ax_phi, "phi_L", "est_sigma_phi_L_rad"), (ax_th, "theta_L", "est_sigma_theta_L_rad")):
+            est = log["est_" + angle + "_rad"] * DEG
+            two = 2.0 * log[sigma] * DEG
+            ax.plot(t, log[angle + "_rad"] * DEG, color=c, lw=1.0, label=f"{label}: truth")
+            ax.plot(t, est, color=c, lw=1.0, ls="--", label=f"{label}: estimate")
+            ax.fill_between(t, est - two, est + two, color=c, alpha=0.15, lw=0)
+        err = np.hypot(log["est_phi_L_rad"] - log["phi_L_rad"], log["est_theta_L_rad"] - log["theta_L_rad"]) * DEG
+        ax_err.plot(t, err, color=c, lw=1.0, label=label)
+        ax_len.plot(t, log["est_L_m"], color=c, lw=1.0, label=f"{label}: estimator")
+        ax_len.fill_between(t, log["est_L_m"] - 2 * log["est_sigma_L_m"], log["est_L_m"] + 2 * log["est_sigma_L_m"],
+                            color=c, alpha=0.15, lw=0)
+        if "damping_L_m" in log.dtype.names:
+            ax_len.plot(t, log["damping_L_m"], color=c, lw=1.0, ls=":", label=f"{label}: damping tuned for")
+    if true_length:
+        ax_len.axhline(true_length, color="k", lw=1.0, ls="--", label=f"true cable {true_length:.2f} m")
+    ax_phi.set_ylabel("phi_L [deg]")
+    ax_th.set_ylabel("theta_L [deg]")
+    ax_err.set_ylabel("|error| [deg]")
+    ax_len.set_ylabel("cable L [m]")
+    ax_len.set_xlabel("time [s]")
+    ax_phi.set_title("Swing estimator against the truth (band: 2 sigma)")
+    for a in (ax_phi, ax_th, ax_err, ax_len):
+        a.grid(True, alpha=0.3)
+        a.legend(fontsize=6)
+    save(fig, out, name, pdf, written)
+
+
 def fig_distance(runs, out, pdf, written, name):
     fig, ax = plt.subplots(figsize=WIDE)
     for i, (label, log, _) in enumerate(runs):
@@ -560,6 +609,7 @@ def plot_target(src, out, pdf):
     fig_tracking_error(runs, out, pdf, written, prefix + "fig06_tracking_error")
     fig_wind(runs, out, pdf, written, prefix + "fig07_wind_estimate")
     fig_load_angles(runs, fd, out, pdf, written, prefix + "fig08_load_angles")
+    fig_estimate(runs, fd, out, pdf, written, prefix + "swing_estimate")
     fig_reference_speed(runs, fd, out, pdf, written, prefix + "fig12_reference_speed")
     fig_schedule(runs, out, pdf, written, prefix + "fig15_schedule")
     fig_path(runs, out, pdf, written, prefix + "fig19_path_ne")

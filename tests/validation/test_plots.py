@@ -26,7 +26,7 @@ DAMPED = os.path.join(ROOT, "scenarios", "step_damped.yaml")
 RUN_FIGURES = ["fig05_distance", "fig06_tracking_error", "fig07_wind_estimate", "fig08_load_angles",
                "fig12_reference_speed", "fig15_schedule", "fig19_path_ne"]
 STATIC_FIGURES = ["fig04_reference_model", "fig09_shaper_impulses", "fig10_shaped_step", "fig13_sigmoid"]
-TALL = {"fig04_reference_model", "fig08_load_angles", "compare_fig08_load_angles"}
+TALL = {"fig04_reference_model", "fig08_load_angles", "compare_fig08_load_angles", "swing_estimate"}
 
 
 def slung(*args):
@@ -70,6 +70,15 @@ class PlotTest(Base):
         self.expect_figures(os.path.join(out, "figures"), RUN_FIGURES + STATIC_FIGURES)
         self.assertTrue(os.path.isfile(os.path.join(out, "figures", "fig06_tracking_error.pdf")))
         self.assertTrue(os.path.isfile(os.path.join(out, "index.html")))
+
+    def test_a_run_on_the_swing_estimator_draws_it_against_the_truth(self):
+        # issue 13: only a run that flew on the estimator gets the figure
+        out = os.path.join(self.tmp, "est")
+        self.ok("run", STEP, "--set", "simulation.duration=15", "--set", "estimator.type=imu",
+                "--set", "estimator.identify=true", "--out", out)
+        r = self.ok("plot", out)
+        self.assertIn("wrote 12 figures", r.stdout)
+        self.expect_figures(os.path.join(out, "figures"), ["swing_estimate"])
 
     def test_compare_figures_and_report_in_a_browser(self):
         root = os.path.join(self.tmp, "results")
