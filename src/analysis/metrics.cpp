@@ -80,6 +80,12 @@ constexpr MetricInfo kMetrics[] = {
                  "RMS of the thrust's deviation from the hover thrust, in % of it", true),
     SLUNG_METRIC(saturation_time_s, "sat_s", "s",
                  "time with the set-point at its tilt or thrust limit", true),
+    SLUNG_METRIC(estimate_error_rms_deg, "est_rms", "deg",
+                 "the swing estimator's load-angle error after the first 5 s, RMS over phi_L "
+                 "and theta_L (NaN without the estimator)",
+                 true),
+    SLUNG_METRIC(estimate_error_max_deg, "est_max", "deg",
+                 "the swing estimator's largest load-angle error after the first 5 s", true),
     MetricInfo{"controller_faults", "faults", "-", "control steps with a fault status",
                [](const RunMetrics& m) { return static_cast<double>(m.controller_faults); },
                [](RunMetrics& m, double v) {
@@ -230,6 +236,17 @@ void MetricsAccumulator::add(const StepRecord& rec) {
       kRadToDeg;
   tilt_sq_ += tilt * tilt;
   tilt_max_ = std::max(tilt_max_, tilt);
+  // the swing estimator against the truth (it reports a spread only when it runs)
+  if (rec.estimate.sigma.x() > 0.0 && rec.t >= 5.0 - 1e-9) {
+    const LoadAngles truth = load_angles(rec.plant);
+    const double ep = (rec.estimate.load.phi - truth.phi) * kRadToDeg;
+    const double et = (rec.estimate.load.theta - truth.theta) * kRadToDeg;
+    estimate_sq_ += 0.5 * (ep * ep + et * et);
+    // written so that a NaN error shows as NaN
+    const double worst = std::max(std::abs(ep), std::abs(et));
+    estimate_max_ = std::isnan(worst) ? worst : std::max(estimate_max_, worst);
+    ++estimate_n_;
+  }
   const double thrust = 100.0 * (rec.attitude.thrust_force - hover_force_) / hover_force_;
   thrust_sq_ += thrust * thrust;
   if (n_ > 1 && (rec.attitude.tilt_limited || rec.attitude.thrust_limited))
@@ -342,6 +359,10 @@ RunMetrics MetricsAccumulator::finish() const {
   m.tilt_max_deg = tilt_max_;
   m.thrust_dev_rms_pct = std::sqrt(thrust_sq_ / n);
   m.saturation_time_s = saturated_;
+  if (estimate_n_ > 0) {
+    m.estimate_error_rms_deg = std::sqrt(estimate_sq_ / static_cast<double>(estimate_n_));
+    m.estimate_error_max_deg = estimate_max_;
+  }
   if (arrival_nominal_t_ >= 0.0) m.arrival_time_nominal_s = arrival_nominal_t_;
   if (arrival_reference_t_ >= 0.0) m.arrival_time_reference_s = arrival_reference_t_;
   m.arrival_lag_s = m.arrival_time_reference_s - m.arrival_time_nominal_s;

@@ -71,6 +71,10 @@ struct RunMetrics {
   double tilt_max_deg = 0.0;          ///< [deg]
   double thrust_dev_rms_pct = 0.0;    ///< RMS of (k_f f - (m_c + m_L) g) / ((m_c + m_L) g) [%]
   double saturation_time_s = 0.0;     ///< time with the set-point at its tilt or thrust limit [s]
+  /// the swing estimator's load-angle error after the first 5 s (RMS over phi_L and
+  /// theta_L, and the largest of either) [deg]; NaN without the estimator
+  double estimate_error_rms_deg = std::numeric_limits<double>::quiet_NaN();
+  double estimate_error_max_deg = std::numeric_limits<double>::quiet_NaN();
   std::size_t samples = 0;            ///< control steps in the log
   std::size_t controller_faults = 0;  ///< steps whose status was not ok / force_limited
   double wall_time_s = 0.0;           ///< time spent simulating [s]
@@ -139,6 +143,8 @@ class MetricsAccumulator {
   Vec2 pending_ = Vec2::Zero();
   double window_dt_ = 0.0, gravity_ = 9.81;
   double tilt_sq_ = 0.0, tilt_max_ = 0.0, thrust_sq_ = 0.0, saturated_ = 0.0;
+  double estimate_sq_ = 0.0, estimate_max_ = 0.0;
+  std::size_t estimate_n_ = 0;
   double prev_t_ = 0.0;
   Vec3 last_p_ = Vec3::Zero();
   Vec3 last_w_hat_ = Vec3::Zero();
