@@ -145,6 +145,11 @@ void FlightController::estimate_load(Measurement& m) {
     est.set_model(e.length, e.load_mass);
     if (ec.retune_damping && damping_.retune(e.length, e.load_mass)) ++retunes_;
   }
+  // the payload mass on its own (the static tension gives it long before the swing gives
+  // the cable): it scales the cable's pull the loop's filter reads, so the angles' amplitude
+  if (identifier_ && e.load_mass_sigma < ec.mass_sigma * e.load_mass &&
+      std::abs(e.load_mass - est.load_mass()) > ec.mass_threshold * est.load_mass())
+    est.set_model(est.length(), e.load_mass);
   e.tuning_length = damping_.params().tuning_length;
   e.retunes = retunes_;
 }

@@ -76,6 +76,10 @@ struct LoadEstimatorConfig {
   bool retune_damping = true;
   double retune_sigma = 0.03;      ///< 1-sigma of L, a fraction of L, below which L is trusted
   double retune_threshold = 0.02;  ///< relative change of L that retunes [-]
+  /// the identified payload mass is trusted by the loop's filter below this 1-sigma (a
+  /// fraction of it) once it differs by more than mass_threshold
+  double mass_sigma = 0.1;
+  double mass_threshold = 0.05;
   /// identify only while the nominal reference is at rest (|dr| below this [m/s]): in
   /// motion the load's drag and the manoeuvre's forced response bias L
   double identify_speed = 0.05;
