@@ -148,7 +148,7 @@ void FlightController::estimate_load(Measurement& m) {
   // the payload mass on its own (the static tension gives it long before the swing gives
   // the cable): it scales the cable's pull the loop's filter reads, so the angles' amplitude
   if (identifier_ && e.load_mass_sigma < ec.mass_sigma * e.load_mass &&
-      std::abs(e.load_mass - est.load_mass()) > ec.mass_threshold * est.load_mass())
+      std::abs(e.load_mass - est.load_mass()) > ec.mass_significance * e.load_mass_sigma)
     est.set_model(est.length(), e.load_mass);
   e.tuning_length = damping_.params().tuning_length;
   e.retunes = retunes_;

@@ -70,7 +70,23 @@ void SwingEstimator::set_model(double length, double load_mass) {
 
 // d/dt (n_h, u, b, L, mu): the pendulum of length L under the measured effective gravity s;
 // b, L and mu random walks
-SwingState SwingEstimator::derivative(const SwingState& x, const Vec3& s) const {
+Vec3 SwingEstimator::effective_gravity(const SwingState& x, const Vec3& s) const {
+  if (!(p_.drag_area > 0.0) || !(p_.load_drag_area > 0.0) || !(x(7) > 0.0)) return s;
+  // the air relative to the UAV from its drag F_U = m_c b = k_U |a| a (horizontal), with
+  // |F_U| smoothed near 0 so that the Jacobian stays finite
+  const double k_u = 0.5 * p_.air_density * p_.drag_area;
+  const double k_l = 0.5 * p_.air_density * p_.load_drag_area;
+  const Vec3 f_u(p_.vehicle_mass * x(4), p_.vehicle_mass * x(5), 0.0);
+  const double magnitude = std::sqrt(f_u.squaredNorm() + 1e-6);
+  const Vec3 air_rel_uav = f_u / std::sqrt(k_u * magnitude);
+  // the load moves with the UAV plus L n'
+  const Vec3 air_rel_load = air_rel_uav - x(6) * direction_rate(x);
+  const Vec3 drag = k_l * air_rel_load.norm() * air_rel_load;
+  return s + drag / (x(7) * p_.vehicle_mass);
+}
+
+SwingState SwingEstimator::derivative(const SwingState& x, const Vec3& s_measured) const {
+  const Vec3 s = effective_gravity(x, s_measured);
   const Vec3 n = direction(x), nd = direction_rate(x);
   const Vec3 ndd = (s - n * n.dot(s)) / x(6) - nd.squaredNorm() * n;
   SwingState d = SwingState::Zero();
@@ -83,7 +99,9 @@ SwingState SwingEstimator::derivative(const SwingState& x, const Vec3& s) const 
 
 // the accelerometer: the cable's pull T n / m_c and the disturbance, without the thrust
 // (which only body z reads)
-Vec3 SwingEstimator::measurement(const SwingState& x, const Vec3& s, const Mat3& R_NB) const {
+Vec3 SwingEstimator::measurement(const SwingState& x, const Vec3& s_measured,
+                                 const Mat3& R_NB) const {
+  const Vec3 s = effective_gravity(x, s_measured);
   const Vec3 n = direction(x), nd = direction_rate(x);
   const double pull = x(7) * (n.dot(s) + x(6) * nd.squaredNorm());  // T / m_c
   const Vec3 f_N = pull * n + Vec3(x(4), x(5), 0.0);
@@ -233,7 +251,13 @@ Vec2 SwingEstimator::angle_sigma() const {
 double SwingEstimator::length_sigma() const { return std::sqrt(std::max(P_(6, 6), 0.0)); }
 
 double SwingEstimator::load_mass_sigma() const {
-  return std::sqrt(std::max(P_(7, 7), 0.0)) * p_.vehicle_mass;
+  const double filter = std::sqrt(std::max(P_(7, 7), 0.0)) * p_.vehicle_mass;
+  if (!p_.identify || !p_.use_thrust) return filter;
+  // the static tension reads the thrust map's error and the z bias as weight
+  const double total = p_.vehicle_mass + load_mass();
+  const double map = p_.thrust_map_error * total;
+  const double bias = p_.accel_bias * p_.vehicle_mass / p_.gravity;
+  return std::sqrt(filter * filter + map * map + bias * bias);
 }
 
 }  // namespace slung

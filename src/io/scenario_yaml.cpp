@@ -513,6 +513,16 @@ void controller_fields(std::vector<Field>& v) {
   v.push_back(auto_scalar("controller.model.load_mass", "kg", positive(),
                           "Payload mass every controller believes; auto = load.mass",
                           [](Spec& s) -> std::optional<double>& { return s.s.model.load_mass; }));
+  v.push_back(auto_scalar(
+      "controller.model.drag_area", "m^2", non_negative(),
+      "UAV Cd A the swing estimator models (it reads the air's velocity from the UAV's drag); "
+      "auto = wind.drag_area, 0 = no drag model",
+      [](Spec& s) -> std::optional<double>& { return s.s.model.drag_area; }));
+  v.push_back(auto_scalar(
+      "controller.model.load_drag_area", "m^2", non_negative(),
+      "Load Cd A the swing estimator models (the load's drag in the pendulum: its steady "
+      "deflection becomes observable); auto = wind.load_drag_area, 0 = none",
+      [](Spec& s) -> std::optional<double>& { return s.s.model.load_drag_area; }));
   v.push_back(scalar(
       "controller.yaw_deg", "deg", Range{-360.0, 360.0, false, false},
       "Yaw set-point psi_d (Appendix A)", [](Spec& s) -> double& { return s.s.yaw; }, kDeg));

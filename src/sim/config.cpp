@@ -116,6 +116,9 @@ Config resolve(const Scenario& s) {
   e.load_mass = c.controller.model.load.mass;
   e.vehicle_mass = c.controller.model.vehicle.mass;
   e.gravity = c.controller.model.gravity;
+  e.drag_area = s.model.drag_area.value_or(s.wind_field.drag_area);
+  e.load_drag_area = s.model.load_drag_area.value_or(s.wind_field.load_drag_area);
+  e.air_density = s.wind_field.air_density;
 
   AnalysisConfig& a = c.analysis;
   a.params = s.analysis;

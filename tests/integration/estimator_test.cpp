@@ -26,11 +26,9 @@ Errors fly(const std::string& file, const std::vector<std::string>& sets = {}) {
   const Scenario s = io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/" + file, sets);
   const Config c = resolve(s);
   Simulator sim(c);
-  SwingEstimatorParams p;
-  p.load_length = c.controller.model.load.length;
-  p.load_mass = c.controller.model.load.mass;
-  p.vehicle_mass = c.controller.model.vehicle.mass;
-  p.gravity = c.controller.model.gravity;
+  // the filter as the scenario resolves it (the controllers' model, the drag areas), with
+  // the accelerometer noise the IMU has
+  SwingEstimatorParams p = c.controller.estimator.filter;
   p.accel_noise = std::max(c.sensors.imu.accel_noise, 0.01);
   SwingEstimator est(p);
   Errors e;
@@ -93,36 +91,46 @@ TEST(SwingEstimator, SeparatesTheSwingFromGustsAndImuErrors) {
   EXPECT_EQ(e.skipped, 0u);
 }
 
-// What the accelerometer cannot see: a steady force on the load (its drag in the mean wind)
-// deflects the cable, and at rest the UAV then feels T n + its own drag = the sum of both
-// drags, whatever the split. The deflection from the load's drag is therefore not observable
-// without excitation, and the estimate misses it. At the end of the step (the load at rest,
-// no gusts): 0.5 rho CdA |v|^2 = 0.077 N on the load in 3.54 m/s of wind deflects it by
-// atan(0.077 / (m_L g)) = 1.79 deg, and the estimate's mean error is that within 20 %
-// (measured 1.47 deg). The accelerometer's own bias is unobservable the same way: it tilts
-// the effective gravity the pendulum hangs along (0.05 m/s^2: 0.3 deg). With neither, the
-// mean error is under 0.2 deg.
-TEST(SwingEstimator, ASteadyForceOnTheLoadIsNotObservable) {
+// A steady force on the load (its drag in the mean wind) deflects the cable; at rest the
+// UAV then feels T n + its own drag = the sum of both drags, whatever the split, so the
+// accelerometer alone cannot see the deflection. The filter's drag model (the drag areas
+// of controller.model.*, auto = the scenario's) reads the air's velocity from the UAV's
+// own drag and puts the load's into the pendulum, which makes it observable. Without the
+// model the estimate misses the deflection: 0.5 rho CdA |v|^2 = 0.077 N on the load in
+// 3.54 m/s of wind deflects it atan(0.077 / (m_L g)) = 1.79 deg, and the mean error at the
+// end of the step (the load at rest, no gusts) is that within 20 % (measured 1.47 deg);
+// with the model it is 0.03 deg (bound 0.2 deg). The accelerometer's own bias stays
+// unobservable: it tilts the effective gravity the pendulum hangs along (0.05 m/s^2:
+// 0.3 deg); the last case has neither and is under 0.2 deg without the drag model.
+TEST(SwingEstimator, TheLoadsDragIsObservableOnlyThroughTheDragModel) {
   const double v2 = 2.5 * 2.5 * 2;  // wind.velocity [2.5, 2.5, 0] of step_flight
   const double drag = 0.5 * 1.225 * 0.01 * v2;
   const double deflection = std::atan(drag / (0.25 * 9.81)) * kRadToDeg;
-  const Errors with = fly("step_flight.yaml", {"wind.turbulence.w20=0"});
-  EXPECT_NEAR(with.tail_bias_deg, deflection, 0.2 * deflection);
-  const Errors without =
+  const Errors without_model =
+      fly("step_flight.yaml", {"wind.turbulence.w20=0", "controller.model.load_drag_area=0"});
+  EXPECT_NEAR(without_model.tail_bias_deg, deflection, 0.2 * deflection);
+  const Errors with_model = fly("step_flight.yaml", {"wind.turbulence.w20=0"});
+  EXPECT_LT(with_model.tail_bias_deg, 0.2);
+  const Errors neither =
       fly("step_flight.yaml", {"wind.turbulence.w20=0", "wind.load_drag_area=0",
                                "sensors.imu.accel_bias=0", "sensors.imu.accel_bias_drift=0"});
-  EXPECT_LT(without.tail_bias_deg, 0.2);
+  EXPECT_LT(neither.tail_bias_deg, 0.2);
 }
 
-// In continuous motion (figure8_flight, the flight IMU, gusts, drag on the load) the error
-// is larger than at hover: measured 1.62 deg RMS, 6.2 deg max, 1.2 deg/s. The filter stays
-// on track (nothing skipped) and within twice the hover's bounds; the issue's 1 deg is not
-// met here (docs/estimation.md).
-TEST(SwingEstimator, InContinuousMotion) {
-  const Errors e = fly("figure8_flight.yaml", {});
-  EXPECT_LT(e.angle_rms_deg, 2.2);
-  EXPECT_LT(e.angle_max_deg, 8.0);
-  EXPECT_EQ(e.skipped, 0u);
+// The issue's targets with encoders off, on the flight scenarios as they are (the flight
+// IMU's noise, bias and walk, Dryden gusts, drag on the UAV and the load, the step's 20
+// deg swing or the figure-8's continuous motion), after the first 5 s: angle RMS <= 1 deg,
+// max <= 3 deg, rate RMS <= 3 deg/s. Measured: step_flight 0.45 deg, 1.31 deg, 0.75 deg/s;
+// figure8_flight 0.44 deg, 1.47 deg, 0.75 deg/s. Without the drag model the figure-8 gave
+// 1.62 deg RMS and 6.2 deg max (docs/estimation.md).
+TEST(SwingEstimator, MeetsTheTargetsOnTheFlightScenarios) {
+  for (const char* file : {"step_flight.yaml", "figure8_flight.yaml"}) {
+    const Errors e = fly(file, {});
+    EXPECT_LT(e.angle_rms_deg, 1.0) << file;
+    EXPECT_LT(e.angle_max_deg, 3.0) << file;
+    EXPECT_LT(e.rate_rms_degps, 3.0) << file;
+    EXPECT_EQ(e.skipped, 0u) << file;
+  }
 }
 
 TEST(SwingEstimator, BadInputIsSkippedAndTheEstimateStaysFinite) {
@@ -161,8 +169,8 @@ RunMetrics run_file(const std::string& file, const std::vector<std::string>& set
 // The issue asks that damping on the estimate keep 80 % of the cut of the oscillation about
 // the mean that it gets with encoders (against `none` on encoders, same seeds). Measured
 // (none / damped on encoders / damped on the estimate, deg): step_flight zv+df+sigmoid
-// 2.385 / 0.656 / 0.907 (85 %), zvd+dfm 2.385 / 0.630 / 0.930 (83 %); figure8_flight
-// zv+df+sigmoid 7.471 / 2.538 / 2.493 (101 %), zvd+dfm 7.471 / 1.884 / 2.098 (96 %).
+// 2.385 / 0.656 / 0.747 (95 %), zvd+dfm 2.385 / 0.630 / 0.734 (94 %); figure8_flight
+// zv+df+sigmoid 7.471 / 2.538 / 2.520 (100 %), zvd+dfm 7.471 / 1.884 / 1.986 (98 %).
 TEST(SwingEstimator, TheDampingFliesOnTheEstimate) {
   for (const char* file : {"step_flight.yaml", "figure8_flight.yaml"}) {
     const double none = run_file(file, {"damping.mode=none"}).oscillation_rms_deg;

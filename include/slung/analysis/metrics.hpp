@@ -67,10 +67,10 @@ struct RunMetrics {
   /// angle
   double swing_band_amplitude_deg = std::numeric_limits<double>::quiet_NaN();
   double swing_band_frequency_rad_s = std::numeric_limits<double>::quiet_NaN();
-  double tilt_rms_deg = 0.0;          ///< RMS tilt of the attitude set-point from level [deg]
-  double tilt_max_deg = 0.0;          ///< [deg]
-  double thrust_dev_rms_pct = 0.0;    ///< RMS of (k_f f - (m_c + m_L) g) / ((m_c + m_L) g) [%]
-  double saturation_time_s = 0.0;     ///< time with the set-point at its tilt or thrust limit [s]
+  double tilt_rms_deg = 0.0;        ///< RMS tilt of the attitude set-point from level [deg]
+  double tilt_max_deg = 0.0;        ///< [deg]
+  double thrust_dev_rms_pct = 0.0;  ///< RMS of (k_f f - (m_c + m_L) g) / ((m_c + m_L) g) [%]
+  double saturation_time_s = 0.0;   ///< time with the set-point at its tilt or thrust limit [s]
   /// the swing estimator's load-angle error after the first 5 s (RMS over phi_L and
   /// theta_L, and the largest of either) [deg]; NaN without the estimator
   double estimate_error_rms_deg = std::numeric_limits<double>::quiet_NaN();

@@ -55,6 +55,18 @@ struct SwingEstimatorParams {
   /// 1-sigma of body z against thrust / m_c [m/s^2]: vertical gusts on the UAV, the motors'
   /// lag, the thrust map's error
   double thrust_noise = 0.1;
+  /// What body z against the thrust cannot tell from the payload's weight, added to the
+  /// reported spread of the mass (load_mass_sigma()): the thrust map's error (1-sigma, a
+  /// fraction of the hover thrust) and the accelerometer's z bias (1-sigma [m/s^2])
+  double thrust_map_error = 0.01;
+  double accel_bias = 0.05;
+  /// The drag the filter models (0 = none): the UAV's and the load's Cd A [m^2] and the air
+  /// density [kg/m^3]. With both areas the filter reads the air's velocity from the UAV's
+  /// own drag (b, against its velocity) and puts the load's drag into the pendulum, which
+  /// makes the steady deflection in the wind observable (docs/estimation.md).
+  double drag_area = 0.0;
+  double load_drag_area = 0.0;
+  double air_density = 1.225;
 };
 
 /// Where the flight controller's load angles come from (estimator.type).
@@ -77,9 +89,9 @@ struct LoadEstimatorConfig {
   double retune_sigma = 0.03;      ///< 1-sigma of L, a fraction of L, below which L is trusted
   double retune_threshold = 0.02;  ///< relative change of L that retunes [-]
   /// the identified payload mass is trusted by the loop's filter below this 1-sigma (a
-  /// fraction of it) once it differs by more than mass_threshold
-  double mass_sigma = 0.1;
-  double mass_threshold = 0.05;
+  /// fraction of it, systematic errors included) once it differs significantly
+  double mass_sigma = 0.25;
+  double mass_significance = 2.0;  ///< ... by more than this many of its 1-sigma
   /// identify only while the nominal reference is at rest (|dr| below this [m/s]): in
   /// motion the load's drag and the manoeuvre's forced response bias L
   double identify_speed = 0.05;
@@ -134,6 +146,8 @@ class SwingEstimator {
 
  private:
   SwingState derivative(const SwingState& x, const Vec3& s) const;
+  // s plus the load's modelled drag per unit mass (the pendulum's effective gravity)
+  Vec3 effective_gravity(const SwingState& x, const Vec3& s) const;
   // the accelerometer's three axes without the thrust (body z then adds -thrust / m_c)
   Vec3 measurement(const SwingState& x, const Vec3& s, const Mat3& R_NB) const;
   // the Joseph-form correction with innovation y, Jacobian H and noise R; false if not applied

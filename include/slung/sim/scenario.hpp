@@ -118,6 +118,10 @@ struct AttitudeInterfaceSpec {
 struct ControllerModelSpec {
   std::optional<double> load_length;  ///< L the controllers use [m]; auto = load.length
   std::optional<double> load_mass;    ///< m_L the controllers use [kg]; auto = load.mass
+  /// the UAV's and the load's Cd A the swing estimator models [m^2]; auto = wind.drag_area,
+  /// wind.load_drag_area
+  std::optional<double> drag_area;
+  std::optional<double> load_drag_area;
 };
 
 struct Scenario {
