@@ -123,6 +123,9 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   # after a kill, failures as rows, bad specs
   slung_python_tests(sweep ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_sweep.py
     ENVIRONMENT "${cli}" TIMEOUT 300)
+  # issue 13: 200 runs per flight scenario on the swing estimator, none diverging
+  slung_python_tests(estimator_sweep ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_estimator_sweep.py
+    ENVIRONMENT "${cli}" TIMEOUT 600)
   # docs/benchmarks.md holds what tools/benchmark.py measures, cell by cell (2 % or 2 last digits)
   slung_python_tests(benchmark ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_benchmark.py
     ENVIRONMENT "${cli};MPLBACKEND=Agg" TIMEOUT 600)
