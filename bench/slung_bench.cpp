@@ -155,6 +155,25 @@ static void BM_SwingEstimatorUpdate(benchmark::State& state) {
 }
 BENCHMARK(BM_SwingEstimatorUpdate)->ComputeStatistics("max", max_of);
 
+// the identifying filter: L and mu corrected too, body z against the thrust, the drag model
+static void BM_SwingEstimatorIdentify(benchmark::State& state) {
+  slung::SwingEstimatorParams p;
+  p.identify = true;
+  p.drag_area = 0.1;
+  p.load_drag_area = 0.01;
+  slung::SwingEstimator est(p);
+  est.reset(slung::LoadAngles{0.1, -0.05, 0.0, 0.0});
+  double t = 0.0;
+  for (auto _ : state) {
+    t += 0.02;
+    const slung::Vec3 f(0.3 * std::sin(1.5 * t), -0.2 * std::cos(1.5 * t), -9.81);
+    est.update(f, slung::Vec3(0.01, -0.02, 0.3), 0.02, 26.98);
+    benchmark::DoNotOptimize(est.state());
+  }
+}
+BENCHMARK(BM_SwingEstimatorIdentify)->ComputeStatistics("max", max_of);
+
+
 void BM_SwingDampingGenerator(benchmark::State& state) {
   // the whole Fig. 14 generator (ZV shaper + delayed feedback + sigmoid), 50 Hz
   Scenario s;
@@ -242,6 +261,23 @@ void BM_StepFlightScenario60sWithCsvLog(benchmark::State& state) {
   std::filesystem::remove(file);
 }
 BENCHMARK(BM_StepFlightScenario60sWithCsvLog)
+    ->Unit(benchmark::kMillisecond)
+    ->ComputeStatistics("max", max_of);
+
+void BM_StepFlightOnTheEstimate60s(benchmark::State& state) {
+  // step_flight flown on the swing estimator with identification (two filters a step), the
+  // flight IMU, no log
+  Scenario s = step_flight_scenario();
+  s.sensors.imu.enabled = true;
+  s.sensors.imu.rate = 50.0;
+  s.sensors.imu.accel_noise = 0.05;
+  s.sensors.imu.accel_bias = 0.05;
+  s.sensors.estimator.source = LoadAngleSource::kImu;
+  s.sensors.estimator.filter.identify = true;
+  const Config c = resolve(s);
+  for (auto _ : state) benchmark::DoNotOptimize(run(c));
+}
+BENCHMARK(BM_StepFlightOnTheEstimate60s)
     ->Unit(benchmark::kMillisecond)
     ->ComputeStatistics("max", max_of);
 

@@ -284,3 +284,33 @@ TEST(SwingEstimator, InGustsTheIdentificationStaysOutOfTheLoop) {
 
 }  // namespace
 }  // namespace slung
+
+namespace slung {
+namespace {
+
+// imu+encoders: the encoders' angles fused into the filter. On step_flight damped, with a
+// 10 s encoder dropout (20-30 s) that the IMU bridges: the error after 5 s is 0.077 deg RMS
+// and 0.46 deg max against 0.44 and 1.30 with the IMU alone (measured); the fused estimate
+// must beat the IMU's by 2x and stay under the encoders' own noise-level 0.3 deg RMS.
+TEST(SwingEstimator, FusesTheEncodersWhenTheyDeliver) {
+  const std::vector<std::string> sets = {"damping.mode=zv+df+sigmoid",
+                                         "sensors.encoders.dropout_start=20",
+                                         "sensors.encoders.dropout_end=30"};
+  auto with = [&](const char* type) {
+    std::vector<std::string> all = sets;
+    all.push_back(std::string("estimator.type=") + type);
+    return run_scenario(
+        io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml", all));
+  };
+  const RunMetrics imu = with("imu"), fused = with("imu+encoders");
+  std::printf("imu: %.3f / %.3f deg; imu+encoders: %.3f / %.3f deg\n", imu.estimate_error_rms_deg,
+              imu.estimate_error_max_deg, fused.estimate_error_rms_deg,
+              fused.estimate_error_max_deg);
+  EXPECT_EQ(fused.status, RunStatus::kCompleted);
+  EXPECT_LT(fused.estimate_error_rms_deg, 0.5 * imu.estimate_error_rms_deg);
+  EXPECT_LT(fused.estimate_error_rms_deg, 0.3);
+  EXPECT_LT(fused.estimate_error_max_deg, imu.estimate_error_max_deg);
+}
+
+}  // namespace
+}  // namespace slung

@@ -124,5 +124,24 @@ TEST(NoAllocation, TheSwingEstimatorsStep) {
   EXPECT_EQ(g_allocations.load() - before, 0);
 }
 
+TEST(NoAllocation, AFlightOnTheEstimateWithIdentificationAndRetunes) {
+  // the paper's step with the cable believed 20 % long and the payload 20 % heavy: the
+  // identifier's cable is trusted, the loop's filter and the damping retune (cross-fades,
+  // new delays) inside the loop
+  Scenario s;
+  s.model.load_length = 5.04;
+  s.model.load_mass = 0.3;
+  s.sensors.estimator.source = LoadAngleSource::kImu;
+  s.sensors.estimator.filter.identify = true;  // (the generator runs every part in any mode)
+  Simulator sim(s);
+  const long before = g_allocations.load();
+  std::size_t retunes = 0;
+  const RunMetrics m = run_loop(sim.loop(), sim.config().analysis,
+                                [&](const StepRecord& r) { retunes = r.estimate.retunes; });
+  EXPECT_EQ(g_allocations.load() - before, 0);
+  EXPECT_GE(retunes, 1u);  // the retune path ran
+  EXPECT_EQ(m.status, RunStatus::kCompleted);
+}
+
 }  // namespace
 }  // namespace slung
