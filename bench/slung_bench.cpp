@@ -173,7 +173,6 @@ static void BM_SwingEstimatorIdentify(benchmark::State& state) {
 }
 BENCHMARK(BM_SwingEstimatorIdentify)->ComputeStatistics("max", max_of);
 
-
 void BM_SwingDampingGenerator(benchmark::State& state) {
   // the whole Fig. 14 generator (ZV shaper + delayed feedback + sigmoid), 50 Hz
   Scenario s;

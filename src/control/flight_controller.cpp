@@ -119,8 +119,8 @@ void FlightController::estimate_load(Measurement& m) {
   const SwingEstimator& view = identifier_ ? *identifier_ : est;
   if (identifier_) {
     // identify the cable only at hover: the nominal reference at rest (last step's)
-    const SwingState& x = est.state();
-    const double w2 = config_.model.gravity / est.length();
+    const SwingState& x = identifier_->state();  // its own swing, on its own cable
+    const double w2 = config_.model.gravity / identifier_->length();
     const double amplitude =
         std::sqrt(x.head<2>().squaredNorm() + x.segment<2>(2).squaredNorm() / w2);
     identifier_->hold_parameters(

@@ -245,7 +245,7 @@ Identified identify(const std::string& file, const std::vector<std::string>& set
 // (true specific force, no gusts; the cable's own damping d is the one thing the filter
 // does not model), the controller, the damping's tuning and the estimator all believing a
 // cable and a payload 20 % off (4.2 m and 0.25 kg in truth). After 20 s of swing the cable
-// is within 5 % and the payload within 10 % (measured: L 4.12-4.19 m, m_L 0.250 kg).
+// is within 5 % and the payload within 10 % (measured: L 4.13-4.19 m, m_L 0.250 kg).
 TEST(SwingEstimator, IdentifiesTheCableAndThePayloadFromA20PercentWrongGuess) {
   for (const char* length : {"3.36", "5.04"}) {
     for (const char* mass : {"0.2", "0.3"}) {
@@ -260,12 +260,15 @@ TEST(SwingEstimator, IdentifiesTheCableAndThePayloadFromA20PercentWrongGuess) {
 }
 
 // In flight (step_flight: the IMU's noise, bias and walk, gusts on the UAV and the load)
-// the identification misses the target: from 3.36 m the cable ends at 4.52 m
-// (+8 %); from 5.04 m it is at 4.84 m 20 s on and 5.18 m at the end (+23 %); the payload
-// ends at 0.29 kg (+16 %: body z against the thrust reads the accelerometer's z bias as
-// tension; docs/estimation.md). The filter's spread stays above the 3 % that retunes, so
-// the loop keeps the configured cable, and the damping on the estimate is exactly what it
-// is without identification.
+// the identification misses the target: 20 s after it starts the cable is at
+// 4.65 m from 3.36 m and 5.14 m from 5.04 m, and it drifts on to 5.28 and 5.75 m by the
+// end; the payload is at 0.29 kg (+16 %: body z against the thrust reads the
+// accelerometer's z bias as weight). The gusts do it: without them (w20 = 0) the cable
+// ends at 4.11-4.25 m from 5.04 m (measured once, docs/estimation.md). The filter's
+// spread of L stays above the 3 % that retunes and the mass's (the thrust map's error and
+// the z bias included) above half the difference, so the loop keeps the configured cable
+// and payload, and the damping on the estimate is exactly what it is without
+// identification.
 TEST(SwingEstimator, InGustsTheIdentificationStaysOutOfTheLoop) {
   for (const char* length : {"3.36", "5.04"}) {
     const std::string l = std::string("controller.model.load_length=") + length;
@@ -291,7 +294,7 @@ namespace {
 // imu+encoders: the encoders' angles fused into the filter. On step_flight damped, with a
 // 10 s encoder dropout (20-30 s) that the IMU bridges: the error after 5 s is 0.077 deg RMS
 // and 0.46 deg max against 0.44 and 1.30 with the IMU alone (measured); the fused estimate
-// must beat the IMU's by 2x and stay under the encoders' own noise-level 0.3 deg RMS.
+// must beat the IMU's by 2x and stay under 0.3 deg RMS (4x the measured).
 TEST(SwingEstimator, FusesTheEncodersWhenTheyDeliver) {
   const std::vector<std::string> sets = {"damping.mode=zv+df+sigmoid",
                                          "sensors.encoders.dropout_start=20",
