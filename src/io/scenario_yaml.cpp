@@ -1031,11 +1031,11 @@ void sensor_fields(std::vector<Field>& v) {
       "Swing estimator: 1-sigma of the thrust map's error, a fraction of the thrust (counted "
       "in the identified payload mass's spread)",
       [](Spec& s) -> double& { return s.s.sensors.estimator.filter.thrust_map_error; }));
-  v.push_back(scalar(
-      "estimator.accel_bias", "m/s^2", non_negative(),
-      "Swing estimator: 1-sigma of the accelerometer's z bias it cannot separate from the "
-      "payload's weight (counted in the identified mass's spread)",
-      [](Spec& s) -> double& { return s.s.sensors.estimator.filter.accel_bias; }));
+  v.push_back(
+      scalar("estimator.accel_bias", "m/s^2", non_negative(),
+             "Swing estimator: 1-sigma of the accelerometer's z bias it cannot separate from the "
+             "payload's weight (counted in the identified mass's spread)",
+             [](Spec& s) -> double& { return s.s.sensors.estimator.filter.accel_bias; }));
   v.push_back(scalar("estimator.encoder_noise", "rad", positive(),
                      "Swing estimator: 1-sigma of the encoder angles it fuses (imu+encoders)",
                      [](Spec& s) -> double& { return s.s.sensors.estimator.encoder_noise; }));
