@@ -237,7 +237,7 @@ void MetricsAccumulator::add(const StepRecord& rec) {
   tilt_sq_ += tilt * tilt;
   tilt_max_ = std::max(tilt_max_, tilt);
   // the swing estimator against the truth (it reports a spread only when it runs)
-  if (rec.estimate.sigma.x() > 0.0 && rec.t >= 5.0 - 1e-9) {
+  if (rec.has_truth && rec.estimate.sigma.x() > 0.0 && rec.t >= 5.0 - 1e-9) {
     const LoadAngles truth = load_angles(rec.plant);
     const double ep = (rec.estimate.load.phi - truth.phi) * kRadToDeg;
     const double et = (rec.estimate.load.theta - truth.theta) * kRadToDeg;

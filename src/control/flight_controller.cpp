@@ -47,10 +47,9 @@ FlightController::FlightController(const FlightControllerConfig& config,
 void FlightController::reset() {
   const LoadAngles& load = config_.initial_load;
   reference_.reset(config_.initial_position_N);
+  damping_.restore_tuning();  // as configured, however it was retuned in flight
   damping_.reset(reference_.sample(), load.phi, load.theta);
   route_.reset();
-  if (retunes_ > 0)  // back to the configured tuning
-    (void)damping_.retune(config_.damping.tuning_length, config_.damping.tuning_mass, false);
   retunes_ = 0;
   previous_thrust_N_ = 0.0;
   if (estimator_) estimator_->reset();  // it knows nothing of the initial swing
@@ -114,20 +113,29 @@ void FlightController::estimate_load(Measurement& m) {
   SwingEstimator& est = *estimator_;
   const double dt = config_.control_period;
   const bool encoders = ec.source == LoadAngleSource::kImuAndEncoders && m.load_valid;
-  if (m.imu_valid) est.update(m.specific_force_B, m.attitude_rpy, dt, previous_thrust_N_);
-  if (encoders) est.correct_angles(m.load, ec.encoder_noise);
+  const bool fuse = encoders && m.load_new;  // each encoder sample once
+  // each IMU sample corrects once; a step without a new one predicts on the held one
+  auto imu_step = [&](SwingEstimator& f, double thrust) {
+    if (!m.imu_valid) return;
+    if (m.imu_new)
+      f.update(m.specific_force_B, m.attitude_rpy, dt, thrust);
+    else
+      f.predict(m.specific_force_B, m.attitude_rpy, dt);
+  };
+  imu_step(est, 0.0);
+  if (fuse) est.correct_angles(m.load, ec.encoder_noise);
   const SwingEstimator& view = identifier_ ? *identifier_ : est;
   if (identifier_) {
     // identify the cable only at hover: the nominal reference at rest (last step's)
     const SwingState& x = identifier_->state();  // its own swing, on its own cable
-    const double w2 = config_.model.gravity / identifier_->length();
+    // w^2 = g (1 + mu) / L, the swing's frequency at hover
+    const double w2 = config_.model.gravity * (1.0 + x(7)) / identifier_->length();
     const double amplitude =
         std::sqrt(x.head<2>().squaredNorm() + x.segment<2>(2).squaredNorm() / w2);
     identifier_->hold_parameters(
         !(command_.nominal.dr.norm() < ec.identify_speed && amplitude > ec.identify_amplitude));
-    if (m.imu_valid)
-      identifier_->update(m.specific_force_B, m.attitude_rpy, dt, previous_thrust_N_);
-    if (encoders) identifier_->correct_angles(m.load, ec.encoder_noise);
+    imu_step(*identifier_, previous_thrust_N_);
+    if (fuse) identifier_->correct_angles(m.load, ec.encoder_noise);
     e.identifying = m.imu_valid && !identifier_->parameters_held();
   }
   m.load = est.angles();
@@ -138,18 +146,26 @@ void FlightController::estimate_load(Measurement& m) {
   e.length_sigma = view.length_sigma();
   e.load_mass = view.load_mass();
   e.load_mass_sigma = view.load_mass_sigma();
-  // once the identified cable is trusted and differs from the one flown on: the loop's
-  // filter believes it, and the damping retunes to it
-  if (identifier_ && e.length_sigma < ec.retune_sigma * e.length &&
-      std::abs(e.length - est.length()) > ec.retune_threshold * est.length()) {
-    est.set_model(e.length, e.load_mass);
-    if (ec.retune_damping && damping_.retune(e.length, e.load_mass)) ++retunes_;
+  if (identifier_) {
+    // the payload mass is trusted when it is known well enough and differs significantly
+    // (the static tension gives it long before the swing gives the cable): it scales the
+    // cable's pull the loop's filter reads, so the angles' amplitude
+    const bool mass_trusted =
+        e.load_mass_sigma < ec.mass_sigma * e.load_mass &&
+        std::abs(e.load_mass - est.load_mass()) > ec.mass_significance * e.load_mass_sigma;
+    const double mass = mass_trusted ? e.load_mass : est.load_mass();
+    // the cable once trusted and different from the one flown on: the damping retunes to
+    // it, and only if it did (or is not to) the loop's filter believes it, so that the two
+    // never disagree
+    if (e.length_sigma < ec.retune_sigma * e.length &&
+        std::abs(e.length - est.length()) > ec.retune_threshold * est.length()) {
+      const bool retuned = ec.retune_damping && damping_.retune(e.length, mass);
+      if (retuned) ++retunes_;
+      if (retuned || !ec.retune_damping) est.set_model(e.length, mass);
+    } else if (mass_trusted) {
+      est.set_model(est.length(), mass);
+    }
   }
-  // the payload mass on its own (the static tension gives it long before the swing gives
-  // the cable): it scales the cable's pull the loop's filter reads, so the angles' amplitude
-  if (identifier_ && e.load_mass_sigma < ec.mass_sigma * e.load_mass &&
-      std::abs(e.load_mass - est.load_mass()) > ec.mass_significance * e.load_mass_sigma)
-    est.set_model(est.length(), e.load_mass);
   e.tuning_length = damping_.params().tuning_length;
   e.retunes = retunes_;
 }

@@ -39,7 +39,18 @@ const char* to_string(LoadAngleSource source) {
   return "encoders";
 }
 
-SwingEstimator::SwingEstimator(const SwingEstimatorParams& params) : p_(params) { reset(); }
+SwingEstimator::SwingEstimator(const SwingEstimatorParams& params) : p_(params) {
+  // a model that cannot be flown on falls back to the defaults' (the scenario's checks
+  // refuse such values before they get here; this guards the library's other callers)
+  const SwingEstimatorParams d;
+  if (!(p_.load_length > 0.0) || !std::isfinite(p_.load_length)) p_.load_length = d.load_length;
+  if (!(p_.vehicle_mass > 0.0) || !std::isfinite(p_.vehicle_mass)) p_.vehicle_mass = d.vehicle_mass;
+  if (!(p_.load_mass > 0.0) || !std::isfinite(p_.load_mass)) p_.load_mass = d.load_mass;
+  if (!(p_.gravity > 0.0) || !std::isfinite(p_.gravity)) p_.gravity = d.gravity;
+  if (!(p_.accel_noise > 0.0) || !std::isfinite(p_.accel_noise)) p_.accel_noise = d.accel_noise;
+  if (!(p_.air_density > 0.0) || !std::isfinite(p_.air_density)) p_.drag_area = 0.0;  // no drag
+  reset();
+}
 
 void SwingEstimator::reset(const LoadAngles& a) {
   const Vec3 n(std::sin(a.theta), -std::sin(a.phi) * std::cos(a.theta),
@@ -138,6 +149,15 @@ bool SwingEstimator::correct(SwingState& x, SwingCovariance& P,
 }
 
 void SwingEstimator::update(const Vec3& f_B, const Vec3& rpy, double dt, double thrust_N) {
+  step(f_B, rpy, dt, thrust_N, true);
+}
+
+void SwingEstimator::predict(const Vec3& f_B, const Vec3& rpy, double dt) {
+  step(f_B, rpy, dt, 0.0, false);
+}
+
+void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double thrust_N,
+                          bool correct_now) {
   if (!f_B.allFinite() || !rpy.allFinite() || !(dt > 0.0) || dt > 1.0) {
     ++skipped_;
     return;
@@ -145,7 +165,7 @@ void SwingEstimator::update(const Vec3& f_B, const Vec3& rpy, double dt, double 
   const Mat3 R_NB = quaternion_zyx(rpy.x(), rpy.y(), rpy.z()).toRotationMatrix();
   const Vec3 s = -(R_NB * f_B);  // g e_z - a_p: the effective gravity at the suspension point
 
-  // predict: RK4 of the mean, the Jacobian by central differences, F = I + A dt
+  // predict: RK4 of the mean; F, the Jacobian of the RK4 step, by central differences
   auto rk4 = [&](const SwingState& x0) {
     const SwingState k1 = derivative(x0, s);
     const SwingState k2 = derivative(x0 + 0.5 * dt * k1, s);
@@ -176,6 +196,15 @@ void SwingEstimator::update(const Vec3& f_B, const Vec3& rpy, double dt, double 
     Q(7, 7) = wm * wm * dt;
   }
   SwingCovariance P = F * P_ * F.transpose() + Q;
+  if (!correct_now) {  // no new sample: predicted on the last one, held
+    if (admissible(x) && P.allFinite()) {
+      x_ = x;
+      P_ = P;
+    } else {
+      ++skipped_;
+    }
+    return;
+  }
 
   // correct with the accelerometer's body x and y (and z against the thrust)
   Jacobian3 H;

@@ -335,6 +335,7 @@ class AutopilotLink final : public LoopIo {
     const LoadAngles& seen = estimated ? rec.estimate.load : m_.load;
     const double swing =
         std::acos(std::clamp(std::cos(seen.phi) * std::cos(seen.theta), -1.0, 1.0)) * kRadToDeg;
+    if (stop_ != StopReason::kNone) return false;  // actuate() stopped it (the swing limit)
     stop_ = check_flight(rec.t, times_, swing, g_stop != 0, limits_);
     if (stop_ == StopReason::kNone)
       stop_ = check_vehicle(rec.t, heartbeat_t_, commandable(e_, mode_), limits_);
@@ -344,6 +345,9 @@ class AutopilotLink final : public LoopIo {
     // two), and differencing on the flight clock would turn that into rate spikes. A step
     // without a new sample keeps the rates. A source that does not stamp is differenced
     // over arrival times (two samples in one step: the filter waits for the next)
+    m_.load_new = load_new_;  // a new encoder sample since the last step
+    m_.imu_new = imu_new_;
+    imu_new_ = false;
     if (load_new_) {
       const Vec2 angles(m_.load.phi, m_.load.theta);
       if (!have_angles_) {
@@ -371,10 +375,24 @@ class AutopilotLink final : public LoopIo {
     rec.measured = m_;
     rec.plant = plant_state_from_angles(m_.p_N, m_.v_N, estimated ? rec.estimate.load : m_.load);
     rec.load = estimated ? rec.estimate.load : m_.load;
+    rec.has_truth = false;  // what the vehicle reports, not the truth
     return true;
   }
 
   void actuate(StepRecord& rec, bool) override {
+    // the swing limit again on this step's estimate (and fresh encoders with imu+encoders),
+    // before its set-point goes out: sense() checked the last step's
+    if (limits_.need_imu) {
+      auto swing_of = [](const LoadAngles& a) {
+        return std::acos(std::clamp(std::cos(a.phi) * std::cos(a.theta), -1.0, 1.0)) * kRadToDeg;
+      };
+      double swing = swing_of(rec.estimate.load);
+      if (rec.measured.load_valid) swing = std::max(swing, swing_of(rec.measured.load));
+      if (!(swing <= limits_.swing_limit_deg)) {
+        stop_ = StopReason::kSwingLimit;
+        return;  // no set-point: the next sense() stops the flight
+      }
+    }
     rec.applied_force_N = rec.control.force_N;
     rec.attitude_rpy = Vec3(rec.attitude.roll, rec.attitude.pitch, yaw_);
     // the set-point: attitude quaternion and normalized thrust, body rates ignored
@@ -476,6 +494,7 @@ class AutopilotLink final : public LoopIo {
       }
       m_.specific_force_B = f_B;
       m_.rate_B = w_B;
+      imu_new_ = true;
       times_.imu = t;
       times_.imu_rejected = false;
     } else if (f.msgid == mv::DebugVect::kId) {
@@ -523,7 +542,7 @@ class AutopilotLink final : public LoopIo {
               rejected_imu_ = 0;
   double speedup_;
   AngleRateFilter rates_;
-  bool have_angles_ = false, load_new_ = false, have_load_stamp_ = false;
+  bool have_angles_ = false, load_new_ = false, have_load_stamp_ = false, imu_new_ = false;
   std::uint64_t load_stamp_us_ = 0, used_stamp_us_ = 0;  // the vehicle's sample stamps [us]
   bool load_stamped_ = true;  // the last sample's stamp moved on from the one before
   double load_arrival_t_ = 0.0, used_arrival_t_ = 0.0;  // their arrival on the flight clock

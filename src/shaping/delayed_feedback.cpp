@@ -30,6 +30,7 @@ bool DelayedFeedback::retune(double delay, double length, double blend_time) {
     return false;
   const std::size_t steps = delay_steps_for(delay, dt_);
   if (steps < m_ || steps + m_ + 1 > ring_.size()) return false;
+  if (fading() && blend_time > 0.0) return false;
   previous_delay_steps_ = delay_steps_;
   previous_length_ = length_;
   delay_steps_ = steps;

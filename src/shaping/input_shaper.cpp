@@ -81,6 +81,7 @@ void InputShaper::reset(const ReferenceSample& initial) {
 
 bool InputShaper::retune(const ShaperImpulses& impulses, double blend_time) {
   if (!(impulses.duration() / dt_ + 2.0 <= static_cast<double>(ring_.size()))) return false;
+  if (fading() && blend_time > 0.0) return false;
   previous_ = impulses_;
   impulses_ = impulses;
   fade_ = blend_time > 0.0 ? 0.0 : 1.0;

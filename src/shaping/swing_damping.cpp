@@ -125,6 +125,7 @@ double delay_capacity(double max_factor) { return 1.1 * std::sqrt(std::max(max_f
 
 SwingDampingGenerator::SwingDampingGenerator(const SwingDampingParams& params, double dt)
     : params_(params),
+      initial_(params),
       max_length_(params.max_retune_factor * params.tuning_length),
       mode_(params.mode),
       dt_(dt),
@@ -149,8 +150,10 @@ SwingDampingGenerator::SwingDampingGenerator(const SwingDampingParams& params, d
                          : 0.0) {}
 
 bool SwingDampingGenerator::retune(double length, double load_mass, bool blend) {
-  if (!std::isfinite(length) || !(length > 0.0) || length > max_length_ * (1.0 + 1e-9) ||
-      !std::isfinite(load_mass) || !(load_mass > 0.0))
+  // within the range the delay lines were sized for (both ways round)
+  const double min_length = initial_.tuning_length / std::max(initial_.max_retune_factor, 1.0);
+  if (!std::isfinite(length) || !(length >= min_length * (1.0 - 1e-9)) ||
+      length > max_length_ * (1.0 + 1e-9) || !std::isfinite(load_mass) || !(load_mass > 0.0))
     return false;
   SwingDampingParams p = params_;
   p.tuning_length = length;
@@ -164,10 +167,13 @@ bool SwingDampingGenerator::retune(double length, double load_mass, bool blend) 
   const ShaperType types[kShapers] = {ShaperType::kZV, ShaperType::kZVD, ShaperType::kEI};
   // all or nothing: check that every part holds the new delays first
   for (int i = 0; i < kShapers; ++i)
-    if (shaper_for(p, types[i]).duration() > shaper[i]->max_duration()) return false;
-  if (p.feedback_delay > feedback_filter_.max_delay() ||
-      p.feedback_delay > motion_filter_.max_delay())
-    return false;
+    if (shaper_for(p, types[i]).duration() > shaper[i]->max_duration() ||
+        (blend && shaper[i]->fading()))
+      return false;
+  for (const DelayedFeedback* f : {&feedback_filter_, &motion_filter_})
+    if (p.feedback_delay > f->max_delay() || p.feedback_delay < f->min_delay() ||
+        (blend && f->fading()))
+      return false;
   for (int i = 0; i < kShapers; ++i)
     if (!shaper[i]->retune(shaper_for(p, types[i]), blend_time)) return false;
   if (!feedback_filter_.retune(p.feedback_delay, p.feedback_length, blend_time) ||
@@ -175,6 +181,15 @@ bool SwingDampingGenerator::retune(double length, double load_mass, bool blend) 
     return false;
   params_ = p;
   return true;
+}
+
+void SwingDampingGenerator::restore_tuning() {
+  const ShaperType types[kShapers] = {ShaperType::kZV, ShaperType::kZVD, ShaperType::kEI};
+  for (int i = 0; i < kShapers; ++i) (void)shapers_[i].retune(shaper_for(initial_, types[i]), 0.0);
+  const double delay = effective_feedback_delay(initial_);
+  (void)feedback_filter_.retune(delay, initial_.feedback_length, 0.0);
+  (void)motion_filter_.retune(delay, initial_.feedback_length, 0.0);
+  params_ = initial_;
 }
 
 const ShaperImpulses& SwingDampingGenerator::impulses(ShaperType type) const {

@@ -64,9 +64,10 @@ void Imu::reset() {
   next_ = 0.0;
 }
 
-void Imu::measure(const ImuTruth& truth, double t, Vec3& f_B, Vec3& w_B) {
+bool Imu::measure(const ImuTruth& truth, double t, Vec3& f_B, Vec3& w_B) {
   const double eps = 1e-9 * dt_;
-  if (params_.rate <= 0.0 || t + eps >= next_) {
+  const bool sample = params_.rate <= 0.0 || t + eps >= next_;
+  if (sample) {
     // the bias walks over the time since the last sample, then the sample's white noise
     const double since = params_.rate > 0.0 ? 1.0 / params_.rate : dt_;
     const double walk = t > eps ? std::sqrt(since) : 0.0;
@@ -80,6 +81,7 @@ void Imu::measure(const ImuTruth& truth, double t, Vec3& f_B, Vec3& w_B) {
   }
   f_B = held_f_;
   w_B = held_w_;
+  return sample;
 }
 
 // ---- the suite --------------------------------------------------------------------------
@@ -121,8 +123,9 @@ const Measurement& SensorSuite::measure_imu(const ImuTruth& truth, double t) {
   if (!params_.enabled) {
     out_.specific_force_B = truth.specific_force_B;
     out_.rate_B = truth.rate_B;
+    out_.imu_new = true;
   } else if (params_.imu.enabled) {
-    imu_.measure(truth, t, out_.specific_force_B, out_.rate_B);
+    out_.imu_new = imu_.measure(truth, t, out_.specific_force_B, out_.rate_B);
   } else {
     out_.specific_force_B = out_.rate_B = Vec3::Zero();
   }
@@ -135,6 +138,7 @@ const Measurement& SensorSuite::measure(const PlantState& x, double t) {
     out_.v_N = x.v_N;
     out_.load = load_angles(x);
     out_.load_valid = true;
+    out_.load_new = true;
     out_.payload_p_N = x.p_N + length_ * x.n_N;
     out_.payload_v_N = x.v_N + length_ * x.n_dot_N;
     out_.payload_valid = length_ > 0.0;
@@ -157,8 +161,10 @@ const Measurement& SensorSuite::measure(const PlantState& x, double t) {
   // encoders: noise and quantization at their rate; rates by filtered differentiation
   const bool dropout =
       e.dropout_start >= 0.0 && t + eps >= e.dropout_start && t + eps < e.dropout_end;
+  out_.load_new = false;
   if (!dropout) {
     if (e.rate <= 0.0 || t + eps >= next_encoder_) {
+      out_.load_new = true;
       const LoadAngles a = load_angles(x);
       held_angles_ = Vec2(quantize(a.phi + e.noise * rng_.normal(), e.resolution),
                           quantize(a.theta + e.noise * rng_.normal(), e.resolution));

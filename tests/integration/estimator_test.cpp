@@ -317,3 +317,36 @@ TEST(SwingEstimator, FusesTheEncodersWhenTheyDeliver) {
 
 }  // namespace
 }  // namespace slung
+
+namespace slung {
+namespace {
+
+// A run that retuned the damping in flight, reset and run again, is the same run: reset()
+// restores the configured tuning exactly (and the estimators start over).
+TEST(SwingEstimator, AResetRunRepeatsARunThatRetuned) {
+  const Scenario s = io::load_scenario(
+      std::string(SLUNG_SOURCE_DIR) + "/scenarios/step.yaml",
+      {"estimator.type=imu", "estimator.identify=true", "controller.model.load_length=5.04",
+       "controller.model.load_mass=0.3", "damping.mode=none"});
+  Simulator sim(s);
+  auto fly_once = [&] {
+    std::vector<double> theta;
+    std::size_t retunes = 0;
+    while (!sim.done()) {
+      const StepRecord& r = sim.step();
+      theta.push_back(r.plant.n_N.x());
+      retunes = r.estimate.retunes;
+    }
+    return std::make_pair(theta, retunes);
+  };
+  const auto first = fly_once();
+  EXPECT_GE(first.second, 1u);  // it did retune
+  sim.reset();
+  EXPECT_DOUBLE_EQ(sim.damping().params().tuning_length, 5.04);
+  const auto second = fly_once();
+  EXPECT_EQ(first.first, second.first);
+  EXPECT_EQ(first.second, second.second);
+}
+
+}  // namespace
+}  // namespace slung

@@ -447,12 +447,26 @@ TEST(Generator, RetunesToAnotherCableInFlight) {
   EXPECT_NEAR(g.impulses(ShaperType::kZV).time[1], std::numbers::pi / w, 1e-12);
   EXPECT_NEAR(g.feedback_delay(), default_feedback_delay(w), 0.5 * 0.02);
   EXPECT_DOUBLE_EQ(g.params().feedback_length, 5.04);
-  // beyond what the delay lines hold (2x the configured cable), or nonsense: refused
-  EXPECT_FALSE(g.retune(8.5, 0.25));
-  EXPECT_FALSE(g.retune(std::nan(""), 0.25));
-  EXPECT_FALSE(g.retune(4.0, -1.0));
-  EXPECT_DOUBLE_EQ(g.params().tuning_length, 5.04);
-  EXPECT_TRUE(g.retune(8.4, 0.25));  // the longest it takes
+  // a second retune while the first one's cross-fade runs is refused (the fading-out
+  // tuning would jump); at once (blend false) always applies
+  EXPECT_FALSE(g.retune(4.6, 0.25));
+  EXPECT_TRUE(g.retune(4.6, 0.25, false));
+  // beyond what the delay lines hold (2x the configured cable, either way), or nonsense:
+  // refused, nothing changed
+  EXPECT_FALSE(g.retune(8.5, 0.25, false));
+  EXPECT_FALSE(g.retune(2.0, 0.25, false));
+  EXPECT_FALSE(g.retune(std::nan(""), 0.25, false));
+  EXPECT_FALSE(g.retune(4.0, -1.0, false));
+  EXPECT_DOUBLE_EQ(g.params().tuning_length, 4.6);
+  EXPECT_TRUE(g.retune(8.4, 0.25, false));  // the longest it takes
+  EXPECT_TRUE(g.retune(2.1, 0.25, false));  // the shortest
+  // and back to the tuning it was built with, exactly
+  g.restore_tuning();
+  EXPECT_DOUBLE_EQ(g.params().omega_n, p.omega_n);
+  EXPECT_DOUBLE_EQ(g.params().feedback_delay, p.feedback_delay);
+  EXPECT_DOUBLE_EQ(g.impulses(ShaperType::kZV).time[1],
+                   design_shaper(ShaperType::kZV, p.omega_n, p.zeta).time[1]);
+  EXPECT_NEAR(g.feedback_delay(), p.feedback_delay, 0.5 * 0.02);
 
   const double blended = worst_retune_defect(true);
   const double abrupt = worst_retune_defect(false);

@@ -123,6 +123,8 @@ class SwingEstimator {
   /// correction) while true; they are identified only while false and params.identify.
   void hold_parameters(bool held) { held_ = held; }
   bool parameters_held() const { return held_ || !p_.identify; }
+  /// A step without a new IMU sample: the prediction on the last one (held), no correction.
+  void predict(const Vec3& specific_force_B, const Vec3& attitude_rpy, double dt);
   /// Fuse a measurement of the load angles (encoders) of 1-sigma noise [rad], after
   /// update(): a correction of n_h. A non-finite angle is skipped.
   void correct_angles(const LoadAngles& measured, double noise);
@@ -145,6 +147,7 @@ class SwingEstimator {
   std::size_t skipped() const { return skipped_; }
 
  private:
+  void step(const Vec3& f_B, const Vec3& rpy, double dt, double thrust_N, bool correct_now);
   SwingState derivative(const SwingState& x, const Vec3& s) const;
   // s plus the load's modelled drag per unit mass (the pendulum's effective gravity)
   Vec3 effective_gravity(const SwingState& x, const Vec3& s) const;

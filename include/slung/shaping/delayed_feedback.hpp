@@ -39,8 +39,12 @@ class DelayedFeedback {
 
   /// A new delay [s] and cable length [m] in flight (a retuned swing), cross-faded from the
   /// old ones over blend_time [s] (smoothstep; 0 = at once). False, and nothing changed, if
-  /// the delay is beyond what the ring holds.
+  /// the delay is beyond what the ring holds or shorter than the derivative fit's half
+  /// window, or while an earlier cross-fade runs (unless blend_time is 0).
   bool retune(double delay, double length, double blend_time);
+  bool fading() const { return fade_ < 1.0; }
+  /// The shortest delay retune() accepts [s].
+  double min_delay() const { return (static_cast<double>(m_) - 0.5) * dt_; }
 
   /// Fill the angle history with constant angles (the load as it hangs at the start).
   void reset(double phi, double theta);

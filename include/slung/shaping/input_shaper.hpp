@@ -58,8 +58,11 @@ class InputShaper {
 
   /// New impulses in flight (a retuned swing frequency), cross-faded from the old ones over
   /// blend_time [s] (smoothstep; 0 = at once). The history is kept. False, and nothing
-  /// changed, if they last longer than the ring holds.
+  /// changed, if they last longer than the ring holds, or while an earlier cross-fade runs
+  /// (unless blend_time is 0: at once always applies).
   bool retune(const ShaperImpulses& impulses, double blend_time);
+  /// A retune's cross-fade is under way.
+  bool fading() const { return fade_ < 1.0; }
 
   /// Fill the history with a reference at rest (or any constant sample).
   void reset(const ReferenceSample& initial);

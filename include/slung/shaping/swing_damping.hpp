@@ -114,6 +114,8 @@ class SwingDampingGenerator {
   /// changed, for a length outside (0, max_retune_factor * the configured one] or a
   /// non-finite value.
   bool retune(double length, double load_mass, bool blend = true);
+  /// Back to the tuning it was built with, exactly (at once).
+  void restore_tuning();
 
   /// Whether the load angles are measured now. While they are not (a sensor dropout) the
   /// delayed feedback fades out over switch_time, and back in once they return.
@@ -140,7 +142,8 @@ class SwingDampingGenerator {
 
   static constexpr int kShapers = 3;  // ZV, ZVD, EI
   SwingDampingParams params_;
-  double max_length_;  // what the delay lines hold
+  SwingDampingParams initial_;  // as built (restore_tuning())
+  double max_length_;           // what the delay lines hold
   DampingMode mode_;
   double dt_;
   InputShaper shapers_[kShapers];

@@ -88,8 +88,9 @@ class Imu {
  public:
   Imu(const ImuParams& params, double dt, std::uint64_t seed);
   void reset();
-  /// One control step at time t [s]: sample the truth if due and return what it reports.
-  void measure(const ImuTruth& truth, double t, Vec3& specific_force_B, Vec3& rate_B);
+  /// One control step at time t [s]: sample the truth if due and return what it reports;
+  /// true if it sampled (false: the last sample held).
+  bool measure(const ImuTruth& truth, double t, Vec3& specific_force_B, Vec3& rate_B);
   const Vec3& accel_bias() const { return accel_bias_; }
   const Vec3& gyro_bias() const { return gyro_bias_; }
 

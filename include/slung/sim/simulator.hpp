@@ -30,6 +30,9 @@ struct StepRecord : FlightCommand {
   Vec3 applied_force_N = Vec3::Zero();  ///< force the plant receives at t_k [N] (F, or the thrust)
   Vec3 attitude_rpy = Vec3::Zero();     ///< actual roll, pitch, yaw at t_k [rad]
   Vec3 wind_force_N = Vec3::Zero();     ///< total wind force on the UAV at t_k [N]
+  /// plant and load are the truth (simulation); false in flight, where they are what the
+  /// vehicle reports (and the estimate), so that no metric compares the estimate to itself
+  bool has_truth = true;
 };
 
 /// The plant side of a closed loop.
@@ -110,6 +113,7 @@ class ClosedLoop {
   void reset() {
     k_ = 0;
     stopped_ = false;
+    record_ = StepRecord{};  // nothing of the last run (its estimate) carries over
   }
   /// True once the record at t = steps * control_period has been produced, or the plant side
   /// stopped.
