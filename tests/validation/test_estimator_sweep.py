@@ -15,7 +15,7 @@ the worst run measured (seed 13) and far below that:
 
     scenario        error RMS: median / p95 / max   error max: median / p95 / max
     step_flight     1.05 / 2.25 / 3.88 deg           4.75 / 8.90 / 13.09 deg
-    figure8_flight  0.50 / 0.72 / 0.89 deg           1.63 / 2.53 / 3.66 deg
+    figure8_flight  0.51 / 0.71 / 1.06 deg           1.66 / 2.61 / 3.62 deg
 
 The largest errors are in the step's first swing (up to 40 deg) with a light payload and
 the cable 20 % longer than believed: the filter believes the configured cable and payload

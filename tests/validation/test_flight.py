@@ -100,7 +100,7 @@ class Flight(unittest.TestCase):
         # then the estimate's (it has no truth), the in-process run's the truth's; with the
         # link's extra period of latency and float32 the damped step agrees with the
         # in-process run on the estimate to 15 % on tracking, 10 % on the swing (measured:
-        # tracking 0.0308 m both, swing peak 10.27 against 9.97 deg, RMS 2.10 against 2.11)
+        # tracking 0.0308 m both, swing peak 10.28 against 9.97 deg, RMS 2.10 against 2.11)
         scenario = os.path.join(ROOT, "scenarios", "step.yaml")
         sets = ("--set", "estimator.type=imu", "--set", "damping.mode=zv+df+sigmoid")
         port = free_port()
