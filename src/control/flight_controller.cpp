@@ -39,7 +39,11 @@ FlightController::FlightController(const FlightControllerConfig& config,
     loop.identify = false;
     loop.use_thrust = false;
     estimator_.emplace(loop);
-    if (config_.estimator.filter.identify) identifier_.emplace(config_.estimator.filter);
+    if (config_.estimator.filter.identify) {
+      SwingEstimatorParams id = config_.estimator.filter;
+      id.bias_walk = config_.estimator.identify_bias_walk;
+      identifier_.emplace(id);
+    }
   }
   reset();
 }

@@ -8,7 +8,6 @@
 namespace slung {
 namespace {
 
-using Jacobian3 = Eigen::Matrix<double, 3, kSwingStates>;
 using Jacobian2 = Eigen::Matrix<double, 2, kSwingStates>;
 
 // n_z of a state, kept away from 0 (the estimator is for loads below the UAV)
@@ -23,6 +22,20 @@ Vec3 direction(const SwingState& x) { return Vec3(x(0), x(1), nz_of(x)); }
 Vec3 direction_rate(const SwingState& x) {
   const double nz = nz_of(x);
   return Vec3(x(2), x(3), -(x(0) * x(2) + x(1) * x(3)) / nz);
+}
+
+// the Jacobian of f at x by central differences (steps relative to the state's size)
+template <int Rows, typename F>
+Eigen::Matrix<double, Rows, kSwingStates> central_jacobian(const F& f, const SwingState& x) {
+  Eigen::Matrix<double, Rows, kSwingStates> J;
+  for (int j = 0; j < kSwingStates; ++j) {
+    const double h = 1e-6 * std::max(1.0, std::abs(x(j)));
+    SwingState xp = x, xm = x;
+    xp(j) += h;
+    xm(j) -= h;
+    J.col(j) = (f(xp) - f(xm)) / (2.0 * h);
+  }
+  return J;
 }
 
 }  // namespace
@@ -132,8 +145,10 @@ bool SwingEstimator::correct(SwingState& x, SwingCovariance& P,
   const double det = S.determinant();
   if (!std::isfinite(det) || det <= 1e-300) return false;
   Eigen::Matrix<double, kSwingStates, Rows> K = P * H.transpose() * S.inverse();
-  if (parameters_held())
-    K.template bottomRows<2>().setZero();  // L and mu considered, not corrected
+  // mu is never corrected by the swing (at hover it is ambiguous with the swing's amplitude,
+  // and it drifted to its bound); L only while identifying: considered, not corrected
+  K.row(7).setZero();
+  if (parameters_held()) K.row(6).setZero();
   SwingState xc = x + K * y;
   // the identified values stay in their stated range around the configured ones
   xc(6) = std::clamp(xc(6), p_.min_fraction * p_.load_length, p_.max_fraction * p_.load_length);
@@ -173,14 +188,7 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
     const SwingState k4 = derivative(x0 + dt * k3, s);
     return SwingState(x0 + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4));
   };
-  SwingCovariance F;
-  for (int j = 0; j < kSwingStates; ++j) {
-    const double h = 1e-6 * std::max(1.0, std::abs(x_(j)));
-    SwingState xp = x_, xm = x_;
-    xp(j) += h;
-    xm(j) -= h;
-    F.col(j) = (rk4(xp) - rk4(xm)) / (2.0 * h);
-  }
+  const SwingCovariance F = central_jacobian<kSwingStates>(rk4, x_);
   SwingState x = rk4(x_);
   SwingCovariance Q = SwingCovariance::Zero();
   // white acceleration on u (and the accelerometer's noise through s / L), a walk on b
@@ -206,30 +214,40 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
     return;
   }
 
-  // correct with the accelerometer's body x and y (and z against the thrust)
-  Jacobian3 H;
-  for (int j = 0; j < kSwingStates; ++j) {
-    const double h = 1e-6 * std::max(1.0, std::abs(x(j)));
-    SwingState xp = x, xm = x;
-    xp(j) += h;
-    xm(j) -= h;
-    H.col(j) = (measurement(xp, s, R_NB) - measurement(xm, s, R_NB)) / (2.0 * h);
-  }
-  Vec3 y = f_B - measurement(x, s, R_NB);
+  // correct with the accelerometer's body x and y
+  const Jacobian2 H = central_jacobian<2>(
+      [&](const SwingState& xs) { return Vec2(measurement(xs, s, R_NB).head<2>()); }, x);
+  const Vec2 y = f_B.head<2>() - measurement(x, s, R_NB).head<2>();
+  const Mat2 R = Mat2::Identity() * (p_.accel_noise * p_.accel_noise);
+  if (!correct<2>(x, P, y, H, R)) ++skipped_;
+
+  // the payload's weight from the static tension: the cable's pull along the vertical is
+  // T n_z = m_c f_N,z + thrust (R_NB e_z)_z (the wind's vertical force neglected), and
+  // T = m_L (n . s + L |n'|^2), so each sample gives mu; a scalar Kalman update of mu alone
+  // (its cross-covariances dropped: the swing states never learn from it)
   const bool thrust_known =
       p_.use_thrust && std::isfinite(thrust_N) && thrust_N > 0.0 && thrust_N < 1e6;
-  bool applied = false;
-  if (thrust_known) {
-    y.z() += thrust_N / p_.vehicle_mass;  // body z reads -thrust / m_c as well
-    Mat3 R = Mat3::Zero();
-    R.diagonal() << p_.accel_noise * p_.accel_noise, p_.accel_noise * p_.accel_noise,
-        p_.thrust_noise * p_.thrust_noise + p_.accel_noise * p_.accel_noise;
-    applied = correct<3>(x, P, y, H, R);
-  } else {
-    const Mat2 R = Mat2::Identity() * (p_.accel_noise * p_.accel_noise);
-    applied = correct<2>(x, P, Vec2(y.head<2>()), Jacobian2(H.topRows<2>()), R);
+  if (thrust_known && !parameters_held() && admissible(x)) {
+    const Vec3 f_N = R_NB * f_B;
+    const Vec3 n = direction(x), nd = direction_rate(x);
+    const double per_mass = n.z() * (n.dot(effective_gravity(x, s)) + x(6) * nd.squaredNorm());
+    if (per_mass > 0.5 * p_.gravity) {
+      const double mu_obs =
+          (p_.vehicle_mass * f_N.z() + thrust_N * R_NB(2, 2)) / (p_.vehicle_mass * per_mass);
+      const double r = std::pow(p_.thrust_noise / p_.gravity, 2.0);
+      const double k = P(7, 7) / (P(7, 7) + r);
+      const double mu0 = p_.load_mass / p_.vehicle_mass;
+      const double mu = std::clamp(x(7) + k * (mu_obs - x(7)), p_.min_fraction * mu0,
+                                   p_.max_fraction * mu0);
+      if (std::isfinite(mu)) {
+        x(7) = mu;
+        const double p77 = (1.0 - k) * P(7, 7);
+        P.row(7).setZero();
+        P.col(7).setZero();
+        P(7, 7) = p77;
+      }
+    }
   }
-  if (!applied) ++skipped_;
   if (admissible(x) && P.allFinite()) {
     x_ = x;
     P_ = P;

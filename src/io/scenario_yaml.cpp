@@ -1047,6 +1047,11 @@ void sensor_fields(std::vector<Field>& v) {
                      "Swing estimator: identify L and m_L only while the swing's amplitude "
                      "exceeds this",
                      [](Spec& s) -> double& { return s.s.sensors.estimator.identify_amplitude; }));
+  v.push_back(scalar(
+      "estimator.identify_bias_walk", "m/s^2/sqrt(s)", non_negative(),
+      "Swing estimator: the identifier's random walk of the disturbance on the UAV (slower "
+      "than estimator.bias_walk, so that the wind cannot take up the swing's pull)",
+      [](Spec& s) -> double& { return s.s.sensors.estimator.identify_bias_walk; }));
   v.push_back(
       scalar("estimator.parameter_walk", "1/sqrt(s)", non_negative(),
              "Swing estimator: random walk of the identified L and m_L, a fraction of "

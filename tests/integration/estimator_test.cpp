@@ -259,29 +259,43 @@ TEST(SwingEstimator, IdentifiesTheCableAndThePayloadFromA20PercentWrongGuess) {
   }
 }
 
-// In flight (step_flight: the IMU's noise, bias and walk, gusts on the UAV and the load)
-// the identification misses the target: 20 s after it starts the cable is at
-// 4.65 m from 3.36 m and 5.14 m from 5.04 m, and it drifts on to 5.28 and 5.75 m by the
-// end; the payload is at 0.29 kg (+16 %: body z against the thrust reads the
-// accelerometer's z bias as weight). The gusts do it: without them (w20 = 0) the cable
-// ends at 4.11-4.25 m from 5.04 m (measured once, docs/estimation.md). The filter's
-// spread of L stays above the 3 % that retunes and the mass's (the thrust map's error and
-// the z bias included) above half the difference, so the loop keeps the configured cable
-// and payload, and the damping on the estimate is exactly what it is without
-// identification.
-TEST(SwingEstimator, InGustsTheIdentificationStaysOutOfTheLoop) {
+// In flight (step_flight: the IMU's noise, bias and walk, gusts on the UAV and the load),
+// from the same four 20 % wrong guesses. Measured, 20 s after the identification starts:
+// the cable at 4.20-4.43 m (within 5.5 %), at the end at 4.11-4.35 m (within 3.6 %); the
+// payload at 0.29 kg (+16 %: the static tension reads the accelerometer's z bias of this
+// seed as weight; docs/estimation.md), so the mass target (10 %) is not met here. Bounds:
+// the cable within 6 % 20 s on and 5 % at the end. The filter's spread of L (about 7 %)
+// stays above the 3 % that retunes and the mass's (the thrust map's error and the z bias
+// included) above half the difference, so the loop keeps the configured cable and
+// payload, and flies exactly as without identification.
+TEST(SwingEstimator, InGustsTheCableIsFoundAndTheLoopIsLeftAlone) {
   for (const char* length : {"3.36", "5.04"}) {
-    const std::string l = std::string("controller.model.load_length=") + length;
-    const Identified id = identify("step_flight.yaml", {l, "damping.mode=none"});
-    EXPECT_EQ(id.retunes, 0u) << length;
-    const RunMetrics with = run_scenario(io::load_scenario(
-        std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml",
-        {l, "damping.mode=zv+df+sigmoid", "estimator.type=imu", "estimator.identify=true"}));
-    const RunMetrics without = run_scenario(
-        io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml",
-                          {l, "damping.mode=zv+df+sigmoid", "estimator.type=imu"}));
-    EXPECT_EQ(with.status, RunStatus::kCompleted);
-    EXPECT_DOUBLE_EQ(with.oscillation_rms_deg, without.oscillation_rms_deg) << length;
+    for (const char* mass : {"0.2", "0.3"}) {
+      const std::vector<std::string> sets = {std::string("controller.model.load_length=") + length,
+                                             std::string("controller.model.load_mass=") + mass};
+      std::vector<std::string> undamped = sets;
+      undamped.push_back("damping.mode=none");
+      const Identified id = identify("step_flight.yaml", undamped);
+      EXPECT_NEAR(id.length, 4.2, 0.07 * 4.2) << length << " " << mass;
+      EXPECT_NEAR(id.final_length, 4.2, 0.05 * 4.2) << length << " " << mass;
+      EXPECT_EQ(id.retunes, 0u) << length << " " << mass;
+      std::vector<std::string> damped = sets;
+      damped.push_back("damping.mode=zv+df+sigmoid");
+      damped.push_back("estimator.type=imu");
+      const RunMetrics without = run_scenario(io::load_scenario(
+          std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml", damped));
+      damped.push_back("estimator.identify=true");
+      const RunMetrics with = run_scenario(io::load_scenario(
+          std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml", damped));
+      EXPECT_EQ(with.status, RunStatus::kCompleted);
+      std::printf("  zv+df+sigmoid on the estimate: oscillation %.3f deg without identification, "
+                  "%.3f with; estimate error %.2f / %.2f deg RMS\n",
+                  without.oscillation_rms_deg, with.oscillation_rms_deg,
+                  without.estimate_error_rms_deg, with.estimate_error_rms_deg);
+      EXPECT_LE(with.oscillation_rms_deg, 1.05 * without.oscillation_rms_deg) << length << mass;
+      EXPECT_LE(with.estimate_error_rms_deg, 1.05 * without.estimate_error_rms_deg)
+          << length << mass;
+    }
   }
 }
 

@@ -284,7 +284,11 @@ class Flight(unittest.TestCase):
 
     def test_the_loop_does_not_allocate(self):
         # under valgrind, real time: a 1 s and a 3 s flight make the same number of heap
-        # allocations (all in set-up), so the 50 Hz loop allocates nothing; and no memory errors
+        # allocations (all in set-up), so the 50 Hz loop allocates nothing; and no memory errors.
+        # Within 2: the outputs written after the loop (fly.json's jitter and timing numbers)
+        # differ in their digits from run to run, and a string's growth may take one more
+        # allocation (seen: 5543 against 5544); a loop that allocated would add at least one
+        # per step, 100 more in the longer flight
         import re
         import shutil
         valgrind = shutil.which("valgrind")
@@ -302,7 +306,7 @@ class Flight(unittest.TestCase):
                                 os.path.join(self.tmp, "vg" + duration)], capture_output=True, text=True, timeout=300)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
             counts.append(int(re.search(r"total heap usage: ([\d,]+) allocs", r.stderr).group(1).replace(",", "")))
-        self.assertEqual(counts[0], counts[1], counts)
+        self.assertLessEqual(abs(counts[0] - counts[1]), 2, counts)
 
     def test_bad_addresses(self):
         scenario = os.path.join(ROOT, "scenarios", "step.yaml")

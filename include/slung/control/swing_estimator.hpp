@@ -91,13 +91,17 @@ struct LoadEstimatorConfig {
   /// the identified payload mass is trusted by the loop's filter below this 1-sigma (a
   /// fraction of it, systematic errors included) once it differs significantly
   double mass_sigma = 0.25;
-  double mass_significance = 2.0;  ///< ... by more than this many of its 1-sigma
+  double mass_significance = 3.0;  ///< ... by more than this many of its 1-sigma
   /// identify only while the nominal reference is at rest (|dr| below this [m/s]): in
   /// motion the load's drag and the manoeuvre's forced response bias L
   double identify_speed = 0.05;
   /// ... and while the swing's amplitude sqrt(|n_h|^2 + |n_h'|^2 / w^2) exceeds this [rad]:
   /// a small swing carries too little of the pendulum's frequency against the gusts
   double identify_amplitude = 0.05;
+  /// the identifier's random walk of b [m/s^2/sqrt(s)]: slower than the loop's filter's, so
+  /// that the wind's force cannot take up part of the swing's pull (which biased L long in
+  /// gusts)
+  double identify_bias_walk = 0.05;
 };
 
 inline constexpr int kSwingStates = 8;
