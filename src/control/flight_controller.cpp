@@ -56,6 +56,8 @@ void FlightController::reset() {
   route_.reset();
   retunes_ = 0;
   previous_thrust_N_ = 0.0;
+  mass_followed_ = false;
+  mass_target_ = config_.model.load.mass;
   if (estimator_) estimator_->reset();  // it knows nothing of the initial swing
   if (identifier_) identifier_->reset();
   ControllerInput initial;
@@ -157,7 +159,14 @@ void FlightController::estimate_load(Measurement& m) {
     const bool mass_trusted =
         e.load_mass_sigma < ec.mass_sigma * e.load_mass &&
         std::abs(e.load_mass - est.load_mass()) > ec.mass_significance * e.load_mass_sigma;
-    const double mass = mass_trusted ? e.load_mass : est.load_mass();
+    // once trusted, the identified mass is followed from then on; the loop's filter moves
+    // to it with a 1 s time constant, as a jump in the pull it expects was measured to throw
+    // its angles off by up to 17 deg for a second (heavy payloads in the 200-run sweep)
+    if (mass_trusted) mass_followed_ = true;
+    if (mass_followed_) mass_target_ = e.load_mass;
+    const double step = std::min(1.0, config_.control_period / 1.0);
+    const double mass = mass_followed_ ? est.load_mass() + step * (mass_target_ - est.load_mass())
+                                       : est.load_mass();
     // the cable once trusted and different from the one flown on: the damping retunes to
     // it, and only if it did (or is not to) the loop's filter believes it, so that the two
     // never disagree
@@ -166,7 +175,7 @@ void FlightController::estimate_load(Measurement& m) {
       const bool retuned = ec.retune_damping && damping_.retune(e.length, mass);
       if (retuned) ++retunes_;
       if (retuned || !ec.retune_damping) est.set_model(e.length, mass);
-    } else if (mass_trusted) {
+    } else if (mass_followed_ && std::abs(mass - est.load_mass()) > 1e-6 * mass) {
       est.set_model(est.length(), mass);
     }
   }

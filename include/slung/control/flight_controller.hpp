@@ -115,6 +115,8 @@ class FlightController {
   std::optional<SwingEstimator> identifier_;
   double previous_thrust_N_ = 0.0;  // the thrust commanded over the step the IMU measured
   std::size_t retunes_ = 0;
+  bool mass_followed_ = false;  // the identified mass was trusted once: followed since
+  double mass_target_ = 0.0;
   FlightCommand command_;
 };
 
