@@ -354,19 +354,21 @@ int cmd_sweep(slung::campaign::CampaignRequest request) {
 constexpr const char* kFlyFooter =
     R"(Flies the scenario's mission with the same controller, reference model and swing damping
 as `slung run`, in real time at simulation.control_rate on a monotonic clock:
-  in:  LOCAL_POSITION_NED (position, velocity), ATTITUDE (yaw), DEBUG_VECT "LOAD_ANG"
-       (x = phi_L, y = theta_L [rad]; rates by filtered differentiation)
+  in:  LOCAL_POSITION_NED (position, velocity), ATTITUDE (roll, pitch, yaw), DEBUG_VECT
+       "LOAD_ANG" (x = phi_L, y = theta_L [rad]; rates by filtered differentiation); with
+       --set estimator.type=imu, HIGHRES_IMU in place of LOAD_ANG (the swing estimated from
+       the IMU, docs/estimation.md; imu+encoders reads both)
   out: SET_ATTITUDE_TARGET (attitude quaternion + normalized thrust, body rates ignored:
        type_mask 0x07) every control step, HEARTBEAT (as a GCS) at 1 Hz
 Safety: the vehicle is the system whose HEARTBEAT comes first; frames from any other
 system, component or address are ignored, and set-points are addressed to it. Every sample
 is checked before use (finite; |p| <= 10 km, |v| <= 100 m/s, no position jump beyond
-100 m/s x dt + 5 m; load angles below 90 deg); a bad sample is dropped and counted.
-Refuses to start unless a HEARTBEAT reports --mode-number (ArduCopter GUIDED = 4) with
-state and load angles arriving, and the vehicle is within 2 m of
-simulation.initial.position. Stops commanding (handing control back to the autopilot's
-own timeout behaviour) when position/attitude or load-angle data are older than
---link-timeout (reason: link lost, or bad data when samples kept arriving but were
+100 m/s x dt + 5 m; load angles below 90 deg; IMU within 16 g and 2000 deg/s); a bad
+sample is dropped and counted. Refuses to start unless a HEARTBEAT reports --mode-number
+(ArduCopter GUIDED = 4) with state and load angles (or IMU) arriving, and the vehicle is
+within 2 m of simulation.initial.position. Stops commanding (handing control back to the
+autopilot's own timeout behaviour) when position/attitude or load-angle (IMU) data are
+older than --link-timeout (reason: link lost, or bad data when samples kept arriving but were
 rejected), when the vehicle's HEARTBEAT is older than flight.heartbeat_timeout or reports
 another mode, when the swing exceeds --swing-limit-deg, when the run loop sees divergence,
 or on SIGINT, SIGTERM, SIGHUP or SIGQUIT. Writes DIR/log.csv (the columns of `slung run`),
