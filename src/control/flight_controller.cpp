@@ -1,5 +1,7 @@
 #include "slung/control/flight_controller.hpp"
 
+#include "slung/model/attitude.hpp"
+
 namespace slung {
 
 std::unique_ptr<Controller> make_controller(const FlightControllerConfig& c) {
@@ -60,6 +62,7 @@ void FlightController::reset() {
   mass_target_ = config_.model.load.mass;
   if (estimator_) estimator_->reset();  // it knows nothing of the initial swing
   if (identifier_) identifier_->reset();
+  vertical_.reset();
   ControllerInput initial;
   initial.eta << config_.initial_position_N, load.phi, load.theta;
   initial.nu << Vec3::Zero(), load.phi_dot, load.theta_dot;
@@ -140,6 +143,13 @@ void FlightController::estimate_load(Measurement& m) {
         std::sqrt(x.head<2>().squaredNorm() + x.segment<2>(2).squaredNorm() / w2);
     identifier_->hold_parameters(
         !(command_.nominal.dr.norm() < ec.identify_speed && amplitude > ec.identify_amplitude));
+    // the vertical channel: the accelerometer's vertical bias from the GNSS/INS velocity
+    if (m.imu_valid && m.imu_new) {
+      const Mat3 R_NB = quaternion_zyx(m.attitude_rpy.x(), m.attitude_rpy.y(), m.attitude_rpy.z())
+                            .toRotationMatrix();
+      vertical_.update((R_NB * m.specific_force_B).z(), m.v_N.z(), config_.model.gravity, dt);
+      identifier_->set_vertical_bias(vertical_.bias(), vertical_.bias_sigma());
+    }
     imu_step(*identifier_, previous_thrust_N_);
     if (fuse) identifier_->correct_angles(m.load, ec.encoder_noise);
     e.identifying = m.imu_valid && !identifier_->parameters_held();

@@ -40,6 +40,54 @@ Eigen::Matrix<double, Rows, kSwingStates> central_jacobian(const F& f, const Swi
 
 }  // namespace
 
+VerticalBiasEstimator::VerticalBiasEstimator(double velocity_noise, double bias_walk,
+                                             double initial_bias)
+    : r_(velocity_noise * velocity_noise), q_(bias_walk * bias_walk), initial_(initial_bias) {
+  reset();
+}
+
+void VerticalBiasEstimator::reset(double v_z) {
+  x_ << v_z, 0.0;
+  P_ << r_, 0.0, 0.0, initial_ * initial_;
+  started_ = false;
+}
+
+void VerticalBiasEstimator::update(double f_Nz, double v_z, double gravity, double dt) {
+  if (!std::isfinite(f_Nz) || !std::isfinite(v_z) || !std::isfinite(gravity) || !(dt > 0.0) ||
+      dt > 1.0)
+    return;
+  if (!started_) {  // the first velocity starts the channel
+    x_(0) = v_z;
+    started_ = true;
+    return;
+  }
+  // predict: v_z += (f_Nz + g - b) dt; F = [1 -dt; 0 1]
+  x_(0) += (f_Nz + gravity - x_(1)) * dt;
+  Mat2 F;
+  F << 1.0, -dt, 0.0, 1.0;
+  Mat2 P = F * P_ * F.transpose();
+  P(1, 1) += q_ * dt;
+  // correct with the measured v_z
+  const double s = P(0, 0) + r_;
+  if (!(s > 0.0)) return;
+  const Vec2 k = P.col(0) / s;
+  const double y = v_z - x_(0);
+  const Vec2 x = x_ + k * y;
+  Mat2 Pc = P - k * P.row(0);
+  Pc = 0.5 * (Pc + Pc.transpose());
+  if (x.allFinite() && Pc.allFinite() && std::abs(x(1)) < 5.0) {
+    x_ = x;
+    P_ = Pc;
+  }
+}
+
+void SwingEstimator::set_vertical_bias(double bias, double sigma) {
+  if (std::isfinite(bias) && std::isfinite(sigma) && sigma >= 0.0) {
+    vertical_bias_ = bias;
+    vertical_bias_sigma_ = sigma;
+  }
+}
+
 const char* to_string(LoadAngleSource source) {
   switch (source) {
     case LoadAngleSource::kImu:
@@ -228,7 +276,8 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
   const bool thrust_known =
       p_.use_thrust && std::isfinite(thrust_N) && thrust_N > 0.0 && thrust_N < 1e6;
   if (thrust_known && !parameters_held() && admissible(x)) {
-    const Vec3 f_N = R_NB * f_B;
+    Vec3 f_N = R_NB * f_B;
+    if (vertical_bias_sigma_ >= 0.0) f_N.z() -= vertical_bias_;  // the INS's vertical bias
     const Vec3 n = direction(x), nd = direction_rate(x);
     const double per_mass = n.z() * (n.dot(effective_gravity(x, s)) + x(6) * nd.squaredNorm());
     if (per_mass > 0.5 * p_.gravity) {
@@ -237,8 +286,8 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
       const double r = std::pow(p_.thrust_noise / p_.gravity, 2.0);
       const double k = P(7, 7) / (P(7, 7) + r);
       const double mu0 = p_.load_mass / p_.vehicle_mass;
-      const double mu = std::clamp(x(7) + k * (mu_obs - x(7)), p_.min_fraction * mu0,
-                                   p_.max_fraction * mu0);
+      const double mu =
+          std::clamp(x(7) + k * (mu_obs - x(7)), p_.min_fraction * mu0, p_.max_fraction * mu0);
       if (std::isfinite(mu)) {
         x(7) = mu;
         const double p77 = (1.0 - k) * P(7, 7);
@@ -303,7 +352,8 @@ double SwingEstimator::load_mass_sigma() const {
   // the static tension reads the thrust map's error and the z bias as weight
   const double total = p_.vehicle_mass + load_mass();
   const double map = p_.thrust_map_error * total;
-  const double bias = p_.accel_bias * p_.vehicle_mass / p_.gravity;
+  const double z_bias = vertical_bias_sigma_ >= 0.0 ? vertical_bias_sigma_ : p_.accel_bias;
+  const double bias = z_bias * p_.vehicle_mass / p_.gravity;
   return std::sqrt(filter * filter + map * map + bias * bias);
 }
 

@@ -11,6 +11,7 @@
 #include "slung/control/swing_estimator.hpp"
 #include "slung/core/math.hpp"
 #include "slung/io/scenario_yaml.hpp"
+#include "slung/model/wind.hpp"
 #include "slung/sim/simulator.hpp"
 
 namespace slung {
@@ -261,10 +262,10 @@ TEST(SwingEstimator, IdentifiesTheCableAndThePayloadFromA20PercentWrongGuess) {
 
 // In flight (step_flight: the IMU's noise, bias and walk, gusts on the UAV and the load),
 // from the same four 20 % wrong guesses. Measured, 20 s after the identification starts:
-// the cable at 4.18-4.45 m (within 6.0 %), at the end at 4.11-4.32 m (within 2.8 %); the
-// payload at 0.29-0.30 kg (+16-18 %: the static tension reads the accelerometer's z bias
-// of this seed as weight; docs/estimation.md), so the mass target (10 %) is not met here.
-// Bounds: the cable within 7 % 20 s on and 5 % at the end. The filter's spread of L (7 %)
+// the cable at 4.23-4.41 m (within 5.1 %), at the end at 4.16-4.33 m (within 3.0 %); the
+// payload at 0.262-0.266 kg (+5-6 %, with the accelerometer's vertical bias taken out by
+// the vertical channel; without it, 0.29-0.30 kg). Bounds: the cable within 6 % 20 s on and
+// 5 % at the end, the payload within 10 % (the issue's). The filter's spread of L (7 %)
 // stays above the 3 % that retunes and the mass's (the thrust map's error and the z bias
 // included) above half the difference, so the loop keeps the configured cable and
 // payload, and flies exactly as without identification.
@@ -276,8 +277,9 @@ TEST(SwingEstimator, InGustsTheCableIsFoundAndTheLoopIsLeftAlone) {
       std::vector<std::string> undamped = sets;
       undamped.push_back("damping.mode=none");
       const Identified id = identify("step_flight.yaml", undamped);
-      EXPECT_NEAR(id.length, 4.2, 0.07 * 4.2) << length << " " << mass;
+      EXPECT_NEAR(id.length, 4.2, 0.06 * 4.2) << length << " " << mass;
       EXPECT_NEAR(id.final_length, 4.2, 0.05 * 4.2) << length << " " << mass;
+      EXPECT_NEAR(id.load_mass, 0.25, 0.1 * 0.25) << length << " " << mass;
       EXPECT_EQ(id.retunes, 0u) << length << " " << mass;
       std::vector<std::string> damped = sets;
       damped.push_back("damping.mode=zv+df+sigmoid");
@@ -361,6 +363,30 @@ TEST(SwingEstimator, AResetRunRepeatsARunThatRetuned) {
   const auto second = fly_once();
   EXPECT_EQ(first.first, second.first);
   EXPECT_EQ(first.second, second.second);
+}
+
+}  // namespace
+}  // namespace slung
+
+namespace slung {
+namespace {
+
+// The vertical channel against an analytic case: at rest (v_z = 0, measured with 0.02 m/s
+// of noise) an accelerometer reading f_N,z = -g + 0.13 carries a bias of 0.13 m/s^2; after
+// 20 s the estimate holds it within 3 sigma, and its sigma is below 0.01 m/s^2 (a fit of a
+// slope over 20 s of 0.02 m/s noise at 50 Hz: about 0.02 sqrt(12 / (1000 * 20^2)) = 0.0035).
+// Non-finite input is skipped.
+TEST(VerticalBias, FindsAConstantBiasFromTheVelocity) {
+  VerticalBiasEstimator v(0.02, 0.002, 0.1);
+  NormalRandom rng(3);
+  for (int k = 0; k < 1000; ++k) v.update(-9.81 + 0.13, 0.02 * rng.normal(), 9.81, 0.02);
+  std::printf("vertical bias: %.4f +- %.4f m/s^2 (truth 0.13)\n", v.bias(), v.bias_sigma());
+  EXPECT_NEAR(v.bias(), 0.13, 3.0 * v.bias_sigma());
+  EXPECT_LT(v.bias_sigma(), 0.01);
+  const double before = v.bias();
+  v.update(std::nan(""), 0.0, 9.81, 0.02);
+  v.update(-9.81, std::numeric_limits<double>::infinity(), 9.81, 0.02);
+  EXPECT_EQ(v.bias(), before);
 }
 
 }  // namespace

@@ -14,8 +14,8 @@ state (|n_h| -> 1, an error of tens of degrees held) or to NaN; the bounds below
 the worst run measured (seed 13) and far below that:
 
     scenario        error RMS: median / p95 / max   error max: median / p95 / max
-    step_flight     1.10 / 2.47 / 4.01 deg           4.74 / 8.90 / 13.09 deg
-    figure8_flight  0.51 / 0.86 / 1.31 deg           1.65 / 2.83 / 3.91 deg
+    step_flight     1.05 / 2.46 / 3.82 deg           4.73 / 8.90 / 13.09 deg
+    figure8_flight  0.48 / 0.76 / 1.06 deg           1.61 / 2.55 / 3.62 deg
 
 The largest errors are in the step's first swing (up to 40 deg) with a light payload and
 the cable 20 % longer than believed: the filter believes the configured cable and payload

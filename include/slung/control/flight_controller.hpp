@@ -113,6 +113,7 @@ class FlightController {
   // loop flies on, so that its transients never reach the loop; once trusted they retune
   // the loop's filter and the damping
   std::optional<SwingEstimator> identifier_;
+  VerticalBiasEstimator vertical_;  // the accelerometer's vertical bias, for the identifier
   double previous_thrust_N_ = 0.0;  // the thrust commanded over the step the IMU measured
   std::size_t retunes_ = 0;
   bool mass_followed_ = false;  // the identified mass was trusted once: followed since

@@ -104,6 +104,30 @@ struct LoadEstimatorConfig {
   double identify_bias_walk = 0.05;
 };
 
+/// The vertical channel of an INS: the accelerometer's bias along the vertical from the
+/// GNSS/INS velocity. State (v_z, b): v_z' = f_N,z + g - b, b a slow random walk; the
+/// measured v_z corrects both. What the payload's weight from the static tension needs:
+/// a bias of 0.05 m/s^2 reads as 0.013 kg on a 2.5 kg UAV.
+class VerticalBiasEstimator {
+ public:
+  /// velocity_noise: the GNSS/INS velocity's 1-sigma [m/s]; bias_walk [m/s^2/sqrt(s)];
+  /// initial_bias: the bias's 1-sigma at the start [m/s^2].
+  VerticalBiasEstimator(double velocity_noise = 0.05, double bias_walk = 0.002,
+                        double initial_bias = 0.1);
+  void reset(double v_z = 0.0);
+  /// One step: the measured vertical specific force in NED (f_N,z, about -g at rest) held
+  /// over dt, then the measured vertical velocity v_z [m/s]. Non-finite input is skipped.
+  void update(double f_Nz, double v_z, double gravity, double dt);
+  double bias() const { return x_(1); }
+  double bias_sigma() const { return std::sqrt(std::max(P_(1, 1), 0.0)); }
+
+ private:
+  double r_, q_, initial_;
+  Vec2 x_ = Vec2::Zero();
+  Mat2 P_ = Mat2::Identity();
+  bool started_ = false;
+};
+
 inline constexpr int kSwingStates = 8;
 using SwingState = Eigen::Matrix<double, kSwingStates, 1>;
 using SwingCovariance = Eigen::Matrix<double, kSwingStates, kSwingStates>;
@@ -129,6 +153,10 @@ class SwingEstimator {
   bool parameters_held() const { return held_ || !p_.identify; }
   /// A step without a new IMU sample: the prediction on the last one (held), no correction.
   void predict(const Vec3& specific_force_B, const Vec3& attitude_rpy, double dt);
+  /// The accelerometer's vertical bias [m/s^2] and its 1-sigma, as the vertical channel
+  /// (VerticalBiasEstimator) knows it: the static tension then reads the weight without it,
+  /// and the mass's spread carries this sigma in place of params.accel_bias.
+  void set_vertical_bias(double bias, double sigma);
   /// Fuse a measurement of the load angles (encoders) of 1-sigma noise [rad], after
   /// update(): a correction of n_h. A non-finite angle is skipped.
   void correct_angles(const LoadAngles& measured, double noise);
@@ -167,6 +195,7 @@ class SwingEstimator {
   SwingState x_ = SwingState::Zero();
   SwingCovariance P_ = SwingCovariance::Identity();
   bool held_ = false;
+  double vertical_bias_ = 0.0, vertical_bias_sigma_ = -1.0;  // < 0: not known
   std::size_t skipped_ = 0;
 };
 
