@@ -184,15 +184,12 @@ bool SwingEstimator::admissible(const SwingState& x) const {
   return x.allFinite() && x.head<2>().squaredNorm() < 0.99 && x(6) > 0.0 && x(7) >= 0.0;
 }
 
-template <int Rows>
-bool SwingEstimator::correct(SwingState& x, SwingCovariance& P,
-                             const Eigen::Matrix<double, Rows, 1>& y,
-                             const Eigen::Matrix<double, Rows, kSwingStates>& H,
-                             const Eigen::Matrix<double, Rows, Rows>& R) const {
-  const Eigen::Matrix<double, Rows, Rows> S = H * P * H.transpose() + R;
+bool SwingEstimator::correct(SwingState& x, SwingCovariance& P, const Vec2& y, const Jacobian2& H,
+                             const Mat2& R) const {
+  const Mat2 S = H * P * H.transpose() + R;
   const double det = S.determinant();
   if (!std::isfinite(det) || det <= 1e-300) return false;
-  Eigen::Matrix<double, kSwingStates, Rows> K = P * H.transpose() * S.inverse();
+  Eigen::Matrix<double, kSwingStates, 2> K = P * H.transpose() * S.inverse();
   // mu is never corrected by the swing (at hover it is ambiguous with the swing's amplitude,
   // and it drifted to its bound); L only while identifying: considered, not corrected
   K.row(7).setZero();
@@ -267,7 +264,7 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
       [&](const SwingState& xs) { return Vec2(measurement(xs, s, R_NB).head<2>()); }, x);
   const Vec2 y = f_B.head<2>() - measurement(x, s, R_NB).head<2>();
   const Mat2 R = Mat2::Identity() * (p_.accel_noise * p_.accel_noise);
-  if (!correct<2>(x, P, y, H, R)) ++skipped_;
+  if (!correct(x, P, y, H, R)) ++skipped_;
 
   // the payload's weight from the static tension: the cable's pull along the vertical is
   // T n_z = m_c f_N,z + thrust (R_NB e_z)_z (the wind's vertical force neglected), and
@@ -318,7 +315,7 @@ void SwingEstimator::correct_angles(const LoadAngles& a, double noise) {
   const Mat2 R = Mat2::Identity() * (noise * noise);
   SwingState x = x_;
   SwingCovariance P = P_;
-  if (correct<2>(x, P, Vec2(z - x.head<2>()), H, R)) {
+  if (correct(x, P, Vec2(z - x.head<2>()), H, R)) {
     x_ = x;
     P_ = P;
   } else {

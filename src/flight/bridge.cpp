@@ -331,11 +331,9 @@ class AutopilotLink final : public LoopIo {
     drain(rec.t);
     // the swing the limit applies to: the encoders', or the swing estimator's of the last
     // step (the record carries the flight controller's last command)
-    const bool estimated = limits_.need_imu;
-    const LoadAngles& seen = estimated ? rec.estimate.load : m_.load;
-    const double swing =
-        std::acos(std::clamp(std::cos(seen.phi) * std::cos(seen.theta), -1.0, 1.0)) * kRadToDeg;
     if (stop_ != StopReason::kNone) return false;  // actuate() stopped it (the swing limit)
+    const bool estimated = limits_.need_imu;
+    const double swing = swing_angle(estimated ? rec.estimate.load : m_.load) * kRadToDeg;
     stop_ = check_flight(rec.t, times_, swing, g_stop != 0, limits_);
     if (stop_ == StopReason::kNone)
       stop_ = check_vehicle(rec.t, heartbeat_t_, commandable(e_, mode_), limits_);
@@ -383,11 +381,9 @@ class AutopilotLink final : public LoopIo {
     // the swing limit again on this step's estimate (and fresh encoders with imu+encoders),
     // before its set-point goes out: sense() checked the last step's
     if (limits_.need_imu) {
-      auto swing_of = [](const LoadAngles& a) {
-        return std::acos(std::clamp(std::cos(a.phi) * std::cos(a.theta), -1.0, 1.0)) * kRadToDeg;
-      };
-      double swing = swing_of(rec.estimate.load);
-      if (rec.measured.load_valid) swing = std::max(swing, swing_of(rec.measured.load));
+      double swing = swing_angle(rec.estimate.load) * kRadToDeg;
+      if (rec.measured.load_valid)
+        swing = std::max(swing, swing_angle(rec.measured.load) * kRadToDeg);
       if (!(swing <= limits_.swing_limit_deg)) {
         stop_ = StopReason::kSwingLimit;
         return;  // no set-point: the next sense() stops the flight

@@ -262,6 +262,17 @@ Field scalar(std::string path, std::string unit, Range range, std::string descri
   return f;
 }
 
+// a true | false field
+Field boolean(std::string path, std::string description, bool& (*get)(Spec&)) {
+  Field f;
+  f.info = {path, "bool", "-", "true | false", "", std::move(description)};
+  f.apply = [path, get](const YAML::Node& n, Spec& s) { get(s) = read_bool(n, path); };
+  f.emit = [get](const Spec& s) {
+    return std::string(get(const_cast<Spec&>(s)) ? "true" : "false");
+  };
+  return f;
+}
+
 // a whole number in [0, max] bound to an unsigned member (seeds, mode numbers)
 template <typename Get>
 Field whole_number(std::string path, std::string range_text, double max, std::string description,
@@ -655,23 +666,11 @@ void reference_fields(std::vector<Field>& v) {
                      [](Spec& s) -> double& { return s.s.reference.a_max; }));
   v.push_back(scalar("reference.j_max", "m/s^3", positive(), "Jerk limit of (57)",
                      [](Spec& s) -> double& { return s.s.reference.j_max; }));
-  {
-    Field f;
-    f.info = {"reference.strict_limits",
-              "bool",
-              "-",
-              "true | false",
-              "",
+  v.push_back(
+      boolean("reference.strict_limits",
               "Project the reference onto the v/a/j limits (hard limits; the paper's cascade "
-              "overshoots them by ~1 %)"};
-    f.apply = [](const YAML::Node& n, Spec& s) {
-      s.s.reference.strict_limits = read_bool(n, "reference.strict_limits");
-    };
-    f.emit = [](const Spec& s) {
-      return std::string(s.s.reference.strict_limits ? "true" : "false");
-    };
-    v.push_back(f);
-  }
+              "overshoots them by ~1 %)",
+              [](Spec& s) -> bool& { return s.s.reference.strict_limits; }));
 }
 
 // damping.*: swing damping, Secs. 6-7 (Fig. 14)
@@ -859,20 +858,10 @@ void simulation_fields(std::vector<Field>& v) {
 
 // sensors.*: GNSS/INS and two encoders (Sec. 5.1)
 void sensor_fields(std::vector<Field>& v) {
-  {
-    Field f;
-    f.info = {"sensors.enabled",
-              "bool",
-              "-",
-              "true | false",
-              "",
-              "Measure through the sensor models (false: the controller sees the true state)"};
-    f.apply = [](const YAML::Node& n, Spec& s) {
-      s.s.sensors.enabled = read_bool(n, "sensors.enabled");
-    };
-    f.emit = [](const Spec& s) { return std::string(s.s.sensors.enabled ? "true" : "false"); };
-    v.push_back(f);
-  }
+  v.push_back(
+      boolean("sensors.enabled",
+              "Measure through the sensor models (false: the controller sees the true state)",
+              [](Spec& s) -> bool& { return s.s.sensors.enabled; }));
   v.push_back(whole_number("sensors.seed", "[0, 2^53]", 9007199254740992.0,
                            "Seed of the sensor noise",
                            [](Spec& s) -> std::uint64_t& { return s.s.sensors.seed; }));
@@ -911,23 +900,11 @@ void sensor_fields(std::vector<Field>& v) {
       "sensors.encoders.dropout_fade", "s", non_negative(),
       "During a dropout the controller's angle estimate fades to hanging straight over this time",
       [](Spec& s) -> double& { return s.s.sensors.encoders.dropout_fade; }));
-  {
-    Field f;
-    f.info = {"sensors.payload.enabled",
-              "bool",
-              "-",
-              "true | false",
-              "",
+  v.push_back(
+      boolean("sensors.payload.enabled",
               "A GNSS on the payload (position and velocity of the load, read by ardupilot_slung); "
-              "false: the controllers derive them from the measured load angles"};
-    f.apply = [](const YAML::Node& n, Spec& s) {
-      s.s.sensors.payload.enabled = read_bool(n, "sensors.payload.enabled");
-    };
-    f.emit = [](const Spec& s) {
-      return std::string(s.s.sensors.payload.enabled ? "true" : "false");
-    };
-    v.push_back(f);
-  }
+              "false: the controllers derive them from the measured load angles",
+              [](Spec& s) -> bool& { return s.s.sensors.payload.enabled; }));
   v.push_back(scalar("sensors.payload.position_noise", "m", non_negative(),
                      "Payload GNSS position noise, 1-sigma per axis (ardupilot_slung reads it)",
                      [](Spec& s) -> double& { return s.s.sensors.payload.position_noise; }));
@@ -940,21 +917,11 @@ void sensor_fields(std::vector<Field>& v) {
   v.push_back(scalar("sensors.payload.latency", "s", Range{0.0, 10.0, false, false},
                      "Payload GNSS delay, rounded to whole control steps",
                      [](Spec& s) -> double& { return s.s.sensors.payload.latency; }));
-  {
-    Field f;
-    f.info = {"sensors.imu.enabled",
-              "bool",
-              "-",
-              "true | false",
-              "",
+  v.push_back(
+      boolean("sensors.imu.enabled",
               "The autopilot's IMU in the measurement (specific force and body rates in body axes, "
-              "with the attitude); false: none (with sensors.enabled false the truth)"};
-    f.apply = [](const YAML::Node& n, Spec& s) {
-      s.s.sensors.imu.enabled = read_bool(n, "sensors.imu.enabled");
-    };
-    f.emit = [](const Spec& s) { return std::string(s.s.sensors.imu.enabled ? "true" : "false"); };
-    v.push_back(f);
-  }
+              "with the attitude); false: none (with sensors.enabled false the truth)",
+              [](Spec& s) -> bool& { return s.s.sensors.imu.enabled; }));
   v.push_back(scalar("sensors.imu.rate", "Hz", non_negative(),
                      "IMU sample rate as the autopilot reports it, held between samples (0 = every "
                      "control step)",
@@ -989,28 +956,21 @@ void sensor_fields(std::vector<Field>& v) {
                                                              : LoadAngleSource::kEncoders;
       },
       [](const Spec& s) { return std::string(to_string(s.s.sensors.estimator.source)); }));
-  auto flag = [&v](const char* path, const char* description, bool& (*get)(Spec&)) {
-    Field f;
-    f.info = {path, "bool", "-", "true | false", "", description};
-    const std::string name = path;
-    f.apply = [name, get](const YAML::Node& n, Spec& s) { get(s) = read_bool(n, name); };
-    f.emit = [get](const Spec& s) {
-      return std::string(get(const_cast<Spec&>(s)) ? "true" : "false");
-    };
-    v.push_back(f);
-  };
-  flag("estimator.identify",
-       "Swing estimator: identify the cable length and the payload mass in flight (from the "
-       "swing's frequency and the static tension, at hover), starting from controller.model",
-       [](Spec& s) -> bool& { return s.s.sensors.estimator.filter.identify; });
-  flag("estimator.retune_damping",
-       "Retune the input shaper and the delayed feedback to the identified cable (with "
-       "estimator.identify)",
-       [](Spec& s) -> bool& { return s.s.sensors.estimator.retune_damping; });
-  flag("estimator.use_thrust",
-       "Swing estimator: read the accelerometer's body z against the commanded thrust (the "
-       "payload mass from the static tension; needs a calibrated thrust map)",
-       [](Spec& s) -> bool& { return s.s.sensors.estimator.filter.use_thrust; });
+  v.push_back(
+      boolean("estimator.identify",
+              "Swing estimator: identify the cable length and the payload mass in flight (from the "
+              "swing's frequency and the static tension, at hover), starting from controller.model",
+              [](Spec& s) -> bool& { return s.s.sensors.estimator.filter.identify; }));
+  v.push_back(
+      boolean("estimator.retune_damping",
+              "Retune the input shaper and the delayed feedback to the identified cable (with "
+              "estimator.identify)",
+              [](Spec& s) -> bool& { return s.s.sensors.estimator.retune_damping; }));
+  v.push_back(
+      boolean("estimator.use_thrust",
+              "Swing estimator: read the accelerometer's body z against the commanded thrust (the "
+              "payload mass from the static tension; needs a calibrated thrust map)",
+              [](Spec& s) -> bool& { return s.s.sensors.estimator.filter.use_thrust; }));
   v.push_back(scalar("estimator.swing_noise", "1/s^2/sqrt(Hz)", non_negative(),
                      "Swing estimator: process noise on the cable direction's acceleration",
                      [](Spec& s) -> double& { return s.s.sensors.estimator.filter.swing_noise; }));
@@ -1047,11 +1007,11 @@ void sensor_fields(std::vector<Field>& v) {
                      "Swing estimator: identify L and m_L only while the swing's amplitude "
                      "exceeds this",
                      [](Spec& s) -> double& { return s.s.sensors.estimator.identify_amplitude; }));
-  v.push_back(scalar(
-      "estimator.identify_bias_walk", "m/s^2/sqrt(s)", non_negative(),
-      "Swing estimator: the identifier's random walk of the disturbance on the UAV (slower "
-      "than estimator.bias_walk, so that the wind cannot take up the swing's pull)",
-      [](Spec& s) -> double& { return s.s.sensors.estimator.identify_bias_walk; }));
+  v.push_back(
+      scalar("estimator.identify_bias_walk", "m/s^2/sqrt(s)", non_negative(),
+             "Swing estimator: the identifier's random walk of the disturbance on the UAV (slower "
+             "than estimator.bias_walk, so that the wind cannot take up the swing's pull)",
+             [](Spec& s) -> double& { return s.s.sensors.estimator.identify_bias_walk; }));
   v.push_back(
       scalar("estimator.parameter_walk", "1/sqrt(s)", non_negative(),
              "Swing estimator: random walk of the identified L and m_L, a fraction of "

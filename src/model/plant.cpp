@@ -68,6 +68,10 @@ void generalized_coordinates(const PlantState& s, Vec5& eta, Vec5& nu) {
 
 double swing_angle(const PlantState& s) { return std::acos(std::clamp(s.n_N.z(), -1.0, 1.0)); }
 
+double swing_angle(const LoadAngles& a) {
+  return std::acos(std::clamp(std::cos(a.phi) * std::cos(a.theta), -1.0, 1.0));
+}
+
 Vec3 load_position(const PlantState& s, const SlungParams& params) {
   return s.p_N + params.load.length * s.n_N;
 }

@@ -93,9 +93,7 @@ void VehicleModel::advance(const Vec3& force_N, const AttitudeSetpoint& sp, int 
 
 SimulatedVehicle::SimulatedVehicle(const VehicleConfig& vehicle, const SensorParams& sensors,
                                    double control_period)
-    : vehicle_(vehicle),
-      sensors_(sensors, control_period, vehicle.system.load.length),
-      dt_(control_period) {
+    : vehicle_(vehicle), sensors_(sensors, control_period, vehicle.system.load.length) {
   reset();
 }
 

@@ -186,10 +186,8 @@ class SwingEstimator {
   // the accelerometer's three axes without the thrust (body z then adds -thrust / m_c)
   Vec3 measurement(const SwingState& x, const Vec3& s, const Mat3& R_NB) const;
   // the Joseph-form correction with innovation y, Jacobian H and noise R; false if not applied
-  template <int Rows>
-  bool correct(SwingState& x, SwingCovariance& P, const Eigen::Matrix<double, Rows, 1>& y,
-               const Eigen::Matrix<double, Rows, kSwingStates>& H,
-               const Eigen::Matrix<double, Rows, Rows>& R) const;
+  bool correct(SwingState& x, SwingCovariance& P, const Vec2& y,
+               const Eigen::Matrix<double, 2, kSwingStates>& H, const Mat2& R) const;
   bool admissible(const SwingState& x) const;
   SwingEstimatorParams p_;
   SwingState x_ = SwingState::Zero();

@@ -56,6 +56,8 @@ void generalized_coordinates(const PlantState& state, Vec5& eta, Vec5& nu);
 
 /// Swing angle from the vertical, acos(n_z) [rad].
 double swing_angle(const PlantState& state);
+/// The same from the load angles: n_z = cos phi_L cos theta_L [rad].
+double swing_angle(const LoadAngles& angles);
 
 /// Load position p + L n [m].
 Vec3 load_position(const PlantState& state, const SlungParams& params);

@@ -102,7 +102,6 @@ class SimulatedVehicle final : public LoopIo {
  private:
   VehicleModel vehicle_;
   SensorSuite sensors_;
-  double dt_;
 };
 
 /// Sense, control, act: steps + 1 records, t_k = k * control_period.
