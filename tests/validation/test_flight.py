@@ -44,6 +44,29 @@ class Flight(unittest.TestCase):
         return subprocess.run([SLUNG, "fly", scenario, "--connect", f"udp:127.0.0.1:{port}", "--speedup", SPEED,
                                "--out", out, *extra], capture_output=True, text=True, timeout=300)
 
+    def fly_undisturbed(self, scenario, out, sitl_extra=(), fly_extra=()):
+        """a sitl + fly pair at SPEED, flown again (at most 3 tries) when the host starved it:
+        both processes run free on the wall clock, so a machine too busy to wake them on time
+        (measured here: loop jitter p99 0.19 ms; seen on a loaded CI host: p99 130 ms and a
+        stop for "link lost" after 2.9 s) says nothing of the bridge. A try counts as starved
+        when fly's loop jitter p99 exceeds one control period of wall time (20 ms / SPEED);
+        an honest run that fails does so on every try, so the test still fails"""
+        period_us = 0.02 / float(SPEED) * 1e6
+        for attempt in range(3):
+            port = free_port()
+            self.sitl(scenario, port, *sitl_extra)
+            r = self.fly(scenario, port, out, *fly_extra)
+            try:
+                with open(os.path.join(out, "fly.json")) as fh:
+                    p99 = json.load(fh)["loop_jitter_us"]["p99"]
+            except (OSError, KeyError, ValueError):
+                return r
+            if p99 <= period_us or attempt == 2:
+                return r
+            self.procs[-1].kill()  # this try's vehicle
+            print(f"\nthe host starved try {attempt + 1} (loop jitter p99 {p99:.0f} us > {period_us:.0f} us); "
+                  "flying it again", file=sys.stderr)
+
     def fly_scripted(self, scenario, port, peer, script, name):
         """fly in real time against a scripted autopilot (script runs on its own thread);
         returns the completed process and the output folder"""
@@ -69,10 +92,8 @@ class Flight(unittest.TestCase):
         # float32, so the metrics agree to a few %: tolerances 15 % on the tracking error,
         # 5 % on the swing, 2 cm at the end
         scenario = os.path.join(ROOT, "scenarios", name)
-        port = free_port()
-        self.sitl(scenario, port)
         out = os.path.join(self.tmp, "fly")
-        r = self.fly(scenario, port, out, *sets)
+        r = self.fly_undisturbed(scenario, out, fly_extra=sets)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         self.assertIn("completed", r.stdout)
         with open(os.path.join(out, "summary.json")) as fh:
@@ -103,10 +124,8 @@ class Flight(unittest.TestCase):
         # tracking 0.0308 m both, swing peak 10.28 against 9.97 deg, RMS 2.10 against 2.11)
         scenario = os.path.join(ROOT, "scenarios", "step.yaml")
         sets = ("--set", "estimator.type=imu", "--set", "damping.mode=zv+df+sigmoid")
-        port = free_port()
-        self.sitl(scenario, port, "--no-load-sensor")
         out = os.path.join(self.tmp, "fly_imu")
-        r = self.fly(scenario, port, out, *sets)
+        r = self.fly_undisturbed(scenario, out, ("--no-load-sensor",), sets)
         self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
         with open(os.path.join(out, "summary.json")) as fh:
             flown = json.load(fh)
@@ -140,11 +159,9 @@ class Flight(unittest.TestCase):
         # 11-13 % above the in-process run. Tolerances: tracking 15 % (as above), swing 20 %
         with self.subTest(controller="ardupilot_slung"):
             scenario = os.path.join(ROOT, "scenarios", "step.yaml")
-            port = free_port()
-            self.sitl(scenario, port)
             out = os.path.join(self.tmp, "fly_ap")
             sets = ("--set", "controller.type=ardupilot_slung")
-            r = self.fly(scenario, port, out, *sets)
+            r = self.fly_undisturbed(scenario, out, fly_extra=sets)
             self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
             with open(os.path.join(out, "summary.json")) as fh:
                 flown = json.load(fh)
