@@ -156,6 +156,7 @@ static void BM_SwingEstimatorUpdate(benchmark::State& state) {
 BENCHMARK(BM_SwingEstimatorUpdate)->ComputeStatistics("max", max_of);
 
 // the identifying filter: L and mu corrected too, body z against the thrust, the drag model
+// and its change with the UAV's velocity (set_velocity, a 1 m/s manoeuvre)
 static void BM_SwingEstimatorIdentify(benchmark::State& state) {
   slung::SwingEstimatorParams p;
   p.identify = true;
@@ -167,6 +168,7 @@ static void BM_SwingEstimatorIdentify(benchmark::State& state) {
   for (auto _ : state) {
     t += 0.02;
     const slung::Vec3 f(0.3 * std::sin(1.5 * t), -0.2 * std::cos(1.5 * t), -9.81);
+    est.set_velocity(slung::Vec3(std::sin(0.3 * t), 0.5 * std::cos(0.3 * t), 0.0));
     est.update(f, slung::Vec3(0.01, -0.02, 0.3), 0.02, 26.98);
     benchmark::DoNotOptimize(est.state());
   }

@@ -57,6 +57,7 @@ void FlightController::reset() {
   damping_.reset(reference_.sample(), load.phi, load.theta);
   route_.reset();
   retunes_ = 0;
+  identify_time_ = 0.0;
   previous_thrust_N_ = 0.0;
   mass_followed_ = false;
   mass_target_ = config_.model.load.mass;
@@ -135,7 +136,9 @@ void FlightController::estimate_load(Measurement& m) {
   if (fuse) est.correct_angles(m.load, ec.encoder_noise);
   const SwingEstimator& view = identifier_ ? *identifier_ : est;
   if (identifier_) {
-    // identify the cable only at hover: the nominal reference at rest (last step's)
+    // identify the cable while the identifier's own swing (on its own cable) is large enough
+    // to carry the pendulum's frequency, and the nominal reference (last step's) slower than
+    // identify_speed (by default always)
     const SwingState& x = identifier_->state();  // its own swing, on its own cable
     // w^2 = g (1 + mu) / L, the swing's frequency at hover
     const double w2 = config_.model.gravity * (1.0 + x(7)) / identifier_->length();
@@ -150,9 +153,15 @@ void FlightController::estimate_load(Measurement& m) {
       vertical_.update((R_NB * m.specific_force_B).z(), m.v_N.z(), config_.model.gravity, dt);
       identifier_->set_vertical_bias(vertical_.bias(), vertical_.bias_sigma());
     }
+    // the identifier predicts the manoeuvre's change of drag from the UAV's velocity (the
+    // loop's filter leaves it to its faster walk of b: with it, a few of the 200 figure-8
+    // runs' angle errors rose from 3.6 to 22 deg)
+    identifier_->set_velocity(m.v_N);
     imu_step(*identifier_, previous_thrust_N_);
     if (fuse) identifier_->correct_angles(m.load, ec.encoder_noise);
     e.identifying = m.imu_valid && !identifier_->parameters_held();
+    if (e.identifying) identify_time_ += dt;
+    e.identify_time = identify_time_;
   }
   m.load = est.angles();
   m.load_valid = m.imu_valid || encoders;

@@ -127,6 +127,21 @@ void SwingEstimator::reset(const LoadAngles& a) {
   const double sm = p_.identify ? p_.initial_mass_spread * x_(7) : 0.0;
   P_.diagonal() << sa * sa, sa * sa, sr * sr, sr * sr, sb * sb, sb * sb, sl * sl, sm * sm;
   skipped_ = 0;
+  velocity_known_ = false;
+  velocity_change_.setZero();
+}
+
+void SwingEstimator::set_velocity(const Vec3& v_N) {
+  if (!v_N.allFinite()) {
+    velocity_known_ = false;
+    velocity_change_.setZero();
+    return;
+  }
+  // accumulated until a prediction applies it (a step without an IMU sample predicts none)
+  if (velocity_known_)
+    velocity_change_ += Vec3(v_N.x() - velocity_.x(), v_N.y() - velocity_.y(), 0.0);
+  velocity_ = v_N;
+  velocity_known_ = true;
 }
 
 void SwingEstimator::set_model(double length, double load_mass) {
@@ -231,7 +246,19 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
     const SwingState k2 = derivative(x0 + 0.5 * dt * k1, s);
     const SwingState k3 = derivative(x0 + 0.5 * dt * k2, s);
     const SwingState k4 = derivative(x0 + dt * k3, s);
-    return SwingState(x0 + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4));
+    SwingState x1 = x0 + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    // the UAV's drag after its velocity changed by dv: the air relative to it, read from b,
+    // less dv (a steady wind), through the same quadratic law
+    if (p_.drag_area > 0.0 && velocity_change_.squaredNorm() > 0.0) {
+      const double k_u = 0.5 * p_.air_density * p_.drag_area;
+      const Vec3 f_u(p_.vehicle_mass * x0(4), p_.vehicle_mass * x0(5), 0.0);
+      const double magnitude = std::sqrt(f_u.squaredNorm() + 1e-6);
+      const Vec3 air = f_u / std::sqrt(k_u * magnitude) - velocity_change_;
+      const Vec3 b = k_u * air.norm() * air / p_.vehicle_mass;
+      x1(4) = b.x();
+      x1(5) = b.y();
+    }
+    return x1;
   };
   const SwingCovariance F = central_jacobian<kSwingStates>(rk4, x_);
   SwingState x = rk4(x_);
@@ -248,6 +275,7 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
     Q(6, 6) = wl * wl * dt;
     Q(7, 7) = wm * wm * dt;
   }
+  velocity_change_.setZero();  // applied once
   SwingCovariance P = F * P_ * F.transpose() + Q;
   if (!correct_now) {  // no new sample: predicted on the last one, held
     if (admissible(x) && P.allFinite()) {

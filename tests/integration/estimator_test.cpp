@@ -155,6 +155,36 @@ TEST(SwingEstimator, BadInputIsSkippedAndTheEstimateStaysFinite) {
   EXPECT_TRUE(est.covariance().allFinite());
 }
 
+// set_velocity: the UAV's change of velocity moves its drag through the quadratic law, as a
+// steady wind would (analytic): still air (b = 0), then the UAV at 1 m/s north: the air at
+// -1 m/s relative, b = -k_U / m_c; at 2 m/s, b = -4 k_U / m_c (k_U = rho CdA / 2). The
+// prediction alone (no correction), hanging straight and level. A NaN velocity forgets the
+// last one: the next velocity is a new start, not a jump.
+TEST(SwingEstimator, TheUavsVelocityMovesItsDragQuadratically) {
+  SwingEstimatorParams p;
+  p.drag_area = 0.1;
+  p.load_drag_area = 0.01;
+  SwingEstimator est(p);
+  const double k = 0.5 * p.air_density * p.drag_area / p.vehicle_mass;
+  const Vec3 hang(0.0, 0.0, -p.gravity);
+  est.set_velocity(Vec3::Zero());
+  est.predict(hang, Vec3::Zero(), 0.02);
+  EXPECT_EQ(est.state()(4), 0.0);
+  est.set_velocity(Vec3(1.0, 0.0, 0.0));
+  est.predict(hang, Vec3::Zero(), 0.02);
+  // within 1e-3: the air is read from b with |F_U| smoothed near 0 (by 1e-6 N^2), which
+  // reads 0.06 N of drag 7e-5 slow (measured)
+  EXPECT_NEAR(est.state()(4), -k, 1e-3 * k);
+  EXPECT_NEAR(est.state()(5), 0.0, 1e-12);
+  est.set_velocity(Vec3(2.0, 0.0, 0.0));
+  est.predict(hang, Vec3::Zero(), 0.02);
+  EXPECT_NEAR(est.state()(4), -4.0 * k, 4e-3 * k);
+  est.set_velocity(Vec3(std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0));
+  est.set_velocity(Vec3(5.0, 0.0, 0.0));
+  est.predict(hang, Vec3::Zero(), 0.02);
+  EXPECT_NEAR(est.state()(4), -4.0 * k, 4e-3 * k);
+}
+
 }  // namespace
 }  // namespace slung
 
@@ -207,7 +237,8 @@ namespace {
 
 struct Identified {
   double start = -1.0;                   ///< first step the identifier corrected L and m_L [s]
-  double length = 0.0, load_mass = 0.0;  ///< 20 s later
+  double length = 0.0, load_mass = 0.0;  ///< after 20 s of identification (of swing)
+  double at = -1.0;                      ///< when that was [s]
   double final_length = 0.0, final_mass = 0.0;
   std::size_t retunes = 0;
   double final_tuning = 0.0;
@@ -223,9 +254,10 @@ Identified identify(const std::string& file, const std::vector<std::string>& set
   while (!sim.done()) {
     const StepRecord& r = sim.step();
     if (id.start < 0.0 && r.estimate.identifying) id.start = r.t;
-    if (id.start >= 0.0 && id.length == 0.0 && r.t >= id.start + 20.0) {
+    if (id.at < 0.0 && r.estimate.identify_time >= 20.0) {
       id.length = r.estimate.length;
       id.load_mass = r.estimate.load_mass;
+      id.at = r.t;
     }
     id.final_length = r.estimate.length;
     id.final_mass = r.estimate.load_mass;
@@ -235,9 +267,9 @@ Identified identify(const std::string& file, const std::vector<std::string>& set
   std::printf("%s:", file.c_str());
   for (const auto& x : sets) std::printf(" %s", x.c_str());
   std::printf(
-      ": identifying from %.2f s; 20 s later L %.3f m, m_L %.4f kg; at the end L %.3f m, "
-      "m_L %.4f kg, damping tuned for %.3f m after %zu retunes\n",
-      id.start, id.length, id.load_mass, id.final_length, id.final_mass, id.final_tuning,
+      ": identifying from %.2f s; after 20 s of it (at %.2f s) L %.3f m, m_L %.4f kg; at the "
+      "end L %.3f m, m_L %.4f kg, damping tuned for %.3f m after %zu retunes\n",
+      id.start, id.at, id.length, id.load_mass, id.final_length, id.final_mass, id.final_tuning,
       id.retunes);
   return id;
 }
@@ -245,42 +277,66 @@ Identified identify(const std::string& file, const std::vector<std::string>& set
 // The identification target, where the filter's model holds: the paper's step
 // (true specific force, no gusts; the cable's own damping d is the one thing the filter
 // does not model), the controller, the damping's tuning and the estimator all believing a
-// cable and a payload 20 % off (4.2 m and 0.25 kg in truth). After 20 s of swing the cable
-// is within 5 % and the payload within 10 % (measured: L 4.10-4.22 m, m_L 0.250 kg).
+// cable and a payload 20 % off (4.2 m and 0.25 kg in truth). After 20 s of swing (of
+// identification, est_identify_s) the cable is within 5 % and the payload within 10 %
+// (measured: L 4.13-4.20 m, m_L 0.250 kg), and the damping retuned to it.
 TEST(SwingEstimator, IdentifiesTheCableAndThePayloadFromA20PercentWrongGuess) {
   for (const char* length : {"3.36", "5.04"}) {
     for (const char* mass : {"0.2", "0.3"}) {
       const Identified id = identify(
           "step.yaml", {std::string("controller.model.load_length=") + length,
                         std::string("controller.model.load_mass=") + mass, "damping.mode=none"});
-      ASSERT_GE(id.start, 0.0) << length << " " << mass;
+      ASSERT_GE(id.at, 0.0) << length << " " << mass;
       EXPECT_NEAR(id.length, 4.2, 0.05 * 4.2) << length << " " << mass;
       EXPECT_NEAR(id.load_mass, 0.25, 0.1 * 0.25) << length << " " << mass;
+      EXPECT_GE(id.retunes, 1u) << length << " " << mass;
+      EXPECT_NEAR(id.final_tuning, 4.2, 0.05 * 4.2) << length << " " << mass;
     }
   }
 }
 
-// In flight (step_flight: the IMU's noise, bias and walk, gusts on the UAV and the load),
-// from the same four 20 % wrong guesses. Measured, 20 s after the identification starts:
-// the cable at 4.23-4.41 m (within 5.1 %), at the end at 4.16-4.33 m (within 3.0 %); the
-// payload at 0.262-0.266 kg (+5-6 %, with the accelerometer's vertical bias taken out by
-// the vertical channel; without it, 0.29-0.30 kg). Bounds: the cable within 6 % 20 s on and
-// 5 % at the end, the payload within 10 % (the issue's). The filter's spread of L (7 %)
-// stays above the 3 % that retunes and the mass's (the thrust map's error and the z bias
-// included) above half the difference, so the loop keeps the configured cable and
-// payload, and flies exactly as without identification.
-TEST(SwingEstimator, InGustsTheCableIsFoundAndTheLoopIsLeftAlone) {
+// In flight (the IMU's noise, bias and walk, gusts on the UAV and the load), from the same
+// four 20 % wrong guesses, on both flight scenarios: with their own seeds, the issue's
+// targets (after 20 s of swing the cable within 5 % and the payload within 10 %); with
+// four other gust and sensor seeds each (so that the tuning is not one seed's), the cable
+// within 6 % 20 s on. At the end the cable within 5 % on every seed. Measured
+// (docs/estimation.md): 20 s on, the cable within 2.0 % on step_flight and 3.7 % on
+// figure8_flight with their own seeds; over all 40 runs within 5 % but one (-5.5 %,
+// figure8_flight seed 4 from 3.36 m and 0.2 kg), within 3.3 % at the end; the payload
+// within 6 %.
+TEST(SwingEstimator, InGustsTheCableIsFoundFromEachGuessOnEachSeed) {
+  for (const char* file : {"step_flight.yaml", "figure8_flight.yaml"}) {
+    for (const char* seed : {"", "1", "2", "3", "4"}) {
+      const double bound = *seed ? 0.06 : 0.05;
+      for (const char* length : {"3.36", "5.04"}) {
+        for (const char* mass : {"0.2", "0.3"}) {
+          std::vector<std::string> sets = {std::string("controller.model.load_length=") + length,
+                                           std::string("controller.model.load_mass=") + mass,
+                                           "damping.mode=none"};
+          if (*seed) {
+            sets.push_back(std::string("wind.turbulence.seed=") + seed);
+            sets.push_back(std::string("sensors.seed=") + seed);
+          }
+          const Identified id = identify(file, sets);
+          ASSERT_GE(id.at, 0.0) << file << " " << seed << " " << length << " " << mass;
+          EXPECT_NEAR(id.length, 4.2, bound * 4.2) << file << " " << seed << " " << length << mass;
+          EXPECT_NEAR(id.final_length, 4.2, 0.05 * 4.2) << file << " " << seed << " " << length;
+          EXPECT_NEAR(id.load_mass, 0.25, 0.1 * 0.25) << file << " " << seed << " " << length;
+        }
+      }
+    }
+  }
+}
+
+// With the damping on the estimate: the filter's spread of L stays above the 3 % that
+// retunes and the mass's (the thrust map's error and the z bias included) above half the
+// difference, so the loop keeps the configured cable and payload, and flies exactly as
+// without identification (measured: the same oscillation to the last digit).
+TEST(SwingEstimator, InGustsTheLoopIsLeftAlone) {
   for (const char* length : {"3.36", "5.04"}) {
     for (const char* mass : {"0.2", "0.3"}) {
       const std::vector<std::string> sets = {std::string("controller.model.load_length=") + length,
                                              std::string("controller.model.load_mass=") + mass};
-      std::vector<std::string> undamped = sets;
-      undamped.push_back("damping.mode=none");
-      const Identified id = identify("step_flight.yaml", undamped);
-      EXPECT_NEAR(id.length, 4.2, 0.06 * 4.2) << length << " " << mass;
-      EXPECT_NEAR(id.final_length, 4.2, 0.05 * 4.2) << length << " " << mass;
-      EXPECT_NEAR(id.load_mass, 0.25, 0.1 * 0.25) << length << " " << mass;
-      EXPECT_EQ(id.retunes, 0u) << length << " " << mass;
       std::vector<std::string> damped = sets;
       damped.push_back("damping.mode=zv+df+sigmoid");
       damped.push_back("estimator.type=imu");

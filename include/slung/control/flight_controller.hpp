@@ -54,6 +54,7 @@ struct LoadEstimate {
   double load_mass_sigma = 0.0;  ///< its 1-sigma [kg]
   double tuning_length = 0.0;    ///< cable length the damping is tuned for now [m]
   bool identifying = false;      ///< the estimator corrected L and m_L in this step
+  double identify_time = 0.0;    ///< seconds of swing L was identified from so far [s]
   std::size_t retunes = 0;       ///< damping retunes so far
 };
 
@@ -116,6 +117,7 @@ class FlightController {
   VerticalBiasEstimator vertical_;  // the accelerometer's vertical bias, for the identifier
   double previous_thrust_N_ = 0.0;  // the thrust commanded over the step the IMU measured
   std::size_t retunes_ = 0;
+  double identify_time_ = 0.0;  // seconds the identifier corrected L and m_L
   bool mass_followed_ = false;  // the identified mass was trusted once: followed since
   double mass_target_ = 0.0;
   FlightCommand command_;

@@ -1,4 +1,6 @@
 #pragma once
+
+#include <limits>
 // The load's swing from the UAV's own measurements, without a payload sensor: an extended
 // Kalman filter on the cable direction, driven and corrected by the autopilot's IMU.
 //
@@ -92,16 +94,16 @@ struct LoadEstimatorConfig {
   /// fraction of it, systematic errors included) once it differs significantly
   double mass_sigma = 0.25;
   double mass_significance = 3.0;  ///< ... by more than this many of its 1-sigma
-  /// identify only while the nominal reference is at rest (|dr| below this [m/s]): in
-  /// motion the load's drag and the manoeuvre's forced response bias L
-  double identify_speed = 0.05;
+  /// identify only while the nominal reference is slower than this (|dr| [m/s]); by
+  /// default always: with the manoeuvre's change of drag predicted (set_velocity()) the
+  /// step's own large swing gives the cable best (docs/estimation.md)
+  double identify_speed = std::numeric_limits<double>::infinity();
   /// ... and while the swing's amplitude sqrt(|n_h|^2 + |n_h'|^2 / w^2) exceeds this [rad]:
   /// a small swing carries too little of the pendulum's frequency against the gusts
   double identify_amplitude = 0.05;
   /// the identifier's random walk of b [m/s^2/sqrt(s)]: slower than the loop's filter's, so
-  /// that the wind's force cannot take up part of the swing's pull (which biased L long in
-  /// gusts)
-  double identify_bias_walk = 0.05;
+  /// that the wind's force cannot take up part of the swing's pull (which biased L in gusts)
+  double identify_bias_walk = 0.1;
 };
 
 /// The vertical channel of an INS: the accelerometer's bias along the vertical from the
@@ -157,6 +159,12 @@ class SwingEstimator {
   /// (VerticalBiasEstimator) knows it: the static tension then reads the weight without it,
   /// and the mass's spread carries this sigma in place of params.accel_bias.
   void set_vertical_bias(double bias, double sigma);
+  /// The UAV's velocity (GNSS/INS) [m/s, NED] as of this step, before update() or
+  /// predict(). With drag modelled (drag_area), the change since the last one moves the
+  /// UAV's drag b as a steady wind would: b = k_U |w - v| (w - v) / m_c, so that a
+  /// manoeuvre's change of drag is predicted, not left to b's random walk (where it leaked
+  /// into L). A non-finite velocity forgets the last one (and any change not yet applied).
+  void set_velocity(const Vec3& v_N);
   /// Fuse a measurement of the load angles (encoders) of 1-sigma noise [rad], after
   /// update(): a correction of n_h. A non-finite angle is skipped.
   void correct_angles(const LoadAngles& measured, double noise);
@@ -193,7 +201,9 @@ class SwingEstimator {
   SwingState x_ = SwingState::Zero();
   SwingCovariance P_ = SwingCovariance::Identity();
   bool held_ = false;
-  double vertical_bias_ = 0.0, vertical_bias_sigma_ = -1.0;  // < 0: not known
+  double vertical_bias_ = 0.0, vertical_bias_sigma_ = -1.0;        // < 0: not known
+  Vec3 velocity_ = Vec3::Zero(), velocity_change_ = Vec3::Zero();  // set_velocity()'s
+  bool velocity_known_ = false;
   std::size_t skipped_ = 0;
 };
 
