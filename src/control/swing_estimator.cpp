@@ -275,12 +275,12 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
     Q(6, 6) = wl * wl * dt;
     Q(7, 7) = wm * wm * dt;
   }
-  velocity_change_.setZero();  // applied once
   SwingCovariance P = F * P_ * F.transpose() + Q;
   if (!correct_now) {  // no new sample: predicted on the last one, held
     if (admissible(x) && P.allFinite()) {
       x_ = x;
       P_ = P;
+      velocity_change_.setZero();  // applied (a rejected step keeps it for the next)
     } else {
       ++skipped_;
     }
@@ -325,6 +325,7 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
   if (admissible(x) && P.allFinite()) {
     x_ = x;
     P_ = P;
+    velocity_change_.setZero();  // applied (a rejected step keeps it for the next)
   } else {
     ++skipped_;  // held: the last estimate stands
   }

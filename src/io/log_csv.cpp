@@ -143,8 +143,8 @@ const std::vector<Column>& columns() {
     add("est_sigma_m_L_kg", "kg", "1-sigma of est_m_L_kg (0 when not identified)",
         [](const StepRecord& r) { return r.estimate.load_mass_sigma; });
     add("est_identify_s", "s",
-        "seconds of swing the cable and the payload were identified from so far (at hover, "
-        "the swing above estimator.identify_amplitude)",
+        "seconds of swing the cable and the payload were identified from so far (the "
+        "identifier's swing above estimator.identify_amplitude)",
         [](const StepRecord& r) { return r.estimate.identify_time; });
     add("damping_L_m", "m",
         "cable length the input shaper and the delayed feedback are tuned for now (retuned to "

@@ -959,7 +959,7 @@ void sensor_fields(std::vector<Field>& v) {
   v.push_back(
       boolean("estimator.identify",
               "Swing estimator: identify the cable length and the payload mass in flight (from the "
-              "swing's frequency and the static tension, at hover), starting from controller.model",
+              "swing's frequency and the static tension), starting from controller.model",
               [](Spec& s) -> bool& { return s.s.sensors.estimator.filter.identify; }));
   v.push_back(
       boolean("estimator.retune_damping",

@@ -183,6 +183,13 @@ TEST(SwingEstimator, TheUavsVelocityMovesItsDragQuadratically) {
   est.set_velocity(Vec3(5.0, 0.0, 0.0));
   est.predict(hang, Vec3::Zero(), 0.02);
   EXPECT_NEAR(est.state()(4), -4.0 * k, 4e-3 * k);
+  // a skipped step (no finite sample) keeps the change for the next: 5 -> 6 -> 7 m/s is the
+  // air from -2 to -4 m/s, b = -16 k_U / m_c
+  est.set_velocity(Vec3(6.0, 0.0, 0.0));
+  est.predict(Vec3(std::numeric_limits<double>::quiet_NaN(), 0.0, -p.gravity), Vec3::Zero(), 0.02);
+  est.set_velocity(Vec3(7.0, 0.0, 0.0));
+  est.predict(hang, Vec3::Zero(), 0.02);
+  EXPECT_NEAR(est.state()(4), -16.0 * k, 16e-3 * k);
 }
 
 }  // namespace
@@ -300,7 +307,7 @@ TEST(SwingEstimator, IdentifiesTheCableAndThePayloadFromA20PercentWrongGuess) {
 // targets (after 20 s of swing the cable within 5 % and the payload within 10 %); with
 // four other gust and sensor seeds each (so that the tuning is not one seed's), the cable
 // within 6 % 20 s on. At the end the cable within 5 % on every seed. Measured
-// (docs/estimation.md): 20 s on, the cable within 2.0 % on step_flight and 3.7 % on
+// (docs/estimation.md): 20 s on, the cable within 2.0 % on step_flight and 3.6 % on
 // figure8_flight with their own seeds; over all 40 runs within 5 % but one (-5.5 %,
 // figure8_flight seed 4 from 3.36 m and 0.2 kg), within 3.3 % at the end; the payload
 // within 6 %.
@@ -328,10 +335,11 @@ TEST(SwingEstimator, InGustsTheCableIsFoundFromEachGuessOnEachSeed) {
   }
 }
 
-// With the damping on the estimate: the filter's spread of L stays above the 3 % that
-// retunes and the mass's (the thrust map's error and the z bias included) above half the
-// difference, so the loop keeps the configured cable and payload, and flies exactly as
-// without identification (measured: the same oscillation to the last digit).
+// With the damping on the estimate the swing is small, and the cable is not found in 20 s
+// (docs/estimation.md: the limits). The filter's spread of L then stays above the 3 % that
+// retunes, and the mass's (the thrust map's error and the z bias included) above a third of
+// the difference, so the loop keeps the configured cable and payload (no retune) and flies
+// exactly as without identification (measured: the same oscillation to the last digit).
 TEST(SwingEstimator, InGustsTheLoopIsLeftAlone) {
   for (const char* length : {"3.36", "5.04"}) {
     for (const char* mass : {"0.2", "0.3"}) {
@@ -342,6 +350,8 @@ TEST(SwingEstimator, InGustsTheLoopIsLeftAlone) {
       damped.push_back("estimator.type=imu");
       const RunMetrics without = run_scenario(
           io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml", damped));
+      const Identified id = identify("step_flight.yaml", damped);
+      EXPECT_EQ(id.retunes, 0u) << length << " " << mass;
       damped.push_back("estimator.identify=true");
       const RunMetrics with = run_scenario(
           io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml", damped));

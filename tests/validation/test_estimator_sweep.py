@@ -14,8 +14,8 @@ state (|n_h| -> 1, an error of tens of degrees held) or to NaN; the bounds below
 the worst run measured (seed 13) and far below that:
 
     scenario        error RMS: median / p95 / max   error max: median / p95 / max
-    step_flight     1.05 / 2.46 / 3.82 deg           4.73 / 8.90 / 13.09 deg
-    figure8_flight  0.48 / 0.76 / 1.06 deg           1.61 / 2.55 / 3.62 deg
+    step_flight     0.99 / 2.05 / 4.50 deg           4.23 / 8.30 / 11.75 deg
+    figure8_flight  0.47 / 0.72 / 1.06 deg           1.59 / 2.55 / 3.44 deg
 
 The largest errors are in the step's first swing (up to 40 deg) with a light payload and
 the cable 20 % longer than believed: the filter believes the configured cable and payload

@@ -49,8 +49,11 @@ class Flight(unittest.TestCase):
         both processes run free on the wall clock, so a machine too busy to wake them on time
         (measured here: loop jitter p99 0.19 ms; seen on a loaded CI host: p99 130 ms and a
         stop for "link lost" after 2.9 s) says nothing of the bridge. A try counts as starved
-        when fly's loop jitter p99 exceeds one control period of wall time (20 ms / SPEED);
-        an honest run that fails does so on every try, so the test still fails"""
+        when fly woke late (loop jitter p99 over one control period of wall time, 20 ms /
+        SPEED) while its own steps stayed short (compute max under 5 periods; measured: 0.6
+        ms unloaded, 0.13 ms beside six busy loops): a bridge that stalls in its own step is
+        not starved, and fails. The third try is asserted
+        whatever happened, so a failure that repeats still fails; each retry is printed"""
         period_us = 0.02 / float(SPEED) * 1e6
         for attempt in range(3):
             port = free_port()
@@ -58,14 +61,16 @@ class Flight(unittest.TestCase):
             r = self.fly(scenario, port, out, *fly_extra)
             try:
                 with open(os.path.join(out, "fly.json")) as fh:
-                    p99 = json.load(fh)["loop_jitter_us"]["p99"]
+                    report = json.load(fh)
+                p99 = report["loop_jitter_us"]["p99"]
+                compute = report["loop_compute_us"]["max"]
             except (OSError, KeyError, ValueError):
                 return r
-            if p99 <= period_us or attempt == 2:
+            if p99 <= period_us or compute >= 5 * period_us or attempt == 2:
                 return r
             self.procs[-1].kill()  # this try's vehicle
-            print(f"\nthe host starved try {attempt + 1} (loop jitter p99 {p99:.0f} us > {period_us:.0f} us); "
-                  "flying it again", file=sys.stderr)
+            print(f"\nRETRY: the host starved try {attempt + 1} (loop jitter p99 {p99:.0f} us > {period_us:.0f} us, "
+                  f"compute max {compute:.0f} us); flying it again", file=sys.stderr)
 
     def fly_scripted(self, scenario, port, peer, script, name):
         """fly in real time against a scripted autopilot (script runs on its own thread);

@@ -1,6 +1,4 @@
 #pragma once
-
-#include <limits>
 // The load's swing from the UAV's own measurements, without a payload sensor: an extended
 // Kalman filter on the cable direction, driven and corrected by the autopilot's IMU.
 //
@@ -23,6 +21,8 @@
 // A step never allocates, never throws, and never returns a non-finite estimate: an input
 // that is not finite is skipped (the estimate predicted on), a state that would leave the
 // unit disc is held.
+
+#include <limits>
 
 #include "slung/control/measurement.hpp"
 #include "slung/core/types.hpp"
