@@ -41,6 +41,7 @@ add_library(slung
   src/model/linearization.cpp
   src/core/riccati.cpp
   src/model/attitude.cpp
+  src/model/rotors.cpp
   src/guidance/reference_model.cpp
   src/guidance/route.cpp
   src/control/backstepping.cpp
@@ -132,7 +133,8 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
   endif()
 
   # the flight link: MAVLink v2 codec, the bridge to an autopilot, slung's own sitl
-  add_library(slung_flight src/flight/mavlink.cpp src/flight/safety.cpp src/flight/bridge.cpp)
+  add_library(slung_flight src/flight/mavlink.cpp src/flight/safety.cpp src/flight/bridge.cpp
+    src/flight/json_physics.cpp)
   add_library(slung::flight ALIAS slung_flight)
   target_link_libraries(slung_flight PUBLIC slung_io PRIVATE nlohmann_json::nlohmann_json
                         $<BUILD_INTERFACE:slung_warnings>)

@@ -16,6 +16,7 @@
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/control/swing_estimator.hpp"
 #include "slung/core/math.hpp"
+#include "slung/flight/json_physics.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/model/kane.hpp"
 #include "slung/model/plant.hpp"
@@ -174,6 +175,39 @@ static void BM_SwingEstimatorIdentify(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_SwingEstimatorIdentify)->ComputeStatistics("max", max_of);
+
+// slung as ArduPilot SITL's physics (slung physics): one frame at SIM_RATE_HZ 1000 of the
+// vehicle on its rotors (motor lag, mixer torques, rigid body, cable and load, wind with
+// Dryden gusts) and the JSON state it answers with
+static void BM_PhysicsFrame(benchmark::State& state) {
+  slung::Scenario s;
+  s.plant_type = slung::PlantType::kAttitudeLoop;
+  s.wind_field.velocity_N = slung::Vec3(2.5, 2.5, 0.0);
+  s.wind_field.drag_area = 0.1;
+  s.wind_field.turbulence.wind_speed_20ft = 5.0;
+  slung::VehicleConfig c = slung::resolve(s).vehicle;
+  c.plant_period = 0.001;
+  slung::VehicleModel v(c);
+  const double hover =
+      slung::rotor_pwm(1.01 * c.system.total_mass() * c.system.gravity / 4.0, c.rotors);
+  const slung::RotorArray pwm = {hover, hover + 2.0, hover, hover - 2.0};
+  char out[1024];
+  double t = 0.0;
+  for (auto _ : state) {
+    v.advance_rotors(pwm, 1);
+    t += 0.001;
+    slung::flight::PhysicsState st;
+    st.timestamp = t;
+    const slung::ImuTruth imu = v.imu_truth();
+    st.gyro_B = imu.rate_B;
+    st.accel_B = imu.specific_force_B;
+    st.p_N = v.plant().p_N;
+    st.v_N = v.plant().v_N;
+    st.q_NB = v.attitude().q_NB;
+    benchmark::DoNotOptimize(slung::flight::format_physics_state(st, out, sizeof out));
+  }
+}
+BENCHMARK(BM_PhysicsFrame)->ComputeStatistics("max", max_of);
 
 void BM_SwingDampingGenerator(benchmark::State& state) {
   // the whole Fig. 14 generator (ZV shaper + delayed feedback + sigmoid), 50 Hz

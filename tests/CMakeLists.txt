@@ -28,6 +28,7 @@ slung_test(loop_analysis_test SOURCES integration/loop_analysis_test.cpp LIBS sl
 slung_test(estimator_test SOURCES integration/estimator_test.cpp LIBS slung::io)
 slung_test(mavlink_test SOURCES unit/mavlink_test.cpp LIBS slung::flight)
 slung_test(architecture_test SOURCES unit/architecture_test.cpp LIBS slung::flight)
+slung_test(json_physics_test SOURCES unit/json_physics_test.cpp LIBS slung::flight)
 if(TARGET slung_cli)
   slung_test(cli_test SOURCES integration/cli_test.cpp LIBS nlohmann_json::nlohmann_json)
   add_dependencies(cli_test slung_cli)
@@ -159,5 +160,20 @@ endif()
 # time (tests/validation/test_flight.py); serial, so that no other test disturbs the timing
 if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   slung_python_tests(flight ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_flight.py
+    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" RUN_SERIAL TIMEOUT 300)
+endif()
+
+# slung as ArduPilot SITL's JSON physics, end to end over UDP loopback with a peer that
+# speaks SIM_JSON's side of the lockstep (tests/validation/test_physics.py); lockstep, so
+# the timing of other tests cannot disturb it
+if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
+  slung_python_tests(physics ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_physics.py
+    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" TIMEOUT 120)
+endif()
+
+# ArduPilot's ArduCopter SITL on slung's physics (tests/validation/test_arducopter.py):
+# skipped, saying so, unless SLUNG_ARDUCOPTER names a binary the user built (docs/flight.md)
+if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
+  slung_python_tests(arducopter ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_arducopter.py
     ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" RUN_SERIAL TIMEOUT 300)
 endif()

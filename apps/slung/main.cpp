@@ -22,6 +22,7 @@
 
 #include "slung/campaign/campaign.hpp"
 #include "slung/flight/bridge.hpp"
+#include "slung/flight/json_physics.hpp"
 #include "slung/io/analyze_job.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/io/plot.hpp"
@@ -351,6 +352,18 @@ int cmd_sweep(slung::campaign::CampaignRequest request) {
 
 // ---- slung fly / slung sitl -----------------------------------------------------------
 
+constexpr const char* kPhysicsFooter =
+    "ArduPilot SITL built by the user (not part of slung) runs on slung's vehicle:\n"
+    "  slung physics scenarios/step.yaml &\n"
+    "  arducopter --model JSON:127.0.0.1 --defaults copter.parm,slung.parm -I0\n"
+    "SITL sends its mixer's PWM (servo packets, UDP 9002) and waits for the state in reply,\n"
+    "one frame at a time. Motors 1-4 are a quad X in ArduPilot's order (plant.rotors.*);\n"
+    "the rigid body has plant.attitude.inertia; the cable, load, wind and gusts are the\n"
+    "scenario's. The vehicle rests level on a launch support at simulation.initial.position\n"
+    "(the load hanging still below it) until the motors lift the total weight; there is no\n"
+    "ground after that. SITL binds all addresses: keep it and this on loopback.\n"
+    "docs/flight.md has the set-up and ArduPilot's parameters.\n";
+
 constexpr const char* kFlyFooter =
     R"(Flies the scenario's mission with the same controller, reference model and swing damping
 as `slung run`, in real time at simulation.control_rate on a monotonic clock:
@@ -432,6 +445,36 @@ int cmd_fly(BridgeCli& c) {
   if (rc == 0 || rc == 4)
     std::fputs(slung::io::metrics_table({{s.name, r.metrics}}).c_str(), stdout);
   return rc;
+}
+
+struct PhysicsCli {
+  std::string file;
+  std::vector<std::string> sets;
+  slung::flight::PhysicsOptions o;
+};
+
+int cmd_physics(PhysicsCli& c) {
+  const slung::Scenario s = slung::io::load_scenario(c.file, c.sets);
+  c.o.listening = [&] {
+    std::printf(
+        "physics: %s on %s for ArduPilot SITL (--model JSON:127.0.0.1): a quad X, %.2f kg with "
+        "%.2f kg on %.2f m, in lockstep\n",
+        s.name.c_str(), c.o.address.c_str(), s.system.vehicle.mass, s.system.load.mass,
+        s.system.load.length);
+    std::fflush(stdout);
+  };
+  slung::flight::PhysicsReport r;
+  const int rc = slung::flight::serve_physics(s, c.o, r);
+  if (rc == 2) {
+    std::fprintf(stderr, "slung: error: %s: cannot listen there\n", c.o.address.c_str());
+    return 2;
+  }
+  std::printf(
+      "physics: %.2f s simulated in %zu frames (%zu answered again, %zu restarts, %zu "
+      "datagrams refused); %s\n",
+      r.time, r.frames, r.repeats, r.restarts, r.refused,
+      r.lifted_off ? "lifted off its launch support" : "never lifted off its launch support");
+  return 0;
 }
 
 int cmd_sitl(BridgeCli& c) {
@@ -821,6 +864,32 @@ int run_main(int argc, char** argv) {
       ->check(number_in(0.0, 1000.0, true))
       ->capture_default_str();
 
+  PhysicsCli physics_cli;
+  auto* physics = app.add_subcommand(
+      "physics", "Serve slung's vehicle as ArduPilot SITL's physics (--model JSON), in lockstep");
+  physics->add_option("scenario", physics_cli.file, "Scenario YAML file")->required();
+  physics
+      ->add_option("--listen", physics_cli.o.address,
+                   "Where SITL sends its servo packets, udp:HOST:PORT")
+      ->capture_default_str();
+  physics->add_flag("--allow-remote", physics_cli.o.allow_remote, "Allow a non-loopback address");
+  physics->add_option("--set", physics_cli.sets, "Override a scenario field, repeatable")
+      ->allow_extra_args(false)
+      ->type_name("PATH=VALUE");
+  physics
+      ->add_option("--duration", physics_cli.o.duration,
+                   "Stop after this much simulated time [s] (0 = until interrupted)")
+      ->check(number_in(0.0, 1e7, false))
+      ->capture_default_str();
+  physics->add_option("--out", physics_cli.o.out,
+                      "Write DIR/physics.csv: the true vehicle and load at 50 Hz, at the end");
+  physics
+      ->add_option("--idle-timeout", physics_cli.o.idle_timeout,
+                   "Stop after this long without a servo packet [s, wall] (0 = never)")
+      ->check(number_in(0.0, 1e6, false))
+      ->capture_default_str();
+  physics->footer(kPhysicsFooter);
+
   bool md_fields = false, md_columns = false;
   auto* fields =
       app.add_subcommand("fields", "List every scenario field: type, unit, allowed range, default");
@@ -850,6 +919,7 @@ int run_main(int argc, char** argv) {
     if (*plot) return cmd_plot(plot_dir, plot_out, pdf);
     if (*sweep) return cmd_sweep(sw);
     if (*fly) return cmd_fly(fly_cli);
+    if (*physics) return cmd_physics(physics_cli);
     if (*sitl) {
       sitl_cli.o.load_sensor = !no_load_sensor;
       return cmd_sitl(sitl_cli);

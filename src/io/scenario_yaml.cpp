@@ -402,6 +402,23 @@ void plant_fields(std::vector<Field>& v) {
                      "Thrust the motors produce per newton the autopilot commands (1 = the "
                      "thrust map k_f is exact; 1.03 = 3 % more than the controller believes)",
                      [](Spec& s) -> double& { return s.s.attitude_loop.thrust_scale; }));
+  // the motors of `slung physics` (ArduPilot SITL's JSON physics: its mixer's PWM in)
+  v.push_back(scalar("plant.rotors.arm_length", "m", positive(),
+                     "slung physics: the quad X's motor distance from the centre of mass",
+                     [](Spec& s) -> double& { return s.s.rotors.arm_length; }));
+  v.push_back(scalar("plant.rotors.max_thrust", "N", positive(),
+                     "slung physics: one motor's thrust at full PWM",
+                     [](Spec& s) -> double& { return s.s.rotors.max_thrust; }));
+  v.push_back(scalar("plant.rotors.expo", "-", Range{0.0, 1.0, false, false},
+                     "slung physics: thrust = max_thrust ((1 - expo) u + expo u^2) of the PWM "
+                     "fraction u (ArduPilot's MOT_THST_EXPO linearizes it)",
+                     [](Spec& s) -> double& { return s.s.rotors.expo; }));
+  v.push_back(scalar("plant.rotors.yaw_moment", "m", non_negative(),
+                     "slung physics: propeller drag torque per newton of thrust",
+                     [](Spec& s) -> double& { return s.s.rotors.yaw_moment; }));
+  v.push_back(scalar("plant.rotors.time_constant", "s", non_negative(),
+                     "slung physics: first-order lag of each motor's thrust (0 = none)",
+                     [](Spec& s) -> double& { return s.s.rotors.time_constant; }));
 }
 
 // vehicle.*, load.*, environment.*, wind.*: the physical system (Table 1)

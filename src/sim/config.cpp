@@ -102,6 +102,7 @@ Config resolve(const Scenario& s) {
   v.wind = resolve_wind(s);
   v.plant = s.plant_type;
   v.attitude_loop = s.attitude_loop;
+  v.rotors = s.rotors;
   v.initial = s.initial;
   v.yaw = s.yaw;
   v.substeps = substeps;

@@ -23,6 +23,27 @@ void VehicleModel::reset() {
   v_before_ = plant_.v_N;
   advanced_ = 0.0;
   q_setpoint_ = q_setpoint_before_ = attitude_.q_NB;
+  rotor_thrusts_.fill(0.0);  // the motors stopped, the vehicle on its launch support
+  supported_ = true;
+}
+
+void VehicleModel::advance_rotors(const RotorArray& pwm_us, int substeps) {
+  const VehicleConfig& c = config_;
+  const double dt = c.plant_period;
+  v_before_ = plant_.v_N;
+  advanced_ = dt * substeps;
+  const double weight = c.system.total_mass() * c.system.gravity;
+  for (int i = 0; i < substeps; ++i) {
+    rotor_update(rotor_thrusts_, pwm_us, c.rotors, dt);
+    rotor_wrench(rotor_thrusts_, c.rotors, attitude_.thrust, attitude_.torque_B);
+    if (supported_ && attitude_.thrust > weight) supported_ = false;  // lifted off
+    if (!supported_) {
+      const Vec3 torque_N = attitude_.q_NB * attitude_.torque_B;
+      plant_rk4_step(plant_, wind_input(thrust_force(attitude_)), c.system, dt);
+      attitude_rk4_step(attitude_, torque_N, c.attitude_loop, dt);
+    }
+    air_N_ = c.wind.velocity_N + turbulence_.update();
+  }
 }
 
 ImuTruth VehicleModel::imu_truth() const {

@@ -7,6 +7,7 @@
 #include <cstddef>
 
 #include "slung/control/flight_controller.hpp"
+#include "slung/model/rotors.hpp"
 #include "slung/sim/scenario.hpp"
 
 namespace slung {
@@ -18,6 +19,7 @@ struct VehicleConfig {
   WindFieldParams wind;        ///< mean wind, drag and Dryden gusts (scale lengths resolved)
   PlantType plant = PlantType::kIdealForce;
   AttitudeLoopParams attitude_loop;
+  RotorParams rotors;  ///< the motors, when the autopilot's PWM drives them (slung physics)
   InitialState initial;
   double yaw = 0.0;             ///< initial heading [rad]
   double plant_period = 0.001;  ///< RK4 step [s]

@@ -21,6 +21,7 @@
 #include "slung/model/attitude.hpp"
 #include "slung/model/params.hpp"
 #include "slung/model/plant.hpp"
+#include "slung/model/rotors.hpp"
 #include "slung/model/wind.hpp"
 #include "slung/shaping/swing_damping.hpp"
 #include "slung/sim/sensors.hpp"
@@ -142,6 +143,7 @@ struct Scenario {
   RouteParams route{{Vec3(20.0, 0.0, -10.0)}};  ///< waypoints; default: the 20 m step of Sec. 5.2
   PlantType plant_type = PlantType::kIdealForce;
   AttitudeLoopParams attitude_loop;  ///< the rigid body and autopilot of kAttitudeLoop
+  RotorParams rotors;                ///< the motors under an autopilot's PWM (slung physics)
   DampingSpec damping;               ///< Fig. 14 generator; mode none by default
   SensorParams sensors;              ///< what the controller measures (off: the true state)
   InitialState initial;

@@ -56,6 +56,18 @@ class VehicleModel {
   /// held, the wind updated every step.
   void advance(const Vec3& force_N, const AttitudeSetpoint& setpoint, int substeps);
 
+  /// Advance by `substeps` plant steps with the motors' PWMs [us] held (ArduPilot's motor
+  /// order; model/rotors.hpp): the rigid body under the rotors' thrust and torque, the
+  /// cable and load of eqs. (12)-(19), the wind. Until the motors first lift the total
+  /// weight, the vehicle rests on its launch support where reset() put it: level at the
+  /// initial heading, still, the load hanging still below it (a platform with the load
+  /// through it). There is no ground after take-off.
+  void advance_rotors(const RotorArray& pwm_us, int substeps);
+  /// Still on the launch support (advance_rotors).
+  bool on_support() const { return supported_; }
+  /// The motors' thrusts now [N] (advance_rotors).
+  const RotorArray& rotor_thrusts() const { return rotor_thrusts_; }
+
   /// Put the vehicle in a given state (the air at its mean plus the current gust), e.g. to
   /// step the sampled-data loop from a chosen point (analysis/loop_analysis.hpp).
   void set_state(const PlantState& plant, const AttitudeState& attitude);
@@ -86,6 +98,8 @@ class VehicleModel {
   double advanced_ = 0.0;
   Eigen::Quaterniond q_setpoint_ = Eigen::Quaterniond::Identity();
   Eigen::Quaterniond q_setpoint_before_ = Eigen::Quaterniond::Identity();
+  RotorArray rotor_thrusts_{};
+  bool supported_ = true;
 };
 
 /// The simulated plant side: the vehicle model seen through the sensors.
