@@ -429,13 +429,16 @@ class AutopilotLink final : public LoopIo {
   const std::vector<double>& compute() const { return compute_; }
 
  private:
-  // one frame: the vehicle is the system whose HEARTBEAT came first (not a ground station);
-  // everything from elsewhere is ignored, and every sample is checked before it is used
+  // one frame: the vehicle is the system whose HEARTBEAT came first from an autopilot (not
+  // a ground station, nor a component without one: ArduPilot's simulated slung payload is
+  // system 2, component 35, autopilot MAV_AUTOPILOT_INVALID, and its HEARTBEAT and all-zero
+  // ATTITUDE are forwarded on every link); everything from elsewhere is ignored, and every
+  // sample is checked before it is used
   void take(const mv::Frame& f, double t) {
     if (f.msgid == mv::Heartbeat::kId && !have_heartbeat_) {
       mv::Heartbeat h;
       mv::unpack(f.payload.data(), h);
-      if (h.type == kMavTypeGcs) {
+      if (h.type == kMavTypeGcs || h.autopilot == kMavAutopilotInvalid) {
         ++foreign_;
         return;
       }
@@ -524,6 +527,7 @@ class AutopilotLink final : public LoopIo {
   }
 
   static constexpr std::uint8_t kMavTypeGcs = 6;
+  static constexpr std::uint8_t kMavAutopilotInvalid = 8;
 
   Udp& udp_;
   mv::Parser& parser_;

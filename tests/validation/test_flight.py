@@ -215,6 +215,32 @@ class Flight(unittest.TestCase):
         self.assertEqual(fly["stop_reason"], "link lost (no state)")
         self.assertLess(fly["stopped_at_s"], 0.2)  # before the fix: 2.5 s (measured)
 
+    def test_the_vehicle_is_the_autopilot_not_the_payload_simulator(self):
+        # issue 16: ArduPilot's SIM_SlungPayload is its own MAVLink system (2/35, type AIRSHIP,
+        # autopilot MAV_AUTOPILOT_INVALID), and ArduPilot forwards its HEARTBEAT on every link.
+        # Its heartbeat first, then the vehicle's (1/1, GUIDED) with state for 3 s: fly must take
+        # 1/1 as the vehicle, start, and stop when the state ends. Before: it took 2/35 and
+        # refused, "custom mode 0, not the guided mode 4" (exit 3)
+        scenario = os.path.join(ROOT, "scenarios", "step.yaml")
+        port = free_port()
+        peer = mavpeer.Peer(port)
+
+        def script():
+            peer.wait_for_fly()
+            peer.sysid, peer.compid = 2, 35
+            for _ in range(3):
+                peer.send(0, 0, 7, 8, 0, 4, 3)  # HEARTBEAT: custom_mode 0, AIRSHIP, INVALID
+                peer.send(30, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)  # its all-zero ATTITUDE
+            peer.sysid, peer.compid = 1, 1
+            peer.play(3.0, mavpeer.hover, custom_mode=4)
+
+        r, out = self.fly_scripted(scenario, port, peer, script, "payload_first")
+        self.assertEqual(r.returncode, 4, r.stdout + r.stderr)
+        with open(os.path.join(out, "fly.json")) as fh:
+            fly = json.load(fh)
+        self.assertEqual(fly["stop_reason"], "link lost (no state)")
+        self.assertGreater(fly["setpoints_sent"], 50)  # it flew, on 1/1's state
+
     def fly_load_ramp(self, name, tick, send, finish=None):
         """fly against a scripted autopilot that, every `tick` [s] for 3 s, sends a heartbeat
         and send(peer, elapsed), then finish(peer); returns the process, fly.json and the
