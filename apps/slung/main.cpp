@@ -372,8 +372,10 @@ as `slung run`, in real time at simulation.control_rate on a monotonic clock:
        --set estimator.type=imu, HIGHRES_IMU in place of LOAD_ANG (the swing estimated from
        the IMU, docs/estimation.md; imu+encoders reads both)
   out: SET_ATTITUDE_TARGET (attitude quaternion + normalized thrust, body rates ignored:
-       type_mask 0x07) every control step, HEARTBEAT (as a GCS) at 1 Hz
-Safety: the vehicle is the system whose HEARTBEAT comes first; frames from any other
+       type_mask 0x07) every control step, HEARTBEAT (as a GCS) at 1 Hz; while waiting,
+       MAV_CMD_SET_MESSAGE_INTERVAL (control rate) for each input stream not yet arriving
+Safety: the vehicle is the system whose HEARTBEAT comes first from an autopilot (not a
+ground station, not MAV_AUTOPILOT_INVALID such as a simulated payload); frames from any other
 system, component or address are ignored, and set-points are addressed to it. Every sample
 is checked before use (finite; |p| <= 10 km, |v| <= 100 m/s, no position jump beyond
 100 m/s x dt + 5 m; load angles below 90 deg; IMU within 16 g and 2000 deg/s); a bad

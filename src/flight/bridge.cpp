@@ -409,6 +409,27 @@ class AutopilotLink final : public LoopIo {
   }
 
   void heartbeat() { send_msg(udp_, mv::Heartbeat{0, 6, 8, 0, 4, 3}, seq_, 255, 190); }  // a GCS
+  // ask the vehicle for each stream the loop needs that has not arrived yet, at the control
+  // rate: MAV_CMD_SET_MESSAGE_INTERVAL (511; ArduPilot sends LOCAL_POSITION_NED and ATTITUDE
+  // on a link only once asked). An autopilot that streams already, or ignores the command
+  // (slung sitl), loses nothing
+  void request_streams(double rate_hz, bool imu) {
+    if (!have_heartbeat_) return;
+    auto ask = [&](std::uint32_t msgid) {
+      mv::CommandLong c;
+      c.command = 511;
+      c.param[0] = static_cast<float>(msgid);
+      c.param[1] = static_cast<float>(1e6 / rate_hz);  // the interval [us]
+      c.target_system = vehicle_sysid_;
+      c.target_component = vehicle_compid_;
+      send_msg(udp_, c, seq_, 255, 190);
+      ++stream_requests_;
+    };
+    if (times_.state < -1e8) ask(mv::LocalPositionNed::kId);
+    if (times_.attitude < -1e8) ask(mv::Attitude::kId);
+    if (imu && times_.imu < -1e8) ask(mv::HighresImu::kId);
+  }
+  std::size_t stream_requests() const { return stream_requests_; }
 
   const Measurement& measurement() const { return m_; }
   const LinkTimes& times() const { return times_; }
@@ -551,6 +572,7 @@ class AutopilotLink final : public LoopIo {
   LinkTimes times_;
   double yaw_ = 0.0;
   std::uint32_t mode_ = 0xFFFFFFFF;
+  std::size_t stream_requests_ = 0;
   bool have_heartbeat_ = false;
   StopReason stop_ = StopReason::kNone;
   std::size_t setpoints_ = 0;
@@ -612,6 +634,7 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
     j["run_status"] = to_string(report.metrics.status);
     j["vehicle"] = {{"sysid", link.vehicle_sysid()}, {"compid", link.vehicle_compid()}};
     j["ignored_frames_from_others"] = link.foreign();
+    j["stream_requests"] = link.stream_requests();
     j["rejected_samples"] = {{"state", link.rejected_state()},
                              {"attitude", link.rejected_attitude()},
                              {"load_angles", link.rejected_load()},
@@ -623,8 +646,10 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
                             {"max", report.loop_compute_max_us}};
     io::write_file(dir / "fly.json", j.dump(2) + "\n");
   };
+  const bool need_imu = config.controller.estimator.source != LoadAngleSource::kEncoders;
   for (int i = 0;; ++i) {
     if (i % 20 == 0) link.heartbeat();
+    if (i % 100 == 0) link.request_streams(config.simulation.control_rate, need_imu);
     const double t = now_s(t_start, o.speedup);
     link.drain(t);
     // set-points go to the vehicle whose heartbeat came first, once it is known

@@ -4,6 +4,7 @@
 import csv
 import json
 import os
+import struct
 import subprocess
 import sys
 import tempfile
@@ -240,6 +241,34 @@ class Flight(unittest.TestCase):
             fly = json.load(fh)
         self.assertEqual(fly["stop_reason"], "link lost (no state)")
         self.assertGreater(fly["setpoints_sent"], 50)  # it flew, on 1/1's state
+
+    def test_it_asks_the_vehicle_for_the_streams_it_needs(self):
+        # issue 16: ArduPilot sends LOCAL_POSITION_NED and ATTITUDE on a link only once asked
+        # (MAV_CMD_SET_MESSAGE_INTERVAL). A vehicle that sends heartbeats alone for 1.5 s: fly
+        # asks it for both at the control rate (interval 20000 us), addressed to it, and stops
+        # asking once they stream
+        scenario = os.path.join(ROOT, "scenarios", "step.yaml")
+        port = free_port()
+        peer = mavpeer.Peer(port)
+
+        def script():
+            peer.wait_for_fly()
+            peer.play(1.5, mavpeer.hover, custom_mode=4, with_state=False)
+            before = len(peer.received)
+            peer.play(2.0, mavpeer.hover, custom_mode=4)
+            peer.asked_after = [f for f in peer.received[before + 50:] if f[0] == 76]
+
+        r, out = self.fly_scripted(scenario, port, peer, script, "streams")
+        asks = [struct.unpack("<7fHBBB", bytes(p[:33]).ljust(33, b"\0")) for m, _, _, p in peer.received if m == 76]
+        asks = [a for a in asks if a[7] == 511]
+        self.assertTrue(any(a[0] == 32 for a in asks), asks)  # LOCAL_POSITION_NED
+        self.assertTrue(any(a[0] == 30 for a in asks), asks)  # ATTITUDE
+        for a in asks:
+            self.assertEqual(a[1], 20000.0)
+            self.assertEqual((a[8], a[9]), (1, 1))
+        self.assertEqual(peer.asked_after, [])  # not once the state streams
+        with open(os.path.join(out, "fly.json")) as fh:
+            self.assertEqual(json.load(fh)["stream_requests"], len(asks))
 
     def fly_load_ramp(self, name, tick, send, finish=None):
         """fly against a scripted autopilot that, every `tick` [s] for 3 s, sends a heartbeat
