@@ -813,11 +813,18 @@ int run_main(int argc, char** argv) {
   sweep->footer(kSweepFooter);
 
   BridgeCli fly_cli, sitl_cli;
+  std::string fly_listen;
   bool no_load_sensor = false;
   auto* fly = app.add_subcommand(
       "fly", "Fly the scenario against an autopilot over MAVLink (ArduPilot GUIDED)");
   fly->add_option("scenario", fly_cli.file, "Scenario YAML file")->required();
-  fly->add_option("--connect", fly_cli.address, "Autopilot address, udp:HOST:PORT")->required();
+  auto* connect = fly->add_option("--connect", fly_cli.address,
+                                  "Autopilot address, udp:HOST:PORT (fly sends first)");
+  auto* listen = fly->add_option("--listen", fly_listen,
+                                 "Listen on udp:HOST:PORT instead and take the autopilot from the "
+                                 "first datagram (ArduPilot SITL --serial1 udpclient:HOST:PORT)");
+  connect->excludes(listen);
+  listen->excludes(connect);
   fly->add_option("--out", fly_cli.out, "Output directory")->required()->type_name("DIR");
   fly->add_flag("--allow-remote", fly_cli.o.allow_remote, "Allow a non-loopback address");
   fly->add_option("--link-timeout", fly_cli.o.link_timeout,
@@ -920,7 +927,17 @@ int run_main(int argc, char** argv) {
     if (*run) return cmd_run(files, sets, out, no_log, format);
     if (*plot) return cmd_plot(plot_dir, plot_out, pdf);
     if (*sweep) return cmd_sweep(sw);
-    if (*fly) return cmd_fly(fly_cli);
+    if (*fly) {
+      if (fly_listen.empty() == fly_cli.address.empty()) {
+        std::fprintf(stderr, "slung: error: fly needs one of --connect and --listen\n");
+        return 2;
+      }
+      if (!fly_listen.empty()) {
+        fly_cli.address = fly_listen;
+        fly_cli.o.listen = true;
+      }
+      return cmd_fly(fly_cli);
+    }
     if (*physics) return cmd_physics(physics_cli);
     if (*sitl) {
       sitl_cli.o.load_sensor = !no_load_sensor;

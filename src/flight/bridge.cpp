@@ -603,7 +603,10 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
   config.steps = static_cast<std::size_t>(std::llround(duration / config.control_period));
   config.analysis.duration = duration;
   Udp udp;
-  if (!udp.open(host, port, false)) throw io::OutputError(o.address + ": cannot open a socket");
+  if (!udp.open(host, port, o.listen))
+    throw io::OutputError(o.address +
+                          (o.listen ? ": cannot listen there" : ": cannot open a socket"));
+  if (o.listen) udp.has_peer = false;  // the autopilot's first datagram names it
   io::prepare_output_directory(dir);
   io::remove_owned(dir, {"log.csv", "summary.json", "fly.json"});
   catch_signals();

@@ -270,6 +270,29 @@ class Flight(unittest.TestCase):
         with open(os.path.join(out, "fly.json")) as fh:
             self.assertEqual(json.load(fh)["stream_requests"], len(asks))
 
+    def test_it_listens_for_an_autopilot_that_is_the_udp_client(self):
+        # issue 16: ArduPilot SITL's --serialN udpclient:HOST:PORT sends to an address, like
+        # fly --connect does, so the two could not meet without a relay. fly --listen binds
+        # and takes the autopilot from its first datagram: a vehicle that sends first (GUIDED,
+        # state for 3 s) is flown, and fly stops when the state ends
+        scenario = os.path.join(ROOT, "scenarios", "step.yaml")
+        port = free_port()
+        out = os.path.join(self.tmp, "listen")
+        p = subprocess.Popen([SLUNG, "fly", scenario, "--listen", f"udp:127.0.0.1:{port}", "--out", out,
+                              "--link-timeout", "0.5"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        self.procs.append(p)
+        time.sleep(0.5)  # fly binds
+        peer = mavpeer.Peer(port, bind=False)
+        peer.play(3.0, mavpeer.hover, custom_mode=4)
+        stdout, stderr = p.communicate(timeout=30)
+        peer.close()
+        self.assertEqual(p.returncode, 4, stdout + stderr)
+        with open(os.path.join(out, "fly.json")) as fh:
+            fly = json.load(fh)
+        self.assertEqual(fly["stop_reason"], "link lost (no state)")
+        self.assertGreater(fly["setpoints_sent"], 50)
+        self.assertTrue(any(m == 82 for m, _, _, _ in peer.received))  # set-points reached it
+
     def fly_load_ramp(self, name, tick, send, finish=None):
         """fly against a scripted autopilot that, every `tick` [s] for 3 s, sends a heartbeat
         and send(peer, elapsed), then finish(peer); returns the process, fly.json and the

@@ -17,6 +17,9 @@ namespace slung::flight {
 struct BridgeOptions {
   std::string address = "udp:127.0.0.1:14550";  ///< udp:HOST:PORT
   bool allow_remote = false;                    ///< otherwise only loopback addresses are accepted
+  /// fly: listen on `address` and take the autopilot from the first datagram (ArduPilot's
+  /// `--serialN udpclient:HOST:PORT` sends to it) rather than send to it
+  bool listen = false;
   double speedup = 1.0;  ///< run the clock this many times faster (testing only)
   // the scenario's flight.* unless set (>= 0) here
   double link_timeout = -1.0;     ///< [s] stop commanding when state or encoder data are older
