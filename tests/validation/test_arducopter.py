@@ -116,14 +116,9 @@ class Link:
                 yield msgid, frame[5], frame[6], struct.unpack(fmt, payload)
 
 
-@unittest.skipUnless(ARDUCOPTER and os.access(ARDUCOPTER, os.X_OK),
-                     "SLUNG_ARDUCOPTER does not name an ArduCopter SITL binary: the real autopilot is not tested")
-class ArduCopterOnSlungsPhysics(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.mkdtemp(prefix="slung_arducopter_")
-        with open(os.path.join(self.tmp, "slung.parm"), "w") as fh:
-            fh.write("FRAME_CLASS 1\nFRAME_TYPE 1\n")  # a quad X, the rotors slung models
-        self.procs = []
+class SitlTest(unittest.TestCase):
+    """Ends the processes a test started (SITL exits with its parent; physics and fly do not)
+    and removes its folder."""
 
     def tearDown(self):
         for p in reversed(self.procs):
@@ -133,6 +128,16 @@ class ArduCopterOnSlungsPhysics(unittest.TestCase):
             except subprocess.TimeoutExpired:
                 p.kill()
         shutil.rmtree(self.tmp, ignore_errors=True)
+
+
+@unittest.skipUnless(ARDUCOPTER and os.access(ARDUCOPTER, os.X_OK),
+                     "SLUNG_ARDUCOPTER does not name an ArduCopter SITL binary: the real autopilot is not tested")
+class ArduCopterOnSlungsPhysics(SitlTest):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="slung_arducopter_")
+        with open(os.path.join(self.tmp, "slung.parm"), "w") as fh:
+            fh.write("FRAME_CLASS 1\nFRAME_TYPE 1\n")  # a quad X, the rotors slung models
+        self.procs = []
 
     def test_arducopter_takes_off_holds_5_m_and_steps_20_m_on_slungs_vehicle(self):
         physics = subprocess.Popen([SLUNG, "physics", os.path.join(ROOT, "scenarios", "step.yaml"),
@@ -215,7 +220,7 @@ class ArduCopterOnSlungsPhysics(unittest.TestCase):
 
 @unittest.skipUnless(ARDUCOPTER and os.access(ARDUCOPTER, os.X_OK),
                      "SLUNG_ARDUCOPTER does not name an ArduCopter SITL binary: the real autopilot is not tested")
-class SlungFliesArduCopter(unittest.TestCase):
+class SlungFliesArduCopter(SitlTest):
     """slung fly commands the real ArduCopter (GUIDED, SET_ATTITUDE_TARGET with GUID_OPTIONS 8:
     thrust as thrust) on slung's physics, in real time, without a payload sensor (the swing
     estimated from ArduPilot's HIGHRES_IMU, estimator.type imu). The ground station's part
@@ -225,15 +230,6 @@ class SlungFliesArduCopter(unittest.TestCase):
     def setUp(self):
         self.tmp = tempfile.mkdtemp(prefix="slung_arducopter_fly_")
         self.procs = []
-
-    def tearDown(self):
-        for p in reversed(self.procs):
-            p.terminate()
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
-        shutil.rmtree(self.tmp, ignore_errors=True)
 
     def flight(self, name, mode):
         work = os.path.join(self.tmp, name)
