@@ -208,8 +208,8 @@ class ArduCopterOnSlungsPhysics(SitlTest):
         self.assertAlmostEqual(north[-1], 20.0, delta=0.5)
         self.assertGreater(peak, 5.0)
         # the pendulum's: between the free UAV's 3.92 s and the fixed pivot's 4.11 s, give or take
-        # the position loop's coupling (measured in two runs: 4.140 s over 34 swings, 4.082 s
-        # over 35)
+        # the position loop's coupling (measured in three runs: 4.140 s over 34 swings, 4.082 s
+        # over 35, 4.226 s over 34)
         self.assertGreater(len(crossings), 10)
         self.assertTrue(3.8 < period < 4.4, period)
         hover = rows[:start][-250:]  # the last 5 s of simulated time before the step
