@@ -121,7 +121,6 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
   g_physics_stop = 0;
 
   double t = 0.0;
-  bool started = false;
   std::uint32_t last_frame = 0;
   char reply[1024];
   std::size_t reply_size = 0;
@@ -166,11 +165,11 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
       continue;
     }
     last_packet = now;
-    if (started && pkt.frame_count == last_frame) {
+    if (model && pkt.frame_count == last_frame) {
       ++report.repeats;  // SITL resent its servos: the same state again
     } else {
       const double dt = 1.0 / static_cast<double>(pkt.frame_rate);
-      if (started && pkt.frame_count < last_frame) {  // SITL restarted
+      if (model && pkt.frame_count < last_frame) {  // SITL restarted
         ++report.restarts;
         model.reset();
         t = 0.0;
@@ -189,7 +188,6 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
       t += period * steps;
       ++report.frames;
       if (!vehicle.on_support()) report.lifted_off = true;
-      if (o.frame) o.frame(t, vehicle);
       if (!o.out.empty() && std::floor(t * 50.0 + 1e-9) > static_cast<double>(logged)) {
         logged = static_cast<long long>(std::floor(t * 50.0 + 1e-9));
         const PlantState& x = vehicle.plant();
@@ -208,7 +206,6 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
           csv.append(line, static_cast<std::size_t>(n));
       }
       reply_size = format_physics_state(state_now(vehicle), reply, sizeof reply);
-      started = true;
       last_frame = pkt.frame_count;
     }
     if (reply_size > 0)

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 
 namespace slung {
 
@@ -33,7 +34,7 @@ double rotor_pwm(double thrust_N, const RotorParams& p) {
 
 void rotor_wrench(const RotorArray& thrusts_N, const RotorParams& p, double& thrust_N,
                   Vec3& torque_B) {
-  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  constexpr double kDeg = std::numbers::pi / 180.0;
   thrust_N = 0.0;
   torque_B.setZero();
   for (int i = 0; i < kRotors; ++i) {

@@ -27,6 +27,13 @@ void VehicleModel::reset() {
   supported_ = true;
 }
 
+// thrust and body together under the motors' thrust and torque now, in the wind
+void VehicleModel::step_rigid_body(double dt) {
+  const Vec3 torque_N = attitude_.q_NB * attitude_.torque_B;
+  plant_rk4_step(plant_, wind_input(thrust_force(attitude_)), config_.system, dt);
+  attitude_rk4_step(attitude_, torque_N, config_.attitude_loop, dt);
+}
+
 void VehicleModel::advance_rotors(const RotorArray& pwm_us, int substeps) {
   const VehicleConfig& c = config_;
   const double dt = c.plant_period;
@@ -37,11 +44,7 @@ void VehicleModel::advance_rotors(const RotorArray& pwm_us, int substeps) {
     rotor_update(rotor_thrusts_, pwm_us, c.rotors, dt);
     rotor_wrench(rotor_thrusts_, c.rotors, attitude_.thrust, attitude_.torque_B);
     if (supported_ && attitude_.thrust > weight) supported_ = false;  // lifted off
-    if (!supported_) {
-      const Vec3 torque_N = attitude_.q_NB * attitude_.torque_B;
-      plant_rk4_step(plant_, wind_input(thrust_force(attitude_)), c.system, dt);
-      attitude_rk4_step(attitude_, torque_N, c.attitude_loop, dt);
-    }
+    if (!supported_) step_rigid_body(dt);
     air_N_ = c.wind.velocity_N + turbulence_.update();
   }
 }
@@ -100,9 +103,7 @@ void VehicleModel::advance(const Vec3& force_N, const AttitudeSetpoint& sp, int 
       Vec3 torque_B;
       attitude_command(attitude_, sp, c.attitude_loop, thrust, torque_B);
       motor_update(attitude_, thrust, torque_B, c.attitude_loop, dt);
-      const Vec3 torque_N = attitude_.q_NB * attitude_.torque_B;
-      plant_rk4_step(plant_, wind_input(thrust_force(attitude_)), c.system, dt);
-      attitude_rk4_step(attitude_, torque_N, c.attitude_loop, dt);
+      step_rigid_body(dt);
     } else {
       plant_rk4_step(plant_, wind_input(force_N), c.system, dt);
     }

@@ -22,7 +22,6 @@
 #include <cstdint>
 #include <functional>
 #include <string>
-#include <vector>
 
 #include "slung/core/types.hpp"
 #include "slung/sim/scenario.hpp"
@@ -74,9 +73,6 @@ struct PhysicsOptions {
   /// called once the socket is bound, before the first packet is read (a peer may send
   /// from then on)
   std::function<void()> listening;
-  /// called after each frame with the physics' time and vehicle (e.g. to log it); it runs
-  /// in the lockstep loop, so it must not block
-  std::function<void(double t, const VehicleModel& vehicle)> frame;
 };
 
 struct PhysicsReport {

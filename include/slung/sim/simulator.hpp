@@ -87,6 +87,7 @@ class VehicleModel {
   Vec3 applied_force(const Vec3& force_N) const;
 
  private:
+  void step_rigid_body(double dt);
   VehicleConfig config_;
   DrydenTurbulence turbulence_;
   PlantState plant_;
