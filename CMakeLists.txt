@@ -134,7 +134,7 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
 
   # the flight link: MAVLink v2 codec, the bridge to an autopilot, slung's own sitl
   add_library(slung_flight src/flight/mavlink.cpp src/flight/safety.cpp src/flight/bridge.cpp
-    src/flight/json_physics.cpp)
+    src/flight/json_physics.cpp src/flight/payload_fix.cpp)
   add_library(slung::flight ALIAS slung_flight)
   target_link_libraries(slung_flight PUBLIC slung_io PRIVATE nlohmann_json::nlohmann_json
                         $<BUILD_INTERFACE:slung_warnings>)

@@ -366,14 +366,21 @@ constexpr const char* kPhysicsFooter =
 
 constexpr const char* kFlyFooter =
     R"(Flies the scenario's mission with the same controller, reference model and swing damping
-as `slung run`, in real time at simulation.control_rate on a monotonic clock:
+as `slung run`, in real time at simulation.control_rate on a monotonic clock, over UDP or
+TCP (--connect tcp:127.0.0.1:5760 is ArduPilot SITL's first serial port):
   in:  LOCAL_POSITION_NED (position, velocity), ATTITUDE (roll, pitch, yaw), DEBUG_VECT
        "LOAD_ANG" (x = phi_L, y = theta_L [rad]; rates by filtered differentiation); with
-       --set estimator.type=imu, HIGHRES_IMU in place of LOAD_ANG (the swing estimated from
-       the IMU, docs/estimation.md; imu+encoders reads both)
+       --payload-sysid N, system N's GLOBAL_POSITION_INT against the vehicle's in place of
+       LOAD_ANG (a payload GNSS; ArduPilot's simulated payload is system 2, 10 Hz); with
+       --set estimator.type=imu, HIGHRES_IMU in place of load angles (the swing estimated
+       from the IMU, docs/estimation.md; imu+encoders reads both)
   out: SET_ATTITUDE_TARGET (attitude quaternion + normalized thrust, body rates ignored:
        type_mask 0x07) every control step, HEARTBEAT (as a GCS) at 1 Hz; while waiting,
        MAV_CMD_SET_MESSAGE_INTERVAL (control rate) for each input stream not yet arriving
+Before the start, on request: --read-params reads MOT_THST_HOVER (flown as the hover
+thrust), GUID_OPTIONS (bit 3, thrust as thrust, required), ATC_ANGLE_BOOST (0 required) and
+GUID_TIMEOUT; --sitl-takeoff H (loopback only) sets the guided mode, arms and takes off H m;
+--start-here moves the mission onto the vehicle's position and holds its heading.
 Safety: the vehicle is the system whose HEARTBEAT comes first from an autopilot (not a
 ground station, not MAV_AUTOPILOT_INVALID such as a simulated payload); frames from any other
 system, component or address are ignored, and set-points are addressed to it. Every sample
@@ -381,14 +388,19 @@ is checked before use (finite; |p| <= 10 km, |v| <= 100 m/s, no position jump be
 100 m/s x dt + 5 m; load angles below 90 deg; IMU within 16 g and 2000 deg/s); a bad
 sample is dropped and counted. Refuses to start unless a HEARTBEAT reports --mode-number
 (ArduCopter GUIDED = 4) with state and load angles (or IMU) arriving, and the vehicle is
-within 2 m of simulation.initial.position. Stops commanding (handing control back to the
-autopilot's own timeout behaviour) when position/attitude or load-angle (IMU) data are
-older than --link-timeout (reason: link lost, or bad data when samples kept arriving but were
-rejected), when the vehicle's HEARTBEAT is older than flight.heartbeat_timeout or reports
-another mode, when the swing exceeds --swing-limit-deg, when the run loop sees divergence,
-or on SIGINT, SIGTERM, SIGHUP or SIGQUIT. Writes DIR/log.csv (the columns of `slung run`),
+within 2 m of simulation.initial.position (unless --start-here). Stops commanding when
+position/attitude or load-angle (IMU) data are older than --link-timeout (reason: link
+lost, or bad data when samples kept arriving but were rejected), when the vehicle's
+HEARTBEAT is older than flight.heartbeat_timeout or reports another mode, when the swing
+exceeds --swing-limit-deg, when the run loop sees divergence, or on SIGINT, SIGTERM, SIGHUP
+or SIGQUIT. On a stop that leaves the vehicle in the mode with fresh state (completed,
+swing limit, diverged, interrupted, stale or bad load data) it sends a position hold where
+the vehicle is (ArduPilot: SET_POSITION_TARGET_LOCAL_NED; PX4: AUTO.LOITER), unless
+--no-hold; after a mode change or a lost link it sends nothing (the pilot, or the
+autopilot's own failsafe, has the vehicle). Writes DIR/log.csv (the columns of `slung run`),
 DIR/summary.json and DIR/fly.json (stop reason and time, vehicle ids, ignored frames,
-rejected samples, loop jitter and compute time); a refusal writes fly.json too.
+rejected samples, parameters read, take-off, start, what was sent on the stop, loop jitter
+and compute time); a refusal writes fly.json too.
 Exit: 0 completed, 3 refused to start, 4 stopped early, 2 bad input, 1 an output could not
 be written. See docs/flight.md.)";
 
@@ -402,7 +414,8 @@ int cmd_fly(BridgeCli& c) {
   if (!c.address.empty()) c.o.address = c.address;
   std::string host;
   int port = 0;
-  slung::flight::parse_udp_address(c.o.address, c.o.allow_remote, host, port);
+  bool tcp = false;
+  slung::flight::parse_address(c.o.address, c.o.allow_remote, host, port, tcp);
   const slung::Scenario s = slung::io::load_scenario(c.file, c.sets);
   slung::flight::FlyReport r;
   // flight time, the active waypoint and the swing; update() only stores numbers, so the
@@ -818,8 +831,10 @@ int run_main(int argc, char** argv) {
   auto* fly = app.add_subcommand(
       "fly", "Fly the scenario against an autopilot over MAVLink (ArduPilot GUIDED)");
   fly->add_option("scenario", fly_cli.file, "Scenario YAML file")->required();
-  auto* connect = fly->add_option("--connect", fly_cli.address,
-                                  "Autopilot address, udp:HOST:PORT (fly sends first)");
+  auto* connect = fly->add_option(
+      "--connect", fly_cli.address,
+      "Autopilot address: udp:HOST:PORT (fly sends first) or tcp:HOST:PORT (ArduPilot SITL's "
+      "serial ports, e.g. tcp:127.0.0.1:5760)");
   auto* listen = fly->add_option("--listen", fly_listen,
                                  "Listen on udp:HOST:PORT instead and take the autopilot from the "
                                  "first datagram (ArduPilot SITL --serial1 udpclient:HOST:PORT)");
@@ -839,6 +854,24 @@ int run_main(int argc, char** argv) {
   fly->add_option("--mode-number", fly_cli.o.guided_mode,
                   "ArduPilot custom_mode that allows commanding (default: flight.mode_number)")
       ->check(whole_in(0, 4294967295ull));
+  fly->add_flag("--start-here", fly_cli.o.start_here,
+                "Start the mission where the vehicle is: the waypoints move with "
+                "simulation.initial.position onto its position, and its heading is held");
+  fly->add_flag("--read-params", fly_cli.o.read_params,
+                "ArduPilot: read MOT_THST_HOVER (flown as the hover thrust), GUID_OPTIONS (bit 3 "
+                "required), ATC_ANGLE_BOOST (0 required) and GUID_TIMEOUT from the vehicle");
+  fly->add_option("--sitl-takeoff", fly_cli.o.sitl_takeoff,
+                  "ArduPilot SITL on this machine only: set the guided mode, arm and take off to "
+                  "this height [m] before the flight (start timeout then 180 s)")
+      ->check(number_in(0.0, 100.0, false));
+  bool no_hold = false;
+  fly->add_flag("--no-hold", no_hold,
+                "Send nothing when commanding stops (default: a position hold where the vehicle "
+                "is, while it is still in the mode with fresh state)");
+  fly->add_option("--payload-sysid", fly_cli.o.payload_sysid,
+                  "Load angles from this MAVLink system's GLOBAL_POSITION_INT (a payload GNSS, "
+                  "ArduPilot's simulated payload: 2) against the vehicle's, not LOAD_ANG")
+      ->check(whole_in(1, 255));
   fly->add_option("--set", fly_cli.sets, "Override a scenario field, repeatable")
       ->allow_extra_args(false)
       ->type_name("PATH=VALUE");
@@ -932,6 +965,7 @@ int run_main(int argc, char** argv) {
         std::fprintf(stderr, "slung: error: fly needs one of --connect and --listen\n");
         return 2;
       }
+      fly_cli.o.hold_on_stop = !no_hold;
       if (!fly_listen.empty()) {
         fly_cli.address = fly_listen;
         fly_cli.o.listen = true;

@@ -2,15 +2,18 @@
 
 #include <arpa/inet.h>
 #include <netinet/in.h>
+#include <netinet/tcp.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <string_view>
@@ -20,6 +23,7 @@
 #include "slung/control/angle_rate_filter.hpp"
 #include "slung/core/math.hpp"
 #include "slung/flight/mavlink.hpp"
+#include "slung/flight/payload_fix.hpp"
 #include "slung/flight/safety.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/io/run_job.hpp"
@@ -39,11 +43,15 @@ void catch_signals() {
   for (int s : {SIGINT, SIGTERM, SIGHUP, SIGQUIT}) std::signal(s, on_signal);
 }
 
-struct Udp {
+// one MAVLink link: UDP (a datagram socket that sends to its peer, or listens and learns the
+// peer from the first datagram) or TCP (a stream to the autopilot, as SITL's serial ports)
+struct Socket {
   int fd = -1;
+  bool tcp = false;
+  bool closed = false;  ///< TCP: the autopilot closed the connection
   sockaddr_in peer{};
   bool has_peer = false;
-  ~Udp() {
+  ~Socket() {
     if (fd >= 0) close(fd);
   }
   bool open(const std::string& host, int port, bool bind_to) {
@@ -60,12 +68,54 @@ struct Udp {
     has_peer = true;
     return true;
   }
-  void send(const std::uint8_t* p, std::size_t n) {
-    if (has_peer) sendto(fd, p, n, 0, reinterpret_cast<const sockaddr*>(&peer), sizeof peer);
+  // a TCP connection to host:port, retried for `wait` [s] (SITL opens its port a moment
+  // after it starts); false when nobody accepted it
+  bool connect_tcp(const std::string& host, int port, double wait) {
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    a.sin_port = htons(static_cast<std::uint16_t>(port));
+    if (inet_pton(AF_INET, host.c_str(), &a.sin_addr) != 1) return false;
+    tcp = true;
+    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
+                                          std::chrono::duration<double>(wait));
+    for (;;) {
+      fd = socket(AF_INET, SOCK_STREAM, 0);
+      if (fd < 0) return false;
+      if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) break;
+      close(fd);
+      fd = -1;
+      if (Clock::now() > until || g_stop) return false;
+      std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    }
+    const int one = 1;
+    setsockopt(fd, IPPROTO_TCP, TCP_NODELAY, &one, sizeof one);
+    peer = a;
+    has_peer = true;
+    return true;
   }
-  // non-blocking receive; learns the peer from the first datagram, and from then on takes
-  // datagrams from that peer only (others are dropped and counted): one client, one vehicle
+  void send(const std::uint8_t* p, std::size_t n) {
+    if (!has_peer || closed) return;
+    if (tcp) {
+      // a full socket buffer drops the frame rather than blocking the control loop; a
+      // set-point is sent again next step
+      if (::send(fd, p, n, MSG_NOSIGNAL | MSG_DONTWAIT) < 0 && errno != EAGAIN &&
+          errno != EWOULDBLOCK)
+        closed = true;
+      return;
+    }
+    sendto(fd, p, n, 0, reinterpret_cast<const sockaddr*>(&peer), sizeof peer);
+  }
+  // non-blocking receive. UDP: learns the peer from the first datagram, and from then on
+  // takes datagrams from that peer only (others are dropped and counted): one client, one
+  // vehicle. TCP: the stream's bytes; a closed stream reads as silence (the link timeouts
+  // then stop the flight)
   ssize_t recv(std::uint8_t* p, std::size_t n) {
+    if (tcp) {
+      if (closed) return 0;
+      const ssize_t got = ::recv(fd, p, n, MSG_DONTWAIT);
+      if (got == 0) closed = true;
+      return got;
+    }
     for (;;) {
       sockaddr_in from{};
       socklen_t len = sizeof from;
@@ -85,7 +135,7 @@ struct Udp {
 };
 
 template <typename M>
-void send_msg(Udp& u, const M& m, std::uint8_t& seq, std::uint8_t sysid, std::uint8_t compid) {
+void send_msg(Socket& u, const M& m, std::uint8_t& seq, std::uint8_t sysid, std::uint8_t compid) {
   std::uint8_t buf[mv::kMaxFrame];
   u.send(buf, mv::encode(m, seq++, sysid, compid, buf));
 }
@@ -115,6 +165,10 @@ Effective effective(const Scenario& s, const BridgeOptions& o) {
 }
 
 // PX4 packs its main mode into bits 16..23 of custom_mode; OFFBOARD is 6, POSCTL 3
+// slung's MAVLink ids: the ground-station system (255) with the onboard computer's component
+// (MAV_COMP_ID_ONBOARD_COMPUTER, 191), apart from a ground station's usual 255/190
+constexpr std::uint8_t kSysid = 255, kCompid = 191;
+
 constexpr std::uint32_t kPx4Offboard = 6u << 16, kPx4Posctl = 3u << 16;
 bool commandable(const Effective& e, std::uint32_t custom_mode) {
   return e.px4 ? ((custom_mode >> 16) & 0xFF) == 6 : custom_mode == e.mode;
@@ -122,13 +176,19 @@ bool commandable(const Effective& e, std::uint32_t custom_mode) {
 
 }  // namespace
 
-void parse_udp_address(const std::string& text, bool allow_remote, std::string& host, int& port) {
-  const std::string prefix = "udp:";
+bool is_loopback(const std::string& host) {
+  in_addr a{};
+  return inet_pton(AF_INET, host.c_str(), &a) == 1 && (ntohl(a.s_addr) >> 24) == 127;
+}
+
+void parse_address(const std::string& text, bool allow_remote, std::string& host, int& port,
+                   bool& tcp) {
+  tcp = text.compare(0, 4, "tcp:") == 0;
   const auto colon = text.rfind(':');
-  if (text.compare(0, prefix.size(), prefix) != 0 || colon == std::string::npos ||
-      colon < prefix.size())
-    throw io::ScenarioError(text + ": expected udp:HOST:PORT, e.g. udp:127.0.0.1:14550");
-  host = text.substr(prefix.size(), colon - prefix.size());
+  if ((!tcp && text.compare(0, 4, "udp:") != 0) || colon == std::string::npos || colon < 4)
+    throw io::ScenarioError(text +
+                            ": expected udp:HOST:PORT or tcp:HOST:PORT, e.g. udp:127.0.0.1:14550");
+  host = text.substr(4, colon - 4);
   try {
     port = std::stoi(text.substr(colon + 1));
   } catch (...) {
@@ -138,9 +198,16 @@ void parse_udp_address(const std::string& text, bool allow_remote, std::string& 
   in_addr a{};
   if (inet_pton(AF_INET, host.c_str(), &a) != 1)
     throw io::ScenarioError(text + ": '" + host + "' is not an IPv4 address");
-  if (!allow_remote && (ntohl(a.s_addr) >> 24) != 127)
+  if (!allow_remote && !is_loopback(host))
     throw io::ScenarioError(
         text + ": not a loopback address (127.x.x.x); pass --allow-remote to leave this machine");
+}
+
+void parse_udp_address(const std::string& text, bool allow_remote, std::string& host, int& port) {
+  bool tcp = false;
+  if (text.compare(0, 4, "tcp:") == 0)
+    throw io::ScenarioError(text + ": expected udp:HOST:PORT (this end serves UDP only)");
+  parse_address(text, allow_remote, host, port, tcp);
 }
 
 namespace {
@@ -167,7 +234,7 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
   Scenario s = input;
   s.plant_type = PlantType::kAttitudeLoop;  // set-points in, attitude loop out
   const Config config = resolve(s);
-  Udp udp;
+  Socket udp;
   if (!udp.open(host, port, true)) throw io::OutputError(o.address + ": cannot listen there");
   udp.has_peer = false;
   const double dt = config.control_period;
@@ -280,8 +347,8 @@ namespace {
 // in real time on a monotonic clock; sense() says no once the safety logic stops commanding
 class AutopilotLink final : public LoopIo {
  public:
-  AutopilotLink(Udp& udp, mv::Parser& parser, std::uint8_t& seq, const Config& config,
-                const Effective& e, double speedup, std::size_t steps)
+  AutopilotLink(Socket& udp, mv::Parser& parser, std::uint8_t& seq, const Config& config,
+                const Effective& e, double speedup, std::size_t steps, int payload_sysid)
       : udp_(udp),
         parser_(parser),
         seq_(seq),
@@ -291,7 +358,8 @@ class AutopilotLink final : public LoopIo {
                 config.controller.estimator.source == LoadAngleSource::kEncoders,
                 config.controller.estimator.source != LoadAngleSource::kEncoders},
         speedup_(speedup),
-        rates_(config.sensors.encoders.rate_filter_cutoff, config.control_period) {
+        rates_(config.sensors.encoders.rate_filter_cutoff, config.control_period),
+        payload_sysid_(payload_sysid) {
     jitter_.reserve(steps + 1);
     compute_.reserve(steps + 1);
   }
@@ -402,13 +470,15 @@ class AutopilotLink final : public LoopIo {
     out.target_system = vehicle_sysid_;
     out.target_component = vehicle_compid_;
     out.type_mask = 0x07;
-    send_msg(udp_, out, seq_, 255, 190);
+    send_msg(udp_, out, seq_, kSysid, kCompid);
     ++setpoints_;
     if (rec.k % static_cast<std::size_t>(config_.simulation.control_rate) == 0) heartbeat();
     compute_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - woke_).count());
   }
 
-  void heartbeat() { send_msg(udp_, mv::Heartbeat{0, 6, 8, 0, 4, 3}, seq_, 255, 190); }  // a GCS
+  // as a GCS (type 6): ArduPilot counts heartbeats from sysid SYSID_MYGCS (255) for its GCS
+  // failsafe, so a lost companion link is a lost GCS to it
+  void heartbeat() { send_msg(udp_, mv::Heartbeat{0, 6, 8, 0, 4, 3}, seq_, kSysid, kCompid); }
   // ask the vehicle for each stream the loop needs that has not arrived yet, at the control
   // rate: MAV_CMD_SET_MESSAGE_INTERVAL (511; ArduPilot sends LOCAL_POSITION_NED and ATTITUDE
   // on a link only once asked). An autopilot that streams already, or ignores the command
@@ -422,13 +492,77 @@ class AutopilotLink final : public LoopIo {
       c.param[1] = static_cast<float>(1e6 / rate_hz);  // the interval [us]
       c.target_system = vehicle_sysid_;
       c.target_component = vehicle_compid_;
-      send_msg(udp_, c, seq_, 255, 190);
+      send_msg(udp_, c, seq_, kSysid, kCompid);
       ++stream_requests_;
     };
     if (times_.state < -1e8) ask(mv::LocalPositionNed::kId);
     if (times_.attitude < -1e8) ask(mv::Attitude::kId);
     if (imu && times_.imu < -1e8) ask(mv::HighresImu::kId);
+    if (payload_sysid_ > 0 && !have_vehicle_fix_) ask(mv::GlobalPositionInt::kId);
   }
+  // PARAM_REQUEST_READ by name, to the vehicle
+  void request_param(const char* name) {
+    if (!have_heartbeat_) return;
+    mv::ParamRequestRead r;
+    r.target_system = vehicle_sysid_;
+    r.target_component = vehicle_compid_;
+    std::memcpy(r.param_id.data(), name, strnlen(name, r.param_id.size()));
+    send_msg(udp_, r, seq_, kSysid, kCompid);
+  }
+  // the value of a parameter the vehicle reported (PARAM_VALUE), if it did
+  bool param(const char* name, double& value) const {
+    for (std::size_t i = 0; i < params_n_; ++i)
+      if (std::strncmp(params_[i].first.data(), name, 16) == 0) {
+        value = params_[i].second;
+        return true;
+      }
+    return false;
+  }
+  void command(std::uint16_t id, std::array<float, 7> p) {
+    mv::CommandLong c;
+    c.command = id;
+    c.param = p;
+    c.target_system = vehicle_sysid_;
+    c.target_component = vehicle_compid_;
+    send_msg(udp_, c, seq_, kSysid, kCompid);
+  }
+  // ArduPilot GUIDED's position hold at p [m] NED (position only: velocity, acceleration and
+  // yaw ignored, type_mask 0x0DF8)
+  void position_target(const Vec3& p) {
+    mv::SetPositionTargetLocalNed m;
+    m.x = static_cast<float>(p.x());
+    m.y = static_cast<float>(p.y());
+    m.z = static_cast<float>(p.z());
+    m.type_mask = 0x0DF8;
+    m.target_system = vehicle_sysid_;
+    m.target_component = vehicle_compid_;
+    send_msg(udp_, m, seq_, kSysid, kCompid);
+  }
+  void forget_param(const char* name) {
+    for (std::size_t i = 0; i < params_n_; ++i)
+      if (std::strncmp(params_[i].first.data(), name, 16) == 0) params_[i].first.fill('\0');
+  }
+  // the vehicle's own throttle (ATTITUDE_TARGET's thrust), averaged from the last reset
+  void ask_throttle_echo(double rate_hz) {
+    mv::CommandLong c;
+    c.command = 511;
+    c.param[0] = static_cast<float>(mv::AttitudeTarget::kId);
+    c.param[1] = static_cast<float>(1e6 / rate_hz);
+    c.target_system = vehicle_sysid_;
+    c.target_component = vehicle_compid_;
+    send_msg(udp_, c, seq_, kSysid, kCompid);
+  }
+  void reset_throttle_echo() { echo_sum_ = 0.0, echo_n_ = 0; }
+  std::size_t throttle_echoes() const { return echo_n_; }
+  double throttle_echo() const { return echo_n_ > 0 ? echo_sum_ / static_cast<double>(echo_n_) : 0.0; }
+  bool armed() const { return armed_; }
+  /// the result of the vehicle's last COMMAND_ACK for `id` (MAV_RESULT), -1 before one
+  int ack(std::uint16_t id) const {
+    for (std::size_t i = 0; i < acks_n_; ++i)
+      if (acks_[i].first == id) return acks_[i].second;
+    return -1;
+  }
+  std::size_t payload_fixes() const { return payload_fixes_; }
   std::size_t stream_requests() const { return stream_requests_; }
 
   const Measurement& measurement() const { return m_; }
@@ -467,6 +601,23 @@ class AutopilotLink final : public LoopIo {
       vehicle_compid_ = f.compid;
       have_heartbeat_ = true;
     }
+    // the payload's own fix (--payload-sysid; any component): the load angles against the
+    // vehicle's latest fix, stamped with the payload's time
+    if (payload_sysid_ > 0 && f.sysid == payload_sysid_ && f.msgid == mv::GlobalPositionInt::kId &&
+        (!have_heartbeat_ || f.sysid != vehicle_sysid_)) {
+      mv::GlobalPositionInt g;
+      mv::unpack(f.payload.data(), g);
+      ++payload_fixes_;
+      LoadAngles a;
+      if (!have_vehicle_fix_ ||
+          !load_angles_from_offset(payload_offset(vehicle_fix_, geo(g)), kMinPayloadDistance, a)) {
+        ++rejected_load_;
+        times_.load_rejected = true;
+        return;
+      }
+      take_load(a.phi, a.theta, static_cast<std::uint64_t>(g.time_boot_ms) * 1000u, true, t);
+      return;
+    }
     if (!have_heartbeat_ || f.sysid != vehicle_sysid_ || f.compid != vehicle_compid_) {
       ++foreign_;
       return;
@@ -475,6 +626,7 @@ class AutopilotLink final : public LoopIo {
       mv::Heartbeat h;
       mv::unpack(f.payload.data(), h);
       mode_ = h.custom_mode;
+      armed_ = (h.base_mode & 0x80) != 0;  // MAV_MODE_FLAG_SAFETY_ARMED
       have_heartbeat_ = true;
       heartbeat_t_ = t;
     } else if (f.msgid == mv::LocalPositionNed::kId) {
@@ -517,40 +669,88 @@ class AutopilotLink final : public LoopIo {
       imu_new_ = true;
       times_.imu = t;
       times_.imu_rejected = false;
-    } else if (f.msgid == mv::DebugVect::kId) {
+    } else if (f.msgid == mv::GlobalPositionInt::kId) {
+      mv::GlobalPositionInt g;
+      mv::unpack(f.payload.data(), g);
+      vehicle_fix_ = geo(g);
+      have_vehicle_fix_ = true;
+    } else if (f.msgid == mv::AttitudeTarget::kId) {
+      mv::AttitudeTarget a;
+      mv::unpack(f.payload.data(), a);
+      if (std::isfinite(a.thrust) && a.thrust > 0.0f && a.thrust < 1.0f) {
+        echo_sum_ += a.thrust;
+        ++echo_n_;
+      }
+    } else if (f.msgid == mv::ParamValue::kId) {
+      mv::ParamValue v;
+      mv::unpack(f.payload.data(), v);
+      std::size_t i = 0;
+      while (i < params_n_ && std::strncmp(params_[i].first.data(), v.param_id.data(), 16) != 0)
+        ++i;
+      if (i == params_n_ && params_n_ < params_.size()) ++params_n_;
+      if (i < params_n_) params_[i] = {v.param_id, v.param_value};
+    } else if (f.msgid == mv::CommandAck::kId) {
+      mv::CommandAck a;
+      mv::unpack(f.payload.data(), a);
+      std::size_t i = 0;
+      while (i < acks_n_ && acks_[i].first != a.command) ++i;
+      if (i == acks_n_ && acks_n_ < acks_.size()) ++acks_n_;
+      if (i < acks_n_) acks_[i] = {a.command, a.result};
+    } else if (f.msgid == mv::DebugVect::kId && payload_sysid_ == 0) {
       mv::DebugVect d;
       mv::unpack(f.payload.data(), d);
       if (std::string_view(d.name.data(), 8) != "LOAD_ANG") return;
       // the same stamp: with the same angles a duplicate (ignored); with others, a source
       // that does not stamp its samples (time_usec 0 or constant): taken, its rates then
       // over arrival times
-      const bool same_stamp = have_load_stamp_ && d.time_usec == load_stamp_us_;
-      if (same_stamp && d.x == last_load_x_ && d.y == last_load_y_) return;
-      // a sample stamped before the last one taken is out of order (or the vehicle's clock
-      // restarted): refused, so the rates are always taken forward in time
-      if (!plausible_load(d.x, d.y, plausible_) ||
-          (have_load_stamp_ && d.time_usec < load_stamp_us_)) {
-        ++rejected_load_;
-        times_.load_rejected = true;
-        return;
-      }
-      m_.load.phi = d.x;
-      m_.load.theta = d.y;
-      last_load_x_ = d.x;
-      last_load_y_ = d.y;
-      load_stamped_ = !same_stamp;
-      load_stamp_us_ = d.time_usec;
-      load_arrival_t_ = t;
-      have_load_stamp_ = load_new_ = true;
-      times_.load = t;
-      times_.load_rejected = false;
+      take_load(d.x, d.y, d.time_usec, false, t);
     }
   }
 
+  static GeoFix geo(const mv::GlobalPositionInt& g) {
+    GeoFix x;
+    x.lat_deg = 1e-7 * g.lat;
+    x.lon_deg = 1e-7 * g.lon;
+    x.alt_m = 1e-3 * g.alt;
+    x.v_N = Vec3(0.01 * g.vx, 0.01 * g.vy, 0.01 * g.vz);
+    x.t_s = 1e-3 * g.time_boot_ms;
+    return x;
+  }
+
+  // one load-angle sample (LOAD_ANG, or the payload's fix): checked, then the measurement.
+  // The same stamp: with the same angles a duplicate (ignored); with others, a source that
+  // does not stamp its samples (time_usec 0 or constant): taken, its rates then over arrival
+  // times. A fix repeated with the same stamp is a duplicate whatever its angles (the
+  // vehicle's fix may have moved on in between)
+  void take_load(double phi, double theta, std::uint64_t stamp_us, bool fix, double t) {
+    const auto x = static_cast<float>(phi), y = static_cast<float>(theta);
+    const bool same_stamp = have_load_stamp_ && stamp_us == load_stamp_us_;
+    if (same_stamp && (fix || (x == last_load_x_ && y == last_load_y_))) return;
+    // a sample stamped before the last one taken is out of order (or the vehicle's clock
+    // restarted): refused, so the rates are always taken forward in time
+    if (!plausible_load(x, y, plausible_) || (have_load_stamp_ && stamp_us < load_stamp_us_)) {
+      ++rejected_load_;
+      times_.load_rejected = true;
+      return;
+    }
+    m_.load.phi = x;
+    m_.load.theta = y;
+    last_load_x_ = x;
+    last_load_y_ = y;
+    load_stamped_ = !same_stamp;
+    load_stamp_us_ = stamp_us;
+    load_arrival_t_ = t;
+    have_load_stamp_ = load_new_ = true;
+    times_.load = t;
+    times_.load_rejected = false;
+  }
+
   static constexpr std::uint8_t kMavTypeGcs = 6;
+  // a payload fix closer to the vehicle's than this is not on a taut cable [m]
+  static constexpr double kMinPayloadDistance = 0.5;
   static constexpr std::uint8_t kMavAutopilotInvalid = 8;
 
-  Udp& udp_;
+  Socket& udp_;
   mv::Parser& parser_;
   std::uint8_t& seq_;
   const Config& config_;
@@ -579,6 +779,17 @@ class AutopilotLink final : public LoopIo {
   Clock::time_point t0_, woke_;
   std::vector<double> jitter_, compute_;
   std::uint8_t rx_[2048];
+  int payload_sysid_ = 0;
+  GeoFix vehicle_fix_;
+  bool have_vehicle_fix_ = false;
+  std::size_t payload_fixes_ = 0;
+  bool armed_ = false;
+  double echo_sum_ = 0.0;
+  std::size_t echo_n_ = 0;
+  std::array<std::pair<std::array<char, 16>, double>, 8> params_{};
+  std::size_t params_n_ = 0;
+  std::array<std::pair<std::uint16_t, int>, 8> acks_{};
+  std::size_t acks_n_ = 0;
 };
 
 void stats(std::vector<double> v, double& mean, double& p99, double& mx) {
@@ -593,27 +804,109 @@ void stats(std::vector<double> v, double& mean, double& p99, double& mx) {
 
 }  // namespace
 
-int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& dir,
+namespace {
+
+// the parameters --read-params asks for: the hover throttle flown, the two that decide what
+// the set-point means (must be answered), and two that are reported when the firmware has
+// them (ATC_ANGLE_BOOST is ANGLE_BOOST before 4.7)
+struct WantedParam {
+  const char* name;
+  bool required;
+};
+constexpr WantedParam kWantedParams[] = {{"MOT_THST_HOVER", true},
+                                         {"GUID_OPTIONS", true},
+                                         {"ATC_ANGLE_BOOST", false},
+                                         {"ANGLE_BOOST", false},
+                                         {"GUID_TIMEOUT", false}};
+constexpr std::uint32_t kGuidOptionThrust = 8;  // GUID_OPTIONS bit 3: thrust, not climb rate
+
+// what --read-params found: "" when the flight may go on, else the refusal's reason
+std::string check_params(const Scenario& s, double hover, double options, double boost,
+                         bool have_boost) {
+  const auto bits = std::isfinite(options) && options >= 0.0 && options < 4294967296.0
+                        ? static_cast<std::uint32_t>(options)
+                        : 0u;
+  if ((bits & kGuidOptionThrust) == 0)
+    return "GUID_OPTIONS = " + std::to_string(bits) +
+           " lacks bit 3 (8): ArduCopter would read slung's thrust as a climb rate";
+  if (have_boost && !(boost == 0.0))
+    return "ATC_ANGLE_BOOST (ANGLE_BOOST) = " + std::to_string(boost) +
+           ": ArduCopter would raise the thrust with the tilt again on top of slung's mapping "
+           "(set it to 0)";
+  if (!(hover > s.attitude.thrust_min && hover < s.attitude.thrust_max))
+    return "MOT_THST_HOVER = " + std::to_string(hover) + " outside (" +
+           std::to_string(s.attitude.thrust_min) + ", " + std::to_string(s.attitude.thrust_max) +
+           "), controller.attitude.thrust_min/max";
+  return "";
+}
+
+// the stops after which the vehicle is still slung's to hand over (in the mode, with fresh
+// state): a hold is sent. After a mode change the pilot has it; with the link or the state
+// lost a hold at a stale position could be far off
+bool hands_over(StopReason r) {
+  switch (r) {
+    case StopReason::kCompleted:
+    case StopReason::kSwingLimit:
+    case StopReason::kDiverged:
+    case StopReason::kInterrupted:
+    case StopReason::kLoadTimeout:
+    case StopReason::kBadLoad:
+    case StopReason::kImuTimeout:
+    case StopReason::kBadImu:
+      return true;
+    default:
+      return false;
+  }
+}
+
+}  // namespace
+
+int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::path& dir,
         FlyReport& report) {
   std::string host;
   int port = 0;
-  parse_udp_address(o.address, o.allow_remote, host, port);
+  bool tcp = false;
+  parse_address(o.address, o.allow_remote, host, port, tcp);
+  if (tcp && o.listen)
+    throw io::ScenarioError(o.address + ": --listen takes udp:HOST:PORT (TCP: --connect)");
+  if (o.sitl_takeoff > 0.0 && !is_loopback(host))
+    throw io::ScenarioError(o.address +
+                            ": --sitl-takeoff is for a simulated vehicle on this machine only "
+                            "(a loopback address); on a real vehicle the pilot takes off");
+  Scenario s = input;
+  if (o.sitl_takeoff > 0.0 && s.flight.autopilot == FlightParams::Autopilot::kPx4)
+    throw io::ScenarioError("--sitl-takeoff: ArduPilot only (flight.autopilot = px4)");
+  if (o.read_params && s.flight.autopilot == FlightParams::Autopilot::kPx4)
+    throw io::ScenarioError("--read-params: ArduPilot's parameters (flight.autopilot = px4)");
   Config config = resolve(s);
   const double duration = o.duration > 0 ? o.duration : s.simulation.duration;
   config.steps = static_cast<std::size_t>(std::llround(duration / config.control_period));
   config.analysis.duration = duration;
-  Udp udp;
-  if (!udp.open(host, port, o.listen))
-    throw io::OutputError(o.address +
-                          (o.listen ? ": cannot listen there" : ": cannot open a socket"));
-  if (o.listen) udp.has_peer = false;  // the autopilot's first datagram names it
   io::prepare_output_directory(dir);
   io::remove_owned(dir, {"log.csv", "summary.json", "fly.json"});
   catch_signals();
+  Effective e = effective(s, o);
+  if (o.sitl_takeoff > 0.0 && o.start_timeout < 0.0)
+    e.start_timeout = std::max(e.start_timeout, 180.0);  // SITL arms about 40 s after start
+  Socket udp;
+  if (tcp) {
+    if (!udp.connect_tcp(host, port, e.start_timeout)) {
+      report.stop = g_stop ? StopReason::kInterrupted : StopReason::kRefusedNoHeartbeat;
+      report.stop_reason = g_stop ? std::string("interrupted before the start")
+                                  : "refused: nothing accepted a connection on " + o.address;
+      report.stopped_at = e.start_timeout;
+      io::write_file(dir / "fly.json", nlohmann::json{{"stop_reason", report.stop_reason}}.dump(2) +
+                                           "\n");
+      return exit_code(report.stop);
+    }
+  } else if (!udp.open(host, port, o.listen)) {
+    throw io::OutputError(o.address +
+                          (o.listen ? ": cannot listen there" : ": cannot open a socket"));
+  }
+  if (o.listen) udp.has_peer = false;  // the autopilot's first datagram names it
   std::uint8_t seq = 0;
   mv::Parser parser;
-  const Effective e = effective(s, o);
-  AutopilotLink link(udp, parser, seq, config, e, o.speedup, config.steps);
+  AutopilotLink link(udp, parser, seq, config, e, o.speedup, config.steps, o.payload_sysid);
 
   // refuse to start unless the vehicle is in the commanded mode, with state, at the start;
   // for PX4, stream hover set-points meanwhile (OFFBOARD needs them before the switch)
@@ -626,6 +919,7 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
     hold.thrust = static_cast<float>(s.attitude.hover_thrust);
     hold.type_mask = 0x07;
   }
+  nlohmann::json params_json = nlohmann::json::object(), takeoff_json, start_json, stop_json;
   // fly.json, also for a refusal: why, when, and what the link rejected
   auto write_fly_json = [&] {
     nlohmann::json j;
@@ -634,6 +928,7 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
     j["last_state_at_s"] = report.last_state_at;
     j["setpoints_sent"] = report.setpoints_sent;
     j["speedup"] = o.speedup;
+    j["link"] = tcp ? "tcp" : "udp";
     j["run_status"] = to_string(report.metrics.status);
     j["vehicle"] = {{"sysid", link.vehicle_sysid()}, {"compid", link.vehicle_compid()}};
     j["ignored_frames_from_others"] = link.foreign();
@@ -642,6 +937,12 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
                              {"attitude", link.rejected_attitude()},
                              {"load_angles", link.rejected_load()},
                              {"imu", link.rejected_imu()}};
+    if (o.payload_sysid > 0)
+      j["payload"] = {{"sysid", o.payload_sysid}, {"fixes", link.payload_fixes()}};
+    if (o.read_params) j["vehicle_params"] = params_json;
+    if (!takeoff_json.is_null()) j["takeoff"] = takeoff_json;
+    if (!start_json.is_null()) j["start"] = start_json;
+    if (!stop_json.is_null()) j["on_stop"] = stop_json;
     j["loop_jitter_us"] = {{"mean", report.loop_jitter_mean_us},
                            {"p99", report.loop_jitter_p99_us},
                            {"max", report.loop_jitter_max_us}};
@@ -649,53 +950,204 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
                             {"max", report.loop_compute_max_us}};
     io::write_file(dir / "fly.json", j.dump(2) + "\n");
   };
+  auto refuse = [&](StopReason why, const std::string& text) {
+    report.stop = why;
+    report.stop_reason = text;
+    report.stopped_at = now_s(t_start, o.speedup) / o.speedup;  // the time waited [s]
+    write_fly_json();
+    return exit_code(why);
+  };
   const bool need_imu = config.controller.estimator.source != LoadAngleSource::kEncoders;
+  // --read-params: asked every 0.5 s until answered; the optional ones are waited for 1 s
+  // after the required ones came
+  bool params_done = !o.read_params;
+  double params_answered_at = -1.0;
+  std::string params_problem;
+  // --sitl-takeoff: mode, arm, take off, hold for 2 s within 0.3 m of the height, then
+  // settle for kSettleTime s in the vehicle's own position hold (the load's swing from the
+  // lift-off decays, and the hover throttle is measured: the mean of ATTITUDE_TARGET's thrust,
+  // the vehicle's own throttle, over the settle; MOT_THST_HOVER, which ArduCopter learns with
+  // a 10 s time constant, is read again at its end)
+  constexpr double kSettleTime = 10.0;
+  enum class Takeoff { kMode, kArm, kClimb, kSettle, kDone } phase =
+      o.sitl_takeoff > 0.0 ? Takeoff::kMode : Takeoff::kDone;
+  double ground_z = 0.0, steady_since = -1.0, last_ask = -1e9, settle_from = 0.0;
+  bool rereading = false;
   for (int i = 0;; ++i) {
     if (i % 20 == 0) link.heartbeat();
     if (i % 100 == 0) link.request_streams(config.simulation.control_rate, need_imu);
     const double t = now_s(t_start, o.speedup);
     link.drain(t);
+    if (!params_done && link.have_heartbeat()) {
+      bool required = true, all = true;
+      double v = 0.0;
+      for (const auto& w : kWantedParams) {
+        const bool got = link.param(w.name, v);
+        if (!got && i % 100 == 0) link.request_param(w.name);
+        all = all && got;
+        if (w.required) required = required && got;
+      }
+      if (required && params_answered_at < 0.0) params_answered_at = t;
+      if (required && (all || t - params_answered_at > 1.0 * o.speedup)) {
+        params_done = true;
+        for (const auto& w : kWantedParams)
+          if (link.param(w.name, v)) params_json[w.name] = v;
+        double hover = 0.0, options = 0.0, boost = 0.0;
+        link.param("MOT_THST_HOVER", hover);
+        link.param("GUID_OPTIONS", options);
+        const bool have_boost =
+            link.param("ATC_ANGLE_BOOST", boost) || link.param("ANGLE_BOOST", boost);
+        params_problem = check_params(s, hover, options, boost, have_boost);
+        if (!params_problem.empty())
+          return refuse(StopReason::kRefusedParams, "refused: " + params_problem);
+        s.attitude.hover_thrust = hover;
+        hold.thrust = static_cast<float>(hover);
+        params_json["hover_thrust_flown"] = hover;
+      }
+    }
+    // the take-off, once the vehicle's parameters allow the flight
+    if (phase != Takeoff::kDone && params_done && link.have_heartbeat() &&
+        link.times().state > -1e8) {
+      const Measurement& m = link.measurement();
+      const bool guided = commandable(e, link.mode());
+      const bool ask = t - last_ask >= 1.0 * o.speedup;
+      if (phase == Takeoff::kMode && link.armed()) {
+        // armed already (not by slung): airborne or not, slung takes no part in its take-off
+        takeoff_json = {{"skipped", "the vehicle was armed already"}};
+        phase = Takeoff::kDone;
+      } else if (phase == Takeoff::kMode && guided) {
+        phase = Takeoff::kArm;
+      } else if (phase == Takeoff::kMode && ask) {
+        link.command(176, {1.0f, static_cast<float>(e.mode), 0, 0, 0, 0, 0});  // DO_SET_MODE
+        last_ask = t;
+      } else if (phase == Takeoff::kArm && link.armed()) {
+        ground_z = m.p_N.z();
+        phase = Takeoff::kClimb;
+        last_ask = -1e9;
+      } else if (phase == Takeoff::kArm && ask) {
+        // refused (and retried) until the vehicle's EKF is ready to arm
+        if (!guided) link.command(176, {1.0f, static_cast<float>(e.mode), 0, 0, 0, 0, 0});
+        link.command(400, {1.0f, 0, 0, 0, 0, 0, 0});  // COMPONENT_ARM_DISARM
+        last_ask = t;
+      } else if (phase == Takeoff::kClimb) {
+        const double target = ground_z - o.sitl_takeoff;
+        const bool climbing = m.p_N.z() < ground_z - 0.5;
+        if (!link.armed()) {
+          phase = Takeoff::kArm;  // it disarmed (no take-off in time): again
+        } else if (!climbing && link.ack(22) != 0 && ask) {
+          link.command(22, {0, 0, 0, 0, 0, 0, static_cast<float>(o.sitl_takeoff)});  // TAKEOFF
+          last_ask = t;
+        }
+        const bool steady = std::abs(m.p_N.z() - target) < 0.3 && std::abs(m.v_N.z()) < 0.2;
+        if (!steady) steady_since = -1.0;
+        if (steady && steady_since < 0.0) steady_since = t;
+        if (steady && t - steady_since >= 2.0 * o.speedup) {
+          phase = Takeoff::kSettle;
+          settle_from = t;
+          link.reset_throttle_echo();
+          link.ask_throttle_echo(config.simulation.control_rate);
+        }
+      } else if (phase == Takeoff::kSettle && t - settle_from >= kSettleTime * o.speedup) {
+        double learned = -1.0;
+        if (!rereading) {
+          link.forget_param("MOT_THST_HOVER");
+          rereading = true;
+          last_ask = -1e9;
+        }
+        if (t - last_ask >= 1.0 * o.speedup) {
+          link.request_param("MOT_THST_HOVER");
+          last_ask = t;
+        }
+        const bool answered = link.param("MOT_THST_HOVER", learned);
+        if (answered || t - settle_from > (kSettleTime + 3.0) * o.speedup) {
+          takeoff_json = {{"ground_z_m", ground_z},
+                          {"height_m", o.sitl_takeoff},
+                          {"done_after_s", t / o.speedup},
+                          {"settle_s", kSettleTime},
+                          {"throttle_echoes", link.throttle_echoes()}};
+          if (link.throttle_echoes() > 0) takeoff_json["hover_throttle_measured"] = link.throttle_echo();
+          if (answered) takeoff_json["MOT_THST_HOVER_after"] = learned;
+          // the hover thrust flown: the vehicle's own throttle measured in the settle, else
+          // its learned MOT_THST_HOVER, else the one read before the take-off
+          const double hover = link.throttle_echoes() >= 50 ? link.throttle_echo()
+                               : answered                   ? learned
+                                                            : s.attitude.hover_thrust;
+          if (!(hover > s.attitude.thrust_min && hover < s.attitude.thrust_max))
+            return refuse(StopReason::kRefusedTakeoff,
+                          "refused: the hover throttle after the take-off, " +
+                              std::to_string(hover) + ", is outside controller.attitude.thrust_min/max");
+          s.attitude.hover_thrust = hover;
+          hold.thrust = static_cast<float>(hover);
+          if (o.read_params) params_json["hover_thrust_flown"] = hover;
+          takeoff_json["hover_thrust_flown"] = hover;
+          phase = Takeoff::kDone;
+        }
+      } else if (phase == Takeoff::kSettle && ask) {
+        link.ask_throttle_echo(config.simulation.control_rate);
+        last_ask = t;
+      }
+    }
     // set-points go to the vehicle whose heartbeat came first, once it is known
     hold.target_system = link.vehicle_sysid();
     hold.target_component = link.vehicle_compid();
-    if (e.px4 && i % 4 == 0 && link.have_heartbeat()) send_msg(udp, hold, seq, 255, 190);
-    const StopReason why = check_start(link.have_heartbeat(), commandable(e, link.mode()),
-                                       link.times(), link.limits());
+    if (e.px4 && i % 4 == 0 && link.have_heartbeat()) send_msg(udp, hold, seq, kSysid, kCompid);
+    StopReason why = check_start(link.have_heartbeat(), commandable(e, link.mode()),
+                                 link.times(), link.limits());
+    if (why == StopReason::kNone && !params_done) why = StopReason::kRefusedParams;
+    if ((why == StopReason::kNone || why == StopReason::kRefusedMode) &&
+        phase != Takeoff::kDone)
+      why = StopReason::kRefusedTakeoff;
     if (why == StopReason::kNone) break;
     if (o.waiting) o.waiting(t / o.speedup, why);
     if (t > e.start_timeout * o.speedup || g_stop) {
-      report.stop = g_stop ? StopReason::kInterrupted : why;
-      report.stop_reason =
-          g_stop                                   ? std::string("interrupted before the start")
-          : why == StopReason::kRefusedNoHeartbeat ? "refused: no heartbeat from " + o.address
-          : why == StopReason::kRefusedMode
-              ? "refused: the vehicle is in custom mode " + std::to_string(link.mode()) +
-                    (e.px4 ? ", not OFFBOARD" : ", not the guided mode " + std::to_string(e.mode))
-              : std::string(to_string(why));
-      report.stopped_at = t / o.speedup;  // the time waited [s]
-      write_fly_json();
-      return g_stop ? exit_code(StopReason::kInterrupted) : exit_code(why);
+      if (g_stop) return refuse(StopReason::kInterrupted, "interrupted before the start");
+      const char* phases[] = {"setting the mode", "arming", "climbing", "settling", ""};
+      return refuse(
+          why, why == StopReason::kRefusedNoHeartbeat ? "refused: no heartbeat from " + o.address
+               : why == StopReason::kRefusedMode
+                   ? "refused: the vehicle is in custom mode " + std::to_string(link.mode()) +
+                         (e.px4 ? ", not OFFBOARD"
+                                : ", not the guided mode " + std::to_string(e.mode))
+               : why == StopReason::kRefusedParams
+                   ? "refused: the vehicle did not report MOT_THST_HOVER and GUID_OPTIONS"
+               : why == StopReason::kRefusedTakeoff
+                   ? std::string("refused: the take-off did not complete (still ") +
+                         phases[static_cast<int>(phase)] + ")"
+                   : std::string(to_string(why)));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
-  const double offset = (link.measurement().p_N - s.initial.position_N).norm();
-  if (offset > o.start_tolerance) {
-    report.stop = StopReason::kRefusedFarFromStart;
-    report.stop_reason =
-        "refused: the vehicle is " + std::to_string(offset) + " m from simulation.initial.position";
-    report.stopped_at = now_s(t_start, o.speedup) / o.speedup;
-    write_fly_json();
-    return exit_code(report.stop);
+  // where the mission starts: the scenario's position, or (--start-here) the vehicle's, with
+  // its heading
+  const Vec3 here = link.measurement().p_N;
+  if (o.start_here) {
+    const Vec3 shift = here - s.initial.position_N;
+    for (Vec3& w : s.route.waypoints) w += shift;
+    s.initial.position_N = here;
+    s.yaw = link.measurement().attitude_rpy.z();
+    start_json = {{"position_m", {here.x(), here.y(), here.z()}},
+                  {"moved_by_m", {shift.x(), shift.y(), shift.z()}},
+                  {"yaw_deg", s.yaw * kRadToDeg}};
   }
+  const double offset = (here - s.initial.position_N).norm();
+  if (offset > o.start_tolerance)
+    return refuse(StopReason::kRefusedFarFromStart,
+                  "refused: the vehicle is " + std::to_string(offset) +
+                      " m from simulation.initial.position (--start-here starts where it is)");
+  // the flight's controller from the scenario as flown (the vehicle's hover thrust, the
+  // moved mission); the link keeps the first resolution (rates, filters: unchanged)
+  Config flown = resolve(s);
+  flown.steps = config.steps;
+  flown.analysis.duration = duration;
 
   // the flight: the same controller and loop as `slung run`; the log kept in memory and
   // written after the loop, so that nothing in the loop touches the disk
-  FlightController controller(config.controller);
-  ClosedLoop loop(controller, link, config.control_period, config.steps);
+  FlightController controller(flown.controller);
+  ClosedLoop loop(controller, link, flown.control_period, flown.steps);
   std::vector<StepRecord> records;
-  records.reserve(config.steps + 1);
+  records.reserve(flown.steps + 1);
   link.start(Clock::now(), now_s(t_start, o.speedup));
-  report.metrics = run_loop(loop, config.analysis, [&](const StepRecord& r) {
+  report.metrics = run_loop(loop, flown.analysis, [&](const StepRecord& r) {
     records.push_back(r);
     if (o.progress) o.progress(r.t, r.waypoint_index, swing_angle(r.plant) * kRadToDeg);
   });
@@ -710,7 +1162,7 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
   if (report.stop == StopReason::kDiverged)
     report.stop_reason += std::string(" (") + report.metrics.status_reason + ")";
   if (report.stop == StopReason::kCompleted)
-    report.stopped_at = static_cast<double>(config.steps) * config.control_period;
+    report.stopped_at = static_cast<double>(flown.steps) * flown.control_period;
   else if (report.stop == StopReason::kDiverged)
     report.stopped_at = report.metrics.status_time_s;
   else
@@ -721,6 +1173,37 @@ int fly(const Scenario& s, const BridgeOptions& o, const std::filesystem::path& 
   stats(link.jitter(), report.loop_jitter_mean_us, report.loop_jitter_p99_us,
         report.loop_jitter_max_us);
   stats(link.compute(), report.loop_compute_mean_us, unused, report.loop_compute_max_us);
+
+  // the hand-over: a position hold where the vehicle is, while it is still in the mode with
+  // fresh state; otherwise nothing (the pilot, or the autopilot's own timeout, has it)
+  {
+    const double t = now_s(t_start, o.speedup);
+    link.drain(t);
+    const double now = loop.record().t;
+    const bool fresh = now - link.times().state <= e.link_timeout + flown.control_period;
+    const bool in_mode = commandable(e, link.mode());
+    if (!o.hold_on_stop) {
+      stop_json = {{"sent", "nothing"}, {"why", "--no-hold"}};
+    } else if (!hands_over(report.stop) || !fresh || !in_mode || udp.closed) {
+      stop_json = {{"sent", "nothing"},
+                   {"why", !hands_over(report.stop) ? "the stop hands the vehicle to the pilot "
+                                                      "or the autopilot's own failsafe"
+                           : !in_mode               ? "the vehicle left the commanded mode"
+                                                    : "no fresh state"}};
+    } else {
+      const Vec3 p = link.measurement().p_N;
+      for (int k = 0; k < 3; ++k) {
+        if (e.px4)  // AUTO.LOITER: main mode 4, sub mode 3 (custom mode enabled)
+          link.command(176, {1.0f, 4.0f, 3.0f, 0, 0, 0, 0});
+        else
+          link.position_target(p);
+        std::this_thread::sleep_for(std::chrono::milliseconds(50));
+      }
+      stop_json = {{"sent", e.px4 ? "AUTO.LOITER (MAV_CMD_DO_SET_MODE)"
+                                  : "position hold (SET_POSITION_TARGET_LOCAL_NED)"},
+                   {"position_m", {p.x(), p.y(), p.z()}}};
+    }
+  }
 
   io::CsvLogWriter log(dir / "log.csv");
   for (const StepRecord& r : records) log.write(r);

@@ -20,12 +20,16 @@ namespace {
 // id, CRC_EXTRA, payload length without and with extensions (common.xml)
 constexpr MessageInfo kMessages[] = {
     {0, 50, 9, 9, "HEARTBEAT"},
+    {20, 214, 20, 20, "PARAM_REQUEST_READ"},
+    {22, 220, 25, 25, "PARAM_VALUE"},
     {30, 39, 28, 28, "ATTITUDE"},
     {32, 185, 28, 28, "LOCAL_POSITION_NED"},
+    {33, 104, 28, 28, "GLOBAL_POSITION_INT"},
     {76, 152, 33, 33, "COMMAND_LONG"},
     {77, 143, 3, 10, "COMMAND_ACK"},
     {82, 49, 39, 51, "SET_ATTITUDE_TARGET"},
     {83, 22, 37, 37, "ATTITUDE_TARGET"},
+    {84, 143, 53, 53, "SET_POSITION_TARGET_LOCAL_NED"},
     {105, 93, 62, 63, "HIGHRES_IMU"},
     {250, 49, 30, 30, "DEBUG_VECT"},
     {251, 170, 18, 18, "NAMED_VALUE_FLOAT"},
@@ -259,6 +263,79 @@ void unpack(const std::uint8_t* p, StatusText& m) {
   r.get(m.chunk_seq);
 }
 
+std::size_t pack(const ParamRequestRead& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.param_index);
+  w.put(m.target_system);
+  w.put(m.target_component);
+  w.put(m.param_id);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, ParamRequestRead& m) {
+  Reader r{p};
+  r.get(m.param_index);
+  r.get(m.target_system);
+  r.get(m.target_component);
+  r.get(m.param_id);
+}
+
+std::size_t pack(const ParamValue& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.param_value);
+  w.put(m.param_count);
+  w.put(m.param_index);
+  w.put(m.param_id);
+  w.put(m.param_type);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, ParamValue& m) {
+  Reader r{p};
+  r.get(m.param_value);
+  r.get(m.param_count);
+  r.get(m.param_index);
+  r.get(m.param_id);
+  r.get(m.param_type);
+}
+
+std::size_t pack(const GlobalPositionInt& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.time_boot_ms);
+  for (std::int32_t v : {m.lat, m.lon, m.alt, m.relative_alt}) w.put(v);
+  for (std::int16_t v : {m.vx, m.vy, m.vz}) w.put(v);
+  w.put(m.hdg);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, GlobalPositionInt& m) {
+  Reader r{p};
+  r.get(m.time_boot_ms);
+  for (std::int32_t* v : {&m.lat, &m.lon, &m.alt, &m.relative_alt}) r.get(*v);
+  for (std::int16_t* v : {&m.vx, &m.vy, &m.vz}) r.get(*v);
+  r.get(m.hdg);
+}
+
+std::size_t pack(const SetPositionTargetLocalNed& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.time_boot_ms);
+  for (float v : {m.x, m.y, m.z, m.vx, m.vy, m.vz, m.afx, m.afy, m.afz, m.yaw, m.yaw_rate})
+    w.put(v);
+  w.put(m.type_mask);
+  w.put(m.target_system);
+  w.put(m.target_component);
+  w.put(m.coordinate_frame);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, SetPositionTargetLocalNed& m) {
+  Reader r{p};
+  r.get(m.time_boot_ms);
+  for (float* v : {&m.x, &m.y, &m.z, &m.vx, &m.vy, &m.vz, &m.afx, &m.afy, &m.afz, &m.yaw,
+                   &m.yaw_rate})
+    r.get(*v);
+  r.get(m.type_mask);
+  r.get(m.target_system);
+  r.get(m.target_component);
+  r.get(m.coordinate_frame);
+}
+
 // ---- frames ---------------------------------------------------------------------------
 
 template <typename Message>
@@ -307,6 +384,14 @@ template std::size_t encode(const StatusText&, std::uint8_t, std::uint8_t, std::
                             std::uint8_t*);
 template std::size_t encode(const HighresImu&, std::uint8_t, std::uint8_t, std::uint8_t,
                             std::uint8_t*);
+template std::size_t encode(const ParamRequestRead&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const ParamValue&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const GlobalPositionInt&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const SetPositionTargetLocalNed&, std::uint8_t, std::uint8_t,
+                            std::uint8_t, std::uint8_t*);
 
 bool Parser::push(std::uint8_t byte) {
   // bytes held back for re-scanning come first, then this one

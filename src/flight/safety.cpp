@@ -44,6 +44,10 @@ const char* to_string(StopReason r) {
       return "bad data (IMU samples rejected)";
     case StopReason::kRefusedNoImu:
       return "refused: no position, attitude and IMU data";
+    case StopReason::kRefusedParams:
+      return "refused: the vehicle's parameters";
+    case StopReason::kRefusedTakeoff:
+      return "refused: the take-off did not complete";
   }
   return "unknown";
 }
@@ -58,6 +62,8 @@ int exit_code(StopReason r) {
     case StopReason::kRefusedNoData:
     case StopReason::kRefusedFarFromStart:
     case StopReason::kRefusedNoImu:
+    case StopReason::kRefusedParams:
+    case StopReason::kRefusedTakeoff:
       return 3;
     default:
       return 4;

@@ -125,6 +125,40 @@ TEST(Mavlink, CrcExtraFollowsFromTheMessageDefinitions) {
        crc_extra("NAMED_VALUE_FLOAT",
                  {{"uint32_t", "time_boot_ms", 0}, {"float", "value", 0}, {"char", "name", 10}})},
       {253, crc_extra("STATUSTEXT", {{"uint8_t", "severity", 0}, {"char", "text", 50}})},
+      {20, crc_extra("PARAM_REQUEST_READ", {{"int16_t", "param_index", 0},
+                                            {"uint8_t", "target_system", 0},
+                                            {"uint8_t", "target_component", 0},
+                                            {"char", "param_id", 16}})},
+      {22, crc_extra("PARAM_VALUE", {{"float", "param_value", 0},
+                                     {"uint16_t", "param_count", 0},
+                                     {"uint16_t", "param_index", 0},
+                                     {"char", "param_id", 16},
+                                     {"uint8_t", "param_type", 0}})},
+      {33, crc_extra("GLOBAL_POSITION_INT", {{"uint32_t", "time_boot_ms", 0},
+                                             {"int32_t", "lat", 0},
+                                             {"int32_t", "lon", 0},
+                                             {"int32_t", "alt", 0},
+                                             {"int32_t", "relative_alt", 0},
+                                             {"int16_t", "vx", 0},
+                                             {"int16_t", "vy", 0},
+                                             {"int16_t", "vz", 0},
+                                             {"uint16_t", "hdg", 0}})},
+      {84, crc_extra("SET_POSITION_TARGET_LOCAL_NED", {{"uint32_t", "time_boot_ms", 0},
+                                                       {"float", "x", 0},
+                                                       {"float", "y", 0},
+                                                       {"float", "z", 0},
+                                                       {"float", "vx", 0},
+                                                       {"float", "vy", 0},
+                                                       {"float", "vz", 0},
+                                                       {"float", "afx", 0},
+                                                       {"float", "afy", 0},
+                                                       {"float", "afz", 0},
+                                                       {"float", "yaw", 0},
+                                                       {"float", "yaw_rate", 0},
+                                                       {"uint16_t", "type_mask", 0},
+                                                       {"uint8_t", "target_system", 0},
+                                                       {"uint8_t", "target_component", 0},
+                                                       {"uint8_t", "coordinate_frame", 0}})},
   };
   for (const auto& [id, extra] : derived) {
     const MessageInfo* info = message_info(id);
@@ -274,6 +308,40 @@ TEST(Mavlink, EveryMessageRoundTrips) {
     nv.value = u(rng);
     std::strncpy(nv.name.data(), "theta_L", nv.name.size());
     EXPECT_EQ(round_trip(nv, seq).value, nv.value);
+    ParamRequestRead pr;
+    pr.target_system = 1;
+    std::strncpy(pr.param_id.data(), "MOT_THST_HOVER", pr.param_id.size());
+    const ParamRequestRead pr2 = round_trip(pr, seq);
+    EXPECT_EQ(pr2.param_id, pr.param_id);
+    EXPECT_EQ(pr2.param_index, -1);
+    ParamValue pv;
+    pv.param_value = u(rng);
+    pv.param_count = 1234;
+    pv.param_index = 77;
+    std::strncpy(pv.param_id.data(), "GUID_OPTIONS", pv.param_id.size());
+    const ParamValue pv2 = round_trip(pv, seq);
+    EXPECT_EQ(pv2.param_value, pv.param_value);
+    EXPECT_EQ(pv2.param_index, 77);
+    EXPECT_EQ(pv2.param_id, pv.param_id);
+    EXPECT_EQ(pv2.param_type, 9);
+    GlobalPositionInt g{static_cast<std::uint32_t>(rng()), -353632621, 1491652374, 584090,
+                        5000, -120, 31, 7, 35999};
+    const GlobalPositionInt g2 = round_trip(g, seq);
+    EXPECT_EQ(g2.lat, g.lat);
+    EXPECT_EQ(g2.lon, g.lon);
+    EXPECT_EQ(g2.alt, g.alt);
+    EXPECT_EQ(g2.vx, -120);
+    EXPECT_EQ(g2.hdg, 35999);
+    SetPositionTargetLocalNed sp;
+    sp.x = u(rng);
+    sp.z = u(rng);
+    sp.type_mask = 0x0DF8;
+    sp.target_system = 1;
+    const SetPositionTargetLocalNed sp2 = round_trip(sp, seq);
+    EXPECT_EQ(sp2.x, sp.x);
+    EXPECT_EQ(sp2.z, sp.z);
+    EXPECT_EQ(sp2.type_mask, 0x0DF8);
+    EXPECT_EQ(sp2.coordinate_frame, 1);
     StatusText st;
     std::strncpy(st.text.data(), "slung: commanding", st.text.size());
     st.id = 3;

@@ -1,5 +1,5 @@
 #pragma once
-// The flight bridge over MAVLink v2 / UDP: `slung fly` runs slung's FlightController against
+// The flight bridge over MAVLink v2 (UDP or TCP): `slung fly` runs slung's FlightController against
 // an autopilot (attitude + normalized thrust set-points, SET_ATTITUDE_TARGET), and `slung sitl`
 // puts slung's VehicleModel behind a MAVLink endpoint that answers like ArduCopter in GUIDED
 // for these messages, so the two can be flown against each other on one machine.
@@ -15,7 +15,7 @@
 namespace slung::flight {
 
 struct BridgeOptions {
-  std::string address = "udp:127.0.0.1:14550";  ///< udp:HOST:PORT
+  std::string address = "udp:127.0.0.1:14550";  ///< udp:HOST:PORT, or tcp:HOST:PORT for fly
   bool allow_remote = false;                    ///< otherwise only loopback addresses are accepted
   /// fly: listen on `address` and take the autopilot from the first datagram (ArduPilot's
   /// `--serialN udpclient:HOST:PORT` sends to it) rather than send to it
@@ -29,6 +29,26 @@ struct BridgeOptions {
   double start_tolerance =
       2.0;                ///< [m] the vehicle must start this close to simulation.initial.position
   double duration = 0.0;  ///< [s] 0 = simulation.duration
+  /// fly: the mission starts where the vehicle is when commanding starts: the waypoints move
+  /// with simulation.initial.position onto its LOCAL_POSITION_NED, and the yaw held is its
+  /// heading (ATTITUDE yaw) rather than the scenario's; the start tolerance is then moot
+  bool start_here = false;
+  /// fly, ArduPilot: read MOT_THST_HOVER (the hover thrust flown), GUID_OPTIONS (bit 3,
+  /// thrust as thrust, required), ATC_ANGLE_BOOST (must be 0) and GUID_TIMEOUT from the
+  /// vehicle (PARAM_REQUEST_READ) before the start; refuses when they do not allow the flight
+  bool read_params = false;
+  /// fly, ArduPilot SITL only (> 0, loopback links only): set the guided mode, arm and take
+  /// off to this height [m] above where it armed, and start once it holds there
+  double sitl_takeoff = 0.0;
+  /// fly: what it sends when it stops commanding while the vehicle is still in the
+  /// commanded mode with fresh state (completed, swing limit, diverged, interrupted, stale or
+  /// bad load data): a position hold at the last measured position (ArduPilot GUIDED:
+  /// SET_POSITION_TARGET_LOCAL_NED; PX4: AUTO.LOITER), or nothing
+  bool hold_on_stop = true;
+  /// fly: take the load angles from this MAVLink system's GLOBAL_POSITION_INT (a payload with
+  /// its own GNSS, as ArduPilot's simulated slung payload, system 2) against the vehicle's
+  /// GLOBAL_POSITION_INT, in place of DEBUG_VECT LOAD_ANG; 0 = off
+  int payload_sysid = 0;
   /// sitl: serve the load-angle encoders (DEBUG_VECT LOAD_ANG); false: a vehicle without a
   /// payload sensor, flown with estimator.type imu (HIGHRES_IMU is always served)
   bool load_sensor = true;
@@ -43,6 +63,11 @@ struct BridgeOptions {
 
 /// Parse udp:HOST:PORT; throws ScenarioError naming the address.
 void parse_udp_address(const std::string& text, bool allow_remote, std::string& host, int& port);
+/// Parse udp:HOST:PORT or tcp:HOST:PORT (`tcp` set for the latter); throws ScenarioError.
+void parse_address(const std::string& text, bool allow_remote, std::string& host, int& port,
+                   bool& tcp);
+/// The host of a parsed address is a loopback address (127.x.x.x).
+bool is_loopback(const std::string& host);
 
 struct FlyReport {
   StopReason stop = StopReason::kNone;

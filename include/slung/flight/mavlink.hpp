@@ -105,6 +105,37 @@ struct NamedValueFloat {
   float value = 0;
   std::array<char, 10> name{};
 };
+struct ParamRequestRead {
+  static constexpr std::uint32_t kId = 20;
+  std::int16_t param_index = -1;  ///< -1: by name
+  std::uint8_t target_system = 0, target_component = 0;
+  std::array<char, 16> param_id{};  ///< not NUL-terminated when 16 long
+};
+struct ParamValue {
+  static constexpr std::uint32_t kId = 22;
+  float param_value = 0;  ///< the value, as a float (MAV_PARAM_TYPE_REAL32 or cast)
+  std::uint16_t param_count = 0, param_index = 0;
+  std::array<char, 16> param_id{};
+  std::uint8_t param_type = 9;  ///< MAV_PARAM_TYPE_REAL32
+};
+struct GlobalPositionInt {
+  static constexpr std::uint32_t kId = 33;
+  std::uint32_t time_boot_ms = 0;
+  std::int32_t lat = 0, lon = 0;  ///< [degE7]
+  std::int32_t alt = 0;           ///< [mm] above mean sea level
+  std::int32_t relative_alt = 0;  ///< [mm] above home
+  std::int16_t vx = 0, vy = 0, vz = 0;  ///< [cm/s] NED
+  std::uint16_t hdg = 0;                ///< [cdeg], UINT16_MAX unknown
+};
+struct SetPositionTargetLocalNed {
+  static constexpr std::uint32_t kId = 84;
+  std::uint32_t time_boot_ms = 0;
+  float x = 0, y = 0, z = 0, vx = 0, vy = 0, vz = 0, afx = 0, afy = 0, afz = 0, yaw = 0,
+        yaw_rate = 0;
+  std::uint16_t type_mask = 0;  ///< bits set: ignore (0-2 position, 3-5 velocity, ...)
+  std::uint8_t target_system = 0, target_component = 0;
+  std::uint8_t coordinate_frame = 1;  ///< MAV_FRAME_LOCAL_NED
+};
 struct StatusText {
   static constexpr std::uint32_t kId = 253;
   std::uint8_t severity = 6;
@@ -125,6 +156,10 @@ std::size_t pack(const DebugVect& m, std::uint8_t* out);
 std::size_t pack(const NamedValueFloat& m, std::uint8_t* out);
 std::size_t pack(const HighresImu& m, std::uint8_t* out);
 std::size_t pack(const StatusText& m, std::uint8_t* out);
+std::size_t pack(const ParamRequestRead& m, std::uint8_t* out);
+std::size_t pack(const ParamValue& m, std::uint8_t* out);
+std::size_t pack(const GlobalPositionInt& m, std::uint8_t* out);
+std::size_t pack(const SetPositionTargetLocalNed& m, std::uint8_t* out);
 
 /// Decode a payload (zero-filled to the message's full length by the caller).
 void unpack(const std::uint8_t* p, Heartbeat& m);
@@ -138,6 +173,10 @@ void unpack(const std::uint8_t* p, DebugVect& m);
 void unpack(const std::uint8_t* p, NamedValueFloat& m);
 void unpack(const std::uint8_t* p, HighresImu& m);
 void unpack(const std::uint8_t* p, StatusText& m);
+void unpack(const std::uint8_t* p, ParamRequestRead& m);
+void unpack(const std::uint8_t* p, ParamValue& m);
+void unpack(const std::uint8_t* p, GlobalPositionInt& m);
+void unpack(const std::uint8_t* p, SetPositionTargetLocalNed& m);
 
 /// A decoded frame: header fields and the payload zero-filled to max_length.
 struct Frame {

@@ -29,6 +29,8 @@ enum class StopReason : unsigned char {
   kImuTimeout,           ///< IMU samples older than the link timeout (estimator.type imu)
   kBadImu,               ///< IMU samples kept arriving but were rejected
   kRefusedNoImu,         ///< no position, attitude and IMU data before the start timeout
+  kRefusedParams,        ///< --read-params: a parameter unanswered, or a value slung cannot fly
+  kRefusedTakeoff,       ///< --sitl-takeoff: not armed and at the take-off height in time
 };
 /// The text of fly.json's stop_reason ("completed", "link lost (no state)", ...).
 const char* to_string(StopReason reason);
