@@ -29,6 +29,7 @@ slung_test(estimator_test SOURCES integration/estimator_test.cpp LIBS slung::io)
 slung_test(mavlink_test SOURCES unit/mavlink_test.cpp LIBS slung::flight)
 slung_test(architecture_test SOURCES unit/architecture_test.cpp LIBS slung::flight)
 slung_test(json_physics_test SOURCES unit/json_physics_test.cpp LIBS slung::flight)
+slung_test(payload_fix_test SOURCES unit/payload_fix_test.cpp LIBS slung::flight)
 if(TARGET slung_cli)
   slung_test(cli_test SOURCES integration/cli_test.cpp LIBS nlohmann_json::nlohmann_json)
   add_dependencies(cli_test slung_cli)
@@ -163,6 +164,15 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
     ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" RUN_SERIAL TIMEOUT 300)
 endif()
 
+# ArduPilot's conventions over TCP (parameters, SITL take-off, start where the vehicle is, the
+# hold on a stop, a payload's GNSS fix) against a scripted autopilot
+# (tests/validation/test_ardupilot_conventions.py); real time, so serial
+if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
+  slung_python_tests(ardupilot_conventions
+    ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_ardupilot_conventions.py
+    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" RUN_SERIAL TIMEOUT 300)
+endif()
+
 # slung as ArduPilot SITL's JSON physics, end to end over UDP loopback with a peer that
 # speaks SIM_JSON's side of the lockstep (tests/validation/test_physics.py); lockstep, so
 # the timing of other tests cannot disturb it
@@ -175,5 +185,5 @@ endif()
 # skipped, saying so, unless SLUNG_ARDUCOPTER names a binary the user built (docs/flight.md)
 if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   slung_python_tests(arducopter ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_arducopter.py
-    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" RUN_SERIAL TIMEOUT 300)
+    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" RUN_SERIAL TIMEOUT 1800)
 endif()

@@ -13,6 +13,9 @@ MESSAGES = {
     30: (39, "<I6f"),          # ATTITUDE: time_boot_ms, roll, pitch, yaw, rates
     32: (185, "<I6f"),         # LOCAL_POSITION_NED: time_boot_ms, x, y, z, vx, vy, vz
     250: (49, "<Q3f10s"),      # DEBUG_VECT: time_usec, x, y, z, name
+    22: (220, "<fHH16sB"),     # PARAM_VALUE: value, count, index, id, type
+    33: (104, "<IiiiihhhH"),   # GLOBAL_POSITION_INT: time, lat, lon, alt, relative_alt, vx, vy, vz, hdg
+    77: (143, "<HB"),          # COMMAND_ACK: command, result
 }
 
 
@@ -51,9 +54,12 @@ class Peer:
         header = struct.pack("<BBBBBBB", len(payload), 0, 0, self.seq & 0xFF, self.sysid, self.compid,
                              msgid & 0xFF) + struct.pack("<H", msgid >> 8)
         crc = crc16(bytes([extra]), crc16(header + payload))
-        self.sock.sendto(b"\xfd" + header + payload + struct.pack("<H", crc), self.addr)
+        self._out(b"\xfd" + header + payload + struct.pack("<H", crc))
         self.seq += 1
         self.drain()
+
+    def _out(self, frame):
+        self.sock.sendto(frame, self.addr)
 
     def drain(self):
         """Read what the other side sent (non-blocking) into self.received."""
@@ -79,7 +85,7 @@ class Peer:
         header = struct.pack("<BBBBBBB", len(payload), 0, 0, self.seq & 0xFF, self.sysid, self.compid, 82) + \
             struct.pack("<H", 0)
         crc = crc16(bytes([49]), crc16(header + payload))  # CRC_EXTRA of SET_ATTITUDE_TARGET
-        self.sock.sendto(b"\xfd" + header + payload + struct.pack("<H", crc), self.addr)
+        self._out(b"\xfd" + header + payload + struct.pack("<H", crc))
         self.seq += 1
         self.drain()
 
@@ -116,6 +122,79 @@ class Peer:
 
     def close(self):
         self.sock.close()
+
+
+class TcpPeer(Peer):
+    """The same scripted autopilot on a TCP port that `slung fly --connect tcp:...` connects to
+    (as ArduPilot SITL's serial ports), answering PARAM_REQUEST_READ from `params` (name:
+    value; a name not there goes unanswered, as a firmware without it)."""
+
+    def __init__(self, port, sysid=1, compid=1, params=None):
+        self.server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        self.server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self.server.bind(("127.0.0.1", port))
+        self.server.listen(1)
+        self.sock = None
+        self.sysid, self.compid, self.seq = sysid, compid, 0
+        self.received = []
+        self.boot = time.monotonic()
+        self.params = dict(params or {})
+        self.buf = b""
+        self.answered = 0
+
+    def wait_for_fly(self, timeout=10.0):
+        self.server.settimeout(timeout)
+        self.sock, _ = self.server.accept()
+        self.sock.setblocking(False)
+
+    def _out(self, frame):
+        try:
+            self.sock.sendall(frame)
+        except (BlockingIOError, BrokenPipeError, ConnectionResetError):
+            pass
+
+    def drain(self):
+        if self.sock is None:
+            return
+        try:
+            while True:
+                chunk = self.sock.recv(65536)
+                if not chunk:
+                    break
+                self.buf += chunk
+        except (BlockingIOError, ConnectionResetError):
+            pass
+        requests = []
+        while True:
+            i = self.buf.find(b"\xfd")
+            if i < 0 or len(self.buf) - i < 12:
+                self.buf = self.buf[i:] if i >= 0 else b""
+                break
+            n = self.buf[i + 1]
+            size = 12 + n + (13 if self.buf[i + 2] & 1 else 0)
+            if len(self.buf) - i < size:
+                self.buf = self.buf[i:]
+                break
+            f = self.buf[i:i + size]
+            self.buf = self.buf[i + size:]
+            msgid = f[7] | (f[8] << 8) | (f[9] << 16)
+            self.received.append((msgid, f[5], f[6], f[10:10 + n]))
+            if msgid == 20:  # PARAM_REQUEST_READ: index, target system, component, id
+                requests.append(bytes(f[10:10 + n]).ljust(20, b"\0")[4:20].split(b"\0")[0].decode())
+        for name in requests:
+            if name in self.params:
+                self.answered += 1
+                self.send(22, float(self.params[name]), len(self.params), 0,
+                          name.encode().ljust(16, b"\0"), 9)
+
+    def sent(self, msgid):
+        """Payloads (zero-filled) of each frame of `msgid` fly sent."""
+        return [bytes(p) for m, _, _, p in self.received if m == msgid]
+
+    def close(self):
+        if self.sock is not None:
+            self.sock.close()
+        self.server.close()
 
 
 def hover(peer, t):

@@ -218,101 +218,175 @@ class ArduCopterOnSlungsPhysics(SitlTest):
         self.assertAlmostEqual(thrust, 2.75 * 9.81, delta=0.02 * 2.75 * 9.81)
 
 
-@unittest.skipUnless(ARDUCOPTER and os.access(ARDUCOPTER, os.X_OK),
-                     "SLUNG_ARDUCOPTER does not name an ArduCopter SITL binary: the real autopilot is not tested")
-class SlungFliesArduCopter(SitlTest):
-    """slung fly commands the real ArduCopter (GUIDED, SET_ATTITUDE_TARGET with GUID_OPTIONS 8:
-    thrust as thrust) on slung's physics, in real time, without a payload sensor (the swing
-    estimated from ArduPilot's HIGHRES_IMU, estimator.type imu). The ground station's part
-    (GUIDED, arm, a 5 m take-off) is this test's; fly listens for SITL's udpclient serial port.
-    The step then against the in-process run of the same scenario (attitude-loop plant)."""
+SKIP = "SLUNG_ARDUCOPTER does not name an ArduCopter SITL binary: the real autopilot is not tested"
+HAVE_SITL = bool(ARDUCOPTER and os.access(ARDUCOPTER, os.X_OK))
+# both set-ups: thrust as thrust (GUID_OPTIONS bit 3), no angle boost (slung's mapping has the
+# tilt already); fly --read-params refuses without them
+COMMON_PARM = "GUID_OPTIONS 8\nATC_ANGLE_BOOST 0\n"
+# ArduPilot's own copter with its payload model: 1 kg on 5 m; the payload finds the ground
+# through the vehicle's terrain data (served by the test's ground station)
+PAYLOAD_PARM = "SIM_SLUP_ENABLE 1\nSIM_SLUP_WEIGHT 1\nSIM_SLUP_LINELEN 5\nTERRAIN_ENABLE 1\n"
+
+
+def oscillation_deg(t, phi, theta, t0, t1):
+    """RMS of the swing about its mean over [t0, t1] (both angles) [deg]"""
+    idx = [i for i, x in enumerate(t) if t0 <= x <= t1]
+    out = 0.0
+    for a in (phi, theta):
+        m = sum(a[i] for i in idx) / len(idx)
+        out += sum((a[i] - m) ** 2 for i in idx) / len(idx)
+    return math.degrees(math.sqrt(out))
+
+
+def departure(t, p, start, metres=5.0):
+    """the first time p (N, E, D) is `metres` from `start`"""
+    for x, q in zip(t, p):
+        if math.dist(q, start) > metres:
+            return x
+    return None
+
+
+class Flights(SitlTest):
+    """slung fly commanding the real ArduCopter in GUIDED over SITL's TCP port 5760, as a user
+    would: --sitl-takeoff 5 (mode, arm, take-off, a 10 s settle measuring the hover throttle),
+    --start-here, --read-params. The test is the ground station on SITL's second port (5762):
+    heartbeats, terrain data, and the pilot's mode change. Instance 0 (ArduPilot's payload
+    model connects to 5763, the third port of instance 0 only)."""
 
     def setUp(self):
         self.tmp = tempfile.mkdtemp(prefix="slung_arducopter_fly_")
         self.procs = []
 
-    def flight(self, name, mode):
+    def flight(self, name, setup, scenario, mode, *extra, pilot=None, cut=None, after=0.0):
+        """One flight. setup "slung": SITL on `slung physics` serving `scenario`; "ardupilot":
+        SITL's own copter with SIM_SlungPayload. pilot(link) is called once when the vehicle
+        is 5 m into the mission; cut: the fly <-> SITL link runs through a relay that closes
+        then. `after` [s]: the ground station records that long after fly exits."""
         work = os.path.join(self.tmp, name)
         os.makedirs(work)
-        with open(os.path.join(work, "slung.parm"), "w") as fh:
-            fh.write("FRAME_CLASS 1\nFRAME_TYPE 1\nGUID_OPTIONS 8\n")
-        fly_port = 14660 + 10 * FLY_INSTANCE
-        physics = subprocess.Popen([SLUNG, "physics", os.path.join(ROOT, "scenarios", "step.yaml"),
-                                    "--listen", f"udp:127.0.0.1:{9002 + 10 * FLY_INSTANCE}", "--idle-timeout", "5",
-                                    "--out", work], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
-        self.procs.append(physics)
-        sitl = subprocess.Popen([ARDUCOPTER, "--model", "JSON:127.0.0.1", "-I", str(FLY_INSTANCE),
-                                 "--serial1", f"udpclient:127.0.0.1:{fly_port}",
-                                 "--defaults", defaults_file() + "," + os.path.join(work, "slung.parm")],
-                                cwd=work, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        parm = os.path.join(work, "slung.parm")
+        with open(parm, "w") as fh:
+            fh.write(COMMON_PARM + ("FRAME_CLASS 1\nFRAME_TYPE 1\n" if setup == "slung" else PAYLOAD_PARM))
+            if cut is not None:
+                fh.write("FS_GCS_ENABLE 1\n")  # ArduPilot's GCS failsafe: RTL (slung is its GCS, 255)
+        if setup == "slung":
+            physics = subprocess.Popen([SLUNG, "physics", scenario, "--listen", "udp:127.0.0.1:9002", "--idle-timeout",
+                                        "5", "--out", work], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            self.procs.append(physics)
+            model = ["--model", "JSON:127.0.0.1"]
+        else:
+            physics = None
+            model = ["--model", "quad"]
+        sitl = subprocess.Popen([ARDUCOPTER, *model, "-I", "0", "--defaults", defaults_file() + "," + parm], cwd=work,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         self.procs.append(sitl)
-        link = Link(5760 + 10 * FLY_INSTANCE)
-        armed = guided = False
-        deadline = time.monotonic() + 120
-        while not armed and time.monotonic() < deadline:
-            link.send(0, 0, 6, 8, 0, 0, 3)
-            link.command(176, 1, 4) if not guided else link.command(400, 1)
-            for msgid, sysid, _, f in link.messages(0.5):
-                if msgid == 0 and sysid == 1:
-                    guided = f[0] == 4
-                    armed = guided and bool(f[3] & 128)
-                    if armed:
-                        break
-        self.assertTrue(armed)
-        link.command(22, 0, 0, 0, 0, 0, 0, 5.0)  # take off to 5 m
-        end = time.monotonic() + 15
-        here = None
-        while time.monotonic() < end or here is None:
-            link.send(0, 0, 6, 8, 0, 0, 3)
-            link.command(511, 32, 1e5)
-            for msgid, sysid, _, f in link.messages(0.5):
-                if msgid == 32 and sysid == 1:
-                    here = f[1:4]
-        print("\n%s: fly starts where the vehicle is, %s (LOCAL_POSITION_NED)" % (name, ["%.2f" % x for x in here]))
-        start = "[%.3f,%.3f,%.3f]" % here
+        port = 5760
+        relay = None
+        if cut is not None:
+            relay = Relay(5760)
+            port = relay.port
         out = os.path.join(work, "fly")
-        # the hover throttle of this rotor model in ArduPilot's throttle (its expo curve between
-        # MOT_SPIN_MIN 0.15 and MOT_SPIN_MAX 0.95): 0.41
-        fly = subprocess.Popen([SLUNG, "fly", os.path.join(ROOT, "scenarios", "step.yaml"), "--listen",
-                                f"udp:127.0.0.1:{fly_port}", "--out", out, "--quiet",
-                                "--set", f"simulation.initial.position={start}", "--set", "estimator.type=imu",
-                                "--set", "controller.attitude.hover_thrust=0.41", "--set", f"damping.mode={mode}"],
-                               stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        fly = subprocess.Popen([SLUNG, "fly", scenario, "--connect", f"tcp:127.0.0.1:{port}", "--sitl-takeoff", "5",
+                                "--start-here", "--read-params", "--out", out, "--quiet", "--set",
+                                f"damping.mode={mode}", *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                               text=True)
         self.procs.append(fly)
+        time.sleep(1.0)
+        gcs = Gcs(5762)
+        gcs.start()
+        start = None
+        acted = False
         while fly.poll() is None:
-            link.send(0, 0, 6, 8, 0, 0, 3)
-            for _ in link.messages(0.5):
+            time.sleep(0.1)
+            if start is None and os.path.exists(os.path.join(out, "fly.json")) is False and gcs.local and \
+                    gcs.heartbeats and gcs.heartbeats[-1][1][3] & 128:
                 pass
+            if (pilot or cut) and not acted and gcs.local:
+                here = gcs.local[-1][1][1:4]
+                if start is None and abs(gcs.local[-1][1][6]) < 0.05 and here[2] < -4.5:
+                    start = here  # hovering at the take-off height
+                if start is not None and math.dist(here, start) > 5.0:
+                    acted = True
+                    self.acted_at = (time.monotonic(), here)
+                    if pilot:
+                        pilot(gcs.link)
+                    if cut is not None:
+                        relay.close()
         text = fly.stdout.read()
-        sitl.terminate()  # this flight's SITL and physics end before the next starts
+        time.sleep(after)
+        gcs.stop()
+        sitl.terminate()
         sitl.wait(timeout=10)
-        physics.communicate(timeout=30)
-        self.assertEqual(fly.returncode, 0, text)
-        with open(os.path.join(out, "summary.json")) as fh:
+        if physics is not None:
+            physics.communicate(timeout=30)
+        res = {"rc": fly.returncode, "text": text, "gcs": gcs, "work": work}
+        with open(os.path.join(out, "fly.json")) as fh:
+            res["fly"] = json.load(fh)
+        if os.path.exists(os.path.join(out, "summary.json")):
+            with open(os.path.join(out, "summary.json")) as fh:
+                res["summary"] = json.load(fh)
+            with open(os.path.join(out, "log.csv")) as fh:
+                rows = list(csv.DictReader(fh))
+            res["log"] = {k: [float(r[k]) for r in rows] for k in ("t_s", "p_n_m", "p_e_m", "p_d_m")}
+        res["truth"] = self.truth(setup, work, res)
+        return res
+
+    def truth(self, setup, work, res):
+        """(t [s] on the flight's clock, phi_L, theta_L [rad]) of the simulated load: slung
+        physics' own state, or ArduPilot's payload against the vehicle (GLOBAL_POSITION_INT
+        at 10 and 50 Hz). The clocks are matched where the vehicle first goes 5 m sideways
+        from where it took off (it climbs straight up to 5 m first), in the flight's log and
+        in the truth; the vehicle moves at 2-4 m/s there and drifts under 0.5 m in the climb,
+        so the match is good to about 0.2 s."""
+        log = res.get("log")
+        if log is None:
+            return None
+
+        def sideways(t, p):
+            for x, q in zip(t, p):
+                if math.hypot(q[0] - p[0][0], q[1] - p[0][1]) > 5.0:
+                    return x
+            return None
+
+        t_log = sideways(log["t_s"], list(zip(log["p_n_m"], log["p_e_m"])))
+        if setup == "slung":
+            with open(os.path.join(work, "physics.csv")) as fh:
+                rows = list(csv.DictReader(fh))
+            t = [float(r["t_s"]) for r in rows]
+            t_truth = sideways(t, [(float(r["p_n_m"]), float(r["p_e_m"])) for r in rows])
+            phi = [float(r["phi_L_rad"]) for r in rows]
+            theta = [float(r["theta_L_rad"]) for r in rows]
+        else:
+            fixes = sorted(f for _, f in res["gcs"].glob)
+            lat0 = math.radians(1e-7 * fixes[0][1])
+            t_truth = sideways([f[0] / 1000.0 for f in fixes],
+                               [(math.radians(1e-7 * (f[1] - fixes[0][1])) * 6378137.0,
+                                 math.radians(1e-7 * (f[2] - fixes[0][2])) * 6378137.0 * math.cos(lat0)) for f in fixes])
+            sw = payload_swing(res["gcs"].glob, res["gcs"].payload)
+            t, phi, theta = [x[0] for x in sw], [x[1] for x in sw], [x[2] for x in sw]
+        if t_log is None or t_truth is None:
+            return None
+        return [x - (t_truth - t_log) for x in t], phi, theta
+
+    def report(self, name, res, t0, t1):
+        s = res["summary"]
+        tt = res["truth"]
+        osc = oscillation_deg(*tt, t0, t1) if tt else float("nan")
+        peak = max(math.degrees(math.hypot(a, b)) for x, a, b in zip(*tt) if 0 <= x <= t1) if tt else float("nan")
+        print("%s: %s, tracking mean %.4f m, max %.3f m; load truth: oscillation %.3f deg (t %g..%g s), peak %.2f deg;"
+              " on fly's load angles: oscillation %.3f deg, swing rms %.3f deg; hover thrust flown %.3f"
+              % (name, res["fly"]["stop_reason"], s["tracking_error_mean_m"], s["tracking_error_max_m"], osc, t0, t1,
+                 peak, s["oscillation_rms_deg"], s["swing_rms_deg"], res["fly"]["takeoff"]["hover_thrust_flown"]))
+        return osc, peak
+
+    def in_process(self, scenario, *sets):
+        ref = os.path.join(self.tmp, "ref_" + "_".join(x.replace("=", "-") for x in sets))
+        subprocess.run([SLUNG, "run", scenario, "--set", "plant.type=attitude_loop", *sum((["--set", x] for x in sets), []),
+                        "--no-log", "--out", ref], check=True, capture_output=True)
+        with open(os.path.join(ref, "summary.json")) as fh:
             return json.load(fh)
 
-    def test_the_damped_step_on_the_estimate(self):
-        damped = self.flight("damped", "zv+df+sigmoid")
-        undamped = self.flight("undamped", "none")
-        ref = os.path.join(self.tmp, "ref")
-        subprocess.run([SLUNG, "run", os.path.join(ROOT, "scenarios", "step.yaml"), "--set", "plant.type=attitude_loop",
-                        "--set", "estimator.type=imu", "--set", "damping.mode=zv+df+sigmoid", "--no-log", "--out", ref],
-                       check=True, capture_output=True)
-        with open(os.path.join(ref, "summary.json")) as fh:
-            inproc = json.load(fh)
-        print("\nArduCopter, zv+df+sigmoid: tracking mean %.4f m (slung run %.4f m), oscillation %.3f deg; none: %.3f deg"
-              % (damped["tracking_error_mean_m"], inproc["tracking_error_mean_m"], damped["oscillation_rms_deg"],
-                 undamped["oscillation_rms_deg"]))
-        self.assertEqual(damped["status"], "completed")
-        self.assertEqual(undamped["status"], "completed")
-        self.assertLess(damped["final_position_error_m"], 0.1)
-        # the issue's: the oscillation about the mean cut by at least 60 % against none
-        self.assertLess(damped["oscillation_rms_deg"], 0.4 * undamped["oscillation_rms_deg"])
-        # tracking: measured 2.1 times slung run's mean error (0.0648 / 0.0308 m; the issue asks
-        # 2x, not met): a bound of 3x states what holds. Oscillation measured 0.078 against
-        # 13.512 deg (on the estimate: fly has no truth)
-        self.assertLess(damped["tracking_error_mean_m"], 3.0 * inproc["tracking_error_mean_m"])
-
-
-if __name__ == "__main__":
-    unittest.main(verbosity=2)
+    def assert_completed(self, res):
+        self.assertEqual(res["rc"], 0, res["text"])
+        self.assertEqual(res["summary"]["status"], "completed")
+        self.assertEqual(res["fly"]["on_stop"]["sent"], "position hold (SET_POSITION_TARGET_LOCAL_NED)")

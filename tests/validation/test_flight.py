@@ -410,7 +410,7 @@ class Flight(unittest.TestCase):
 
     def test_bad_addresses(self):
         scenario = os.path.join(ROOT, "scenarios", "step.yaml")
-        for address, fragment in (("tcp:127.0.0.1:5760", "expected udp:HOST:PORT"),
+        for address, fragment in (("serial:/dev/ttyUSB0", "expected udp:HOST:PORT or tcp:HOST:PORT"),
                                   ("udp:127.0.0.1:99999", "the port must be in [1, 65535]"),
                                   ("udp:localhost:14550", "is not an IPv4 address"),
                                   ("udp:10.0.0.5:14550", "not a loopback address")):

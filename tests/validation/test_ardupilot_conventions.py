@@ -1,0 +1,227 @@
+#!/usr/bin/python3
+"""`slung fly` with ArduPilot's conventions (issue 16), against a scripted autopilot on a
+TCP port of 127.0.0.1 (mavpeer.TcpPeer, as ArduPilot SITL's serial ports): the parameters it
+reads and the ones it refuses, the SITL take-off, the start where the vehicle is, the hold
+it sends when it hands the vehicle back (and the stops after which it sends none), and load
+angles from a payload's own GNSS fix. The real ArduCopter is test_arducopter.py's. Needs
+SLUNG_CLI."""
+import csv
+import json
+import math
+import os
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import mavpeer  # noqa: E402
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+ROOT = os.path.dirname(os.path.dirname(HERE))
+SLUNG = os.environ.get("SLUNG_CLI", os.path.join(ROOT, "build", "slung"))
+STEP = os.path.join(ROOT, "scenarios", "step.yaml")
+GOOD = {"MOT_THST_HOVER": 0.45, "GUID_OPTIONS": 8, "ATC_ANGLE_BOOST": 0, "GUID_TIMEOUT": 3}
+HOME = (-35.3632621, 149.1652374, 584.0)  # lat, lon [deg], alt [m]
+R = 6378137.0
+
+
+def free_tcp_port():
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+def fix(ned, t_ms, v=(0.0, 0.0, 0.0)):
+    """GLOBAL_POSITION_INT fields of a NED position [m] from HOME (flat earth)."""
+    lat = HOME[0] + math.degrees(ned[0] / R)
+    lon = HOME[1] + math.degrees(ned[1] / (R * math.cos(math.radians(HOME[0]))))
+    alt = HOME[2] - ned[2]
+    return (int(t_ms), int(round(lat * 1e7)), int(round(lon * 1e7)), int(round(alt * 1000)),
+            int(round(-ned[2] * 1000)), int(v[0] * 100), int(v[1] * 100), int(v[2] * 100), 0)
+
+
+class Vehicle:
+    """A scripted ArduCopter: GUIDED (or switched to it by DO_SET_MODE), armed by
+    COMPONENT_ARM_DISARM, climbing at 1 m/s after NAV_TAKEOFF; its state at 50 Hz."""
+
+    def __init__(self, peer, p=(0.0, 0.0, -10.0), yaw=0.0, mode=4, armed=True, load=True, payload=None):
+        self.peer, self.p, self.yaw, self.mode, self.armed = peer, list(p), yaw, mode, armed
+        self.load, self.payload = load, payload
+        self.target_z = None
+        self.script = []  # (t, callable(vehicle))
+        self.seen = 0
+
+    def commands(self):
+        for m, _, _, payload in self.peer.received[self.seen:]:
+            if m == 76:
+                f = struct.unpack("<7fHBBB", bytes(payload).ljust(33, b"\0")[:33])
+                cmd = f[7]
+                if cmd == 176:
+                    self.mode = int(f[1])
+                elif cmd == 400:
+                    self.armed = f[0] == 1.0
+                elif cmd == 22 and self.armed:
+                    self.target_z = self.p[2] - f[6]
+                self.peer.send(77, cmd, 0)
+        self.seen = len(self.peer.received)
+
+    def run(self, seconds):
+        t0 = time.monotonic()
+        k = 0
+        while time.monotonic() - t0 < seconds:
+            t = time.monotonic() - t0
+            while self.script and t >= self.script[0][0]:
+                self.script.pop(0)[1](self)
+            self.commands()
+            if self.target_z is not None:  # 1 m/s up to the take-off height
+                self.p[2] = max(self.target_z, self.p[2] - 0.02)
+            if k % 5 == 0:
+                self.peer.send(0, self.mode, 2, 3, 0x89 if self.armed else 0x09, 4, 3)
+            ms = int(t * 1000)
+            vz = -1.0 if self.target_z is not None and self.p[2] > self.target_z else 0.0
+            self.peer.send(32, ms, *self.p, 0.0, 0.0, vz)
+            self.peer.send(30, ms, 0.0, 0.0, self.yaw, 0.0, 0.0, 0.0)
+            if self.load:
+                self.peer.send(250, int(t * 1e6), 0.0, 0.0, 0.0, b"LOAD_ANG\0\0")
+            if self.payload is not None:
+                self.peer.sysid, self.peer.compid = 1, 1
+                self.peer.send(33, *fix(self.p, ms))
+                if k % 5 == 0:  # the payload's own fix at 10 Hz, as system 2, component 35
+                    self.peer.sysid, self.peer.compid = 2, 35
+                    self.peer.send(33, *fix([a + b for a, b in zip(self.p, self.payload)], ms))
+                    self.peer.sysid, self.peer.compid = 1, 1
+            k += 1
+            time.sleep(0.02)
+
+
+class Conventions(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="slung_ardupilot_conv_")
+
+    def fly(self, vehicle_kw, *extra, params=GOOD, seconds=8.0, script=(), scenario=STEP):
+        port = free_tcp_port()
+        peer = mavpeer.TcpPeer(port, params=params)
+        out = os.path.join(self.tmp, "fly%d" % port)
+        p = subprocess.Popen([SLUNG, "fly", scenario, "--connect", f"tcp:127.0.0.1:{port}", "--out", out, *extra],
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        peer.wait_for_fly()
+        v = Vehicle(peer, **vehicle_kw)
+        v.script = sorted(script, key=lambda s: s[0])
+        runner = threading.Thread(target=v.run, args=(seconds,), daemon=True)
+        runner.start()
+        text, _ = p.communicate(timeout=120)
+        runner.join(timeout=30)
+        peer.drain()
+        peer.close()
+        with open(os.path.join(out, "fly.json")) as fh:
+            report = json.load(fh)
+        return p.returncode, report, out, peer, text
+
+    def test_it_reads_the_parameters_flies_over_tcp_and_holds_where_it_ended(self):
+        rc, report, out, peer, text = self.fly({"p": (3.0, -2.0, -7.0), "yaw": 0.5}, "--read-params", "--start-here",
+                                               "--duration", "2")
+        self.assertEqual(rc, 0, text)
+        self.assertEqual(report["link"], "tcp")
+        # the hover thrust flown is the vehicle's MOT_THST_HOVER, not the scenario's 0.5
+        self.assertEqual(report["vehicle_params"]["GUID_OPTIONS"], 8)
+        self.assertAlmostEqual(report["vehicle_params"]["hover_thrust_flown"], 0.45, places=6)
+        # the mission moved onto the vehicle (step.yaml starts at [0, 0, -10]) with its heading
+        self.assertEqual([round(x, 3) for x in report["start"]["moved_by_m"]], [3.0, -2.0, 3.0])
+        self.assertAlmostEqual(report["start"]["yaw_deg"], math.degrees(0.5), places=3)
+        sps = [struct.unpack("<I4f3ffBBB", p.ljust(39, b"\0")[:39]) for p in peer.sent(82)]
+        self.assertGreater(len(sps), 50)
+        w, x, y, z = sps[0][1:5]
+        self.assertAlmostEqual(math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z)), 0.5, places=3)
+        # at the start the controller asks for the weight (and the known wind): near hover
+        self.assertAlmostEqual(sps[0][8], 0.45, delta=0.05)
+        # slung is 255/191 (a ground station's system; the onboard computer's component)
+        ids = {(s, c) for m, s, c, _ in peer.received}
+        self.assertEqual(ids, {(255, 191)})
+        # completed in the mode with fresh state: a position hold where the vehicle is
+        holds = [struct.unpack("<I11fHBBB", p.ljust(53, b"\0")[:53]) for p in peer.sent(84)]
+        self.assertGreaterEqual(len(holds), 1)
+        self.assertEqual([round(v, 3) for v in holds[-1][1:4]], [3.0, -2.0, -7.0])
+        self.assertEqual(holds[-1][12:15], (0x0DF8, 1, 1))
+        self.assertEqual(report["on_stop"]["sent"], "position hold (SET_POSITION_TARGET_LOCAL_NED)")
+
+    def test_it_refuses_a_climb_rate_thrust_an_angle_boost_and_a_silent_vehicle(self):
+        cases = (({**GOOD, "GUID_OPTIONS": 0}, "GUID_OPTIONS = 0 lacks bit 3"),
+                 ({**GOOD, "ATC_ANGLE_BOOST": 1}, "ATC_ANGLE_BOOST"),
+                 ({**GOOD, "MOT_THST_HOVER": 0.97}, "MOT_THST_HOVER = 0.97"),
+                 ({"GUID_TIMEOUT": 3}, "did not report MOT_THST_HOVER and GUID_OPTIONS"))
+        for params, words in cases:
+            with self.subTest(words=words):
+                rc, report, _, peer, text = self.fly({}, "--read-params", "--start-timeout", "3", params=params,
+                                                     seconds=4)
+                self.assertEqual(rc, 3, text)
+                self.assertIn(words, report["stop_reason"])
+                self.assertEqual(peer.sent(82), [])  # not one set-point
+
+    def test_a_mode_change_hands_the_vehicle_to_the_pilot_and_sends_no_hold(self):
+        rc, report, _, peer, text = self.fly({}, "--duration", "5", script=[(2.0, lambda v: setattr(v, "mode", 5))])
+        self.assertEqual(rc, 4, text)
+        self.assertIn("mode change", report["stop_reason"])
+        self.assertEqual(peer.sent(84), [])
+        self.assertEqual(report["on_stop"]["sent"], "nothing")
+        # --no-hold: nothing after a completed flight either
+        rc, report, _, peer, text = self.fly({}, "--duration", "1", "--no-hold")
+        self.assertEqual(rc, 0, text)
+        self.assertEqual(peer.sent(84), [])
+
+    def test_it_takes_off_in_sitl_then_flies_from_where_it_climbed_to(self):
+        # disarmed on the ground in another mode: DO_SET_MODE, arm, take off 4 m, settle
+        # (at 10x the flight clock: the 10 s settle is 1 s), then the mission from there
+        rc, report, _, peer, text = self.fly({"p": (1.0, 1.0, 0.0), "mode": 0, "armed": False}, "--sitl-takeoff", "4",
+                                             "--start-here", "--speedup", "10", "--duration", "10", seconds=20)
+        self.assertEqual(rc, 0, text)
+        self.assertAlmostEqual(report["takeoff"]["ground_z_m"], 0.0, places=3)
+        self.assertAlmostEqual(report["start"]["position_m"][2], -4.0, places=3)
+        cmds = [struct.unpack("<7fHBBB", p.ljust(33, b"\0")[:33])[7] for p in peer.sent(76)]
+        for cmd in (176, 400, 22):
+            self.assertIn(cmd, cmds)
+        # and not on a link that leaves this machine, nor over a UDP --listen with TCP
+        r = subprocess.run([SLUNG, "fly", STEP, "--connect", "udp:10.0.0.5:14550", "--allow-remote",
+                            "--sitl-takeoff", "5", "--out", os.path.join(self.tmp, "x")], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("loopback", r.stderr)
+        r = subprocess.run([SLUNG, "fly", STEP, "--listen", "tcp:127.0.0.1:5760", "--out", os.path.join(self.tmp, "x")],
+                           capture_output=True, text=True)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("--listen takes udp", r.stderr)
+
+    def test_nothing_listening_on_tcp_is_a_refusal(self):
+        out = os.path.join(self.tmp, "none")
+        r = subprocess.run([SLUNG, "fly", STEP, "--connect", f"tcp:127.0.0.1:{free_tcp_port()}", "--start-timeout",
+                            "1", "--out", out], capture_output=True, text=True, timeout=30)
+        self.assertEqual(r.returncode, 3, r.stdout + r.stderr)
+        with open(os.path.join(out, "fly.json")) as fh:
+            self.assertIn("nothing accepted a connection", json.load(fh)["stop_reason"])
+
+    def test_load_angles_from_the_payloads_own_fix(self):
+        # the payload 4.2 m from the vehicle at phi_L = 0.1, theta_L = -0.2 rad (eqs. (12)-(13):
+        # n = [sin th, -sin ph cos th, cos ph cos th]); no LOAD_ANG at all
+        phi, theta = 0.1, -0.2
+        n = (math.sin(theta), -math.sin(phi) * math.cos(theta), math.cos(phi) * math.cos(theta))
+        rc, report, out, _, text = self.fly({"load": False, "payload": [4.2 * c for c in n]}, "--payload-sysid", "2",
+                                            "--duration", "2")
+        self.assertEqual(rc, 0, text)
+        self.assertGreater(report["payload"]["fixes"], 5)
+        self.assertEqual(report["rejected_samples"]["load_angles"], 0)
+        with open(os.path.join(out, "log.csv")) as fh:
+            rows = list(csv.DictReader(fh))
+        # degE7 rounds a fix to 1.1 cm north, 0.9 cm east, and the altitude to 1 mm: over 4.2 m
+        # up to 2 x 1.1 / 420 = 5e-3 rad between two fixes
+        for r in rows[10:]:
+            self.assertAlmostEqual(float(r["phi_L_meas_rad"]), phi, delta=5e-3)
+            self.assertAlmostEqual(float(r["theta_L_meas_rad"]), theta, delta=5e-3)
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
