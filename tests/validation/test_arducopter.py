@@ -14,6 +14,7 @@ GUIDED about 9 s of wall time after the start; a 5 m take-off; the vehicle holds
 ArduCopter's own 20 m GUIDED position step: see the test's printout and docs/flight.md."""
 import csv
 import json
+import math
 import os
 import shutil
 import socket
@@ -26,6 +27,8 @@ import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from mavpeer import crc16  # noqa: E402
+from ardupilot_gcs import Gcs, payload_swing  # noqa: E402
+import threading  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -118,7 +121,7 @@ class Link:
 
 class SitlTest(unittest.TestCase):
     """Ends the processes a test started (SITL exits with its parent; physics and fly do not)
-    and removes its folder."""
+    and removes its folder, unless SLUNG_ARDUCOPTER_KEEP is set (then it says where it is)."""
 
     def tearDown(self):
         for p in reversed(self.procs):
@@ -127,7 +130,10 @@ class SitlTest(unittest.TestCase):
                 p.wait(timeout=10)
             except subprocess.TimeoutExpired:
                 p.kill()
-        shutil.rmtree(self.tmp, ignore_errors=True)
+        if os.environ.get("SLUNG_ARDUCOPTER_KEEP"):
+            print("kept", self.tmp)
+        else:
+            shutil.rmtree(self.tmp, ignore_errors=True)
 
 
 @unittest.skipUnless(ARDUCOPTER and os.access(ARDUCOPTER, os.X_OK),
@@ -228,6 +234,45 @@ COMMON_PARM = "GUID_OPTIONS 8\nATC_ANGLE_BOOST 0\n"
 PAYLOAD_PARM = "SIM_SLUP_ENABLE 1\nSIM_SLUP_WEIGHT 1\nSIM_SLUP_LINELEN 5\nTERRAIN_ENABLE 1\n"
 
 
+class Relay:
+    """A TCP relay between fly and SITL's port, to pull the link: close() cuts both ends."""
+
+    def __init__(self, target):
+        self.server = socket.socket()
+        self.server.setsockopt(socket.SOL_SOCKET, socket.SO_REUSEADDR, 1)
+        self.server.bind(("127.0.0.1", 0))
+        self.server.listen(1)
+        self.port = self.server.getsockname()[1]
+        self.target, self.socks, self.open = target, [], True
+        threading.Thread(target=self.accept, daemon=True).start()
+
+    def accept(self):
+        a, _ = self.server.accept()
+        b = socket.create_connection(("127.0.0.1", self.target), timeout=60)
+        self.socks = [a, b]
+        for x, y in ((a, b), (b, a)):
+            threading.Thread(target=self.pipe, args=(x, y), daemon=True).start()
+
+    def pipe(self, x, y):
+        try:
+            while self.open:
+                data = x.recv(65536)
+                if not data:
+                    break
+                y.sendall(data)
+        except OSError:
+            pass
+
+    def close(self):
+        self.open = False
+        for sock in self.socks + [self.server]:
+            try:
+                sock.shutdown(socket.SHUT_RDWR)
+            except OSError:
+                pass
+            sock.close()
+
+
 def oscillation_deg(t, phi, theta, t0, t1):
     """RMS of the swing about its mean over [t0, t1] (both angles) [deg]"""
     idx = [i for i, x in enumerate(t) if t0 <= x <= t1]
@@ -246,6 +291,7 @@ def departure(t, p, start, metres=5.0):
     return None
 
 
+@unittest.skipUnless(HAVE_SITL, SKIP)
 class Flights(SitlTest):
     """slung fly commanding the real ArduCopter in GUIDED over SITL's TCP port 5760, as a user
     would: --sitl-takeoff 5 (mode, arm, take-off, a 10 s settle measuring the hover throttle),
@@ -298,9 +344,6 @@ class Flights(SitlTest):
         acted = False
         while fly.poll() is None:
             time.sleep(0.1)
-            if start is None and os.path.exists(os.path.join(out, "fly.json")) is False and gcs.local and \
-                    gcs.heartbeats and gcs.heartbeats[-1][1][3] & 128:
-                pass
             if (pilot or cut) and not acted and gcs.local:
                 here = gcs.local[-1][1][1:4]
                 if start is None and abs(gcs.local[-1][1][6]) < 0.05 and here[2] < -4.5:
@@ -320,6 +363,9 @@ class Flights(SitlTest):
         if physics is not None:
             physics.communicate(timeout=30)
         res = {"rc": fly.returncode, "text": text, "gcs": gcs, "work": work}
+        with open(os.path.join(work, "gcs.json"), "w") as fh:  # what the ground station saw
+            json.dump({"heartbeats": gcs.heartbeats, "local": gcs.local, "global": gcs.glob,
+                       "payload": gcs.payload, "texts": gcs.texts}, fh)
         with open(os.path.join(out, "fly.json")) as fh:
             res["fly"] = json.load(fh)
         if os.path.exists(os.path.join(out, "summary.json")):
@@ -390,3 +436,105 @@ class Flights(SitlTest):
         self.assertEqual(res["rc"], 0, res["text"])
         self.assertEqual(res["summary"]["status"], "completed")
         self.assertEqual(res["fly"]["on_stop"]["sent"], "position hold (SET_POSITION_TARGET_LOCAL_NED)")
+
+    # ---- on slung's physics (SITL --model JSON) ----------------------------------------
+
+    def test_the_step_on_slungs_physics_damped_and_undamped(self):
+        """the issue's targets: completed with no safety stop; tracking within 2x slung run's
+        mean error with the attitude-loop plant; the oscillation about the mean cut >= 60 %"""
+        step = os.path.join(ROOT, "scenarios", "step.yaml")
+        res = {m: self.flight("step_" + m, "slung", step, m, "--set", "estimator.type=imu")
+               for m in ("zv+df+sigmoid", "none")}
+        inproc = self.in_process(step, "estimator.type=imu", "damping.mode=zv+df+sigmoid")
+        print()
+        osc = {m: self.report("slung physics, step, " + m, r, 30.0, 60.0)[0] for m, r in res.items()}
+        print("slung run (attitude loop): tracking mean %.4f m; ratio %.2f; oscillation cut %.1f %%"
+              % (inproc["tracking_error_mean_m"],
+                 res["zv+df+sigmoid"]["summary"]["tracking_error_mean_m"] / inproc["tracking_error_mean_m"],
+                 100 * (1 - osc["zv+df+sigmoid"] / osc["none"])))
+        for r in res.values():
+            self.assert_completed(r)
+        self.assertLess(res["zv+df+sigmoid"]["summary"]["tracking_error_mean_m"], 2.0 * inproc["tracking_error_mean_m"])
+        self.assertLess(osc["zv+df+sigmoid"], 0.4 * osc["none"])
+
+    def test_the_figure8_on_slungs_physics_damped_and_undamped(self):
+        f8 = os.path.join(ROOT, "scenarios", "figure8_flight.yaml")
+        res = {m: self.flight("f8_" + m, "slung", f8, m, "--set", "estimator.type=imu")
+               for m in ("zv+df+sigmoid", "none")}
+        inproc = self.in_process(f8, "estimator.type=imu", "damping.mode=zv+df+sigmoid")
+        print()
+        osc = {m: self.report("slung physics, figure-8, " + m, r, 20.0, 120.0)[0] for m, r in res.items()}
+        print("slung run (attitude loop): tracking mean %.4f m, swing rms %.3f deg"
+              % (inproc["tracking_error_mean_m"], inproc["swing_rms_deg"]))
+        for r in res.values():
+            self.assert_completed(r)
+        self.assertLess(osc["zv+df+sigmoid"], osc["none"])
+
+    def test_a_mode_change_by_the_pilot_stops_slung_and_arducopter_brakes(self):
+        step = os.path.join(ROOT, "scenarios", "step.yaml")
+        res = self.flight("pilot", "slung", step, "zv+df+sigmoid", "--set", "estimator.type=imu",
+                          pilot=lambda link: link.command(176, 1, 17), after=10.0)  # BRAKE
+        t_cmd, where = self.acted_at
+        after = [(t, f) for t, f in res["gcs"].local if t > t_cmd + 5.0]
+        modes = [f[0] for t, f in res["gcs"].heartbeats if t > t_cmd + 1.0]
+        drift = max(math.dist(f[1:4], after[0][1][1:4]) for _, f in after)
+        # BRAKE, not LOITER: LOITER follows the pilot's sticks, and SITL's throttle stick rests
+        # low (seen: a 2.5 m/s descent in LOITER); BRAKE holds position and height by itself
+        print("\npilot: BRAKE 5 m into the step; fly: %s at %.2f s, sent on the stop: %s; ArduCopter then in mode %s,"
+              " drifting %.2f m over the next %.1f s"
+              % (res["fly"]["stop_reason"], res["fly"]["stopped_at_s"], res["fly"]["on_stop"]["sent"], set(modes),
+                 drift, after[-1][0] - after[0][0]))
+        self.assertEqual(res["rc"], 4, res["text"])
+        self.assertIn("mode change", res["fly"]["stop_reason"])
+        self.assertEqual(res["fly"]["on_stop"]["sent"], "nothing")
+        self.assertEqual(set(modes), {17})  # the pilot's BRAKE holds, not slung
+        self.assertLess(drift, 3.0)
+
+    def test_a_pulled_link_stops_slung_and_arducopters_failsafe_takes_over(self):
+        step = os.path.join(ROOT, "scenarios", "step.yaml")
+        res = self.flight("cut", "slung", step, "zv+df+sigmoid", "--set", "estimator.type=imu", cut=True, after=15.0)
+        t_cut, _ = self.acted_at
+        modes = [(t - t_cut, f[0]) for t, f in res["gcs"].heartbeats if t > t_cut]
+        rtl = next((t for t, m in modes if m == 6), None)
+        z = [f[3] for t, f in res["gcs"].local if t > t_cut]
+        print("\npulled link 5 m into the step: fly %s at %.2f s (sent on the stop: %s); ArduCopter RTL after %s s;"
+              " lowest point %.2f m up" % (res["fly"]["stop_reason"], res["fly"]["stopped_at_s"],
+                                           res["fly"]["on_stop"]["sent"], rtl, -max(z)))
+        self.assertEqual(res["rc"], 4, res["text"])
+        self.assertIn("link lost", res["fly"]["stop_reason"])
+        self.assertEqual(res["fly"]["on_stop"]["sent"], "nothing")
+        self.assertIsNotNone(rtl)  # FS_GCS_ENABLE 1: slung was the ground station it lost
+        self.assertLess(rtl, 10.0)
+        self.assertLess(max(z), -3.0)  # still flying, well above the ground
+
+    # ---- on ArduPilot's own copter and payload model (SIM_SlungPayload) ------------------
+
+    def test_the_step_with_arducopters_payload_model(self):
+        sc = os.path.join(ROOT, "scenarios", "sitl_payload_step.yaml")
+        res = {"zv+df+sigmoid": self.flight("ap_step_d", "ardupilot", sc, "zv+df+sigmoid", "--payload-sysid", "2"),
+               "none": self.flight("ap_step_n", "ardupilot", sc, "none", "--payload-sysid", "2"),
+               "zv+df+sigmoid, imu": self.flight("ap_step_i", "ardupilot", sc, "zv+df+sigmoid", "--set",
+                                                 "estimator.type=imu")}
+        inproc = self.in_process(sc, "damping.mode=zv+df+sigmoid")
+        print()
+        osc = {m: self.report("ArduPilot payload, step, " + m, r, 30.0, 60.0)[0] for m, r in res.items()}
+        print("slung run (attitude loop): tracking mean %.4f m" % inproc["tracking_error_mean_m"])
+        for r in res.values():
+            self.assert_completed(r)
+        self.assertGreater(res["zv+df+sigmoid"]["fly"]["payload"]["fixes"], 500)
+        self.assertLess(osc["zv+df+sigmoid"], 0.4 * osc["none"])
+        self.assertLess(osc["zv+df+sigmoid, imu"], 0.4 * osc["none"])
+
+    def test_the_figure8_with_arducopters_payload_model(self):
+        sc = os.path.join(ROOT, "scenarios", "sitl_payload_figure8.yaml")
+        res = {m: self.flight("ap_f8_" + m, "ardupilot", sc, m, "--payload-sysid", "2")
+               for m in ("zv+df+sigmoid", "none")}
+        print()
+        osc = {m: self.report("ArduPilot payload, figure-8, " + m, r, 10.0, 110.0)[0] for m, r in res.items()}
+        for r in res.values():
+            self.assert_completed(r)
+        self.assertLess(osc["zv+df+sigmoid"], osc["none"])
+
+
+if __name__ == "__main__":
+    unittest.main(verbosity=2)
