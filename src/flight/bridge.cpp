@@ -883,7 +883,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   config.steps = static_cast<std::size_t>(std::llround(duration / config.control_period));
   config.analysis.duration = duration;
   io::prepare_output_directory(dir);
-  io::remove_owned(dir, {"log.csv", "summary.json", "fly.json"});
+  io::remove_owned(dir, {"log.csv", "summary.json", "fly.json", "scenario.yaml", "resolved.yaml"});
   catch_signals();
   Effective e = effective(s, o);
   if (o.sitl_takeoff > 0.0 && o.start_timeout < 0.0)
@@ -1209,6 +1209,10 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   for (const StepRecord& r : records) log.write(r);
   log.close();
   io::write_file(dir / "summary.json", io::summary_json(s, report.metrics));
+  // the scenario as flown (the vehicle's hover thrust, the mission where it started), so
+  // that `slung plot DIR` draws the flight as it draws a run
+  io::write_file(dir / "scenario.yaml", io::scenario_to_yaml(s));
+  io::write_file(dir / "resolved.yaml", io::resolved_to_yaml(flown));
   write_fly_json();
   return exit_code(report.stop);
 }

@@ -388,26 +388,36 @@ class Flights(SitlTest):
         if log is None:
             return None
 
-        def sideways(t, p):
+        def sideways(t, p, climbed=False):
+            """the first time p (north, east, up) is 5 m sideways from its reference: the
+            first sample, or (climbed) the first one 4 m above the first valid sample"""
+            ref = p[0]
+            if climbed:
+                ref = next((q for q in p if q[2] - p[0][2] > 4.0), None)
+                if ref is None:
+                    return None
             for x, q in zip(t, p):
-                if math.hypot(q[0] - p[0][0], q[1] - p[0][1]) > 5.0:
-                    return x
+                if q[2] - p[0][2] > 4.0 or not climbed:
+                    if math.hypot(q[0] - ref[0], q[1] - ref[1]) > 5.0:
+                        return x
             return None
 
-        t_log = sideways(log["t_s"], list(zip(log["p_n_m"], log["p_e_m"])))
+        t_log = sideways(log["t_s"], [(n, e, -d) for n, e, d in zip(log["p_n_m"], log["p_e_m"], log["p_d_m"])])
         if setup == "slung":
             with open(os.path.join(work, "physics.csv")) as fh:
                 rows = list(csv.DictReader(fh))
             t = [float(r["t_s"]) for r in rows]
-            t_truth = sideways(t, [(float(r["p_n_m"]), float(r["p_e_m"])) for r in rows])
+            t_truth = sideways(t, [(float(r["p_n_m"]), float(r["p_e_m"]), -float(r["p_d_m"])) for r in rows], True)
             phi = [float(r["phi_L_rad"]) for r in rows]
             theta = [float(r["theta_L_rad"]) for r in rows]
         else:
-            fixes = sorted(f for _, f in res["gcs"].glob)
+            # the vehicle's fixes once it has one (lat, lon 0 before the GPS is used)
+            fixes = sorted(f for _, f in res["gcs"].glob if f[1] != 0 or f[2] != 0)
             lat0 = math.radians(1e-7 * fixes[0][1])
             t_truth = sideways([f[0] / 1000.0 for f in fixes],
                                [(math.radians(1e-7 * (f[1] - fixes[0][1])) * 6378137.0,
-                                 math.radians(1e-7 * (f[2] - fixes[0][2])) * 6378137.0 * math.cos(lat0)) for f in fixes])
+                                 math.radians(1e-7 * (f[2] - fixes[0][2])) * 6378137.0 * math.cos(lat0),
+                                 f[4] / 1000.0) for f in fixes], True)
             sw = payload_swing(res["gcs"].glob, res["gcs"].payload)
             t, phi, theta = [x[0] for x in sw], [x[1] for x in sw], [x[2] for x in sw]
         if t_log is None or t_truth is None:
@@ -534,6 +544,114 @@ class Flights(SitlTest):
         for r in res.values():
             self.assert_completed(r)
         self.assertLess(osc["zv+df+sigmoid"], osc["none"])
+
+
+def swing_after(t, theta, phi, t_from, span=40.0):
+    """period [s] (mean of theta's zero up-crossings), amplitude ratio per cycle (geometric
+    mean of successive peaks of the swing angle) and the first peak [deg] over [t_from,
+    t_from + span]"""
+    idx = [i for i, x in enumerate(t) if t_from <= x <= t_from + span]
+    tt = [t[i] for i in idx]
+    th = [theta[i] for i in idx]
+    up = []
+    for i in range(1, len(tt)):
+        if th[i - 1] < 0.0 <= th[i]:  # interpolated crossing
+            up.append(tt[i - 1] + (tt[i] - tt[i - 1]) * (-th[i - 1]) / (th[i] - th[i - 1]))
+    peaks = []
+    for a, b in zip(up, up[1:]):
+        seg = [abs(math.degrees(math.hypot(theta[i], phi[i]))) for i in idx if a <= t[i] < b]
+        if seg:
+            peaks.append(max(seg))
+    period = (up[-1] - up[0]) / (len(up) - 1) if len(up) > 1 else float("nan")
+    ratio = (peaks[-1] / peaks[0]) ** (1.0 / (len(peaks) - 1)) if len(peaks) > 1 and peaks[0] > 0 else float("nan")
+    return period, ratio, peaks[0] if peaks else float("nan"), len(up) - 1
+
+
+@unittest.skipUnless(HAVE_SITL, SKIP)
+class Pendulums(SitlTest):
+    """ArduPilot's SIM_SlungPayload against slung's pendulum (eqs. (12)-(19)) on the same
+    vehicle and cable: SITL's own 3.0 kg copter with 1 kg on 5 m, and `slung physics` serving
+    sitl_payload_step.yaml (3.0 kg, 1 kg, 5 m, no joint damping, the payload's drag Cd A =
+    0.07 m^2). Each flown by ArduCopter itself (the test is its ground station: GUIDED, arm,
+    a 5 m take-off, 20 s of hover, then its own 20 m position step north), at SITL speed-up 3.
+    The swing after the vehicle arrives: period, decay per cycle, first peak."""
+
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="slung_pendulums_")
+        self.procs = []
+
+    def arducopter_step(self, setup):
+        work = os.path.join(self.tmp, setup)
+        os.makedirs(work)
+        parm = os.path.join(work, "p.parm")
+        with open(parm, "w") as fh:
+            fh.write(COMMON_PARM + ("FRAME_CLASS 1\nFRAME_TYPE 1\n" if setup == "slung" else PAYLOAD_PARM))
+        if setup == "slung":
+            physics = subprocess.Popen([SLUNG, "physics", os.path.join(ROOT, "scenarios", "sitl_payload_step.yaml"),
+                                        "--listen", "udp:127.0.0.1:9002", "--idle-timeout", "5", "--out", work],
+                                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+            self.procs.append(physics)
+        sitl = subprocess.Popen([ARDUCOPTER, "--model", "JSON:127.0.0.1" if setup == "slung" else "quad", "--speedup",
+                                 "3", "-I", "0", "--defaults", defaults_file() + "," + parm], cwd=work,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        self.procs.append(sitl)
+        gcs = Gcs(5760)
+        gcs.start()
+        link = gcs.link
+        deadline = time.monotonic() + 120
+        armed = False
+        while not armed and time.monotonic() < deadline:
+            mode = gcs.mode_now()
+            link.command(176, 1, 4) if mode != 4 else link.command(400, 1)
+            time.sleep(1.0)
+            armed = bool(gcs.heartbeats) and gcs.heartbeats[-1][1][0] == 4 and bool(gcs.heartbeats[-1][1][3] & 128)
+        self.assertTrue(armed)
+        link.command(22, 0, 0, 0, 0, 0, 0, 5.0)
+        time.sleep(25.0 / 3 + 20.0 / 3)  # the climb, then 20 s of hover (simulated)
+        x0 = gcs.local[-1][1][1:4]
+        t_step = time.monotonic()
+        link.send(84, 0, x0[0] + 20.0, x0[1], x0[2], 0, 0, 0, 0, 0, 0, 0, 0, 0x0DF8, 1, 1, 1)
+        time.sleep(70.0 / 3)
+        gcs.stop()
+        sitl.terminate()
+        sitl.wait(timeout=10)
+        # the vehicle's arrival (north within 1 m of the target), on the truth's clock
+        arrive_wall = next(t for t, f in gcs.local if t > t_step and f[1] > x0[0] + 19.0)
+        if setup == "slung":
+            physics.communicate(timeout=30)
+            with open(os.path.join(work, "physics.csv")) as fh:
+                rows = list(csv.DictReader(fh))
+            t = [float(r["t_s"]) for r in rows]
+            north = [float(r["p_n_m"]) for r in rows]
+            phi = [float(r["phi_L_rad"]) for r in rows]
+            theta = [float(r["theta_L_rad"]) for r in rows]
+            start = north[-1] - 20.0
+            t_arrive = next(t[i] for i in range(len(t)) if north[i] > start + 19.0)
+        else:
+            sw = payload_swing(gcs.glob, gcs.payload)
+            t, phi, theta = [x[0] for x in sw], [x[1] for x in sw], [x[2] for x in sw]
+            # GLOBAL_POSITION_INT's stamps against the arrival seen in LOCAL_POSITION_NED
+            arrive_fix = next(f for tw, f in gcs.glob if tw >= arrive_wall)
+            t_arrive = arrive_fix[0] / 1000.0
+            d = [x[3] for x in sw if x[0] > t_arrive]
+            self.line = (min(d), max(d))
+        return swing_after(t, theta, phi, t_arrive)
+
+    def test_the_two_pendulums_after_arducopters_own_step(self):
+        L, g, mc, ml = 5.0, 9.81, 3.0, 1.0
+        fixed = 2 * math.pi * math.sqrt(L / g)
+        free = 2 * math.pi * math.sqrt(L * mc / ((mc + ml) * g))
+        res = {s: self.arducopter_step(s) for s in ("slung", "ardupilot")}
+        print("\nthe swing after ArduCopter's 20 m step (vehicle holding): fixed pivot %.3f s, free vehicle %.3f s"
+              % (fixed, free))
+        for s, (period, ratio, peak, n) in res.items():
+            print("%s: period %.3f s over %d swings, amplitude x%.4f per cycle (energy %+.2f %% per cycle), first peak "
+                  "%.2f deg" % (s, period, n, ratio, 100 * (ratio ** 2 - 1), peak))
+        print("ArduPilot's line length after arrival: %.3f .. %.3f m (5 m set)" % self.line)
+        for s, (period, ratio, peak, n) in res.items():
+            self.assertGreater(n, 4, s)
+            # between the free vehicle's and the fixed pivot's, give or take the position loop
+            self.assertTrue(free - 0.2 < period < fixed + 0.2, (s, period))
 
 
 if __name__ == "__main__":

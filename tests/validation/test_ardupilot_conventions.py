@@ -9,6 +9,7 @@ import csv
 import json
 import math
 import os
+import re
 import socket
 import struct
 import subprocess
@@ -150,6 +151,17 @@ class Conventions(unittest.TestCase):
         self.assertEqual([round(v, 3) for v in holds[-1][1:4]], [3.0, -2.0, -7.0])
         self.assertEqual(holds[-1][12:15], (0x0DF8, 1, 1))
         self.assertEqual(report["on_stop"]["sent"], "position hold (SET_POSITION_TARGET_LOCAL_NED)")
+        # the outputs of slung run: the scenario as flown (the vehicle's hover thrust, the
+        # moved mission) beside log.csv and summary.json, so that slung plot draws the flight
+        with open(os.path.join(out, "scenario.yaml")) as fh:
+            flown = fh.read()
+        # (PARAM_VALUE is a float32: 0.45 reads 0.449999988)
+        self.assertAlmostEqual(float(re.search(r"hover_thrust: (\S+)", flown).group(1)), 0.45, places=6)
+        self.assertIn("waypoints: [[23.0, -2.0, -7.0]]", flown)  # the step's goal, moved
+        self.assertIn("yaw_deg: 28.64", flown)  # the vehicle's heading, 0.5 rad
+        r = subprocess.run([SLUNG, "plot", out, "--out", os.path.join(self.tmp, "plots")], capture_output=True,
+                           text=True, timeout=300, env={**os.environ, "MPLBACKEND": "Agg"})
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
 
     def test_it_refuses_a_climb_rate_thrust_an_angle_boost_and_a_silent_vehicle(self):
         cases = (({**GOOD, "GUID_OPTIONS": 0}, "GUID_OPTIONS = 0 lacks bit 3"),
