@@ -7,8 +7,8 @@
 #include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <atomic>
+#include <cerrno>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -554,7 +554,9 @@ class AutopilotLink final : public LoopIo {
   }
   void reset_throttle_echo() { echo_sum_ = 0.0, echo_n_ = 0; }
   std::size_t throttle_echoes() const { return echo_n_; }
-  double throttle_echo() const { return echo_n_ > 0 ? echo_sum_ / static_cast<double>(echo_n_) : 0.0; }
+  double throttle_echo() const {
+    return echo_n_ > 0 ? echo_sum_ / static_cast<double>(echo_n_) : 0.0;
+  }
   bool armed() const { return armed_; }
   /// the result of the vehicle's last COMMAND_ACK for `id` (MAV_RESULT), -1 before one
   int ack(std::uint16_t id) const {
@@ -895,8 +897,8 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
       report.stop_reason = g_stop ? std::string("interrupted before the start")
                                   : "refused: nothing accepted a connection on " + o.address;
       report.stopped_at = e.start_timeout;
-      io::write_file(dir / "fly.json", nlohmann::json{{"stop_reason", report.stop_reason}}.dump(2) +
-                                           "\n");
+      io::write_file(dir / "fly.json",
+                     nlohmann::json{{"stop_reason", report.stop_reason}}.dump(2) + "\n");
       return exit_code(report.stop);
     }
   } else if (!udp.open(host, port, o.listen)) {
@@ -969,8 +971,13 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   // the vehicle's own throttle, over the settle; MOT_THST_HOVER, which ArduCopter learns with
   // a 10 s time constant, is read again at its end)
   constexpr double kSettleTime = 10.0;
-  enum class Takeoff { kMode, kArm, kClimb, kSettle, kDone } phase =
-      o.sitl_takeoff > 0.0 ? Takeoff::kMode : Takeoff::kDone;
+  enum class Takeoff {
+    kMode,
+    kArm,
+    kClimb,
+    kSettle,
+    kDone
+  } phase = o.sitl_takeoff > 0.0 ? Takeoff::kMode : Takeoff::kDone;
   double ground_z = 0.0, steady_since = -1.0, last_ask = -1e9, settle_from = 0.0;
   bool rereading = false;
   for (int i = 0;; ++i) {
@@ -1065,7 +1072,8 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
                           {"done_after_s", t / o.speedup},
                           {"settle_s", kSettleTime},
                           {"throttle_echoes", link.throttle_echoes()}};
-          if (link.throttle_echoes() > 0) takeoff_json["hover_throttle_measured"] = link.throttle_echo();
+          if (link.throttle_echoes() > 0)
+            takeoff_json["hover_throttle_measured"] = link.throttle_echo();
           if (answered) takeoff_json["MOT_THST_HOVER_after"] = learned;
           // the hover thrust flown: the vehicle's own throttle measured in the settle, else
           // its learned MOT_THST_HOVER, else the one read before the take-off
@@ -1075,7 +1083,8 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
           if (!(hover > s.attitude.thrust_min && hover < s.attitude.thrust_max))
             return refuse(StopReason::kRefusedTakeoff,
                           "refused: the hover throttle after the take-off, " +
-                              std::to_string(hover) + ", is outside controller.attitude.thrust_min/max");
+                              std::to_string(hover) +
+                              ", is outside controller.attitude.thrust_min/max");
           s.attitude.hover_thrust = hover;
           hold.thrust = static_cast<float>(hover);
           if (o.read_params) params_json["hover_thrust_flown"] = hover;
@@ -1091,11 +1100,10 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     hold.target_system = link.vehicle_sysid();
     hold.target_component = link.vehicle_compid();
     if (e.px4 && i % 4 == 0 && link.have_heartbeat()) send_msg(udp, hold, seq, kSysid, kCompid);
-    StopReason why = check_start(link.have_heartbeat(), commandable(e, link.mode()),
-                                 link.times(), link.limits());
+    StopReason why = check_start(link.have_heartbeat(), commandable(e, link.mode()), link.times(),
+                                 link.limits());
     if (why == StopReason::kNone && !params_done) why = StopReason::kRefusedParams;
-    if ((why == StopReason::kNone || why == StopReason::kRefusedMode) &&
-        phase != Takeoff::kDone)
+    if ((why == StopReason::kNone || why == StopReason::kRefusedMode) && phase != Takeoff::kDone)
       why = StopReason::kRefusedTakeoff;
     if (why == StopReason::kNone) break;
     if (o.waiting) o.waiting(t / o.speedup, why);
@@ -1103,17 +1111,17 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
       if (g_stop) return refuse(StopReason::kInterrupted, "interrupted before the start");
       const char* phases[] = {"setting the mode", "arming", "climbing", "settling", ""};
       return refuse(
-          why, why == StopReason::kRefusedNoHeartbeat ? "refused: no heartbeat from " + o.address
-               : why == StopReason::kRefusedMode
-                   ? "refused: the vehicle is in custom mode " + std::to_string(link.mode()) +
-                         (e.px4 ? ", not OFFBOARD"
-                                : ", not the guided mode " + std::to_string(e.mode))
-               : why == StopReason::kRefusedParams
-                   ? "refused: the vehicle did not report MOT_THST_HOVER and GUID_OPTIONS"
-               : why == StopReason::kRefusedTakeoff
-                   ? std::string("refused: the take-off did not complete (still ") +
-                         phases[static_cast<int>(phase)] + ")"
-                   : std::string(to_string(why)));
+          why,
+          why == StopReason::kRefusedNoHeartbeat ? "refused: no heartbeat from " + o.address
+          : why == StopReason::kRefusedMode
+              ? "refused: the vehicle is in custom mode " + std::to_string(link.mode()) +
+                    (e.px4 ? ", not OFFBOARD" : ", not the guided mode " + std::to_string(e.mode))
+          : why == StopReason::kRefusedParams
+              ? "refused: the vehicle did not report MOT_THST_HOVER and GUID_OPTIONS"
+          : why == StopReason::kRefusedTakeoff
+              ? std::string("refused: the take-off did not complete (still ") +
+                    phases[static_cast<int>(phase)] + ")"
+              : std::string(to_string(why)));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }

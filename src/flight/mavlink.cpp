@@ -327,8 +327,8 @@ std::size_t pack(const SetPositionTargetLocalNed& m, std::uint8_t* out) {
 void unpack(const std::uint8_t* p, SetPositionTargetLocalNed& m) {
   Reader r{p};
   r.get(m.time_boot_ms);
-  for (float* v : {&m.x, &m.y, &m.z, &m.vx, &m.vy, &m.vz, &m.afx, &m.afy, &m.afz, &m.yaw,
-                   &m.yaw_rate})
+  for (float* v :
+       {&m.x, &m.y, &m.z, &m.vx, &m.vy, &m.vz, &m.afx, &m.afy, &m.afz, &m.yaw, &m.yaw_rate})
     r.get(*v);
   r.get(m.type_mask);
   r.get(m.target_system);

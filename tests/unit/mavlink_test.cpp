@@ -324,8 +324,15 @@ TEST(Mavlink, EveryMessageRoundTrips) {
     EXPECT_EQ(pv2.param_index, 77);
     EXPECT_EQ(pv2.param_id, pv.param_id);
     EXPECT_EQ(pv2.param_type, 9);
-    GlobalPositionInt g{static_cast<std::uint32_t>(rng()), -353632621, 1491652374, 584090,
-                        5000, -120, 31, 7, 35999};
+    GlobalPositionInt g{static_cast<std::uint32_t>(rng()),
+                        -353632621,
+                        1491652374,
+                        584090,
+                        5000,
+                        -120,
+                        31,
+                        7,
+                        35999};
     const GlobalPositionInt g2 = round_trip(g, seq);
     EXPECT_EQ(g2.lat, g.lat);
     EXPECT_EQ(g2.lon, g.lon);

@@ -64,7 +64,7 @@ TEST(PayloadFix, TheVehiclesFixIsCarriedToThePayloadsStamp) {
 TEST(PayloadFix, NoAnglesFromASlackOrRaisedOrNonFiniteOffset) {
   LoadAngles a;
   a.phi = 7.0;
-  EXPECT_FALSE(load_angles_from_offset(Vec3(0.1, 0.0, 0.2), 0.5, a));  // closer than 0.5 m
+  EXPECT_FALSE(load_angles_from_offset(Vec3(0.1, 0.0, 0.2), 0.5, a));   // closer than 0.5 m
   EXPECT_FALSE(load_angles_from_offset(Vec3(3.0, 0.0, -1.0), 0.5, a));  // above the vehicle
   EXPECT_FALSE(load_angles_from_offset(Vec3(3.0, 0.0, 0.0), 0.5, a));   // level: 90 deg
   EXPECT_FALSE(load_angles_from_offset(Vec3(NAN, 0.0, 4.0), 0.5, a));

@@ -23,6 +23,7 @@ MSG = {
     0: (50, "<IBBBBB"),         # HEARTBEAT
     32: (185, "<I6f"),          # LOCAL_POSITION_NED
     33: (104, "<IiiiihhhH"),    # GLOBAL_POSITION_INT
+    70: (124, "<8HBB"),         # RC_CHANNELS_OVERRIDE: chan1..8_raw, target system, component
     76: (152, "<7fHBBB"),       # COMMAND_LONG
     77: (143, "<HB"),           # COMMAND_ACK (the base fields)
     84: (143, "<I11fHBBB"),     # SET_POSITION_TARGET_LOCAL_NED
@@ -34,9 +35,10 @@ EARTH_RADIUS = 6378137.0
 
 
 class Link:
-    """A TCP MAVLink link as system 250, component 191 (not slung's 255/191)."""
+    """A TCP MAVLink link as system `sysid` (250 unless told), component 191 (not slung's
+    255/191). ArduPilot takes RC_CHANNELS_OVERRIDE only from its ground station, system 255."""
 
-    def __init__(self, port, wait=30.0):
+    def __init__(self, port, wait=30.0, sysid=250):
         deadline = time.monotonic() + wait
         while True:
             try:
@@ -49,12 +51,13 @@ class Link:
         self.sock.settimeout(0.05)
         self.buf = b""
         self.seq = 0
+        self.sysid = sysid
         self.lock = threading.Lock()
 
     def send(self, msgid, *fields):
         extra, fmt = MSG[msgid]
         payload = struct.pack(fmt, *fields)
-        header = struct.pack("<BBBBBBB", len(payload), 0, 0, self.seq & 0xFF, 250, 191, msgid & 0xFF) + \
+        header = struct.pack("<BBBBBBB", len(payload), 0, 0, self.seq & 0xFF, self.sysid, 191, msgid & 0xFF) + \
             struct.pack("<H", msgid >> 8)
         crc = crc16(bytes([extra]), crc16(header + payload))
         with self.lock:
@@ -114,9 +117,10 @@ class Gcs(threading.Thread):
     """The ground station and pilot, running until stop(). `pilot` is a list of
     (seconds after `arm_clock()`, callable(link)) actions, each run once."""
 
-    def __init__(self, port, payload_sysid=2):
+    def __init__(self, port, payload_sysid=2, sysid=250):
         super().__init__(daemon=True)
-        self.link = Link(port)
+        self.link = Link(port, sysid=sysid)
+        self.rc = None  # RC_CHANNELS_OVERRIDE sent at 5 Hz while set: (roll, pitch, throttle, yaw)
         self.payload_sysid = payload_sysid
         self.heartbeats, self.local, self.glob, self.payload, self.texts = [], [], [], [], []
         self.acks = []
@@ -151,6 +155,9 @@ class Gcs(threading.Thread):
                 # requests (ArduPilot sends them on a link only once asked)
                 for msgid, interval in ((32, 1e5), (33, 2e4), (133, 1e6)):
                     self.link.command(511, msgid, interval)
+            if self.rc is not None and now - getattr(self, "_rc_at", 0.0) >= 0.2:
+                self._rc_at = now
+                self.link.send(70, *self.rc, 65535, 65535, 65535, 65535, 1, 1)
             if self.t0 is not None:
                 while self.pilot and now - self.t0 >= self.pilot[0][0]:
                     self.pilot.pop(0)[1](self.link)

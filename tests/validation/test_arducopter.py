@@ -1,12 +1,19 @@
 #!/usr/bin/python3
-"""ArduPilot's real ArduCopter flying on slung's physics (issue 16): `slung physics` serves
-SITL's JSON interface and ArduCopter's own EKF, attitude controller and mixer fly slung's
-vehicle, its cable and load. Needs an ArduCopter SITL binary the user built (not part of
-slung; docs/flight.md) named by SLUNG_ARDUCOPTER, and ArduPilot's copter defaults
-(SLUNG_ARDUCOPTER_DEFAULTS, else Tools/autotest/default_params/copter.parm of the tree the
-binary was built in); skipped, saying so, without them. SITL binds all addresses; this
-test talks to it on 127.0.0.1 only. MAVLink over SITL's TCP port, written here from the
-public specification (mavpeer's CRC), independently of slung's codec.
+"""ArduPilot's real ArduCopter with slung (issue 16), in SITL:
+- ArduCopterOnSlungsPhysics: `slung physics` serves SITL's JSON interface and ArduCopter's
+  own EKF, attitude controller and mixer fly slung's vehicle, its cable and load;
+- Flights: `slung fly` commands ArduCopter in GUIDED over TCP, on slung's physics and on
+  ArduPilot's own copter with its payload model (SIM_SlungPayload), the step and the
+  figure-8, damped and not; the pilot's mode change and a pulled link;
+- Pendulums: SIM_SlungPayload against slung's pendulum under ArduCopter's own step and in a
+  free swing.
+Needs an ArduCopter SITL binary the user built (not part of slung; docs/flight.md) named by
+SLUNG_ARDUCOPTER, and ArduPilot's copter defaults (SLUNG_ARDUCOPTER_DEFAULTS, else
+Tools/autotest/default_params/copter.parm of the tree the binary was built in); skipped,
+saying so, without them. SLUNG_ARDUCOPTER_KEEP keeps each test's folder (flight logs,
+physics.csv, what the ground station saw). The flights run in real time: about 45 min in all.
+SITL binds all addresses; these tests talk to it on 127.0.0.1 only. MAVLink is written here
+from the public specification (mavpeer's CRC), independently of slung's codec.
 
 Measured with ArduPilot master 90700977c553 (2025-07-21, V4.7.0-dev), SITL at 5x: armed in
 GUIDED about 9 s of wall time after the start; a 5 m take-off; the vehicle holds
@@ -570,88 +577,123 @@ def swing_after(t, theta, phi, t_from, span=40.0):
 @unittest.skipUnless(HAVE_SITL, SKIP)
 class Pendulums(SitlTest):
     """ArduPilot's SIM_SlungPayload against slung's pendulum (eqs. (12)-(19)) on the same
-    vehicle and cable: SITL's own 3.0 kg copter with 1 kg on 5 m, and `slung physics` serving
-    sitl_payload_step.yaml (3.0 kg, 1 kg, 5 m, no joint damping, the payload's drag Cd A =
-    0.07 m^2). Each flown by ArduCopter itself (the test is its ground station: GUIDED, arm,
-    a 5 m take-off, 20 s of hover, then its own 20 m position step north), at SITL speed-up 3.
-    The swing after the vehicle arrives: period, decay per cycle, first peak."""
+    vehicle mass and cable: SITL's own 3.0 kg copter with 1 kg on 5 m, and `slung physics`
+    serving sitl_payload_step.yaml (3.0 kg, 1 kg, 5 m, no joint damping, the payload's drag
+    Cd A = 0.07 m^2; slung's rotors and inertia, not SITL's frame). ArduCopter flies both,
+    the test its ground station (system 255, so that its RC override counts), at SITL
+    speed-up 3: GUIDED, arm, a 5 m take-off, 20 s of hover, ArduCopter's own 20 m position
+    step north and 30 s of its position hold (the swing under its position loop), then a
+    step back and, on arrival, ALT_HOLD with the sticks centred (RC override): the vehicle
+    level but free to move, the swing free (40 s)."""
 
     def setUp(self):
         self.tmp = tempfile.mkdtemp(prefix="slung_pendulums_")
         self.procs = []
 
-    def arducopter_step(self, setup):
-        work = os.path.join(self.tmp, setup)
+    def wait_for(self, gcs, cond, timeout):
+        end = time.monotonic() + timeout
+        while time.monotonic() < end:
+            if gcs.local and cond(gcs.local[-1][1]):
+                return time.monotonic()
+            time.sleep(0.02)
+        self.fail("timed out")
+
+    def pendulum(self, setup, *physics_sets):
+        work = os.path.join(self.tmp, setup + ("_" + str(len(physics_sets)) if physics_sets else ""))
         os.makedirs(work)
         parm = os.path.join(work, "p.parm")
         with open(parm, "w") as fh:
             fh.write(COMMON_PARM + ("FRAME_CLASS 1\nFRAME_TYPE 1\n" if setup == "slung" else PAYLOAD_PARM))
+        physics = None
         if setup == "slung":
             physics = subprocess.Popen([SLUNG, "physics", os.path.join(ROOT, "scenarios", "sitl_payload_step.yaml"),
-                                        "--listen", "udp:127.0.0.1:9002", "--idle-timeout", "5", "--out", work],
-                                       stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                                        "--listen", "udp:127.0.0.1:9002", "--idle-timeout", "5", "--out", work,
+                                        *physics_sets], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
             self.procs.append(physics)
         sitl = subprocess.Popen([ARDUCOPTER, "--model", "JSON:127.0.0.1" if setup == "slung" else "quad", "--speedup",
                                  "3", "-I", "0", "--defaults", defaults_file() + "," + parm], cwd=work,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
         self.procs.append(sitl)
-        gcs = Gcs(5760)
+        gcs = Gcs(5760, sysid=255)
         gcs.start()
         link = gcs.link
         deadline = time.monotonic() + 120
         armed = False
         while not armed and time.monotonic() < deadline:
-            mode = gcs.mode_now()
-            link.command(176, 1, 4) if mode != 4 else link.command(400, 1)
+            link.command(176, 1, 4) if gcs.mode_now() != 4 else link.command(400, 1)
             time.sleep(1.0)
             armed = bool(gcs.heartbeats) and gcs.heartbeats[-1][1][0] == 4 and bool(gcs.heartbeats[-1][1][3] & 128)
         self.assertTrue(armed)
         link.command(22, 0, 0, 0, 0, 0, 0, 5.0)
-        time.sleep(25.0 / 3 + 20.0 / 3)  # the climb, then 20 s of hover (simulated)
+        self.wait_for(gcs, lambda f: f[3] < -4.8, 60)
+        time.sleep(20.0 / 3)
         x0 = gcs.local[-1][1][1:4]
-        t_step = time.monotonic()
         link.send(84, 0, x0[0] + 20.0, x0[1], x0[2], 0, 0, 0, 0, 0, 0, 0, 0, 0x0DF8, 1, 1, 1)
-        time.sleep(70.0 / 3)
+        arrive1 = self.wait_for(gcs, lambda f: f[1] > x0[0] + 19.0, 60)
+        time.sleep(30.0 / 3)
+        link.send(84, 0, x0[0], x0[1], x0[2], 0, 0, 0, 0, 0, 0, 0, 0, 0x0DF8, 1, 1, 1)
+        arrive2 = self.wait_for(gcs, lambda f: f[1] < x0[0] + 1.0, 60)
+        gcs.rc = (1500, 1500, 1500, 1500)
+        link.command(176, 1, 2)  # ALT_HOLD
+        time.sleep(40.0 / 3)
+        modes = {f[0] for t, f in gcs.heartbeats if t > arrive2 + 1.0}
         gcs.stop()
         sitl.terminate()
         sitl.wait(timeout=10)
-        # the vehicle's arrival (north within 1 m of the target), on the truth's clock
-        arrive_wall = next(t for t, f in gcs.local if t > t_step and f[1] > x0[0] + 19.0)
+        z = [f[3] for t, f in gcs.local if t > arrive2]
+        # the arrivals on the truth's clock, by the stamp of the vehicle's fix that came then
+        stamp = lambda wall: next(f for tw, f in gcs.glob if tw >= wall)[0] / 1000.0  # noqa: E731
         if setup == "slung":
             physics.communicate(timeout=30)
             with open(os.path.join(work, "physics.csv")) as fh:
                 rows = list(csv.DictReader(fh))
             t = [float(r["t_s"]) for r in rows]
-            north = [float(r["p_n_m"]) for r in rows]
             phi = [float(r["phi_L_rad"]) for r in rows]
             theta = [float(r["theta_L_rad"]) for r in rows]
-            start = north[-1] - 20.0
-            t_arrive = next(t[i] for i in range(len(t)) if north[i] > start + 19.0)
+            north = [float(r["p_n_m"]) for r in rows]
+            # physics' clock against the fixes': the first step's arrival in both
+            k = next(i for i in range(len(t)) if north[i] > north[0] + 19.0)
+            shift = t[k] - stamp(arrive1)
         else:
             sw = payload_swing(gcs.glob, gcs.payload)
             t, phi, theta = [x[0] for x in sw], [x[1] for x in sw], [x[2] for x in sw]
-            # GLOBAL_POSITION_INT's stamps against the arrival seen in LOCAL_POSITION_NED
-            arrive_fix = next(f for tw, f in gcs.glob if tw >= arrive_wall)
-            t_arrive = arrive_fix[0] / 1000.0
-            d = [x[3] for x in sw if x[0] > t_arrive]
+            shift = 0.0
+            d = [x[3] for x in sw if x[0] > stamp(arrive1)]
             self.line = (min(d), max(d))
-        return swing_after(t, theta, phi, t_arrive)
+        held = swing_after(t, theta, phi, stamp(arrive1) + shift, 28.0)
+        free = swing_after(t, theta, phi, stamp(arrive2) + shift + 1.0, 38.0)
+        return held, free, modes, max(z) - min(z)
 
-    def test_the_two_pendulums_after_arducopters_own_step(self):
+    def test_the_two_pendulums_under_arducopters_position_hold_and_free(self):
         L, g, mc, ml = 5.0, 9.81, 3.0, 1.0
         fixed = 2 * math.pi * math.sqrt(L / g)
-        free = 2 * math.pi * math.sqrt(L * mc / ((mc + ml) * g))
-        res = {s: self.arducopter_step(s) for s in ("slung", "ardupilot")}
-        print("\nthe swing after ArduCopter's 20 m step (vehicle holding): fixed pivot %.3f s, free vehicle %.3f s"
-              % (fixed, free))
-        for s, (period, ratio, peak, n) in res.items():
-            print("%s: period %.3f s over %d swings, amplitude x%.4f per cycle (energy %+.2f %% per cycle), first peak "
-                  "%.2f deg" % (s, period, n, ratio, 100 * (ratio ** 2 - 1), peak))
-        print("ArduPilot's line length after arrival: %.3f .. %.3f m (5 m set)" % self.line)
-        for s, (period, ratio, peak, n) in res.items():
-            self.assertGreater(n, 4, s)
-            # between the free vehicle's and the fixed pivot's, give or take the position loop
-            self.assertTrue(free - 0.2 < period < fixed + 0.2, (s, period))
+        free_uav = 2 * math.pi * math.sqrt(L * mc / ((mc + ml) * g))
+        res = {s: self.pendulum(s) for s in ("slung", "ardupilot")}
+        # and slung's without the payload's drag: what is left of the free swing's decay
+        res["slung, no load drag"] = self.pendulum("slung", "--set", "wind.load_drag_area=0")
+        print("\nfixed pivot %.3f s, free vehicle %.3f s (small angles)" % (fixed, free_uav))
+        for s, (held, free, modes, dz) in res.items():
+            for what, (period, ratio, peak, n) in (("after the step, ArduCopter holding", held),
+                                                   ("free (ALT_HOLD, level)", free)):
+                print("%s, %s: period %.3f s over %d swings, amplitude x%.4f per cycle (energy %+.2f %% per cycle), "
+                      "first peak %.2f deg" % (s, what, period, n, ratio, 100 * (ratio ** 2 - 1), peak))
+            print("%s: modes in the free swing %s, height kept within %.2f m" % (s, modes, dz))
+        print("ArduPilot's line length after the first arrival: %.3f .. %.3f m (5 m set)" % self.line)
+        for s, (held, free, modes, dz) in res.items():
+            self.assertEqual(modes, {2}, s)
+            self.assertGreater(held[3], 3, s)
+            self.assertGreater(free[3], 4, s)
+        # the free swing of both is the free vehicle's pendulum, within 2 % (measured: 3.893 s
+        # and 3.899 s against 3.885 s; without drag, at 25 deg, 3.939 s), and the two models
+        # agree on it within 1 % and on its decay within 0.05 per cycle (measured x0.831 and
+        # x0.848); the payload's drag is most of that decay (without it x0.940, what
+        # ArduCopter's own loop takes; slung's pendulum alone keeps its energy: the unit test
+        # Rotors.WithTheMotorsOffTheEnergyIsKept)
+        for s in res:
+            self.assertAlmostEqual(res[s][1][0], free_uav, delta=0.02 * free_uav)
+        self.assertAlmostEqual(res["slung"][1][0], res["ardupilot"][1][0], delta=0.01 * free_uav)
+        self.assertAlmostEqual(res["slung"][1][1], res["ardupilot"][1][1], delta=0.05)
+        self.assertGreater(res["slung, no load drag"][1][1], res["slung"][1][1] + 0.05)
 
 
 if __name__ == "__main__":

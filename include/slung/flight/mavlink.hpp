@@ -121,9 +121,9 @@ struct ParamValue {
 struct GlobalPositionInt {
   static constexpr std::uint32_t kId = 33;
   std::uint32_t time_boot_ms = 0;
-  std::int32_t lat = 0, lon = 0;  ///< [degE7]
-  std::int32_t alt = 0;           ///< [mm] above mean sea level
-  std::int32_t relative_alt = 0;  ///< [mm] above home
+  std::int32_t lat = 0, lon = 0;        ///< [degE7]
+  std::int32_t alt = 0;                 ///< [mm] above mean sea level
+  std::int32_t relative_alt = 0;        ///< [mm] above home
   std::int16_t vx = 0, vy = 0, vz = 0;  ///< [cm/s] NED
   std::uint16_t hdg = 0;                ///< [cdeg], UINT16_MAX unknown
 };
