@@ -379,8 +379,10 @@ TCP (--connect tcp:127.0.0.1:5760 is ArduPilot SITL's first serial port):
        MAV_CMD_SET_MESSAGE_INTERVAL (control rate) for each input stream not yet arriving
 Before the start, on request: --read-params reads MOT_THST_HOVER (flown as the hover
 thrust), GUID_OPTIONS (bit 3, thrust as thrust, required), ATC_ANGLE_BOOST (0 required) and
-GUID_TIMEOUT; --sitl-takeoff H (loopback only) sets the guided mode, arms and takes off H m;
---start-here moves the mission onto the vehicle's position and holds its heading.
+GUID_TIMEOUT; --sitl-takeoff H (loopback only, and only a vehicle that answers SIM_SPEEDUP,
+which a SITL alone has) sets the guided mode, arms, takes off H m and settles 10 s, flying
+the throttle it measured there; --start-here moves the mission onto the vehicle's position
+and holds its heading.
 Safety: the vehicle is the system whose HEARTBEAT comes first from an autopilot (not a
 ground station, not MAV_AUTOPILOT_INVALID such as a simulated payload); frames from any other
 system, component or address are ignored, and set-points are addressed to it. Every sample
@@ -394,10 +396,10 @@ lost, or bad data when samples kept arriving but were rejected), when the vehicl
 HEARTBEAT is older than flight.heartbeat_timeout or reports another mode, when the swing
 exceeds --swing-limit-deg, when the run loop sees divergence, or on SIGINT, SIGTERM, SIGHUP
 or SIGQUIT. On a stop that leaves the vehicle in the mode with fresh state (completed,
-swing limit, diverged, interrupted, stale or bad load data) it sends a position hold where
-the vehicle is (ArduPilot: SET_POSITION_TARGET_LOCAL_NED; PX4: AUTO.LOITER), unless
---no-hold; after a mode change or a lost link it sends nothing (the pilot, or the
-autopilot's own failsafe, has the vehicle). Writes DIR/log.csv (the columns of `slung run`),
+swing limit, diverged, interrupted, stale or bad load-angle or IMU data) it sends a position
+hold where the vehicle is (ArduPilot: SET_POSITION_TARGET_LOCAL_NED; PX4: AUTO.LOITER, once
+a heartbeat after the stop still says OFFBOARD), unless --no-hold; after a mode change or a
+lost link it sends nothing (the pilot, or the autopilot's own failsafe, has the vehicle). Writes DIR/log.csv (the columns of `slung run`),
 DIR/summary.json and DIR/fly.json (stop reason and time, vehicle ids, ignored frames,
 rejected samples, parameters read, take-off, start, what was sent on the stop, loop jitter
 and compute time); a refusal writes fly.json too.
@@ -859,10 +861,12 @@ int run_main(int argc, char** argv) {
                 "simulation.initial.position onto its position, and its heading is held");
   fly->add_flag("--read-params", fly_cli.o.read_params,
                 "ArduPilot: read MOT_THST_HOVER (flown as the hover thrust), GUID_OPTIONS (bit 3 "
-                "required), ATC_ANGLE_BOOST (0 required) and GUID_TIMEOUT from the vehicle");
+                "required), ATC_ANGLE_BOOST or ANGLE_BOOST (answered, 0 required) and "
+                "GUID_TIMEOUT from the vehicle");
   fly->add_option("--sitl-takeoff", fly_cli.o.sitl_takeoff,
-                  "ArduPilot SITL on this machine only: set the guided mode, arm and take off to "
-                  "this height [m] before the flight (start timeout then 180 s)")
+                  "ArduPilot SITL on this machine only (a loopback link, and the vehicle must "
+                  "answer SIM_SPEEDUP): set the guided mode, arm and take off to this height [m] "
+                  "before the flight (start timeout then 180 s)")
       ->check(number_in(0.0, 100.0, false));
   bool no_hold = false;
   fly->add_flag("--no-hold", no_hold,

@@ -3,6 +3,7 @@
 #include <arpa/inet.h>
 #include <netinet/in.h>
 #include <netinet/tcp.h>
+#include <poll.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
@@ -68,20 +69,27 @@ struct Socket {
     has_peer = true;
     return true;
   }
-  // a TCP connection to host:port, retried for `wait` [s] (SITL opens its port a moment
-  // after it starts); false when nobody accepted it
-  bool connect_tcp(const std::string& host, int port, double wait) {
+  // a TCP connection to host:port, retried until `until` (SITL opens its port a moment
+  // after it starts); each try waits at most 1 s for the handshake, so that a signal or the
+  // deadline is never held up by a host that does not answer. false: nobody accepted it
+  bool connect_tcp(const std::string& host, int port, Clock::time_point until) {
     sockaddr_in a{};
     a.sin_family = AF_INET;
     a.sin_port = htons(static_cast<std::uint16_t>(port));
     if (inet_pton(AF_INET, host.c_str(), &a.sin_addr) != 1) return false;
     tcp = true;
-    const auto until = Clock::now() + std::chrono::duration_cast<Clock::duration>(
-                                          std::chrono::duration<double>(wait));
     for (;;) {
-      fd = socket(AF_INET, SOCK_STREAM, 0);
+      fd = socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK, 0);
       if (fd < 0) return false;
-      if (::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0) break;
+      bool up = ::connect(fd, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0;
+      if (!up && errno == EINPROGRESS) {
+        pollfd pf{fd, POLLOUT, 0};
+        int err = 0;
+        socklen_t len = sizeof err;
+        up = poll(&pf, 1, 1000) == 1 && getsockopt(fd, SOL_SOCKET, SO_ERROR, &err, &len) == 0 &&
+             err == 0;
+      }
+      if (up) break;
       close(fd);
       fd = -1;
       if (Clock::now() > until || g_stop) return false;
@@ -96,15 +104,46 @@ struct Socket {
   void send(const std::uint8_t* p, std::size_t n) {
     if (!has_peer || closed) return;
     if (tcp) {
-      // a full socket buffer drops the frame rather than blocking the control loop; a
-      // set-point is sent again next step
-      if (::send(fd, p, n, MSG_NOSIGNAL | MSG_DONTWAIT) < 0 && errno != EAGAIN &&
-          errno != EWOULDBLOCK)
-        closed = true;
+      // a stream: the tail of a frame the socket did not take goes first next time (a cut
+      // frame would cost the autopilot's parser that frame and the next); a frame that does
+      // not fit behind what is still pending is dropped and counted, never blocking the loop
+      flush();
+      if (closed) return;
+      if (pending_n_ == 0) {
+        const ssize_t sent = ::send(fd, p, n, MSG_NOSIGNAL | MSG_DONTWAIT);
+        if (sent < 0 && errno != EAGAIN && errno != EWOULDBLOCK) {
+          closed = true;
+          return;
+        }
+        const std::size_t done = sent > 0 ? static_cast<std::size_t>(sent) : 0;
+        if (done == n) return;
+        p += done;
+        n -= done;
+      }
+      if (pending_n_ + n > pending_.size()) {
+        ++dropped;
+        return;
+      }
+      std::memcpy(pending_.data() + pending_n_, p, n);
+      pending_n_ += n;
       return;
     }
     sendto(fd, p, n, 0, reinterpret_cast<const sockaddr*>(&peer), sizeof peer);
   }
+  void flush() {
+    if (pending_n_ == 0) return;
+    const ssize_t sent = ::send(fd, pending_.data(), pending_n_, MSG_NOSIGNAL | MSG_DONTWAIT);
+    if (sent < 0) {
+      if (errno != EAGAIN && errno != EWOULDBLOCK) closed = true;
+      return;
+    }
+    const auto done = static_cast<std::size_t>(sent);
+    std::memmove(pending_.data(), pending_.data() + done, pending_n_ - done);
+    pending_n_ -= done;
+  }
+  std::size_t dropped = 0;  ///< TCP: frames dropped because the socket would not take them
+  std::array<std::uint8_t, 8192> pending_{};
+  std::size_t pending_n_ = 0;
   // non-blocking receive. UDP: learns the peer from the first datagram, and from then on
   // takes datagrams from that peer only (others are dropped and counted): one client, one
   // vehicle. TCP: the stream's bytes; a closed stream reads as silence (the link timeouts
@@ -168,6 +207,10 @@ Effective effective(const Scenario& s, const BridgeOptions& o) {
 // slung's MAVLink ids: the ground-station system (255) with the onboard computer's component
 // (MAV_COMP_ID_ONBOARD_COMPUTER, 191), apart from a ground station's usual 255/190
 constexpr std::uint8_t kSysid = 255, kCompid = 191;
+
+// every parameter fly may ask for (--read-params, --sitl-takeoff's SITL check)
+constexpr const char* kParamNames[] = {"MOT_THST_HOVER", "GUID_OPTIONS", "ATC_ANGLE_BOOST",
+                                       "ANGLE_BOOST",    "GUID_TIMEOUT", "SIM_SPEEDUP"};
 
 constexpr std::uint32_t kPx4Offboard = 6u << 16, kPx4Posctl = 3u << 16;
 bool commandable(const Effective& e, std::uint32_t custom_mode) {
@@ -388,7 +431,10 @@ class AutopilotLink final : public LoopIo {
     heartbeat_t_ -= start_phase_t;
     load_arrival_t_ -= start_phase_t;
     used_arrival_t_ -= start_phase_t;
+    vehicle_fix_at_ -= start_phase_t;
   }
+  /// the flight clock now [s] (after start())
+  double flight_time() const { return now_s(t0_, speedup_); }
 
   bool sense(StepRecord& rec) override {
     const auto due = t0_ + std::chrono::duration_cast<Clock::duration>(
@@ -476,7 +522,7 @@ class AutopilotLink final : public LoopIo {
     compute_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - woke_).count());
   }
 
-  // as a GCS (type 6): ArduPilot counts heartbeats from sysid SYSID_MYGCS (255) for its GCS
+  // as a GCS (type 6): ArduPilot counts heartbeats from sysid MAV_GCS_SYSID (255) for its GCS
   // failsafe, so a lost companion link is a lost GCS to it
   void heartbeat() { send_msg(udp_, mv::Heartbeat{0, 6, 8, 0, 4, 3}, seq_, kSysid, kCompid); }
   // ask the vehicle for each stream the loop needs that has not arrived yet, at the control
@@ -540,7 +586,17 @@ class AutopilotLink final : public LoopIo {
   }
   void forget_param(const char* name) {
     for (std::size_t i = 0; i < params_n_; ++i)
-      if (std::strncmp(params_[i].first.data(), name, 16) == 0) params_[i].first.fill('\0');
+      if (std::strncmp(params_[i].first.data(), name, 16) == 0) {
+        params_[i] = params_[--params_n_];
+        return;
+      }
+  }
+  void forget_ack(std::uint16_t id) {
+    for (std::size_t i = 0; i < acks_n_; ++i)
+      if (acks_[i].first == id) {
+        acks_[i] = acks_[--acks_n_];
+        return;
+      }
   }
   // the vehicle's own throttle (ATTITUDE_TARGET's thrust), averaged from the last reset
   void ask_throttle_echo(double rate_hz) {
@@ -558,6 +614,8 @@ class AutopilotLink final : public LoopIo {
     return echo_n_ > 0 ? echo_sum_ / static_cast<double>(echo_n_) : 0.0;
   }
   bool armed() const { return armed_; }
+  /// arrival of the vehicle's last HEARTBEAT on the flight clock [s]
+  double heartbeat_time() const { return heartbeat_t_; }
   /// the result of the vehicle's last COMMAND_ACK for `id` (MAV_RESULT), -1 before one
   int ack(std::uint16_t id) const {
     for (std::size_t i = 0; i < acks_n_; ++i)
@@ -610,9 +668,15 @@ class AutopilotLink final : public LoopIo {
       mv::GlobalPositionInt g;
       mv::unpack(f.payload.data(), g);
       ++payload_fixes_;
+      // the vehicle's fix must be fresh (arrived within the link timeout) and at most
+      // kMaxFixGap from the payload's stamp; the offset a taut cable of the configured
+      // length, within kCableSlack
       LoadAngles a;
-      if (!have_vehicle_fix_ ||
-          !load_angles_from_offset(payload_offset(vehicle_fix_, geo(g)), kMinPayloadDistance, a)) {
+      Vec3 r;
+      const double L = config_.vehicle.system.load.length;
+      if (!have_vehicle_fix_ || !(t - vehicle_fix_at_ <= limits_.link_timeout) ||
+          !payload_offset(vehicle_fix_, geo(g), kMaxFixGap, r) ||
+          !load_angles_from_offset(r, (1.0 - kCableSlack) * L, (1.0 + kCableSlack) * L, a)) {
         ++rejected_load_;
         times_.load_rejected = true;
         return;
@@ -675,6 +739,7 @@ class AutopilotLink final : public LoopIo {
       mv::GlobalPositionInt g;
       mv::unpack(f.payload.data(), g);
       vehicle_fix_ = geo(g);
+      vehicle_fix_at_ = t;
       have_vehicle_fix_ = true;
     } else if (f.msgid == mv::AttitudeTarget::kId) {
       mv::AttitudeTarget a;
@@ -684,8 +749,11 @@ class AutopilotLink final : public LoopIo {
         ++echo_n_;
       }
     } else if (f.msgid == mv::ParamValue::kId) {
+      // kept only for the names fly asks for, so that a vehicle streaming its whole list
+      // cannot crowd them out
       mv::ParamValue v;
       mv::unpack(f.payload.data(), v);
+      if (!wanted_param(v.param_id.data())) return;
       std::size_t i = 0;
       while (i < params_n_ && std::strncmp(params_[i].first.data(), v.param_id.data(), 16) != 0)
         ++i;
@@ -707,6 +775,12 @@ class AutopilotLink final : public LoopIo {
       // over arrival times
       take_load(d.x, d.y, d.time_usec, false, t);
     }
+  }
+
+  static bool wanted_param(const char* id) {
+    for (const char* name : kParamNames)
+      if (std::strncmp(id, name, 16) == 0) return true;
+    return false;
   }
 
   static GeoFix geo(const mv::GlobalPositionInt& g) {
@@ -748,8 +822,11 @@ class AutopilotLink final : public LoopIo {
   }
 
   static constexpr std::uint8_t kMavTypeGcs = 6;
-  // a payload fix closer to the vehicle's than this is not on a taut cable [m]
-  static constexpr double kMinPayloadDistance = 0.5;
+  // a payload fix further from the configured cable length than this fraction is not on a
+  // taut cable of it (slack, grounded, or a wrong fix); one whose stamp is further than
+  // kMaxFixGap [s] from the vehicle's latest fix is not compared with it
+  static constexpr double kCableSlack = 0.25;
+  static constexpr double kMaxFixGap = 0.2;
   static constexpr std::uint8_t kMavAutopilotInvalid = 8;
 
   Socket& udp_;
@@ -783,6 +860,7 @@ class AutopilotLink final : public LoopIo {
   std::uint8_t rx_[2048];
   int payload_sysid_ = 0;
   GeoFix vehicle_fix_;
+  double vehicle_fix_at_ = -1e9;  // its arrival on the flight clock
   bool have_vehicle_fix_ = false;
   std::size_t payload_fixes_ = 0;
   bool armed_ = false;
@@ -808,30 +886,31 @@ void stats(std::vector<double> v, double& mean, double& p99, double& mx) {
 
 namespace {
 
-// the parameters --read-params asks for: the hover throttle flown, the two that decide what
-// the set-point means (must be answered), and two that are reported when the firmware has
-// them (ATC_ANGLE_BOOST is ANGLE_BOOST before 4.7)
+// the parameters fly asks for: with --read-params the hover throttle flown, the two that
+// decide what the set-point means, the angle boost (ATC_ANGLE_BOOST from 4.7, ANGLE_BOOST
+// before: one of the two must answer) and GUID_TIMEOUT (reported); with --sitl-takeoff,
+// SIM_SPEEDUP, which only a SITL has (a real vehicle behind a loopback router does not answer
+// it, and is not taken off)
 struct WantedParam {
   const char* name;
   bool required;
+  bool for_takeoff;  ///< asked for --sitl-takeoff, not --read-params
 };
-constexpr WantedParam kWantedParams[] = {{"MOT_THST_HOVER", true},
-                                         {"GUID_OPTIONS", true},
-                                         {"ATC_ANGLE_BOOST", false},
-                                         {"ANGLE_BOOST", false},
-                                         {"GUID_TIMEOUT", false}};
+constexpr WantedParam kWantedParams[] = {
+    {"MOT_THST_HOVER", true, false},   {"GUID_OPTIONS", true, false},
+    {"ATC_ANGLE_BOOST", false, false}, {"ANGLE_BOOST", false, false},
+    {"GUID_TIMEOUT", false, false},    {"SIM_SPEEDUP", true, true}};
 constexpr std::uint32_t kGuidOptionThrust = 8;  // GUID_OPTIONS bit 3: thrust, not climb rate
 
 // what --read-params found: "" when the flight may go on, else the refusal's reason
-std::string check_params(const Scenario& s, double hover, double options, double boost,
-                         bool have_boost) {
+std::string check_params(const Scenario& s, double hover, double options, double boost) {
   const auto bits = std::isfinite(options) && options >= 0.0 && options < 4294967296.0
                         ? static_cast<std::uint32_t>(options)
                         : 0u;
   if ((bits & kGuidOptionThrust) == 0)
     return "GUID_OPTIONS = " + std::to_string(bits) +
            " lacks bit 3 (8): ArduCopter would read slung's thrust as a climb rate";
-  if (have_boost && !(boost == 0.0))
+  if (!(boost == 0.0))
     return "ATC_ANGLE_BOOST (ANGLE_BOOST) = " + std::to_string(boost) +
            ": ArduCopter would raise the thrust with the tilt again on top of slung's mapping "
            "(set it to 0)";
@@ -890,15 +969,23 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   Effective e = effective(s, o);
   if (o.sitl_takeoff > 0.0 && o.start_timeout < 0.0)
     e.start_timeout = std::max(e.start_timeout, 180.0);  // SITL arms about 40 s after start
+  // the start phase's clock: the start timeout counts from here, the connection included
+  const auto t_start = Clock::now();
   Socket udp;
   if (tcp) {
-    if (!udp.connect_tcp(host, port, e.start_timeout)) {
+    const auto until = t_start + std::chrono::duration_cast<Clock::duration>(
+                                     std::chrono::duration<double>(e.start_timeout));
+    if (!udp.connect_tcp(host, port, until)) {
       report.stop = g_stop ? StopReason::kInterrupted : StopReason::kRefusedNoHeartbeat;
       report.stop_reason = g_stop ? std::string("interrupted before the start")
                                   : "refused: nothing accepted a connection on " + o.address;
-      report.stopped_at = e.start_timeout;
-      io::write_file(dir / "fly.json",
-                     nlohmann::json{{"stop_reason", report.stop_reason}}.dump(2) + "\n");
+      report.stopped_at = std::chrono::duration<double>(Clock::now() - t_start).count();
+      io::write_file(dir / "fly.json", nlohmann::json{{"stop_reason", report.stop_reason},
+                                                      {"stopped_at_s", report.stopped_at},
+                                                      {"link", "tcp"},
+                                                      {"setpoints_sent", 0}}
+                                               .dump(2) +
+                                           "\n");
       return exit_code(report.stop);
     }
   } else if (!udp.open(host, port, o.listen)) {
@@ -912,7 +999,6 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
 
   // refuse to start unless the vehicle is in the commanded mode, with state, at the start;
   // for PX4, stream hover set-points meanwhile (OFFBOARD needs them before the switch)
-  const auto t_start = Clock::now();
   mv::SetAttitudeTarget hold;
   {
     const Eigen::Quaterniond q = quaternion_zyx(0.0, 0.0, s.yaw);
@@ -931,6 +1017,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     j["setpoints_sent"] = report.setpoints_sent;
     j["speedup"] = o.speedup;
     j["link"] = tcp ? "tcp" : "udp";
+    if (tcp) j["tcp_frames_dropped"] = udp.dropped;
     j["run_status"] = to_string(report.metrics.status);
     j["vehicle"] = {{"sysid", link.vehicle_sysid()}, {"compid", link.vehicle_compid()}};
     j["ignored_frames_from_others"] = link.foreign();
@@ -960,9 +1047,22 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     return exit_code(why);
   };
   const bool need_imu = config.controller.estimator.source != LoadAngleSource::kEncoders;
-  // --read-params: asked every 0.5 s until answered; the optional ones are waited for 1 s
-  // after the required ones came
-  bool params_done = !o.read_params;
+  // --read-params, --sitl-takeoff: asked every 0.5 s until answered; the optional ones are
+  // waited for 1 s (of the vehicle's time, the flight clock) after the required ones came
+  auto asked = [&](const WantedParam& w) {
+    return w.for_takeoff ? o.sitl_takeoff > 0.0 : o.read_params;
+  };
+  bool params_done = !o.read_params && !(o.sitl_takeoff > 0.0);
+  auto missing_params = [&] {
+    std::string text;
+    double v = 0.0;
+    for (const auto& w : kWantedParams)
+      if (asked(w) && w.required && !link.param(w.name, v))
+        text += (text.empty() ? "" : ", ") + std::string(w.name);
+    if (o.sitl_takeoff > 0.0 && !link.param("SIM_SPEEDUP", v))
+      text += " (SIM_SPEEDUP: only a SITL has it; --sitl-takeoff takes off no real vehicle)";
+    return text;
+  };
   double params_answered_at = -1.0;
   std::string params_problem;
   // --sitl-takeoff: mode, arm, take off, hold for 2 s within 0.3 m of the height, then
@@ -989,27 +1089,34 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
       bool required = true, all = true;
       double v = 0.0;
       for (const auto& w : kWantedParams) {
+        if (!asked(w)) continue;
         const bool got = link.param(w.name, v);
         if (!got && i % 100 == 0) link.request_param(w.name);
         all = all && got;
         if (w.required) required = required && got;
       }
       if (required && params_answered_at < 0.0) params_answered_at = t;
-      if (required && (all || t - params_answered_at > 1.0 * o.speedup)) {
+      if (required && (all || t - params_answered_at > 1.0)) {
         params_done = true;
         for (const auto& w : kWantedParams)
-          if (link.param(w.name, v)) params_json[w.name] = v;
-        double hover = 0.0, options = 0.0, boost = 0.0;
-        link.param("MOT_THST_HOVER", hover);
-        link.param("GUID_OPTIONS", options);
-        const bool have_boost =
-            link.param("ATC_ANGLE_BOOST", boost) || link.param("ANGLE_BOOST", boost);
-        params_problem = check_params(s, hover, options, boost, have_boost);
-        if (!params_problem.empty())
-          return refuse(StopReason::kRefusedParams, "refused: " + params_problem);
-        s.attitude.hover_thrust = hover;
-        hold.thrust = static_cast<float>(hover);
-        params_json["hover_thrust_flown"] = hover;
+          if (asked(w) && link.param(w.name, v)) params_json[w.name] = v;
+        if (o.read_params) {
+          double hover = 0.0, options = 0.0, boost = 0.0;
+          link.param("MOT_THST_HOVER", hover);
+          link.param("GUID_OPTIONS", options);
+          const bool have_boost =
+              link.param("ATC_ANGLE_BOOST", boost) || link.param("ANGLE_BOOST", boost);
+          if (!have_boost)
+            return refuse(StopReason::kRefusedParams,
+                          "refused: the vehicle did not report ATC_ANGLE_BOOST (ANGLE_BOOST "
+                          "before 4.7), which must be 0");
+          params_problem = check_params(s, hover, options, boost);
+          if (!params_problem.empty())
+            return refuse(StopReason::kRefusedParams, "refused: " + params_problem);
+          s.attitude.hover_thrust = hover;
+          hold.thrust = static_cast<float>(hover);
+          params_json["hover_thrust_flown"] = hover;
+        }
       }
     }
     // the take-off, once the vehicle's parameters allow the flight
@@ -1017,7 +1124,8 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
         link.times().state > -1e8) {
       const Measurement& m = link.measurement();
       const bool guided = commandable(e, link.mode());
-      const bool ask = t - last_ask >= 1.0 * o.speedup;
+      // the take-off's windows are the vehicle's time (the flight clock, t)
+      const bool ask = t - last_ask >= 1.0;
       if (phase == Takeoff::kMode && link.armed()) {
         // armed already (not by slung): airborne or not, slung takes no part in its take-off
         takeoff_json = {{"skipped", "the vehicle was armed already"}};
@@ -1041,6 +1149,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
         const bool climbing = m.p_N.z() < ground_z - 0.5;
         if (!link.armed()) {
           phase = Takeoff::kArm;  // it disarmed (no take-off in time): again
+          link.forget_ack(22);
         } else if (!climbing && link.ack(22) != 0 && ask) {
           link.command(22, {0, 0, 0, 0, 0, 0, static_cast<float>(o.sitl_takeoff)});  // TAKEOFF
           last_ask = t;
@@ -1048,25 +1157,25 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
         const bool steady = std::abs(m.p_N.z() - target) < 0.3 && std::abs(m.v_N.z()) < 0.2;
         if (!steady) steady_since = -1.0;
         if (steady && steady_since < 0.0) steady_since = t;
-        if (steady && t - steady_since >= 2.0 * o.speedup) {
+        if (steady && t - steady_since >= 2.0) {
           phase = Takeoff::kSettle;
           settle_from = t;
           link.reset_throttle_echo();
           link.ask_throttle_echo(config.simulation.control_rate);
         }
-      } else if (phase == Takeoff::kSettle && t - settle_from >= kSettleTime * o.speedup) {
+      } else if (phase == Takeoff::kSettle && t - settle_from >= kSettleTime) {
         double learned = -1.0;
         if (!rereading) {
           link.forget_param("MOT_THST_HOVER");
           rereading = true;
           last_ask = -1e9;
         }
-        if (t - last_ask >= 1.0 * o.speedup) {
+        if (t - last_ask >= 1.0) {
           link.request_param("MOT_THST_HOVER");
           last_ask = t;
         }
         const bool answered = link.param("MOT_THST_HOVER", learned);
-        if (answered || t - settle_from > (kSettleTime + 3.0) * o.speedup) {
+        if (answered || t - settle_from > kSettleTime + 3.0) {
           takeoff_json = {{"ground_z_m", ground_z},
                           {"height_m", o.sitl_takeoff},
                           {"done_after_s", t / o.speedup},
@@ -1102,8 +1211,13 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     if (e.px4 && i % 4 == 0 && link.have_heartbeat()) send_msg(udp, hold, seq, kSysid, kCompid);
     StopReason why = check_start(link.have_heartbeat(), commandable(e, link.mode()), link.times(),
                                  link.limits());
-    if (why == StopReason::kNone && !params_done) why = StopReason::kRefusedParams;
-    if ((why == StopReason::kNone || why == StopReason::kRefusedMode) && phase != Takeoff::kDone)
+    // the parameters come first (the take-off waits for them), then the take-off (which
+    // sets the mode itself)
+    const bool takeoff_pending = phase != Takeoff::kDone;
+    if ((why == StopReason::kNone || (why == StopReason::kRefusedMode && takeoff_pending)) &&
+        !params_done)
+      why = StopReason::kRefusedParams;
+    else if ((why == StopReason::kNone || why == StopReason::kRefusedMode) && takeoff_pending)
       why = StopReason::kRefusedTakeoff;
     if (why == StopReason::kNone) break;
     if (o.waiting) o.waiting(t / o.speedup, why);
@@ -1117,7 +1231,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
               ? "refused: the vehicle is in custom mode " + std::to_string(link.mode()) +
                     (e.px4 ? ", not OFFBOARD" : ", not the guided mode " + std::to_string(e.mode))
           : why == StopReason::kRefusedParams
-              ? "refused: the vehicle did not report MOT_THST_HOVER and GUID_OPTIONS"
+              ? "refused: the vehicle did not report " + missing_params()
           : why == StopReason::kRefusedTakeoff
               ? std::string("refused: the take-off did not complete (still ") +
                     phases[static_cast<int>(phase)] + ")"
@@ -1183,21 +1297,31 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   stats(link.compute(), report.loop_compute_mean_us, unused, report.loop_compute_max_us);
 
   // the hand-over: a position hold where the vehicle is, while it is still in the mode with
-  // fresh state; otherwise nothing (the pilot, or the autopilot's own timeout, has it)
+  // fresh state; otherwise nothing (the pilot, or the autopilot's own timeout, has it). All
+  // on the flight clock. ArduCopter applies a position target in GUIDED only, so the hold
+  // cannot override a pilot's mode; PX4's hold is a mode change, sent only when a heartbeat
+  // that came after the stop still reports OFFBOARD (within 1.5 s; else nothing)
   {
-    const double t = now_s(t_start, o.speedup);
-    link.drain(t);
-    const double now = loop.record().t;
-    const bool fresh = now - link.times().state <= e.link_timeout + flown.control_period;
-    const bool in_mode = commandable(e, link.mode());
+    const double stopped = link.flight_time();
+    link.drain(stopped);
+    if (e.px4 && o.hold_on_stop && hands_over(report.stop))
+      while (link.heartbeat_time() <= stopped && link.flight_time() - stopped < 1.5 * o.speedup &&
+             !udp.closed) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        link.drain(link.flight_time());
+      }
+    const double now = link.flight_time();
+    const bool fresh = now - link.times().state <= e.link_timeout;
+    const bool in_mode = commandable(e, link.mode()) && (!e.px4 || link.heartbeat_time() > stopped);
     if (!o.hold_on_stop) {
       stop_json = {{"sent", "nothing"}, {"why", "--no-hold"}};
     } else if (!hands_over(report.stop) || !fresh || !in_mode || udp.closed) {
       stop_json = {{"sent", "nothing"},
                    {"why", !hands_over(report.stop) ? "the stop hands the vehicle to the pilot "
                                                       "or the autopilot's own failsafe"
-                           : !in_mode               ? "the vehicle left the commanded mode"
-                                                    : "no fresh state"}};
+                           : !in_mode ? "the vehicle left the commanded mode (or no heartbeat "
+                                        "after the stop said it had not)"
+                                      : "no fresh state"}};
     } else {
       const Vec3 p = link.measurement().p_N;
       for (int k = 0; k < 3; ++k) {
@@ -1205,6 +1329,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
           link.command(176, {1.0f, 4.0f, 3.0f, 0, 0, 0, 0});
         else
           link.position_target(p);
+        udp.flush();
         std::this_thread::sleep_for(std::chrono::milliseconds(50));
       }
       stop_json = {{"sent", e.px4 ? "AUTO.LOITER (MAV_CMD_DO_SET_MODE)"

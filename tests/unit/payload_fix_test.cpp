@@ -34,15 +34,16 @@ TEST(PayloadFix, TheOffsetOfTwoFixesIsTheCable) {
     for (double theta : {-0.4, 0.0, 0.5}) {
       const Vec3 n = cable_direction(phi, theta);
       const Vec3 uav(30.0, -40.0, -10.0);
-      const Vec3 r = payload_offset(at(uav), at(uav + 4.2 * n));
+      Vec3 r;
+      ASSERT_TRUE(payload_offset(at(uav), at(uav + 4.2 * n), 0.2, r));
       EXPECT_NEAR((r - 4.2 * n).norm(), 0.0, 2e-5);
       LoadAngles a;
-      ASSERT_TRUE(load_angles_from_offset(r, 0.5, a));
+      ASSERT_TRUE(load_angles_from_offset(r, 3.0, 5.0, a));
       EXPECT_NEAR(a.phi, phi, 5e-6);
       EXPECT_NEAR(a.theta, theta, 5e-6);
       // and the angles of the exact direction are eqs. (12)-(13)'s, to rounding
       LoadAngles exact;
-      ASSERT_TRUE(load_angles_from_offset(4.2 * n, 0.5, exact));
+      ASSERT_TRUE(load_angles_from_offset(4.2 * n, 3.0, 5.0, exact));
       EXPECT_NEAR(exact.phi, phi, 1e-12);
       EXPECT_NEAR(exact.theta, theta, 1e-12);
     }
@@ -54,22 +55,34 @@ TEST(PayloadFix, TheVehiclesFixIsCarriedToThePayloadsStamp) {
   // stamp it is 0.12 m further north, and the offset is the cable's, not 0.12 m more
   const Vec3 v(3.0, 0.0, 0.0), n = cable_direction(0.0, 0.2);
   const Vec3 uav_then(0.0, 0.0, -10.0), uav_now = uav_then + 0.04 * v;
-  const Vec3 r = payload_offset(at(uav_then, 1.00, v), at(uav_now + 5.0 * n, 1.04));
+  Vec3 r;
+  ASSERT_TRUE(payload_offset(at(uav_then, 1.00, v), at(uav_now + 5.0 * n, 1.04), 0.2, r));
   EXPECT_NEAR((r - 5.0 * n).norm(), 0.0, 1e-6);  // 10 m from the origin: 1e-6 m (see above)
-  // beyond the limit (0.2 s) the fix is taken as it is
-  const Vec3 far = payload_offset(at(uav_then, 1.0, v), at(uav_then + 5.0 * n, 1.5));
-  EXPECT_NEAR((far - 5.0 * n).norm(), 0.0, 1e-6);
+  // the payload's fix older than the vehicle's works the same way (carried back)
+  ASSERT_TRUE(payload_offset(at(uav_now, 1.04, v), at(uav_then + 5.0 * n, 1.00), 0.2, r));
+  EXPECT_NEAR((r - 5.0 * n).norm(), 0.0, 1e-6);
+  // beyond the limit (0.2 s) the pair is refused, r untouched: so old a fix says where the
+  // vehicle was (0.5 s at 3 m/s is 1.5 m, 17 deg on this cable)
+  const Vec3 before = r;
+  EXPECT_FALSE(payload_offset(at(uav_then, 1.0, v), at(uav_then + 5.0 * n, 1.5), 0.2, r));
+  EXPECT_FALSE(payload_offset(at(uav_then, 1.5, v), at(uav_then + 5.0 * n, 1.0), 0.2, r));
+  EXPECT_EQ(r, before);
 }
 
-TEST(PayloadFix, NoAnglesFromASlackOrRaisedOrNonFiniteOffset) {
+TEST(PayloadFix, NoAnglesFromASlackOrFarOrRaisedOrNonFiniteOffset) {
   LoadAngles a;
   a.phi = 7.0;
-  EXPECT_FALSE(load_angles_from_offset(Vec3(0.1, 0.0, 0.2), 0.5, a));   // closer than 0.5 m
-  EXPECT_FALSE(load_angles_from_offset(Vec3(3.0, 0.0, -1.0), 0.5, a));  // above the vehicle
-  EXPECT_FALSE(load_angles_from_offset(Vec3(3.0, 0.0, 0.0), 0.5, a));   // level: 90 deg
-  EXPECT_FALSE(load_angles_from_offset(Vec3(NAN, 0.0, 4.0), 0.5, a));
-  EXPECT_FALSE(load_angles_from_offset(Vec3(0.0, 0.0, INFINITY), 0.5, a));
+  // a 4 m cable, taken within 3..5 m
+  EXPECT_FALSE(load_angles_from_offset(Vec3(0.1, 0.0, 2.9), 3.0, 5.0, a));   // slack
+  EXPECT_FALSE(load_angles_from_offset(Vec3(0.0, 0.0, 5.1), 3.0, 5.0, a));   // too far: a bad fix
+  EXPECT_FALSE(load_angles_from_offset(Vec3(3.0, 0.0, 1e6), 3.0, 5.0, a));   // 1000 km off
+  EXPECT_FALSE(load_angles_from_offset(Vec3(3.0, 0.0, -1.0), 3.0, 5.0, a));  // above the vehicle
+  EXPECT_FALSE(load_angles_from_offset(Vec3(4.0, 0.0, 0.0), 3.0, 5.0, a));   // level: 90 deg
+  EXPECT_FALSE(load_angles_from_offset(Vec3(NAN, 0.0, 4.0), 3.0, 5.0, a));
+  EXPECT_FALSE(load_angles_from_offset(Vec3(0.0, 0.0, INFINITY), 3.0, 5.0, a));
   EXPECT_EQ(a.phi, 7.0);  // untouched
+  EXPECT_TRUE(load_angles_from_offset(Vec3(0.0, 0.0, 4.0), 3.0, 5.0, a));
+  EXPECT_EQ(a.phi, 0.0);
 }
 
 }  // namespace

@@ -16,6 +16,7 @@ MESSAGES = {
     22: (220, "<fHH16sB"),     # PARAM_VALUE: value, count, index, id, type
     33: (104, "<IiiiihhhH"),   # GLOBAL_POSITION_INT: time, lat, lon, alt, relative_alt, vx, vy, vz, hdg
     77: (143, "<HB"),          # COMMAND_ACK: command, result
+    83: (22, "<I8fB"),         # ATTITUDE_TARGET: time, q, body rates, thrust, type_mask
 }
 
 

@@ -25,7 +25,6 @@ import math
 import os
 import shutil
 import socket
-import struct
 import subprocess
 import sys
 import tempfile
@@ -33,8 +32,7 @@ import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from mavpeer import crc16  # noqa: E402
-from ardupilot_gcs import Gcs, payload_swing  # noqa: E402
+from ardupilot_gcs import Gcs, Link, payload_swing  # noqa: E402
 import threading  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -45,85 +43,12 @@ INSTANCE = 7  # SITL -I: TCP 5760 + 10 I, JSON physics 9002 + 10 I
 # the flights: instance 0, where they were measured
 FLY_INSTANCE = 0
 
-# id: (CRC_EXTRA, payload format in wire order), from the MAVLink common message set
-MSG = {
-    0: (50, "<IBBBBB"),         # HEARTBEAT
-    32: (185, "<I6f"),          # LOCAL_POSITION_NED
-    76: (152, "<7fHBBB"),       # COMMAND_LONG
-    77: (143, "<HB"),           # COMMAND_ACK (the base fields)
-    84: (143, "<I11fHBBB"),     # SET_POSITION_TARGET_LOCAL_NED
-    253: (83, "<B50s"),         # STATUSTEXT (severity, text)
-}
-
-
 def defaults_file():
     d = os.environ.get("SLUNG_ARDUCOPTER_DEFAULTS")
     if d:
         return d
     tree = os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(ARDUCOPTER)))))
     return os.path.join(tree, "Tools", "autotest", "default_params", "copter.parm")
-
-
-class Link:
-    def __init__(self, port):
-        deadline = time.monotonic() + 20
-        while True:
-            try:
-                self.sock = socket.create_connection(("127.0.0.1", port), timeout=1)
-                break
-            except OSError:
-                if time.monotonic() > deadline:
-                    raise
-                time.sleep(0.2)
-        self.sock.settimeout(0.1)
-        self.buf = b""
-        self.seq = 0
-
-    def send(self, msgid, *fields):
-        extra, fmt = MSG[msgid]
-        payload = struct.pack(fmt, *fields)
-        header = struct.pack("<BBBBBBB", len(payload), 0, 0, self.seq & 0xFF, 250, 191, msgid & 0xFF) + \
-            struct.pack("<H", msgid >> 8)
-        crc = crc16(bytes([extra]), crc16(header + payload))
-        self.sock.sendall(b"\xfd" + header + payload + struct.pack("<H", crc))
-        self.seq += 1
-
-    def command(self, cmd, *params):
-        p = list(params) + [0.0] * (7 - len(params))
-        self.send(76, *p, cmd, 1, 1, 0)
-
-    def messages(self, seconds):
-        """(msgid, sysid, compid, fields) of each whole frame with a known id, for `seconds`"""
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            try:
-                chunk = self.sock.recv(65536)
-                if not chunk:
-                    return
-                self.buf += chunk
-            except socket.timeout:
-                pass
-            while True:
-                i = self.buf.find(b"\xfd")
-                if i < 0:
-                    self.buf = b""
-                    break
-                self.buf = self.buf[i:]
-                if len(self.buf) < 12:
-                    break
-                n, incompat = self.buf[1], self.buf[2]
-                size = 10 + n + 2 + (13 if incompat & 1 else 0)
-                if len(self.buf) < size:
-                    break
-                frame, self.buf = self.buf[:size], self.buf[size:]
-                msgid = frame[7] | (frame[8] << 8) | (frame[9] << 16)
-                if msgid not in MSG:
-                    continue
-                extra, fmt = MSG[msgid]
-                if crc16(bytes([extra]), crc16(frame[1:10 + n])) != struct.unpack("<H", frame[10 + n:12 + n])[0]:
-                    continue
-                payload = frame[10:10 + n].ljust(struct.calcsize(fmt), b"\0")[:struct.calcsize(fmt)]
-                yield msgid, frame[5], frame[6], struct.unpack(fmt, payload)
 
 
 class SitlTest(unittest.TestCase):

@@ -52,9 +52,10 @@ class Vehicle:
     """A scripted ArduCopter: GUIDED (or switched to it by DO_SET_MODE), armed by
     COMPONENT_ARM_DISARM, climbing at 1 m/s after NAV_TAKEOFF; its state at 50 Hz."""
 
-    def __init__(self, peer, p=(0.0, 0.0, -10.0), yaw=0.0, mode=4, armed=True, load=True, payload=None):
+    def __init__(self, peer, p=(0.0, 0.0, -10.0), yaw=0.0, mode=4, armed=True, load=True, payload=None,
+                 vehicle_fix=True, throttle=None):
         self.peer, self.p, self.yaw, self.mode, self.armed = peer, list(p), yaw, mode, armed
-        self.load, self.payload = load, payload
+        self.load, self.payload, self.vehicle_fix, self.throttle = load, payload, vehicle_fix, throttle
         self.target_z = None
         self.script = []  # (t, callable(vehicle))
         self.seen = 0
@@ -91,9 +92,12 @@ class Vehicle:
             self.peer.send(30, ms, 0.0, 0.0, self.yaw, 0.0, 0.0, 0.0)
             if self.load:
                 self.peer.send(250, int(t * 1e6), 0.0, 0.0, 0.0, b"LOAD_ANG\0\0")
+            if self.throttle is not None:  # its own throttle, as ATTITUDE_TARGET echoes it
+                self.peer.send(83, ms, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self.throttle, 0x07)
             if self.payload is not None:
                 self.peer.sysid, self.peer.compid = 1, 1
-                self.peer.send(33, *fix(self.p, ms))
+                if self.vehicle_fix:
+                    self.peer.send(33, *fix(self.p, ms))
                 if k % 5 == 0:  # the payload's own fix at 10 Hz, as system 2, component 35
                     self.peer.sysid, self.peer.compid = 2, 35
                     self.peer.send(33, *fix([a + b for a, b in zip(self.p, self.payload)], ms))
@@ -167,8 +171,10 @@ class Conventions(unittest.TestCase):
         cases = (({**GOOD, "GUID_OPTIONS": 0}, "GUID_OPTIONS = 0 lacks bit 3"),
                  ({**GOOD, "ATC_ANGLE_BOOST": 1}, "ATC_ANGLE_BOOST"),
                  ({**GOOD, "MOT_THST_HOVER": 0.97}, "MOT_THST_HOVER = 0.97"),
-                 ({"GUID_TIMEOUT": 3}, "did not report MOT_THST_HOVER and GUID_OPTIONS"))
+                 ({**GOOD, "ATC_ANGLE_BOOST": None}, "did not report ATC_ANGLE_BOOST"),
+                 ({"GUID_TIMEOUT": 3}, "did not report MOT_THST_HOVER, GUID_OPTIONS"))
         for params, words in cases:
+            params = {k: v for k, v in params.items() if v is not None}
             with self.subTest(words=words):
                 rc, report, _, peer, text = self.fly({}, "--read-params", "--start-timeout", "3", params=params,
                                                      seconds=4)
@@ -186,18 +192,41 @@ class Conventions(unittest.TestCase):
         rc, report, _, peer, text = self.fly({}, "--duration", "1", "--no-hold")
         self.assertEqual(rc, 0, text)
         self.assertEqual(peer.sent(84), [])
+        # a lost link: the state stops after 2 s of a 6 s flight; no hold at a stale position
+        rc, report, _, peer, text = self.fly({}, "--duration", "6", seconds=2.0)
+        self.assertEqual(rc, 4, text)
+        self.assertIn("link lost", report["stop_reason"])
+        self.assertEqual(peer.sent(84), [])
+        self.assertEqual(report["on_stop"]["sent"], "nothing")
 
     def test_it_takes_off_in_sitl_then_flies_from_where_it_climbed_to(self):
         # disarmed on the ground in another mode: DO_SET_MODE, arm, take off 4 m, settle
         # (at 10x the flight clock: the 10 s settle is 1 s), then the mission from there
-        rc, report, _, peer, text = self.fly({"p": (1.0, 1.0, 0.0), "mode": 0, "armed": False}, "--sitl-takeoff", "4",
-                                             "--start-here", "--speedup", "10", "--duration", "10", seconds=20)
+        # (--speedup runs the vehicle's time 10x: the 1 m/s climb here is wall time, so the
+        # climb takes 4 s, the rest about 1.5 s)
+        sitl = {**GOOD, "SIM_SPEEDUP": 1}
+        rc, report, _, peer, text = self.fly({"p": (1.0, 1.0, 0.0), "mode": 0, "armed": False, "throttle": 0.47},
+                                             "--sitl-takeoff", "4", "--start-here", "--speedup", "10", "--duration",
+                                             "10", params=sitl, seconds=30)
         self.assertEqual(rc, 0, text)
         self.assertAlmostEqual(report["takeoff"]["ground_z_m"], 0.0, places=3)
+        # the hover thrust flown is the throttle measured in the settle, not MOT_THST_HOVER
+        self.assertGreater(report["takeoff"]["throttle_echoes"], 50)
+        self.assertAlmostEqual(report["takeoff"]["hover_throttle_measured"], 0.47, places=5)
+        self.assertAlmostEqual(report["takeoff"]["hover_thrust_flown"], 0.47, places=5)
         self.assertAlmostEqual(report["start"]["position_m"][2], -4.0, places=3)
         cmds = [struct.unpack("<7fHBBB", p.ljust(33, b"\0")[:33])[7] for p in peer.sent(76)]
         for cmd in (176, 400, 22):
             self.assertIn(cmd, cmds)
+        # not a vehicle that has no SIM_SPEEDUP (a real one behind a router on loopback): no
+        # mode change, no arming
+        rc, report, _, peer, text = self.fly({"p": (1.0, 1.0, 0.0), "mode": 0, "armed": False}, "--sitl-takeoff", "4",
+                                             "--start-timeout", "3", seconds=4)
+        self.assertEqual(rc, 3, text)
+        self.assertIn("SIM_SPEEDUP", report["stop_reason"])
+        cmds = [struct.unpack("<7fHBBB", p.ljust(33, b"\0")[:33])[7] for p in peer.sent(76)]
+        self.assertNotIn(176, cmds)
+        self.assertNotIn(400, cmds)
         # and not on a link that leaves this machine, nor over a UDP --listen with TCP
         r = subprocess.run([SLUNG, "fly", STEP, "--connect", "udp:10.0.0.5:14550", "--allow-remote",
                             "--sitl-takeoff", "5", "--out", os.path.join(self.tmp, "x")], capture_output=True, text=True)
@@ -226,6 +255,7 @@ class Conventions(unittest.TestCase):
         self.assertEqual(rc, 0, text)
         self.assertGreater(report["payload"]["fixes"], 5)
         self.assertEqual(report["rejected_samples"]["load_angles"], 0)
+        self.assertEqual(report["on_stop"]["sent"], "position hold (SET_POSITION_TARGET_LOCAL_NED)")
         with open(os.path.join(out, "log.csv")) as fh:
             rows = list(csv.DictReader(fh))
         # degE7 rounds a fix to 1.1 cm north, 0.9 cm east, and the altitude to 1 mm: over 4.2 m
@@ -233,6 +263,20 @@ class Conventions(unittest.TestCase):
         for r in rows[10:]:
             self.assertAlmostEqual(float(r["phi_L_meas_rad"]), phi, delta=5e-3)
             self.assertAlmostEqual(float(r["theta_L_meas_rad"]), theta, delta=5e-3)
+
+
+    def test_no_load_angles_without_the_vehicles_fix_or_from_a_fix_off_the_cable(self):
+        n = (0.0, 0.0, 1.0)
+        # the payload's fix, but none of the vehicle's: nothing to compare it with
+        rc, report, _, _, text = self.fly({"load": False, "payload": [4.2 * c for c in n], "vehicle_fix": False},
+                                          "--payload-sysid", "2", "--start-timeout", "2", seconds=3)
+        self.assertEqual(rc, 3, text)
+        self.assertGreater(report["rejected_samples"]["load_angles"], 5)
+        # a fix 8 m away on a 4.2 m cable (outside 25 %): a bad fix, not a swing
+        rc, report, _, _, text = self.fly({"load": False, "payload": [8.0 * c for c in n]}, "--payload-sysid", "2",
+                                          "--start-timeout", "2", seconds=3)
+        self.assertEqual(rc, 3, text)
+        self.assertGreater(report["rejected_samples"]["load_angles"], 5)
 
 
 if __name__ == "__main__":

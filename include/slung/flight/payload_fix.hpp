@@ -19,16 +19,21 @@ struct GeoFix {
 };
 
 /// The payload's offset from the vehicle [m], NED, on a local flat earth (WGS-84 equatorial
-/// radius; over a cable's few metres the curvature is below a micrometre). The vehicle's fix
-/// is first carried to the payload's time stamp along its velocity when the two stamps are
-/// within `max_extrapolation` [s] of each other (the vehicle's fix streams faster than the
-/// payload's, so the latest is up to one of its periods old; at 3 m/s and 20 ms that is 6 cm,
-/// 0.7 deg at 5 m); beyond that, as it is.
-Vec3 payload_offset(const GeoFix& vehicle, const GeoFix& payload, double max_extrapolation = 0.2);
+/// radius; over a cable's few metres the curvature is below a micrometre), into r_N. The
+/// vehicle's fix is first carried to the payload's time stamp along its velocity (the
+/// vehicle's fix streams faster than the payload's, so the latest is up to one of its
+/// periods old; at 3 m/s and 20 ms that is 6 cm, 0.7 deg at 5 m). The two stamps must be on
+/// one clock (ArduPilot's simulated payload stamps with the vehicle's boot time; a separate
+/// payload receiver must stamp on the vehicle's clock). false, r_N untouched, when they are
+/// more than `max_extrapolation` [s] apart: so old a fix says where the vehicle was.
+bool payload_offset(const GeoFix& vehicle, const GeoFix& payload, double max_extrapolation,
+                    Vec3& r_N);
 
-/// The load angles of an offset: false (out untouched) unless it is finite, at least
-/// `min_length` [m] long and below the vehicle (n_z > 0: a swing below 90 deg; a slack or
-/// grounded payload says nothing about the swing). Rates are not set (zero).
-bool load_angles_from_offset(const Vec3& r_N, double min_length, LoadAngles& out);
+/// The load angles of an offset: false (out untouched) unless it is finite, between
+/// `min_length` and `max_length` [m] long (a taut cable of the configured length, give or
+/// take) and below the vehicle (n_z > 0: a swing below 90 deg; a slack or grounded payload
+/// says nothing about the swing). Rates are not set (zero).
+bool load_angles_from_offset(const Vec3& r_N, double min_length, double max_length,
+                             LoadAngles& out);
 
 }  // namespace slung::flight
