@@ -200,18 +200,19 @@ class Conventions(unittest.TestCase):
         self.assertEqual(report["on_stop"]["sent"], "nothing")
 
     def test_it_takes_off_in_sitl_then_flies_from_where_it_climbed_to(self):
-        # disarmed on the ground in another mode: DO_SET_MODE, arm, take off 4 m, settle
-        # (at 10x the flight clock: the 10 s settle is 1 s), then the mission from there
-        # (--speedup runs the vehicle's time 10x: the 1 m/s climb here is wall time, so the
-        # climb takes 4 s, the rest about 1.5 s)
+        # disarmed on the ground in another mode: DO_SET_MODE, arm, take off 4 m, settle, then
+        # the mission from there
+        # (--speedup runs the vehicle's time 5x: the settle's 10 s are 2 s of wall time, about
+        # 100 echoes at this vehicle's 50 Hz, twice the 50 fly needs to trust the measurement;
+        # the 1 m/s climb here is wall time, 4 s)
         sitl = {**GOOD, "SIM_SPEEDUP": 1}
         rc, report, _, peer, text = self.fly({"p": (1.0, 1.0, 0.0), "mode": 0, "armed": False, "throttle": 0.47},
-                                             "--sitl-takeoff", "4", "--start-here", "--speedup", "10", "--duration",
+                                             "--sitl-takeoff", "4", "--start-here", "--speedup", "5", "--duration",
                                              "10", params=sitl, seconds=30)
         self.assertEqual(rc, 0, text)
         self.assertAlmostEqual(report["takeoff"]["ground_z_m"], 0.0, places=3)
         # the hover thrust flown is the throttle measured in the settle, not MOT_THST_HOVER
-        self.assertGreater(report["takeoff"]["throttle_echoes"], 50)
+        self.assertGreaterEqual(report["takeoff"]["throttle_echoes"], 50)
         self.assertAlmostEqual(report["takeoff"]["hover_throttle_measured"], 0.47, places=5)
         self.assertAlmostEqual(report["takeoff"]["hover_thrust_flown"], 0.47, places=5)
         self.assertAlmostEqual(report["start"]["position_m"][2], -4.0, places=3)
