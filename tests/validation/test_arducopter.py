@@ -385,9 +385,20 @@ class Flights(SitlTest):
         """the issue's targets: completed with no safety stop; tracking within 2x slung run's
         mean error with the attitude-loop plant; the oscillation about the mean cut >= 60 %"""
         step = os.path.join(ROOT, "scenarios", "step.yaml")
-        res = {m: self.flight("step_" + m, "slung", step, m, "--set", "estimator.type=imu")
+        res = {m: self.flight("step_" + m, "slung", step, m, "--set", "estimator.type=imu", after=8.0)
                for m in ("zv+df+sigmoid", "none")}
         inproc = self.in_process(step, "estimator.type=imu", "damping.mode=zv+df+sigmoid")
+        # after fly's hold: ArduCopter stays in GUIDED and holds where fly left it
+        for m, r in res.items():
+            held = r["fly"]["on_stop"]["position_m"]
+            t_end = r["gcs"].heartbeats[-1][0] - 8.0
+            after = [f for t, f in r["gcs"].local if t > t_end + 1.0]
+            modes = {f[0] for t, f in r["gcs"].heartbeats if t > t_end + 1.0}
+            drift = max(math.dist(f[1:4], held) for f in after)
+            print("%s: after the hold, ArduCopter in mode %s, at most %.2f m from it over %d samples"
+                  % (m, modes, drift, len(after)))
+            self.assertEqual(modes, {4})
+            self.assertLess(drift, 1.0)
         print()
         osc = {m: self.report("slung physics, step, " + m, r, 30.0, 60.0)[0] for m, r in res.items()}
         print("slung run (attitude loop): tracking mean %.4f m; ratio %.2f; oscillation cut %.1f %%"
