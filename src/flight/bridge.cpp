@@ -532,13 +532,7 @@ class AutopilotLink final : public LoopIo {
   void request_streams(double rate_hz, bool imu) {
     if (!have_heartbeat_) return;
     auto ask = [&](std::uint32_t msgid) {
-      mv::CommandLong c;
-      c.command = 511;
-      c.param[0] = static_cast<float>(msgid);
-      c.param[1] = static_cast<float>(1e6 / rate_hz);  // the interval [us]
-      c.target_system = vehicle_sysid_;
-      c.target_component = vehicle_compid_;
-      send_msg(udp_, c, seq_, kSysid, kCompid);
+      message_interval(msgid, rate_hz);
       ++stream_requests_;
     };
     if (times_.state < -1e8) ask(mv::LocalPositionNed::kId);
@@ -599,14 +593,10 @@ class AutopilotLink final : public LoopIo {
       }
   }
   // the vehicle's own throttle (ATTITUDE_TARGET's thrust), averaged from the last reset
-  void ask_throttle_echo(double rate_hz) {
-    mv::CommandLong c;
-    c.command = 511;
-    c.param[0] = static_cast<float>(mv::AttitudeTarget::kId);
-    c.param[1] = static_cast<float>(1e6 / rate_hz);
-    c.target_system = vehicle_sysid_;
-    c.target_component = vehicle_compid_;
-    send_msg(udp_, c, seq_, kSysid, kCompid);
+  void ask_throttle_echo(double rate_hz) { message_interval(mv::AttitudeTarget::kId, rate_hz); }
+  // MAV_CMD_SET_MESSAGE_INTERVAL (511): the message at rate_hz (the interval in us)
+  void message_interval(std::uint32_t msgid, double rate_hz) {
+    command(511, {static_cast<float>(msgid), static_cast<float>(1e6 / rate_hz), 0, 0, 0, 0, 0});
   }
   void reset_throttle_echo() { echo_sum_ = 0.0, echo_n_ = 0; }
   std::size_t throttle_echoes() const { return echo_n_; }
