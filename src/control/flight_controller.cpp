@@ -23,6 +23,20 @@ std::unique_ptr<Controller> make_controller(const FlightControllerConfig& c) {
   return std::make_unique<BacksteppingLaw>(c.model, c.gains);
 }
 
+namespace {
+// what the damping generator starts with: the configured damping, or mode none while
+// estimator.identify_first holds it
+bool holds_damping(const FlightControllerConfig& c) {
+  return c.estimator.identify_first > 0.0 && c.estimator.source != LoadAngleSource::kEncoders &&
+         c.estimator.filter.identify && c.estimator.retune_damping;
+}
+SwingDampingParams held_damping(const FlightControllerConfig& c) {
+  SwingDampingParams p = c.damping;
+  if (holds_damping(c)) p.mode = DampingMode{};
+  return p;
+}
+}  // namespace
+
 FlightController::FlightController(const FlightControllerConfig& config)
     : FlightController(config, make_controller(config)) {}
 
@@ -32,7 +46,8 @@ FlightController::FlightController(const FlightControllerConfig& config,
       reference_(config_.reference),
       route_(config_.route),
       controller_(controller ? std::move(controller) : make_controller(config_)),
-      damping_(config_.damping, config_.control_period) {
+      damping_(held_damping(config_), config_.control_period),
+      held_mode_(config_.damping.mode) {
   if (config_.estimator.source != LoadAngleSource::kEncoders) {
     SwingEstimatorParams loop = config_.estimator.filter;
     // the loop's filter reads body x and y only: body z against the commanded thrust is off
@@ -58,6 +73,9 @@ void FlightController::reset() {
   route_.reset();
   retunes_ = 0;
   identify_time_ = 0.0;
+  held_mode_ = config_.damping.mode;
+  damping_held_ = holds_damping(config_);  // the generator's reset() started it in mode none
+  flight_time_ = 0.0;
   previous_thrust_N_ = 0.0;
   mass_followed_ = false;
   mass_target_ = config_.model.load.mass;
@@ -75,6 +93,7 @@ const FlightCommand& FlightController::update(double t, const Measurement& measu
   const double dt = config_.control_period;
   FlightCommand& c = command_;
   Measurement m = measured;
+  flight_time_ += dt;
   estimate_load(m);
   ControllerInput in;
   in.t = t;
@@ -189,8 +208,11 @@ void FlightController::estimate_load(Measurement& m) {
     // the cable once trusted and different from the one flown on: the damping retunes to
     // it, and only if it did (or is not to) the loop's filter believes it, so that the two
     // never disagree
-    if (e.length_sigma < ec.retune_sigma * e.length &&
-        std::abs(e.length - est.length()) > ec.retune_threshold * est.length()) {
+    if (damping_held_ &&
+        (identify_time_ >= ec.identify_first || flight_time_ >= ec.identify_first_max)) {
+      end_damping_hold(e, mass);
+    } else if (e.length_sigma < ec.retune_sigma * e.length &&
+               std::abs(e.length - est.length()) > ec.retune_threshold * est.length()) {
       const bool retuned = ec.retune_damping && damping_.retune(e.length, mass);
       if (retuned) ++retunes_;
       if (retuned || !ec.retune_damping) est.set_model(e.length, mass);
@@ -200,6 +222,32 @@ void FlightController::estimate_load(Measurement& m) {
   }
   e.tuning_length = damping_.params().tuning_length;
   e.retunes = retunes_;
+  e.damping_held = damping_held_;
+}
+
+void FlightController::set_damping_mode(const DampingMode& mode) {
+  if (damping_held_)
+    held_mode_ = mode;
+  else
+    damping_.set_mode(mode);
+}
+
+void FlightController::end_damping_hold(LoadEstimate& e, double mass) {
+  const LoadEstimatorConfig& ec = config_.estimator;
+  SwingEstimator& est = *estimator_;
+  // the hold's length of identification is the trust: the identified cable is taken if it
+  // is known to within identify_first_sigma (not the tighter retune_sigma, which a gusty
+  // swing may never reach) and differs from the one flown on by more than retune_threshold
+  if (e.length_sigma < ec.identify_first_sigma * e.length &&
+      std::abs(e.length - est.length()) > ec.retune_threshold * est.length() &&
+      damping_.retune(e.length, mass)) {
+    ++retunes_;
+    est.set_model(e.length, mass);
+  } else if (mass_followed_ && std::abs(mass - est.load_mass()) > 1e-6 * mass) {
+    est.set_model(est.length(), mass);
+  }
+  damping_.set_mode(held_mode_);  // blended in over damping.switch_time
+  damping_held_ = false;
 }
 
 }  // namespace slung

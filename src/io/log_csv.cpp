@@ -146,6 +146,10 @@ const std::vector<Column>& columns() {
         "seconds of swing the cable and the payload were identified from so far (the "
         "identifier's swing above estimator.identify_amplitude)",
         [](const StepRecord& r) { return r.estimate.identify_time; });
+    add("damping_held", "-",
+        "1 while estimator.identify_first holds the damping off to identify the cable, 0 "
+        "otherwise",
+        [](const StepRecord& r) { return r.estimate.damping_held ? 1.0 : 0.0; });
     add("damping_L_m", "m",
         "cable length the input shaper and the delayed feedback are tuned for now (retuned to "
         "est_L_m with estimator.retune_damping)",

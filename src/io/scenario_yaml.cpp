@@ -1029,6 +1029,20 @@ void sensor_fields(std::vector<Field>& v) {
              "Swing estimator: the identifier's random walk of the disturbance on the UAV (slower "
              "than estimator.bias_walk, so that the wind cannot take up the swing's pull)",
              [](Spec& s) -> double& { return s.s.sensors.estimator.identify_bias_walk; }));
+  v.push_back(scalar("estimator.identify_first", "s", non_negative(),
+                     "Swing estimator: hold the damping off until the cable has been identified "
+                     "from this many seconds of swing, then retune it and blend it in (0: off; "
+                     "needs estimator.identify)",
+                     [](Spec& s) -> double& { return s.s.sensors.estimator.identify_first; }));
+  v.push_back(scalar("estimator.identify_first_max", "s", positive(),
+                     "Swing estimator: the longest flight time estimator.identify_first holds "
+                     "the damping off",
+                     [](Spec& s) -> double& { return s.s.sensors.estimator.identify_first_max; }));
+  v.push_back(
+      scalar("estimator.identify_first_sigma", "-", Range{0.0, 1.0, true, false},
+             "Swing estimator: at the end of estimator.identify_first the identified "
+             "cable is taken only when its 1-sigma is under this fraction of it",
+             [](Spec& s) -> double& { return s.s.sensors.estimator.identify_first_sigma; }));
   v.push_back(
       scalar("estimator.parameter_walk", "1/sqrt(s)", non_negative(),
              "Swing estimator: random walk of the identified L and m_L, a fraction of "
@@ -1275,6 +1289,12 @@ void check_cross_fields(Spec& spec) {
     fail("estimator.type = " + std::string(to_string(s.sensors.estimator.source)) +
          " needs the IMU: set sensors.imu.enabled = true (or sensors.enabled = false for the "
          "true specific force)");
+  if (s.sensors.estimator.identify_first > 0.0 &&
+      !(s.sensors.estimator.source != LoadAngleSource::kEncoders &&
+        s.sensors.estimator.filter.identify && s.sensors.estimator.retune_damping))
+    fail("estimator.identify_first = " + num_text(s.sensors.estimator.identify_first) +
+         " holds the damping until the cable is identified: it needs estimator.type = imu or "
+         "imu+encoders, estimator.identify = true and estimator.retune_damping = true");
   const EncoderParams& enc = s.sensors.encoders;
   if (enc.dropout_start >= 0.0 && !(enc.dropout_end > enc.dropout_start))
     fail("sensors.encoders.dropout_end = " + num_text(enc.dropout_end) +

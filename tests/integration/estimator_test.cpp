@@ -368,6 +368,110 @@ TEST(SwingEstimator, InGustsTheLoopIsLeftAlone) {
   }
 }
 
+// estimator.identify_first (scenarios/identify_flight.yaml): the first leg of step_flight
+// there and back is flown with the damping held off, so that its swing carries the cable's
+// frequency; after 20 s of identification the damping retunes to the identified cable and
+// blends in for the leg back. From the four 20 % wrong guesses:
+// - the hold ends once 20 s are identified (measured at 20.0-22.0 s), with one retune, to a
+//   cable within 5 % (measured 4.12-4.32 m);
+// - in calm air with the true specific force (the filter's model holds), the leg back's
+//   oscillation about the mean is within 1.2x of the damping tuned for the true cable, and
+//   below that of the damping left on the wrong cable (measured 0.030-0.039 deg against
+//   0.039 true and 0.060-0.324 wrong);
+// - in gusts the leg back's oscillation is within 1.2x of the true cable's (measured
+//   0.637-0.718 deg against 0.651; left on the wrong cable 0.611-0.732: in gusts the 20 %
+//   error itself costs nothing measurable, docs/estimation.md).
+struct Handed {
+  RunMetrics metrics;
+  double held_until = -1.0;  ///< the last step the damping was held [s]
+  std::size_t retunes = 0;
+  double tuning = 0.0;  ///< the cable the damping is tuned for at the end [m]
+  /// the largest swing from vertical on the leg there and on the leg back [deg]
+  double peak_there_deg = 0.0, peak_back_deg = 0.0;
+};
+
+Handed hand_over(const std::vector<std::string>& sets) {
+  const Scenario s =
+      io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/identify_flight.yaml", sets);
+  Handed h;
+  h.metrics = run(resolve(s), [&](const StepRecord& r) {
+    if (r.estimate.damping_held) h.held_until = r.t;
+    h.retunes = r.estimate.retunes;
+    h.tuning = r.estimate.tuning_length;
+    const double swing = std::acos(std::cos(r.load.phi) * std::cos(r.load.theta)) * kRadToDeg;
+    double& peak = r.waypoint_index == 0 ? h.peak_there_deg : h.peak_back_deg;
+    peak = std::max(peak, swing);
+  });
+  return h;
+}
+
+TEST(SwingEstimator, IdentifyFirstHoldsTheDampingThenFliesItRetuned) {
+  for (const bool calm : {true, false}) {
+    std::vector<std::string> base;
+    if (calm) base = {"wind.turbulence.w20=0", "sensors.enabled=false"};
+    std::vector<std::string> truth = base;
+    truth.insert(truth.end(), {"estimator.identify_first=0", "controller.model.load_length=4.2",
+                               "controller.model.load_mass=0.25"});
+    const Handed tuned = hand_over(truth);
+    EXPECT_LT(tuned.held_until, 0.0);  // identify_first 0: never held
+    for (const char* length : {"3.36", "5.04"}) {
+      for (const char* mass : {"0.2", "0.3"}) {
+        std::vector<std::string> sets = base;
+        sets.push_back(std::string("controller.model.load_length=") + length);
+        sets.push_back(std::string("controller.model.load_mass=") + mass);
+        const Handed h = hand_over(sets);
+        sets.push_back("estimator.identify_first=0");
+        const Handed wrong = hand_over(sets);
+        std::printf(
+            "%s, believed %s m, %s kg: held until %.2f s, %zu retunes, to %.3f m; the leg back's "
+            "oscillation %.3f deg (the true cable's damping %.3f, the wrong one's %.3f); peak "
+            "swing there %.2f deg, back %.2f deg (the wrong one's %.2f, %.2f); estimate error "
+            "%.2f deg RMS (the wrong one's %.2f)\n",
+            calm ? "calm" : "gusts", length, mass, h.held_until, h.retunes, h.tuning,
+            h.metrics.oscillation_rms_deg, tuned.metrics.oscillation_rms_deg,
+            wrong.metrics.oscillation_rms_deg, h.peak_there_deg, h.peak_back_deg,
+            wrong.peak_there_deg, wrong.peak_back_deg, h.metrics.estimate_error_rms_deg,
+            wrong.metrics.estimate_error_rms_deg);
+        EXPECT_EQ(h.metrics.status, RunStatus::kCompleted) << length << " " << mass;
+        EXPECT_GT(h.held_until, 19.9) << length << " " << mass;  // 20 s of swing at the least
+        EXPECT_LT(h.held_until, 25.0) << length << " " << mass;
+        EXPECT_EQ(h.retunes, 1u) << length << " " << mass;
+        EXPECT_NEAR(h.tuning, 4.2, 0.05 * 4.2) << length << " " << mass;
+        EXPECT_LE(h.metrics.oscillation_rms_deg, 1.2 * tuned.metrics.oscillation_rms_deg)
+            << length << " " << mass;
+        if (calm) {
+          EXPECT_LT(h.metrics.oscillation_rms_deg, wrong.metrics.oscillation_rms_deg)
+              << length << " " << mass;
+        }
+      }
+    }
+  }
+}
+
+// A swing that never reaches the identifier's gate (a hover in still air) holds the damping
+// no longer than estimator.identify_first_max, and then hands over on the configured tuning
+// (the identified cable is not known to identify_first_sigma).
+TEST(SwingEstimator, IdentifyFirstHandsOverAtItsTimeLimit) {
+  const Handed h =
+      hand_over({"wind.turbulence.w20=0", "sensors.enabled=false", "mission.waypoints=[[0,0,-10]]",
+                 "simulation.duration=30", "estimator.identify_first_max=8"});
+  EXPECT_NEAR(h.held_until, 8.0, 0.05);
+  EXPECT_EQ(h.retunes, 0u);
+  EXPECT_DOUBLE_EQ(h.tuning, 3.36);
+}
+
+TEST(SwingEstimator, IdentifyFirstNeedsTheIdentifier) {
+  try {
+    (void)io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/identify_flight.yaml",
+                            {"estimator.identify=false"});
+    FAIL() << "accepted estimator.identify_first without estimator.identify";
+  } catch (const io::ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("estimator.identify_first = 20.0 holds the damping"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace slung
 

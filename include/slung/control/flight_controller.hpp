@@ -56,6 +56,9 @@ struct LoadEstimate {
   bool identifying = false;      ///< the estimator corrected L and m_L in this step
   double identify_time = 0.0;    ///< seconds of swing L was identified from so far [s]
   std::size_t retunes = 0;       ///< damping retunes so far
+  /// estimator.identify_first: the damping is held off (mode none) while the cable is
+  /// identified
+  bool damping_held = false;
 };
 
 /// One control step's output: the reference and damping it used, the force and the
@@ -96,13 +99,17 @@ class FlightController {
   const Controller& controller() const { return *controller_; }
   /// The swing estimator (estimator.type imu or imu+encoders), or null.
   const SwingEstimator* estimator() const { return estimator_ ? &*estimator_ : nullptr; }
-  /// Change the swing-damping mode in flight (blended over damping.switch_time).
-  void set_damping_mode(const DampingMode& mode) { damping_.set_mode(mode); }
+  /// Change the swing-damping mode in flight (blended over damping.switch_time). While
+  /// estimator.identify_first holds the damping off, the mode it hands over to.
+  void set_damping_mode(const DampingMode& mode);
 
  private:
   // the load angles the step uses: the measurement's, or the swing estimator's (which then
   // replace them in m); fills command_.estimate and retunes the damping
   void estimate_load(Measurement& m);
+  // estimator.identify_first: once the cable has been identified for long enough (or the
+  // hold's time is up), retune the damping to it and blend the configured mode in
+  void end_damping_hold(LoadEstimate& e, double mass);
 
   FlightControllerConfig config_;
   ReferenceModel reference_;
@@ -120,6 +127,10 @@ class FlightController {
   double identify_time_ = 0.0;  // seconds the identifier corrected L and m_L
   bool mass_followed_ = false;  // the identified mass was trusted once: followed since
   double mass_target_ = 0.0;
+  // estimator.identify_first: the damping flies mode none until the hand-over, then this one
+  DampingMode held_mode_;
+  bool damping_held_ = false;
+  double flight_time_ = 0.0;  // since reset() [s]
   FlightCommand command_;
 };
 

@@ -104,6 +104,18 @@ struct LoadEstimatorConfig {
   /// the identifier's random walk of b [m/s^2/sqrt(s)]: slower than the loop's filter's, so
   /// that the wind's force cannot take up part of the swing's pull (which biased L in gusts)
   double identify_bias_walk = 0.1;
+  /// Identify first: the damping is held off (mode none, whatever damping.mode says) until
+  /// the identifier has this many seconds of swing [s], so that the swing lasts long enough
+  /// to carry the cable's frequency (with the damping on it does not: docs/estimation.md);
+  /// then the damping retunes to the identified cable and payload and blends in over
+  /// damping.switch_time. 0: off (the damping flies from the start).
+  double identify_first = 0.0;
+  /// ... but never held longer than this flight time [s]: a swing that never reaches the
+  /// identifier's gate (a hover in still air) engages the damping on what it has then
+  double identify_first_max = 60.0;
+  /// ... and the identified cable is taken at the hand-over only when its 1-sigma is under
+  /// this fraction of it [-] (else the damping keeps its configured tuning)
+  double identify_first_sigma = 0.1;
 };
 
 /// The vertical channel of an INS: the accelerometer's bias along the vertical from the
