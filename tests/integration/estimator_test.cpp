@@ -373,7 +373,7 @@ TEST(SwingEstimator, InGustsTheLoopIsLeftAlone) {
 // frequency; after 20 s of identification the damping retunes to the identified cable and
 // blends in for the leg back. From the four 20 % wrong guesses:
 // - the hold ends once 20 s are identified (measured at 20.0-22.0 s), with one retune, to a
-//   cable within 5 % (measured 4.12-4.32 m);
+//   cable within 5 % (measured 4.12-4.32 m) and the payload within 10 % (0.250-0.258 kg);
 // - in calm air with the true specific force (the filter's model holds), the leg back's
 //   oscillation about the mean is within 1.2x of the damping tuned for the true cable, and
 //   below that of the damping left on the wrong cable (measured 0.030-0.039 deg against
@@ -385,7 +385,8 @@ struct Handed {
   RunMetrics metrics;
   double held_until = -1.0;  ///< the last step the damping was held [s]
   std::size_t retunes = 0;
-  double tuning = 0.0;  ///< the cable the damping is tuned for at the end [m]
+  double tuning = 0.0;             ///< the cable the damping is tuned for at the end [m]
+  double mass_at_hand_over = 0.0;  ///< the payload the estimator holds as the hold ends [kg]
   /// the largest swing from vertical on the leg there and on the leg back [deg]
   double peak_there_deg = 0.0, peak_back_deg = 0.0;
 };
@@ -395,7 +396,10 @@ Handed hand_over(const std::vector<std::string>& sets) {
       io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/identify_flight.yaml", sets);
   Handed h;
   h.metrics = run(resolve(s), [&](const StepRecord& r) {
-    if (r.estimate.damping_held) h.held_until = r.t;
+    if (r.estimate.damping_held) {
+      h.held_until = r.t;
+      h.mass_at_hand_over = r.estimate.load_mass;
+    }
     h.retunes = r.estimate.retunes;
     h.tuning = r.estimate.tuning_length;
     const double swing = std::acos(std::cos(r.load.phi) * std::cos(r.load.theta)) * kRadToDeg;
@@ -423,12 +427,13 @@ TEST(SwingEstimator, IdentifyFirstHoldsTheDampingThenFliesItRetuned) {
         sets.push_back("estimator.identify_first=0");
         const Handed wrong = hand_over(sets);
         std::printf(
-            "%s, believed %s m, %s kg: held until %.2f s, %zu retunes, to %.3f m; the leg back's "
+            "%s, believed %s m, %s kg: held until %.2f s (m_L %.4f kg), %zu retunes, to %.3f m; "
+            "the leg back's "
             "oscillation %.3f deg (the true cable's damping %.3f, the wrong one's %.3f); peak "
             "swing there %.2f deg, back %.2f deg (the wrong one's %.2f, %.2f); estimate error "
             "%.2f deg RMS (the wrong one's %.2f)\n",
-            calm ? "calm" : "gusts", length, mass, h.held_until, h.retunes, h.tuning,
-            h.metrics.oscillation_rms_deg, tuned.metrics.oscillation_rms_deg,
+            calm ? "calm" : "gusts", length, mass, h.held_until, h.mass_at_hand_over, h.retunes,
+            h.tuning, h.metrics.oscillation_rms_deg, tuned.metrics.oscillation_rms_deg,
             wrong.metrics.oscillation_rms_deg, h.peak_there_deg, h.peak_back_deg,
             wrong.peak_there_deg, wrong.peak_back_deg, h.metrics.estimate_error_rms_deg,
             wrong.metrics.estimate_error_rms_deg);
@@ -437,6 +442,7 @@ TEST(SwingEstimator, IdentifyFirstHoldsTheDampingThenFliesItRetuned) {
         EXPECT_LT(h.held_until, 25.0) << length << " " << mass;
         EXPECT_EQ(h.retunes, 1u) << length << " " << mass;
         EXPECT_NEAR(h.tuning, 4.2, 0.05 * 4.2) << length << " " << mass;
+        EXPECT_NEAR(h.mass_at_hand_over, 0.25, 0.1 * 0.25) << length << " " << mass;
         EXPECT_LE(h.metrics.oscillation_rms_deg, 1.2 * tuned.metrics.oscillation_rms_deg)
             << length << " " << mass;
         if (calm) {
