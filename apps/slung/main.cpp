@@ -46,7 +46,8 @@ constexpr const char* kRunFooter =
                 (|w - w_hat| at the end), wall_time_s, realtime_factor, ... (`slung metrics`),
                 and the run status: completed, diverged (a non-finite state or command, or
                 the vehicle 1 km off its reference: the run stops there), faulted (control
-                steps with a fault status), with status_reason and status_time_s.
+                steps with a fault status), unstable (the swing grew after the arrival:
+                analysis.growth_factor), with status_reason and status_time_s.
   log.mat       with --format mat or both: the same log as a MATLAB v5 file, one double
                 column vector per log column (load('log.mat'); plot(t_s, p_n_m)).
   log.mcap      with --format mcap (e.g. --format csv,mcap): the log as MCAP for Foxglove
@@ -63,7 +64,8 @@ All fields with units, ranges and defaults: `slung fields` and docs/scenarios.md
 
 Exit status: 0 when every run completed; 5 when a run diverged (a non-finite state or
 command, or beyond analysis.max_tracking_error / max_swing_deg / max_wind_estimate: it stops
-there) or faulted (control steps with a fault status): its outputs are written, its status
+there), faulted (control steps with a fault status) or was unstable (its swing grew after
+the arrival, analysis.growth_factor): its outputs are written, its status
 and reason are in summary.json and the table, and its metrics are shown as - / null; 2 on bad input (unknown key, wrong type, value out of range,
 unreadable file, output directory not writable), with a one-line message naming the
 field, the value and the allowed range, and no output written.)";
@@ -75,7 +77,7 @@ void warn(const std::string& text) {
   if (!text.empty()) std::fprintf(stderr, "slung: warning: %s\n", text.c_str());
 }
 
-// exit status of run/compare when a run diverged or faulted (its outputs are written)
+// exit status of run/compare when a run diverged, faulted or was unstable (outputs written)
 constexpr int kExitRunFailed = 5;
 
 int cmd_run(const std::vector<std::string>& files, const std::vector<std::string>& sets,
@@ -148,7 +150,7 @@ prints the benchmark table instead:
   osc_rms     RMS of the load angles about their mean in the residual window [deg]
   tilt_rms    RMS tilt of the attitude set-point [deg]; thr_dev_% RMS thrust deviation
               from hover [%]; sat_s time at the tilt or thrust limit [s]
-Exit status: 0 when every mode's run completed, 5 when one diverged or faulted (see
+Exit status: 0 when every mode's run completed, 5 when one diverged, faulted or was unstable (see
 `slung run --help`), 2 on bad input.)";
 
 // the mode list and grammar, from the library's one definition

@@ -154,7 +154,7 @@ class Result:
 
     @property
     def status(self) -> str:
-        """completed, diverged, faulted or stopped."""
+        """completed, diverged, faulted, stopped or unstable."""
         return self.metrics["status"]
 
     @property

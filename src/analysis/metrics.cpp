@@ -19,6 +19,8 @@ const char* to_string(RunStatus status) {
       return "faulted";
     case RunStatus::kStopped:
       return "stopped";
+    case RunStatus::kUnstable:
+      return "unstable";
   }
   return "unknown";
 }
@@ -86,6 +88,16 @@ constexpr MetricInfo kMetrics[] = {
                  true),
     SLUNG_METRIC(estimate_error_max_deg, "est_max", "deg",
                  "the swing estimator's largest load-angle error after the first 5 s", true),
+    // the growth is shown for any run: it is why a run is unstable
+    MetricInfo{"swing_growth_rate_1ps", "growth_1ps", "1/s",
+               "growth rate of the swing's RMS over windows of two swing periods after the "
+               "arrival, from the smallest window on (analysis.growth_factor)",
+               [](const RunMetrics& m) { return m.swing_growth_rate_1ps; },
+               [](RunMetrics& m, double v) { m.swing_growth_rate_1ps = v; }, true, false},
+    MetricInfo{"swing_growth_factor", "growth_x", "-",
+               "the growth that rate gives over its windows' span",
+               [](const RunMetrics& m) { return m.swing_growth_factor; },
+               [](RunMetrics& m, double v) { m.swing_growth_factor = v; }, true, false},
     MetricInfo{"controller_faults", "faults", "-", "control steps with a fault status",
                [](const RunMetrics& m) { return static_cast<double>(m.controller_faults); },
                [](RunMetrics& m, double v) {
@@ -142,7 +154,16 @@ MetricsAccumulator::MetricsAccumulator(const AnalysisConfig& a)
       length_(a.cable_length),
       hover_force_(a.hover_force > 0.0 ? a.hover_force : 1.0),
       window_dt_(a.control_period),
-      gravity_(a.gravity > 0.0 ? a.gravity : 9.81) {}
+      gravity_(a.gravity > 0.0 ? a.gravity : 9.81) {
+  growth_length_ = 2.0 * 2.0 * std::numbers::pi / std::sqrt(gravity_ / std::max(length_, 1e-6));
+}
+
+double MetricsAccumulator::GrowthWindow::rms() const {
+  if (!(n > 0.0)) return 0.0;
+  const double vp = std::max(0.0, phi2 / n - (phi / n) * (phi / n));
+  const double vt = std::max(0.0, theta2 / n - (theta / n) * (theta / n));
+  return std::sqrt(vp + vt);
+}
 
 namespace {
 
@@ -216,6 +237,33 @@ void MetricsAccumulator::add(const StepRecord& rec) {
         pending_.setZero();
         pending_n_ = 0;
       }
+    }
+  }
+
+  // the swing's growth after the arrival, window by window
+  if (arrival_nominal_t_ >= 0.0) {
+    if (growth_start_ < 0.0) growth_start_ = t;
+    const LoadAngles a = load_angles(rec.plant);
+    GrowthWindow& w = growth_open_;
+    w.n += 1.0;
+    w.phi += a.phi;
+    w.phi2 += a.phi * a.phi;
+    w.theta += a.theta;
+    w.theta2 += a.theta * a.theta;
+    if (t - growth_start_ >= growth_length_ - 1e-9) {
+      w.t_mid = growth_start_ + 0.5 * (t - growth_start_);
+      if (growth_n_ == kGrowthWindows) {
+        for (std::size_t i = 0; i < kGrowthWindows / 2; ++i) {
+          const GrowthWindow &x = growth_[2 * i], &y = growth_[2 * i + 1];
+          growth_[i] = {0.5 * (x.t_mid + y.t_mid), x.n + y.n,         x.phi + y.phi,
+                        x.phi2 + y.phi2,           x.theta + y.theta, x.theta2 + y.theta2};
+        }
+        growth_n_ = kGrowthWindows / 2;
+        growth_length_ *= 2.0;
+      }
+      growth_[growth_n_++] = w;
+      w = GrowthWindow{};
+      growth_start_ = t + window_dt_;  // the next record opens the next window
     }
   }
 
@@ -366,7 +414,57 @@ RunMetrics MetricsAccumulator::finish() const {
   if (arrival_nominal_t_ >= 0.0) m.arrival_time_nominal_s = arrival_nominal_t_;
   if (arrival_reference_t_ >= 0.0) m.arrival_time_reference_s = arrival_reference_t_;
   m.arrival_lag_s = m.arrival_time_reference_s - m.arrival_time_nominal_s;
+  growth(m);
   return m;
+}
+
+void MetricsAccumulator::growth(RunMetrics& m) const {
+  const std::size_t n = growth_n_;
+  if (n < 3) return;
+  // least squares of ln(rms) on t over the windows [i, j]: rate, growth over the span, R^2
+  struct Fit {
+    double rate = 0.0, factor = 1.0, r2 = 0.0;
+    bool ok = false;
+  };
+  auto fit = [&](std::size_t i, std::size_t j) {
+    Fit f;
+    double st = 0.0, sy = 0.0, stt = 0.0, sty = 0.0, syy = 0.0;
+    const double k = static_cast<double>(j - i + 1);
+    for (std::size_t q = i; q <= j; ++q) {
+      const double x = growth_[q].t_mid - growth_[i].t_mid;
+      const double y = std::log(std::max(growth_[q].rms(), 1e-12));
+      st += x;
+      sy += y;
+      stt += x * x;
+      sty += x * y;
+      syy += y * y;
+    }
+    const double vx = stt - st * st / k, vy = syy - sy * sy / k, cxy = sty - st * sy / k;
+    if (!(vx > 0.0) || !std::isfinite(cxy)) return f;
+    f.rate = cxy / vx;
+    f.factor = std::exp(f.rate * (growth_[j].t_mid - growth_[i].t_mid));
+    f.r2 = vy > 0.0 ? cxy * cxy / (vx * vy) : 0.0;
+    f.ok = true;
+    return f;
+  };
+  // the growth: from the smallest window to the first after it within 90 % of the largest
+  // after it (so that a swing growing into a limit cycle is read over its growth)
+  std::size_t lo = 0;
+  for (std::size_t i = 1; i < n; ++i)
+    if (growth_[i].rms() < growth_[lo].rms()) lo = i;
+  double peak = 0.0;
+  for (std::size_t i = lo; i < n; ++i) peak = std::max(peak, growth_[i].rms());
+  std::size_t hi = lo;
+  while (hi < n - 1 && growth_[hi].rms() < 0.9 * peak) ++hi;
+  const std::size_t windows = hi - lo + 1;
+  // a segment too short to fit: the trend over every window after the arrival
+  const Fit f = windows >= 3 ? fit(lo, hi) : fit(0, n - 1);
+  if (!f.ok) return;
+  m.swing_growth_rate_1ps = f.rate;
+  m.swing_growth_factor = f.factor;
+  m.swing_growing = windows >= 6 && f.rate > 0.0 && f.factor >= analysis_.growth_factor &&
+                    f.r2 >= 0.85 && growth_[hi].rms() * kRadToDeg >= analysis_.growth_floor_deg;
+  if (m.swing_growing) m.swing_growing_at_s = growth_[hi].t_mid + 0.5 * growth_length_;
 }
 
 }  // namespace slung

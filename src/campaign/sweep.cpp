@@ -261,7 +261,7 @@ RunRow execute_run(const SweepPlan& plan, std::size_t index) {
     row.tuning_length = config.controller.damping.tuning_length;
     row.metrics = run(config);
     row.status = to_string(row.metrics.status);
-    if (row.metrics.status == RunStatus::kDiverged)
+    if (row.metrics.status == RunStatus::kDiverged || row.metrics.status == RunStatus::kUnstable)
       row.reason = std::string(row.metrics.status_reason) +
                    " at t = " + number(row.metrics.status_time_s) + " s";
     else if (row.metrics.status == RunStatus::kFaulted)

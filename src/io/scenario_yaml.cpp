@@ -1081,6 +1081,14 @@ void analysis_fields(std::vector<Field>& v) {
       "analysis.max_wind_estimate", "N", positive(),
       "A run whose |w_hat| exceeds this has diverged: a runaway estimate (auto = 10 (m_c + m_L) g)",
       [](Spec& s) -> std::optional<double>& { return s.s.analysis.max_wind_estimate; }));
+  v.push_back(scalar("analysis.growth_factor", "-", Range{1.0, kInf, true, true, true},
+                     "A completed run whose swing grows after the arrival by this factor or more "
+                     "(RMS over windows of two swing periods, fitted from the smallest on) is "
+                     "unstable (inf: never)",
+                     [](Spec& s) -> double& { return s.s.analysis.growth_factor; }));
+  v.push_back(scalar("analysis.growth_floor_deg", "deg", non_negative(),
+                     "... and whose last window's swing RMS about its mean is at least this",
+                     [](Spec& s) -> double& { return s.s.analysis.growth_floor_deg; }));
 }
 
 // flight.*: the flight bridge (slung fly / slung sitl)

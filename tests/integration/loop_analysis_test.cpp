@@ -8,8 +8,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 
+#include "slung/analysis/metrics.hpp"
 #include "slung/io/scenario_yaml.hpp"
 #include "slung/sim/simulator.hpp"
 
@@ -130,6 +132,39 @@ TEST(LoopAnalysis, TheIssuesUnstableGainIsUnstableAndSaysByHowMuch) {
   ASSERT_FALSE(a.swing_modes.empty());
   EXPECT_LT(a.swing_modes.front().damping_ratio, 0.0);
   EXPECT_GT(simulated_swing_growth(c), 1.0);
+}
+
+// The run status agrees with the analysis on either side of the boundary (critical G_d
+// 0.416 at tau_d 1.34 s on step_flight): the step flown for 200 s, in gusts (seeds 1-3)
+// and in calm air. At G_d 0.43 (analysis: radius 1.0004, UNSTABLE) the swing grows about
+// 1-2 %/s and every run ends `unstable` (measured: x4.8-10.8 over the growth on seeds 1-3,
+// x8.9 calm); at the paper's 0.325 (gain margin 1.28) and at 0.40 (1.04) every run
+// completes. Near the boundary gusts make the RMS of a window wander (fits of x1.4-4.4 from
+// the smallest window in these stable runs, none steady enough to count: docs/outputs.md).
+TEST(LoopAnalysis, TheRunStatusAgreesWithTheAnalysis) {
+  for (const double gain : {0.325, 0.40, 0.43}) {
+    for (const char* seed : {"", "1", "2", "3"}) {
+      std::vector<std::string> sets = {"damping.mode=zv+df+sigmoid",
+                                       "damping.feedback_gain=" + std::to_string(gain),
+                                       "simulation.duration=200"};
+      if (*seed) {
+        sets.push_back(std::string("wind.turbulence.seed=") + seed);
+        sets.push_back(std::string("sensors.seed=") + seed);
+      } else {
+        sets.push_back("wind.turbulence.w20=0");
+      }
+      const Config c = resolve(
+          io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml", sets));
+      const bool stable = analyze_loop(c, {}, false).stable;
+      const RunMetrics m = run(c);
+      std::printf("G_d %.3f, %s: analysis %s, run %s, growth %.4f 1/s, x%.2f\n", gain,
+                  *seed ? seed : "calm", stable ? "stable" : "UNSTABLE", to_string(m.status),
+                  m.swing_growth_rate_1ps, m.swing_growth_factor);
+      EXPECT_EQ(stable, gain < 0.416) << gain;
+      EXPECT_EQ(m.status, stable ? RunStatus::kCompleted : RunStatus::kUnstable)
+          << gain << " " << seed;
+    }
+  }
 }
 
 TEST(LoopAnalysis, WithoutFeedbackTheSwingIsThePendulumHeldByTheController) {

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -151,30 +152,45 @@ TEST(Scenario, ShippedScenariosLoad) {
 
 TEST(Benchmark, EveryControllerCompletesEveryCaseWithoutAFault) {
   // the cases of docs/benchmarks.md (tools/benchmark.py), each controller in modes none and
-  // zv+df+sigmoid at the tuned values: every run completes, no control step faults
+  // zv+df+sigmoid at the tuned values: no control step faults, and every run completes but
+  // the ones whose swing grows after the arrival (status unstable, docs/outputs.md): the
+  // 3.4 m cable under damping tuned for 4.2 m with the delayed feedback (the paper's law
+  // there is UNSTABLE by analyze too: swing damping ratio -0.028), and ardupilot_slung's
+  // law with the delayed feedback on the second vehicle (it grows into an 81 deg swing)
   const std::string dir = std::string(SLUNG_SOURCE_DIR) + "/scenarios/";
   const std::vector<std::string> tuned = {
       "controller.pid.vel_p_xy=2", "controller.ardupilot_slung.vel_p=0.1",
       "controller.geometric.cable_frequency=4", "controller.lqr.angle_deg=10"};
-  const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
-      {"step.yaml", {}},
-      {"figure8.yaml", {}},
-      {"step_flight.yaml", {}},
-      {"figure8_flight.yaml", {}},
-      {"step_flight.yaml", {"load.length=3.4", "damping.tuning_length=4.2"}},
-      {"step_flight.yaml", {"load.length=5.0", "damping.tuning_length=4.2"}},
-      {"step_flight.yaml", {"load.mass=0.5"}},
-      {"small_quad_flight.yaml", {}}};
-  for (const auto& [file, extra] : cases)
+  struct Case {
+    std::string file;
+    std::vector<std::string> sets;
+    std::vector<std::string> unstable;  // controllers that end unstable in zv+df+sigmoid
+  };
+  const std::vector<Case> cases = {
+      {"step.yaml", {}, {}},
+      {"figure8.yaml", {}, {}},
+      {"step_flight.yaml", {}, {}},
+      {"figure8_flight.yaml", {}, {}},
+      {"step_flight.yaml",
+       {"load.length=3.4", "damping.tuning_length=4.2"},
+       {"backstepping", "pid", "ardupilot_slung"}},
+      {"step_flight.yaml", {"load.length=5.0", "damping.tuning_length=4.2"}, {}},
+      {"step_flight.yaml", {"load.mass=0.5"}, {}},
+      {"small_quad_flight.yaml", {}, {"ardupilot_slung"}}};
+  for (const Case& k : cases)
     for (const char* controller : {"backstepping", "pid", "ardupilot_slung", "geometric", "lqr"})
       for (const char* mode : {"none", "zv+df+sigmoid"}) {
-        std::vector<std::string> sets = extra;
+        std::vector<std::string> sets = k.sets;
         sets.insert(sets.end(), tuned.begin(), tuned.end());
         sets.push_back(std::string("controller.type=") + controller);
         sets.push_back(std::string("damping.mode=") + mode);
-        const RunMetrics m = run(resolve(load_scenario(dir + file, sets)));
-        EXPECT_EQ(m.status, RunStatus::kCompleted) << file << " " << controller << " " << mode;
-        EXPECT_EQ(m.controller_faults, 0u) << file << " " << controller << " " << mode;
+        const RunMetrics m = run(resolve(load_scenario(dir + k.file, sets)));
+        const bool unstable =
+            std::string(mode) == "zv+df+sigmoid" &&
+            std::find(k.unstable.begin(), k.unstable.end(), controller) != k.unstable.end();
+        EXPECT_EQ(m.status, unstable ? RunStatus::kUnstable : RunStatus::kCompleted)
+            << k.file << " " << k.sets.size() << " " << controller << " " << mode;
+        EXPECT_EQ(m.controller_faults, 0u) << k.file << " " << controller << " " << mode;
       }
 }
 

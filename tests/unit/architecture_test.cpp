@@ -173,6 +173,83 @@ TEST(Metrics, SwingAboutItsMeanIsToldFromTheSteadyDeflection) {
   }
 }
 
+// The run status of a loop that is unstable but slow: the swing grows after the arrival
+// without reaching analysis.max_swing_deg. A swing A0 e^(s t) sin(w t) at w = sqrt(g/L) (the
+// windows are two of its periods, 8.2 s at 4.2 m): the fitted rate is s (to 2 %: the fit
+// reads the windows' RMS, exactly proportional to e^(s t) but for the growth within a
+// window), and the run is unstable exactly when it grows by analysis.growth_factor over six
+// windows or more with their RMS at least analysis.growth_floor_deg; also when it grows into
+// a limit cycle. A decaying swing and a steady one are not.
+RunMetrics swing_run(double amplitude_deg, double rate, double duration, double factor = 2.0,
+                     double cap_deg = std::numeric_limits<double>::infinity()) {
+  AnalysisConfig a;
+  a.cable_length = 4.2;
+  a.gravity = 9.81;
+  a.control_period = 0.02;
+  a.goal_N = Vec3(1, 0, -10);
+  a.params.growth_factor = factor;
+  MetricsAccumulator acc(a);
+  const double d = std::numbers::pi / 180.0, w = std::sqrt(9.81 / 4.2);
+  const int records = static_cast<int>(duration / 0.02) + 1;
+  for (int k = 0; k < records; ++k) {
+    StepRecord r;
+    r.k = static_cast<std::size_t>(k);
+    r.t = 0.02 * k;
+    const bool moving = r.t < 1.0;  // departs at once, arrives at 1 s
+    r.nominal.dr = Vec3(moving ? 1.0 : 0.0, 0.0, 0.0);
+    r.nominal.r = Vec3(moving ? r.t : 1.0, 0.0, -10.0);
+    r.reference = r.nominal;
+    const double amp = std::min(amplitude_deg * std::exp(rate * r.t), cap_deg) * d;
+    const LoadAngles l{amp * std::sin(w * r.t), 0.5 * amp * std::cos(w * r.t), 0.0, 0.0};
+    r.plant = plant_state_from_angles(r.nominal.r, Vec3::Zero(), l);
+    r.load = l;
+    acc.add(r);
+  }
+  RunMetrics m = acc.finish();
+  set_run_status(m, RunStatus::kCompleted, "", std::numeric_limits<double>::quiet_NaN());
+  return m;
+}
+
+TEST(Metrics, ASwingGrowingAfterTheArrivalMakesTheRunUnstable) {
+  const double tripled = std::log(3.0) / 100.0;  // x3 in 100 s
+  const RunMetrics grows = swing_run(1.0, tripled, 120.0);
+  EXPECT_EQ(grows.status, RunStatus::kUnstable);
+  EXPECT_STREQ(to_string(grows.status), "unstable");
+  EXPECT_NEAR(grows.swing_growth_rate_1ps, tripled, 0.02 * tripled);
+  EXPECT_GT(grows.swing_growth_factor, 2.0);
+  EXPECT_GT(grows.status_time_s, 100.0);  // the first window within 90 % of the largest
+  EXPECT_LE(grows.status_time_s, 120.0 + 1e-9);
+  // growing into a limit cycle (the subcritical Hopf of delayed feedback): read over its growth
+  const double fast = std::log(3.0) / 30.0;
+  const RunMetrics cycle = swing_run(1.0, fast, 150.0, 2.0, 20.0);
+  EXPECT_EQ(cycle.status, RunStatus::kUnstable);
+  EXPECT_NEAR(cycle.swing_growth_rate_1ps, fast, 0.05 * fast);
+  EXPECT_LT(cycle.status_time_s, 90.0);  // 20 deg is reached at 82 s
+  // the same growth, too small to be more than noise
+  EXPECT_EQ(swing_run(0.01, tripled, 120.0).status, RunStatus::kCompleted);
+  // growing by less than the factor over the run (x3 over 100 s is x1.55 over 40 s)
+  const RunMetrics short_run = swing_run(1.0, tripled, 50.0);
+  EXPECT_EQ(short_run.status, RunStatus::kCompleted);
+  EXPECT_NEAR(short_run.swing_growth_rate_1ps, tripled, 0.02 * tripled);
+  // the check switched off
+  EXPECT_EQ(swing_run(1.0, tripled, 120.0, std::numeric_limits<double>::infinity()).status,
+            RunStatus::kCompleted);
+  // decaying and steady swings
+  const RunMetrics decays = swing_run(5.0, -0.02, 120.0);
+  EXPECT_EQ(decays.status, RunStatus::kCompleted);
+  EXPECT_NEAR(decays.swing_growth_rate_1ps, -0.02, 0.02 * 0.02);
+  const RunMetrics steady = swing_run(2.0, 0.0, 120.0);
+  EXPECT_EQ(steady.status, RunStatus::kCompleted);
+  EXPECT_NEAR(steady.swing_growth_factor, 1.0, 0.01);
+  // a run of 3000 s has 365 windows: past 256 they merge in pairs, and the rate holds
+  const double slow = std::log(3.0) / 3000.0;
+  const RunMetrics long_run = swing_run(1.0, slow, 3000.0);
+  EXPECT_EQ(long_run.status, RunStatus::kUnstable);
+  EXPECT_NEAR(long_run.swing_growth_rate_1ps, slow, 0.02 * slow);
+  // before three windows after the arrival: not measured
+  EXPECT_TRUE(std::isnan(swing_run(1.0, tripled, 20.0).swing_growth_rate_1ps));
+}
+
 TEST(AngleRateFilter, DifferentiatesAndNeverHoldsANaN) {
   // a ramp of 0.5 rad/s: the filtered backward difference converges to 0.5 exactly
   AngleRateFilter f(3.0, 0.02);

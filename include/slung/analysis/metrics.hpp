@@ -22,6 +22,9 @@ enum class RunStatus : unsigned char {
   kDiverged,   ///< a non-finite state or command, or the vehicle beyond the tracking bound
   kFaulted,    ///< the controller refused its input (ControlStatus not ok) at some step
   kStopped,    ///< the plant side stopped the loop (no measurement: a lost link, a stop)
+  /// to the end, but the swing grows after the arrival (analysis.growth_factor): an unstable
+  /// loop whose swing had not yet reached analysis.max_swing_deg
+  kUnstable,
 };
 const char* to_string(RunStatus status);
 
@@ -75,6 +78,19 @@ struct RunMetrics {
   /// theta_L, and the largest of either) [deg]; NaN without the estimator
   double estimate_error_rms_deg = std::numeric_limits<double>::quiet_NaN();
   double estimate_error_max_deg = std::numeric_limits<double>::quiet_NaN();
+  /// The swing's growth after the nominal reference arrives at the goal: the load angles'
+  /// RMS about their mean in consecutive windows of two swing periods 2 pi / sqrt(g/L); a
+  /// line fitted to their logarithm from the smallest window to the first after it within
+  /// 90 % of the largest after it (with fewer than three windows there: over every window).
+  /// The rate of that fit [1/s] and the growth it gives over its span (e^(rate span)) [-];
+  /// NaN with fewer than three windows after the arrival.
+  double swing_growth_rate_1ps = std::numeric_limits<double>::quiet_NaN();
+  double swing_growth_factor = std::numeric_limits<double>::quiet_NaN();
+  /// the swing grew: at least six windows in that fit, a growth of at least
+  /// analysis.growth_factor, R^2 >= 0.85 and the last of them at least
+  /// analysis.growth_floor_deg (the run's status is then unstable)
+  bool swing_growing = false;
+  double swing_growing_at_s = std::numeric_limits<double>::quiet_NaN();  ///< that window's end
   std::size_t samples = 0;            ///< control steps in the log
   std::size_t controller_faults = 0;  ///< steps whose status was not ok / force_limited
   double wall_time_s = 0.0;           ///< time spent simulating [s]
@@ -113,6 +129,7 @@ class MetricsAccumulator {
   RunMetrics finish() const;
 
  private:
+  void growth(RunMetrics& m) const;  // the swing's growth after the arrival
   Vec3 goal_;
   std::size_t last_index_ = 0;
   AnalysisParams analysis_;
@@ -146,6 +163,17 @@ class MetricsAccumulator {
   double estimate_sq_ = 0.0, estimate_max_ = 0.0;
   std::size_t estimate_n_ = 0;
   double prev_t_ = 0.0;
+  // the swing's growth after the arrival: sums of the load angles in windows of two swing
+  // periods; when kGrowthWindows are full, neighbours merge and the window doubles
+  struct GrowthWindow {
+    double t_mid = 0.0, n = 0.0, phi = 0.0, phi2 = 0.0, theta = 0.0, theta2 = 0.0;
+    double rms() const;  // sqrt(var(phi) + var(theta)) [rad]
+  };
+  static constexpr std::size_t kGrowthWindows = 256;
+  std::array<GrowthWindow, kGrowthWindows> growth_{};
+  std::size_t growth_n_ = 0;
+  GrowthWindow growth_open_;
+  double growth_start_ = -1.0, growth_length_ = 0.0;
   Vec3 last_p_ = Vec3::Zero();
   Vec3 last_w_hat_ = Vec3::Zero();
 };
@@ -161,11 +189,16 @@ inline void stamp_wall_time(RunMetrics& m, std::chrono::steady_clock::time_point
 }
 
 /// The run's status on its metrics: as the loop ended (completed, stopped, diverged at
-/// `at`), and faulted when a completed run had control steps with a fault status.
+/// `at`); faulted when a completed run had control steps with a fault status, else unstable
+/// when its swing grew after the arrival.
 inline void set_run_status(RunMetrics& m, RunStatus status, const char* reason, double at) {
   if (status == RunStatus::kCompleted && m.controller_faults > 0) {
     status = RunStatus::kFaulted;
     reason = "control steps with a fault status";
+  } else if (status == RunStatus::kCompleted && m.swing_growing) {
+    status = RunStatus::kUnstable;
+    reason = "the swing grows after the arrival (analysis.growth_factor)";
+    at = m.swing_growing_at_s;
   }
   m.status = status;
   m.status_reason = reason;

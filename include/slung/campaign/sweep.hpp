@@ -50,10 +50,10 @@ std::vector<std::string> run_overrides(const SweepPlan& plan, std::size_t index)
 /// One finished run.
 struct RunRow {
   std::size_t index = 0;
-  std::string status;               ///< completed, diverged, faulted (RunStatus), or invalid
-  std::string reason;               ///< why, when not completed
-  std::string mode;                 ///< damping mode
-  std::string controller;           ///< controller.type
+  std::string status;      ///< completed, diverged, faulted, unstable (RunStatus), or invalid
+  std::string reason;      ///< why, when not completed
+  std::string mode;        ///< damping mode
+  std::string controller;  ///< controller.type
   std::vector<std::string> values;  ///< the varied and gridded values, in plan order
   double load_length = 0.0, tuning_length = 0.0;
   RunMetrics metrics;

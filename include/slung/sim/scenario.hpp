@@ -54,6 +54,10 @@ struct AnalysisParams {
   double max_tracking_error = 100.0;        ///< |p - r| [m]
   double max_swing_deg = 90.0;              ///< cable angle from the vertical [deg]
   std::optional<double> max_wind_estimate;  ///< |w_hat| [N]; auto = 10 (m_c + m_L) g
+  /// a completed run whose swing grows after the arrival by at least this factor is
+  /// unstable (RunMetrics::swing_growing); inf = never
+  double growth_factor = 2.0;
+  double growth_floor_deg = 0.5;  ///< ... and whose last window's RMS is at least this [deg]
 };
 
 /// What turns the controller's force into motion.
