@@ -17,7 +17,8 @@ import sys
 import tempfile
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-METRICS = [("oscillation_rms_deg", "osc RMS [deg]", 3), ("swing_band_amplitude_deg", "osc at swing freq [deg]", 3),
+METRICS = [("oscillation_rms_deg", "osc RMS [deg]", 3), ("oscillation_slow_rms_deg", "its slow part [deg]", 3),
+           ("swing_band_amplitude_deg", "osc at swing freq [deg]", 3),
            ("swing_peak_deg", "peak swing [deg]", 2), ("swing_residual_rms_deg", "route swing [deg]", 3),
            ("tracking_error_mean_m", "tracking err [m]", 3)]
 SCENARIOS = ["step_flight", "figure8_flight", "small_quad_flight"]

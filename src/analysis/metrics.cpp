@@ -76,6 +76,10 @@ constexpr MetricInfo kMetrics[] = {
                  true),
     SLUNG_METRIC(swing_band_frequency_rad_s, "w_band", "rad/s", "frequency of that spectral peak",
                  true),
+    SLUNG_METRIC(oscillation_slow_rms_deg, "osc_slow", "deg",
+                 "the part of osc_rms below 0.5 sqrt(g/L): the drag deflection's slow wander in "
+                 "gusts, residual window",
+                 true),
     SLUNG_METRIC(tilt_rms_deg, "tilt_rms", "deg", "RMS tilt of the attitude set-point", true),
     SLUNG_METRIC(tilt_max_deg, "tilt_max", "deg", "max tilt of the attitude set-point", true),
     SLUNG_METRIC(thrust_dev_rms_pct, "thr_dev_%", "%",
@@ -323,7 +327,8 @@ RunMetrics MetricsAccumulator::finish() const {
   m.wind_estimate_error_N = (wind_N_ - last_w_hat_).norm();
   m.reference_speed_peak_mps = speed_peak_;
   if (residual_n_ > 0) {
-    m.swing_residual_rms_deg = std::sqrt(residual_sq_ / static_cast<double>(residual_n_));
+    const double k = static_cast<double>(residual_n_);
+    m.swing_residual_rms_deg = std::sqrt(residual_sq_ / k);
     m.swing_residual_max_deg = residual_max_;
   }
   // settled only if the swing stayed below the threshold for the rest of the run
@@ -400,6 +405,16 @@ RunMetrics MetricsAccumulator::finish() const {
       if (best >= 0.0 && lo < hi) {
         m.swing_band_amplitude_deg = best * kRadToDeg;
         m.swing_band_frequency_rad_s = best_w;
+        // the bins below the band: variance (2 / N^2) sum |X_k|^2 over 0 < w_k < lo
+        const double bin = 2.0 * std::numbers::pi / (static_cast<double>(N) * dt);
+        double slow = 0.0;
+        for (std::size_t q = 1; static_cast<double>(q) * bin < lo && 2 * q < N; ++q) {
+          const double w_q = static_cast<double>(q) * bin;
+          const double x = dft_magnitude(window_, N, 0, mean(0), w_q, dt);
+          const double y = dft_magnitude(window_, N, 1, mean(1), w_q, dt);
+          slow += x * x + y * y;
+        }
+        m.oscillation_slow_rms_deg = std::sqrt(2.0 * slow) / static_cast<double>(N) * kRadToDeg;
       }
     }
   }

@@ -173,6 +173,33 @@ TEST(Metrics, SwingAboutItsMeanIsToldFromTheSteadyDeflection) {
   }
 }
 
+TEST(Metrics, TheDeflectionsSlowWanderIsToldFromTheSwing) {
+  // a 2 deg swing in phi_L at 2.2 rad/s and a 1 deg wander of theta_L at three DFT bins of
+  // the 60.02 s window (0.314 rad/s, below 0.5 sqrt(g/L) = 0.764): the slow part is the
+  // wander's RMS, 1 / sqrt(2) deg, to 2 % (the swing's leakage into the low bins)
+  AnalysisConfig a;
+  a.params.residual_window = ResidualWindow::kRoute;
+  a.cable_length = 4.2;
+  a.gravity = 9.81;
+  a.control_period = 0.02;
+  MetricsAccumulator acc(a);
+  const double d = std::numbers::pi / 180.0;
+  const double slow = 3.0 * 2.0 * std::numbers::pi / (3001 * 0.02);
+  for (int k = 0; k < 3001; ++k) {
+    StepRecord r;
+    r.k = static_cast<std::size_t>(k);
+    r.t = 0.02 * k;
+    r.nominal.dr = Vec3(1.0, 0.0, 0.0);
+    const LoadAngles l{2.0 * d * std::sin(2.2 * r.t), 1.0 * d * std::sin(slow * r.t), 0.0, 0.0};
+    r.plant = plant_state_from_angles(Vec3(0, 0, -10), Vec3::Zero(), l);
+    r.load = l;
+    acc.add(r);
+  }
+  const RunMetrics m = acc.finish();
+  EXPECT_NEAR(m.oscillation_slow_rms_deg, 1.0 / std::sqrt(2.0), 0.02 / std::sqrt(2.0));
+  EXPECT_NEAR(m.oscillation_rms_deg, std::sqrt(2.0 + 0.5), 0.01);
+}
+
 // The run status of a loop that is unstable but slow: the swing grows after the arrival
 // without reaching analysis.max_swing_deg. A swing A0 e^(s t) sin(w t) at w = sqrt(g/L) (the
 // windows are two of its periods, 8.2 s at 4.2 m): the fitted rate is s (to 2 %: the fit
