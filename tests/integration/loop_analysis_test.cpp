@@ -257,6 +257,34 @@ TEST(Tune, TheTunedDampingKeepsItsMarginsInSimulation) {
   EXPECT_DOUBLE_EQ(t.shaper_frequency, t.plain_swing.frequency);
 }
 
+TEST(Tune, TheTunedMotionFeedbackKeepsItsMarginsInSimulation) {
+  // dfm (the delayed feedback on the oscillating part, on in motion), tuned by the same
+  // rule on a coarse grid, on both vehicles: stable on the simulator at 2x its gain, 1.5x
+  // its delay and on cables +-20 % (docs/damping.md: these were enforced by the linear
+  // model only)
+  TuneOptions o;
+  o.gains = {0.1, 0.2, 0.3};
+  o.delay_fractions = {0.2, 0.3, 0.4};
+  for (const char* file : {"step_flight.yaml", "small_quad_flight.yaml"}) {
+    const Config c = resolve(io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/" + file,
+                                               {"damping.mode=zvd+dfm"}));
+    const TuneResult t = tune_damping(c, o);
+    ASSERT_TRUE(t.found) << file << ": " << t.why;
+    std::printf(
+        "%s zvd+dfm tuned: G_d %.3f, tau_d %.3f s, gain margin %.2f, delay margin %+.2f s\n", file,
+        t.feedback_gain, t.feedback_delay, t.after.gain_margin, t.after.delay_margin);
+    const Config tuned = with_tuning(c, t);
+    EXPECT_TRUE(simulated_stable(tuned)) << file;
+    EXPECT_TRUE(simulated_stable(tuned, 2.0)) << file;
+    EXPECT_TRUE(simulated_stable(tuned, 1.0, 0.5 * t.feedback_delay)) << file;
+    for (double f : {0.8, 1.2}) {
+      Config cable = tuned;
+      cable.vehicle.system.load.length *= f;
+      EXPECT_TRUE(simulated_stable(cable)) << file << " " << f;
+    }
+  }
+}
+
 TEST(Tune, ASecondVehicleAndAModeWithoutTheSchedule) {
   // the 1.2 kg quadrotor with 0.3 kg on 1.5 m, zv+df (df on in motion: the shaper takes the
   // swing mode with the feedback), on a coarse grid to keep the test short
