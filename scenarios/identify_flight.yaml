@@ -1,6 +1,7 @@
 # step_flight there and back on a cable the controller believes 20 % short (3.36 m; 4.2 m in
-# truth) and a payload believed 20 % light, with no payload sensor: the swing is estimated
-# from the IMU and the cable and payload are identified from it. The first leg is flown with
+# truth) and a payload believed 20 % light, flown on the swing estimated from the IMU
+# (estimator.type imu: the encoders are not read); the cable and the payload are identified
+# from it. The first leg is flown with
 # the damping held off (estimator.identify_first) so that its swing carries the cable's
 # frequency; after 20 s of identification the damping retunes to the identified cable and
 # blends in, and the leg back is flown damped (docs/estimation.md).

@@ -33,7 +33,11 @@ def compare(slung, scenario, modes, seed, out):
     if r.returncode != 0:
         sys.exit(f"{' '.join(cmd)}: exit {r.returncode}\n{r.stdout}{r.stderr}")
     with open(os.path.join(out, "compare.json")) as fh:
-        return {row["mode"]: row for row in json.load(fh)["runs"]}
+        rows = {row["mode"]: row for row in json.load(fh)["runs"]}
+    failed = [f"{m}: {r['status']}" for m, r in rows.items() if r["status"] != "completed"]
+    if failed:
+        sys.exit(f"{scenario} seed {seed}: runs that did not complete ({', '.join(failed)})")
+    return rows
 
 
 def cell(values, ratios, digits):

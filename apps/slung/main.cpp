@@ -296,8 +296,8 @@ Results are identical for any threads, ranks or shards.
 Outputs in DIR: runs.csv (index, status, reason, damping mode, controller, the varied
 values, every metric), aggregate.json (mean, std, p5/p50/p95, min/max per metric, overall,
 per damping mode, per controller and per controller and mode), sweep.json (the campaign), parts/*.csv (rows as they finish). Failed runs
-(invalid values, divergence, controller faults) are rows with a status and the sweep goes
-on. --resume continues an interrupted campaign: no run lost, none repeated.
+(invalid values, divergence, controller faults, a swing growing after the arrival) are
+rows with a status and the sweep goes on. --resume continues an interrupted campaign: no run lost, none repeated.
 --best METRIC ranks the completed runs (least first; METRIC:max for the greatest) once the
 campaign is complete: it prints the best --best-count and writes best.csv (runs.csv's rows,
 best first) and best.json. Before the runs, a probe of 2 simulated seconds estimates the

@@ -77,8 +77,9 @@ constexpr MetricInfo kMetrics[] = {
     SLUNG_METRIC(swing_band_frequency_rad_s, "w_band", "rad/s", "frequency of that spectral peak",
                  true),
     SLUNG_METRIC(oscillation_slow_rms_deg, "osc_slow", "deg",
-                 "the part of osc_rms below 0.5 sqrt(g/L): the drag deflection's slow wander in "
-                 "gusts, residual window",
+                 "the part of osc_rms below 0.5 sqrt(g/L) (Hann-windowed DFT bins): at hover "
+                 "the drag deflection's slow wander in gusts, on a route also the route's slow "
+                 "swing; residual window",
                  true),
     SLUNG_METRIC(tilt_rms_deg, "tilt_rms", "deg", "RMS tilt of the attitude set-point", true),
     SLUNG_METRIC(tilt_max_deg, "tilt_max", "deg", "max tilt of the attitude set-point", true),
@@ -185,6 +186,23 @@ double dft_magnitude(const Samples& x, std::size_t n, int axis, double mean, dou
   return std::hypot(re, im);
 }
 
+// the same of x_k w_k, w_k = (1 - cos(2 pi k / n)) / 2 the periodic Hann window
+template <class Samples>
+double hann_dft_magnitude(const Samples& x, std::size_t n, int axis, double mean, double w,
+                          double dt) {
+  const double c = 2.0 * std::cos(w * dt);
+  const double step = 2.0 * std::numbers::pi / static_cast<double>(n);
+  double s1 = 0.0, s2 = 0.0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const double win = 0.5 * (1.0 - std::cos(step * static_cast<double>(k)));
+    const double s0 = win * (x[k](axis) - mean) + c * s1 - s2;
+    s2 = s1;
+    s1 = s0;
+  }
+  const double re = s1 - 0.5 * c * s2, im = std::sin(w * dt) * s2;
+  return std::hypot(re, im);
+}
+
 }  // namespace
 
 void MetricsAccumulator::add(const StepRecord& rec) {
@@ -255,8 +273,9 @@ void MetricsAccumulator::add(const StepRecord& rec) {
     w.theta += a.theta;
     w.theta2 += a.theta * a.theta;
     if (t - growth_start_ >= growth_length_ - 1e-9) {
-      w.t_mid = growth_start_ + 0.5 * (t - growth_start_);
       if (growth_n_ == kGrowthWindows) {
+        // full: neighbours merge into windows twice as long, and the one closing now stays
+        // open for as long again, so that every window keeps one length
         for (std::size_t i = 0; i < kGrowthWindows / 2; ++i) {
           const GrowthWindow &x = growth_[2 * i], &y = growth_[2 * i + 1];
           growth_[i] = {0.5 * (x.t_mid + y.t_mid), x.n + y.n,         x.phi + y.phi,
@@ -264,10 +283,12 @@ void MetricsAccumulator::add(const StepRecord& rec) {
         }
         growth_n_ = kGrowthWindows / 2;
         growth_length_ *= 2.0;
+      } else {
+        w.t_mid = growth_start_ + 0.5 * (t - growth_start_);
+        growth_[growth_n_++] = w;
+        w = GrowthWindow{};
+        growth_start_ = t + window_dt_;  // the next record opens the next window
       }
-      growth_[growth_n_++] = w;
-      w = GrowthWindow{};
-      growth_start_ = t + window_dt_;  // the next record opens the next window
     }
   }
 
@@ -405,16 +426,20 @@ RunMetrics MetricsAccumulator::finish() const {
       if (best >= 0.0 && lo < hi) {
         m.swing_band_amplitude_deg = best * kRadToDeg;
         m.swing_band_frequency_rad_s = best_w;
-        // the bins below the band: variance (2 / N^2) sum |X_k|^2 over 0 < w_k < lo
+        // the bins below the band, of the angles under a Hann window (so that the swing's
+        // sidelobes stay out of them: 0.1 % of its power two bins away, against several %
+        // with none): variance 16 / (3 N^2) sum |X_k|^2 over 0 < w_k < lo (Parseval with
+        // the window's mean square 3/8; a sine on a bin reads its own variance A^2 / 2)
         const double bin = 2.0 * std::numbers::pi / (static_cast<double>(N) * dt);
         double slow = 0.0;
         for (std::size_t q = 1; static_cast<double>(q) * bin < lo && 2 * q < N; ++q) {
           const double w_q = static_cast<double>(q) * bin;
-          const double x = dft_magnitude(window_, N, 0, mean(0), w_q, dt);
-          const double y = dft_magnitude(window_, N, 1, mean(1), w_q, dt);
+          const double x = hann_dft_magnitude(window_, N, 0, mean(0), w_q, dt);
+          const double y = hann_dft_magnitude(window_, N, 1, mean(1), w_q, dt);
           slow += x * x + y * y;
         }
-        m.oscillation_slow_rms_deg = std::sqrt(2.0 * slow) / static_cast<double>(N) * kRadToDeg;
+        m.oscillation_slow_rms_deg =
+            std::sqrt(16.0 / 3.0 * slow) / static_cast<double>(N) * kRadToDeg;
       }
     }
   }

@@ -93,7 +93,6 @@ const FlightCommand& FlightController::update(double t, const Measurement& measu
   const double dt = config_.control_period;
   FlightCommand& c = command_;
   Measurement m = measured;
-  flight_time_ += dt;
   estimate_load(m);
   ControllerInput in;
   in.t = t;
@@ -126,6 +125,7 @@ const FlightCommand& FlightController::update(double t, const Measurement& measu
   // the reference model on to the next control step
   reference_.update(c.target_N, dt);
   previous_thrust_N_ = c.attitude.thrust_force;
+  flight_time_ += dt;  // the time the next step's hold is judged at
   return c;
 }
 

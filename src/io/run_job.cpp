@@ -251,7 +251,9 @@ constexpr const char* kCompareKeys[] = {"swing_peak_deg",
                                         "tilt_rms_deg",
                                         "tilt_max_deg",
                                         "thrust_dev_rms_pct",
-                                        "saturation_time_s"};
+                                        "saturation_time_s",
+                                        "estimate_error_rms_deg",
+                                        "estimate_error_max_deg"};
 
 const MetricInfo& metric(const char* name) {
   const MetricInfo* m = find_metric(name);
@@ -334,7 +336,11 @@ std::vector<std::pair<std::string, RunMetrics>> run_compare(
     row["mode"] = runs[i].mode;
     row["status"] = to_string(m.status);
     for (const char* k : kCompareKeys) {
-      const double v = metric(k).get(m);
+      // a run that did not complete: its results are empty / null (as in summary.json)
+      const MetricInfo& info = metric(k);
+      const double v = m.status == RunStatus::kCompleted || !info.result
+                           ? info.get(m)
+                           : std::numeric_limits<double>::quiet_NaN();
       char buf[32];
       std::snprintf(buf, sizeof buf, "%.9g", v);
       csv += std::string(",") + (std::isfinite(v) ? buf : "");

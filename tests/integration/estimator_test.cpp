@@ -385,8 +385,10 @@ struct Handed {
   RunMetrics metrics;
   double held_until = -1.0;  ///< the last step the damping was held [s]
   std::size_t retunes = 0;
-  double tuning = 0.0;             ///< the cable the damping is tuned for at the end [m]
-  double mass_at_hand_over = 0.0;  ///< the payload the estimator holds as the hold ends [kg]
+  double tuning = 0.0;               ///< the cable the damping is tuned for at the end [m]
+  double mass_at_hand_over = 0.0;    ///< the payload the estimator holds as the hold ends [kg]
+  double identified_20s_at = -1.0;   ///< the first step with 20 s of identification [s]
+  std::size_t held_off_nominal = 0;  ///< held steps whose reference was not the nominal one
   /// the largest swing from vertical on the leg there and on the leg back [deg]
   double peak_there_deg = 0.0, peak_back_deg = 0.0;
 };
@@ -399,7 +401,10 @@ Handed hand_over(const std::vector<std::string>& sets) {
     if (r.estimate.damping_held) {
       h.held_until = r.t;
       h.mass_at_hand_over = r.estimate.load_mass;
+      // held: mode none, the controller flies the nominal reference itself
+      if (!(r.reference.r == r.nominal.r && r.reference.dr == r.nominal.dr)) ++h.held_off_nominal;
     }
+    if (h.identified_20s_at < 0.0 && r.estimate.identify_time >= 20.0) h.identified_20s_at = r.t;
     h.retunes = r.estimate.retunes;
     h.tuning = r.estimate.tuning_length;
     const double swing = std::acos(std::cos(r.load.phi) * std::cos(r.load.theta)) * kRadToDeg;
@@ -438,8 +443,10 @@ TEST(SwingEstimator, IdentifyFirstHoldsTheDampingThenFliesItRetuned) {
             wrong.peak_there_deg, wrong.peak_back_deg, h.metrics.estimate_error_rms_deg,
             wrong.metrics.estimate_error_rms_deg);
         EXPECT_EQ(h.metrics.status, RunStatus::kCompleted) << length << " " << mass;
-        EXPECT_GT(h.held_until, 19.9) << length << " " << mass;  // 20 s of swing at the least
+        // the hold ends in the step the identification reaches 20 s, and not before
+        EXPECT_NEAR(h.held_until + 0.02, h.identified_20s_at, 1e-9) << length << " " << mass;
         EXPECT_LT(h.held_until, 25.0) << length << " " << mass;
+        EXPECT_EQ(h.held_off_nominal, 0u) << length << " " << mass;
         EXPECT_EQ(h.retunes, 1u) << length << " " << mass;
         EXPECT_NEAR(h.tuning, 4.2, 0.05 * 4.2) << length << " " << mass;
         EXPECT_NEAR(h.mass_at_hand_over, 0.25, 0.1 * 0.25) << length << " " << mass;
@@ -464,6 +471,39 @@ TEST(SwingEstimator, IdentifyFirstHandsOverAtItsTimeLimit) {
   EXPECT_NEAR(h.held_until, 8.0, 0.05);
   EXPECT_EQ(h.retunes, 0u);
   EXPECT_DOUBLE_EQ(h.tuning, 3.36);
+}
+
+// A mode asked for during the hold is the one handed over to (the hold itself stays), and
+// reset() starts the hold again: the run after a reset is the same run.
+TEST(SwingEstimator, IdentifyFirstHandsOverToTheModeAskedForAndStartsAgainOnReset) {
+  const Scenario s = io::load_scenario(
+      std::string(SLUNG_SOURCE_DIR) + "/scenarios/identify_flight.yaml",
+      {"wind.turbulence.w20=0", "sensors.enabled=false", "simulation.duration=40"});
+  Simulator sim(s);
+  auto fly_once = [&] {
+    std::vector<double> theta;
+    bool asked = false, zvd_after = false;
+    while (!sim.done()) {
+      const StepRecord& r = sim.step();
+      theta.push_back(r.plant.n_N.x());
+      if (!asked && r.t >= 5.0) {
+        sim.set_damping_mode(*parse_damping_mode("zvd+dfm"));
+        asked = true;
+      }
+      if (r.t < 19.0) {
+        EXPECT_TRUE(r.estimate.damping_held) << r.t;
+      }
+      if (!r.estimate.damping_held && r.t > 30.0)
+        zvd_after = sim.damping().mode() == *parse_damping_mode("zvd+dfm");
+    }
+    EXPECT_TRUE(zvd_after);
+    return theta;
+  };
+  const std::vector<double> first = fly_once();
+  sim.reset();
+  const std::vector<double> second = fly_once();
+  ASSERT_EQ(first.size(), second.size());
+  for (std::size_t i = 0; i < first.size(); ++i) ASSERT_EQ(first[i], second[i]) << i;
 }
 
 TEST(SwingEstimator, IdentifyFirstNeedsTheIdentifier) {

@@ -154,9 +154,10 @@ TEST(Benchmark, EveryControllerCompletesEveryCaseWithoutAFault) {
   // the cases of docs/benchmarks.md (tools/benchmark.py), each controller in modes none and
   // zv+df+sigmoid at the tuned values: no control step faults, and every run completes but
   // the ones whose swing grows after the arrival (status unstable, docs/outputs.md): the
-  // 3.4 m cable under damping tuned for 4.2 m with the delayed feedback (the paper's law
-  // there is UNSTABLE by analyze too: swing damping ratio -0.028), and ardupilot_slung's
-  // law with the delayed feedback on the second vehicle (it grows into an 81 deg swing)
+  // 3.4 m cable that every controller and the damping believe 4.2 m long, with the
+  // delayed feedback (the paper's law there is UNSTABLE by analyze too: swing damping ratio
+  // -0.027), and ardupilot_slung's law with the delayed feedback on the second vehicle (it
+  // grows into an 81 deg swing)
   const std::string dir = std::string(SLUNG_SOURCE_DIR) + "/scenarios/";
   const std::vector<std::string> tuned = {
       "controller.pid.vel_p_xy=2", "controller.ardupilot_slung.vel_p=0.1",
@@ -172,9 +173,9 @@ TEST(Benchmark, EveryControllerCompletesEveryCaseWithoutAFault) {
       {"step_flight.yaml", {}, {}},
       {"figure8_flight.yaml", {}, {}},
       {"step_flight.yaml",
-       {"load.length=3.4", "damping.tuning_length=4.2"},
-       {"backstepping", "pid", "ardupilot_slung"}},
-      {"step_flight.yaml", {"load.length=5.0", "damping.tuning_length=4.2"}, {}},
+       {"load.length=3.4", "controller.model.load_length=4.2"},
+       {"backstepping", "pid", "ardupilot_slung", "lqr"}},
+      {"step_flight.yaml", {"load.length=5.0", "controller.model.load_length=4.2"}, {}},
       {"step_flight.yaml", {"load.mass=0.5"}, {}},
       {"small_quad_flight.yaml", {}, {"ardupilot_slung"}}};
   for (const Case& k : cases)

@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <memory>
 #include <numbers>
@@ -173,10 +174,11 @@ TEST(Metrics, SwingAboutItsMeanIsToldFromTheSteadyDeflection) {
   }
 }
 
-TEST(Metrics, TheDeflectionsSlowWanderIsToldFromTheSwing) {
-  // a 2 deg swing in phi_L at 2.2 rad/s and a 1 deg wander of theta_L at three DFT bins of
-  // the 60.02 s window (0.314 rad/s, below 0.5 sqrt(g/L) = 0.764): the slow part is the
-  // wander's RMS, 1 / sqrt(2) deg, to 2 % (the swing's leakage into the low bins)
+// The load angles under a Hann window: a slow wander is read at its own RMS, and a swing
+// half a bin off the DFT's grid (the worst case for leakage) stays out of the slow bins.
+// slow_part(records, swing rad/s, wander bins): the swing 2 deg in phi_L, the wander 1 deg
+// in theta_L at that many bins of the window (0: none)
+RunMetrics slow_part(int records, double swing, double wander_bins) {
   AnalysisConfig a;
   a.params.residual_window = ResidualWindow::kRoute;
   a.cable_length = 4.2;
@@ -184,20 +186,36 @@ TEST(Metrics, TheDeflectionsSlowWanderIsToldFromTheSwing) {
   a.control_period = 0.02;
   MetricsAccumulator acc(a);
   const double d = std::numbers::pi / 180.0;
-  const double slow = 3.0 * 2.0 * std::numbers::pi / (3001 * 0.02);
-  for (int k = 0; k < 3001; ++k) {
+  const double slow = wander_bins * 2.0 * std::numbers::pi / (records * 0.02);
+  for (int k = 0; k < records; ++k) {
     StepRecord r;
     r.k = static_cast<std::size_t>(k);
     r.t = 0.02 * k;
     r.nominal.dr = Vec3(1.0, 0.0, 0.0);
-    const LoadAngles l{2.0 * d * std::sin(2.2 * r.t), 1.0 * d * std::sin(slow * r.t), 0.0, 0.0};
+    const LoadAngles l{2.0 * d * std::sin(swing * r.t), 1.0 * d * std::sin(slow * r.t), 0.0, 0.0};
     r.plant = plant_state_from_angles(Vec3(0, 0, -10), Vec3::Zero(), l);
     r.load = l;
     acc.add(r);
   }
-  const RunMetrics m = acc.finish();
-  EXPECT_NEAR(m.oscillation_slow_rms_deg, 1.0 / std::sqrt(2.0), 0.02 / std::sqrt(2.0));
+  return acc.finish();
+}
+
+TEST(Metrics, TheDeflectionsSlowWanderIsToldFromTheSwing) {
+  // 60.02 s: the wander at three bins (0.314 rad/s, below 0.5 sqrt(g/L) = 0.764) reads its
+  // RMS 1 / sqrt(2) deg, to 1 % (Hann's window spreads a bin's power over its neighbours,
+  // 5 % of it into bin 0 for a wander at bin 1, none here); the swing 21.5 bins off
+  const double off_grid = 21.5 * 2.0 * std::numbers::pi / (3001 * 0.02);
+  const RunMetrics m = slow_part(3001, off_grid, 3.0);
+  EXPECT_NEAR(m.oscillation_slow_rms_deg, 1.0 / std::sqrt(2.0), 0.01 / std::sqrt(2.0));
   EXPECT_NEAR(m.oscillation_rms_deg, std::sqrt(2.0 + 0.5), 0.01);
+  // the step's residual window, 20.02 s: the bin is 0.314 rad/s, the swing at sqrt(g/L) =
+  // 1.528 rad/s is 4.87 bins from zero and the slow part is bins 1 and 2 only. Hann's
+  // sidelobes there are 30 dB down: the swing alone reads under 3 % of its RMS (sqrt(2)
+  // deg) as slow; with no window its leakage was 7.5 % (an independent review's estimate)
+  const RunMetrics swing = slow_part(1001, std::sqrt(9.81 / 4.2), 0.0);
+  EXPECT_LT(swing.oscillation_slow_rms_deg, 0.03 * std::sqrt(2.0));
+  std::printf("the swing alone, 20 s: slow part %.4f deg of %.4f\n", swing.oscillation_slow_rms_deg,
+              swing.oscillation_rms_deg);
 }
 
 // The run status of a loop that is unstable but slow: the swing grows after the arrival
@@ -273,6 +291,10 @@ TEST(Metrics, ASwingGrowingAfterTheArrivalMakesTheRunUnstable) {
   const RunMetrics long_run = swing_run(1.0, slow, 3000.0);
   EXPECT_EQ(long_run.status, RunStatus::kUnstable);
   EXPECT_NEAR(long_run.swing_growth_rate_1ps, slow, 0.02 * slow);
+  // the windows keep one length after the merge, so the status time is a window's end: the
+  // first within 90 % of the largest, after 3000 + ln(0.9) / rate = 2712 s
+  EXPECT_GT(long_run.status_time_s, 2712.0 - 16.5);
+  EXPECT_LE(long_run.status_time_s, 3000.0 + 1e-9);
   // before three windows after the arrival: not measured
   EXPECT_TRUE(std::isnan(swing_run(1.0, tripled, 20.0).swing_growth_rate_1ps));
 }

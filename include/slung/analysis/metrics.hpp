@@ -70,10 +70,12 @@ struct RunMetrics {
   /// angle
   double swing_band_amplitude_deg = std::numeric_limits<double>::quiet_NaN();
   double swing_band_frequency_rad_s = std::numeric_limits<double>::quiet_NaN();
-  /// The slow part of oscillation_rms_deg: the RMS of the DFT bins of the load angles about
-  /// their mean below 0.5 sqrt(g/L) in the residual window [deg] (Parseval). The drag
-  /// deflection's wander in gusts, slower than the swing: it moves with the air, and no
-  /// damping removes it without moving the UAV. NaN as swing_band_amplitude_deg.
+  /// The slow part of oscillation_rms_deg: the RMS of the Hann-windowed DFT bins of the load
+  /// angles about their mean below 0.5 sqrt(g/L) in the residual window [deg] (Parseval). At
+  /// hover, the drag deflection's wander in gusts, slower than the swing: it moves with the
+  /// air, and no damping removes it without moving the UAV; on a route (residual_window
+  /// route) also the swing the route's own slow accelerations hold. NaN as
+  /// swing_band_amplitude_deg.
   double oscillation_slow_rms_deg = std::numeric_limits<double>::quiet_NaN();
   double tilt_rms_deg = 0.0;        ///< RMS tilt of the attitude set-point from level [deg]
   double tilt_max_deg = 0.0;        ///< [deg]
