@@ -139,6 +139,29 @@ TEST(Metrics, OneTableBehindEveryOutput) {
   EXPECT_EQ(m.controller_faults, 7u);
 }
 
+// The metrics of load angles l(t) over `records` control steps of 0.02 s, the reference
+// moving (the route window open from t = 0), on the 4.2 m cable
+template <class Angles>
+RunMetrics route_metrics(int records, Angles&& angles) {
+  AnalysisConfig a;
+  a.params.residual_window = ResidualWindow::kRoute;
+  a.cable_length = 4.2;
+  a.gravity = 9.81;
+  a.control_period = 0.02;
+  MetricsAccumulator acc(a);
+  for (int k = 0; k < records; ++k) {
+    StepRecord r;
+    r.k = static_cast<std::size_t>(k);
+    r.t = 0.02 * k;
+    r.nominal.dr = Vec3(1.0, 0.0, 0.0);
+    const LoadAngles l = angles(r.t);
+    r.plant = plant_state_from_angles(Vec3(0, 0, -10), Vec3::Zero(), l);
+    r.load = l;
+    acc.add(r);
+  }
+  return acc.finish();
+}
+
 TEST(Metrics, SwingAboutItsMeanIsToldFromTheSteadyDeflection) {
   // a load hanging at a steady (3, -4) deg (5 deg from vertical) with a 2 deg oscillation
   // in phi_L at 2.2 rad/s: the deflection is 5 deg, the oscillation RMS 2 / sqrt(2) deg, and
@@ -148,25 +171,11 @@ TEST(Metrics, SwingAboutItsMeanIsToldFromTheSteadyDeflection) {
   // (20001 records) is 4.9 buffers long: its samples are means of 8 records (0.16 s), a
   // boxcar that keeps 99.5 % at 2.2 rad/s (sin(x)/x at x = 2.2 x 0.16 / 2)
   for (int records : {3001, 20001}) {
-    AnalysisConfig a;
-    a.params.residual_window = ResidualWindow::kRoute;
-    a.cable_length = 4.2;
-    a.gravity = 9.81;
-    a.control_period = 0.02;
-    MetricsAccumulator acc(a);
     const double d = std::numbers::pi / 180.0;
-    for (int k = 0; k < records; ++k) {
-      StepRecord r;
-      r.k = static_cast<std::size_t>(k);
-      r.t = 0.02 * k;
-      r.nominal.dr = Vec3(1.0, 0.0, 0.0);  // moving: the route window is open from t = 0
-      LoadAngles l{3.0 * d + 2.0 * d * std::sin(2.2 * r.t), -4.0 * d,
-                   2.0 * d * 2.2 * std::cos(2.2 * r.t), 0.0};
-      r.plant = plant_state_from_angles(Vec3(0, 0, -10), Vec3::Zero(), l);
-      r.load = l;
-      acc.add(r);
-    }
-    const RunMetrics m = acc.finish();
+    const RunMetrics m = route_metrics(records, [&](double t) {
+      return LoadAngles{3.0 * d + 2.0 * d * std::sin(2.2 * t), -4.0 * d,
+                        2.0 * d * 2.2 * std::cos(2.2 * t), 0.0};
+    });
     EXPECT_NEAR(m.swing_deflection_deg, 5.0, 1e-3) << records;
     EXPECT_NEAR(m.oscillation_rms_deg, 2.0 / std::sqrt(2.0), 2e-3) << records;
     EXPECT_NEAR(m.swing_band_frequency_rad_s, 2.2, 0.005 * 2.2) << records;
@@ -179,25 +188,11 @@ TEST(Metrics, SwingAboutItsMeanIsToldFromTheSteadyDeflection) {
 // slow_part(records, swing rad/s, wander bins): the swing 2 deg in phi_L, the wander 1 deg
 // in theta_L at that many bins of the window (0: none)
 RunMetrics slow_part(int records, double swing, double wander_bins) {
-  AnalysisConfig a;
-  a.params.residual_window = ResidualWindow::kRoute;
-  a.cable_length = 4.2;
-  a.gravity = 9.81;
-  a.control_period = 0.02;
-  MetricsAccumulator acc(a);
   const double d = std::numbers::pi / 180.0;
   const double slow = wander_bins * 2.0 * std::numbers::pi / (records * 0.02);
-  for (int k = 0; k < records; ++k) {
-    StepRecord r;
-    r.k = static_cast<std::size_t>(k);
-    r.t = 0.02 * k;
-    r.nominal.dr = Vec3(1.0, 0.0, 0.0);
-    const LoadAngles l{2.0 * d * std::sin(swing * r.t), 1.0 * d * std::sin(slow * r.t), 0.0, 0.0};
-    r.plant = plant_state_from_angles(Vec3(0, 0, -10), Vec3::Zero(), l);
-    r.load = l;
-    acc.add(r);
-  }
-  return acc.finish();
+  return route_metrics(records, [&](double t) {
+    return LoadAngles{2.0 * d * std::sin(swing * t), 1.0 * d * std::sin(slow * t), 0.0, 0.0};
+  });
 }
 
 TEST(Metrics, TheDeflectionsSlowWanderIsToldFromTheSwing) {
