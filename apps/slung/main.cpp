@@ -46,8 +46,9 @@ constexpr const char* kRunFooter =
                 (|w - w_hat| at the end), wall_time_s, realtime_factor, ... (`slung metrics`),
                 and the run status: completed, diverged (a non-finite state or command, or
                 the vehicle 1 km off its reference: the run stops there), faulted (control
-                steps with a fault status), unstable (the swing grew after the arrival:
-                analysis.growth_factor), with status_reason and status_time_s.
+                steps with a fault status), stopped (the plant side stopped the loop),
+                unstable (the swing grew after the arrival: analysis.growth_factor), with
+                status_reason and status_time_s.
   log.mat       with --format mat or both: the same log as a MATLAB v5 file, one double
                 column vector per log column (load('log.mat'); plot(t_s, p_n_m)).
   log.mcap      with --format mcap (e.g. --format csv,mcap): the log as MCAP for Foxglove
