@@ -205,19 +205,27 @@ void FlightController::estimate_load(Measurement& m) {
     const double step = std::min(1.0, config_.control_period / 1.0);
     const double mass = mass_followed_ ? est.load_mass() + step * (mass_target_ - est.load_mass())
                                        : est.load_mass();
+    // estimator.identify_first: the hold ends once the cable has been identified from that
+    // many seconds of swing (or at its time limit); those seconds are then the trust, so the
+    // cable is taken if known to identify_first_sigma (not the tighter retune_sigma, which a
+    // gusty swing may never reach)
+    const bool hand_over = damping_held_ && (identify_time_ >= ec.identify_first ||
+                                             flight_time_ >= ec.identify_first_max);
+    const double trusted = hand_over ? ec.identify_first_sigma : ec.retune_sigma;
     // the cable once trusted and different from the one flown on: the damping retunes to
     // it, and only if it did (or is not to) the loop's filter believes it, so that the two
     // never disagree
-    if (damping_held_ &&
-        (identify_time_ >= ec.identify_first || flight_time_ >= ec.identify_first_max)) {
-      end_damping_hold(e, mass);
-    } else if (e.length_sigma < ec.retune_sigma * e.length &&
-               std::abs(e.length - est.length()) > ec.retune_threshold * est.length()) {
+    if (e.length_sigma < trusted * e.length &&
+        std::abs(e.length - est.length()) > ec.retune_threshold * est.length()) {
       const bool retuned = ec.retune_damping && damping_.retune(e.length, mass);
       if (retuned) ++retunes_;
       if (retuned || !ec.retune_damping) est.set_model(e.length, mass);
     } else if (mass_followed_ && std::abs(mass - est.load_mass()) > 1e-6 * mass) {
       est.set_model(est.length(), mass);
+    }
+    if (hand_over) {
+      damping_.set_mode(held_mode_);  // blended in over damping.switch_time
+      damping_held_ = false;
     }
   }
   e.tuning_length = damping_.params().tuning_length;
@@ -230,24 +238,6 @@ void FlightController::set_damping_mode(const DampingMode& mode) {
     held_mode_ = mode;
   else
     damping_.set_mode(mode);
-}
-
-void FlightController::end_damping_hold(LoadEstimate& e, double mass) {
-  const LoadEstimatorConfig& ec = config_.estimator;
-  SwingEstimator& est = *estimator_;
-  // the hold's length of identification is the trust: the identified cable is taken if it
-  // is known to within identify_first_sigma (not the tighter retune_sigma, which a gusty
-  // swing may never reach) and differs from the one flown on by more than retune_threshold
-  if (e.length_sigma < ec.identify_first_sigma * e.length &&
-      std::abs(e.length - est.length()) > ec.retune_threshold * est.length() &&
-      damping_.retune(e.length, mass)) {
-    ++retunes_;
-    est.set_model(e.length, mass);
-  } else if (mass_followed_ && std::abs(mass - est.load_mass()) > 1e-6 * mass) {
-    est.set_model(est.length(), mass);
-  }
-  damping_.set_mode(held_mode_);  // blended in over damping.switch_time
-  damping_held_ = false;
 }
 
 }  // namespace slung

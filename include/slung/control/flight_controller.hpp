@@ -107,9 +107,6 @@ class FlightController {
   // the load angles the step uses: the measurement's, or the swing estimator's (which then
   // replace them in m); fills command_.estimate and retunes the damping
   void estimate_load(Measurement& m);
-  // estimator.identify_first: once the cable has been identified for long enough (or the
-  // hold's time is up), retune the damping to it and blend the configured mode in
-  void end_damping_hold(LoadEstimate& e, double mass);
 
   FlightControllerConfig config_;
   ReferenceModel reference_;
