@@ -172,29 +172,16 @@ double MetricsAccumulator::GrowthWindow::rms() const {
 
 namespace {
 
-// |sum_k x_k e^{-i w k dt}| by Goertzel's recurrence over the first n samples
+// |sum_k x_k e^{-i w k dt}| by Goertzel's recurrence over the first n samples; with hann,
+// of x_k w_k, w_k = (1 - cos(2 pi k / n)) / 2 the periodic Hann window
 template <class Samples>
-double dft_magnitude(const Samples& x, std::size_t n, int axis, double mean, double w, double dt) {
-  const double c = 2.0 * std::cos(w * dt);
-  double s1 = 0.0, s2 = 0.0;
-  for (std::size_t k = 0; k < n; ++k) {
-    const double s0 = (x[k](axis) - mean) + c * s1 - s2;
-    s2 = s1;
-    s1 = s0;
-  }
-  const double re = s1 - 0.5 * c * s2, im = std::sin(w * dt) * s2;
-  return std::hypot(re, im);
-}
-
-// the same of x_k w_k, w_k = (1 - cos(2 pi k / n)) / 2 the periodic Hann window
-template <class Samples>
-double hann_dft_magnitude(const Samples& x, std::size_t n, int axis, double mean, double w,
-                          double dt) {
+double dft_magnitude(const Samples& x, std::size_t n, int axis, double mean, double w, double dt,
+                     bool hann = false) {
   const double c = 2.0 * std::cos(w * dt);
   const double step = 2.0 * std::numbers::pi / static_cast<double>(n);
   double s1 = 0.0, s2 = 0.0;
   for (std::size_t k = 0; k < n; ++k) {
-    const double win = 0.5 * (1.0 - std::cos(step * static_cast<double>(k)));
+    const double win = hann ? 0.5 * (1.0 - std::cos(step * static_cast<double>(k))) : 1.0;
     const double s0 = win * (x[k](axis) - mean) + c * s1 - s2;
     s2 = s1;
     s1 = s0;
@@ -434,8 +421,8 @@ RunMetrics MetricsAccumulator::finish() const {
         double slow = 0.0;
         for (std::size_t q = 1; static_cast<double>(q) * bin < lo && 2 * q < N; ++q) {
           const double w_q = static_cast<double>(q) * bin;
-          const double x = hann_dft_magnitude(window_, N, 0, mean(0), w_q, dt);
-          const double y = hann_dft_magnitude(window_, N, 1, mean(1), w_q, dt);
+          const double x = dft_magnitude(window_, N, 0, mean(0), w_q, dt, true);
+          const double y = dft_magnitude(window_, N, 1, mean(1), w_q, dt, true);
           slow += x * x + y * y;
         }
         m.oscillation_slow_rms_deg =
