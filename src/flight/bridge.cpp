@@ -208,9 +208,20 @@ Effective effective(const Scenario& s, const BridgeOptions& o) {
 // (MAV_COMP_ID_ONBOARD_COMPUTER, 191), apart from a ground station's usual 255/190
 constexpr std::uint8_t kSysid = 255, kCompid = 191;
 
-// every parameter fly may ask for (--read-params, --sitl-takeoff's SITL check)
-constexpr const char* kParamNames[] = {"MOT_THST_HOVER", "GUID_OPTIONS", "ATC_ANGLE_BOOST",
-                                       "ANGLE_BOOST",    "GUID_TIMEOUT", "SIM_SPEEDUP"};
+// the parameters fly asks for: with --read-params the hover throttle flown, the two that
+// decide what the set-point means, the angle boost (ATC_ANGLE_BOOST from 4.7, ANGLE_BOOST
+// before: one of the two must answer) and GUID_TIMEOUT (reported); with --sitl-takeoff,
+// SIM_SPEEDUP, which only a SITL has (a real vehicle behind a loopback router does not answer
+// it, and is not taken off)
+struct WantedParam {
+  const char* name;
+  bool required;
+  bool for_takeoff;  ///< asked for --sitl-takeoff, not --read-params
+};
+constexpr WantedParam kWantedParams[] = {
+    {"MOT_THST_HOVER", true, false},   {"GUID_OPTIONS", true, false},
+    {"ATC_ANGLE_BOOST", false, false}, {"ANGLE_BOOST", false, false},
+    {"GUID_TIMEOUT", false, false},    {"SIM_SPEEDUP", true, true}};
 
 constexpr std::uint32_t kPx4Offboard = 6u << 16, kPx4Posctl = 3u << 16;
 bool commandable(const Effective& e, std::uint32_t custom_mode) {
@@ -768,8 +779,8 @@ class AutopilotLink final : public LoopIo {
   }
 
   static bool wanted_param(const char* id) {
-    for (const char* name : kParamNames)
-      if (std::strncmp(id, name, 16) == 0) return true;
+    for (const WantedParam& w : kWantedParams)
+      if (std::strncmp(id, w.name, 16) == 0) return true;
     return false;
   }
 
@@ -876,20 +887,6 @@ void stats(std::vector<double> v, double& mean, double& p99, double& mx) {
 
 namespace {
 
-// the parameters fly asks for: with --read-params the hover throttle flown, the two that
-// decide what the set-point means, the angle boost (ATC_ANGLE_BOOST from 4.7, ANGLE_BOOST
-// before: one of the two must answer) and GUID_TIMEOUT (reported); with --sitl-takeoff,
-// SIM_SPEEDUP, which only a SITL has (a real vehicle behind a loopback router does not answer
-// it, and is not taken off)
-struct WantedParam {
-  const char* name;
-  bool required;
-  bool for_takeoff;  ///< asked for --sitl-takeoff, not --read-params
-};
-constexpr WantedParam kWantedParams[] = {
-    {"MOT_THST_HOVER", true, false},   {"GUID_OPTIONS", true, false},
-    {"ATC_ANGLE_BOOST", false, false}, {"ANGLE_BOOST", false, false},
-    {"GUID_TIMEOUT", false, false},    {"SIM_SPEEDUP", true, true}};
 constexpr std::uint32_t kGuidOptionThrust = 8;  // GUID_OPTIONS bit 3: thrust, not climb rate
 
 // what --read-params found: "" when the flight may go on, else the refusal's reason
