@@ -17,6 +17,7 @@
 #include "slung/control/swing_estimator.hpp"
 #include "slung/core/math.hpp"
 #include "slung/flight/json_physics.hpp"
+#include "slung/flight/mavlink.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/model/kane.hpp"
 #include "slung/model/plant.hpp"
@@ -208,6 +209,30 @@ static void BM_PhysicsFrame(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_PhysicsFrame)->ComputeStatistics("max", max_of);
+
+// the MAVLink parser on a hostile stream (issue 24): 64 KiB of "fd ff 00" false frame
+// starts, and of a known id at its longest length every 10 bytes; bytes per second
+static void BM_ParserFlood(benchmark::State& state) {
+  std::vector<std::uint8_t> stream;
+  while (stream.size() < 65536) {
+    if (state.range(0) == 0)
+      stream.insert(stream.end(), {0xFD, 0xFF, 0x00});
+    else
+      stream.insert(stream.end(), {0xFD, 63, 0x00, 0, 0, 1, 1, 105, 0, 0});
+  }
+  for (auto _ : state) {
+    mavlink::Parser p;
+    for (std::uint8_t b : stream) {
+      p.push(b);
+      while (p.poll()) {
+      }
+    }
+    benchmark::DoNotOptimize(p.scanned());
+  }
+  state.SetBytesProcessed(static_cast<std::int64_t>(state.iterations()) *
+                          static_cast<std::int64_t>(stream.size()));
+}
+BENCHMARK(BM_ParserFlood)->Arg(0)->Arg(1)->ComputeStatistics("max", max_of);
 
 void BM_SwingDampingGenerator(benchmark::State& state) {
   // the whole Fig. 14 generator (ZV shaper + delayed feedback + sigmoid), 50 Hz

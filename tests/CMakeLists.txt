@@ -66,7 +66,8 @@ set_tests_properties(install_and_find_package PROPERTIES TIMEOUT 300)
 function(slung_python_tests prefix file)
   cmake_parse_arguments(T "RUN_SERIAL" "TIMEOUT;RESOURCE_LOCK" "ENVIRONMENT" ${ARGN})
   set(lister ${CMAKE_CURRENT_SOURCE_DIR}/validation/list_cases.py)
-  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${file} ${lister})
+  set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${file} ${lister}
+    ${CMAKE_CURRENT_SOURCE_DIR}/validation/run_case.py)
   execute_process(COMMAND ${SLUNG_DEBIAN_PYTHON} ${lister} ${file}
     RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err OUTPUT_STRIP_TRAILING_WHITESPACE)
   if(NOT rc EQUAL 0)
@@ -78,9 +79,11 @@ function(slung_python_tests prefix file)
     message(FATAL_ERROR "no unittest cases found in ${file}")
   endif()
   foreach(case IN LISTS cases)
-    add_test(NAME ${prefix}.${case} COMMAND ${SLUNG_DEBIAN_PYTHON} ${file} ${case})
+    # through run_case.py: a skipped case exits 77, which ctest reports as skipped
+    add_test(NAME ${prefix}.${case}
+      COMMAND ${SLUNG_DEBIAN_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation/run_case.py ${file} ${case})
     set_tests_properties(${prefix}.${case} PROPERTIES ENVIRONMENT "${T_ENVIRONMENT}"
-      TIMEOUT ${T_TIMEOUT})
+      TIMEOUT ${T_TIMEOUT} SKIP_RETURN_CODE 77)
     if(T_RUN_SERIAL)
       set_tests_properties(${prefix}.${case} PROPERTIES RUN_SERIAL TRUE)
     endif()
@@ -107,6 +110,11 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
     ENVIRONMENT "${cli};MPLBACKEND=Agg" RUN_SERIAL TIMEOUT 300)
   # log.mcap read back by the official MCAP library (@mcap/core, npm: tools/web) and checked
   # against log.csv
+  # issue 24's hostile cases (flight timing, Ctrl-C timing: serial)
+  if(TARGET slung_python)
+    slung_python_tests(trust2 ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_trust_round_two.py
+      ENVIRONMENT "${cli};MPLBACKEND=Agg;PYTHONPATH=${SLUNG_PYTHON_PATH}" RUN_SERIAL TIMEOUT 300)
+  endif()
   slung_python_tests(mcap ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_mcap.py
     ENVIRONMENT "${cli};WEB_DIR=${PROJECT_SOURCE_DIR}/tools/web" TIMEOUT 300)
   # the Python bindings against the CLI, bit for bit; the example and docs/python.md run

@@ -89,15 +89,15 @@ def tune(slung, out):
     for ctrl, (path, grid) in TUNING.items():
         best = None
         for v in grid:
-            cost = 0.0
+            cost, failed = 0.0, ""
             for sc in TUNING_SCENARIOS:
                 row = compare(slung, sc, [f"{path}={v}"], [ctrl], "none",
                               os.path.join(out, "tuning", ctrl, f"{v}", sc))[0]
                 if row["status"] != "completed" or row["oscillation_rms_deg"] is None:
-                    cost = math.inf
+                    cost, failed = math.inf, f" ({row['status']} on {sc})"
                     break
                 cost += row["nominal_error_mean_m"] / 0.1 + row["oscillation_rms_deg"] / 1.0
-            lines.append(f"| {ctrl} | `{path}` | {v:g} | {cell(cost, '%.2f')} |")
+            lines.append(f"| {ctrl} | `{path}` | {v:g} | {cell(cost, '%.2f')}{failed} |")
             if best is None or cost < best[1]:
                 best = (v, cost)
         chosen[ctrl] = f"{path}={best[0]:g}"
@@ -187,8 +187,8 @@ def main():
 
     # ArduPilot's law against the payload GNSS it reads
     md += ["### ardupilot_slung against its payload GNSS (velocity noise, 10 Hz, 0.1 s latency)", "",
-           "| scenario | `SLUP_VEL_P` | velocity noise [m/s] | peak swing [deg] | osc. about mean [deg] | UAV err mean [m] |",
-           "|---|---|---|---|---|---|"]
+           "| scenario | `SLUP_VEL_P` | velocity noise [m/s] | status | peak swing [deg] | osc. about mean [deg] | UAV err mean [m] |",
+           "|---|---|---|---|---|---|---|"]
     for sc in ("step_flight", "figure8_flight", "small_quad_flight"):
         for vp in (0.1, 0.5):
             for noise in (0.0, 0.02, 0.05):
@@ -197,7 +197,7 @@ def main():
                               ["ardupilot_slung"], "none",
                               os.path.join(a.out, "payload_noise", sc, f"{vp}_{noise}"))[0]
                 ok = row["status"] == "completed"
-                md.append(f"| {sc} | {vp:g} | {noise:g} | "
+                md.append(f"| {sc} | {vp:g} | {noise:g} | {row['status']} | "
                           f"{cell(row['swing_peak_deg'] if ok else None, '%.1f')} | "
                           f"{cell(row['oscillation_rms_deg'] if ok else None, '%.2f')} | "
                           f"{cell(row['nominal_error_mean_m'] if ok else None, '%.3f')} |")

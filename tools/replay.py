@@ -79,8 +79,12 @@ def write_replay(out_dir, title, runs, write_atomically):
         three = base64.b64encode(fh.read()).decode()
     with open(PAGE_JS) as fh:
         module = fh.read()
-    # JSON inside <script type="application/json">: only "</" could end the element early
-    payload = json.dumps(page_data, separators=(",", ":")).replace("</", "<\\/")
+    # JSON inside <script type="application/json">: no '<' may appear raw ("</script>" would
+    # end the element, "<!--" would start the script-data escape state and the element would
+    # never end), nor '>' or '&'; \u003c is the same string to JSON.parse
+    payload = (json.dumps(page_data, separators=(",", ":")).replace("<", "\\u003c")
+               .replace(">", "\\u003e").replace("&", "\\u0026")
+               .replace("\u2028", "\\u2028").replace("\u2029", "\\u2029"))
     runs_text = ", ".join(html.escape(r["label"]) for r in data)
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>slung replay: {html.escape(title)}</title>

@@ -638,6 +638,14 @@ def fmt(v):
     return html.escape(str(v))
 
 
+def relative_url(path):
+    """A relative path as a URL that can only be a relative path: each segment
+    percent-encoded (a ':' in a folder's name would make "javascript:..." a scheme) and led
+    by "./"."""
+    from urllib.parse import quote
+    return "./" + "/".join(quote(part, safe="") for part in path.split(os.sep))
+
+
 def table(rows, keys):
     head = "".join(f"<th>{html.escape(k)}</th>" for k in keys)
     body = "".join("<tr>" + "".join(f"<td>{fmt(r.get(k))}</td>" for k in keys) + "</tr>" for r in rows)
@@ -651,7 +659,7 @@ def write_index(out_root, results, version):
         title = html.escape(res["info"].get("scenario", rel))
         parts.append(f'<section><h2>{title} <small>({res["kind"]}: {html.escape(res["src"])})</small></h2>')
         if res.get("replay"):
-            href = html.escape(os.path.relpath(res["replay"], out_root))
+            href = html.escape(relative_url(os.path.relpath(res["replay"], out_root)))
             parts.append(f'<p><a class="replay" href="{href}">3D replay</a> (the flight in 3D: time slider, '
                          'play and speed' + (', the runs side by side in sync' if res["kind"] == "compare" else '') +
                          ')</p>')
@@ -732,14 +740,12 @@ def main(argv):
     ap.add_argument("--out", required=True)
     ap.add_argument("--pdf", action="store_true")
     ap.add_argument("--version", default="?")
-    ap.add_argument("targets", nargs="+", help="SRC=FIGURE_DIR")
+    # each target as two arguments, never parsed out of one: a folder may be named G_d=0.4
+    ap.add_argument("--target", nargs=2, action="append", required=True, metavar=("SRC", "FIGURE_DIR"))
     args = ap.parse_args(argv)
     results = []
     try:
-        for t in args.targets:
-            src, _, out = t.partition("=")
-            if not out:
-                raise InputError(f"{t}: expected SRC=FIGURE_DIR")
+        for src, out in args.target:
             results.append(plot_target(src, out, args.pdf))
         index = write_index(args.out, results, args.version)
     except InputError as e:

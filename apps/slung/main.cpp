@@ -30,6 +30,7 @@
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
 #include "slung/shaping/swing_damping.hpp"
+#include "slung/sim/safety_bounds.hpp"
 
 namespace fs = std::filesystem;
 
@@ -268,10 +269,20 @@ int cmd_plot(const std::string& dir_text, const std::string& out_text, bool pdf)
   const fs::path out = out_text.empty() ? dir : fs::path(out_text);
   const auto targets = slung::io::find_plot_targets(dir, out);
   slung::io::write_figure_data(targets);
-  std::vector<std::string> args{(tools_dir() / "slung_plot.py").string(), "--out", out.string(),
+  std::vector<std::string> args{(tools_dir() / "slung_plot.py").string(), "--out",
+                                out.string().starts_with("-") ? "./" + out.string() : out.string(),
                                 "--version", SLUNG_VERSION};
   if (pdf) args.push_back("--pdf");
-  for (const auto& t : targets) args.push_back(t.dir.string() + "=" + t.out.string());
+  // a path that starts with '-' would read as an option
+  auto path_arg = [](const fs::path& p) {
+    const std::string text = p.string();
+    return text.starts_with("-") ? "./" + text : text;
+  };
+  for (const auto& t : targets) {
+    args.push_back("--target");  // two arguments each: no name is parsed apart
+    args.push_back(path_arg(t.dir));
+    args.push_back(path_arg(t.out));
+  }
   const int rc = slung::io::run_program(SLUNG_PYTHON, args);
   // the plotter reports its own errors (exit 2: unusable input, 1: an output not written)
   if (rc == 1 || rc == 2) return rc;
@@ -491,9 +502,13 @@ int cmd_physics(PhysicsCli& c) {
   }
   std::printf(
       "physics: %.2f s simulated in %zu frames (%zu answered again, %zu restarts, %zu "
-      "datagrams refused); %s\n",
-      r.time, r.frames, r.repeats, r.restarts, r.refused,
+      "datagrams refused, %zu servo packets from other senders ignored); %s\n",
+      r.time, r.frames, r.repeats, r.restarts, r.refused, r.ignored,
       r.lifted_off ? "lifted off its launch support" : "never lifted off its launch support");
+  if (rc == 1) {
+    std::fprintf(stderr, "slung: error: physics.csv not written: %s\n", r.csv_error.c_str());
+    return 1;
+  }
   return 0;
 }
 
@@ -525,8 +540,16 @@ could not be analyzed. See docs/damping.md.
 )";
 
 int cmd_analyze(const std::string& file, const std::vector<std::string>& sets,
-                const std::string& out, const slung::io::AnalyzeRequest& request) {
+                const std::string& out, slung::io::AnalyzeRequest request) {
+  slung::io::check_analyze_request(request);
   const slung::Scenario scenario = slung::io::load_scenario(file, sets);
+  // warned of as a sweep is: an analysis of over a minute, from one linearization timed
+  request.on_estimate = [](double seconds, std::size_t linearizations) {
+    if (seconds > 60.0)
+      warn("this analysis will take about " + slung::io::format_duration(seconds) + " (" +
+           std::to_string(linearizations) + " linearizations of the loop, from one timed); " +
+           "fewer --map-points, or a lower simulation.control_rate, is faster");
+  };
   const slung::io::AnalyzeOutcome r = slung::io::analyze_to_directory(scenario, request, out);
   std::fputs(r.report.c_str(), stdout);
   std::printf("wrote %s/{analysis.json,scenario.yaml}\n", out.c_str());
@@ -551,6 +574,7 @@ compare / fly) and DIR/tune.json. Exit code 2 if nothing can be chosen.
 
 int cmd_tune(const std::string& file, const std::vector<std::string>& sets, const std::string& out,
              const slung::io::TuneRequest& request) {
+  slung::io::check_tune_request(request);
   const slung::Scenario scenario = slung::io::load_scenario(file, sets);
   const slung::io::AnalyzeOutcome r = slung::io::tune_to_directory(scenario, request, out);
   std::fputs(r.report.c_str(), stdout);
@@ -631,6 +655,9 @@ CLI::Validator number_in(double lo, double hi, bool lo_open) {
       },
       "NUMBER in " + range);
 }
+
+// a flight-safety option: the range of its scenario field, from the one definition
+CLI::Validator in_bound(const slung::safety::Bound& b) { return number_in(b.lo, b.hi, b.lo_open); }
 
 CLI::Validator whole_in(unsigned long long lo, unsigned long long hi) {
   const std::string range = "[" + std::to_string(lo) + ", " + std::to_string(hi) + "]";
@@ -761,12 +788,17 @@ int run_main(int argc, char** argv) {
       "Linearize the closed loop (sampled-data, as flown) about hover or a constant-velocity leg: "
       "eigenvalues, swing modes, margins, stability maps");
   scenario_options(analyze, analyze_file);
-  analyze->add_option("--speed", analyze_req.speed,
-                      "Linearize about a constant-velocity leg at this speed [m/s] along the "
-                      "route's first leg (default: hover)");
+  analyze
+      ->add_option("--speed", analyze_req.speed,
+                   "Linearize about a constant-velocity leg at this speed [m/s] along the "
+                   "route's first leg (default: hover)")
+      ->check(number_in(-slung::io::kMaxAnalyzeSpeed, slung::io::kMaxAnalyzeSpeed, false));
   analyze->add_flag("--map", analyze_req.map,
                     "Also the stability maps over (G_d, tau_d) and over the true cable length");
-  analyze->add_option("--map-points", analyze_req.map_points, "Grid points per map axis (>= 3)")
+  analyze
+      ->add_option("--map-points", analyze_req.map_points,
+                   "Grid points per axis of the maps (each map is points^2 linearizations)")
+      ->check(whole_in(slung::io::kMinMapPoints, slung::io::kMaxMapPoints))
       ->capture_default_str();
   analyze->add_flag("--check", analyze_req.check,
                     "Also find the critical G_d by simulation at three delays, next to the "
@@ -782,11 +814,14 @@ int run_main(int argc, char** argv) {
   scenario_options(tune, tune_file);
   tune->add_option("--gain-factor", tune_req.gain_factor,
                    "The tuned loop must stay stable at this factor on G_d")
+      ->check(number_in(1.0, slung::io::kMaxTuneFactor, false))
       ->capture_default_str();
   tune->add_option("--delay-factor", tune_req.delay_factor, "... and at this factor on tau_d")
+      ->check(number_in(1.0, slung::io::kMaxTuneFactor, false))
       ->capture_default_str();
   tune->add_option("--cable-tolerance", tune_req.cable_tolerance,
-                   "... and with the true cable this fraction shorter or longer")
+                   "... and with the true cable this fraction shorter or longer, in [0, 0.9)")
+      ->check(number_in(0.0, 0.899999, false))
       ->capture_default_str();
   tune->footer(kTuneFooter);
 
@@ -825,6 +860,7 @@ int run_main(int argc, char** argv) {
                    "greatest): print them, write best.csv and best.json")
       ->type_name("METRIC[:max]");
   sweep->add_option("--best-count", sw.best_count, "How many runs --best keeps")
+      ->check(whole_in(1, slung::campaign::kMaxRuns))
       ->capture_default_str();
   sweep->add_flag("--quiet,-q", g_quiet, "No progress line on a terminal");
   sweep->add_option("--out", sw.out, "Output directory")->required()->type_name("DIR");
@@ -849,13 +885,13 @@ int run_main(int argc, char** argv) {
   fly->add_flag("--allow-remote", fly_cli.o.allow_remote, "Allow a non-loopback address");
   fly->add_option("--link-timeout", fly_cli.o.link_timeout,
                   "Stop commanding after this long without data [s] (default: flight.link_timeout)")
-      ->check(number_in(0.0, 60.0, true));
+      ->check(in_bound(slung::safety::kLinkTimeout));
   fly->add_option("--swing-limit-deg", fly_cli.o.swing_limit_deg,
                   "Stop commanding beyond this swing [deg] (default: flight.swing_limit_deg)")
-      ->check(number_in(0.0, 90.0, true));
+      ->check(in_bound(slung::safety::kSwingLimit));
   fly->add_option("--start-timeout", fly_cli.o.start_timeout,
                   "Wait this long for the commanded mode [s] (default: flight.start_timeout)")
-      ->check(number_in(0.0, 3600.0, true));
+      ->check(in_bound(slung::safety::kStartTimeout));
   fly->add_option("--mode-number", fly_cli.o.guided_mode,
                   "ArduPilot custom_mode that allows commanding (default: flight.mode_number)")
       ->check(whole_in(0, 4294967295ull));
@@ -931,10 +967,12 @@ int run_main(int argc, char** argv) {
       ->check(number_in(0.0, 1e7, false))
       ->capture_default_str();
   physics->add_option("--out", physics_cli.o.out,
-                      "Write DIR/physics.csv: the true vehicle and load at 50 Hz, at the end");
+                      "Write DIR/physics.csv: the true vehicle and load at 50 Hz, as the session "
+                      "goes (complete at its end); DIR is checked before serving");
   physics
       ->add_option("--idle-timeout", physics_cli.o.idle_timeout,
-                   "Stop after this long without a servo packet [s, wall] (0 = never)")
+                   "Stop after this long without a servo packet, from the start and from the "
+                   "last one [s, wall] (0 = never)")
       ->check(number_in(0.0, 1e6, false))
       ->capture_default_str();
   physics->footer(kPhysicsFooter);

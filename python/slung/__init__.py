@@ -154,7 +154,7 @@ class Result:
 
     @property
     def status(self) -> str:
-        """completed, diverged, faulted, stopped or unstable."""
+        """completed, diverged, faulted, stopped, unstable, swing_exceeded or saturated."""
         return self.metrics["status"]
 
     @property
@@ -198,7 +198,10 @@ class Simulator:
     with the GIL and may allocate: it is outside slung's real-time guarantees.
 
     One thread at a time steps a Simulator (others wait); separate Simulators run on
-    threads in parallel.
+    threads in parallel. A controller may not read or step the Simulator that runs it
+    (that call raises RuntimeError instead of waiting for itself). Ctrl-C during run()
+    raises KeyboardInterrupt within 0.1 s, as it does during slung.run(), compare() and
+    sweep().
 
         sim = slung.Simulator(scenario, controller=MyController())
         while not sim.done:

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
 #include <cmath>
 #include <exception>
 #include <memory>
@@ -260,6 +261,37 @@ void check_log_memory(const Config& config) {
   }
 }
 
+// ---- Ctrl-C during long calls ---------------------------------------------------------------
+
+// Python's signal handlers run only when the interpreter gets to them: a run of 11 s inside
+// C++ would see Ctrl-C at its end. Loops that run with the GIL released call poll() at every
+// step; every kSignalPoll it takes the GIL and runs the handlers (PyErr_CheckSignals). Once one
+// raised (KeyboardInterrupt, or the handler's own exception), poll() says stop, and the caller
+// raises the pending error (throw py::error_already_set) with the GIL held.
+class SignalPoll {
+ public:
+  static constexpr auto kSignalPoll = std::chrono::milliseconds(50);
+  /// false once a signal handler raised
+  bool poll() {
+    if (raised_) return false;
+    const auto now = std::chrono::steady_clock::now();
+    if (now - last_ < kSignalPoll) return true;
+    last_ = now;
+    py::gil_scoped_acquire gil;
+    if (PyErr_CheckSignals() != 0) raised_ = true;
+    return !raised_;
+  }
+  bool raised() const { return raised_; }
+  /// with the GIL held: raise what the handler raised
+  void rethrow() const {
+    if (raised_) throw py::error_already_set();
+  }
+
+ private:
+  std::chrono::steady_clock::time_point last_ = std::chrono::steady_clock::now();
+  bool raised_ = false;
+};
+
 // ---- the step-wise simulator -------------------------------------------------------------
 
 class PySimulator {
@@ -305,9 +337,10 @@ class PySimulator {
     auto g = lock();
     if (log) check_log_memory(config_);
     LogBuffer buffer;
+    SignalPoll signals;
     {
       py::gil_scoped_release release;
-      while (!done_locked()) {
+      while (!done_locked() && signals.poll()) {
         const StepRecord& r = sim_->step();
         if (python_ && python_->failed()) {
           stop_for_python(r.t);
@@ -318,6 +351,7 @@ class PySimulator {
         if (log) buffer.add(r);
       }
     }
+    signals.rethrow();
     if (python_) python_->rethrow();
     return py::make_tuple(buffer.to_dict(), metrics_locked());
   }
@@ -361,10 +395,38 @@ class PySimulator {
 
  private:
   // one Python thread at a time in this simulator; taken with the GIL released, so that a
-  // thread waiting here never holds the GIL that the stepping thread's controller needs
-  std::unique_lock<std::mutex> lock() {
-    py::gil_scoped_release release;
-    return std::unique_lock<std::mutex>(mutex_);
+  // thread waiting here never holds the GIL that the stepping thread's controller needs. The
+  // thread that holds it may not take it again: a Python controller that reads or steps the
+  // Simulator running it would wait for itself for ever, so it gets a RuntimeError instead
+  struct Held {
+    std::unique_lock<std::mutex> lock;
+    std::atomic<std::thread::id>* owner;
+    Held(std::unique_lock<std::mutex> l, std::atomic<std::thread::id>* o)
+        : lock(std::move(l)), owner(o) {
+      owner->store(std::this_thread::get_id());
+    }
+    Held(Held&& other) noexcept : lock(std::move(other.lock)), owner(other.owner) {
+      other.owner = nullptr;
+    }
+    Held(const Held&) = delete;
+    Held& operator=(const Held&) = delete;
+    Held& operator=(Held&&) = delete;
+    ~Held() {
+      if (owner != nullptr) owner->store(std::thread::id());
+    }
+  };
+  Held lock() {
+    if (owner_.load() == std::this_thread::get_id())
+      throw std::runtime_error(
+          "this Simulator is busy in this thread (its controller's step is running): a "
+          "controller cannot read or step the Simulator that runs it; use the input its step() "
+          "is given, or a Simulator of its own");
+    std::unique_lock<std::mutex> l;
+    {
+      py::gil_scoped_release release;
+      l = std::unique_lock<std::mutex>(mutex_);
+    }
+    return Held(std::move(l), &owner_);
   }
   void reset_locked() {
     sim_->reset();
@@ -409,6 +471,7 @@ class PySimulator {
   double at_ = 0.0;
   bool stepped_ = false;
   std::mutex mutex_;
+  std::atomic<std::thread::id> owner_{};
 };
 
 // ---- the vehicle alone: sense, then a command of the caller's ---------------------------
@@ -508,31 +571,49 @@ class PyVehicle {
 
 // ---- whole runs, on threads ---------------------------------------------------------------
 
+// job(i, cancel) for i in [0, n) on `threads` workers, called with the GIL released. The
+// calling thread runs no job: it polls Python's signal handlers every 50 ms and, once one
+// raised (Ctrl-C), sets `cancel` (each job stops at its next step) and raises that error
+// after the workers have ended.
 template <typename Job>
 void parallel(std::size_t n, std::size_t threads, Job&& job) {
   if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
   threads = std::min(threads, std::max<std::size_t>(n, 1));
-  std::atomic<std::size_t> next{0};
+  std::atomic<std::size_t> next{0}, finished{0};
+  std::atomic<bool> cancel{false};
   std::exception_ptr error;
   std::mutex lock;
   auto worker = [&] {
-    for (std::size_t i; (i = next++) < n;) {
+    for (std::size_t i; !cancel.load() && (i = next++) < n;) {
       try {
-        job(i);
+        job(i, cancel);
       } catch (...) {
         std::lock_guard<std::mutex> g(lock);
         if (!error) error = std::current_exception();
       }
     }
+    ++finished;
   };
   std::vector<std::thread> pool;
   try {
-    for (std::size_t t = 1; t < threads; ++t) pool.emplace_back(worker);
+    for (std::size_t t = 0; t < threads; ++t) pool.emplace_back(worker);
   } catch (const std::system_error&) {
-    // no more threads to be had: the ones started, and this one, do the work
+    // no more threads to be had: the ones started do the work
   }
-  worker();
+  SignalPoll signals;
+  if (pool.empty()) {
+    worker();  // not even one thread: this one works, its runs polling for signals
+  } else {
+    while (finished.load() < pool.size()) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      if (!signals.poll()) cancel = true;
+    }
+  }
   for (auto& t : pool) t.join();
+  if (signals.raised()) {
+    py::gil_scoped_acquire gil;
+    signals.rethrow();
+  }
   if (error) std::rethrow_exception(error);
 }
 
@@ -540,14 +621,17 @@ py::tuple run_scenario_py(const Scenario& scenario, bool log) {
   LogBuffer buffer;
   RunMetrics m;
   if (log) check_log_memory(resolve(scenario));
+  SignalPoll signals;
   {
     py::gil_scoped_release release;
     const Config config = resolve(scenario);
     if (log) buffer.values.reserve((config.steps + 1) * io::log_columns().size());
     m = run(config, [&](const StepRecord& r) {
       if (log) buffer.add(r);
+      return signals.poll();
     });
   }
+  signals.rethrow();
   return py::make_tuple(buffer.to_dict(), metrics_dict(m));
 }
 
@@ -559,8 +643,10 @@ py::list compare_py(const Scenario& scenario, const std::vector<std::string>& mo
   std::vector<RunMetrics> metrics(runs.size());
   {
     py::gil_scoped_release release;
-    parallel(runs.size(), threads,
-             [&](std::size_t i) { metrics[i] = run_scenario(runs[i].scenario); });
+    parallel(runs.size(), threads, [&](std::size_t i, const std::atomic<bool>& cancel) {
+      metrics[i] =
+          run_scenario(runs[i].scenario, [&cancel](const StepRecord&) { return !cancel.load(); });
+    });
   }
   py::list rows;
   for (std::size_t i = 0; i < runs.size(); ++i) {
@@ -588,8 +674,9 @@ py::tuple sweep_py(const std::string& scenario_file, std::size_t runs, std::uint
   std::vector<campaign::RunRow> rows(plan.total());
   {
     py::gil_scoped_release release;
-    parallel(rows.size(), threads,
-             [&](std::size_t i) { rows[i] = campaign::execute_run(plan, i); });
+    parallel(rows.size(), threads, [&](std::size_t i, const std::atomic<bool>& cancel) {
+      rows[i] = campaign::execute_run(plan, i, &cancel);
+    });
   }
   py::list out;
   std::vector<std::string> names;

@@ -21,6 +21,10 @@ const char* to_string(RunStatus status) {
       return "stopped";
     case RunStatus::kUnstable:
       return "unstable";
+    case RunStatus::kSwingExceeded:
+      return "swing_exceeded";
+    case RunStatus::kSaturated:
+      return "saturated";
   }
   return "unknown";
 }
@@ -434,6 +438,8 @@ RunMetrics MetricsAccumulator::finish() const {
   m.tilt_max_deg = tilt_max_;
   m.thrust_dev_rms_pct = std::sqrt(thrust_sq_ / n);
   m.saturation_time_s = saturated_;
+  m.swing_exceeded = swing_max_ > analysis_.swing_exceeded_deg;
+  m.saturated_too_long = saturated_ > analysis_.saturated_time_s;
   if (estimate_n_ > 0) {
     m.estimate_error_rms_deg = std::sqrt(estimate_sq_ / static_cast<double>(estimate_n_));
     m.estimate_error_max_deg = estimate_max_;

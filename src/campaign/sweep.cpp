@@ -240,7 +240,7 @@ std::vector<std::string> run_overrides(const SweepPlan& plan, std::size_t index)
   return out;
 }
 
-RunRow execute_run(const SweepPlan& plan, std::size_t index) {
+RunRow execute_run(const SweepPlan& plan, std::size_t index, const std::atomic<bool>* cancel) {
   RunRow row;
   row.index = index;
   const std::vector<std::string> own = run_overrides(plan, index);
@@ -259,11 +259,19 @@ RunRow execute_run(const SweepPlan& plan, std::size_t index) {
     const Config config = resolve(s);
     row.load_length = s.system.load.length;
     row.tuning_length = config.controller.damping.tuning_length;
-    row.metrics = run(config);
+    row.metrics = cancel == nullptr ? run(config) : run(config, [cancel](const StepRecord&) {
+      return !cancel->load(std::memory_order_relaxed);
+    });
     row.status = to_string(row.metrics.status);
     if (row.metrics.status == RunStatus::kDiverged || row.metrics.status == RunStatus::kUnstable)
       row.reason = std::string(row.metrics.status_reason) +
                    " at t = " + number(row.metrics.status_time_s) + " s";
+    else if (row.metrics.status == RunStatus::kSwingExceeded)
+      row.reason = std::string(row.metrics.status_reason) + " (peak " +
+                   number(row.metrics.swing_peak_deg) + " deg)";
+    else if (row.metrics.status == RunStatus::kSaturated)
+      row.reason = std::string(row.metrics.status_reason) + " (" +
+                   number(row.metrics.saturation_time_s) + " s)";
     else if (row.metrics.status == RunStatus::kFaulted)
       row.reason =
           std::to_string(row.metrics.controller_faults) + " control steps with a fault status";

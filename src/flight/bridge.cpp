@@ -29,6 +29,7 @@
 #include "slung/io/log_csv.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
+#include "slung/sim/safety_bounds.hpp"
 
 namespace slung::flight {
 namespace {
@@ -155,7 +156,9 @@ struct Socket {
       if (got == 0) closed = true;
       return got;
     }
-    for (;;) {
+    // at most kForeignPerCall datagrams from others per call, so that a flood from another
+    // address cannot hold the caller here
+    for (int k = 0; k < kForeignPerCall; ++k) {
       sockaddr_in from{};
       socklen_t len = sizeof from;
       const ssize_t got =
@@ -169,7 +172,10 @@ struct Socket {
         return got;
       ++ignored;
     }
+    errno = EAGAIN;
+    return -1;
   }
+  static constexpr int kForeignPerCall = 64;
   std::size_t ignored = 0;  ///< datagrams from another address than the peer
 };
 
@@ -187,19 +193,37 @@ double now_s(Clock::time_point t0, double speedup) {
 struct Effective {
   bool px4;
   std::uint32_t mode;
-  double link_timeout, swing_limit_deg, start_timeout, heartbeat_timeout;
+  double link_timeout, swing_limit_deg, start_timeout, heartbeat_timeout, max_late_periods,
+      start_min_rate;
 };
+// each one inside its one definition's range (sim/safety_bounds.hpp), whatever set it: the
+// CLI and the scenario check them already, and a program calling fly() is held to the same
+void check_bound(const safety::Bound& b, double v, const char* option) {
+  if (!b.contains(v))
+    throw io::ScenarioError(std::string(option) + " = " + std::to_string(v) +
+                            " is outside the allowed range " + (b.lo_open ? "(" : "[") +
+                            std::to_string(b.lo) + ", " + std::to_string(b.hi) +
+                            (b.hi_open ? ")" : "]") + " [" + b.unit + "]: " + b.why);
+}
 Effective effective(const Scenario& s, const BridgeOptions& o) {
   Effective e{s.flight.autopilot == FlightParams::Autopilot::kPx4,
               s.flight.mode_number,
               s.flight.link_timeout,
               s.flight.swing_limit_deg,
               s.flight.start_timeout,
-              s.flight.heartbeat_timeout};
+              s.flight.heartbeat_timeout,
+              s.flight.max_late_periods,
+              s.flight.start_min_rate};
   if (o.guided_mode >= 0) e.mode = static_cast<std::uint32_t>(o.guided_mode);
   if (o.link_timeout >= 0) e.link_timeout = o.link_timeout;
   if (o.swing_limit_deg >= 0) e.swing_limit_deg = o.swing_limit_deg;
   if (o.start_timeout >= 0) e.start_timeout = o.start_timeout;
+  check_bound(safety::kLinkTimeout, e.link_timeout, "link timeout (flight.link_timeout)");
+  check_bound(safety::kSwingLimit, e.swing_limit_deg, "swing limit (flight.swing_limit_deg)");
+  check_bound(safety::kStartTimeout, e.start_timeout, "start timeout (flight.start_timeout)");
+  check_bound(safety::kHeartbeatTimeout, e.heartbeat_timeout, "flight.heartbeat_timeout");
+  check_bound(safety::kMaxLatePeriods, e.max_late_periods, "flight.max_late_periods");
+  check_bound(safety::kStartMinRate, e.start_min_rate, "flight.start_min_rate");
   return e;
 }
 
@@ -313,8 +337,12 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
     const double t = static_cast<double>(k) * dt;
     std::this_thread::sleep_until(t0 + std::chrono::duration_cast<Clock::duration>(
                                            std::chrono::duration<double>(t / o.speedup)));
-    // what the companion computer sent
-    for (ssize_t n; (n = udp.recv(rx, sizeof rx)) > 0;)
+    // what the companion computer sent: at most kSitlReadBudget bytes a step, so that a
+    // flooding client cannot stop the vehicle's clock
+    constexpr std::size_t kSitlReadBudget = 32768;
+    std::size_t read = 0;
+    for (ssize_t n; read < kSitlReadBudget && (n = udp.recv(rx, sizeof rx)) > 0;
+         read += static_cast<std::size_t>(n))
       for (ssize_t i = 0; i < n; ++i) {
         bool got = parser.push(rx[i]);
         while (got) {
@@ -408,19 +436,32 @@ class AutopilotLink final : public LoopIo {
         seq_(seq),
         config_(config),
         e_(e),
-        limits_{e.link_timeout, e.swing_limit_deg, e.heartbeat_timeout,
+        limits_{e.link_timeout,
+                e.swing_limit_deg,
+                e.heartbeat_timeout,
                 config.controller.estimator.source == LoadAngleSource::kEncoders,
-                config.controller.estimator.source != LoadAngleSource::kEncoders},
+                config.controller.estimator.source != LoadAngleSource::kEncoders,
+                e.start_min_rate},
         speedup_(speedup),
+        read_time_budget_(std::chrono::duration_cast<Clock::duration>(
+            std::chrono::duration<double>(kReadTimeShare * config.control_period / speedup))),
+        late_limit_(std::chrono::duration_cast<Clock::duration>(
+            std::chrono::duration<double>(e.max_late_periods * config.control_period / speedup))),
         rates_(config.sensors.encoders.rate_filter_cutoff, config.control_period),
         payload_sysid_(payload_sysid) {
     jitter_.reserve(steps + 1);
     compute_.reserve(steps + 1);
   }
 
-  // the latest data from the autopilot, stamped with their arrival on the flight clock
+  // the latest data from the autopilot, stamped with their arrival on the flight clock; at
+  // most kReadBudgetBytes and kReadTimeShare of a control period each call, so that no peer
+  // can hold the loop here (what is left waits in the socket; a flood then makes the state
+  // stale, and the link timeout stops the flight)
   void drain(double t) {
-    for (ssize_t n; (n = udp_.recv(rx_, sizeof rx_)) > 0;)
+    const auto until = Clock::now() + read_time_budget_;
+    std::size_t bytes = 0;
+    for (ssize_t n; (n = udp_.recv(rx_, sizeof rx_)) > 0;) {
+      bytes += static_cast<std::size_t>(n);
       for (ssize_t i = 0; i < n; ++i) {
         bool got = parser_.push(rx_[i]);
         while (got) {
@@ -428,6 +469,16 @@ class AutopilotLink final : public LoopIo {
           got = parser_.poll();
         }
       }
+      if (bytes >= kReadBudgetBytes || Clock::now() >= until) {
+        ++read_budget_hits_;
+        break;
+      }
+    }
+  }
+  /// samples of each stream over the last second at t [s]
+  StreamCounts counts(double t) const {
+    return {state_w_.count(t), attitude_w_.count(t), load_w_.count(t), load_arrived_w_.count(t),
+            imu_w_.count(t)};
   }
 
   // the flight clock starts at 0 now; what arrived during the start phase (stamped on its
@@ -439,6 +490,9 @@ class AutopilotLink final : public LoopIo {
     times_.attitude -= start_phase_t;
     times_.load -= start_phase_t;
     times_.imu -= start_phase_t;
+    times_.load_arrived -= start_phase_t;
+    for (RecentArrivals* w : {&state_w_, &attitude_w_, &load_w_, &load_arrived_w_, &imu_w_})
+      w->shift(start_phase_t);
     heartbeat_t_ -= start_phase_t;
     load_arrival_t_ -= start_phase_t;
     used_arrival_t_ -= start_phase_t;
@@ -453,6 +507,13 @@ class AutopilotLink final : public LoopIo {
     std::this_thread::sleep_until(due);
     woke_ = Clock::now();
     jitter_.push_back(std::chrono::duration<double, std::micro>(woke_ - due).count());
+    // the deadline watchdog: a loop this far behind its schedule no longer controls the
+    // vehicle (the set-points it would send are late by as much)
+    if (woke_ - due > late_limit_ && stop_ == StopReason::kNone) {
+      stop_ = StopReason::kLoopOverrun;
+      late_by_s_ = std::chrono::duration<double>(woke_ - due).count();
+      return false;
+    }
     drain(rec.t);
     // the swing the limit applies to: the encoders', or the swing estimator's of the last
     // step (the record carries the flight controller's last command)
@@ -624,6 +685,8 @@ class AutopilotLink final : public LoopIo {
     return -1;
   }
   std::size_t payload_fixes() const { return payload_fixes_; }
+  std::size_t read_budget_hits() const { return read_budget_hits_; }
+  double late_by() const { return late_by_s_; }
   std::size_t stream_requests() const { return stream_requests_; }
 
   const Measurement& measurement() const { return m_; }
@@ -669,6 +732,7 @@ class AutopilotLink final : public LoopIo {
       mv::GlobalPositionInt g;
       mv::unpack(f.payload.data(), g);
       ++payload_fixes_;
+      load_arrived(t);
       // the vehicle's fix must be fresh (arrived within the link timeout) and at most
       // kMaxFixGap from the payload's stamp; the offset a taut cable of the configured
       // length, within kCableSlack
@@ -709,6 +773,7 @@ class AutopilotLink final : public LoopIo {
       m_.p_N = p_N;
       m_.v_N = v_N;
       times_.state = t;
+      state_w_.add(t);
       times_.state_rejected = false;
     } else if (f.msgid == mv::Attitude::kId) {
       mv::Attitude a;
@@ -721,6 +786,7 @@ class AutopilotLink final : public LoopIo {
       yaw_ = a.yaw;
       m_.attitude_rpy = Vec3(a.roll, a.pitch, a.yaw);
       times_.attitude = t;
+      attitude_w_.add(t);
     } else if (f.msgid == mv::HighresImu::kId) {
       mv::HighresImu h;
       mv::unpack(f.payload.data(), h);
@@ -735,6 +801,7 @@ class AutopilotLink final : public LoopIo {
       m_.rate_B = w_B;
       imu_new_ = true;
       times_.imu = t;
+      imu_w_.add(t);
       times_.imu_rejected = false;
     } else if (f.msgid == mv::GlobalPositionInt::kId) {
       mv::GlobalPositionInt g;
@@ -771,6 +838,7 @@ class AutopilotLink final : public LoopIo {
       mv::DebugVect d;
       mv::unpack(f.payload.data(), d);
       if (std::string_view(d.name.data(), 8) != "LOAD_ANG") return;
+      load_arrived(t);
       // the same stamp: with the same angles a duplicate (ignored); with others, a source
       // that does not stamp its samples (time_usec 0 or constant): taken, its rates then
       // over arrival times
@@ -820,9 +888,18 @@ class AutopilotLink final : public LoopIo {
     have_load_stamp_ = load_new_ = true;
     times_.load = t;
     times_.load_rejected = false;
+    load_w_.add(t);
+  }
+  void load_arrived(double t) {
+    times_.load_arrived = t;
+    load_arrived_w_.add(t);
   }
 
   static constexpr std::uint8_t kMavTypeGcs = 6;
+  // what one drain() reads at most: bytes (at 50 Hz, 1.6 MB/s, twenty times a full ArduPilot
+  // stream) and a share of the control period
+  static constexpr std::size_t kReadBudgetBytes = 32768;
+  static constexpr double kReadTimeShare = 0.25;
   // a payload fix further from the configured cable length than this fraction is not on a
   // taut cable of it (slack, grounded, or a wrong fix); one whose stamp is further than
   // kMaxFixGap [s] from the vehicle's latest fix is not compared with it
@@ -842,6 +919,10 @@ class AutopilotLink final : public LoopIo {
   std::size_t foreign_ = 0, rejected_state_ = 0, rejected_attitude_ = 0, rejected_load_ = 0,
               rejected_imu_ = 0;
   double speedup_;
+  Clock::duration read_time_budget_, late_limit_;
+  std::size_t read_budget_hits_ = 0;
+  double late_by_s_ = 0.0;
+  RecentArrivals state_w_, attitude_w_, load_w_, load_arrived_w_, imu_w_;
   AngleRateFilter rates_;
   bool have_angles_ = false, load_new_ = false, have_load_stamp_ = false, imu_new_ = false;
   std::uint64_t load_stamp_us_ = 0, used_stamp_us_ = 0;  // the vehicle's sample stamps [us]
@@ -889,6 +970,34 @@ namespace {
 
 constexpr std::uint32_t kGuidOptionThrust = 8;  // GUID_OPTIONS bit 3: thrust, not climb rate
 
+// a hover throttle fly would fly (read, measured or the scenario's): "" when it may, else
+// why not. It must lie inside the autopilot's own range for it (ArduCopter constrains
+// MOT_THST_HOVER to [0.125, 0.6875]; PX4's MPC_THR_HOVER is in [0.1, 0.8]), inside the
+// thrust limits, and within kHoverThrottleFactor of the scenario's hover_thrust (the
+// throttle at which its mass hovers): a vehicle far from it carries another mass or has other
+// motors, and every set-point's thrust would be off by as much
+std::string check_hover(const Scenario& s, double hover, const std::string& what) {
+  const safety::Bound& range = s.flight.autopilot == FlightParams::Autopilot::kPx4
+                                   ? safety::kHoverThrottlePx4
+                                   : safety::kHoverThrottleArduPilot;
+  const std::string value = what + " = " + std::to_string(hover);
+  if (!range.contains(hover))
+    return value + " is outside [" + std::to_string(range.lo) + ", " + std::to_string(range.hi) +
+           "]: " + range.why;
+  if (!(hover > s.attitude.thrust_min && hover < s.attitude.thrust_max))
+    return value + " is outside (" + std::to_string(s.attitude.thrust_min) + ", " +
+           std::to_string(s.attitude.thrust_max) + "), controller.attitude.thrust_min/max";
+  const double expected = s.attitude.hover_thrust, k = safety::kHoverThrottleFactor;
+  if (!(hover >= expected / k && hover <= expected * k))
+    return value + " is more than a factor " + std::to_string(k).substr(0, 3) +
+           " from controller.attitude.hover_thrust = " + std::to_string(expected) +
+           ", the throttle at which the scenario's " +
+           std::to_string(s.system.total_mass()).substr(0, 6) +
+           " kg hover: the vehicle carries another mass or has other motors than the scenario "
+           "says (set controller.attitude.hover_thrust to the vehicle's)";
+  return "";
+}
+
 // what --read-params found: "" when the flight may go on, else the refusal's reason
 std::string check_params(const Scenario& s, double hover, double options, double boost) {
   const auto bits = std::isfinite(options) && options >= 0.0 && options < 4294967296.0
@@ -901,11 +1010,7 @@ std::string check_params(const Scenario& s, double hover, double options, double
     return "ATC_ANGLE_BOOST (ANGLE_BOOST) = " + std::to_string(boost) +
            ": ArduCopter would raise the thrust with the tilt again on top of slung's mapping "
            "(set it to 0)";
-  if (!(hover > s.attitude.thrust_min && hover < s.attitude.thrust_max))
-    return "MOT_THST_HOVER = " + std::to_string(hover) + " outside (" +
-           std::to_string(s.attitude.thrust_min) + ", " + std::to_string(s.attitude.thrust_max) +
-           "), controller.attitude.thrust_min/max";
-  return "";
+  return check_hover(s, hover, "MOT_THST_HOVER");
 }
 
 // the stops after which the vehicle is still slung's to hand over (in the mode, with fresh
@@ -921,6 +1026,7 @@ bool hands_over(StopReason r) {
     case StopReason::kBadLoad:
     case StopReason::kImuTimeout:
     case StopReason::kBadImu:
+    case StopReason::kLoopOverrun:
       return true;
     default:
       return false;
@@ -946,6 +1052,11 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     throw io::ScenarioError("--sitl-takeoff: ArduPilot only (flight.autopilot = px4)");
   if (o.read_params && s.flight.autopilot == FlightParams::Autopilot::kPx4)
     throw io::ScenarioError("--read-params: ArduPilot's parameters (flight.autopilot = px4)");
+  // the hover thrust flown unless the vehicle's replaces it: inside the autopilot's range
+  if (const std::string problem =
+          check_hover(s, s.attitude.hover_thrust, "controller.attitude.hover_thrust");
+      !problem.empty())
+    throw io::ScenarioError(problem);
   Config config = resolve(s);
   const double duration = o.duration > 0 ? o.duration : s.simulation.duration;
   config.steps = static_cast<std::size_t>(std::llround(duration / config.control_period));
@@ -1019,6 +1130,8 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     if (!takeoff_json.is_null()) j["takeoff"] = takeoff_json;
     if (!start_json.is_null()) j["start"] = start_json;
     if (!stop_json.is_null()) j["on_stop"] = stop_json;
+    j["read_budget_hits"] = link.read_budget_hits();
+    if (report.stop == StopReason::kLoopOverrun) j["late_by_s"] = link.late_by();
     j["loop_jitter_us"] = {{"mean", report.loop_jitter_mean_us},
                            {"p99", report.loop_jitter_p99_us},
                            {"max", report.loop_jitter_max_us}};
@@ -1067,6 +1180,15 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   } phase = o.sitl_takeoff > 0.0 ? Takeoff::kMode : Takeoff::kDone;
   double ground_z = 0.0, steady_since = -1.0, last_ask = -1e9, settle_from = 0.0;
   bool rereading = false;
+  // the freshness before arming, and the stream that failed it
+  StopReason prearm = StopReason::kNone;
+  const char* prearm_stream = nullptr;
+  const char* start_stream = nullptr;
+  // once the take-off is done (or there is none) the data must be fresh within
+  // kHandOverWait [s] of the vehicle's time: they were before arming, and what stops them now
+  // (a payload refused as off its cable, a stream gone) will not mend by waiting
+  constexpr double kHandOverWait = 3.0;
+  double takeoff_done_at = o.sitl_takeoff > 0.0 ? -1.0 : 0.0;
   for (int i = 0;; ++i) {
     if (i % 20 == 0) link.heartbeat();
     if (i % 100 == 0) link.request_streams(config.simulation.control_rate, need_imu);
@@ -1127,9 +1249,15 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
         phase = Takeoff::kClimb;
         last_ask = -1e9;
       } else if (phase == Takeoff::kArm && ask) {
-        // refused (and retried) until the vehicle's EKF is ready to arm
-        if (!guided) link.command(176, {1.0f, static_cast<float>(e.mode), 0, 0, 0, 0, 0});
-        link.command(400, {1.0f, 0, 0, 0, 0, 0, 0});  // COMPONENT_ARM_DISARM
+        // armed only while every stream the flight needs is arriving at its rate (the load
+        // angles as they arrive: a payload on the ground is refused as slack until lifted);
+        // refused (and retried) by the vehicle until its EKF is ready to arm
+        prearm = check_before_arming(t, link.have_heartbeat(), link.times(), link.counts(t),
+                                     link.limits(), &prearm_stream);
+        if (prearm == StopReason::kNone) {
+          if (!guided) link.command(176, {1.0f, static_cast<float>(e.mode), 0, 0, 0, 0, 0});
+          link.command(400, {1.0f, 0, 0, 0, 0, 0, 0});  // COMPONENT_ARM_DISARM
+        }
         last_ask = t;
       } else if (phase == Takeoff::kClimb) {
         const double target = ground_z - o.sitl_takeoff;
@@ -1176,16 +1304,15 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
           const double hover = link.throttle_echoes() >= 50 ? link.throttle_echo()
                                : answered                   ? learned
                                                             : s.attitude.hover_thrust;
-          if (!(hover > s.attitude.thrust_min && hover < s.attitude.thrust_max))
-            return refuse(StopReason::kRefusedTakeoff,
-                          "refused: the hover throttle after the take-off, " +
-                              std::to_string(hover) +
-                              ", is outside controller.attitude.thrust_min/max");
+          const std::string problem =
+              check_hover(s, hover, "the hover throttle after the take-off");
+          if (!problem.empty()) return refuse(StopReason::kRefusedTakeoff, "refused: " + problem);
           s.attitude.hover_thrust = hover;
           hold.thrust = static_cast<float>(hover);
           if (o.read_params) params_json["hover_thrust_flown"] = hover;
           takeoff_json["hover_thrust_flown"] = hover;
           phase = Takeoff::kDone;
+          takeoff_done_at = t;
         }
       } else if (phase == Takeoff::kSettle && ask) {
         link.ask_throttle_echo(config.simulation.control_rate);
@@ -1196,19 +1323,27 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     hold.target_system = link.vehicle_sysid();
     hold.target_component = link.vehicle_compid();
     if (e.px4 && i % 4 == 0 && link.have_heartbeat()) send_msg(udp, hold, seq, kSysid, kCompid);
-    StopReason why = check_start(link.have_heartbeat(), commandable(e, link.mode()), link.times(),
-                                 link.limits());
+    start_stream = nullptr;
+    StopReason why = check_start(t, link.have_heartbeat(), commandable(e, link.mode()),
+                                 link.times(), link.counts(t), link.limits(), &start_stream);
     // the parameters come first (the take-off waits for them), then the take-off (which
-    // sets the mode itself)
+    // sets the mode itself, and arms only on fresh data)
     const bool takeoff_pending = phase != Takeoff::kDone;
     if ((why == StopReason::kNone || (why == StopReason::kRefusedMode && takeoff_pending)) &&
-        !params_done)
+        !params_done) {
       why = StopReason::kRefusedParams;
-    else if ((why == StopReason::kNone || why == StopReason::kRefusedMode) && takeoff_pending)
+    } else if (takeoff_pending && phase <= Takeoff::kArm && prearm != StopReason::kNone) {
+      why = prearm;
+      start_stream = prearm_stream;
+    } else if (takeoff_pending) {
       why = StopReason::kRefusedTakeoff;
+    }
     if (why == StopReason::kNone) break;
     if (o.waiting) o.waiting(t / o.speedup, why);
-    if (t > e.start_timeout * o.speedup || g_stop) {
+    // the hand-over's own wait, after the take-off: fresh data within kHandOverWait
+    const bool handover_late = !takeoff_pending && takeoff_done_at > 0.0 &&
+                               t - takeoff_done_at > kHandOverWait * o.speedup;
+    if (t > e.start_timeout * o.speedup || g_stop || handover_late) {
       if (g_stop) return refuse(StopReason::kInterrupted, "interrupted before the start");
       const char* phases[] = {"setting the mode", "arming", "climbing", "settling", ""};
       return refuse(
@@ -1222,7 +1357,16 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
           : why == StopReason::kRefusedTakeoff
               ? std::string("refused: the take-off did not complete (still ") +
                     phases[static_cast<int>(phase)] + ")"
-              : std::string(to_string(why)));
+          : why == StopReason::kRefusedStaleData
+              ? std::string("refused: the ") + (start_stream ? start_stream : "data") +
+                    " stopped arriving (latest older than the link timeout, or under " +
+                    std::to_string(e.start_min_rate).substr(0, 5) +
+                    " accepted a second, flight.start_min_rate)" +
+                    (phase <= Takeoff::kArm && o.sitl_takeoff > 0.0 ? ": nothing armed"
+                     : takeoff_done_at > 0.0 ? " at the hand-over after the take-off"
+                                             : "")
+              : std::string(to_string(why)) +
+                    (start_stream ? std::string(" (") + start_stream + ")" : std::string()));
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }

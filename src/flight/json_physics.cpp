@@ -16,6 +16,7 @@
 
 #include "slung/flight/bridge.hpp"
 #include "slung/io/atomic_file.hpp"
+#include "slung/io/run_job.hpp"
 #include "slung/model/attitude.hpp"
 #include "slung/sim/config.hpp"
 
@@ -104,6 +105,14 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
   // SIM_RATE_HZ), so that the timestamps SITL's clock follows are its own frames'
   VehicleConfig vc = config.vehicle;
   std::optional<VehicleModel> model;
+  // the output before serving: a folder that cannot take physics.csv is refused now, not
+  // after the session (OutputError); the file grows as the session goes and is renamed into
+  // place at its end
+  std::optional<io::AtomicFile> csv_file;
+  if (!o.out.empty()) {
+    io::prepare_output_directory(o.out);
+    csv_file.emplace(std::filesystem::path(o.out) / "physics.csv");
+  }
   const int fd = socket(AF_INET, SOCK_DGRAM, 0);
   if (fd < 0) return 2;
   sockaddr_in a{};
@@ -125,16 +134,23 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
   char reply[1024];
   std::size_t reply_size = 0;
   std::uint8_t buf[256];
-  std::string csv;  // physics.csv, written at the end (options.out)
+  std::string csv;        // physics.csv's rows not yet written (options.out)
+  std::string csv_error;  // why physics.csv could not be written (serving goes on)
   long long logged = -1;
-  if (!o.out.empty()) {
-    csv.reserve(1 << 20);
+  if (csv_file) {
+    csv.reserve(1 << 17);
     csv =
         "t_s,p_n_m,p_e_m,p_d_m,v_n_mps,v_e_mps,v_d_mps,roll_rad,pitch_rad,yaw_rad,phi_L_rad,"
         "theta_L_rad,dphi_L_radps,dtheta_L_radps,thrust_1_N,thrust_2_N,thrust_3_N,thrust_4_N,"
         "on_support\n";
   }
   auto last_packet = std::chrono::steady_clock::now();
+  // the client: the first sender of a servo packet. Others are ignored and counted, so that
+  // a second local program cannot reset or drive the vehicle mid-flight; another sender is
+  // taken only once the client has been silent for kClientSilence [s] (SITL restarted)
+  constexpr double kClientSilence = 3.0;
+  sockaddr_in client{};
+  bool have_client = false;
   auto state_now = [&](const VehicleModel& vehicle) {
     PhysicsState st;
     st.timestamp = t;
@@ -164,6 +180,17 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
       ++report.refused;
       continue;
     }
+    const bool same = have_client && from.sin_addr.s_addr == client.sin_addr.s_addr &&
+                      from.sin_port == client.sin_port;
+    if (have_client && !same &&
+        std::chrono::duration<double>(now - last_packet).count() <= kClientSilence) {
+      ++report.ignored;
+      continue;
+    }
+    if (!same) {
+      client = from;
+      have_client = true;
+    }
     last_packet = now;
     if (model && pkt.frame_count == last_frame) {
       ++report.repeats;  // SITL resent its servos: the same state again
@@ -188,7 +215,7 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
       t += period * steps;
       ++report.frames;
       if (!vehicle.on_support()) report.lifted_off = true;
-      if (!o.out.empty() && std::floor(t * 50.0 + 1e-9) > static_cast<double>(logged)) {
+      if (csv_file && std::floor(t * 50.0 + 1e-9) > static_cast<double>(logged)) {
         logged = static_cast<long long>(std::floor(t * 50.0 + 1e-9));
         const PlantState& x = vehicle.plant();
         const LoadAngles la = load_angles(x);
@@ -204,6 +231,16 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
             vehicle.on_support() ? 1 : 0);
         if (n > 0 && static_cast<std::size_t>(n) < sizeof line)
           csv.append(line, static_cast<std::size_t>(n));
+        // written as the session goes, in blocks; a disk that fills stops the log, not the
+        // physics SITL is flying on
+        if (csv.size() >= (1u << 16) && csv_error.empty()) {
+          try {
+            csv_file->write(csv);
+          } catch (const io::WriteError& e) {
+            csv_error = e.what();
+          }
+          csv.clear();
+        }
       }
       reply_size = format_physics_state(state_now(vehicle), reply, sizeof reply);
       last_frame = pkt.frame_count;
@@ -213,11 +250,17 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
   }
   close(fd);
   report.time = t;
-  if (!o.out.empty()) {
-    std::filesystem::create_directories(o.out);
-    io::AtomicFile file(std::filesystem::path(o.out) / "physics.csv");
-    file.write(csv);
-    file.commit();
+  if (csv_file && csv_error.empty()) {
+    try {
+      csv_file->write(csv);
+      csv_file->commit();
+    } catch (const io::WriteError& e) {
+      csv_error = e.what();
+    }
+  }
+  if (!csv_error.empty()) {
+    report.csv_error = csv_error;
+    return 1;
   }
   return 0;
 }

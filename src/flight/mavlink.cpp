@@ -408,20 +408,23 @@ bool Parser::poll() {
 
 void Parser::reject() {
   state_ = State::kIdle;
-  // the next STX after the false start: re-scan from there, before the queued bytes
+  // the next STX after the false start: re-scan from there, before the queued bytes. A
+  // candidate is rejected at its header unless its id is known and its length fits the
+  // message, so at most one known message's frame (under 90 bytes) is scanned again per
+  // false start: the work per byte received is bounded, whatever the stream holds
   std::size_t j = 1;
   while (j < n_ && buf_[j] != kStx) ++j;
   if (j >= n_) return;
-  std::array<std::uint8_t, 2 * kMaxFrame> merged{};
-  std::size_t m = 0;
-  for (std::size_t i = j; i < n_ && m < merged.size(); ++i) merged[m++] = buf_[i];
-  for (std::size_t i = qi_; i < qn_ && m < merged.size(); ++i) merged[m++] = queue_[i];
-  queue_ = merged;
+  const std::size_t k = n_ - j, rest = qn_ - qi_;
+  const std::size_t keep = std::min(rest, queue_.size() - std::min(k, queue_.size()));
+  std::memmove(queue_.data() + k, queue_.data() + qi_, keep);
+  std::memcpy(queue_.data(), buf_.data() + j, std::min(k, queue_.size()));
   qi_ = 0;
-  qn_ = m;
+  qn_ = std::min(k, queue_.size()) + keep;
 }
 
 bool Parser::step(std::uint8_t byte) {
+  ++scanned_;
   switch (state_) {
     case State::kIdle:
       if (byte == kStx) {
@@ -430,40 +433,46 @@ bool Parser::step(std::uint8_t byte) {
         state_ = State::kInHeader;
       }
       return false;
-    case State::kInHeader:
+    case State::kInHeader: {
       buf_[n_++] = byte;
-      if (n_ < kHeader) return false;
-      need_ = kHeader + buf_[1] + 2;
-      if (buf_[2] & 0x01) need_ += kSignature;  // a signature follows: read it, then skip the frame
-      if (buf_[1] == 0 || (buf_[2] & ~0x01) != 0) {
-        ++length_errors_;  // empty payload, or flags this decoder does not know
+      // flags this decoder does not know: a false start, known at the third byte
+      if (n_ == 3 && (buf_[2] & ~0x01) != 0) {
+        ++length_errors_;
         reject();
         return false;
       }
+      if (n_ < kHeader) return false;
+      const std::uint32_t id = buf_[7] | (static_cast<std::uint32_t>(buf_[8]) << 8) |
+                               (static_cast<std::uint32_t>(buf_[9]) << 16);
+      const MessageInfo* info = message_info(id);
+      // an id slung does not know, or a length its message cannot have: skipped at the header
+      // (the bytes after the STX are scanned again, so a frame inside is not lost)
+      if (info == nullptr) {
+        ++unknown_;
+        reject();
+        return false;
+      }
+      if (buf_[1] == 0 || buf_[1] > info->max_length) {
+        ++length_errors_;
+        reject();
+        return false;
+      }
+      need_ = kHeader + buf_[1] + 2;
+      if (buf_[2] & 0x01) need_ += kSignature;  // a signature follows: read it too
       state_ = State::kInBody;
       return false;
+    }
     case State::kInBody:
       buf_[n_++] = byte;
       if (n_ < need_) return false;
       state_ = State::kIdle;
       break;
   }
-  // a complete frame in buf_[0 .. need_)
+  // a complete frame in buf_[0 .. need_) of a known message and length
   const std::size_t len = buf_[1];
   const std::uint32_t id = buf_[7] | (static_cast<std::uint32_t>(buf_[8]) << 8) |
                            (static_cast<std::uint32_t>(buf_[9]) << 16);
   const MessageInfo* info = message_info(id);
-  if (info == nullptr) {
-    ++unknown_;
-    reject();
-    return false;
-  }
-  if (buf_[2] & 0x01) return false;  // signed: slung does not check signatures, so skips them
-  if (len > info->max_length) {
-    ++length_errors_;
-    reject();
-    return false;
-  }
   std::uint16_t crc = crc16(buf_.data() + 1, kHeader - 1 + len);
   crc = crc_accumulate(info->crc_extra, crc);
   const std::uint16_t got =
@@ -473,6 +482,7 @@ bool Parser::step(std::uint8_t byte) {
     reject();
     return false;
   }
+  if (buf_[2] & 0x01) return false;  // signed: slung does not check signatures, so skips them
   frame_.seq = buf_[4];
   frame_.sysid = buf_[5];
   frame_.compid = buf_[6];

@@ -48,6 +48,10 @@ const char* to_string(StopReason r) {
       return "refused: the vehicle's parameters";
     case StopReason::kRefusedTakeoff:
       return "refused: the take-off did not complete";
+    case StopReason::kRefusedStaleData:
+      return "refused: data not arriving at flight.start_min_rate (stale)";
+    case StopReason::kLoopOverrun:
+      return "loop overrun (the control loop fell behind its schedule)";
   }
   return "unknown";
 }
@@ -64,6 +68,7 @@ int exit_code(StopReason r) {
     case StopReason::kRefusedNoImu:
     case StopReason::kRefusedParams:
     case StopReason::kRefusedTakeoff:
+    case StopReason::kRefusedStaleData:
       return 3;
     default:
       return 4;
@@ -110,14 +115,81 @@ bool plausible_load(double phi, double theta, const PlausibleLimits& lim) {
   return std::abs(phi) < lim.load_angle_rad && std::abs(theta) < lim.load_angle_rad;
 }
 
-StopReason check_start(bool have_heartbeat, bool commandable_mode, const LinkTimes& times,
-                       const SafetyLimits& needs) {
+namespace {
+
+// one stream's freshness: never arrived, stale (latest too old or too few in the last
+// second), or fresh; written so that a NaN time is stale
+enum class Freshness { kNever, kStale, kFresh };
+Freshness freshness(double t, double last, std::size_t count, const SafetyLimits& limits) {
+  if (last < -1.0) return Freshness::kNever;
+  if (!(t - last <= limits.link_timeout) || !(static_cast<double>(count) >= limits.start_min_rate))
+    return Freshness::kStale;
+  return Freshness::kFresh;
+}
+
+StopReason check_streams(double t, const LinkTimes& times, const StreamCounts& c,
+                         std::size_t load_count, const SafetyLimits& needs, const char** stream) {
+  struct Need {
+    bool needed;
+    double last;
+    std::size_t count;
+    const char* name;
+    StopReason never;
+  };
+  const Need streams[] = {
+      {true, times.state, c.state, "state", StopReason::kRefusedNoData},
+      {true, times.attitude, c.attitude, "attitude", StopReason::kRefusedNoData},
+      {needs.need_load_angles, times.load, load_count, "load angles", StopReason::kRefusedNoData},
+      {needs.need_imu, times.imu, c.imu, "IMU", StopReason::kRefusedNoImu},
+  };
+  for (const Need& n : streams) {
+    if (!n.needed) continue;
+    const Freshness f = freshness(t, n.last, n.count, needs);
+    if (f == Freshness::kFresh) continue;
+    if (stream != nullptr) *stream = n.name;
+    return f == Freshness::kNever ? n.never : StopReason::kRefusedStaleData;
+  }
+  return StopReason::kNone;
+}
+
+}  // namespace
+
+StopReason check_start(double t, bool have_heartbeat, bool commandable_mode, const LinkTimes& times,
+                       const StreamCounts& last_second, const SafetyLimits& needs,
+                       const char** stream) {
   if (!have_heartbeat) return StopReason::kRefusedNoHeartbeat;
   if (!commandable_mode) return StopReason::kRefusedMode;
-  if (times.state < -1.0 || times.attitude < -1.0 || (needs.need_load_angles && times.load < -1.0))
-    return StopReason::kRefusedNoData;
-  if (needs.need_imu && times.imu < -1.0) return StopReason::kRefusedNoImu;
-  return StopReason::kNone;
+  return check_streams(t, times, last_second, last_second.load, needs, stream);
+}
+
+StopReason check_before_arming(double t, bool have_heartbeat, const LinkTimes& times,
+                               const StreamCounts& last_second, const SafetyLimits& needs,
+                               const char** stream) {
+  if (!have_heartbeat) return StopReason::kRefusedNoHeartbeat;
+  // the load angles' latest arrival, accepted or not, is what counts here
+  LinkTimes arrived = times;
+  arrived.load = times.load_arrived;
+  return check_streams(t, arrived, last_second, last_second.load_arrived, needs, stream);
+}
+
+void RecentArrivals::add(double t) {
+  t_[head_] = t;
+  head_ = (head_ + 1) % kCapacity;
+  if (n_ < kCapacity) ++n_;
+}
+
+std::size_t RecentArrivals::count(double t, double window) const {
+  std::size_t c = 0;
+  for (std::size_t k = 0; k < n_; ++k) {
+    const double a = t_[(head_ + kCapacity - 1 - k) % kCapacity];  // newest first
+    if (!(a > t - window)) break;
+    if (a <= t) ++c;
+  }
+  return c;
+}
+
+void RecentArrivals::shift(double dt) {
+  for (std::size_t k = 0; k < n_; ++k) t_[(head_ + kCapacity - 1 - k) % kCapacity] -= dt;
 }
 
 bool plausible_imu(const Vec3& f, const Vec3& w, const PlausibleLimits& lim) {

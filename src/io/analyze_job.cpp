@@ -1,5 +1,6 @@
 #include "slung/io/analyze_job.hpp"
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <nlohmann/json.hpp>
@@ -44,8 +45,33 @@ nlohmann::json mode_json(const SwingMode& m, double T) {
 
 }  // namespace
 
+void check_analyze_request(const AnalyzeRequest& r) {
+  if (!(std::abs(r.speed) <= kMaxAnalyzeSpeed))
+    throw ScenarioError("--speed " + std::to_string(r.speed) + ": allowed a finite speed in [-" +
+                        text_of(kMaxAnalyzeSpeed, "%g") + ", " + text_of(kMaxAnalyzeSpeed, "%g") +
+                        "] m/s");
+  if (r.map_points < kMinMapPoints || r.map_points > kMaxMapPoints)
+    throw ScenarioError("--map-points " + std::to_string(r.map_points) + ": allowed [" +
+                        std::to_string(kMinMapPoints) + ", " + std::to_string(kMaxMapPoints) +
+                        "] (each map is points^2 linearizations)");
+}
+
+void check_tune_request(const TuneRequest& r) {
+  auto factor = [](const char* option, double v) {
+    if (!(v >= 1.0 && v <= kMaxTuneFactor))
+      throw ScenarioError(std::string(option) + " " + std::to_string(v) + ": allowed [1, " +
+                          text_of(kMaxTuneFactor, "%g") + "]");
+  };
+  factor("--gain-factor", r.gain_factor);
+  factor("--delay-factor", r.delay_factor);
+  if (!(r.cable_tolerance >= 0.0 && r.cable_tolerance < 0.9))
+    throw ScenarioError("--cable-tolerance " + std::to_string(r.cable_tolerance) +
+                        ": allowed [0, 0.9)");
+}
+
 AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeRequest& request,
                                     const std::filesystem::path& dir) {
+  check_analyze_request(request);
   const Config config = resolve(scenario);
   LoopAnalysisOptions options;
   if (request.speed != 0.0) {
@@ -60,9 +86,21 @@ AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeReque
                         "fly at that speed)");
     options.velocity_N = request.speed * horizontal.normalized();
   }
-  if (request.map && request.map_points < 3)
-    throw OutputError("--map-points " + std::to_string(request.map_points) + ": allowed 3 or more");
   prepare_output_directory(dir);
+  // the cost, from one linearization timed: the margins search G_d by bisection (about 12)
+  // and tau_d period by period both ways (2 tau_d / T), each map is points^2 (+ points)
+  if (request.on_estimate) {
+    const auto t0 = std::chrono::steady_clock::now();
+    (void)linearize_loop(config, options);
+    const double one = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double periods =
+        config.controller.damping.mode.feedback
+            ? 2.0 * effective_feedback_delay(config.controller.damping) / config.control_period
+            : 0.0;
+    const auto points = static_cast<double>(request.map_points);
+    const double n = 1.0 + 12.0 + periods + (request.map ? points * points + points : 0.0);
+    request.on_estimate(one * n, static_cast<std::size_t>(n));
+  }
 
   const LoopAnalysis a = analyze_loop(config, options);
   const double T = config.control_period;
@@ -212,13 +250,7 @@ AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeReque
 
 AnalyzeOutcome tune_to_directory(const Scenario& scenario, const TuneRequest& request,
                                  const std::filesystem::path& dir) {
-  if (!(request.gain_factor >= 1.0) || !(request.delay_factor >= 1.0) ||
-      !(request.cable_tolerance >= 0.0 && request.cable_tolerance < 0.9))
-    throw OutputError(
-        "tune: --gain-factor and --delay-factor must be >= 1 and "
-        "--cable-tolerance in [0, 0.9) (got " +
-        text_of(request.gain_factor, "%g") + ", " + text_of(request.delay_factor, "%g") + ", " +
-        text_of(request.cable_tolerance, "%g") + ")");
+  check_tune_request(request);
   const Config config = resolve(scenario);
   TuneOptions o;
   o.gain_factor = request.gain_factor;

@@ -16,6 +16,7 @@
 #include <type_traits>
 
 #include "slung/core/math.hpp"
+#include "slung/sim/safety_bounds.hpp"
 
 namespace slung::io {
 namespace {
@@ -40,6 +41,11 @@ struct Spec {
 
 [[noreturn]] void fail(const std::string& msg) { throw ScenarioError(msg); }
 
+// the nodes a scenario's walk may visit whatever its size (the biggest shipped is under 400;
+// a force history is a file of its own), and its deepest nesting
+constexpr std::size_t kMaxYamlNodes = 100000;
+constexpr std::size_t kMaxYamlDepth = 64;
+
 // a value quoted in a one-line message: at most a short prefix of it
 std::string short_quote(std::string text) {
   std::replace(text.begin(), text.end(), '\n', ' ');
@@ -49,7 +55,27 @@ std::string short_quote(std::string text) {
   return text;
 }
 
+// the nodes of a YAML tree, counting each alias as often as it is used (what a walk of the
+// tree visits), stopping at `cap`: a "billion laughs" of nested aliases is a few hundred bytes
+// of text and 10^9 nodes to walk
+std::size_t count_nodes(const YAML::Node& node, std::size_t cap, std::size_t depth = 0) {
+  std::size_t n = 1;
+  if (depth > kMaxYamlDepth) return cap;
+  if (node.IsSequence()) {
+    for (std::size_t i = 0; i < node.size() && n < cap; ++i)
+      n += count_nodes(node[i], cap - n, depth + 1);
+  } else if (node.IsMap()) {
+    for (auto it = node.begin(); it != node.end() && n < cap; ++it) {
+      n += count_nodes(it->first, cap - n, depth + 1);
+      if (n < cap) n += count_nodes(it->second, cap - n, depth + 1);
+    }
+  }
+  return std::min(n, cap);
+}
+
 std::string node_text(const YAML::Node& node) {
+  // a value too large to quote is named, not written out
+  if (count_nodes(node, 200) >= 200) return "(a value of more than 200 YAML nodes)";
   YAML::Emitter e;
   e << YAML::Flow << node;
   return short_quote(e.c_str());
@@ -74,13 +100,28 @@ std::size_t invalid_utf8_at(const std::string& text) {
 
 // what YAML allows and a scenario does not: a key twice in one map (a YAML reader keeps
 // one of them), tags, keys that are not plain names (dotted paths belong to --set)
-void check_plain(const YAML::Node& node, const std::string& where) {
+void check_plain_in(const YAML::Node& node, const std::string& where);
+
+// a document is plain YAML with plain keys and no tags, whose walk costs no more than its
+// text: at most max(kMaxYamlNodes, text_size) nodes (aliases counted each time they are
+// used; without aliases a node takes at least a byte, so only aliases can exceed it) and
+// nested at most kMaxYamlDepth deep
+void check_plain(const YAML::Node& node, const std::string& where, std::size_t text_size) {
+  const std::size_t budget = std::max(kMaxYamlNodes, text_size);
+  if (count_nodes(node, budget + 1) > budget)
+    fail(where + " expands to more than " + std::to_string(budget) +
+         " YAML nodes, or nests deeper than " + std::to_string(kMaxYamlDepth) +
+         " (aliases *name count each time they are used): a scenario is far smaller");
+  check_plain_in(node, where);
+}
+
+void check_plain_in(const YAML::Node& node, const std::string& where) {
   const std::string& tag = node.Tag();
   if (!tag.empty() && tag != "?" && tag != "!")
     fail(where + ": the tag '" + short_quote(tag) + "' is not allowed in a scenario");
   if (node.IsSequence()) {
     for (std::size_t i = 0; i < node.size(); ++i)
-      check_plain(node[i], where + "[" + std::to_string(i) + "]");
+      check_plain_in(node[i], where + "[" + std::to_string(i) + "]");
   } else if (node.IsMap()) {
     std::vector<std::string> keys;
     for (const auto& kv : node) {
@@ -95,7 +136,7 @@ void check_plain(const YAML::Node& node, const std::string& where) {
         fail("'" + short_quote(path) + "' (line " + std::to_string(kv.first.Mark().line + 1) +
              "): a key with a '.' is not a field; nest it (load: {length: 3.8}) or use --set");
       keys.push_back(key);
-      check_plain(kv.second, path);
+      check_plain_in(kv.second, path);
     }
   }
 }
@@ -153,8 +194,14 @@ struct Range {
 };
 
 Range positive() { return {0.0, kInf, true, true}; }
+// a flight-safety field's range, from its one definition (sim/safety_bounds.hpp)
+Range bounded(const safety::Bound& b) { return {b.lo, b.hi, b.lo_open, b.hi_open}; }
 Range non_negative() { return {0.0, kInf, false, true}; }
 Range finite() { return {}; }
+// a position's coordinate [m]: within 1000 km of the local origin (a flat local NED frame,
+// and a waypoint at 1e300 m is a typing error, not a route)
+constexpr double kMaxPosition = 1.0e6;
+Range position() { return {-kMaxPosition, kMaxPosition, false, false}; }
 
 double read_ranged(const YAML::Node& node, const std::string& path, const Range& r,
                    const std::string& unit) {
@@ -566,13 +613,13 @@ void controller_fields(std::vector<Field>& v) {
                                                                            : "approximate");
       }));
   v.push_back(scalar(
-      "controller.attitude.max_tilt_deg", "deg", Range{0.0, 90.0, true, true},
+      safety::kMaxTilt.field, "deg", bounded(safety::kMaxTilt),
       "Largest tilt of the thrust axis from vertical",
       [](Spec& s) -> double& { return s.s.attitude.max_tilt; }, kDeg));
-  v.push_back(scalar("controller.attitude.thrust_min", "-", Range{0.0, 1.0, false, true},
+  v.push_back(scalar(safety::kThrustMin.field, "-", bounded(safety::kThrustMin),
                      "Normalized thrust lower limit",
                      [](Spec& s) -> double& { return s.s.attitude.thrust_min; }));
-  v.push_back(scalar("controller.attitude.thrust_max", "-", Range{0.0, 1.0, true, false},
+  v.push_back(scalar(safety::kThrustMax.field, "-", bounded(safety::kThrustMax),
                      "Normalized thrust upper limit",
                      [](Spec& s) -> double& { return s.s.attitude.thrust_max; }));
   v.push_back(scalar("controller.attitude.hover_thrust", "-", Range{0.0, 1.0, true, true},
@@ -774,7 +821,7 @@ void mission_fields(std::vector<Field>& v) {
       [](const Spec& s) { return s.mission_type; }));
   {
     Field f =
-        vector<3>("mission.step", "m", finite(),
+        vector<3>("mission.step", "m", position(),
                   "Step displacement from simulation.initial.position (type step; Sec. 5.2: 20 m)",
                   [](Spec& s) -> Vec3& { return s.step; });
     auto apply = f.apply;
@@ -789,7 +836,7 @@ void mission_fields(std::vector<Field>& v) {
     f.info = {"mission.waypoints",
               "list of 3-vectors",
               "m",
-              "at least one, finite",
+              "at least one, each coordinate in [-1e+06, 1e+06]",
               "",
               "NED waypoints visited in order (type waypoints)"};
     f.apply = [](const YAML::Node& n, Spec& s) {
@@ -802,7 +849,7 @@ void mission_fields(std::vector<Field>& v) {
       s.waypoints.clear();
       for (std::size_t i = 0; i < n.size(); ++i)
         s.waypoints.push_back(
-            read_vector<3>(n[i], "mission.waypoints[" + std::to_string(i) + "]", finite(), "m"));
+            read_vector<3>(n[i], "mission.waypoints[" + std::to_string(i) + "]", position(), "m"));
       s.waypoints_set = true;
     };
     f.emit = [](const Spec& s) {
@@ -836,7 +883,8 @@ void simulation_fields(std::vector<Field>& v) {
       scalar("simulation.plant_rate", "Hz", Range{0.0, 1e6, true, false},
              "RK4 plant rate, an integer multiple of control_rate (paper: 20; default 1000)",
              [](Spec& s) -> double& { return s.s.simulation.plant_rate; }));
-  v.push_back(vector<3>("simulation.initial.position", "m", finite(), "Initial UAV position (NED)",
+  v.push_back(vector<3>("simulation.initial.position", "m", position(),
+                        "Initial UAV position (NED)",
                         [](Spec& s) -> Vec3& { return s.s.initial.position_N; }));
   v.push_back(vector<3>("simulation.initial.velocity", "m/s", finite(),
                         "Initial UAV velocity (NED)",
@@ -1089,6 +1137,14 @@ void analysis_fields(std::vector<Field>& v) {
   v.push_back(scalar("analysis.growth_floor_deg", "deg", non_negative(),
                      "... and whose last window's swing RMS about its mean is at least this",
                      [](Spec& s) -> double& { return s.s.analysis.growth_floor_deg; }));
+  v.push_back(scalar("analysis.swing_exceeded_deg", "deg", Range{0.0, kInf, true, true, true},
+                     "A run that reaches its end with the swing once beyond this is "
+                     "swing_exceeded (.inf: never)",
+                     [](Spec& s) -> double& { return s.s.analysis.swing_exceeded_deg; }));
+  v.push_back(scalar("analysis.saturated_time_s", "s", Range{0.0, kInf, false, true, true},
+                     "... or with the set-point at its tilt or thrust limit longer than this is "
+                     "saturated (.inf: never)",
+                     [](Spec& s) -> double& { return s.s.analysis.saturated_time_s; }));
 }
 
 // flight.*: the flight bridge (slung fly / slung sitl)
@@ -1110,18 +1166,26 @@ void flight_fields(std::vector<Field>& v) {
                    "ArduPilot HEARTBEAT custom_mode that allows commanding (Copter GUIDED = 4, "
                    "GUIDED_NOGPS = 20)",
                    [](Spec& s) -> std::uint32_t& { return s.s.flight.mode_number; }));
-  v.push_back(scalar("flight.link_timeout", "s", positive(),
+  v.push_back(scalar(safety::kLinkTimeout.field, "s", bounded(safety::kLinkTimeout),
                      "Stop commanding when state or encoder data are older than this",
                      [](Spec& s) -> double& { return s.s.flight.link_timeout; }));
-  v.push_back(scalar("flight.swing_limit_deg", "deg", Range{0.0, 90.0, true, false},
+  v.push_back(scalar(safety::kSwingLimit.field, "deg", bounded(safety::kSwingLimit),
                      "Stop commanding beyond this swing",
                      [](Spec& s) -> double& { return s.s.flight.swing_limit_deg; }));
-  v.push_back(scalar("flight.start_timeout", "s", positive(),
+  v.push_back(scalar(safety::kStartTimeout.field, "s", bounded(safety::kStartTimeout),
                      "Wait this long for the vehicle in the commanded mode",
                      [](Spec& s) -> double& { return s.s.flight.start_timeout; }));
-  v.push_back(scalar("flight.heartbeat_timeout", "s", Range{0.0, 60.0, true, false},
+  v.push_back(scalar(safety::kHeartbeatTimeout.field, "s", bounded(safety::kHeartbeatTimeout),
                      "Stop commanding when the vehicle's last HEARTBEAT is older than this",
                      [](Spec& s) -> double& { return s.s.flight.heartbeat_timeout; }));
+  v.push_back(scalar(safety::kMaxLatePeriods.field, "-", bounded(safety::kMaxLatePeriods),
+                     "Stop commanding when the control loop falls this many control periods "
+                     "behind its schedule (its deadline watchdog)",
+                     [](Spec& s) -> double& { return s.s.flight.max_late_periods; }));
+  v.push_back(scalar(safety::kStartMinRate.field, "Hz", bounded(safety::kStartMinRate),
+                     "Before arming or taking over, every stream the flight needs must have "
+                     "delivered at least this many samples over the last second",
+                     [](Spec& s) -> double& { return s.s.flight.start_min_rate; }));
 }
 
 const std::vector<Field>& registry() {
@@ -1216,7 +1280,7 @@ void apply_override(const std::string& text, Spec& spec) {
   YAML::Node node;
   try {
     node = YAML::Load(value);
-    check_plain(node, path);
+    check_plain(node, path, value.size());
     f->apply(node, spec);
   } catch (const YAML::Exception& e) {
     fail("--set " + short_quote(text) + ": value is not valid YAML (" + e.msg + ")");
@@ -1371,7 +1435,7 @@ Scenario parse_in(const std::string& yaml_text, const std::vector<std::string>& 
       fail("not valid YAML: " + e.msg + " (line " + std::to_string(e.mark.line + 1) + ")");
     }
     if (root.IsDefined() && !root.IsNull()) {
-      check_plain(root, "the scenario");
+      check_plain(root, "the scenario", yaml_text.size());
       walk(root, "", spec);
     }
     for (const auto& o : overrides) apply_override(o, spec);

@@ -157,7 +157,8 @@ TEST(Benchmark, EveryControllerCompletesEveryCaseWithoutAFault) {
   // 3.4 m cable that every controller and the damping believe 4.2 m long, with the
   // delayed feedback (the paper's law there is UNSTABLE by analyze too: swing damping ratio
   // -0.027), and ardupilot_slung's law with the delayed feedback on the second vehicle (it
-  // grows into an 81 deg swing)
+  // grows into an 81 deg swing); and the geometric law with the delayed feedback, which
+  // ends swing_exceeded or saturated in each
   const std::string dir = std::string(SLUNG_SOURCE_DIR) + "/scenarios/";
   const std::vector<std::string> tuned = {
       "controller.pid.vel_p_xy=2", "controller.ardupilot_slung.vel_p=0.1",
@@ -186,11 +187,19 @@ TEST(Benchmark, EveryControllerCompletesEveryCaseWithoutAFault) {
         sets.push_back(std::string("controller.type=") + controller);
         sets.push_back(std::string("damping.mode=") + mode);
         const RunMetrics m = run(resolve(load_scenario(dir + k.file, sets)));
-        const bool unstable =
-            std::string(mode) == "zv+df+sigmoid" &&
-            std::find(k.unstable.begin(), k.unstable.end(), controller) != k.unstable.end();
-        EXPECT_EQ(m.status, unstable ? RunStatus::kUnstable : RunStatus::kCompleted)
-            << k.file << " " << k.sets.size() << " " << controller << " " << mode;
+        const bool damped = std::string(mode) == "zv+df+sigmoid";
+        const bool unstable = damped && std::find(k.unstable.begin(), k.unstable.end(),
+                                                  controller) != k.unstable.end();
+        // the geometric law with the delayed feedback fails in every case (issue 24: an
+        // 80 deg peak and 43 s at the tilt limit as flown, once reported completed); its
+        // status says so: swing_exceeded, or saturated where the swing stays below 60 deg
+        const bool fails = damped && !unstable && std::string(controller) == "geometric";
+        if (fails)
+          EXPECT_TRUE(m.status == RunStatus::kSwingExceeded || m.status == RunStatus::kSaturated)
+              << k.file << " " << k.sets.size() << " " << to_string(m.status);
+        else
+          EXPECT_EQ(m.status, unstable ? RunStatus::kUnstable : RunStatus::kCompleted)
+              << k.file << " " << k.sets.size() << " " << controller << " " << mode;
         EXPECT_EQ(m.controller_faults, 0u) << k.file << " " << controller << " " << mode;
       }
 }

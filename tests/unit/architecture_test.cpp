@@ -361,10 +361,55 @@ TEST(FlightSafety, StopReasonsAsPureFunctions) {
   EXPECT_EQ(exit_code(StopReason::kRefusedMode), 3);
   EXPECT_EQ(exit_code(StopReason::kSwingLimit), 4);
   EXPECT_EQ(exit_code(StopReason::kDiverged), 4);
-  EXPECT_EQ(check_start(false, true, fresh), StopReason::kRefusedNoHeartbeat);
-  EXPECT_EQ(check_start(true, false, fresh), StopReason::kRefusedMode);
-  EXPECT_EQ(check_start(true, true, LinkTimes{}), StopReason::kRefusedNoData);
-  EXPECT_EQ(check_start(true, true, fresh), StopReason::kNone);
+  // the start: fresh data only (issue 33): the latest within the link timeout and at least
+  // start_min_rate samples over the last second, for every stream the flight needs
+  const StreamCounts rate{50, 50, 50, 50, 0};
+  EXPECT_EQ(check_start(10.0, false, true, fresh, rate, lim), StopReason::kRefusedNoHeartbeat);
+  EXPECT_EQ(check_start(10.0, true, false, fresh, rate, lim), StopReason::kRefusedMode);
+  EXPECT_EQ(check_start(10.0, true, true, LinkTimes{}, rate, lim), StopReason::kRefusedNoData);
+  EXPECT_EQ(check_start(10.0, true, true, fresh, rate, lim), StopReason::kNone);
+  // a load sample accepted once, long ago (42 during a climb, then every fix refused)
+  const char* stream = nullptr;
+  EXPECT_EQ(check_start(10.0, true, true, LinkTimes{9.9, 9.9, 2.0}, rate, lim, &stream),
+            StopReason::kRefusedStaleData);
+  EXPECT_STREQ(stream, "load angles");
+  // arriving, but at 2 a second where 5 are asked for
+  StreamCounts slow = rate;
+  slow.load = 2;
+  EXPECT_EQ(check_start(10.0, true, true, fresh, slow, lim, &stream),
+            StopReason::kRefusedStaleData);
+  EXPECT_EQ(exit_code(StopReason::kRefusedStaleData), 3);
+  // before arming the load angles count as they arrive (a grounded payload is refused as
+  // slack, but its fixes arrive); the state must be accepted
+  LinkTimes grounded = fresh;
+  grounded.load = -1e9;
+  grounded.load_arrived = 9.95;
+  StreamCounts arriving = rate;
+  arriving.load = 0;
+  EXPECT_EQ(check_before_arming(10.0, true, grounded, arriving, lim), StopReason::kNone);
+  EXPECT_EQ(check_start(10.0, true, true, grounded, arriving, lim), StopReason::kRefusedNoData);
+  grounded.load_arrived = 8.0;  // the payload's fixes stopped before arming
+  EXPECT_EQ(check_before_arming(10.0, true, grounded, arriving, lim, &stream),
+            StopReason::kRefusedStaleData);
+  EXPECT_EQ(check_before_arming(std::nan(""), true, fresh, rate, lim),
+            StopReason::kRefusedStaleData);
+}
+
+TEST(FlightSafety, RecentArrivalsCountsTheLastSecond) {
+  using flight::RecentArrivals;
+  RecentArrivals w;
+  EXPECT_EQ(w.count(0.0), 0u);
+  for (int k = 0; k < 100; ++k) w.add(0.02 * k);  // 50 Hz from 0 to 1.98 s
+  EXPECT_EQ(w.count(1.99), 50u);                  // (0.99, 1.99]: 1.00 .. 1.98
+  EXPECT_EQ(w.count(3.5), 0u);
+  EXPECT_EQ(w.count(1.01), 50u);   // (0.01, 1.01]: 0.02 .. 1.00
+  EXPECT_EQ(w.count(0.505), 26u);  // samples later than t are not counted: 0 .. 0.50
+  w.shift(1.0);                    // a clock that reads 0 at 1.0
+  EXPECT_EQ(w.count(0.99), 50u);
+  // beyond its capacity the count saturates, never wraps
+  RecentArrivals fast;
+  for (int k = 0; k < 1000; ++k) fast.add(0.001 * k);
+  EXPECT_EQ(fast.count(0.999), RecentArrivals::kCapacity);
 }
 
 }  // namespace

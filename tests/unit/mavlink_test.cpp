@@ -400,6 +400,53 @@ TEST(Mavlink, SignedFramesAreSkippedWhole) {
   EXPECT_EQ(a.roll, 0.5f);
 }
 
+// bytes examined per byte received on a stream
+double work_per_byte(const std::vector<std::uint8_t>& stream, std::size_t* frames = nullptr) {
+  Parser p;
+  for (std::uint8_t b : stream) {
+    p.push(b);
+    while (p.poll()) {
+    }
+  }
+  if (frames != nullptr) *frames = p.frames_ok();
+  return static_cast<double>(p.scanned()) / static_cast<double>(stream.size());
+}
+
+TEST(Mavlink, FalseFrameStartsCostBoundedWork) {
+  // issue 24: a peer streaming "fd ff 00" made each false start re-scan 267 bytes (and copy
+  // 534): about 90 bytes of work per byte received, enough to starve the control loop. Now a
+  // start is rejected at its header unless its id is known and its length fits: the worst
+  // a stream can do is a known id with its longest length at every header (HIGHRES_IMU, 63
+  // bytes, a frame of 75), re-scanned from the next STX 10 bytes on: 1 + 75 / 10 = 8.5x.
+  // The bound asserted, 12x, leaves room for the signature flag (+13 bytes)
+  std::vector<std::uint8_t> fd_ff_00;
+  for (int k = 0; k < 100000; ++k) fd_ff_00.insert(fd_ff_00.end(), {0xFD, 0xFF, 0x00});
+  EXPECT_LT(work_per_byte(fd_ff_00), 4.0);  // rejected at the header: 10 bytes a 3
+  // a known id and its longest length, a bad CRC, a new start every 10 bytes (inside the
+  // last one's payload): the longest read each false start can force
+  std::vector<std::uint8_t> known;
+  for (int k = 0; k < 30000; ++k)
+    known.insert(known.end(), {0xFD, 63, 0x00, 0, 0, 1, 1, HighresImu::kId, 0, 0});
+  EXPECT_LT(work_per_byte(known), 12.0);
+  // with the signature flag
+  std::vector<std::uint8_t> signed_starts;
+  for (int k = 0; k < 30000; ++k)
+    signed_starts.insert(signed_starts.end(), {0xFD, 63, 0x01, 0, 0, 1, 1, HighresImu::kId, 0, 0});
+  EXPECT_LT(work_per_byte(signed_starts), 12.0);
+  // seeded random bytes, a third of them STX
+  std::mt19937 rng(24);
+  std::vector<std::uint8_t> noise(300000);
+  for (auto& b : noise) b = rng() % 3 == 0 ? 0xFD : static_cast<std::uint8_t>(rng());
+  EXPECT_LT(work_per_byte(noise), 12.0);
+  // and a frame after the flood still decodes
+  std::uint8_t good[kMaxFrame];
+  const std::size_t n = encode(Attitude{7, 0.25f, 0, 0, 0, 0, 0}, 0, 1, 1, good);
+  fd_ff_00.insert(fd_ff_00.end(), good, good + n);
+  std::size_t frames = 0;
+  work_per_byte(fd_ff_00, &frames);
+  EXPECT_EQ(frames, 1u);
+}
+
 TEST(Mavlink, SurvivesAMillionMutatedFrames) {
   // seeded mutations of valid frames (bit flips, byte changes, cuts, duplications, noise);
   // the parser must never crash or read out of bounds (ASan build), and a single bit flip

@@ -101,7 +101,11 @@ TEST(NoAllocation, EveryBaselineControllersRun) {
     const long before = g_allocations.load();
     const RunMetrics m = run_loop(sim.loop(), sim.config().analysis, [](const StepRecord&) {});
     EXPECT_EQ(g_allocations.load() - before, 0) << to_string(type);
-    EXPECT_EQ(m.status, RunStatus::kCompleted) << to_string(type);
+    // to its end (ardupilot_slung's law swings beyond 60 deg in this gusty case: its status
+    // says so, swing_exceeded, which is not what this test is about)
+    EXPECT_NE(m.status, RunStatus::kDiverged) << to_string(type);
+    EXPECT_NE(m.status, RunStatus::kStopped) << to_string(type);
+    EXPECT_EQ(m.samples, sim.config().steps + 1) << to_string(type);
   }
 }
 

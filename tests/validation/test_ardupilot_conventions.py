@@ -53,8 +53,9 @@ class Vehicle:
     COMPONENT_ARM_DISARM, climbing at 1 m/s after NAV_TAKEOFF; its state at 50 Hz."""
 
     def __init__(self, peer, p=(0.0, 0.0, -10.0), yaw=0.0, mode=4, armed=True, load=True, payload=None,
-                 vehicle_fix=True, throttle=None):
+                 vehicle_fix=True, throttle=None, payload_every=5):
         self.peer, self.p, self.yaw, self.mode, self.armed = peer, list(p), yaw, mode, armed
+        self.payload_every = payload_every  # the payload's fix every this many 50 Hz ticks
         self.load, self.payload, self.vehicle_fix, self.throttle = load, payload, vehicle_fix, throttle
         self.target_z = None
         self.script = []  # (t, callable(vehicle))
@@ -98,7 +99,7 @@ class Vehicle:
                 self.peer.sysid, self.peer.compid = 1, 1
                 if self.vehicle_fix:
                     self.peer.send(33, *fix(self.p, ms))
-                if k % 5 == 0:  # the payload's own fix at 10 Hz, as system 2, component 35
+                if k % self.payload_every == 0:  # its own fix (10 Hz), as system 2, component 35
                     self.peer.sysid, self.peer.compid = 2, 35
                     self.peer.send(33, *fix([a + b for a, b in zip(self.p, self.payload)], ms))
                     self.peer.sysid, self.peer.compid = 1, 1
@@ -278,6 +279,63 @@ class Conventions(unittest.TestCase):
                                           "--start-timeout", "2", seconds=3)
         self.assertEqual(rc, 3, text)
         self.assertGreater(report["rejected_samples"]["load_angles"], 5)
+
+    def test_an_absurd_hover_throttle_is_refused_read_or_measured(self):
+        # issue 24: 0.06 or 0.94 of thrust at hover is no vehicle slung can fly: ArduCopter
+        # itself constrains MOT_THST_HOVER to [0.125, 0.6875] (AP_MotorsMulticopter.h), and
+        # a throttle more than 1.5x off the scenario's hover_thrust (0.5 for step.yaml's
+        # 2.75 kg) is another mass or other motors
+        cases = (({**GOOD, "MOT_THST_HOVER": 0.06}, "outside [0.125000, 0.687500]"),
+                 ({**GOOD, "MOT_THST_HOVER": 0.94}, "outside [0.125000, 0.687500]"),
+                 ({**GOOD, "MOT_THST_HOVER": 0.15}, "more than a factor 1.5"))
+        for params, words in cases:
+            with self.subTest(hover=params["MOT_THST_HOVER"]):
+                rc, report, _, peer, text = self.fly({}, "--read-params", "--start-timeout", "3", params=params,
+                                                     seconds=4)
+                self.assertEqual(rc, 3, text)
+                self.assertIn(words, report["stop_reason"])
+                self.assertEqual(peer.sent(82), [])
+        # the throttle measured in --sitl-takeoff's settle: an echo of 0.06 is not flown
+        sitl = {**GOOD, "SIM_SPEEDUP": 1}
+        rc, report, _, peer, text = self.fly({"p": (0.0, 0.0, 0.0), "mode": 0, "armed": False, "throttle": 0.06},
+                                             "--sitl-takeoff", "4", "--speedup", "5", "--start-here",
+                                             params=sitl, seconds=15)
+        self.assertEqual(rc, 3, text)
+        self.assertIn("the hover throttle after the take-off", report["stop_reason"])
+        self.assertEqual(peer.sent(82), [])
+
+    def test_load_data_that_stop_before_arming_are_refused_with_nothing_armed(self):
+        # issue 33: the start check asks for every stream at its rate over the last second,
+        # before arming. The payload's fixes stop 0.5 s after the start: fly never arms
+        sitl = {**GOOD, "SIM_SPEEDUP": 1}
+        rc, report, _, peer, text = self.fly(
+            {"p": (0.0, 0.0, 0.0), "mode": 0, "armed": False, "load": False, "payload": [0.0, 0.0, 4.2]},
+            "--sitl-takeoff", "4", "--payload-sysid", "2", "--start-timeout", "4", params=sitl, seconds=6,
+            script=[(0.5, lambda v: setattr(v, "payload", None))])
+        self.assertEqual(rc, 3, text)
+        self.assertIn("load angles stopped arriving", report["stop_reason"])
+        self.assertIn("nothing armed", report["stop_reason"])
+        cmds = [struct.unpack("<7fHBBB", p.ljust(33, b"\0")[:33])[7] for p in peer.sent(76)]
+        self.assertNotIn(400, cmds)  # no COMPONENT_ARM_DISARM
+        self.assertEqual(peer.sent(82), [])
+
+    def test_load_data_refused_after_the_take_off_stop_the_hand_over(self):
+        # issue 33's newcomer: the payload's fixes were accepted during the climb, then every
+        # one refused (off the cable). Before: fly started and stopped at once with "bad data"
+        # (exit 4, 0 set-points). Now the hand-over check refuses (exit 3) within 3 s
+        sitl = {**GOOD, "SIM_SPEEDUP": 1}
+        rc, report, _, peer, text = self.fly(
+            # (the fix every tick: at --speedup 5 the vehicle's 50 Hz is 10 Hz of flight time)
+            {"p": (0.0, 0.0, 0.0), "mode": 0, "armed": False, "load": False, "payload": [0.0, 0.0, 4.2],
+             "throttle": 0.47, "payload_every": 1},
+            "--sitl-takeoff", "4", "--payload-sysid", "2", "--speedup", "5", "--start-here", params=sitl,
+            seconds=15, script=[(5.5, lambda v: setattr(v, "payload", [0.0, 0.0, 8.0]))])
+        self.assertEqual(rc, 3, text)
+        self.assertIn("load angles stopped arriving", report["stop_reason"])
+        self.assertIn("at the hand-over after the take-off", report["stop_reason"])
+        self.assertIn("hover_thrust_flown", report["takeoff"])  # the take-off was done
+        self.assertEqual(peer.sent(82), [])  # not one set-point
+        self.assertGreater(report["rejected_samples"]["load_angles"], 0)
 
 
 if __name__ == "__main__":

@@ -210,11 +210,15 @@ class Flight(unittest.TestCase):
             peer.play(2.0, mavpeer.hover, custom_mode=4, with_state=False)
 
         r, out = self.fly_scripted(scenario, port, peer, script, "stale")
-        self.assertEqual(r.returncode, 4, r.stdout + r.stderr)
+        # issue 33: the start check asks for fresh data (the latest within the link timeout,
+        # 5 a second), so stale data are refused before the first set-point (exit 3); before
+        # that fix fly started and stopped at its first step (exit 4), and before issue 15's
+        # 2.5 s into the flight
+        self.assertEqual(r.returncode, 3, r.stdout + r.stderr)
         with open(os.path.join(out, "fly.json")) as fh:
             fly = json.load(fh)
-        self.assertEqual(fly["stop_reason"], "link lost (no state)")
-        self.assertLess(fly["stopped_at_s"], 0.2)  # before the fix: 2.5 s (measured)
+        self.assertIn("refused: the state stopped arriving", fly["stop_reason"])
+        self.assertEqual(fly["setpoints_sent"], 0)
 
     def test_the_vehicle_is_the_autopilot_not_the_payload_simulator(self):
         # issue 16: ArduPilot's SIM_SlungPayload is its own MAVLink system (2/35, type AIRSHIP,

@@ -76,7 +76,7 @@ class Replay(unittest.TestCase):
         self.assertAlmostEqual(self.result["duration"], 40.0, places=6)
         self.assertGreater(self.result["playedTo"], 0.1)  # play advanced the clock
         with open(os.path.join(self.out, "index.html")) as fh:
-            self.assertIn('href="figures/replay.html"', fh.read())
+            self.assertIn('href="./figures/replay.html"', fh.read())
         self.assertNotIn("warning", self.plot_stderr)
 
     def test_each_viewport_draws_its_load_where_its_log_says(self):

@@ -10,6 +10,7 @@
 #include <cstddef>
 #include <limits>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include "slung/sim/simulator.hpp"
@@ -25,6 +26,12 @@ enum class RunStatus : unsigned char {
   /// to the end, but the swing grows after the arrival (analysis.growth_factor): an unstable
   /// loop whose swing had not yet reached analysis.max_swing_deg
   kUnstable,
+  /// to the end, but the swing once beyond analysis.swing_exceeded_deg: a load no flight
+  /// would have carried on with (fly stops at flight.swing_limit_deg)
+  kSwingExceeded,
+  /// to the end, but the set-point at its tilt or thrust limit for longer than
+  /// analysis.saturated_time_s: the vehicle could not do what the controller asked
+  kSaturated,
 };
 const char* to_string(RunStatus status);
 
@@ -97,6 +104,9 @@ struct RunMetrics {
   /// analysis.growth_factor, R^2 >= 0.85 and the last of them at least
   /// analysis.growth_floor_deg (the run's status is then unstable)
   bool swing_growing = false;
+  /// the swing peak beyond analysis.swing_exceeded_deg; the saturation time beyond
+  /// analysis.saturated_time_s (set by finish(); the status then says so)
+  bool swing_exceeded = false, saturated_too_long = false;
   double swing_growing_at_s = std::numeric_limits<double>::quiet_NaN();  ///< that window's end
   std::size_t samples = 0;            ///< control steps in the log
   std::size_t controller_faults = 0;  ///< steps whose status was not ok / force_limited
@@ -206,6 +216,12 @@ inline void set_run_status(RunMetrics& m, RunStatus status, const char* reason, 
     status = RunStatus::kUnstable;
     reason = "the swing grows after the arrival (analysis.growth_factor)";
     at = m.swing_growing_at_s;
+  } else if (status == RunStatus::kCompleted && m.swing_exceeded) {
+    status = RunStatus::kSwingExceeded;
+    reason = "the swing went beyond analysis.swing_exceeded_deg";
+  } else if (status == RunStatus::kCompleted && m.saturated_too_long) {
+    status = RunStatus::kSaturated;
+    reason = "the set-point was at its tilt or thrust limit beyond analysis.saturated_time_s";
   }
   m.status = status;
   m.status_reason = reason;
@@ -214,7 +230,8 @@ inline void set_run_status(RunMetrics& m, RunStatus status, const char* reason, 
 
 /// Run a loop to its end, calling observer(const StepRecord&) at every record: metrics of
 /// every record produced, the status (a diverged run stops at the first diverged record; a
-/// faulted one goes on), the wall time.
+/// faulted one goes on), the wall time. An observer that returns bool stops the run when it
+/// returns false (status stopped, "interrupted"): a caller's cancellation.
 template <typename Observer>
 RunMetrics run_loop(ClosedLoop& loop, const AnalysisConfig& analysis, Observer&& observer) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -231,7 +248,16 @@ RunMetrics run_loop(ClosedLoop& loop, const AnalysisConfig& analysis, Observer&&
       break;
     }
     acc.add(rec);
-    observer(rec);
+    if constexpr (std::is_same_v<std::invoke_result_t<Observer&, const StepRecord&>, bool>) {
+      if (!observer(rec)) {
+        status = RunStatus::kStopped;
+        reason = "interrupted";
+        at = rec.t;
+        break;
+      }
+    } else {
+      observer(rec);
+    }
     if (const char* why = divergence_of(rec, analysis.divergence)) {
       status = RunStatus::kDiverged;
       reason = why;

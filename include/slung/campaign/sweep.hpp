@@ -5,6 +5,7 @@
 // campaign resumes without losing or repeating a run), and merge into runs.csv and
 // aggregate.json, identical for any split.
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -60,7 +61,9 @@ struct RunRow {
 };
 
 /// Run i to the end (or to divergence). Never throws: failures are rows.
-RunRow execute_run(const SweepPlan& plan, std::size_t index);
+/// `cancel`, if given, stops the run at the next step once it reads true (status stopped).
+RunRow execute_run(const SweepPlan& plan, std::size_t index,
+                   const std::atomic<bool>* cancel = nullptr);
 
 /// runs.csv: header and a row.
 std::string runs_csv_header(const SweepPlan& plan);

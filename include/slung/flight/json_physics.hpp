@@ -64,11 +64,13 @@ std::size_t format_physics_state(const PhysicsState& state, char* out, std::size
 struct PhysicsOptions {
   std::string address = "udp:127.0.0.1:9002";  ///< where to listen, udp:HOST:PORT
   bool allow_remote = false;
-  double duration = 0.0;      ///< [s] of simulated time; 0: until a signal
-  double idle_timeout = 0.0;  ///< [s] of wall time without a servo packet ends it; 0: never
+  double duration = 0.0;  ///< [s] of simulated time; 0: until a signal
+  /// [s] of wall time without a servo packet (from the start, then from the last) ends it;
+  /// 0: never
+  double idle_timeout = 30.0;
   /// if set, DIR/physics.csv: the true vehicle and load at 50 Hz of simulated time (t, p, v,
   /// roll/pitch/yaw, the load angles and rates, the four thrusts, on the support), written
-  /// at the end
+  /// as the session goes and renamed into place at its end; DIR is checked before serving
   std::string out;
   /// called once the socket is bound, before the first packet is read (a peer may send
   /// from then on)
@@ -80,12 +82,17 @@ struct PhysicsReport {
   std::size_t repeats = 0;   ///< servo packets answered again (the same frame_count)
   std::size_t restarts = 0;  ///< frame_count went back: the physics restarted
   std::size_t refused = 0;   ///< datagrams that were no servo packet
+  std::size_t ignored = 0;   ///< servo packets from another sender than the client
+  std::string csv_error;     ///< why physics.csv could not be written ("" when it was)
   double time = 0.0;         ///< simulated time at the end [s]
   bool lifted_off = false;
 };
 
 /// Serve the scenario's vehicle as ArduPilot SITL's physics until duration, idle_timeout or
-/// a signal. Returns 0, or 2 when it cannot listen there (the report says what it did).
+/// a signal. The client is the first sender of a servo packet; others are ignored (counted)
+/// until it has been silent for 3 s. Returns 0; 2 when it cannot listen there; 1 when
+/// physics.csv could not be written (the report says what it did). Throws io::OutputError
+/// before serving when `out` is not a writable folder.
 int serve_physics(const Scenario& scenario, const PhysicsOptions& options, PhysicsReport& report);
 
 }  // namespace slung::flight

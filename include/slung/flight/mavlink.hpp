@@ -208,6 +208,10 @@ class Parser {
   std::size_t crc_errors() const { return crc_errors_; }
   std::size_t length_errors() const { return length_errors_; }
   std::size_t unknown() const { return unknown_; }
+  /// bytes examined, each re-scan counted again: the parser's work. A false frame start is
+  /// rejected at its header unless its id is known and its length fits that message, so
+  /// the work per byte received is bounded (a test holds it within 12x on hostile streams)
+  std::size_t scanned() const { return scanned_; }
 
  private:
   bool step(std::uint8_t byte);
@@ -219,7 +223,7 @@ class Parser {
   Frame frame_;
   std::array<std::uint8_t, 2 * kMaxFrame> queue_{};
   std::size_t qn_ = 0, qi_ = 0;
-  std::size_t ok_ = 0, crc_errors_ = 0, length_errors_ = 0, unknown_ = 0;
+  std::size_t ok_ = 0, crc_errors_ = 0, length_errors_ = 0, unknown_ = 0, scanned_ = 0;
 };
 
 }  // namespace slung::mavlink

@@ -3,6 +3,8 @@
 // may start, and whether it must stop. No socket, no clock: testable on its own (as PX4
 // keeps its failsafe logic apart from its drivers).
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 
 #include "slung/core/types.hpp"
@@ -31,6 +33,10 @@ enum class StopReason : unsigned char {
   kRefusedNoImu,         ///< no position, attitude and IMU data before the start timeout
   kRefusedParams,        ///< --read-params: a parameter unanswered, or a value slung cannot fly
   kRefusedTakeoff,       ///< --sitl-takeoff: not armed and at the take-off height in time
+  /// a stream the flight needs arrived once but is not arriving now: its latest sample older
+  /// than the link timeout, or fewer than flight.start_min_rate samples over the last second
+  kRefusedStaleData,
+  kLoopOverrun,  ///< the control loop fell flight.max_late_periods behind its schedule
 };
 /// The text of fly.json's stop_reason ("completed", "link lost (no state)", ...).
 const char* to_string(StopReason reason);
@@ -44,6 +50,30 @@ struct LinkTimes {
   bool state_rejected = false, load_rejected = false;
   double imu = -1e9;  ///< HIGHRES_IMU
   bool imu_rejected = false;
+  double load_arrived = -1e9;  ///< the latest load-angle sample that arrived, accepted or not
+};
+
+/// The arrival times of one stream's latest samples, to count those of the last second: a
+/// ring of kCapacity times (a count saturates there). No allocation.
+class RecentArrivals {
+ public:
+  static constexpr std::size_t kCapacity = 256;
+  void add(double t);
+  /// Samples that arrived in (t - window, t] [s].
+  std::size_t count(double t, double window = 1.0) const;
+  /// Move every time by -dt [s] (a new clock that reads 0 where the old one read dt).
+  void shift(double dt);
+  void clear() { n_ = 0; }
+
+ private:
+  std::array<double, kCapacity> t_{};
+  std::size_t head_ = 0, n_ = 0;
+};
+
+/// Samples of each stream over the last second: accepted ones, and for the load angles also
+/// every sample that arrived (a grounded payload's fix arrives but is refused as slack).
+struct StreamCounts {
+  std::size_t state = 0, attitude = 0, load = 0, load_arrived = 0, imu = 0;
 };
 
 struct SafetyLimits {
@@ -54,6 +84,8 @@ struct SafetyLimits {
   /// encoders, the IMU for the swing estimator (imu, imu+encoders)
   bool need_load_angles = true;
   bool need_imu = false;
+  /// [1/s] samples each needed stream must have delivered over the last second to start
+  double start_min_rate = 5.0;
 };
 
 /// In flight at time t [s]: kNone, or why commanding must stop now. Data older than the link
@@ -89,10 +121,21 @@ bool plausible_attitude(double roll, double pitch, double yaw);
 /// Load angles [rad]: finite and below load_angle_rad.
 bool plausible_load(double phi, double theta, const PlausibleLimits& limits);
 
-/// Before the start: kNone once the vehicle may be commanded; else what is missing (the
-/// caller refuses with it once the start timeout has passed).
-/// The streams needed are those of `needs` (need_load_angles, need_imu).
-StopReason check_start(bool have_heartbeat, bool commandable_mode, const LinkTimes& times,
-                       const SafetyLimits& needs = {});
+/// Before the start at time t [s]: kNone once the vehicle may be commanded; else what is
+/// missing (the caller refuses with it once the start timeout has passed). Every stream the
+/// flight needs (`needs`: need_load_angles, need_imu) must be fresh, not just have arrived
+/// once: its latest accepted sample within the link timeout, and at least start_min_rate
+/// accepted samples over the last second (`last_second`). `stream`, if given, is set to the
+/// name of the stream that fails ("state", "attitude", "load angles", "IMU").
+StopReason check_start(double t, bool have_heartbeat, bool commandable_mode, const LinkTimes& times,
+                       const StreamCounts& last_second, const SafetyLimits& needs,
+                       const char** stream = nullptr);
+
+/// Before arming (--sitl-takeoff): the same freshness, without the mode (the take-off sets it)
+/// and with the load angles counted as they arrive, accepted or not (a payload resting on the
+/// ground is refused as slack until the cable lifts it, but its fixes must be arriving).
+StopReason check_before_arming(double t, bool have_heartbeat, const LinkTimes& times,
+                               const StreamCounts& last_second, const SafetyLimits& needs,
+                               const char** stream = nullptr);
 
 }  // namespace slung::flight

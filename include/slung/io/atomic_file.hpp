@@ -8,13 +8,16 @@
 #include <stdexcept>
 #include <string>
 
+#include "slung/io/printable.hpp"
+
 namespace slung::io {
 
 /// An output file could not be written (disk full, permissions, ...): what() names the file
 /// and the reason. The CLI exits 1.
 class WriteError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  /// what() is `what` with its control characters escaped (io/printable.hpp)
+  explicit WriteError(const std::string& what) : std::runtime_error(printable(what)) {}
 };
 
 class AtomicFile {

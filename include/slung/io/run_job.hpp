@@ -9,6 +9,7 @@
 
 #include "slung/analysis/metrics.hpp"
 #include "slung/io/atomic_file.hpp"
+#include "slung/io/printable.hpp"
 #include "slung/sim/scenario.hpp"
 #include "slung/sim/simulator.hpp"
 
@@ -17,7 +18,8 @@ namespace slung::io {
 /// Output files could not be written. what() is one line.
 class OutputError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  /// what() is `what` with its control characters escaped (io/printable.hpp)
+  explicit OutputError(const std::string& what) : std::runtime_error(printable(what)) {}
 };
 
 /// Log formats of `slung run --format`: any of log.csv, log.mat, log.mcap.

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "slung/io/printable.hpp"
 #include "slung/sim/config.hpp"
 #include "slung/sim/scenario.hpp"
 
@@ -15,7 +16,8 @@ namespace slung::io {
 /// A scenario could not be read, or a field is invalid. what() is one line.
 class ScenarioError : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  /// what() is `what` with its control characters escaped (io/printable.hpp)
+  explicit ScenarioError(const std::string& what) : std::runtime_error(printable(what)) {}
 };
 
 /// One documented scenario field (for --help, `slung fields` and docs/scenarios.md).

@@ -58,6 +58,12 @@ struct AnalysisParams {
   /// unstable (RunMetrics::swing_growing); inf = never
   double growth_factor = 2.0;
   double growth_floor_deg = 0.5;  ///< ... and whose last window's RMS is at least this [deg]
+  /// a run that reaches its end with the swing once beyond this is swing_exceeded [deg]
+  /// (a flight's default swing limit is 45 deg; inf = never)
+  double swing_exceeded_deg = 60.0;
+  /// ... or with the set-point at its tilt or thrust limit longer than this is saturated
+  /// [s] (inf = never)
+  double saturated_time_s = 10.0;
 };
 
 /// What turns the controller's force into motion.
@@ -75,6 +81,11 @@ struct FlightParams {
   double swing_limit_deg = 45.0;   ///< stop commanding beyond this swing
   double start_timeout = 10.0;     ///< [s] wait this long for the vehicle in the commanded mode
   double heartbeat_timeout = 3.0;  ///< [s] stop commanding when the vehicle's HEARTBEAT is older
+  /// stop commanding when the control loop falls this many periods behind its schedule
+  double max_late_periods = 5.0;
+  /// [1/s] before arming or taking over, each stream the flight needs delivered at least this
+  /// many accepted samples over the last second
+  double start_min_rate = 5.0;
 };
 
 /// The swing-damping generator as written; nullopt = auto (derived by resolve()).

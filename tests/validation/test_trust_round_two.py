@@ -1,0 +1,491 @@
+#!/usr/bin/python3
+"""Hostile input, round two (issue 24): each case below failed on the code before the issue
+and must pass after. The flight cases play a scripted autopilot on 127.0.0.1 (mavpeer);
+the Python cases need PYTHONPATH with the built package. Needs SLUNG_CLI."""
+import html.parser
+import json
+import math
+import os
+import re
+import shutil
+import signal
+import socket
+import struct
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import mavpeer  # noqa: E402
+from netutil import free_port  # noqa: E402
+
+CLI = os.environ.get("SLUNG_CLI", "slung")
+SRC = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+STEP = os.path.join(SRC, "scenarios", "step.yaml")
+FLIGHT = os.path.join(SRC, "scenarios", "step_flight.yaml")
+BOMB = "".join(f"{c}: &{c} [" + ",".join([f"*{p}"] * 9 if p else ['"lol"'] * 9) + "]\n"
+               for p, c in zip([None] + list("abcdefgh"), "abcdefghi"))  # 9^9 nodes in 600 bytes
+
+
+def slung(*args, timeout=120, **kw):
+    return subprocess.run([CLI, *args], capture_output=True, text=True, timeout=timeout, **kw)
+
+
+def free_tcp_port():
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port
+
+
+class Case(unittest.TestCase):
+    def setUp(self):
+        self.tmp = tempfile.mkdtemp(prefix="slung_trust2_")
+
+    def tearDown(self):
+        shutil.rmtree(self.tmp, ignore_errors=True)
+
+    def out(self, name):
+        return os.path.join(self.tmp, name)
+
+    def assert_clear_error(self, r, *words, out=None):
+        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
+        lines = r.stderr.strip().splitlines()
+        self.assertEqual(len(lines), 1, r.stderr)
+        for w in words:
+            self.assertIn(w, lines[0])
+        self.assertFalse(any(ord(c) < 0x20 for c in lines[0]), repr(lines[0]))
+        if out is not None:
+            self.assertFalse(os.path.exists(out) and os.listdir(out), f"{out} was written")
+
+
+class StaleState(Case):
+    """1. fly never commands on a state older than its link timeout, whatever the settings."""
+
+    def test_a_link_timeout_beyond_its_bound_is_refused_as_a_field_and_as_an_option(self):
+        out = self.out("never")
+        r = slung("fly", STEP, "--connect", "udp:127.0.0.1:9", "--out", out, "--set", "flight.link_timeout=1e9")
+        self.assert_clear_error(r, "flight.link_timeout", "(0, 2]", out=out)
+        r = slung("fly", STEP, "--connect", "udp:127.0.0.1:9", "--out", out, "--link-timeout", "60")
+        self.assert_clear_error(r, "--link-timeout", "(0, 2]", out=out)
+        for field, value in (("flight.heartbeat_timeout", "1e9"), ("flight.swing_limit_deg", "89"),
+                             ("controller.attitude.max_tilt_deg", "89"), ("flight.max_late_periods", "0")):
+            r = slung("run", STEP, "--no-log", "--out", out, "--set", f"{field}={value}")
+            self.assert_clear_error(r, field, out=out)
+
+    def test_at_the_longest_link_timeout_a_silent_vehicle_stops_the_flight(self):
+        # the state stops 1 s into the flight; at the bound (2 s) fly stops by 3 s + a step,
+        # sends nothing after and no hold at the old position (before: 76 more set-points,
+        # completed, exit 0, a hold 3 s old)
+        port = free_port()
+        peer = mavpeer.Peer(port)
+
+        def script():
+            peer.wait_for_fly()
+            peer.play(1.5, mavpeer.hover)
+            peer.play(4.0, mavpeer.hover, with_state=False)
+
+        th = threading.Thread(target=script, daemon=True)
+        th.start()
+        out = self.out("fly")
+        r = slung("fly", STEP, "--connect", f"udp:127.0.0.1:{port}", "--out", out, "--duration", "5",
+                  "--set", "flight.link_timeout=2")
+        th.join(timeout=30)
+        peer.close()
+        self.assertEqual(r.returncode, 4, r.stdout + r.stderr)
+        with open(os.path.join(out, "fly.json")) as fh:
+            rep = json.load(fh)
+        self.assertEqual(rep["stop_reason"], "link lost (no state)")
+        self.assertLess(rep["stopped_at_s"] - rep["last_state_at_s"], 2.0 + 0.1)
+        self.assertEqual(rep["on_stop"]["sent"], "nothing")
+        self.assertEqual([m for m, *_ in peer.received if m == 84], [])
+
+
+class Flood(Case):
+    """3. A peer that floods the link cannot starve the control loop: fly still makes its
+    stop, exits, writes fly.json and obeys SIGTERM."""
+
+    def fly_flooded(self, rate_bps=None, sigterm_after=None, flood_s=8.0):
+        port = free_tcp_port()
+        peer = mavpeer.TcpPeer(port)
+        out = self.out("flood%d" % port)
+        p = subprocess.Popen([CLI, "fly", STEP, "--connect", f"tcp:127.0.0.1:{port}", "--out", out, "--duration",
+                              "20"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        peer.wait_for_fly()
+        flood_started = []
+
+        def script():
+            t0 = time.monotonic()
+            k = 0
+            while time.monotonic() - t0 < 1.5:  # a good vehicle first: fly starts
+                if k % 5 == 0:
+                    peer.heartbeat(4)
+                peer.state(time.monotonic() - t0)
+                k += 1
+                time.sleep(0.02)
+            chunk = b"\xfd\xff\x00" * 21845  # 64 KiB of false frame starts
+            flood_started.append(time.monotonic())
+            peer.sock.setblocking(True)
+            peer.sock.settimeout(1.0)
+            while time.monotonic() - flood_started[0] < flood_s:
+                try:
+                    if rate_bps is None:
+                        peer.sock.sendall(chunk)
+                    else:
+                        peer.sock.sendall(chunk)
+                        time.sleep(len(chunk) / rate_bps)
+                except (socket.timeout, BrokenPipeError, ConnectionResetError, OSError):
+                    if p.poll() is not None:
+                        return
+
+        th = threading.Thread(target=script, daemon=True)
+        th.start()
+        if sigterm_after is not None:
+            while not flood_started:
+                time.sleep(0.01)
+            time.sleep(sigterm_after)
+            t_sig = time.monotonic()
+            p.send_signal(signal.SIGTERM)
+        try:
+            text, _ = p.communicate(timeout=30)
+        finally:
+            if p.poll() is None:
+                p.kill()
+        t_end = time.monotonic()
+        th.join(timeout=15)
+        peer.close()
+        with open(os.path.join(out, "fly.json")) as fh:
+            rep = json.load(fh)
+        return p.returncode, rep, text, t_end - (t_sig if sigterm_after is not None else flood_started[0])
+
+    def test_a_flood_of_false_frame_starts_ends_in_a_stop(self):
+        # before: set-points stopped 0.5 s into the flood and fly never exited
+        rc, rep, text, after = self.fly_flooded()
+        self.assertEqual(rc, 4, text)
+        self.assertTrue(rep["stop_reason"].startswith("link lost"), rep["stop_reason"])
+        self.assertLess(after, 0.5 + 2.0, text)  # the link timeout, and slack for the exit
+        self.assertGreater(rep["read_budget_hits"], 0)
+
+    def test_sigterm_stops_a_flooded_flight(self):
+        rc, rep, text, after = self.fly_flooded(sigterm_after=0.2)
+        self.assertIn(rc, (4,), text)
+        self.assertIn(rep["stop_reason"], ("interrupted", "link lost (no state)", "link lost (no load angles)"))
+        self.assertLess(after, 1.5, text)
+
+    def test_at_5_mb_per_s_the_loop_keeps_its_schedule(self):
+        # before: 22 ms mean jitter, 150 ms worst at 5 MB/s. The reads are bounded (32 KiB,
+        # a quarter period a step), so the schedule holds while the flood makes the state
+        # stale, and the link timeout ends the flight
+        rc, rep, text, _ = self.fly_flooded(rate_bps=5e6)
+        self.assertEqual(rc, 4, text)
+        self.assertLess(rep["loop_jitter_us"]["mean"], 5000, rep["loop_jitter_us"])
+        self.assertLess(rep["loop_jitter_us"]["max"], 50000, rep["loop_jitter_us"])
+
+
+class Physics(Case):
+    """4. physics serves one client and checks --out before it serves."""
+
+    def start(self, *extra):
+        port = free_port()
+        p = subprocess.Popen([CLI, "physics", STEP, "--listen", f"udp:127.0.0.1:{port}", "--idle-timeout", "2",
+                              *extra], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        return port, p
+
+    @staticmethod
+    def packet(frame, pwm=1000):
+        return struct.pack("<HHI16H", 18458, 1000, frame, *([pwm] * 4 + [0] * 12))
+
+    def test_a_second_client_cannot_reset_the_vehicle(self):
+        port, p = self.start("--out", self.out("phys"))
+        try:
+            self.assertIn("physics:", p.stdout.readline())
+            a = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            b = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+            a.settimeout(2.0)
+            b.settimeout(0.5)
+            for frame in range(1, 501):
+                a.sendto(self.packet(frame), ("127.0.0.1", port))
+                t_a = json.loads(a.recvfrom(4096)[0].decode())["timestamp"]
+            b.sendto(self.packet(0), ("127.0.0.1", port))  # another program, frame 0
+            with self.assertRaises(socket.timeout):
+                b.recvfrom(4096)  # not answered
+            a.sendto(self.packet(501), ("127.0.0.1", port))
+            t_next = json.loads(a.recvfrom(4096)[0].decode())["timestamp"]
+            self.assertAlmostEqual(t_next, t_a + 0.001, places=6)  # before: t went back to 0.0017
+            a.close()
+            b.close()
+            stdout, _ = p.communicate(timeout=30)
+            self.assertIn("1 servo packets from other senders ignored", stdout)
+            self.assertTrue(os.path.isfile(os.path.join(self.out("phys"), "physics.csv")))
+        finally:
+            if p.poll() is None:
+                p.kill()
+
+    def test_an_unwritable_out_is_refused_before_serving(self):
+        blocker = self.out("file")
+        with open(blocker, "w") as fh:
+            fh.write("x")
+        t0 = time.monotonic()
+        port, p = self.start("--out", blocker)
+        stdout, stderr = p.communicate(timeout=30)
+        self.assertEqual(p.returncode, 2, stdout + stderr)
+        self.assertNotIn("physics:", stdout)  # never listened
+        self.assertIn("output directory", stderr)
+        self.assertLess(time.monotonic() - t0, 2.0)
+
+
+class Python(Case):
+    """5. The Python API: re-entrancy refused, Ctrl-C seen during runs."""
+
+    def python(self, code, **kw):
+        return subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                text=True, **kw)
+
+    def test_a_controller_that_steps_its_own_simulator_is_an_error_not_a_deadlock(self):
+        code = f"""
+import slung
+class Nosy:
+    def step(self, input, dt):
+        sim.state()
+        return [0.0, 0.0, -27.0]
+sim = slung.Simulator({STEP!r}, controller=Nosy())
+try:
+    sim.step()
+    print("no error")
+except RuntimeError as e:
+    print("RuntimeError:", e)
+"""
+        p = self.python(code)
+        try:
+            out, err = p.communicate(timeout=30)
+        finally:
+            if p.poll() is None:
+                p.kill()
+        self.assertEqual(p.returncode, 0, err)
+        self.assertIn("RuntimeError: this Simulator is busy in this thread", out)
+
+    def interrupt(self, call):
+        code = f"""
+import sys, time, slung
+print("start", flush=True)
+try:
+    {call}
+    print("finished", flush=True)
+except KeyboardInterrupt:
+    print("interrupted", time.monotonic(), flush=True)
+"""
+        p = self.python(code)
+        try:
+            self.assertEqual(p.stdout.readline().strip(), "start")
+            time.sleep(1.0)
+            t_sig = time.monotonic()
+            p.send_signal(signal.SIGINT)
+            out, err = p.communicate(timeout=60)
+        finally:
+            if p.poll() is None:
+                p.kill()
+        self.assertIn("interrupted", out, err)
+        t_seen = float(out.split("interrupted")[1].split()[0])
+        return t_seen - t_sig
+
+    def test_ctrl_c_stops_a_run_within_a_tenth_of_a_second(self):
+        # 100,000 simulated seconds: about 30 s of run (before: seen only when the run ended)
+        delay = self.interrupt(f"slung.run(slung.Scenario.load({STEP!r}, ['simulation.duration=100000']), log=False)")
+        self.assertLess(delay, 0.1 + 0.1)  # the poll's 50 ms, and the interpreter's own start
+
+    def test_ctrl_c_stops_a_sweep_and_a_stepped_run(self):
+        delay = self.interrupt(f"slung.sweep({STEP!r}, runs=400, threads=2, sets=['simulation.duration=60'])")
+        self.assertLess(delay, 0.2)
+        delay = self.interrupt(f"slung.Simulator(slung.Scenario.load({STEP!r}, ['simulation.duration=100000'])).run(log=False)")
+        self.assertLess(delay, 0.2)
+
+
+class Yaml(Case):
+    """6, 9. An alias bomb, a control character, a position off the map."""
+
+    def test_a_billion_laughs_is_refused_at_once(self):
+        bomb = self.out("bomb.yaml")
+        with open(bomb, "w") as fh:
+            fh.write(BOMB)
+        r = slung("run", bomb, "--no-log", "--out", self.out("o"), timeout=10)
+        self.assert_clear_error(r, "expands to more than")
+        # as the value of a known field, and of an unknown key
+        with open(bomb, "w") as fh:
+            fh.write(BOMB.replace("i: &i", "load:\n  length: &i"))
+        r = slung("run", bomb, "--no-log", "--out", self.out("o"), timeout=10)
+        self.assert_clear_error(r, "expands to more than")
+        r = slung("run", STEP, "--no-log", "--out", self.out("o"), "--set",
+                  "load.length=" + BOMB.replace("\n", ", ").join("{}"), timeout=10)
+        self.assertEqual(r.returncode, 2, r.stderr)
+
+    def test_control_characters_are_escaped_in_messages(self):
+        for text in ("load:\n  length: 3\0\n", "load:\n  length: \"3\x01\x1b[2J\"\n", "name: \"a\x07b\"\nbogus\x08: 1\n"):
+            with self.subTest(text=text):
+                path = self.out("c.yaml")
+                with open(path, "w") as fh:
+                    fh.write(text)
+                r = slung("run", path, "--no-log", "--out", self.out("o"))
+                self.assert_clear_error(r)
+        r = slung("run", STEP, "--no-log", "--out", self.out("o"), "--set", "load.length=\x1b[31m3")
+        self.assert_clear_error(r, "\\x1B[31m3")
+
+    def test_waypoints_and_positions_are_bounded(self):
+        for field, value in (("mission.step", "[1e300,0,0]"), ("simulation.initial.position", "[0,0,-2e6]")):
+            with self.subTest(field=field):
+                r = slung("run", STEP, "--no-log", "--out", self.out("o"), "--set", f"{field}={value}")
+                self.assert_clear_error(r, field, "[-1e+06, 1e+06]")
+        path = self.out("w.yaml")
+        with open(path, "w") as fh:
+            fh.write("mission: {type: waypoints, waypoints: [[0, 0, -10], [1e300, 0, -10]]}\n")
+        r = slung("run", path, "--no-log", "--out", self.out("o"))
+        self.assert_clear_error(r, "mission.waypoints[1]")
+
+    def test_python_from_yaml_refuses_the_bomb(self):
+        code = f"import slung\ntry:\n    slung.Scenario.from_yaml({BOMB!r})\nexcept ValueError as e:\n    print('refused', e)\n"
+        r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=10)
+        self.assertIn("refused", r.stdout, r.stderr)
+        self.assertIn("expands to more than", r.stdout)
+
+
+class ScriptData(html.parser.HTMLParser):
+    """The replay page's JSON data block and every href, as a browser's tokenizer finds them."""
+
+    def __init__(self):
+        super().__init__()
+        self.data, self.hrefs, self._in = None, [], False
+
+    def handle_starttag(self, tag, attrs):
+        attrs = dict(attrs)
+        if tag == "script" and attrs.get("id") == "slung-data":
+            self._in = True
+        if tag == "a" and "href" in attrs:
+            self.hrefs.append(attrs["href"])
+
+    def handle_endtag(self, tag):
+        if tag == "script":
+            self._in = False
+
+    def handle_data(self, data):
+        if self._in:
+            self.data = (self.data or "") + data
+
+
+class Report(Case):
+    """7. Every path and name escaped for where it lands; the plotter parses no names."""
+
+    def plot(self, run_dir, **kw):
+        return slung("plot", run_dir, env={**os.environ, "MPLBACKEND": "Agg"}, timeout=300, **kw)
+
+    def test_a_folder_named_like_a_script_url_stays_a_relative_link(self):
+        root = self.out("res")
+        os.makedirs(os.path.join(root, "javascript:alert(1)"))
+        r = slung("run", STEP, "--out", os.path.join(root, "javascript:alert(1)"), "--set", "simulation.duration=3")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        r = self.plot(root)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        page = ScriptData()
+        with open(os.path.join(root, "index.html")) as fh:
+            page.feed(fh.read())
+        self.assertTrue(page.hrefs)
+        for href in page.hrefs:
+            self.assertTrue(href.startswith("./"), href)
+            self.assertNotIn(":", href)
+
+    def test_a_name_with_a_comment_and_a_script_tag_keeps_the_data_block_whole(self):
+        name = "x<!--<script>alert(1)</script>&"
+        path = self.out("s.yaml")
+        with open(path, "w") as fh:
+            fh.write(f"name: {json.dumps(name)}\nsimulation: {{duration: 3}}\n")
+        run_dir = self.out("run")
+        self.assertEqual(slung("run", path, "--out", run_dir).returncode, 0)
+        r = self.plot(run_dir)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+        with open(os.path.join(run_dir, "figures", "replay.html")) as fh:
+            text = fh.read()
+        page = ScriptData()
+        page.feed(text)
+        self.assertIsNotNone(page.data)
+        self.assertNotIn("<", page.data)
+        json.loads(page.data)  # the whole block, as the page reads it
+
+    def test_a_folder_with_an_equals_sign_is_plotted(self):
+        run_dir = self.out("G_d=0.4")
+        self.assertEqual(slung("run", STEP, "--out", run_dir, "--set", "simulation.duration=3").returncode, 0)
+        r = self.plot(run_dir)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)  # before: exit 2
+        self.assertTrue(os.path.isfile(os.path.join(run_dir, "index.html")))
+
+
+class Options(Case):
+    """8. analyze / tune / sweep options refused before any output, with cost warnings."""
+
+    def test_speeds_and_factors_out_of_range_write_nothing(self):
+        out = self.out("a")
+        for speed in ("nan", "inf", "-inf", "1e308"):
+            with self.subTest(speed=speed):
+                r = slung("analyze", FLIGHT, "--out", out, "--speed", speed)
+                self.assert_clear_error(r, "--speed", out=out)
+        for opt in ("--gain-factor", "--delay-factor"):
+            with self.subTest(opt=opt):
+                r = slung("tune", FLIGHT, "--out", out, opt, "inf")
+                self.assert_clear_error(r, opt, out=out)
+        for points in ("1000000000", "1000", "2"):
+            with self.subTest(points=points):
+                r = slung("analyze", FLIGHT, "--out", out, "--map", "--map-points", points)
+                self.assert_clear_error(r, "--map-points", out=out)
+        r = slung("sweep", STEP, "--out", out, "--runs", "1", "--best", "swing_peak_deg", "--best-count", "-1")
+        self.assert_clear_error(r, "--best-count", out=out)
+
+    def test_a_long_analysis_is_warned_of_before_it_runs(self):
+        # 201 points a map axis: about 40,000 linearizations. The warning comes after one
+        # linearization is timed, before the analysis proper; the run is then stopped
+        p = subprocess.Popen([CLI, "analyze", FLIGHT, "--out", self.out("a"), "--set", "damping.mode=zv+df+sigmoid",
+                              "--map", "--map-points", "201"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                             text=True)
+        try:
+            line = p.stderr.readline()
+        finally:
+            p.kill()
+            p.communicate()
+        self.assertIn("warning: this analysis will take about", line)
+        self.assertIn("linearizations", line)
+
+
+class Statuses(Case):
+    """9. A run that completes with the load beyond a stated swing, or saturated beyond a
+    stated time, says so (exit 5)."""
+
+    def test_the_swing_and_the_saturation_are_stated(self):
+        out = self.out("s")
+        r = slung("run", STEP, "--no-log", "--out", out, "--set", "analysis.swing_exceeded_deg=5")
+        self.assertEqual(r.returncode, 5, r.stdout + r.stderr)
+        with open(os.path.join(out, "summary.json")) as fh:
+            s = json.load(fh)
+        self.assertEqual(s["status"], "swing_exceeded")
+        self.assertIn("analysis.swing_exceeded_deg", s["status_reason"])
+        r = slung("run", FLIGHT, "--no-log", "--out", out, "--set", "analysis.saturated_time_s=0",
+                  "--set", "controller.attitude.max_tilt_deg=5")
+        self.assertEqual(r.returncode, 5, r.stdout + r.stderr)
+        with open(os.path.join(out, "summary.json")) as fh:
+            self.assertEqual(json.load(fh)["status"], "saturated")
+        # the defaults leave every shipped scenario completed
+        r = slung("run", STEP, "--no-log", "--out", out)
+        self.assertEqual(r.returncode, 0, r.stdout + r.stderr)
+
+    def test_the_benchmarks_worst_combination_is_not_completed(self):
+        # geometric with zv+df+sigmoid as flown: an 80 deg peak and 43 s at the tilt limit,
+        # reported completed before
+        out = self.out("g")
+        r = slung("run", FLIGHT, "--no-log", "--out", out, "--set", "controller.type=geometric",
+                  "--set", "damping.mode=zv+df+sigmoid")
+        self.assertEqual(r.returncode, 5, r.stdout + r.stderr)
+        with open(os.path.join(out, "summary.json")) as fh:
+            self.assertIn(json.load(fh)["status"], ("swing_exceeded", "saturated", "diverged", "unstable"))
+
+
+if __name__ == "__main__":
+    unittest.main()
