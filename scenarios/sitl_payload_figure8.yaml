@@ -2,7 +2,7 @@
 # 0.07 m^2), as in sitl_payload_step.yaml, flying the Sec. 7.2 figure-8 (30 m x 15 m) at
 # 5 m above ground, 10 s of hover first. For `slung fly` against ArduCopter (docs/flight.md):
 #   slung fly scenarios/sitl_payload_figure8.yaml --connect tcp:127.0.0.1:5760 \
-#     --sitl-takeoff 5 --start-here --read-params --payload-sysid 2 --out results/sitl_figure8
+#     --sitl-takeoff 5 --start-here --read-params --payload-sysid 2 --flat-terrain --out results/sitl_figure8
 name: sitl_payload_figure8
 description: "ArduPilot SITL copter with SIM_SlungPayload (1 kg on 5 m): the figure-8"
 vehicle:

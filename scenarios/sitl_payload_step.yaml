@@ -4,7 +4,7 @@
 # 0.07 m^2 (SIM_SLUP_DRAG 1), no wind; the 20 m step north of Sec. 5.2, 5 m above ground.
 #   arducopter --model quad ... (SIM_SLUP_ENABLE 1, SIM_SLUP_WEIGHT 1, SIM_SLUP_LINELEN 5)
 #   slung fly scenarios/sitl_payload_step.yaml --connect tcp:127.0.0.1:5760 --sitl-takeoff 5 \
-#     --start-here --read-params --payload-sysid 2 --out results/sitl_payload_step
+#     --start-here --read-params --payload-sysid 2 --flat-terrain --out results/sitl_payload_step
 name: sitl_payload_step
 description: "ArduPilot SITL copter with SIM_SlungPayload (1 kg on 5 m): 20 m step north"
 vehicle:

@@ -915,6 +915,10 @@ int run_main(int argc, char** argv) {
                   "Load angles from this MAVLink system's GLOBAL_POSITION_INT (a payload GNSS, "
                   "ArduPilot's simulated payload: 2) against the vehicle's, not LOAD_ANG")
       ->check(whole_in(1, 255));
+  fly->add_flag("--flat-terrain", fly_cli.o.flat_terrain,
+                "Answer the vehicle's TERRAIN_REQUEST with flat terrain at its home altitude, as a "
+                "ground station would (ArduPilot's simulated slung payload needs terrain); "
+                "loopback links only");
   fly->add_option("--set", fly_cli.sets, "Override a scenario field, repeatable")
       ->allow_extra_args(false)
       ->type_name("PATH=VALUE");
@@ -967,8 +971,9 @@ int run_main(int argc, char** argv) {
       ->check(number_in(0.0, 1e7, false))
       ->capture_default_str();
   physics->add_option("--out", physics_cli.o.out,
-                      "Write DIR/physics.csv: the true vehicle and load at 50 Hz, as the session "
-                      "goes (complete at its end); DIR is checked before serving");
+                      "Write DIR/scenario.yaml (as served, --set applied: fly it with `slung fly "
+                      "DIR/scenario.yaml`) before serving, and DIR/physics.csv: the true vehicle "
+                      "and load at 50 Hz, as the session goes (complete at its end)");
   physics
       ->add_option("--idle-timeout", physics_cli.o.idle_timeout,
                    "Stop after this long without a servo packet, from the start and from the "

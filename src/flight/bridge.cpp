@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string_view>
 #include <thread>
@@ -430,7 +431,8 @@ namespace {
 class AutopilotLink final : public LoopIo {
  public:
   AutopilotLink(Socket& udp, mv::Parser& parser, std::uint8_t& seq, const Config& config,
-                const Effective& e, double speedup, std::size_t steps, int payload_sysid)
+                const Effective& e, double speedup, std::size_t steps, int payload_sysid,
+                bool flat_terrain)
       : udp_(udp),
         parser_(parser),
         seq_(seq),
@@ -448,7 +450,8 @@ class AutopilotLink final : public LoopIo {
         late_limit_(std::chrono::duration_cast<Clock::duration>(
             std::chrono::duration<double>(e.max_late_periods * config.control_period / speedup))),
         rates_(config.sensors.encoders.rate_filter_cutoff, config.control_period),
-        payload_sysid_(payload_sysid) {
+        payload_sysid_(payload_sysid),
+        flat_terrain_(flat_terrain) {
     jitter_.reserve(steps + 1);
     compute_.reserve(steps + 1);
   }
@@ -610,7 +613,8 @@ class AutopilotLink final : public LoopIo {
     if (times_.state < -1e8) ask(mv::LocalPositionNed::kId);
     if (times_.attitude < -1e8) ask(mv::Attitude::kId);
     if (imu && times_.imu < -1e8) ask(mv::HighresImu::kId);
-    if (payload_sysid_ > 0 && !have_vehicle_fix_) ask(mv::GlobalPositionInt::kId);
+    if ((payload_sysid_ > 0 || flat_terrain_) && !have_vehicle_fix_)
+      ask(mv::GlobalPositionInt::kId);
   }
   // PARAM_REQUEST_READ by name, to the vehicle
   void request_param(const char* name) {
@@ -686,6 +690,11 @@ class AutopilotLink final : public LoopIo {
   }
   std::size_t payload_fixes() const { return payload_fixes_; }
   std::size_t read_budget_hits() const { return read_budget_hits_; }
+  /// --flat-terrain: what was asked and answered, and the height given [m] (NaN: none yet)
+  std::size_t terrain_requests() const { return terrain_requests_; }
+  std::size_t terrain_answered() const { return terrain_answered_; }
+  std::size_t terrain_blocks() const { return terrain_blocks_; }
+  double terrain_height() const { return terrain_height_m_; }
   double late_by() const { return late_by_s_; }
   std::size_t stream_requests() const { return stream_requests_; }
 
@@ -809,6 +818,11 @@ class AutopilotLink final : public LoopIo {
       vehicle_fix_ = geo(g);
       vehicle_fix_at_ = t;
       have_vehicle_fix_ = true;
+      home_alt_m_ = 1e-3 * (static_cast<double>(g.alt) - static_cast<double>(g.relative_alt));
+    } else if (f.msgid == mv::TerrainRequest::kId && flat_terrain_) {
+      mv::TerrainRequest r;
+      mv::unpack(f.payload.data(), r);
+      answer_terrain(r, t);
     } else if (f.msgid == mv::AttitudeTarget::kId) {
       mv::AttitudeTarget a;
       mv::unpack(f.payload.data(), a);
@@ -844,6 +858,34 @@ class AutopilotLink final : public LoopIo {
       // over arrival times
       take_load(d.x, d.y, d.time_usec, false, t);
     }
+  }
+
+  // flat terrain at the home altitude for each 4x4 block asked for (the 56 bits of the 8x7
+  // grid), at most kTerrainPerSecond requests a second (a vehicle that floods requests gets
+  // no more), once the home altitude is known and fits TERRAIN_DATA's int16 metres
+  void answer_terrain(const mv::TerrainRequest& r, double t) {
+    ++terrain_requests_;
+    if (t - terrain_window_t_ >= 1.0) {
+      terrain_window_t_ = t;
+      terrain_window_n_ = 0;
+    }
+    const double h = std::round(home_alt_m_);
+    if (!have_vehicle_fix_ || !(std::abs(h) < 32000.0) || terrain_window_n_ >= kTerrainPerSecond)
+      return;
+    ++terrain_window_n_;
+    ++terrain_answered_;
+    terrain_height_m_ = h;
+    mv::TerrainData d;
+    d.lat = r.lat;
+    d.lon = r.lon;
+    d.grid_spacing = r.grid_spacing;
+    d.data.fill(static_cast<std::int16_t>(h));
+    for (std::uint8_t bit = 0; bit < 56; ++bit)
+      if ((r.mask >> bit) & 1u) {
+        d.gridbit = bit;
+        send_msg(udp_, d, seq_, kSysid, kCompid);
+        ++terrain_blocks_;
+      }
   }
 
   static bool wanted_param(const char* id) {
@@ -900,6 +942,7 @@ class AutopilotLink final : public LoopIo {
   // stream) and a share of the control period
   static constexpr std::size_t kReadBudgetBytes = 32768;
   static constexpr double kReadTimeShare = 0.25;
+  static constexpr int kTerrainPerSecond = 10;
   // a payload fix further from the configured cable length than this fraction is not on a
   // taut cable of it (slack, grounded, or a wrong fix); one whose stamp is further than
   // kMaxFixGap [s] from the vehicle's latest fix is not compared with it
@@ -945,6 +988,11 @@ class AutopilotLink final : public LoopIo {
   double vehicle_fix_at_ = -1e9;  // its arrival on the flight clock
   bool have_vehicle_fix_ = false;
   std::size_t payload_fixes_ = 0;
+  bool flat_terrain_ = false;
+  double home_alt_m_ = 0.0, terrain_window_t_ = -1e9,
+         terrain_height_m_ = std::numeric_limits<double>::quiet_NaN();
+  int terrain_window_n_ = 0;
+  std::size_t terrain_requests_ = 0, terrain_answered_ = 0, terrain_blocks_ = 0;
   bool armed_ = false;
   double echo_sum_ = 0.0;
   std::size_t echo_n_ = 0;
@@ -1043,6 +1091,11 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   parse_address(o.address, o.allow_remote, host, port, tcp);
   if (tcp && o.listen)
     throw io::ScenarioError(o.address + ": --listen takes udp:HOST:PORT (TCP: --connect)");
+  if (o.flat_terrain && !is_loopback(host))
+    throw io::ScenarioError(o.address +
+                            ": --flat-terrain is for a simulated vehicle on this machine only (a "
+                            "loopback address): a real vehicle gets its terrain from a ground "
+                            "station");
   if (o.sitl_takeoff > 0.0 && !is_loopback(host))
     throw io::ScenarioError(o.address +
                             ": --sitl-takeoff is for a simulated vehicle on this machine only "
@@ -1093,7 +1146,8 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   if (o.listen) udp.has_peer = false;  // the autopilot's first datagram names it
   std::uint8_t seq = 0;
   mv::Parser parser;
-  AutopilotLink link(udp, parser, seq, config, e, o.speedup, config.steps, o.payload_sysid);
+  AutopilotLink link(udp, parser, seq, config, e, o.speedup, config.steps, o.payload_sysid,
+                     o.flat_terrain);
 
   // refuse to start unless the vehicle is in the commanded mode, with state, at the start;
   // for PX4, stream hover set-points meanwhile (OFFBOARD needs them before the switch)
@@ -1126,6 +1180,13 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
                              {"imu", link.rejected_imu()}};
     if (o.payload_sysid > 0)
       j["payload"] = {{"sysid", o.payload_sysid}, {"fixes", link.payload_fixes()}};
+    if (o.flat_terrain)
+      j["terrain"] = {{"flat_at_home_altitude_m", std::isfinite(link.terrain_height())
+                                                      ? nlohmann::json(link.terrain_height())
+                                                      : nlohmann::json()},
+                      {"requests", link.terrain_requests()},
+                      {"answered", link.terrain_answered()},
+                      {"blocks_sent", link.terrain_blocks()}};
     if (o.read_params) j["vehicle_params"] = params_json;
     if (!takeoff_json.is_null()) j["takeoff"] = takeoff_json;
     if (!start_json.is_null()) j["start"] = start_json;
@@ -1420,6 +1481,10 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     report.stopped_at = report.metrics.status_time_s;
   else
     report.stopped_at = loop.record().t;
+  // the real-time factor of what was flown, not of the whole mission (a flight stopped at its
+  // first step flew 0 s, not the mission's duration in a millisecond)
+  report.metrics.realtime_factor =
+      report.metrics.wall_time_s > 0.0 ? report.stopped_at / report.metrics.wall_time_s : 0.0;
   report.last_state_at = std::min(link.times().state, link.times().attitude);
   report.setpoints_sent = link.setpoints();
   double unused = 0;

@@ -17,6 +17,7 @@
 #include "slung/flight/bridge.hpp"
 #include "slung/io/atomic_file.hpp"
 #include "slung/io/run_job.hpp"
+#include "slung/io/scenario_yaml.hpp"
 #include "slung/model/attitude.hpp"
 #include "slung/sim/config.hpp"
 
@@ -111,6 +112,9 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
   std::optional<io::AtomicFile> csv_file;
   if (!o.out.empty()) {
     io::prepare_output_directory(o.out);
+    // the scenario as served (its --set applied): `slung fly DIR/scenario.yaml` then flies
+    // the vehicle this physics simulates, with no second list of overrides to keep equal
+    io::write_file(std::filesystem::path(o.out) / "scenario.yaml", io::scenario_to_yaml(input));
     csv_file.emplace(std::filesystem::path(o.out) / "physics.csv");
   }
   const int fd = socket(AF_INET, SOCK_DGRAM, 0);

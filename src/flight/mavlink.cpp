@@ -25,6 +25,8 @@ constexpr MessageInfo kMessages[] = {
     {30, 39, 28, 28, "ATTITUDE"},
     {32, 185, 28, 28, "LOCAL_POSITION_NED"},
     {33, 104, 28, 28, "GLOBAL_POSITION_INT"},
+    {133, 6, 18, 18, "TERRAIN_REQUEST"},
+    {134, 229, 43, 43, "TERRAIN_DATA"},
     {76, 152, 33, 33, "COMMAND_LONG"},
     {77, 143, 3, 10, "COMMAND_ACK"},
     {82, 49, 39, 51, "SET_ATTITUDE_TARGET"},
@@ -313,6 +315,40 @@ void unpack(const std::uint8_t* p, GlobalPositionInt& m) {
   r.get(m.hdg);
 }
 
+std::size_t pack(const TerrainRequest& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.mask);
+  w.put(m.lat);
+  w.put(m.lon);
+  w.put(m.grid_spacing);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, TerrainRequest& m) {
+  Reader r{p};
+  r.get(m.mask);
+  r.get(m.lat);
+  r.get(m.lon);
+  r.get(m.grid_spacing);
+}
+
+std::size_t pack(const TerrainData& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.lat);
+  w.put(m.lon);
+  w.put(m.grid_spacing);
+  w.put(m.data);
+  w.put(m.gridbit);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, TerrainData& m) {
+  Reader r{p};
+  r.get(m.lat);
+  r.get(m.lon);
+  r.get(m.grid_spacing);
+  r.get(m.data);
+  r.get(m.gridbit);
+}
+
 std::size_t pack(const SetPositionTargetLocalNed& m, std::uint8_t* out) {
   Writer w{out};
   w.put(m.time_boot_ms);
@@ -392,6 +428,10 @@ template std::size_t encode(const GlobalPositionInt&, std::uint8_t, std::uint8_t
                             std::uint8_t*);
 template std::size_t encode(const SetPositionTargetLocalNed&, std::uint8_t, std::uint8_t,
                             std::uint8_t, std::uint8_t*);
+template std::size_t encode(const TerrainRequest&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const TerrainData&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
 
 bool Parser::push(std::uint8_t byte) {
   // bytes held back for re-scanning come first, then this one

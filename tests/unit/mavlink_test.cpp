@@ -159,6 +159,16 @@ TEST(Mavlink, CrcExtraFollowsFromTheMessageDefinitions) {
                                                        {"uint8_t", "target_system", 0},
                                                        {"uint8_t", "target_component", 0},
                                                        {"uint8_t", "coordinate_frame", 0}})},
+      // issue 33: the terrain a payload model needs (common.xml, in wire order)
+      {133, crc_extra("TERRAIN_REQUEST", {{"uint64_t", "mask", 0},
+                                          {"int32_t", "lat", 0},
+                                          {"int32_t", "lon", 0},
+                                          {"uint16_t", "grid_spacing", 0}})},
+      {134, crc_extra("TERRAIN_DATA", {{"int32_t", "lat", 0},
+                                       {"int32_t", "lon", 0},
+                                       {"uint16_t", "grid_spacing", 0},
+                                       {"int16_t", "data", 16},
+                                       {"uint8_t", "gridbit", 0}})},
   };
   for (const auto& [id, extra] : derived) {
     const MessageInfo* info = message_info(id);
@@ -353,6 +363,27 @@ TEST(Mavlink, EveryMessageRoundTrips) {
     std::strncpy(st.text.data(), "slung: commanding", st.text.size());
     st.id = 3;
     EXPECT_EQ(round_trip(st, seq).text, st.text);
+    TerrainRequest tr;
+    tr.mask = 0x00FFFFFFFFFFFFFFull & (static_cast<std::uint64_t>(rng()) << 20 | rng());
+    tr.lat = -353632621;
+    tr.lon = 1491652374;
+    tr.grid_spacing = 100;
+    const TerrainRequest tr2 = round_trip(tr, seq);
+    EXPECT_EQ(tr2.mask, tr.mask);
+    EXPECT_EQ(tr2.lat, tr.lat);
+    EXPECT_EQ(tr2.lon, tr.lon);
+    EXPECT_EQ(tr2.grid_spacing, 100);
+    TerrainData td;
+    td.lat = tr.lat;
+    td.lon = tr.lon;
+    td.grid_spacing = 100;
+    for (std::size_t i = 0; i < td.data.size(); ++i)
+      td.data[i] = static_cast<std::int16_t>(584 - i);
+    td.gridbit = 55;
+    const TerrainData td2 = round_trip(td, seq);
+    EXPECT_EQ(td2.data, td.data);
+    EXPECT_EQ(td2.gridbit, 55);
+    EXPECT_EQ(td2.lon, td.lon);
   }
 }
 

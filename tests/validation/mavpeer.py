@@ -17,6 +17,8 @@ MESSAGES = {
     33: (104, "<IiiiihhhH"),   # GLOBAL_POSITION_INT: time, lat, lon, alt, relative_alt, vx, vy, vz, hdg
     77: (143, "<HB"),          # COMMAND_ACK: command, result
     83: (22, "<I8fB"),         # ATTITUDE_TARGET: time, q, body rates, thrust, type_mask
+    133: (6, "<QiiH"),         # TERRAIN_REQUEST: mask, lat, lon, grid_spacing
+    134: (229, "<iiH16hB"),    # TERRAIN_DATA: lat, lon, grid_spacing, data[16], gridbit
 }
 
 
@@ -141,6 +143,7 @@ class TcpPeer(Peer):
         self.boot = time.monotonic()
         self.params = dict(params or {})
         self.buf = b""
+        self.raw = []  # every frame fly sent, whole
         self.answered = 0
 
     def wait_for_fly(self, timeout=10.0):
@@ -180,6 +183,7 @@ class TcpPeer(Peer):
             self.buf = self.buf[i + size:]
             msgid = f[7] | (f[8] << 8) | (f[9] << 16)
             self.received.append((msgid, f[5], f[6], f[10:10 + n]))
+            self.raw.append(bytes(f))
             if msgid == 20:  # PARAM_REQUEST_READ: index, target system, component, id
                 requests.append(bytes(f[10:10 + n]).ljust(20, b"\0")[4:20].split(b"\0")[0].decode())
         for name in requests:

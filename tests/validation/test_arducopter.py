@@ -11,7 +11,7 @@ Needs an ArduCopter SITL binary the user built (not part of slung; docs/flight.m
 SLUNG_ARDUCOPTER, and ArduPilot's copter defaults (SLUNG_ARDUCOPTER_DEFAULTS, else
 Tools/autotest/default_params/copter.parm of the tree the binary was built in); skipped,
 saying so, without them. SLUNG_ARDUCOPTER_KEEP keeps each test's folder (flight logs,
-physics.csv, what the ground station saw). The flights run in real time: about 45 min in all.
+physics.csv, what the ground station saw). The flights run in real time: about 30 min in all (1,768-1,787 s measured).
 SITL binds all addresses; these tests talk to it on 127.0.0.1 only. MAVLink is written here
 from the public specification (mavpeer's CRC), independently of slung's codec.
 

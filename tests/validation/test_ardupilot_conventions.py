@@ -53,9 +53,11 @@ class Vehicle:
     COMPONENT_ARM_DISARM, climbing at 1 m/s after NAV_TAKEOFF; its state at 50 Hz."""
 
     def __init__(self, peer, p=(0.0, 0.0, -10.0), yaw=0.0, mode=4, armed=True, load=True, payload=None,
-                 vehicle_fix=True, throttle=None, payload_every=5):
+                 vehicle_fix=True, throttle=None, payload_every=5, fix_always=False, terrain=None):
         self.peer, self.p, self.yaw, self.mode, self.armed = peer, list(p), yaw, mode, armed
         self.payload_every = payload_every  # the payload's fix every this many 50 Hz ticks
+        self.fix_always = fix_always  # the vehicle's GLOBAL_POSITION_INT without a payload too
+        self.terrain = terrain  # (mask, lat, lon, spacing, requests per tick): TERRAIN_REQUEST at 5 Hz
         self.load, self.payload, self.vehicle_fix, self.throttle = load, payload, vehicle_fix, throttle
         self.target_z = None
         self.script = []  # (t, callable(vehicle))
@@ -95,6 +97,12 @@ class Vehicle:
                 self.peer.send(250, int(t * 1e6), 0.0, 0.0, 0.0, b"LOAD_ANG\0\0")
             if self.throttle is not None:  # its own throttle, as ATTITUDE_TARGET echoes it
                 self.peer.send(83, ms, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self.throttle, 0x07)
+            if self.fix_always and self.payload is None:
+                self.peer.send(33, *fix(self.p, ms))
+            if self.terrain is not None and k % 10 == 0:
+                mask, lat, lon, spacing, n = self.terrain
+                for _ in range(n):
+                    self.peer.send(133, mask, lat, lon, spacing)
             if self.payload is not None:
                 self.peer.sysid, self.peer.compid = 1, 1
                 if self.vehicle_fix:
@@ -336,6 +344,54 @@ class Conventions(unittest.TestCase):
         self.assertIn("hover_thrust_flown", report["takeoff"])  # the take-off was done
         self.assertEqual(peer.sent(82), [])  # not one set-point
         self.assertGreater(report["rejected_samples"]["load_angles"], 0)
+
+    def test_flat_terrain_answers_the_vehicles_terrain_requests(self):
+        # issue 33: ArduPilot's payload model needs terrain, which a ground station sends
+        # (TERRAIN_DATA for each 4x4 block of a TERRAIN_REQUEST's mask); --flat-terrain gives
+        # flat ground at the vehicle's home altitude. The frames are checked here with this
+        # file's own CRC and field layout (common.xml), not slung's codec
+        lat, lon = int(HOME[0] * 1e7), int(HOME[1] * 1e7)
+        mask = (1 << 0) | (1 << 5) | (1 << 55)
+        rc, report, _, peer, text = self.fly({"fix_always": True, "terrain": (mask, lat, lon, 100, 1)},
+                                             "--flat-terrain", "--duration", "2", seconds=3)
+        self.assertEqual(rc, 0, text)
+        frames = []
+        for m, sysid, compid, payload in peer.received:
+            if m == 134:
+                frames.append(struct.unpack("<iiH16hB", bytes(payload).ljust(43, b"\0")))
+        self.assertGreater(len(frames), 10)
+        for f in frames:
+            self.assertEqual(f[:3], (lat, lon, 100))
+            self.assertEqual(set(f[3:19]), {584})  # HOME's 584 m: the fix's alt - relative_alt
+            self.assertIn(f[19], (0, 5, 55))
+        t = report["terrain"]
+        self.assertEqual(t["flat_at_home_altitude_m"], 584)
+        self.assertEqual(t["blocks_sent"], 3 * t["answered"])
+        self.assertEqual(len(frames), t["blocks_sent"])
+        # each frame's CRC-16/MCRF4XX, with TERRAIN_DATA's CRC_EXTRA (229)
+        terrain_frames = [f for f in peer.raw if f[7] == 134 and f[8] == 0 and f[9] == 0]
+        self.assertEqual(len(terrain_frames), len(frames))
+        for f in terrain_frames:
+            n = f[1]
+            self.assertEqual(mavpeer.crc16(bytes([229]), mavpeer.crc16(f[1:10 + n])),
+                             f[10 + n] | (f[11 + n] << 8))
+        # a vehicle that floods requests gets at most 10 answers a second
+        rc, report, _, peer, text = self.fly({"fix_always": True, "terrain": (mask, lat, lon, 100, 50)},
+                                             "--flat-terrain", "--duration", "2", seconds=3)
+        self.assertEqual(rc, 0, text)
+        self.assertGreater(report["terrain"]["requests"], 200)
+        self.assertLessEqual(report["terrain"]["answered"], 10 * 4)  # the start, and 2 s of flight
+        # without the option: no answer at all
+        rc, report, _, peer, text = self.fly({"fix_always": True, "terrain": (mask, lat, lon, 100, 1)},
+                                             "--duration", "1", seconds=2)
+        self.assertEqual(rc, 0, text)
+        self.assertEqual(peer.sent(134), [])
+        self.assertNotIn("terrain", report)
+        # and never off this machine
+        r = subprocess.run([SLUNG, "fly", STEP, "--connect", "udp:10.0.0.5:14550", "--allow-remote",
+                            "--flat-terrain", "--out", os.path.join(self.tmp, "x")], capture_output=True, text=True)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("loopback", r.stderr)
 
 
 if __name__ == "__main__":

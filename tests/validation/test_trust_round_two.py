@@ -186,6 +186,63 @@ class Flood(Case):
         self.assertLess(rep["loop_jitter_us"]["max"], 50000, rep["loop_jitter_us"])
 
 
+class Watchdog(Case):
+    """3. The deadline watchdog: a loop held up for 0.3 s (SIGSTOP, as a starved machine
+    would) stops at its next step, hands the vehicle over and writes fly.json."""
+
+    def test_a_loop_held_up_stops_and_hands_over(self):
+        port = free_port()
+        peer = mavpeer.Peer(port)
+        th = threading.Thread(target=lambda: (peer.wait_for_fly(), peer.play(5.0, mavpeer.hover)), daemon=True)
+        th.start()
+        out = self.out("wd")
+        p = subprocess.Popen([CLI, "fly", STEP, "--connect", f"udp:127.0.0.1:{port}", "--out", out, "--duration", "8"],
+                             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        time.sleep(2.0)
+        p.send_signal(signal.SIGSTOP)
+        time.sleep(0.3)  # 15 control periods at 50 Hz; the watchdog allows 5
+        p.send_signal(signal.SIGCONT)
+        text, _ = p.communicate(timeout=30)
+        th.join(timeout=15)
+        peer.close()
+        self.assertEqual(p.returncode, 4, text)
+        with open(os.path.join(out, "fly.json")) as fh:
+            rep = json.load(fh)
+        self.assertTrue(rep["stop_reason"].startswith("loop overrun"), rep["stop_reason"])
+        self.assertGreater(rep["late_by_s"], 0.1)
+        self.assertEqual(rep["on_stop"]["sent"], "position hold (SET_POSITION_TARGET_LOCAL_NED)")
+
+
+class SitlFlood(Case):
+    """3. slung sitl keeps its vehicle's clock while its client floods it."""
+
+    def test_sitl_keeps_its_schedule_under_a_flood(self):
+        port = free_port()
+        sitl = subprocess.Popen([CLI, "sitl", STEP, "--listen", f"udp:127.0.0.1:{port}", "--duration", "3"],
+                                stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        try:
+            self.assertIn("sitl:", sitl.stdout.readline())
+            client = mavpeer.Peer(port, sysid=255, compid=190, bind=False)
+            client.heartbeat(0)
+            junk = b"\xfd\xff\x00" * 21000
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 2.0:
+                for _ in range(20):
+                    try:
+                        client.sock.sendto(junk, client.addr)
+                    except OSError:
+                        pass
+                client.drain()
+            n = len(client.positions())
+            self.assertGreater(n, 0.8 * 2.0 * 50, n)  # its 50 Hz state kept coming
+            sitl.communicate(timeout=30)  # and it ends at its duration
+        finally:
+            if sitl.poll() is None:
+                sitl.kill()
+                sitl.communicate()
+            client.close()
+
+
 class Physics(Case):
     """4. physics serves one client and checks --out before it serves."""
 
@@ -221,6 +278,10 @@ class Physics(Case):
             stdout, _ = p.communicate(timeout=30)
             self.assertIn("1 servo packets from other senders ignored", stdout)
             self.assertTrue(os.path.isfile(os.path.join(self.out("phys"), "physics.csv")))
+            # issue 33: the scenario as served, for `slung fly DIR/scenario.yaml`
+            served = os.path.join(self.out("phys"), "scenario.yaml")
+            r = slung("run", served, "--no-log", "--out", self.out("again"), "--set", "simulation.duration=1")
+            self.assertEqual(r.returncode, 0, r.stderr)
         finally:
             if p.poll() is None:
                 p.kill()

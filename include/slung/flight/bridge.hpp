@@ -49,6 +49,11 @@ struct BridgeOptions {
   /// its own GNSS, as ArduPilot's simulated slung payload, system 2) against the vehicle's
   /// GLOBAL_POSITION_INT, in place of DEBUG_VECT LOAD_ANG; 0 = off
   int payload_sysid = 0;
+  /// fly, loopback links only: answer the vehicle's TERRAIN_REQUEST with flat terrain at its
+  /// home altitude (from its GLOBAL_POSITION_INT: alt - relative_alt), as a ground station
+  /// would (ArduPilot's simulated slung payload needs terrain data); at most 10 requests a
+  /// second are answered
+  bool flat_terrain = false;
   /// sitl: serve the load-angle encoders (DEBUG_VECT LOAD_ANG); false: a vehicle without a
   /// payload sensor, flown with estimator.type imu (HIGHRES_IMU is always served)
   bool load_sensor = true;

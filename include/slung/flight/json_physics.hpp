@@ -70,7 +70,9 @@ struct PhysicsOptions {
   double idle_timeout = 30.0;
   /// if set, DIR/physics.csv: the true vehicle and load at 50 Hz of simulated time (t, p, v,
   /// roll/pitch/yaw, the load angles and rates, the four thrusts, on the support), written
-  /// as the session goes and renamed into place at its end; DIR is checked before serving
+  /// as the session goes and renamed into place at its end; DIR is checked before serving,
+  /// and DIR/scenario.yaml (the scenario as served, overrides applied) is written then, for
+  /// `slung fly DIR/scenario.yaml`
   std::string out;
   /// called once the socket is bound, before the first packet is read (a peer may send
   /// from then on)

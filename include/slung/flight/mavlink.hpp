@@ -136,6 +136,19 @@ struct SetPositionTargetLocalNed {
   std::uint8_t target_system = 0, target_component = 0;
   std::uint8_t coordinate_frame = 1;  ///< MAV_FRAME_LOCAL_NED
 };
+struct TerrainRequest {
+  static constexpr std::uint32_t kId = 133;
+  std::uint64_t mask = 0;          ///< the 4x4 blocks asked for: bits of a row-major 8x7 grid
+  std::int32_t lat = 0, lon = 0;   ///< [degE7] the grid's south-west corner
+  std::uint16_t grid_spacing = 0;  ///< [m]
+};
+struct TerrainData {
+  static constexpr std::uint32_t kId = 134;
+  std::int32_t lat = 0, lon = 0;        ///< [degE7] as in the request
+  std::uint16_t grid_spacing = 0;       ///< [m] as in the request
+  std::array<std::int16_t, 16> data{};  ///< [m] terrain height above mean sea level, 4x4
+  std::uint8_t gridbit = 0;             ///< which bit of the request's mask this block answers
+};
 struct StatusText {
   static constexpr std::uint32_t kId = 253;
   std::uint8_t severity = 6;
@@ -160,6 +173,8 @@ std::size_t pack(const ParamRequestRead& m, std::uint8_t* out);
 std::size_t pack(const ParamValue& m, std::uint8_t* out);
 std::size_t pack(const GlobalPositionInt& m, std::uint8_t* out);
 std::size_t pack(const SetPositionTargetLocalNed& m, std::uint8_t* out);
+std::size_t pack(const TerrainRequest& m, std::uint8_t* out);
+std::size_t pack(const TerrainData& m, std::uint8_t* out);
 
 /// Decode a payload (zero-filled to the message's full length by the caller).
 void unpack(const std::uint8_t* p, Heartbeat& m);
@@ -177,6 +192,8 @@ void unpack(const std::uint8_t* p, ParamRequestRead& m);
 void unpack(const std::uint8_t* p, ParamValue& m);
 void unpack(const std::uint8_t* p, GlobalPositionInt& m);
 void unpack(const std::uint8_t* p, SetPositionTargetLocalNed& m);
+void unpack(const std::uint8_t* p, TerrainRequest& m);
+void unpack(const std::uint8_t* p, TerrainData& m);
 
 /// A decoded frame: header fields and the payload zero-filled to max_length.
 struct Frame {
