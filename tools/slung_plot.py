@@ -13,6 +13,7 @@ import json
 import math
 import os
 import sys
+import warnings
 
 import numpy as np
 
@@ -40,9 +41,11 @@ def load_log(run_dir):
     if not os.path.isfile(path):
         raise InputError(f"{run_dir}: no log.csv")
     try:
-        data = np.genfromtxt(path, delimiter=",", names=True)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # an empty file warns before it fails
+            data = np.genfromtxt(path, delimiter=",", names=True)
     except Exception as e:  # numpy raises several kinds
-        raise InputError(f"{path}: not a slung log ({e})")
+        raise InputError(f"{path}: not a slung log ({one_line(e)})")
     if data.ndim == 0 or len(data) < 2 or "t_s" not in data.dtype.names:
         raise InputError(f"{path}: not a slung log (no t_s column or fewer than 2 rows)")
     return data
@@ -575,6 +578,28 @@ def fig_benchmark(rows, out, pdf, written, name):
 
 # ---- per target ----------------------------------------------------------------------
 
+def one_line(e):
+    """An exception's message on one line (numpy's and matplotlib's span several)."""
+    return " ".join(str(e).split())[:300]
+
+
+def draw(src, fig, *args):
+    """One figure: data it cannot draw (a run too short for a spectrum, values beyond what an
+    axis can show) skip that figure with a one-line warning, never the report; a write
+    error (OSError) still fails the command."""
+    try:
+        with np.errstate(all="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            fig(*args)
+    except OSError:
+        raise
+    except Exception as e:  # noqa: BLE001 - any drawing failure is reported, not raised
+        name = args[-1] if isinstance(args[-1], str) else fig.__name__
+        print(f"slung plot: warning: {src}: {name} not drawn ({one_line(e)})", file=sys.stderr)
+    finally:
+        plt.close("all")
+
+
 def plot_target(src, out, pdf):
     if os.path.isfile(os.path.join(src, "analysis.json")):
         return plot_analysis(src, out, pdf)
@@ -605,23 +630,28 @@ def plot_target(src, out, pdf):
         runs = [(mode_label(summary), load_log(src), summary)]
         kind, info = "run", summary
         prefix = ""
-    fig_distance(runs, out, pdf, written, prefix + "fig05_distance")
-    fig_tracking_error(runs, out, pdf, written, prefix + "fig06_tracking_error")
-    fig_wind(runs, out, pdf, written, prefix + "fig07_wind_estimate")
-    fig_load_angles(runs, fd, out, pdf, written, prefix + "fig08_load_angles")
-    fig_estimate(runs, fd, out, pdf, written, prefix + "swing_estimate")
-    fig_reference_speed(runs, fd, out, pdf, written, prefix + "fig12_reference_speed")
-    fig_schedule(runs, out, pdf, written, prefix + "fig15_schedule")
-    fig_path(runs, out, pdf, written, prefix + "fig19_path_ne")
-    fig_reference_model(fd, out, pdf, written)
-    fig_shapers(fd, out, pdf, written)
-    fig_shaped_step(fd, out, pdf, written)
-    fig_sigmoid(fd, out, pdf, written)
+    draw(src, fig_distance, runs, out, pdf, written, prefix + "fig05_distance")
+    draw(src, fig_tracking_error, runs, out, pdf, written, prefix + "fig06_tracking_error")
+    draw(src, fig_wind, runs, out, pdf, written, prefix + "fig07_wind_estimate")
+    draw(src, fig_load_angles, runs, fd, out, pdf, written, prefix + "fig08_load_angles")
+    draw(src, fig_estimate, runs, fd, out, pdf, written, prefix + "swing_estimate")
+    draw(src, fig_reference_speed, runs, fd, out, pdf, written, prefix + "fig12_reference_speed")
+    draw(src, fig_schedule, runs, out, pdf, written, prefix + "fig15_schedule")
+    draw(src, fig_path, runs, out, pdf, written, prefix + "fig19_path_ne")
+    draw(src, fig_reference_model, fd, out, pdf, written)
+    draw(src, fig_shapers, fd, out, pdf, written)
+    draw(src, fig_shaped_step, fd, out, pdf, written)
+    draw(src, fig_sigmoid, fd, out, pdf, written)
     page = None
     if replay.available():
         dirs = [os.path.join(src, label) for label, _, _ in runs] if kind == "compare" else [src]
-        page = replay.write_replay(out, str(info.get("scenario", src)),
-                                   [(label, d, log) for (label, log, _), d in zip(runs, dirs)], write_atomically)
+        try:
+            page = replay.write_replay(out, str(info.get("scenario", src)),
+                                       [(label, d, log) for (label, log, _), d in zip(runs, dirs)], write_atomically)
+        except OSError:
+            raise
+        except Exception as e:  # noqa: BLE001 - data the page cannot show: no replay, said so
+            print(f"slung plot: warning: {src}: no 3D replay ({one_line(e)})", file=sys.stderr)
     else:
         print(f"slung plot: warning: no 3D replay for {src}: three.js is missing ({replay.three_js_path()}; "
               "`make deps` installs it)", file=sys.stderr)
@@ -754,6 +784,9 @@ def main(argv):
     except OSError as e:  # a figure or the page could not be written (disk full, ...)
         print(f"slung plot: error: {e.filename or ''}: cannot write ({e.strerror or e})", file=sys.stderr)
         return 1
+    except Exception as e:  # noqa: BLE001 - unusable data somewhere else: one line, not a traceback
+        print(f"slung plot: error: {one_line(e)}", file=sys.stderr)
+        return 2
     n = sum(len(r["figures"]) for r in results)
     print(f"wrote {n} figures and {index}")
     return 0

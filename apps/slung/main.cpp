@@ -66,8 +66,10 @@ All fields with units, ranges and defaults: `slung fields` and docs/scenarios.md
 
 Exit status: 0 when every run completed; 5 when a run diverged (a non-finite state or
 command, or beyond analysis.max_tracking_error / max_swing_deg / max_wind_estimate: it stops
-there), faulted (control steps with a fault status) or was unstable (its swing grew after
-the arrival, analysis.growth_factor): its outputs are written, its status
+there), faulted (control steps with a fault status), was unstable (its swing grew after
+the arrival, analysis.growth_factor), swing_exceeded (its swing once beyond
+analysis.swing_exceeded_deg) or saturated (at its tilt or thrust limit longer than
+analysis.saturated_time_s): its outputs are written, its status
 and reason are in summary.json and the table, and its metrics are shown as - / null; 2 on bad input (unknown key, wrong type, value out of range,
 unreadable file, output directory not writable), with a one-line message naming the
 field, the value and the allowed range, and no output written.)";
@@ -152,8 +154,8 @@ prints the benchmark table instead:
   osc_rms     RMS of the load angles about their mean in the residual window [deg]
   tilt_rms    RMS tilt of the attitude set-point [deg]; thr_dev_% RMS thrust deviation
               from hover [%]; sat_s time at the tilt or thrust limit [s]
-Exit status: 0 when every mode's run completed, 5 when one diverged, faulted or was unstable (see
-`slung run --help`), 2 on bad input.)";
+Exit status: 0 when every mode's run completed, 5 when one diverged, faulted, was unstable,
+swing_exceeded or saturated (see `slung run --help`), 2 on bad input.)";
 
 // the mode list and grammar, from the library's one definition
 std::string modes_help() {
@@ -376,6 +378,9 @@ constexpr const char* kPhysicsFooter =
     "scenario's. The vehicle rests level on a launch support at simulation.initial.position\n"
     "(the load hanging still below it) until the motors lift the total weight; there is no\n"
     "ground after that. SITL binds all addresses: keep it and this on loopback.\n"
+    "The first sender of a servo packet is its client (others ignored until it has been\n"
+    "silent for 3 s). Exit: 0 served, 3 served no frame, 2 bad input or cannot listen, 1\n"
+    "physics.csv not written.\n"
     "docs/flight.md has the set-up and ArduPilot's parameters.\n";
 
 constexpr const char* kFlyFooter =
@@ -403,22 +408,30 @@ system, component or address are ignored, and set-points are addressed to it. Ev
 is checked before use (finite; |p| <= 10 km, |v| <= 100 m/s, no position jump beyond
 100 m/s x dt + 5 m; load angles below 90 deg; IMU within 16 g and 2000 deg/s); a bad
 sample is dropped and counted. Refuses to start unless a HEARTBEAT reports --mode-number
-(ArduCopter GUIDED = 4) with state and load angles (or IMU) arriving, and the vehicle is
+(ArduCopter GUIDED = 4) with state and load angles (or IMU) fresh (the latest within the
+link timeout, at least flight.start_min_rate accepted a second; checked before --sitl-takeoff
+arms, and again at the hand-over after it), a hover throttle it can fly (ArduCopter's
+[0.125, 0.6875], within 1.5x of controller.attitude.hover_thrust), and the vehicle is
 within 2 m of simulation.initial.position (unless --start-here). Stops commanding when
 position/attitude or load-angle (IMU) data are older than --link-timeout (reason: link
 lost, or bad data when samples kept arriving but were rejected), when the vehicle's
 HEARTBEAT is older than flight.heartbeat_timeout or reports another mode, when the swing
-exceeds --swing-limit-deg, when the run loop sees divergence, or on SIGINT, SIGTERM, SIGHUP
-or SIGQUIT. On a stop that leaves the vehicle in the mode with fresh state (completed,
-swing limit, diverged, interrupted, stale or bad load-angle or IMU data) it sends a position
+exceeds --swing-limit-deg, when the run loop sees divergence, when the loop falls
+flight.max_late_periods control periods behind its schedule (loop overrun), or on SIGINT,
+SIGTERM, SIGHUP or SIGQUIT. Each control step reads at most 32 KiB and a quarter period from
+the link, so a flooding peer makes the state stale rather than starving the loop. Every
+safety limit has one range, shared by its option and its field (slung fields). On a stop that leaves the vehicle in the mode with fresh state (completed,
+swing limit, diverged, interrupted, loop overrun, stale or bad load-angle or IMU data) it
+sends a position
 hold where the vehicle is (ArduPilot: SET_POSITION_TARGET_LOCAL_NED; PX4: AUTO.LOITER, once
 a heartbeat after the stop still says OFFBOARD), unless --no-hold; after a mode change or a
 lost link it sends nothing (the pilot, or the autopilot's own failsafe, has the vehicle). Writes DIR/log.csv (the columns of `slung run`),
 DIR/summary.json and DIR/fly.json (stop reason and time, vehicle ids, ignored frames,
-rejected samples, parameters read, take-off, start, what was sent on the stop, loop jitter
-and compute time); a refusal writes fly.json too.
-Exit: 0 completed, 3 refused to start, 4 stopped early, 2 bad input, 1 an output could not
-be written. See docs/flight.md.)";
+rejected samples, parameters read, take-off, start, terrain answered, what was sent on the
+stop, loop jitter, compute time and read-budget hits); a refusal writes fly.json too.
+Exit: 0 completed, 3 refused to start, 4 stopped early, 5 flown to its end but its run
+status not completed (unstable, swing_exceeded, saturated, faulted), 2 bad input, 1 an
+output could not be written. See docs/flight.md.)";
 
 struct BridgeCli {
   std::string file, address, out;
@@ -473,8 +486,7 @@ int cmd_fly(BridgeCli& c) {
       "%s after %.2f s (%zu set-points); loop jitter mean %.0f us, p99 %.0f us, max %.0f us\n",
       r.stop_reason.c_str(), r.stopped_at, r.setpoints_sent, r.loop_jitter_mean_us,
       r.loop_jitter_p99_us, r.loop_jitter_max_us);
-  if (rc == 0 || rc == 4)
-    std::fputs(slung::io::metrics_table({{s.name, r.metrics}}).c_str(), stdout);
+  if (r.started) std::fputs(slung::io::metrics_table({{s.name, r.metrics}}).c_str(), stdout);
   return rc;
 }
 
@@ -497,7 +509,8 @@ int cmd_physics(PhysicsCli& c) {
   slung::flight::PhysicsReport r;
   const int rc = slung::flight::serve_physics(s, c.o, r);
   if (rc == 2) {
-    std::fprintf(stderr, "slung: error: %s: cannot listen there\n", c.o.address.c_str());
+    std::fprintf(stderr, "slung: error: %s: cannot listen there\n",
+                 slung::io::printable(c.o.address).c_str());
     return 2;
   }
   std::printf(
@@ -509,11 +522,22 @@ int cmd_physics(PhysicsCli& c) {
     std::fprintf(stderr, "slung: error: physics.csv not written: %s\n", r.csv_error.c_str());
     return 1;
   }
+  if (rc == 3) {
+    std::fprintf(stderr,
+                 "slung: error: physics served no frame: nothing sent a usable servo packet "
+                 "(frame_rate 50-10000 Hz)\n");
+    return 3;
+  }
   return 0;
 }
 
 int cmd_sitl(BridgeCli& c) {
   if (!c.address.empty()) c.o.address = c.address;
+  {
+    std::string host;  // the address checked before it is printed
+    int port = 0;
+    slung::flight::parse_udp_address(c.o.address, c.o.allow_remote, host, port);
+  }
   const slung::Scenario s = slung::io::load_scenario(c.file, c.sets);
   std::printf("sitl: %s on %s (attitude-loop plant, %s custom mode %u%s)\n", s.name.c_str(),
               c.o.address.c_str(),

@@ -206,6 +206,7 @@ void MetricsAccumulator::add(const StepRecord& rec) {
   err_max_ = std::max(err_max_, err);
   swing_sq_ += swing * swing;
   swing_max_ = std::max(swing_max_, swing);
+  if (swing > analysis_.swing_exceeded_deg && !(swing_exceeded_t_ >= 0.0)) swing_exceeded_t_ = t;
   speed_peak_ = std::max(speed_peak_, rec.reference.dr.norm());
   if (swing >= analysis_.settle_threshold) last_exceed_t_ = t;
   last_t_ = t;
@@ -313,8 +314,10 @@ void MetricsAccumulator::add(const StepRecord& rec) {
   }
   const double thrust = 100.0 * (rec.attitude.thrust_force - hover_force_) / hover_force_;
   thrust_sq_ += thrust * thrust;
-  if (n_ > 1 && (rec.attitude.tilt_limited || rec.attitude.thrust_limited))
+  if (n_ > 1 && (rec.attitude.tilt_limited || rec.attitude.thrust_limited)) {
     saturated_ += t - prev_t_;
+    if (saturated_ > analysis_.saturated_time_s && !(saturated_t_ >= 0.0)) saturated_t_ = t;
+  }
   prev_t_ = t;
 
   if (rec.control.status != ControlStatus::kOk &&
@@ -440,6 +443,9 @@ RunMetrics MetricsAccumulator::finish() const {
   m.saturation_time_s = saturated_;
   m.swing_exceeded = swing_max_ > analysis_.swing_exceeded_deg;
   m.saturated_too_long = saturated_ > analysis_.saturated_time_s;
+  constexpr double kNever = std::numeric_limits<double>::quiet_NaN();
+  m.swing_exceeded_at_s = swing_exceeded_t_ >= 0.0 ? swing_exceeded_t_ : kNever;
+  m.saturated_at_s = saturated_t_ >= 0.0 ? saturated_t_ : kNever;
   if (estimate_n_ > 0) {
     m.estimate_error_rms_deg = std::sqrt(estimate_sq_ / static_cast<double>(estimate_n_));
     m.estimate_error_max_deg = estimate_max_;

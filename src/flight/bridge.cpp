@@ -186,6 +186,11 @@ void send_msg(Socket& u, const M& m, std::uint8_t& seq, std::uint8_t sysid, std:
   u.send(buf, mv::encode(m, seq++, sysid, compid, buf));
 }
 
+// control steps in a second, at least one (a control rate below 1 Hz heartbeats every step)
+std::size_t steps_per_second(double rate) {
+  return static_cast<std::size_t>(std::max(1.0, std::round(rate)));
+}
+
 double now_s(Clock::time_point t0, double speedup) {
   return std::chrono::duration<double>(Clock::now() - t0).count() * speedup;
 }
@@ -268,11 +273,12 @@ void parse_address(const std::string& text, bool allow_remote, std::string& host
     throw io::ScenarioError(text +
                             ": expected udp:HOST:PORT or tcp:HOST:PORT, e.g. udp:127.0.0.1:14550");
   host = text.substr(4, colon - 4);
-  try {
-    port = std::stoi(text.substr(colon + 1));
-  } catch (...) {
-    port = -1;
-  }
+  // the port: 1 to 5 digits and nothing else (no sign, no space, no trailing text)
+  const std::string digits = text.substr(colon + 1);
+  port = -1;
+  if (!digits.empty() && digits.size() <= 5 &&
+      std::all_of(digits.begin(), digits.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    port = std::stoi(digits);
   if (port <= 0 || port > 65535) throw io::ScenarioError(text + ": the port must be in [1, 65535]");
   in_addr a{};
   if (inet_pton(AF_INET, host.c_str(), &a) != 1)
@@ -412,7 +418,7 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
     hi.zgyro = static_cast<float>(imu.rate_B.z());
     hi.fields_updated = 0x3F;
     send_msg(udp, hi, seq, 1, 1);
-    if (k % static_cast<std::size_t>(s.simulation.control_rate) == 0)
+    if (k % steps_per_second(s.simulation.control_rate) == 0)
       send_msg(udp,
                e.px4 ? mv::Heartbeat{offboard ? kPx4Offboard : kPx4Posctl, 2, 12, 0x89, 4, 3}
                      : mv::Heartbeat{e.mode, 2, 3, 0x89, 4, 3},
@@ -496,6 +502,8 @@ class AutopilotLink final : public LoopIo {
     times_.load_arrived -= start_phase_t;
     for (RecentArrivals* w : {&state_w_, &attitude_w_, &load_w_, &load_arrived_w_, &imu_w_})
       w->shift(start_phase_t);
+    for (SampleClock* c : {&state_clock_, &attitude_clock_, &imu_clock_, &load_clock_})
+      c->shift(start_phase_t);
     heartbeat_t_ -= start_phase_t;
     load_arrival_t_ -= start_phase_t;
     used_arrival_t_ -= start_phase_t;
@@ -593,7 +601,7 @@ class AutopilotLink final : public LoopIo {
     out.type_mask = 0x07;
     send_msg(udp_, out, seq_, kSysid, kCompid);
     ++setpoints_;
-    if (rec.k % static_cast<std::size_t>(config_.simulation.control_rate) == 0) heartbeat();
+    if (rec.k % steps_per_second(config_.simulation.control_rate) == 0) heartbeat();
     compute_.push_back(std::chrono::duration<double, std::micro>(Clock::now() - woke_).count());
   }
 
@@ -690,6 +698,8 @@ class AutopilotLink final : public LoopIo {
   }
   std::size_t payload_fixes() const { return payload_fixes_; }
   std::size_t read_budget_hits() const { return read_budget_hits_; }
+  std::size_t repeated_samples() const { return repeats_; }
+  std::size_t late_samples() const { return late_; }
   /// --flat-terrain: what was asked and answered, and the height given [m] (NaN: none yet)
   std::size_t terrain_requests() const { return terrain_requests_; }
   std::size_t terrain_answered() const { return terrain_answered_; }
@@ -772,6 +782,10 @@ class AutopilotLink final : public LoopIo {
     } else if (f.msgid == mv::LocalPositionNed::kId) {
       mv::LocalPositionNed p;
       mv::unpack(f.payload.data(), p);
+      if (!on_time(state_clock_, t, p.time_boot_ms, 1e-3)) {
+        times_.state_rejected = times_.state_rejected || last_verdict_late_;
+        return;
+      }
       const Vec3 p_N(p.x, p.y, p.z), v_N(p.vx, p.vy, p.vz);
       const bool have_last = times_.state > -1.0;
       if (!plausible_state(p_N, v_N, have_last ? &m_.p_N : nullptr, t - times_.state, plausible_)) {
@@ -787,6 +801,10 @@ class AutopilotLink final : public LoopIo {
     } else if (f.msgid == mv::Attitude::kId) {
       mv::Attitude a;
       mv::unpack(f.payload.data(), a);
+      if (!on_time(attitude_clock_, t, a.time_boot_ms, 1e-3)) {
+        times_.state_rejected = times_.state_rejected || last_verdict_late_;
+        return;
+      }
       if (!plausible_attitude(a.roll, a.pitch, a.yaw)) {
         ++rejected_attitude_;
         times_.state_rejected = true;
@@ -799,6 +817,10 @@ class AutopilotLink final : public LoopIo {
     } else if (f.msgid == mv::HighresImu::kId) {
       mv::HighresImu h;
       mv::unpack(f.payload.data(), h);
+      if (!on_time(imu_clock_, t, h.time_usec, 1e-6)) {
+        times_.imu_rejected = times_.imu_rejected || last_verdict_late_;
+        return;
+      }
       const Vec3 f_B(h.xacc, h.yacc, h.zacc), w_B(h.xgyro, h.ygyro, h.zgyro);
       // the accelerometer and gyro fields must be there (bits 0..5) and plausible
       if ((h.fields_updated & 0x3F) != 0x3F || !plausible_imu(f_B, w_B, plausible_)) {
@@ -860,6 +882,32 @@ class AutopilotLink final : public LoopIo {
     }
   }
 
+  // a stamped sample against its stream's clock: false (and counted) for a repeat, for one
+  // stamped before the last, and for one older than the link timeout by the vehicle's own
+  // stamps; a source that stamps nothing (0) is judged by its arrival alone
+  bool on_time(SampleClock& clock, double t, std::uint64_t stamp, double unit) {
+    last_verdict_late_ = false;
+    if (stamp == 0) return true;
+    double lag = 0.0;
+    switch (clock.take(t, unit * static_cast<double>(stamp), lag)) {
+      case SampleClock::Verdict::kRepeat:
+        ++repeats_;
+        return false;
+      case SampleClock::Verdict::kBackwards:
+        ++late_;
+        last_verdict_late_ = true;
+        return false;
+      case SampleClock::Verdict::kNew:
+        break;
+    }
+    if (lag > limits_.link_timeout) {
+      ++late_;
+      last_verdict_late_ = true;
+      return false;
+    }
+    return true;
+  }
+
   // flat terrain at the home altitude for each 4x4 block asked for (the 56 bits of the 8x7
   // grid), at most kTerrainPerSecond requests a second (a vehicle that floods requests gets
   // no more), once the home altitude is known and fits TERRAIN_DATA's int16 metres
@@ -912,7 +960,24 @@ class AutopilotLink final : public LoopIo {
   void take_load(double phi, double theta, std::uint64_t stamp_us, bool fix, double t) {
     const auto x = static_cast<float>(phi), y = static_cast<float>(theta);
     const bool same_stamp = have_load_stamp_ && stamp_us == load_stamp_us_;
-    if (same_stamp && (fix || (x == last_load_x_ && y == last_load_y_))) return;
+    // a source that stamps nothing (time_usec 0) sends a still load as the same angles
+    // again: each sample is new there; with a stamp, the same stamp and angles is a repeat
+    if (same_stamp && (fix || (stamp_us != 0 && x == last_load_x_ && y == last_load_y_))) {
+      ++repeats_;
+      return;
+    }
+    // a stamped sample read late (a backlog behind a flood) is old, whenever it arrives
+    if (!same_stamp && stamp_us != 0 && !(have_load_stamp_ && stamp_us < load_stamp_us_)) {
+      double lag = 0.0;
+      if (load_clock_.take(t, 1e-6 * static_cast<double>(stamp_us), lag) ==
+              SampleClock::Verdict::kNew &&
+          lag > limits_.link_timeout) {
+        ++late_;
+        ++rejected_load_;
+        times_.load_rejected = true;
+        return;
+      }
+    }
     // a sample stamped before the last one taken is out of order (or the vehicle's clock
     // restarted): refused, so the rates are always taken forward in time
     if (!plausible_load(x, y, plausible_) || (have_load_stamp_ && stamp_us < load_stamp_us_)) {
@@ -966,6 +1031,9 @@ class AutopilotLink final : public LoopIo {
   std::size_t read_budget_hits_ = 0;
   double late_by_s_ = 0.0;
   RecentArrivals state_w_, attitude_w_, load_w_, load_arrived_w_, imu_w_;
+  SampleClock state_clock_, attitude_clock_, imu_clock_, load_clock_;
+  std::size_t repeats_ = 0, late_ = 0;  // samples that repeated the last, or came too late
+  bool last_verdict_late_ = false;
   AngleRateFilter rates_;
   bool have_angles_ = false, load_new_ = false, have_load_stamp_ = false, imu_new_ = false;
   std::uint64_t load_stamp_us_ = 0, used_stamp_us_ = 0;  // the vehicle's sample stamps [us]
@@ -1017,6 +1085,7 @@ void stats(std::vector<double> v, double& mean, double& p99, double& mx) {
 namespace {
 
 constexpr std::uint32_t kGuidOptionThrust = 8;  // GUID_OPTIONS bit 3: thrust, not climb rate
+constexpr int kExitRunStatus = 5;  // a flight to its end whose run status is not completed
 
 // a hover throttle fly would fly (read, measured or the scenario's): "" when it may, else
 // why not. It must lie inside the autopilot's own range for it (ArduCopter constrains
@@ -1160,6 +1229,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     hold.type_mask = 0x07;
   }
   nlohmann::json params_json = nlohmann::json::object(), takeoff_json, start_json, stop_json;
+  std::size_t prestart_setpoints = 0;  // PX4: the hover set-points before OFFBOARD
   // fly.json, also for a refusal: why, when, and what the link rejected
   auto write_fly_json = [&] {
     nlohmann::json j;
@@ -1167,10 +1237,13 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     j["stopped_at_s"] = report.stopped_at;
     j["last_state_at_s"] = report.last_state_at;
     j["setpoints_sent"] = report.setpoints_sent;
+    if (e.px4) j["hover_setpoints_before_start"] = prestart_setpoints;
     j["speedup"] = o.speedup;
     j["link"] = tcp ? "tcp" : "udp";
     if (tcp) j["tcp_frames_dropped"] = udp.dropped;
-    j["run_status"] = to_string(report.metrics.status);
+    // a refusal flew nothing: no run status to report
+    j["run_status"] = report.started ? nlohmann::json(to_string(report.metrics.status))
+                                     : nlohmann::json("not started");
     j["vehicle"] = {{"sysid", link.vehicle_sysid()}, {"compid", link.vehicle_compid()}};
     j["ignored_frames_from_others"] = link.foreign();
     j["stream_requests"] = link.stream_requests();
@@ -1192,6 +1265,11 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     if (!start_json.is_null()) j["start"] = start_json;
     if (!stop_json.is_null()) j["on_stop"] = stop_json;
     j["read_budget_hits"] = link.read_budget_hits();
+    // samples that repeated the one before (same stamp), or that the vehicle's own stamps
+    // showed older than the link timeout when read (a backlog), or stamped backwards
+    j["repeated_samples"] = link.repeated_samples();
+    j["late_samples"] = link.late_samples();
+    if (!tcp) j["ignored_datagrams_from_other_addresses"] = udp.ignored;
     if (report.stop == StopReason::kLoopOverrun) j["late_by_s"] = link.late_by();
     j["loop_jitter_us"] = {{"mean", report.loop_jitter_mean_us},
                            {"p99", report.loop_jitter_p99_us},
@@ -1270,6 +1348,13 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
         params_done = true;
         for (const auto& w : kWantedParams)
           if (asked(w) && link.param(w.name, v)) params_json[w.name] = v;
+        // a SITL's speed-up is a finite, positive factor: anything else is no proof of one
+        double speedup_param = 0.0;
+        if (o.sitl_takeoff > 0.0 && link.param("SIM_SPEEDUP", speedup_param) &&
+            !(std::isfinite(speedup_param) && speedup_param > 0.0))
+          return refuse(StopReason::kRefusedParams,
+                        "refused: SIM_SPEEDUP = " + std::to_string(speedup_param) +
+                            " is no SITL's speed-up (--sitl-takeoff takes off no real vehicle)");
         if (o.read_params) {
           double hover = 0.0, options = 0.0, boost = 0.0;
           link.param("MOT_THST_HOVER", hover);
@@ -1383,7 +1468,16 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     // set-points go to the vehicle whose heartbeat came first, once it is known
     hold.target_system = link.vehicle_sysid();
     hold.target_component = link.vehicle_compid();
-    if (e.px4 && i % 4 == 0 && link.have_heartbeat()) send_msg(udp, hold, seq, kSysid, kCompid);
+    // (PX4's level hover set-points only while the vehicle's state is fresh: a vehicle in
+    // OFFBOARD that slung cannot see is given nothing to follow, and its own offboard loss
+    // takes over)
+    const bool state_fresh = t - link.times().state <= e.link_timeout &&
+                             t - link.times().attitude <= e.link_timeout &&
+                             !link.times().state_rejected;
+    if (e.px4 && i % 4 == 0 && link.have_heartbeat() && state_fresh) {
+      send_msg(udp, hold, seq, kSysid, kCompid);
+      ++prestart_setpoints;
+    }
     start_stream = nullptr;
     StopReason why = check_start(t, link.have_heartbeat(), commandable(e, link.mode()),
                                  link.times(), link.counts(t), link.limits(), &start_stream);
@@ -1461,6 +1555,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   std::vector<StepRecord> records;
   records.reserve(flown.steps + 1);
   link.start(Clock::now(), now_s(t_start, o.speedup));
+  report.started = true;
   report.metrics = run_loop(loop, flown.analysis, [&](const StepRecord& r) {
     records.push_back(r);
     if (o.progress) o.progress(r.t, r.waypoint_index, swing_angle(r.plant) * kRadToDeg);
@@ -1507,7 +1602,13 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
         link.drain(link.flight_time());
       }
     const double now = link.flight_time();
-    const bool fresh = now - link.times().state <= e.link_timeout;
+    // a hold is where the vehicle is only if its last state is that recent, and no state
+    // sample was refused since (rejected, or late by the vehicle's stamps): a position even
+    // half a second old is metres behind a vehicle in motion
+    constexpr double kHoldAge = 0.25;  // [s] of the flight clock
+    const double state_age = now - link.times().state;
+    const bool fresh =
+        !link.times().state_rejected && state_age <= std::min(e.link_timeout, kHoldAge);
     const bool in_mode = commandable(e, link.mode()) && (!e.px4 || link.heartbeat_time() > stopped);
     if (!o.hold_on_stop) {
       stop_json = {{"sent", "nothing"}, {"why", "--no-hold"}};
@@ -1517,7 +1618,8 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
                                                       "or the autopilot's own failsafe"
                            : !in_mode ? "the vehicle left the commanded mode (or no heartbeat "
                                         "after the stop said it had not)"
-                                      : "no fresh state"}};
+                                      : "no fresh state (" + std::to_string(state_age) +
+                                            " s old or refused; a hold needs 0.25 s or less)"}};
     } else {
       const Vec3 p = link.measurement().p_N;
       for (int k = 0; k < 3; ++k) {
@@ -1543,6 +1645,10 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   io::write_file(dir / "scenario.yaml", io::scenario_to_yaml(s));
   io::write_file(dir / "resolved.yaml", io::resolved_to_yaml(flown));
   write_fly_json();
+  // flown to its end, but its run status says it failed (unstable, swing_exceeded,
+  // saturated, faulted): exit 5, as `slung run` does
+  if (report.stop == StopReason::kCompleted && report.metrics.status != RunStatus::kCompleted)
+    return kExitRunStatus;
   return exit_code(report.stop);
 }
 

@@ -266,7 +266,7 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
     report.csv_error = csv_error;
     return 1;
   }
-  return 0;
+  return report.frames == 0 ? 3 : 0;  // served nothing: no SITL ever sent a usable packet
 }
 
 }  // namespace slung::flight

@@ -172,6 +172,22 @@ StopReason check_before_arming(double t, bool have_heartbeat, const LinkTimes& t
   return check_streams(t, arrived, last_second, last_second.load_arrived, needs, stream);
 }
 
+SampleClock::Verdict SampleClock::take(double arrival, double stamp, double& lag) {
+  const double offset = arrival - stamp;
+  if (!std::isfinite(offset)) return Verdict::kBackwards;
+  if (started_ && stamp == last_stamp_) return Verdict::kRepeat;
+  if (started_ && stamp < last_stamp_) return Verdict::kBackwards;
+  // the least offset forgets at kDriftRate, so that two clocks running up to 1000 ppm apart
+  // never add up to a lag; a backlog grows the offset at up to 1 s a second, and is seen
+  if (started_) min_offset_ += kDriftRate * std::max(0.0, arrival - last_arrival_);
+  if (!started_ || offset < min_offset_) min_offset_ = offset;
+  started_ = true;
+  last_stamp_ = stamp;
+  last_arrival_ = arrival;
+  lag = offset - min_offset_;
+  return Verdict::kNew;
+}
+
 void RecentArrivals::add(double t) {
   t_[head_] = t;
   head_ = (head_ + 1) % kCapacity;

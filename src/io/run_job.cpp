@@ -1,5 +1,8 @@
 #include "slung/io/run_job.hpp"
 
+#include <signal.h>
+
+#include <algorithm>
 #include <cerrno>
 #include <chrono>
 #include <cmath>
@@ -48,6 +51,21 @@ void prepare_output_directory(const std::filesystem::path& dir) {
                       std::strerror(errno) + ")");
   std::fclose(f);
   std::filesystem::remove(probe, ec);
+  // the temporaries of a command that was killed before it could remove them
+  // (NAME.tmp-PID, io/atomic_file.hpp), whose process is gone: a later run leaves none
+  for (const auto& entry : std::filesystem::directory_iterator(dir, ec)) {
+    const std::string name = entry.path().filename().string();
+    const auto at = name.rfind(".tmp-");
+    if (at == std::string::npos || at + 5 >= name.size()) continue;
+    const std::string pid_text = name.substr(at + 5);
+    if (!std::all_of(pid_text.begin(), pid_text.end(),
+                     [](char c) { return c >= '0' && c <= '9'; }) ||
+        pid_text.size() > 9)
+      continue;
+    const auto pid = static_cast<pid_t>(std::stol(pid_text));
+    if (pid > 0 && ::kill(pid, 0) != 0 && errno == ESRCH && entry.is_regular_file(ec))
+      std::filesystem::remove(entry.path(), ec);
+  }
 }
 
 std::string LogFormat::files() const {
@@ -268,6 +286,7 @@ std::vector<CompareRun> compare_runs(const Scenario& scenario,
                                      const std::vector<std::string>& controllers,
                                      const std::string& modes_arg,
                                      const std::string& controllers_arg) {
+  if (modes.empty()) throw ScenarioError(modes_arg + ": give at least one damping mode");
   for (const auto& name : modes)
     if (!parse_damping_mode(name))
       throw ScenarioError(modes_arg + ": '" + name + "' is not a damping mode (" +
@@ -391,11 +410,13 @@ std::string table(const char* first, int first_width, const Column (&columns)[N]
 
 std::string compare_table(const std::vector<std::pair<std::string, RunMetrics>>& rows) {
   const RunMetrics* none = nullptr;
+  // against a completed none only, and for completed runs only (a failed run's metrics are
+  // shown as -, and no ratio may be made of them)
   for (const auto& [name, m] : rows)
-    if (name == "none") none = &m;
+    if (name == "none" && m.status == RunStatus::kCompleted) none = &m;
   return table(
       "mode", 16, kCompareColumns, "  resid/none_%  status", rows, [&](const RunMetrics& m) {
-        const double ratio = none != nullptr
+        const double ratio = none != nullptr && m.status == RunStatus::kCompleted
                                  ? 100.0 * m.swing_residual_rms_deg / none->swing_residual_rms_deg
                                  : std::numeric_limits<double>::quiet_NaN();
         char line[64];

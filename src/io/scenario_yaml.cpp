@@ -400,9 +400,16 @@ void identity_fields(std::vector<Field>& v) {
   {
     Field f;
     f.info = {"name", "string",
-              "-",    "any",
+              "-",    "no control characters",
               "",     "Scenario name used in tables and summary.json (default: the file's stem)"};
-    f.apply = [](const YAML::Node& n, Spec& s) { s.s.name = read_string(n, "name"); };
+    f.apply = [](const YAML::Node& n, Spec& s) {
+      // printed in tables and progress lines: an escape sequence or a newline would reach
+      // the terminal or split a row
+      const std::string name = read_string(n, "name");
+      if (printable(name) != name)
+        fail("name = " + short_quote(name) + ": control characters are not allowed in a name");
+      s.s.name = name;
+    };
     f.emit = [](const Spec& s) { return s.s.name; };
     v.push_back(f);
     f.info = {"description", "string", "-", "any", "", "Free text, copied to summary.json"};
@@ -1419,7 +1426,7 @@ Scenario parse_in(const std::string& yaml_text, const std::vector<std::string>& 
                   const std::string& source, const std::string& default_name,
                   const std::filesystem::path& base_dir) {
   Spec spec;
-  spec.s.name = default_name;
+  spec.s.name = printable(default_name);  // a file's stem: escaped, never refused
   spec.base_dir = base_dir;
   try {
     if (const std::size_t at = invalid_utf8_at(yaml_text); at != std::string::npos)

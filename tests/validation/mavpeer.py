@@ -101,9 +101,11 @@ class Peer:
         self.send(0, custom_mode, 2, 3, 0x89, 4, 3)  # quadrotor, ArduPilot, armed + guided
 
     def state(self, t, p=(0.0, 0.0, -10.0), v=(0.0, 0.0, 0.0), angles=(0.0, 0.0), stamp=None):
-        """State at the script's time t; the load angles stamped (time_usec) on the peer's
-        own clock, which runs on across plays as an autopilot's boot time does, or at `stamp`."""
-        ms = int(t * 1000)
+        """State at the script's time t, stamped (time_boot_ms, time_usec) on the peer's own
+        clock, which runs on across plays as an autopilot's boot time does (slung judges
+        freshness by the stamps: a clock that went back would be a rebooted vehicle), or the
+        load angles at `stamp`."""
+        ms = max(1, int((time.monotonic() - self.boot) * 1000))
         self.send(32, ms, *p, *v)
         self.send(30, ms, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
         if stamp is None:

@@ -53,10 +53,12 @@ class Vehicle:
     COMPONENT_ARM_DISARM, climbing at 1 m/s after NAV_TAKEOFF; its state at 50 Hz."""
 
     def __init__(self, peer, p=(0.0, 0.0, -10.0), yaw=0.0, mode=4, armed=True, load=True, payload=None,
-                 vehicle_fix=True, throttle=None, payload_every=5, fix_always=False, terrain=None):
+                 vehicle_fix=True, throttle=None, payload_every=5, fix_always=False, terrain=None,
+                 clock=1.0):
         self.peer, self.p, self.yaw, self.mode, self.armed = peer, list(p), yaw, mode, armed
         self.payload_every = payload_every  # the payload's fix every this many 50 Hz ticks
         self.fix_always = fix_always  # the vehicle's GLOBAL_POSITION_INT without a payload too
+        self.clock = clock  # its stamps run this many times faster than the wall (fly --speedup)
         self.terrain = terrain  # (mask, lat, lon, spacing, requests per tick): TERRAIN_REQUEST at 5 Hz
         self.load, self.payload, self.vehicle_fix, self.throttle = load, payload, vehicle_fix, throttle
         self.target_z = None
@@ -89,12 +91,12 @@ class Vehicle:
                 self.p[2] = max(self.target_z, self.p[2] - 0.02)
             if k % 5 == 0:
                 self.peer.send(0, self.mode, 2, 3, 0x89 if self.armed else 0x09, 4, 3)
-            ms = int(t * 1000)
+            ms = int(t * 1000 * self.clock) + 1
             vz = -1.0 if self.target_z is not None and self.p[2] > self.target_z else 0.0
             self.peer.send(32, ms, *self.p, 0.0, 0.0, vz)
             self.peer.send(30, ms, 0.0, 0.0, self.yaw, 0.0, 0.0, 0.0)
             if self.load:
-                self.peer.send(250, int(t * 1e6), 0.0, 0.0, 0.0, b"LOAD_ANG\0\0")
+                self.peer.send(250, int(t * 1e6 * self.clock) + 1, 0.0, 0.0, 0.0, b"LOAD_ANG\0\0")
             if self.throttle is not None:  # its own throttle, as ATTITUDE_TARGET echoes it
                 self.peer.send(83, ms, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, self.throttle, 0x07)
             if self.fix_always and self.payload is None:
@@ -215,7 +217,8 @@ class Conventions(unittest.TestCase):
         # 100 echoes at this vehicle's 50 Hz, twice the 50 fly needs to trust the measurement;
         # the 1 m/s climb here is wall time, 4 s)
         sitl = {**GOOD, "SIM_SPEEDUP": 1}
-        rc, report, _, peer, text = self.fly({"p": (1.0, 1.0, 0.0), "mode": 0, "armed": False, "throttle": 0.47},
+        rc, report, _, peer, text = self.fly({"p": (1.0, 1.0, 0.0), "mode": 0, "armed": False, "throttle": 0.47,
+                                              "clock": 5.0},
                                              "--sitl-takeoff", "4", "--start-here", "--speedup", "5", "--duration",
                                              "10", params=sitl, seconds=30)
         self.assertEqual(rc, 0, text)
@@ -305,7 +308,8 @@ class Conventions(unittest.TestCase):
                 self.assertEqual(peer.sent(82), [])
         # the throttle measured in --sitl-takeoff's settle: an echo of 0.06 is not flown
         sitl = {**GOOD, "SIM_SPEEDUP": 1}
-        rc, report, _, peer, text = self.fly({"p": (0.0, 0.0, 0.0), "mode": 0, "armed": False, "throttle": 0.06},
+        rc, report, _, peer, text = self.fly({"p": (0.0, 0.0, 0.0), "mode": 0, "armed": False, "throttle": 0.06,
+                                              "clock": 5.0},
                                              "--sitl-takeoff", "4", "--speedup", "5", "--start-here",
                                              params=sitl, seconds=15)
         self.assertEqual(rc, 3, text)
@@ -335,7 +339,7 @@ class Conventions(unittest.TestCase):
         rc, report, _, peer, text = self.fly(
             # (the fix every tick: at --speedup 5 the vehicle's 50 Hz is 10 Hz of flight time)
             {"p": (0.0, 0.0, 0.0), "mode": 0, "armed": False, "load": False, "payload": [0.0, 0.0, 4.2],
-             "throttle": 0.47, "payload_every": 1},
+             "throttle": 0.47, "payload_every": 1, "clock": 5.0},
             "--sitl-takeoff", "4", "--payload-sysid", "2", "--speedup", "5", "--start-here", params=sitl,
             seconds=15, script=[(5.5, lambda v: setattr(v, "payload", [0.0, 0.0, 8.0]))])
         self.assertEqual(rc, 3, text)

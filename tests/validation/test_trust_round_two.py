@@ -548,5 +548,239 @@ class Statuses(Case):
             self.assertIn(json.load(fh)["status"], ("swing_exceeded", "saturated", "diverged", "unstable"))
 
 
+def frame(msgid, seq, fields, sysid=1, compid=1):
+    """One MAVLink v2 frame, laid out here (mavpeer's table of CRC_EXTRA and layouts)."""
+    extra, fmt = mavpeer.MESSAGES[msgid]
+    payload = struct.pack(fmt, *fields)
+    header = struct.pack("<BBBBBBB", len(payload), 0, 0, seq & 0xFF, sysid, compid, msgid & 0xFF) + \
+        struct.pack("<H", msgid >> 8)
+    crc = mavpeer.crc16(bytes([extra]), mavpeer.crc16(header + payload))
+    return b"\xfd" + header + payload + struct.pack("<H", crc)
+
+
+class Review(Case):
+    """The independent hostile review of issue 24 (someone reading only the docs and --help):
+    each case it found, reproduced."""
+
+    def fly_udp(self, script, *extra, duration="4", signal_after=None):
+        port = free_port()
+        peer = mavpeer.Peer(port)
+        th = threading.Thread(target=lambda: (peer.wait_for_fly(), script(peer)), daemon=True)
+        th.start()
+        out = self.last_out = self.out("fly%d" % port)
+        p = subprocess.Popen([CLI, "fly", STEP, "--connect", f"udp:127.0.0.1:{port}", "--out", out, "--duration",
+                              duration, *extra], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        if signal_after is not None:
+            time.sleep(signal_after)
+            p.send_signal(signal.SIGTERM)
+        text, _ = p.communicate(timeout=60)
+        th.join(timeout=30)
+        peer.close()
+        with open(os.path.join(out, "fly.json")) as fh:
+            rep = json.load(fh)
+        return p.returncode, rep, peer, text
+
+    def test_true_state_sent_faster_than_read_is_old_state(self):
+        # review 1: a TCP vehicle sends true frames, stamped as sent, faster than fly reads
+        # (its 32 KiB a step): before, fly flew on a state 2.5 s old, `completed`, exit 0,
+        # and held 7.5 m behind. The vehicle's own stamps show the backlog
+        port = free_tcp_port()
+        peer = mavpeer.TcpPeer(port)
+        out = self.out("backlog")
+        p = subprocess.Popen([CLI, "fly", STEP, "--connect", f"tcp:127.0.0.1:{port}", "--out", out, "--duration",
+                              "10", "--start-here"], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        peer.wait_for_fly()
+        boot = time.monotonic()
+
+        def script():
+            peer.sock.setblocking(True)
+            peer.sock.settimeout(1.0)
+            seq, k = 0, 0
+            while p.poll() is None and time.monotonic() - boot < 15:
+                ms = int((time.monotonic() - boot) * 1000) + 1
+                n = 3.0 * ms / 1000.0  # moving north at 3 m/s
+                batch = frame(0, seq, (4, 2, 3, 0x89, 4, 3)) if k % 10 == 0 else b""
+                batch += frame(32, seq + 1, (ms, n, 0.0, -10.0, 3.0, 0.0, 0.0))
+                batch += frame(30, seq + 2, (ms, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0))
+                batch += frame(250, seq + 3, (ms * 1000, 0.0, 0.0, 0.0, b"LOAD_ANG\0\0"))
+                seq += 4
+                k += 1
+                try:  # the same frames again and again: far more than fly reads a step
+                    peer.sock.sendall(batch * (1 if k < 100 else 400))
+                except (socket.timeout, OSError):
+                    pass
+                if k < 100:
+                    time.sleep(0.02)  # 2 s of an ordinary vehicle first
+
+        th = threading.Thread(target=script, daemon=True)
+        th.start()
+        text, _ = p.communicate(timeout=60)
+        th.join(timeout=20)
+        peer.close()
+        with open(os.path.join(out, "fly.json")) as fh:
+            rep = json.load(fh)
+        self.assertEqual(p.returncode, 4, text)
+        # the frames it reads are repeats (refreshing nothing) or late: either way the state
+        # is old within the link timeout of the flood's start, 2 s in
+        self.assertIn(rep["stop_reason"], ("bad data (state samples rejected)", "link lost (no state)"))
+        self.assertLess(rep["stopped_at_s"], 2.0 + 0.5 + 0.5)
+        self.assertGreater(rep["repeated_samples"] + rep["late_samples"], 0)
+        self.assertEqual(rep["on_stop"]["sent"], "nothing")
+
+    def test_a_frozen_stream_of_repeated_frames_is_no_state(self):
+        # review 2: the vehicle resends its last LOCAL_POSITION_NED and ATTITUDE (same
+        # time_boot_ms) from 2 s on: before, 4 s of set-points on frozen data, exit 0
+        def script(peer):
+            peer.play(2.0, mavpeer.hover)
+            ms = int((time.monotonic() - peer.boot) * 1000)
+            t0 = time.monotonic()
+            k = 0
+            while time.monotonic() - t0 < 3.0:
+                if k % 5 == 0:
+                    peer.heartbeat(4)
+                peer.send(32, ms, 0.0, 0.0, -10.0, 0.0, 0.0, 0.0)
+                peer.send(30, ms, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+                peer.send(250, int((time.monotonic() - peer.boot) * 1e6), 0.0, 0.0, 0.0, b"LOAD_ANG\0\0")
+                k += 1
+                time.sleep(0.02)
+        rc, rep, _, text = self.fly_udp(script, duration="6")
+        self.assertEqual(rc, 4, text)
+        self.assertEqual(rep["stop_reason"], "link lost (no state)")
+        self.assertLess(rep["stopped_at_s"], 2.0 + 0.5 + 0.2)
+        self.assertGreaterEqual(rep["repeated_samples"], 25)  # 0.5 s of two streams at 50 Hz
+
+    def test_a_control_rate_below_1_hz_does_not_crash(self):
+        # review 3: SIGFPE (a heartbeat every control_rate steps, rounded to 0)
+        rc, rep, _, text = self.fly_udp(lambda peer: peer.play(3.0, mavpeer.hover), "--set",
+                                        "simulation.control_rate=0.5", "--set", "simulation.plant_rate=100",
+                                        duration="2")
+        self.assertIn(rc, (0, 4, 5), text)
+        self.assertNotEqual(rc, -8)
+        port = free_port()
+        r = slung("sitl", STEP, "--listen", f"udp:127.0.0.1:{port}", "--duration", "1", "--set",
+                  "simulation.control_rate=0.5", "--set", "simulation.plant_rate=100", timeout=30)
+        self.assertEqual(r.returncode, 0, r.stderr)
+
+    def test_px4_gets_no_set_point_while_slung_sees_no_state(self):
+        # review 4: in OFFBOARD with heartbeats only, 139 hover set-points went out
+        def script(peer):
+            t0 = time.monotonic()
+            while time.monotonic() - t0 < 2.5:
+                peer.heartbeat(6 << 16)
+                time.sleep(0.1)
+        rc, rep, peer, text = self.fly_udp(script, "--set", "flight.autopilot=px4", "--start-timeout", "2")
+        self.assertEqual(rc, 3, text)
+        self.assertEqual([m for m, *_ in peer.received if m == 82], [])
+        self.assertEqual(rep["hover_setpoints_before_start"], 0)
+        self.assertEqual(rep["run_status"], "not started")
+
+    def test_no_hold_at_a_position_that_is_not_where_the_vehicle_is(self):
+        # review 5: state stops at 2 s, SIGTERM at 2.8 s with a 2 s link timeout: before, a
+        # hold 0.8 s (at speed, metres) behind. A hold needs a state 0.25 s old or newer
+        def script(peer):
+            t0 = time.monotonic()
+            peer.play(2.0, lambda p, t: p.state(t, p=(3.0 * t, 0.0, -10.0), v=(3.0, 0.0, 0.0)))
+            peer.play(2.0, mavpeer.hover, with_state=False)
+        rc, rep, peer, text = self.fly_udp(script, "--link-timeout", "2", "--start-here", signal_after=3.0)
+        self.assertEqual(rc, 4, text)
+        self.assertEqual(rep["stop_reason"], "interrupted")
+        self.assertEqual(rep["on_stop"]["sent"], "nothing")
+        self.assertIn("no fresh state", rep["on_stop"]["why"])
+        self.assertEqual([m for m, *_ in peer.received if m == 84], [])
+
+    def test_an_interrupted_start_reports_no_run(self):
+        # review 6: a refusal wrote run_status "completed"; an interrupted start printed a table
+        port = free_port()
+        out = self.out("int")
+        p = subprocess.Popen([CLI, "fly", STEP, "--connect", f"udp:127.0.0.1:{port}", "--start-timeout", "60",
+                              "--out", out], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        time.sleep(1.0)
+        p.send_signal(signal.SIGINT)
+        text, _ = p.communicate(timeout=30)
+        self.assertEqual(p.returncode, 4, text)
+        self.assertNotIn("completed", text)
+        with open(os.path.join(out, "fly.json")) as fh:
+            self.assertEqual(json.load(fh)["run_status"], "not started")
+
+    def test_a_flight_that_saturates_to_its_end_exits_5(self):
+        # review 7: the vehicle never moves, the set-point sits at its tilt limit: before,
+        # "completed", exit 0
+        rc, rep, _, text = self.fly_udp(lambda peer: peer.play(5.0, mavpeer.hover), "--set",
+                                        "analysis.saturated_time_s=1", duration="4")
+        self.assertEqual(rc, 5, text)
+        self.assertEqual(rep["stop_reason"], "completed")
+        self.assertEqual(rep["run_status"], "saturated")
+        with open(os.path.join(self.last_out, "summary.json")) as fh:
+            s = json.load(fh)
+        self.assertIsNotNone(s["status_time_s"])
+
+    def test_addresses_take_no_trailing_text_nor_print_control_characters(self):
+        # review 8: "udp:127.0.0.1:15401abc;rm -rf" flew on port 15401
+        for address in ("udp:127.0.0.1:15401abc;rm -rf", "udp:127.0.0.1:15401 ", "udp:127.0.0.1:154\n00",
+                        "udp:127.0.0.1:15402\x1b]0;pwned\x07"):
+            with self.subTest(address=address):
+                r = slung("fly", STEP, "--connect", address, "--out", self.out("a"))
+                self.assert_clear_error(r)
+                r = slung("sitl", STEP, "--listen", address)
+                self.assert_clear_error(r)
+                r = slung("physics", STEP, "--listen", address)
+                self.assert_clear_error(r)
+
+    def test_plot_of_a_short_or_broken_log_is_one_line(self):
+        # review 9: a 0.1 s run gave a 15-line traceback (welch: need at least 8 samples)
+        run_dir = self.out("short")
+        self.assertEqual(slung("run", STEP, "--out", run_dir, "--set", "simulation.duration=0.1").returncode, 0)
+        r = slung("plot", run_dir, env={**os.environ, "MPLBACKEND": "Agg"}, timeout=300)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertNotIn("Traceback", r.stderr)
+        for line in r.stderr.splitlines():
+            self.assertTrue(line.startswith("slung plot: warning:"), line)
+        with open(os.path.join(run_dir, "log.csv")) as fh:
+            head = fh.read().splitlines()[:3]
+        with open(os.path.join(run_dir, "log.csv"), "w") as fh:
+            fh.write("\n".join(head) + "\n1,2\n")  # a row cut short
+        r = slung("plot", run_dir, env={**os.environ, "MPLBACKEND": "Agg"}, timeout=300)
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertEqual(len(r.stderr.strip().splitlines()), 1, r.stderr)
+
+    def test_a_killed_run_leaves_no_temporary_behind_the_next(self):
+        # review 10: log.csv.tmp-PID of a killed run stayed next to the next run's outputs
+        run_dir = self.out("killed")
+        os.makedirs(run_dir)
+        stale = os.path.join(run_dir, "log.csv.tmp-999999999")
+        with open(stale, "w") as fh:
+            fh.write("x" * 1000)
+        self.assertEqual(slung("run", STEP, "--out", run_dir, "--set", "simulation.duration=1").returncode, 0)
+        self.assertFalse(os.path.exists(stale))
+
+    def test_an_unstamped_still_load_is_no_lost_link(self):
+        # review 11: LOAD_ANG with time_usec 0 and a still load read as repeats: `link lost`
+        rc, rep, _, text = self.fly_udp(lambda peer: peer.play(4.0, lambda p, t: p.state(t, stamp=0.0)),
+                                        duration="3")
+        self.assertEqual(rc, 0, text)
+        self.assertEqual(rep["stop_reason"], "completed")
+
+    def test_names_with_control_characters_are_refused(self):
+        # review 12: an escape sequence and a newline went to the results table raw
+        for name in ("a\x1b[31mRED", "a\nb"):
+            with self.subTest(name=name):
+                r = slung("run", STEP, "--no-log", "--out", self.out("n"), "--set", "name=" + json.dumps(name))
+                self.assert_clear_error(r, "control characters")
+
+    def test_smaller_findings(self):
+        # review 13: physics that served nothing exits 3; a compare whose none failed makes no
+        # ratio of its hidden metrics
+        port = free_port()
+        r = slung("physics", STEP, "--listen", f"udp:127.0.0.1:{port}", "--idle-timeout", "1", timeout=30)
+        self.assertEqual(r.returncode, 3, r.stdout + r.stderr)
+        r = slung("compare", STEP, "--modes", "none,zv", "--no-log", "--out", self.out("c"), "--set",
+                  "analysis.swing_exceeded_deg=15")
+        self.assertEqual(r.returncode, 5, r.stdout)
+        rows = [line.split() for line in r.stdout.splitlines() if line.startswith(("none", "zv "))]
+        self.assertEqual(len(rows), 2, r.stdout)
+        for row in rows:
+            self.assertEqual(row[-2], "-", row)  # resid/none_%
+
+
 if __name__ == "__main__":
     unittest.main()

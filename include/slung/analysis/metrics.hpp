@@ -107,6 +107,10 @@ struct RunMetrics {
   /// the swing peak beyond analysis.swing_exceeded_deg; the saturation time beyond
   /// analysis.saturated_time_s (set by finish(); the status then says so)
   bool swing_exceeded = false, saturated_too_long = false;
+  /// [s] when the swing first went beyond the bound, and when the time at the limits did
+  /// (NaN: never)
+  double swing_exceeded_at_s = std::numeric_limits<double>::quiet_NaN();
+  double saturated_at_s = std::numeric_limits<double>::quiet_NaN();
   double swing_growing_at_s = std::numeric_limits<double>::quiet_NaN();  ///< that window's end
   std::size_t samples = 0;            ///< control steps in the log
   std::size_t controller_faults = 0;  ///< steps whose status was not ok / force_limited
@@ -177,6 +181,7 @@ class MetricsAccumulator {
   Vec2 pending_ = Vec2::Zero();
   double window_dt_ = 0.0, gravity_ = 9.81;
   double tilt_sq_ = 0.0, tilt_max_ = 0.0, thrust_sq_ = 0.0, saturated_ = 0.0;
+  double swing_exceeded_t_ = -1.0, saturated_t_ = -1.0;  // first beyond the bounds [s]
   double estimate_sq_ = 0.0, estimate_max_ = 0.0;
   std::size_t estimate_n_ = 0;
   double prev_t_ = 0.0;
@@ -219,9 +224,11 @@ inline void set_run_status(RunMetrics& m, RunStatus status, const char* reason, 
   } else if (status == RunStatus::kCompleted && m.swing_exceeded) {
     status = RunStatus::kSwingExceeded;
     reason = "the swing went beyond analysis.swing_exceeded_deg";
+    at = m.swing_exceeded_at_s;
   } else if (status == RunStatus::kCompleted && m.saturated_too_long) {
     status = RunStatus::kSaturated;
     reason = "the set-point was at its tilt or thrust limit beyond analysis.saturated_time_s";
+    at = m.saturated_at_s;
   }
   m.status = status;
   m.status_reason = reason;

@@ -80,13 +80,16 @@ struct FlyReport {
   double stopped_at = 0.0;  ///< [s] flight time when commanding stopped
   double last_state_at = 0.0;  ///< [s] flight time the last state message arrived
   std::size_t setpoints_sent = 0;
+  bool started = false;  ///< the flight began (false: refused or interrupted before it)
   double loop_jitter_mean_us = 0.0, loop_jitter_p99_us = 0.0, loop_jitter_max_us = 0.0;
   double loop_compute_mean_us = 0.0, loop_compute_max_us = 0.0;
   RunMetrics metrics;  ///< from the measured state
 };
 
 /// Fly the scenario's mission; writes DIR/log.csv and DIR/summary.json. Returns the exit
-/// code: 0 completed, 3 refused to start, 4 stopped early (the reason in the report).
+/// code: 0 completed, 3 refused to start, 4 stopped early (the reason in the report), 5
+/// flown to its end but its run status is not completed (unstable, swing_exceeded,
+/// saturated, faulted: summary.json and fly.json's run_status say which).
 int fly(const Scenario& scenario, const BridgeOptions& options, const std::filesystem::path& dir,
         FlyReport& report);
 

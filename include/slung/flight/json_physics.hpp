@@ -92,9 +92,10 @@ struct PhysicsReport {
 
 /// Serve the scenario's vehicle as ArduPilot SITL's physics until duration, idle_timeout or
 /// a signal. The client is the first sender of a servo packet; others are ignored (counted)
-/// until it has been silent for 3 s. Returns 0; 2 when it cannot listen there; 1 when
-/// physics.csv could not be written (the report says what it did). Throws io::OutputError
-/// before serving when `out` is not a writable folder.
+/// until it has been silent for 3 s. Returns 0; 3 when it served no frame (nothing sent a
+/// usable servo packet); 2 when it cannot listen there; 1 when physics.csv could not be written
+/// (the report says what it did). Throws io::OutputError before serving when `out` is not a
+/// writable folder.
 int serve_physics(const Scenario& scenario, const PhysicsOptions& options, PhysicsReport& report);
 
 }  // namespace slung::flight

@@ -70,6 +70,29 @@ class RecentArrivals {
   std::size_t head_ = 0, n_ = 0;
 };
 
+/// How late a stamped sample arrives, from the vehicle's own stamps (time_boot_ms,
+/// time_usec): its age when it arrives is (arrival - stamp) less the least of that seen so
+/// far (the link's fastest delivery), so a backlog of old samples read late counts as old,
+/// not as fresh. A sample with the stamp of the one before is a repeat (not new data); one
+/// stamped before it is out of order (or the vehicle rebooted).
+class SampleClock {
+ public:
+  enum class Verdict : unsigned char { kNew, kRepeat, kBackwards };
+  /// arrival on the flight clock [s], stamp on the vehicle's [s]; lag [s] set for kNew
+  Verdict take(double arrival, double stamp, double& lag);
+  bool started() const { return started_; }
+  /// The arrivals on a new clock that reads 0 where the old one read dt [s].
+  void shift(double dt) {
+    min_offset_ -= dt;
+    last_arrival_ -= dt;
+  }
+  static constexpr double kDriftRate = 1e-3;  ///< [s/s] clock rate difference tolerated
+
+ private:
+  bool started_ = false;
+  double last_stamp_ = 0.0, min_offset_ = 0.0, last_arrival_ = 0.0;
+};
+
 /// Samples of each stream over the last second: accepted ones, and for the load angles also
 /// every sample that arrived (a grounded payload's fix arrives but is refused as slack).
 struct StreamCounts {
