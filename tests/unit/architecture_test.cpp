@@ -395,6 +395,38 @@ TEST(FlightSafety, StopReasonsAsPureFunctions) {
             StopReason::kRefusedStaleData);
 }
 
+TEST(FlightSafety, SampleClockAgesSamplesByTheVehiclesStamps) {
+  using flight::SampleClock;
+  using V = SampleClock::Verdict;
+  SampleClock c;
+  double lag = -1.0;
+  // delivered at once: the stamps 20 ms apart, arriving 20 ms apart, 5 ms after stamping
+  for (int k = 0; k < 50; ++k) {
+    ASSERT_EQ(c.take(0.005 + 0.02 * k, 0.02 * k, lag), V::kNew);
+    EXPECT_NEAR(lag, 0.0, 1e-9 + SampleClock::kDriftRate * 0.02 * k);
+  }
+  // a backlog: samples stamped 1 s ago arrive now
+  ASSERT_EQ(c.take(2.0, 1.0, lag), V::kNew);
+  EXPECT_NEAR(lag, 0.995, 2e-3);
+  // the same stamp again is a repeat; one before it is out of order
+  EXPECT_EQ(c.take(2.01, 1.0, lag), V::kRepeat);
+  EXPECT_EQ(c.take(2.02, 0.5, lag), V::kBackwards);
+  EXPECT_EQ(c.take(std::nan(""), 3.0, lag), V::kBackwards);
+  // two clocks 500 ppm apart for an hour add up to no lag (the least offset forgets at
+  // kDriftRate, 1000 ppm)
+  SampleClock drift;
+  for (int k = 0; k < 3600; ++k) {
+    ASSERT_EQ(drift.take(1.0 * k * (1.0 + 5e-4), 1.0 * k, lag), V::kNew);
+    EXPECT_LT(lag, 0.01) << k;
+  }
+  // a new flight clock (shift) keeps the lag of a backlog
+  SampleClock s;
+  s.take(10.0, 10.0, lag);
+  s.shift(10.0);
+  ASSERT_EQ(s.take(1.0, 10.5, lag), V::kNew);  // stamped 0.5 s after, arriving 1 s after
+  EXPECT_NEAR(lag, 0.5, 2e-3);  // less the 1 ms forgotten over the 1 s between
+}
+
 TEST(FlightSafety, RecentArrivalsCountsTheLastSecond) {
   using flight::RecentArrivals;
   RecentArrivals w;
