@@ -482,9 +482,13 @@ int cmd_fly(BridgeCli& c) {
   const int rc = slung::flight::fly(s, c.o, c.out, r);
   if (waiting) waiting->finish();
   if (progress) progress->finish();
+  // flown to its end with a failed run status (exit 5): the first line says so
+  const std::string status =
+      rc == 5 ? std::string(", but its run status is ") + slung::to_string(r.metrics.status)
+              : std::string();
   std::printf(
-      "%s after %.2f s (%zu set-points); loop jitter mean %.0f us, p99 %.0f us, max %.0f us\n",
-      r.stop_reason.c_str(), r.stopped_at, r.setpoints_sent, r.loop_jitter_mean_us,
+      "%s after %.2f s (%zu set-points)%s; loop jitter mean %.0f us, p99 %.0f us, max %.0f us\n",
+      r.stop_reason.c_str(), r.stopped_at, r.setpoints_sent, status.c_str(), r.loop_jitter_mean_us,
       r.loop_jitter_p99_us, r.loop_jitter_max_us);
   if (r.started) std::fputs(slung::io::metrics_table({{s.name, r.metrics}}).c_str(), stdout);
   return rc;

@@ -534,6 +534,7 @@ class AutopilotLink final : public LoopIo {
     stop_ = check_flight(rec.t, times_, swing, g_stop != 0, limits_);
     if (stop_ == StopReason::kNone)
       stop_ = check_vehicle(rec.t, heartbeat_t_, commandable(e_, mode_), limits_);
+    if (stop_ == StopReason::kNone && !(armed_ && custom_mode_on_)) stop_ = StopReason::kDisarmed;
     if (stop_ != StopReason::kNone) return false;
     // load-angle rates by the shared filtered differentiation, over the interval between the
     // vehicle's own sample stamps: arrival times jitter (a step may find no new sample, or
@@ -688,6 +689,8 @@ class AutopilotLink final : public LoopIo {
     return echo_n_ > 0 ? echo_sum_ / static_cast<double>(echo_n_) : 0.0;
   }
   bool armed() const { return armed_; }
+  /// armed, its custom mode in force, and that mode the commanded one: a vehicle to command
+  bool flying_in_mode() const { return armed_ && custom_mode_on_ && commandable(e_, mode_); }
   /// arrival of the vehicle's last HEARTBEAT on the flight clock [s]
   double heartbeat_time() const { return heartbeat_t_; }
   /// the result of the vehicle's last COMMAND_ACK for `id` (MAV_RESULT), -1 before one
@@ -776,7 +779,8 @@ class AutopilotLink final : public LoopIo {
       mv::Heartbeat h;
       mv::unpack(f.payload.data(), h);
       mode_ = h.custom_mode;
-      armed_ = (h.base_mode & 0x80) != 0;  // MAV_MODE_FLAG_SAFETY_ARMED
+      armed_ = (h.base_mode & 0x80) != 0;           // MAV_MODE_FLAG_SAFETY_ARMED
+      custom_mode_on_ = (h.base_mode & 0x01) != 0;  // MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
       have_heartbeat_ = true;
       heartbeat_t_ = t;
     } else if (f.msgid == mv::LocalPositionNed::kId) {
@@ -884,10 +888,16 @@ class AutopilotLink final : public LoopIo {
 
   // a stamped sample against its stream's clock: false (and counted) for a repeat, for one
   // stamped before the last, and for one older than the link timeout by the vehicle's own
-  // stamps; a source that stamps nothing (0) is judged by its arrival alone
+  // stamps. The state and the IMU must be stamped (every autopilot stamps them with its boot
+  // time): a sample stamped 0 could be a repeat or a backlog that nothing would tell apart,
+  // and is refused
   bool on_time(SampleClock& clock, double t, std::uint64_t stamp, double unit) {
     last_verdict_late_ = false;
-    if (stamp == 0) return true;
+    if (stamp == 0) {
+      ++late_;
+      last_verdict_late_ = true;
+      return false;
+    }
     double lag = 0.0;
     switch (clock.take(t, unit * static_cast<double>(stamp), lag)) {
       case SampleClock::Verdict::kRepeat:
@@ -961,8 +971,11 @@ class AutopilotLink final : public LoopIo {
     const auto x = static_cast<float>(phi), y = static_cast<float>(theta);
     const bool same_stamp = have_load_stamp_ && stamp_us == load_stamp_us_;
     // a source that stamps nothing (time_usec 0) sends a still load as the same angles
-    // again: each sample is new there; with a stamp, the same stamp and angles is a repeat
-    if (same_stamp && (fix || (stamp_us != 0 && x == last_load_x_ && y == last_load_y_))) {
+    // again: each sample is new there; with a stamp, the same stamp and angles is a repeat,
+    // and once the stamps have advanced, the same stamp is a repeat whatever the angles (a
+    // stamp stuck at one value is a frozen source, not an unstamped one)
+    if (same_stamp && (fix || (stamp_us != 0 && (load_stamps_advanced_ ||
+                                                 (x == last_load_x_ && y == last_load_y_))))) {
       ++repeats_;
       return;
     }
@@ -990,6 +1003,7 @@ class AutopilotLink final : public LoopIo {
     last_load_x_ = x;
     last_load_y_ = y;
     load_stamped_ = !same_stamp;
+    if (have_load_stamp_ && stamp_us > load_stamp_us_) load_stamps_advanced_ = true;
     load_stamp_us_ = stamp_us;
     load_arrival_t_ = t;
     have_load_stamp_ = load_new_ = true;
@@ -1037,7 +1051,8 @@ class AutopilotLink final : public LoopIo {
   AngleRateFilter rates_;
   bool have_angles_ = false, load_new_ = false, have_load_stamp_ = false, imu_new_ = false;
   std::uint64_t load_stamp_us_ = 0, used_stamp_us_ = 0;  // the vehicle's sample stamps [us]
-  bool load_stamped_ = true;  // the last sample's stamp moved on from the one before
+  bool load_stamped_ = true;           // the last sample's stamp moved on from the one before
+  bool load_stamps_advanced_ = false;  // the source's stamps have moved on at least once
   double load_arrival_t_ = 0.0, used_arrival_t_ = 0.0;  // their arrival on the flight clock
   float last_load_x_ = 0.0f, last_load_y_ = 0.0f;
   Measurement m_;
@@ -1061,7 +1076,7 @@ class AutopilotLink final : public LoopIo {
          terrain_height_m_ = std::numeric_limits<double>::quiet_NaN();
   int terrain_window_n_ = 0;
   std::size_t terrain_requests_ = 0, terrain_answered_ = 0, terrain_blocks_ = 0;
-  bool armed_ = false;
+  bool armed_ = false, custom_mode_on_ = false;
   double echo_sum_ = 0.0;
   std::size_t echo_n_ = 0;
   std::array<std::pair<std::array<char, 16>, double>, 8> params_{};
@@ -1351,7 +1366,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
         // a SITL's speed-up is a finite, positive factor: anything else is no proof of one
         double speedup_param = 0.0;
         if (o.sitl_takeoff > 0.0 && link.param("SIM_SPEEDUP", speedup_param) &&
-            !(std::isfinite(speedup_param) && speedup_param > 0.0))
+            !(speedup_param > 0.0 && speedup_param <= 1000.0))
           return refuse(StopReason::kRefusedParams,
                         "refused: SIM_SPEEDUP = " + std::to_string(speedup_param) +
                             " is no SITL's speed-up (--sitl-takeoff takes off no real vehicle)");
@@ -1405,6 +1420,12 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
           link.command(400, {1.0f, 0, 0, 0, 0, 0, 0});  // COMPONENT_ARM_DISARM
         }
         last_ask = t;
+      } else if ((phase == Takeoff::kClimb || phase == Takeoff::kSettle) && !guided) {
+        // the pilot took the vehicle during the take-off: it is theirs, nothing more is asked
+        return refuse(
+            StopReason::kRefusedMode,
+            "refused: the vehicle left the guided mode during the take-off (custom mode " +
+                std::to_string(link.mode()) + "): the pilot has it");
       } else if (phase == Takeoff::kClimb) {
         const double target = ground_z - o.sitl_takeoff;
         const bool climbing = m.p_N.z() < ground_z - 0.5;
@@ -1481,6 +1502,8 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     start_stream = nullptr;
     StopReason why = check_start(t, link.have_heartbeat(), commandable(e, link.mode()),
                                  link.times(), link.counts(t), link.limits(), &start_stream);
+    // in the mode but not armed (or the custom mode not in force): nothing to command
+    if (why == StopReason::kNone && !link.flying_in_mode()) why = StopReason::kRefusedNotArmed;
     // the parameters come first (the take-off waits for them), then the take-off (which
     // sets the mode itself, and arms only on fresh data)
     const bool takeoff_pending = phase != Takeoff::kDone;
@@ -1609,7 +1632,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
     const double state_age = now - link.times().state;
     const bool fresh =
         !link.times().state_rejected && state_age <= std::min(e.link_timeout, kHoldAge);
-    const bool in_mode = commandable(e, link.mode()) && (!e.px4 || link.heartbeat_time() > stopped);
+    const bool in_mode = link.flying_in_mode() && (!e.px4 || link.heartbeat_time() > stopped);
     if (!o.hold_on_stop) {
       stop_json = {{"sent", "nothing"}, {"why", "--no-hold"}};
     } else if (!hands_over(report.stop) || !fresh || !in_mode || udp.closed) {

@@ -52,6 +52,10 @@ const char* to_string(StopReason r) {
       return "refused: data not arriving at flight.start_min_rate (stale)";
     case StopReason::kLoopOverrun:
       return "loop overrun (the control loop fell behind its schedule)";
+    case StopReason::kRefusedNotArmed:
+      return "refused: the vehicle is not armed (or its custom mode is not in force)";
+    case StopReason::kDisarmed:
+      return "disarmed (the vehicle reported itself disarmed)";
   }
   return "unknown";
 }
@@ -69,6 +73,7 @@ int exit_code(StopReason r) {
     case StopReason::kRefusedParams:
     case StopReason::kRefusedTakeoff:
     case StopReason::kRefusedStaleData:
+    case StopReason::kRefusedNotArmed:
       return 3;
     default:
       return 4;

@@ -316,6 +316,25 @@ class Conventions(unittest.TestCase):
         self.assertIn("the hover throttle after the take-off", report["stop_reason"])
         self.assertEqual(peer.sent(82), [])
 
+    def test_a_pilot_who_takes_the_vehicle_during_the_take_off_has_it(self):
+        # the second review: LOITER during the climb went unnoticed until the hand-over
+        sitl = {**GOOD, "SIM_SPEEDUP": 1}
+        rc, report, _, peer, text = self.fly({"p": (0.0, 0.0, 0.0), "mode": 0, "armed": False},
+                                             "--sitl-takeoff", "4", params=sitl, seconds=8,
+                                             script=[(3.0, lambda v: setattr(v, "mode", 5))])
+        self.assertEqual(rc, 3, text)
+        self.assertIn("left the guided mode during the take-off", report["stop_reason"])
+        self.assertLess(report["stopped_at_s"], 5.0)
+        self.assertEqual(peer.sent(82), [])
+        # and a speed-up of 1e30 is no SITL's
+        rc, report, _, peer, text = self.fly({"p": (0.0, 0.0, 0.0), "mode": 0, "armed": False},
+                                             "--sitl-takeoff", "4", "--start-timeout", "3",
+                                             params={**GOOD, "SIM_SPEEDUP": 1e30}, seconds=4)
+        self.assertEqual(rc, 3, text)
+        self.assertIn("SIM_SPEEDUP", report["stop_reason"])
+        cmds = [struct.unpack("<7fHBBB", p.ljust(33, b"\0")[:33])[7] for p in peer.sent(76)]
+        self.assertNotIn(400, cmds)
+
     def test_load_data_that_stop_before_arming_are_refused_with_nothing_armed(self):
         # issue 33: the start check asks for every stream at its rate over the last second,
         # before arming. The payload's fixes stop 0.5 s after the start: fly never arms

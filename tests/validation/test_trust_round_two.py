@@ -782,5 +782,76 @@ class Review(Case):
             self.assertEqual(row[-2], "-", row)  # resid/none_%
 
 
+class ReviewTwo(Review):
+    """The second round of that review, after the fixes: unstamped and stuck stamps, a
+    disarmed vehicle."""
+
+    def test_unstamped_state_is_refused(self):
+        # a vehicle that stamps its state 0: a frozen or backlogged stream would not show
+        def unstamped(peer):
+            t0 = time.monotonic()
+            k = 0
+            while time.monotonic() - t0 < 3.0:
+                if k % 5 == 0:
+                    peer.heartbeat(4)
+                peer.send(32, 0, 0.0, 0.0, -10.0, 0.0, 0.0, 0.0)
+                peer.send(30, 0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0)
+                peer.send(250, int((time.monotonic() - peer.boot) * 1e6), 0.0, 0.0, 0.0, b"LOAD_ANG\0\0")
+                k += 1
+                time.sleep(0.02)
+        rc, rep, peer, text = self.fly_udp(unstamped, "--start-timeout", "2")
+        self.assertEqual(rc, 3, text)
+        self.assertEqual([m for m, *_ in peer.received if m == 82], [])
+        self.assertGreater(rep["late_samples"], 50)
+
+        # stamped, then 0 from 2 s on: the flight stops within the link timeout
+        def then_zero(peer):
+            peer.play(2.0, mavpeer.hover)
+            unstamped(peer)
+        rc, rep, peer, text = self.fly_udp(then_zero, duration="5")
+        self.assertEqual(rc, 4, text)
+        self.assertLess(rep["stopped_at_s"], 2.0 + 0.5 + 0.2)
+        self.assertEqual(rep["on_stop"]["sent"], "nothing")
+
+    def test_a_load_stamp_stuck_after_moving_refreshes_nothing(self):
+        def stuck(peer):
+            peer.play(2.0, mavpeer.hover)
+            frozen = time.monotonic() - peer.boot
+            peer.play(2.0, lambda p, t: p.state(t, angles=(0.01 * t, 0.0), stamp=frozen))
+        rc, rep, _, text = self.fly_udp(stuck, duration="5")
+        self.assertEqual(rc, 4, text)
+        self.assertEqual(rep["stop_reason"], "link lost (no load angles)")
+        self.assertLess(rep["stopped_at_s"], 2.0 + 0.5 + 0.2)
+
+    @staticmethod
+    def disarmed_for(peer, seconds):
+        """GUIDED, custom mode in force, but not armed (base_mode 0x09), with its state"""
+        t0 = time.monotonic()
+        k = 0
+        while time.monotonic() - t0 < seconds:
+            if k % 5 == 0:
+                peer.send(0, 4, 2, 3, 0x09, 4, 3)
+            peer.state(time.monotonic() - t0)
+            k += 1
+            time.sleep(0.02)
+
+    def test_a_disarmed_vehicle_is_not_commanded(self):
+        def disarmed(peer):
+            self.disarmed_for(peer, 3.0)
+        rc, rep, peer, text = self.fly_udp(disarmed, "--start-timeout", "2")
+        self.assertEqual(rc, 3, text)
+        self.assertIn("not armed", rep["stop_reason"])
+        self.assertEqual([m for m, *_ in peer.received if m == 82], [])
+
+        # disarmed in flight: a stop, no hold
+        def disarms(peer):
+            peer.play(2.0, mavpeer.hover)
+            self.disarmed_for(peer, 2.0)
+        rc, rep, peer, text = self.fly_udp(disarms, duration="5")
+        self.assertEqual(rc, 4, text)
+        self.assertTrue(rep["stop_reason"].startswith("disarmed"), rep["stop_reason"])
+        self.assertEqual(rep["on_stop"]["sent"], "nothing")
+
+
 if __name__ == "__main__":
     unittest.main()

@@ -37,6 +37,10 @@ enum class StopReason : unsigned char {
   /// than the link timeout, or fewer than flight.start_min_rate samples over the last second
   kRefusedStaleData,
   kLoopOverrun,  ///< the control loop fell flight.max_late_periods behind its schedule
+  /// the vehicle's HEARTBEAT does not say armed (MAV_MODE_FLAG_SAFETY_ARMED) with its custom
+  /// mode in force (MAV_MODE_FLAG_CUSTOM_MODE_ENABLED): nothing to command
+  kRefusedNotArmed,
+  kDisarmed,  ///< the vehicle reported itself disarmed in flight
 };
 /// The text of fly.json's stop_reason ("completed", "link lost (no state)", ...).
 const char* to_string(StopReason reason);
