@@ -19,10 +19,9 @@ def cases(suite):
             yield test
 
 
-def main():
-    if len(sys.argv) != 2:
-        sys.exit("usage: list_cases.py TEST_FILE")
-    path = os.path.abspath(sys.argv[1])
+def load_module(path):
+    """The test file at `path` as a module (its folder first on sys.path, no bytecode)."""
+    path = os.path.abspath(path)
     sys.dont_write_bytecode = True  # leave no __pycache__ in the source tree
     sys.path.insert(0, os.path.dirname(path))
     name = os.path.splitext(os.path.basename(path))[0]
@@ -30,6 +29,14 @@ def main():
     module = importlib.util.module_from_spec(spec)
     sys.modules[name] = module
     spec.loader.exec_module(module)
+    return module
+
+
+def main():
+    if len(sys.argv) != 2:
+        sys.exit("usage: list_cases.py TEST_FILE")
+    path = os.path.abspath(sys.argv[1])
+    module = load_module(path)
     loader = unittest.TestLoader()
     tests = list(cases(loader.loadTestsFromModule(module)))
     if loader.errors:

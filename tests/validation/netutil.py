@@ -9,3 +9,12 @@ def free_port():
     port = s.getsockname()[1]
     s.close()
     return port
+
+
+def free_tcp_port():
+    """A TCP port on 127.0.0.1 that is free right now."""
+    s = socket.socket()
+    s.bind(("127.0.0.1", 0))
+    port = s.getsockname()[1]
+    s.close()
+    return port

@@ -5,10 +5,13 @@ Exit 0 when it passed, 1 when it failed or errored, and 77 when it was skipped (
 test without its autopilot, a suite without its optional tool): tests/CMakeLists.txt sets
 SKIP_RETURN_CODE 77, so ctest counts it as skipped rather than passed.
 """
-import importlib.util
 import os
 import sys
 import unittest
+
+sys.dont_write_bytecode = True
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from list_cases import load_module  # noqa: E402
 
 SKIPPED = 77
 
@@ -16,14 +19,7 @@ SKIPPED = 77
 def main():
     if len(sys.argv) != 3:
         sys.exit("usage: run_case.py TEST_FILE Class.test_method")
-    path = os.path.abspath(sys.argv[1])
-    sys.dont_write_bytecode = True  # leave no __pycache__ in the source tree
-    sys.path.insert(0, os.path.dirname(path))
-    name = os.path.splitext(os.path.basename(path))[0]
-    spec = importlib.util.spec_from_file_location(name, path)
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
+    module = load_module(sys.argv[1])
     suite = unittest.TestLoader().loadTestsFromName(sys.argv[2], module)
     result = unittest.TextTestRunner(verbosity=2).run(suite)
     if not result.wasSuccessful():

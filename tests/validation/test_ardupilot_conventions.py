@@ -21,6 +21,7 @@ import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import mavpeer  # noqa: E402
+from netutil import free_tcp_port  # noqa: E402
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.dirname(os.path.dirname(HERE))
@@ -29,14 +30,6 @@ STEP = os.path.join(ROOT, "scenarios", "step.yaml")
 GOOD = {"MOT_THST_HOVER": 0.45, "GUID_OPTIONS": 8, "ATC_ANGLE_BOOST": 0, "GUID_TIMEOUT": 3}
 HOME = (-35.3632621, 149.1652374, 584.0)  # lat, lon [deg], alt [m]
 R = 6378137.0
-
-
-def free_tcp_port():
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
 
 
 def fix(ned, t_ms, v=(0.0, 0.0, 0.0)):

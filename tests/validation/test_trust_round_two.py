@@ -4,23 +4,20 @@ and must pass after. The flight cases play a scripted autopilot on 127.0.0.1 (ma
 the Python cases need PYTHONPATH with the built package. Needs SLUNG_CLI."""
 import html.parser
 import json
-import math
 import os
-import re
-import shutil
 import signal
 import socket
 import struct
 import subprocess
 import sys
-import tempfile
 import threading
 import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import mavpeer  # noqa: E402
-from netutil import free_port  # noqa: E402
+import test_trust  # noqa: E402  (its Case: a temporary folder, clear errors)
+from netutil import free_port, free_tcp_port  # noqa: E402
 
 CLI = os.environ.get("SLUNG_CLI", "slung")
 SRC = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -34,33 +31,12 @@ def slung(*args, timeout=120, **kw):
     return subprocess.run([CLI, *args], capture_output=True, text=True, timeout=timeout, **kw)
 
 
-def free_tcp_port():
-    s = socket.socket()
-    s.bind(("127.0.0.1", 0))
-    port = s.getsockname()[1]
-    s.close()
-    return port
-
-
-class Case(unittest.TestCase):
-    def setUp(self):
-        self.tmp = tempfile.mkdtemp(prefix="slung_trust2_")
-
-    def tearDown(self):
-        shutil.rmtree(self.tmp, ignore_errors=True)
-
-    def out(self, name):
-        return os.path.join(self.tmp, name)
-
+class Case(test_trust.Case):
     def assert_clear_error(self, r, *words, out=None):
-        self.assertEqual(r.returncode, 2, r.stdout + r.stderr)
-        lines = r.stderr.strip().splitlines()
-        self.assertEqual(len(lines), 1, r.stderr)
-        for w in words:
-            self.assertIn(w, lines[0])
-        self.assertFalse(any(ord(c) < 0x20 for c in lines[0]), repr(lines[0]))
-        if out is not None:
-            self.assertFalse(os.path.exists(out) and os.listdir(out), f"{out} was written")
+        # round one's clear error, and no control character in its line (issue 24)
+        super().assert_clear_error(r, *words, out=out)
+        line = r.stderr.strip()
+        self.assertFalse(any(ord(c) < 0x20 for c in line), repr(line))
 
 
 class StaleState(Case):
@@ -558,9 +534,8 @@ def frame(msgid, seq, fields, sysid=1, compid=1):
     return b"\xfd" + header + payload + struct.pack("<H", crc)
 
 
-class Review(Case):
-    """The independent hostile review of issue 24 (someone reading only the docs and --help):
-    each case it found, reproduced."""
+class Scripted(Case):
+    """fly against a scripted UDP autopilot (no tests of its own)."""
 
     def fly_udp(self, script, *extra, duration="4", signal_after=None):
         port = free_port()
@@ -579,6 +554,11 @@ class Review(Case):
         with open(os.path.join(out, "fly.json")) as fh:
             rep = json.load(fh)
         return p.returncode, rep, peer, text
+
+
+class Review(Scripted):
+    """The independent hostile review of issue 24 (someone reading only the docs and --help):
+    each case it found, reproduced."""
 
     def test_true_state_sent_faster_than_read_is_old_state(self):
         # review 1: a TCP vehicle sends true frames, stamped as sent, faster than fly reads
@@ -782,7 +762,7 @@ class Review(Case):
             self.assertEqual(row[-2], "-", row)  # resid/none_%
 
 
-class ReviewTwo(Review):
+class ReviewTwo(Scripted):
     """The second round of that review, after the fixes: unstamped and stuck stamps, a
     disarmed vehicle."""
 
