@@ -786,8 +786,9 @@ class AutopilotLink final : public LoopIo {
     } else if (f.msgid == mv::LocalPositionNed::kId) {
       mv::LocalPositionNed p;
       mv::unpack(f.payload.data(), p);
-      if (!on_time(state_clock_, t, p.time_boot_ms, 1e-3)) {
-        times_.state_rejected = times_.state_rejected || last_verdict_late_;
+      if (const Timing timing = on_time(state_clock_, t, p.time_boot_ms, 1e-3);
+          timing != Timing::kOnTime) {
+        times_.state_rejected = times_.state_rejected || timing == Timing::kRefused;
         return;
       }
       const Vec3 p_N(p.x, p.y, p.z), v_N(p.vx, p.vy, p.vz);
@@ -805,8 +806,9 @@ class AutopilotLink final : public LoopIo {
     } else if (f.msgid == mv::Attitude::kId) {
       mv::Attitude a;
       mv::unpack(f.payload.data(), a);
-      if (!on_time(attitude_clock_, t, a.time_boot_ms, 1e-3)) {
-        times_.state_rejected = times_.state_rejected || last_verdict_late_;
+      if (const Timing timing = on_time(attitude_clock_, t, a.time_boot_ms, 1e-3);
+          timing != Timing::kOnTime) {
+        times_.state_rejected = times_.state_rejected || timing == Timing::kRefused;
         return;
       }
       if (!plausible_attitude(a.roll, a.pitch, a.yaw)) {
@@ -821,8 +823,9 @@ class AutopilotLink final : public LoopIo {
     } else if (f.msgid == mv::HighresImu::kId) {
       mv::HighresImu h;
       mv::unpack(f.payload.data(), h);
-      if (!on_time(imu_clock_, t, h.time_usec, 1e-6)) {
-        times_.imu_rejected = times_.imu_rejected || last_verdict_late_;
+      if (const Timing timing = on_time(imu_clock_, t, h.time_usec, 1e-6);
+          timing != Timing::kOnTime) {
+        times_.imu_rejected = times_.imu_rejected || timing == Timing::kRefused;
         return;
       }
       const Vec3 f_B(h.xacc, h.yacc, h.zacc), w_B(h.xgyro, h.ygyro, h.zgyro);
@@ -886,36 +889,26 @@ class AutopilotLink final : public LoopIo {
     }
   }
 
-  // a stamped sample against its stream's clock: false (and counted) for a repeat, for one
-  // stamped before the last, and for one older than the link timeout by the vehicle's own
-  // stamps. The state and the IMU must be stamped (every autopilot stamps them with its boot
-  // time): a sample stamped 0 could be a repeat or a backlog that nothing would tell apart,
-  // and is refused
-  bool on_time(SampleClock& clock, double t, std::uint64_t stamp, double unit) {
-    last_verdict_late_ = false;
-    if (stamp == 0) {
-      ++late_;
-      last_verdict_late_ = true;
-      return false;
-    }
+  // a stamped sample against its stream's clock: a repeat (the stamp of the one before:
+  // refreshes nothing), refused (counted late: stamped before the last, or older than the
+  // link timeout by the vehicle's own stamps), or on time. The state and the IMU must be stamped
+  // (every autopilot stamps them with its boot time): a sample stamped 0 could be a repeat or a
+  // backlog that nothing would tell apart, and is refused
+  enum class Timing : unsigned char { kOnTime, kRepeat, kRefused };
+  Timing on_time(SampleClock& clock, double t, std::uint64_t stamp, double unit) {
     double lag = 0.0;
-    switch (clock.take(t, unit * static_cast<double>(stamp), lag)) {
-      case SampleClock::Verdict::kRepeat:
-        ++repeats_;
-        return false;
-      case SampleClock::Verdict::kBackwards:
-        ++late_;
-        last_verdict_late_ = true;
-        return false;
-      case SampleClock::Verdict::kNew:
-        break;
+    const SampleClock::Verdict v = stamp == 0
+                                       ? SampleClock::Verdict::kBackwards
+                                       : clock.take(t, unit * static_cast<double>(stamp), lag);
+    if (v == SampleClock::Verdict::kRepeat) {
+      ++repeats_;
+      return Timing::kRepeat;
     }
-    if (lag > limits_.link_timeout) {
+    if (v == SampleClock::Verdict::kBackwards || lag > limits_.link_timeout) {
       ++late_;
-      last_verdict_late_ = true;
-      return false;
+      return Timing::kRefused;
     }
-    return true;
+    return Timing::kOnTime;
   }
 
   // flat terrain at the home altitude for each 4x4 block asked for (the 56 bits of the 8x7
@@ -1047,7 +1040,6 @@ class AutopilotLink final : public LoopIo {
   RecentArrivals state_w_, attitude_w_, load_w_, load_arrived_w_, imu_w_;
   SampleClock state_clock_, attitude_clock_, imu_clock_, load_clock_;
   std::size_t repeats_ = 0, late_ = 0;  // samples that repeated the last, or came too late
-  bool last_verdict_late_ = false;
   AngleRateFilter rates_;
   bool have_angles_ = false, load_new_ = false, have_load_stamp_ = false, imu_new_ = false;
   std::uint64_t load_stamp_us_ = 0, used_stamp_us_ = 0;  // the vehicle's sample stamps [us]

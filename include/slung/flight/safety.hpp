@@ -67,7 +67,6 @@ class RecentArrivals {
   std::size_t count(double t, double window = 1.0) const;
   /// Move every time by -dt [s] (a new clock that reads 0 where the old one read dt).
   void shift(double dt);
-  void clear() { n_ = 0; }
 
  private:
   std::array<double, kCapacity> t_{};
@@ -84,7 +83,6 @@ class SampleClock {
   enum class Verdict : unsigned char { kNew, kRepeat, kBackwards };
   /// arrival on the flight clock [s], stamp on the vehicle's [s]; lag [s] set for kNew
   Verdict take(double arrival, double stamp, double& lag);
-  bool started() const { return started_; }
   /// The arrivals on a new clock that reads 0 where the old one read dt [s].
   void shift(double dt) {
     min_offset_ -= dt;
