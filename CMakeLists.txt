@@ -132,9 +132,12 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     endif()
   endif()
 
-  # the flight link: MAVLink v2 codec, the bridge to an autopilot, slung's own sitl
-  add_library(slung_flight src/flight/mavlink.cpp src/flight/safety.cpp src/flight/bridge.cpp
-    src/flight/json_physics.cpp src/flight/payload_fix.cpp)
+  # the flight link: MAVLink v2 codec, the safety logic, the bridge to an autopilot in parts
+  # (transport, link, dialects, start-up, fly) and slung's own sitl
+  add_library(slung_flight src/flight/mavlink.cpp src/flight/safety.cpp
+    src/flight/transport.cpp src/flight/link.cpp src/flight/dialect.cpp
+    src/flight/dialect_ardupilot.cpp src/flight/dialect_px4.cpp src/flight/startup.cpp
+    src/flight/fly.cpp src/flight/sitl.cpp src/flight/json_physics.cpp src/flight/payload_fix.cpp)
   add_library(slung::flight ALIAS slung_flight)
   target_link_libraries(slung_flight PUBLIC slung_io PRIVATE nlohmann_json::nlohmann_json
                         $<BUILD_INTERFACE:slung_warnings>)

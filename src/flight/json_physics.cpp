@@ -94,6 +94,79 @@ std::size_t format_physics_state(const PhysicsState& s, char* out, std::size_t c
   return static_cast<std::size_t>(n);
 }
 
+namespace {
+
+// physics.csv (options.out): a row each 1/50 s of the simulated time, written as the session
+// goes, in blocks; a disk that fills stops the log, not the physics SITL is flying on. The
+// file grows as the session goes and is renamed into place at its end
+struct PhysicsLog {
+  std::optional<io::AtomicFile> file;
+  std::string csv;    // the rows not yet written
+  std::string error;  // why physics.csv could not be written (serving goes on)
+  long long logged = -1;
+
+  void open(const std::filesystem::path& path) {
+    file.emplace(path);
+    csv.reserve(1 << 17);
+    csv =
+        "t_s,p_n_m,p_e_m,p_d_m,v_n_mps,v_e_mps,v_d_mps,roll_rad,pitch_rad,yaw_rad,phi_L_rad,"
+        "theta_L_rad,dphi_L_radps,dtheta_L_radps,thrust_1_N,thrust_2_N,thrust_3_N,thrust_4_N,"
+        "on_support\n";
+  }
+  void row(double t, const VehicleModel& vehicle) {
+    if (!file || !(std::floor(t * 50.0 + 1e-9) > static_cast<double>(logged))) return;
+    logged = static_cast<long long>(std::floor(t * 50.0 + 1e-9));
+    const PlantState& x = vehicle.plant();
+    const LoadAngles la = load_angles(x);
+    const Vec3 rpy = euler_zyx(vehicle.attitude().q_NB);
+    const RotorArray& f = vehicle.rotor_thrusts();
+    char line[512];
+    const int n = std::snprintf(
+        line, sizeof line,
+        "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,"
+        "%.4f,%.4f,%d\n",
+        t, x.p_N.x(), x.p_N.y(), x.p_N.z(), x.v_N.x(), x.v_N.y(), x.v_N.z(), rpy.x(), rpy.y(),
+        rpy.z(), la.phi, la.theta, la.phi_dot, la.theta_dot, f[0], f[1], f[2], f[3],
+        vehicle.on_support() ? 1 : 0);
+    if (n > 0 && static_cast<std::size_t>(n) < sizeof line)
+      csv.append(line, static_cast<std::size_t>(n));
+    if (csv.size() >= (1u << 16) && error.empty()) {
+      try {
+        file->write(csv);
+      } catch (const io::WriteError& e) {
+        error = e.what();
+      }
+      csv.clear();
+    }
+  }
+  // the rest written and the file renamed into place; false: it could not be written
+  bool finish() {
+    if (file && error.empty()) {
+      try {
+        file->write(csv);
+        file->commit();
+      } catch (const io::WriteError& e) {
+        error = e.what();
+      }
+    }
+    return error.empty();
+  }
+};
+
+PhysicsState state_now(const VehicleModel& vehicle, double t) {
+  PhysicsState st;
+  st.timestamp = t;
+  const ImuTruth imu = vehicle.imu_truth();
+  st.gyro_B = imu.rate_B;
+  st.accel_B = imu.specific_force_B;
+  st.p_N = vehicle.plant().p_N;
+  st.v_N = vehicle.plant().v_N;
+  st.q_NB = vehicle.attitude().q_NB;
+  return st;
+}
+
+}  // namespace
+
 int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport& report) {
   report = PhysicsReport{};
   std::string host;
@@ -107,15 +180,14 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
   VehicleConfig vc = config.vehicle;
   std::optional<VehicleModel> model;
   // the output before serving: a folder that cannot take physics.csv is refused now, not
-  // after the session (OutputError); the file grows as the session goes and is renamed into
-  // place at its end
-  std::optional<io::AtomicFile> csv_file;
+  // after the session (OutputError)
+  PhysicsLog log;
   if (!o.out.empty()) {
     io::prepare_output_directory(o.out);
     // the scenario as served (its --set applied): `slung fly DIR/scenario.yaml` then flies
     // the vehicle this physics simulates, with no second list of overrides to keep equal
     io::write_file(std::filesystem::path(o.out) / "scenario.yaml", io::scenario_to_yaml(input));
-    csv_file.emplace(std::filesystem::path(o.out) / "physics.csv");
+    log.open(std::filesystem::path(o.out) / "physics.csv");
   }
   const int fd = socket(AF_INET, SOCK_DGRAM, 0);
   if (fd < 0) return 2;
@@ -138,16 +210,6 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
   char reply[1024];
   std::size_t reply_size = 0;
   std::uint8_t buf[256];
-  std::string csv;        // physics.csv's rows not yet written (options.out)
-  std::string csv_error;  // why physics.csv could not be written (serving goes on)
-  long long logged = -1;
-  if (csv_file) {
-    csv.reserve(1 << 17);
-    csv =
-        "t_s,p_n_m,p_e_m,p_d_m,v_n_mps,v_e_mps,v_d_mps,roll_rad,pitch_rad,yaw_rad,phi_L_rad,"
-        "theta_L_rad,dphi_L_radps,dtheta_L_radps,thrust_1_N,thrust_2_N,thrust_3_N,thrust_4_N,"
-        "on_support\n";
-  }
   auto last_packet = std::chrono::steady_clock::now();
   // the client: the first sender of a servo packet. Others are ignored and counted, so that
   // a second local program cannot reset or drive the vehicle mid-flight; another sender is
@@ -155,17 +217,6 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
   constexpr double kClientSilence = 3.0;
   sockaddr_in client{};
   bool have_client = false;
-  auto state_now = [&](const VehicleModel& vehicle) {
-    PhysicsState st;
-    st.timestamp = t;
-    const ImuTruth imu = vehicle.imu_truth();
-    st.gyro_B = imu.rate_B;
-    st.accel_B = imu.specific_force_B;
-    st.p_N = vehicle.plant().p_N;
-    st.v_N = vehicle.plant().v_N;
-    st.q_NB = vehicle.attitude().q_NB;
-    return st;
-  };
   while (!g_physics_stop) {
     if (o.duration > 0.0 && t >= o.duration) break;
     sockaddr_in from{};
@@ -219,34 +270,8 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
       t += period * steps;
       ++report.frames;
       if (!vehicle.on_support()) report.lifted_off = true;
-      if (csv_file && std::floor(t * 50.0 + 1e-9) > static_cast<double>(logged)) {
-        logged = static_cast<long long>(std::floor(t * 50.0 + 1e-9));
-        const PlantState& x = vehicle.plant();
-        const LoadAngles la = load_angles(x);
-        const Vec3 rpy = euler_zyx(vehicle.attitude().q_NB);
-        const RotorArray& f = vehicle.rotor_thrusts();
-        char line[512];
-        const int n = std::snprintf(
-            line, sizeof line,
-            "%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.6f,%.4f,%.4f,"
-            "%.4f,%.4f,%d\n",
-            t, x.p_N.x(), x.p_N.y(), x.p_N.z(), x.v_N.x(), x.v_N.y(), x.v_N.z(), rpy.x(), rpy.y(),
-            rpy.z(), la.phi, la.theta, la.phi_dot, la.theta_dot, f[0], f[1], f[2], f[3],
-            vehicle.on_support() ? 1 : 0);
-        if (n > 0 && static_cast<std::size_t>(n) < sizeof line)
-          csv.append(line, static_cast<std::size_t>(n));
-        // written as the session goes, in blocks; a disk that fills stops the log, not the
-        // physics SITL is flying on
-        if (csv.size() >= (1u << 16) && csv_error.empty()) {
-          try {
-            csv_file->write(csv);
-          } catch (const io::WriteError& e) {
-            csv_error = e.what();
-          }
-          csv.clear();
-        }
-      }
-      reply_size = format_physics_state(state_now(vehicle), reply, sizeof reply);
+      log.row(t, vehicle);
+      reply_size = format_physics_state(state_now(vehicle, t), reply, sizeof reply);
       last_frame = pkt.frame_count;
     }
     if (reply_size > 0)
@@ -254,16 +279,8 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
   }
   close(fd);
   report.time = t;
-  if (csv_file && csv_error.empty()) {
-    try {
-      csv_file->write(csv);
-      csv_file->commit();
-    } catch (const io::WriteError& e) {
-      csv_error = e.what();
-    }
-  }
-  if (!csv_error.empty()) {
-    report.csv_error = csv_error;
+  if (!log.finish()) {
+    report.csv_error = log.error;
     return 1;
   }
   return report.frames == 0 ? 3 : 0;  // served nothing: no SITL ever sent a usable packet

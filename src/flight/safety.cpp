@@ -101,6 +101,54 @@ StopReason check_vehicle(double t, double last_heartbeat, bool commandable_mode,
   return StopReason::kNone;
 }
 
+StopReason check_step(double t, const LinkTimes& times, double swing_deg, bool interrupted,
+                      double last_heartbeat, bool commandable_mode, bool armed_in_mode,
+                      const SafetyLimits& limits) {
+  StopReason r = check_flight(t, times, swing_deg, interrupted, limits);
+  if (r == StopReason::kNone) r = check_vehicle(t, last_heartbeat, commandable_mode, limits);
+  if (r == StopReason::kNone && !armed_in_mode) r = StopReason::kDisarmed;
+  return r;
+}
+
+StopReason check_setpoint_swing(double estimate_deg, bool encoders_fresh, double encoders_deg,
+                                const SafetyLimits& limits) {
+  const double swing = encoders_fresh ? std::max(estimate_deg, encoders_deg) : estimate_deg;
+  return swing <= limits.swing_limit_deg ? StopReason::kNone : StopReason::kSwingLimit;
+}
+
+bool hands_over(StopReason r) {
+  switch (r) {
+    case StopReason::kCompleted:
+    case StopReason::kSwingLimit:
+    case StopReason::kDiverged:
+    case StopReason::kInterrupted:
+    case StopReason::kLoadTimeout:
+    case StopReason::kBadLoad:
+    case StopReason::kImuTimeout:
+    case StopReason::kBadImu:
+    case StopReason::kLoopOverrun:
+      return true;
+    default:
+      return false;
+  }
+}
+
+HandOver hand_over(const HandOverState& s, const SafetyLimits& limits) {
+  if (!s.hold_on_stop) return HandOver::kNoHoldAsked;
+  if (!hands_over(s.stop)) return HandOver::kNotOurs;
+  const bool in_mode =
+      s.flying_in_mode && (!s.needs_heartbeat_after_stop || s.heartbeat_after_stop);
+  if (!in_mode) return HandOver::kLeftMode;
+  // written so that a NaN age is not fresh
+  const bool fresh = !s.state_rejected && s.state_age <= std::min(limits.link_timeout, kHoldAge);
+  if (!fresh || s.link_closed) return HandOver::kNoFreshState;
+  return HandOver::kHold;
+}
+
+bool hand_over_waits(const HandOverState& s) {
+  return s.needs_heartbeat_after_stop && s.hold_on_stop && hands_over(s.stop);
+}
+
 bool plausible_state(const Vec3& p, const Vec3& v, const Vec3* last_p, double dt,
                      const PlausibleLimits& lim) {
   if (!p.allFinite() || !v.allFinite()) return false;

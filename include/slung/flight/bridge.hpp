@@ -2,7 +2,9 @@
 // The flight bridge over MAVLink v2 (UDP or TCP): `slung fly` runs slung's FlightController against
 // an autopilot (attitude + normalized thrust set-points, SET_ATTITUDE_TARGET), and `slung sitl`
 // puts slung's VehicleModel behind a MAVLink endpoint that answers like ArduCopter in GUIDED
-// for these messages, so the two can be flown against each other on one machine.
+// for these messages, so the two can be flown against each other on one machine. The parts:
+// the transport and the link (src/flight/transport.hpp, link.hpp), the autopilot dialects
+// (dialect.hpp), the start-up state machine (startup.hpp) and the safety logic (safety.hpp).
 
 #include <cstdint>
 #include <filesystem>

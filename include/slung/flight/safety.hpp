@@ -123,6 +123,53 @@ StopReason check_flight(double t, const LinkTimes& times, double swing_deg, bool
 StopReason check_vehicle(double t, double last_heartbeat, bool commandable_mode,
                          const SafetyLimits& limits);
 
+/// One control step in flight at time t [s]: check_flight, then check_vehicle, then
+/// kDisarmed unless the vehicle reports itself armed with its custom mode in force.
+StopReason check_step(double t, const LinkTimes& times, double swing_deg, bool interrupted,
+                      double last_heartbeat, bool commandable_mode, bool armed_in_mode,
+                      const SafetyLimits& limits);
+
+/// The swing limit on this step's load estimate before its set-point goes out (estimator.type
+/// imu, imu+encoders; check_flight saw the last step's): the larger of the estimate's swing
+/// and, when they are fresh, the encoders' [deg]. kSwingLimit beyond the limit or on a NaN.
+StopReason check_setpoint_swing(double estimate_deg, bool encoders_fresh, double encoders_deg,
+                                const SafetyLimits& limits);
+
+/// The stops after which the vehicle is still slung's to hand over (a hold is sent): the
+/// mission's end, the swing limit, divergence, a signal, stale or bad load or IMU data, a
+/// loop overrun. After a mode change the pilot has it; with the link, the state or the
+/// heartbeat lost a hold at a stale position could be far off; a disarmed vehicle holds nothing.
+bool hands_over(StopReason reason);
+
+/// What the vehicle is left with when commanding stops.
+enum class HandOver : unsigned char {
+  kHold,          ///< a position hold where the vehicle is
+  kNoHoldAsked,   ///< --no-hold
+  kNotOurs,       ///< the stop hands the vehicle to the pilot or the autopilot's failsafe
+  kLeftMode,      ///< the vehicle left the commanded mode (or no heartbeat after the stop)
+  kNoFreshState,  ///< the last state is too old or was refused since (or the link closed)
+};
+/// What is known when commanding stops, on the flight clock.
+struct HandOverState {
+  bool hold_on_stop = true;  ///< false: --no-hold
+  StopReason stop = StopReason::kNone;
+  bool flying_in_mode = false;  ///< armed, custom mode in force, in the commanded mode
+  /// the hold is a mode change (PX4): only once a HEARTBEAT after the stop says OFFBOARD
+  bool needs_heartbeat_after_stop = false;
+  bool heartbeat_after_stop = false;
+  double state_age = 1e9;       ///< [s] since the last accepted state sample
+  bool state_rejected = false;  ///< a state sample was refused since
+  bool link_closed = false;     ///< TCP: the autopilot closed the connection
+};
+/// [s] the oldest state a hold is placed at: half a second is metres behind a moving vehicle
+inline constexpr double kHoldAge = 0.25;
+/// The hand-over: kHold only for a stop that hands_over(), with the vehicle in the mode and
+/// its state fresh (no older than the link timeout and kHoldAge, none refused since).
+HandOver hand_over(const HandOverState& state, const SafetyLimits& limits);
+/// The hand-over waits for a HEARTBEAT after the stop (up to 1.5 s): a mode-change hold that
+/// would be sent.
+bool hand_over_waits(const HandOverState& state);
+
 /// Bounds of what a vehicle can report; a sample outside them is dropped and counted.
 struct PlausibleLimits {
   double position_m = 1.0e4;   ///< |p| from the local origin [m]
