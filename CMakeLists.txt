@@ -47,7 +47,9 @@ add_library(slung
   src/control/backstepping.cpp
   src/control/force_to_attitude.cpp
   src/control/angle_rate_filter.cpp
-  src/control/swing_estimator.cpp
+  src/estimation/swing_estimator.cpp
+  src/estimation/load_estimator.cpp
+  src/estimation/swing_load_estimator.cpp
   src/control/open_loop.cpp
   src/control/cascade_pid.cpp
   src/control/ardupilot_slung.cpp
@@ -84,6 +86,8 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/progress.cpp
     src/io/summary_json.cpp
     src/io/run_job.cpp
+    src/io/output.cpp
+    src/io/compare_job.cpp
     src/io/analyze_job.cpp
     src/io/log_mat.cpp
     src/io/figure_data.cpp
@@ -183,5 +187,7 @@ install(FILES ${CMAKE_CURRENT_BINARY_DIR}/slungConfig.cmake ${CMAKE_CURRENT_BINA
 if(SLUNG_BUILD_APPS)
   install(TARGETS slung_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   install(PROGRAMS tools/slung_plot.py DESTINATION ${CMAKE_INSTALL_DATADIR}/slung/tools)
-  install(FILES tools/psd.py DESTINATION ${CMAKE_INSTALL_DATADIR}/slung/tools)
+  # slung_plot.py imports psd and replay; replay.py inlines replay_page.js
+  install(FILES tools/psd.py tools/replay.py tools/replay_page.js
+          DESTINATION ${CMAKE_INSTALL_DATADIR}/slung/tools)
 endif()

@@ -10,12 +10,14 @@
 
 #include "slung/analysis/loop_analysis.hpp"
 #include "slung/analysis/metrics.hpp"
+#include "slung/analysis/run_loop.hpp"
 #include "slung/campaign/sweep.hpp"
 #include "slung/control/backstepping.hpp"
 #include "slung/control/flight_controller.hpp"
 #include "slung/control/force_to_attitude.hpp"
-#include "slung/control/swing_estimator.hpp"
 #include "slung/core/math.hpp"
+#include "slung/estimation/swing_estimator.hpp"
+#include "slung/estimation/swing_load_estimator.hpp"
 #include "slung/flight/json_physics.hpp"
 #include "slung/flight/mavlink.hpp"
 #include "slung/io/log_csv.hpp"
@@ -83,11 +85,15 @@ void BM_ControllerUpdate(benchmark::State& state) {
 }
 BENCHMARK(BM_ControllerUpdate)->ComputeStatistics("max", max_of);
 
-// one step of each controller behind the Controller interface (arg: ControllerType), on
-// the same random inputs; the LQR's design happens before the loop
+// one step of each controller behind the Controller interface (arg: its index among the
+// registered feedback controllers), on the same random inputs; the LQR's design happens
+// before the loop
 void BM_ControllerStep(benchmark::State& state) {
   FlightControllerConfig c;
-  c.type = static_cast<ControllerType>(state.range(0));
+  std::vector<std::string> feedback;
+  for (const auto& p : controller_parts())
+    if (p.feedback) feedback.push_back(p.name);
+  c.type = feedback.at(static_cast<std::size_t>(state.range(0)));
   auto ctrl = make_controller(c);
   state.SetLabel(ctrl->name());
   std::mt19937 rng(1);
@@ -113,13 +119,7 @@ void BM_ControllerStep(benchmark::State& state) {
     benchmark::DoNotOptimize(out);
   }
 }
-BENCHMARK(BM_ControllerStep)
-    ->Arg(static_cast<int>(ControllerType::kBackstepping))
-    ->Arg(static_cast<int>(ControllerType::kPid))
-    ->Arg(static_cast<int>(ControllerType::kArduPilotSlung))
-    ->Arg(static_cast<int>(ControllerType::kGeometric))
-    ->Arg(static_cast<int>(ControllerType::kLqr))
-    ->ComputeStatistics("max", max_of);
+BENCHMARK(BM_ControllerStep)->DenseRange(0, 4)->ComputeStatistics("max", max_of);
 
 void BM_ReferenceModelUpdate(benchmark::State& state) {
   ReferenceModel ref(ReferenceModelParams{});
@@ -332,8 +332,8 @@ void BM_StepFlightOnTheEstimate60s(benchmark::State& state) {
   s.sensors.imu.rate = 50.0;
   s.sensors.imu.accel_noise = 0.05;
   s.sensors.imu.accel_bias = 0.05;
-  s.sensors.estimator.source = LoadAngleSource::kImu;
-  s.sensors.estimator.filter.identify = true;
+  s.estimator.type = "imu";
+  s.estimator.params.get<SwingLoadEstimatorParams>(kSwingEstimatorKey).filter.identify = true;
   const Config c = resolve(s);
   for (auto _ : state) benchmark::DoNotOptimize(run(c));
 }

@@ -28,6 +28,7 @@ slung_test(loop_analysis_test SOURCES integration/loop_analysis_test.cpp LIBS sl
 slung_test(estimator_test SOURCES integration/estimator_test.cpp LIBS slung::io)
 slung_test(mavlink_test SOURCES unit/mavlink_test.cpp LIBS slung::flight)
 slung_test(architecture_test SOURCES unit/architecture_test.cpp LIBS slung::flight)
+slung_test(registration_test SOURCES unit/registration_test.cpp LIBS slung::io)
 slung_test(json_physics_test SOURCES unit/json_physics_test.cpp LIBS slung::flight)
 slung_test(payload_fix_test SOURCES unit/payload_fix_test.cpp LIBS slung::flight)
 slung_test(flight_startup_test SOURCES unit/flight_startup_test.cpp LIBS slung::flight)

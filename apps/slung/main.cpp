@@ -24,6 +24,7 @@
 #include "slung/flight/bridge.hpp"
 #include "slung/flight/json_physics.hpp"
 #include "slung/io/analyze_job.hpp"
+#include "slung/io/compare_job.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/io/plot.hpp"
 #include "slung/io/progress.hpp"
@@ -192,8 +193,7 @@ std::vector<std::string> split_modes(const std::string& text) {
 
 std::vector<std::string> split_controllers(const std::string& text) {
   return split_list(
-      "--controllers", text,
-      [](const std::string& c) { return slung::parse_feedback_controller(c).has_value(); },
+      "--controllers", text, [](const std::string& c) { return slung::is_feedback_controller(c); },
       "a feedback controller (" + slung::feedback_controller_list() + ")");
 }
 

@@ -18,11 +18,13 @@
 #include <thread>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/analysis/run_loop.hpp"
 #include "slung/campaign/campaign.hpp"
 #include "slung/campaign/sweep.hpp"
 #include "slung/control/controllers.hpp"
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/io/atomic_file.hpp"
+#include "slung/io/compare_job.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
@@ -757,7 +759,7 @@ PYBIND11_MODULE(_slung, m) {
     return out;
   });
   m.def("damping_mode_grammar", [] { return std::string(damping_mode_grammar()); });
-  m.def("feedback_controllers", [] { return std::string(feedback_controller_list()); });
+  m.def("feedback_controllers", [] { return feedback_controller_list(); });
   m.attr("version") = io::version();
 
   py::class_<PySimulator>(m, "NativeSimulator")

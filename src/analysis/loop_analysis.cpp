@@ -369,9 +369,9 @@ LoopModel linearize(const Config& config, const LoopAnalysisOptions& o,
                     const LoopModel* from = nullptr) {
   LoopModel m;
   m.period = config.control_period;
-  if (config.controller.type != ControllerType::kBackstepping) {
-    m.why = std::string("the loop analysis models controller.type = backstepping only (this is ") +
-            to_string(config.controller.type) + ")";
+  if (config.controller.type != "backstepping") {
+    m.why = "the loop analysis models controller.type = backstepping only (this is " +
+            config.controller.type + ")";
     return m;
   }
   SampledLoop loop(config, o);
@@ -470,7 +470,7 @@ LoopAnalysis analyze_from(const Config& config, const LoopAnalysisOptions& optio
   // swing modes: complex pairs whose plant part is mostly the load angles, near the
   // pendulum's frequency
   const double L = config.vehicle.system.load.length;
-  const double w_p = std::sqrt(config.vehicle.system.gravity / L);
+  const double w_p = pendulum_frequency(config.vehicle.system.gravity, L);
   const double T = r.model.period;
   for (int i : order) {
     if (z(i).imag() <= 1e-9) continue;
@@ -604,7 +604,7 @@ double simulated_swing_growth(const Config& config, const LoopAnalysisOptions& o
   const std::size_t q = angles.size() / 4;
   // against the initial swing (its first two pendulum periods): a loop that grows fast into
   // a large limit cycle has stopped growing long before the end
-  const double w_p = std::sqrt(c.vehicle.system.gravity / c.vehicle.system.load.length);
+  const double w_p = pendulum_frequency(c.vehicle.system.gravity, c.vehicle.system.load.length);
   const auto first =
       std::min(q, static_cast<std::size_t>(std::ceil(2.0 * 2.0 * std::numbers::pi / w_p / T)) + 1);
   const double early = deviation(0, first), third = deviation(2 * q, 3 * q);
@@ -630,9 +630,9 @@ double simulated_gain_margin(const Config& config, const LoopAnalysisOptions& op
 TuneResult tune_damping(const Config& config, const TuneOptions& options) {
   TuneResult t;
   const SwingDampingParams& d0 = config.controller.damping;
-  if (config.controller.type != ControllerType::kBackstepping) {
-    t.why = std::string("tune models controller.type = backstepping only (this is ") +
-            to_string(config.controller.type) + ")";
+  if (config.controller.type != "backstepping") {
+    t.why =
+        "tune models controller.type = backstepping only (this is " + config.controller.type + ")";
     return t;
   }
   // the loop without the feedback: its swing mode is what the shaper meets while the

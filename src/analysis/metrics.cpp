@@ -6,6 +6,7 @@
 #include <numbers>
 
 #include "slung/core/math.hpp"
+#include "slung/model/params.hpp"
 
 namespace slung {
 
@@ -164,7 +165,8 @@ MetricsAccumulator::MetricsAccumulator(const AnalysisConfig& a)
       hover_force_(a.hover_force > 0.0 ? a.hover_force : 1.0),
       window_dt_(a.control_period),
       gravity_(a.gravity > 0.0 ? a.gravity : 9.81) {
-  growth_length_ = 2.0 * 2.0 * std::numbers::pi / std::sqrt(gravity_ / std::max(length_, 1e-6));
+  growth_length_ =
+      2.0 * 2.0 * std::numbers::pi / pendulum_frequency(gravity_, std::max(length_, 1e-6));
 }
 
 double MetricsAccumulator::GrowthWindow::rms() const {
@@ -379,7 +381,7 @@ RunMetrics MetricsAccumulator::finish() const {
                           dft_magnitude(window_, N, 1, mean(1), w, dt)) /
                static_cast<double>(N);
       };
-      const double w_p = std::sqrt(gravity_ / length_);
+      const double w_p = pendulum_frequency(gravity_, length_);
       const double lo = 0.5 * w_p, hi = std::min(2.5 * w_p, 0.9 * std::numbers::pi / dt);
       const double step = 0.25 * 2.0 * std::numbers::pi / (static_cast<double>(N) * dt);
       double best_w = lo, best = -1.0;

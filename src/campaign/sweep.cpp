@@ -17,6 +17,7 @@
 #include <sstream>
 #include <thread>
 
+#include "slung/analysis/run_loop.hpp"
 #include "slung/io/atomic_file.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
@@ -255,7 +256,7 @@ RunRow execute_run(const SweepPlan& plan, std::size_t index, const std::atomic<b
         io::parse_scenario(plan.scenario_text, sets, plan.scenario_file.string(),
                            plan.scenario_file.stem().string(), plan.scenario_file.parent_path());
     row.mode = to_string(s.damping.mode);
-    row.controller = to_string(s.controller_type);
+    row.controller = s.controller_type;
     const Config config = resolve(s);
     row.load_length = s.system.load.length;
     row.tuning_length = config.controller.damping.tuning_length;

@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "slung/control/flight_controller.hpp"
 #include "slung/model/kane.hpp"
 
 namespace slung {
@@ -119,6 +120,16 @@ ControlStatus BacksteppingController::update(const ControllerInput& in, double d
   out.velocity_error = z2;
   out.status = status;
   return status;
+}
+
+ControllerPart backstepping_part() {
+  ControllerPart p;
+  p.name = "backstepping";
+  p.description = "Theorem 1";
+  p.make = [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
+    return std::make_unique<BacksteppingLaw>(c.model, c.gains);
+  };
+  return p;
 }
 
 }  // namespace slung

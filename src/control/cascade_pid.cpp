@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "baseline_common.hpp"
+#include "slung/control/flight_controller.hpp"
 
 namespace slung {
 
@@ -82,6 +83,61 @@ ControlStatus CascadePidLaw::step(const ControllerInput& in, double dt, Controll
                    in.reference.ddr, dt, f))
     return detail::hold(out, last_force_, ControlStatus::kNumericalFailure);
   return detail::accept(in, f, pid_.wind_estimate(), last_force_, out);
+}
+
+namespace {
+void pid_fields(ParamFieldSink& f) {
+  f.number("pid.pos_p_xy", "1/s", positive_range(), "Position P, horizontal (PSC_POSXY_P)",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").pos_p_xy; });
+  f.number("pid.pos_p_z", "1/s", positive_range(), "Position P, vertical (PSC_POSZ_P)",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").pos_p_z; });
+  f.number("pid.vel_p_xy", "1/s", positive_range(), "Velocity P, horizontal (PSC_VELXY_P)",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").vel_p_xy; });
+  f.number("pid.vel_i_xy", "1/s^2", non_negative_range(), "Velocity I, horizontal (PSC_VELXY_I)",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").vel_i_xy; });
+  f.number("pid.vel_d_xy", "-", non_negative_range(), "Velocity D, horizontal (PSC_VELXY_D)",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").vel_d_xy; });
+  f.number("pid.vel_p_z", "1/s", positive_range(), "Velocity P, vertical (PSC_VELZ_P)",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").vel_p_z; });
+  f.number("pid.vel_i_z", "1/s^2", non_negative_range(), "Velocity I, vertical",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").vel_i_z; });
+  f.number("pid.vel_d_z", "-", non_negative_range(), "Velocity D, vertical",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").vel_d_z; });
+  f.number("pid.d_filter_hz", "Hz", positive_range(),
+           "Low-pass cut-off of the velocity-error derivative (PSC_VELXY_FLTD)",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").d_filter_hz; });
+  f.number("pid.i_max_xy", "m/s^2", non_negative_range(),
+           "Horizontal integrator limit (PSC_VELXY_IMAX)",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").i_max_xy; });
+  f.number("pid.i_max_z", "m/s^2", non_negative_range(), "Vertical integrator limit",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").i_max_z; });
+  f.number("pid.speed_max_xy", "m/s", ParamRange{0.0, 100.0, true, false},
+           "Horizontal speed limit (WPNAV_SPEED)",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").speed_max_xy; });
+  f.number("pid.speed_up", "m/s", ParamRange{0.0, 100.0, true, false},
+           "Climb-rate limit (WPNAV_SPEED_UP)",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").speed_up; });
+  f.number("pid.speed_down", "m/s", ParamRange{0.0, 100.0, true, false},
+           "Descent-rate limit (WPNAV_SPEED_DN)",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").speed_down; });
+  f.number("pid.accel_max_xy", "m/s^2", ParamRange{0.0, 100.0, true, false},
+           "Horizontal acceleration limit",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").accel_max_xy; });
+  f.number("pid.accel_max_z", "m/s^2", ParamRange{0.0, 100.0, true, false},
+           "Vertical acceleration limit",
+           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").accel_max_z; });
+}
+}  // namespace
+
+ControllerPart pid_part() {
+  ControllerPart p;
+  p.name = "pid";
+  p.description = "load-unaware cascaded position control";
+  p.fields = &pid_fields;
+  p.make = [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
+    return std::make_unique<CascadePidLaw>(c.model, c.params.value<CascadeGains>("pid"));
+  };
+  return p;
 }
 
 }  // namespace slung

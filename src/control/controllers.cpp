@@ -1,60 +1,69 @@
 #include "slung/control/controllers.hpp"
 
+#include <stdexcept>
+
+#include "slung/control/ardupilot_slung.hpp"
+#include "slung/control/backstepping.hpp"
+#include "slung/control/cascade_pid.hpp"
+#include "slung/control/flight_controller.hpp"
+#include "slung/control/geometric.hpp"
+#include "slung/control/lqr.hpp"
+#include "slung/control/open_loop.hpp"
+
 namespace slung {
-
 namespace {
-constexpr ControllerType kTypes[] = {ControllerType::kBackstepping, ControllerType::kOpenLoop,
-                                     ControllerType::kPid,          ControllerType::kArduPilotSlung,
-                                     ControllerType::kGeometric,    ControllerType::kLqr};
+
+struct Registry {
+  std::vector<ControllerPart> parts;
+  std::size_t generation = 0;
+};
+
+Registry& registry() {
+  // the registration lines: one a part, each part's own function beside its class
+  static Registry r{{backstepping_part(), open_loop_part(), pid_part(), ardupilot_slung_part(),
+                     geometric_part(), lqr_part()}};
+  return r;
 }
 
-const char* to_string(ControllerType type) {
-  switch (type) {
-    case ControllerType::kBackstepping:
-      return "backstepping";
-    case ControllerType::kOpenLoop:
-      return "open_loop";
-    case ControllerType::kPid:
-      return "pid";
-    case ControllerType::kArduPilotSlung:
-      return "ardupilot_slung";
-    case ControllerType::kGeometric:
-      return "geometric";
-    case ControllerType::kLqr:
-      return "lqr";
-  }
-  return "unknown";
+}  // namespace
+
+const std::vector<ControllerPart>& controller_parts() { return registry().parts; }
+
+void register_controller(ControllerPart part) {
+  if (part.name.empty()) throw std::invalid_argument("a controller needs a name");
+  if (find_controller(part.name))
+    throw std::invalid_argument("controller '" + part.name + "' is registered already");
+  if (!part.make) throw std::invalid_argument("controller '" + part.name + "' has no factory");
+  registry().parts.push_back(std::move(part));
+  ++registry().generation;
 }
 
-const std::vector<std::string>& controller_type_names() {
-  static const std::vector<std::string> names = [] {
-    std::vector<std::string> v;
-    for (ControllerType t : kTypes) v.emplace_back(to_string(t));
-    return v;
-  }();
-  return names;
+const ControllerPart* find_controller(const std::string& name) {
+  for (const auto& p : registry().parts)
+    if (p.name == name) return &p;
+  return nullptr;
 }
 
-std::optional<ControllerType> parse_controller_type(const std::string& name) {
-  for (ControllerType t : kTypes)
-    if (name == to_string(t)) return t;
-  return std::nullopt;
+std::size_t controller_generation() { return registry().generation; }
+
+std::vector<std::string> controller_type_names() {
+  std::vector<std::string> v;
+  for (const auto& p : controller_parts()) v.push_back(p.name);
+  return v;
 }
 
-std::optional<ControllerType> parse_feedback_controller(const std::string& name) {
-  const auto t = parse_controller_type(name);
-  if (!t || *t == ControllerType::kOpenLoop) return std::nullopt;
-  return t;
+bool is_controller(const std::string& name) { return find_controller(name) != nullptr; }
+
+bool is_feedback_controller(const std::string& name) {
+  const ControllerPart* p = find_controller(name);
+  return p && p->feedback;
 }
 
-const std::string& feedback_controller_list() {
-  static const std::string list = [] {
-    std::string s;
-    for (ControllerType t : kTypes)
-      if (t != ControllerType::kOpenLoop) s += (s.empty() ? "" : ", ") + std::string(to_string(t));
-    return s;
-  }();
-  return list;
+std::string feedback_controller_list() {
+  std::string s;
+  for (const auto& p : controller_parts())
+    if (p.feedback) s += (s.empty() ? "" : ", ") + p.name;
+  return s;
 }
 
 }  // namespace slung

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "baseline_common.hpp"
+#include "slung/control/flight_controller.hpp"
 #include "slung/model/plant.hpp"
 
 namespace slung {
@@ -81,6 +82,45 @@ ControlStatus GeometricLaw::step(const ControllerInput& in, double dt, Controlle
   n_c_ = n_d;
   // I converges to the wind force w on the UAV
   return detail::accept(in, f, integral_, last_force_, out);
+}
+
+namespace {
+void geometric_fields(ParamFieldSink& f) {
+  f.number("geometric.load_frequency", "rad/s", positive_range(),
+           "w_x of the load-position loop: k_x = M w_x^2", [](PartParams& p) -> double& {
+             return p.get<GeometricGains>("geometric").load_frequency;
+           });
+  f.number("geometric.load_damping", "-", positive_range(),
+           "zeta_x of the load-position loop: k_v = 2 zeta_x M w_x", [](PartParams& p) -> double& {
+             return p.get<GeometricGains>("geometric").load_damping;
+           });
+  f.number("geometric.cable_frequency", "rad/s", positive_range(),
+           "w_q of the cable-direction loop: k_q = m_c L w_q^2", [](PartParams& p) -> double& {
+             return p.get<GeometricGains>("geometric").cable_frequency;
+           });
+  f.number(
+      "geometric.cable_damping", "-", positive_range(),
+      "zeta_q of the cable-direction loop: k_w = 2 zeta_q m_c L w_q",
+      [](PartParams& p) -> double& { return p.get<GeometricGains>("geometric").cable_damping; });
+  f.number(
+      "geometric.integral_rate", "1/s", non_negative_range(),
+      "w_i of the load-position integral, k_i = k_x w_i (0 = the paper's law)",
+      [](PartParams& p) -> double& { return p.get<GeometricGains>("geometric").integral_rate; });
+  f.number(
+      "geometric.integral_limit", "N", non_negative_range(), "Cap on the integral force |I|",
+      [](PartParams& p) -> double& { return p.get<GeometricGains>("geometric").integral_limit; });
+}
+}  // namespace
+
+ControllerPart geometric_part() {
+  ControllerPart p;
+  p.name = "geometric";
+  p.description = "Sreenath-Lee-Kumar load-position control";
+  p.fields = &geometric_fields;
+  p.make = [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
+    return std::make_unique<GeometricLaw>(c.model, c.params.value<GeometricGains>("geometric"));
+  };
+  return p;
 }
 
 }  // namespace slung

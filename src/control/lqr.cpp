@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "baseline_common.hpp"
+#include "slung/control/flight_controller.hpp"
 #include "slung/core/math.hpp"
 #include "slung/core/riccati.hpp"
 #include "slung/model/linearization.hpp"
@@ -59,6 +60,40 @@ ControlStatus LqrLaw::step(const ControllerInput& in, double dt, ControllerOutpu
   if (!f.allFinite()) return detail::hold(out, last_force_, ControlStatus::kNumericalFailure);
   xi_ = saturate_norm(xi_ + dt * e, weights_.integral_limit);
   return detail::accept(in, f, K_.rightCols<3>() * xi_, last_force_, out);
+}
+
+namespace {
+void lqr_fields(ParamFieldSink& f) {
+  f.number("lqr.position", "m", positive_range(), "Bryson's largest position error",
+           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").position; });
+  f.number("lqr.velocity", "m/s", positive_range(), "Bryson's largest velocity error",
+           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").velocity; });
+  f.number("lqr.angle_deg", "deg", ParamRange{0.0, 90.0, true, false},
+           "Bryson's largest load angle",
+           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").angle_deg; });
+  f.number("lqr.rate_deg", "deg/s", positive_range(), "Bryson's largest load-angle rate",
+           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").rate_deg; });
+  f.number("lqr.integral", "m s", positive_range(),
+           "Bryson's largest integral of the position error",
+           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").integral; });
+  f.number("lqr.force_fraction", "-", ParamRange{0.0, 10.0, true, false},
+           "Bryson's largest force deviation from hover, as a fraction of (m_c + m_L) g",
+           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").force_fraction; });
+  f.number("lqr.integral_limit", "m s", non_negative_range(),
+           "Cap on the integral of the position error (anti-windup)",
+           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").integral_limit; });
+}
+}  // namespace
+
+ControllerPart lqr_part() {
+  ControllerPart p;
+  p.name = "lqr";
+  p.description = "LQR with integral action on the hover linearization";
+  p.fields = &lqr_fields;
+  p.make = [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
+    return std::make_unique<LqrLaw>(c.model, c.params.value<LqrWeights>("lqr"), c.control_period);
+  };
+  return p;
 }
 
 }  // namespace slung

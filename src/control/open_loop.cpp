@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "slung/control/flight_controller.hpp"
+
 namespace slung {
 
 Vec3 ForceHistory::at(double time) const {
@@ -21,6 +23,19 @@ ControlStatus OpenLoopReplay::step(const ControllerInput& input, double dt,
   output.force_N = history_.at(input.t);
   output.status = ControlStatus::kOk;
   return output.status;
+}
+
+ControllerPart open_loop_part() {
+  ControllerPart p;
+  p.name = "open_loop";
+  p.description =
+      "replay controller.open_loop_file (Theorem 1 runs beside it, unapplied, for its errors)";
+  p.feedback = false;
+  p.make = [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
+    return std::make_unique<OpenLoopReplay>(c.model, c.gains,
+                                            c.params.value<ForceHistory>(kOpenLoopKey));
+  };
+  return p;
 }
 
 }  // namespace slung

@@ -12,6 +12,7 @@
 
 #include "link.hpp"
 #include "signals.hpp"
+#include "slung/analysis/run_loop.hpp"
 #include "slung/core/math.hpp"
 #include "slung/flight/bridge.hpp"
 #include "slung/flight/dialect.hpp"
@@ -209,7 +210,7 @@ int wait_for_start(Flight& f) {
   hold.q = {static_cast<float>(q.w()), static_cast<float>(q.x()), static_cast<float>(q.y()),
             static_cast<float>(q.z())};
   hold.type_mask = 0x07;
-  const bool need_imu = f.config.controller.estimator.source != LoadAngleSource::kEncoders;
+  const bool need_imu = needs_imu(f.config.controller.estimator);
   for (int i = 0;; ++i) {
     if (i % 20 == 0) link.heartbeat();
     if (i % 100 == 0) link.request_streams(f.config.simulation.control_rate, need_imu);

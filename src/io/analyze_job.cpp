@@ -105,7 +105,7 @@ AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeReque
   const LoopAnalysis a = analyze_loop(config, options);
   const double T = config.control_period;
   const double L = config.vehicle.system.load.length;
-  const double w_p = std::sqrt(config.vehicle.system.gravity / L);
+  const double w_p = pendulum_frequency(config.vehicle.system.gravity, L);
   const SwingDampingParams& d = config.controller.damping;
   AnalyzeOutcome out;
   out.valid = a.model.valid;
@@ -113,7 +113,7 @@ AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeReque
 
   nlohmann::json j;
   j["scenario"] = scenario.name;
-  j["controller"] = to_string(config.controller.type);
+  j["controller"] = config.controller.type;
   j["damping_mode"] = to_string(d.mode);
   j["leg"] = {
       {"velocity_N", {options.velocity_N.x(), options.velocity_N.y(), options.velocity_N.z()}},
@@ -127,7 +127,7 @@ AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeReque
   char line[256];
   std::snprintf(
       line, sizeof line, "%s: %s, damping %s, %s\n", scenario.name.c_str(),
-      to_string(config.controller.type), to_string(d.mode).c_str(),
+      config.controller.type.c_str(), to_string(d.mode).c_str(),
       request.speed != 0.0 ? ("leg at " + text_of(request.speed, "%g") + " m/s").c_str() : "hover");
   r += line;
   write_file(dir / "scenario.yaml", scenario_to_yaml(scenario));
@@ -322,11 +322,12 @@ AnalyzeOutcome tune_to_directory(const Scenario& scenario, const TuneRequest& re
   auto least = [](const LoopAnalysis& a) {
     return a.swing_modes.empty() ? std::nan("") : a.swing_modes.front().damping_ratio;
   };
-  std::snprintf(line, sizeof line,
-                "  the loop's swing mode without feedback: %.4f rad/s, damping ratio %.4f "
-                "(free pendulum %.4f rad/s)\n",
-                t.plain_swing.frequency, t.plain_swing.damping_ratio,
-                std::sqrt(config.vehicle.system.gravity / config.vehicle.system.load.length));
+  std::snprintf(
+      line, sizeof line,
+      "  the loop's swing mode without feedback: %.4f rad/s, damping ratio %.4f "
+      "(free pendulum %.4f rad/s)\n",
+      t.plain_swing.frequency, t.plain_swing.damping_ratio,
+      pendulum_frequency(config.vehicle.system.gravity, config.vehicle.system.load.length));
   r += line;
   if (mode.feedback) {
     std::snprintf(line, sizeof line,

@@ -87,7 +87,7 @@ std::string figure_data_json(const Scenario& s) {
   j["sigmoid"]["p_c"] = d.sigmoid.p_c;
 
   // the swing's natural frequency (true cable) and the generator's tuning
-  j["omega_n_true"] = std::sqrt(s.system.gravity / s.system.load.length);
+  j["omega_n_true"] = pendulum_frequency(s.system.gravity, s.system.load.length);
   j["omega_n_tuned"] = d.omega_n;
   j["zeta_tuned"] = d.zeta;
   j["feedback_delay_s"] = d.feedback_delay;

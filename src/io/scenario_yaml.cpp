@@ -10,6 +10,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <mutex>
 #include <numbers>
 #include <optional>
 #include <sstream>
@@ -320,6 +321,17 @@ Field boolean(std::string path, std::string description, bool& (*get)(Spec&)) {
   return f;
 }
 
+// a true | false field through any accessor
+Field boolean_of(std::string path, std::string description, std::function<bool&(Spec&)> get) {
+  Field f;
+  f.info = {path, "bool", "-", "true | false", "", std::move(description)};
+  f.apply = [path, get](const YAML::Node& n, Spec& s) { get(s) = read_bool(n, path); };
+  f.emit = [get](const Spec& s) {
+    return std::string(get(const_cast<Spec&>(s)) ? "true" : "false");
+  };
+  return f;
+}
+
 // a whole number in [0, max] bound to an unsigned member (seeds, mode numbers)
 template <typename Get>
 Field whole_number(std::string path, std::string range_text, double max, std::string description,
@@ -531,6 +543,47 @@ void system_fields(std::vector<Field>& v) {
                    [](Spec& s) -> std::uint64_t& { return s.s.wind_field.turbulence.seed; }));
 }
 
+// a part's fields below its role's section (estimator.*, controller.*), stored in the
+// scenario's PartParams of that role
+class PartFields final : public ParamFieldSink {
+ public:
+  PartFields(std::vector<Field>& v, std::string section, PartParams& (*params)(Scenario&))
+      : v_(v), section_(std::move(section)), params_(params) {}
+  void number(const std::string& name, const std::string& unit, const ParamRange& r,
+              const std::string& description, std::function<double&(PartParams&)> value) override {
+    const auto params = params_;
+    v_.push_back(scalar(section_ + "." + name, unit,
+                        Range{r.lo, r.hi, r.lo_open, r.hi_open, r.allow_inf}, description,
+                        [value, params](Spec& s) -> double& { return value(params(s.s)); }));
+  }
+  void flag(const std::string& name, const std::string& description,
+            std::function<bool&(PartParams&)> value) override {
+    const auto params = params_;
+    v_.push_back(boolean_of(section_ + "." + name, description,
+                            [value, params](Spec& s) -> bool& { return value(params(s.s)); }));
+  }
+
+ private:
+  std::vector<Field>& v_;
+  std::string section_;
+  PartParams& (*params_)(Scenario&);
+};
+
+// controller.type's documentation from the registered parts
+std::string controller_type_description() {
+  std::string d;
+  for (const auto& p : controller_parts())
+    d += (d.empty() ? "" : "; ") + p.name + " = " + p.description;
+  return d + " (docs/benchmarks.md)";
+}
+
+// controller.<part>.*: each registered controller's own fields
+void part_fields(std::vector<Field>& v) {
+  PartFields sink(v, "controller", [](Scenario& s) -> PartParams& { return s.controller_params; });
+  for (const auto& p : controller_parts())
+    if (p.fields) p.fields(sink);
+}
+
 // controller.*: Theorem 1 and Appendix A
 void controller_fields(std::vector<Field>& v) {
   {
@@ -555,13 +608,9 @@ void controller_fields(std::vector<Field>& v) {
     v.push_back(f);
   }
   v.push_back(choice(
-      "controller.type", controller_type_names(),
-      "backstepping = Theorem 1; open_loop = replay controller.open_loop_file (the controller "
-      "still runs, unapplied); pid = load-unaware cascaded position control; ardupilot_slung = "
-      "pid with ArduPilot's slung-payload law; geometric = Sreenath-Lee-Kumar load-position "
-      "control; lqr = LQR with integral action (docs/benchmarks.md)",
-      [](Spec& s, const std::string& c) { s.s.controller_type = *parse_controller_type(c); },
-      [](const Spec& s) { return std::string(to_string(s.s.controller_type)); }));
+      "controller.type", controller_type_names(), controller_type_description(),
+      [](Spec& s, const std::string& c) { s.s.controller_type = c; },
+      [](const Spec& s) { return s.s.controller_type; }));
   {
     Field f;
     f.info = {"controller.open_loop_file",
@@ -635,94 +684,6 @@ void controller_fields(std::vector<Field>& v) {
 }
 
 // controller.{pid, ardupilot_slung, geometric, lqr}.*: the baselines of docs/benchmarks.md
-void baseline_fields(std::vector<Field>& v) {
-#define SLUNG_BASELINE(path, unit, range, description, member)     \
-  v.push_back(scalar("controller." path, unit, range, description, \
-                     [](Spec& s) -> double& { return s.s.baselines.member; }))
-  const Range speed{0.0, 100.0, true, false};
-  const Range gain10{0.0, 10.0, false, false};
-  const Range open1000{0.0, 1000.0, true, false};
-  const Range closed1000{0.0, 1000.0, false, false};
-  const Range angle{0.0, 90.0, true, false};
-  const Range fraction{0.0, 10.0, true, false};
-  SLUNG_BASELINE("pid.pos_p_xy", "1/s", positive(), "Position P, horizontal (PSC_POSXY_P)",
-                 pid.pos_p_xy);
-  SLUNG_BASELINE("pid.pos_p_z", "1/s", positive(), "Position P, vertical (PSC_POSZ_P)",
-                 pid.pos_p_z);
-  SLUNG_BASELINE("pid.vel_p_xy", "1/s", positive(), "Velocity P, horizontal (PSC_VELXY_P)",
-                 pid.vel_p_xy);
-  SLUNG_BASELINE("pid.vel_i_xy", "1/s^2", non_negative(), "Velocity I, horizontal (PSC_VELXY_I)",
-                 pid.vel_i_xy);
-  SLUNG_BASELINE("pid.vel_d_xy", "-", non_negative(), "Velocity D, horizontal (PSC_VELXY_D)",
-                 pid.vel_d_xy);
-  SLUNG_BASELINE("pid.vel_p_z", "1/s", positive(), "Velocity P, vertical (PSC_VELZ_P)",
-                 pid.vel_p_z);
-  SLUNG_BASELINE("pid.vel_i_z", "1/s^2", non_negative(), "Velocity I, vertical", pid.vel_i_z);
-  SLUNG_BASELINE("pid.vel_d_z", "-", non_negative(), "Velocity D, vertical", pid.vel_d_z);
-  SLUNG_BASELINE("pid.d_filter_hz", "Hz", positive(),
-                 "Low-pass cut-off of the velocity-error derivative (PSC_VELXY_FLTD)",
-                 pid.d_filter_hz);
-  SLUNG_BASELINE("pid.i_max_xy", "m/s^2", non_negative(),
-                 "Horizontal integrator limit (PSC_VELXY_IMAX)", pid.i_max_xy);
-  SLUNG_BASELINE("pid.i_max_z", "m/s^2", non_negative(), "Vertical integrator limit", pid.i_max_z);
-  SLUNG_BASELINE("pid.speed_max_xy", "m/s", speed, "Horizontal speed limit (WPNAV_SPEED)",
-                 pid.speed_max_xy);
-  SLUNG_BASELINE("pid.speed_up", "m/s", speed, "Climb-rate limit (WPNAV_SPEED_UP)", pid.speed_up);
-  SLUNG_BASELINE("pid.speed_down", "m/s", speed, "Descent-rate limit (WPNAV_SPEED_DN)",
-                 pid.speed_down);
-  SLUNG_BASELINE("pid.accel_max_xy", "m/s^2", speed, "Horizontal acceleration limit",
-                 pid.accel_max_xy);
-  SLUNG_BASELINE("pid.accel_max_z", "m/s^2", speed, "Vertical acceleration limit", pid.accel_max_z);
-  SLUNG_BASELINE("ardupilot_slung.vel_p", "s", gain10,
-                 "Payload acceleration to velocity offset (SLUP_VEL_P)", ardupilot_slung.vel_p);
-  SLUNG_BASELINE("ardupilot_slung.wp_pos_p", "1/s", gain10,
-                 "Return of the offset to the waypoint (SLUP_WP_POS_P)", ardupilot_slung.wp_pos_p);
-  SLUNG_BASELINE("ardupilot_slung.rest_offset_tc", "s", open1000,
-                 "Resting-offset filter constant; the filter's time constant is TC / (2 pi) "
-                 "(SLUP_RESTOFS_TC)",
-                 ardupilot_slung.rest_offset_tc);
-  SLUNG_BASELINE("ardupilot_slung.dist_max", "m", closed1000,
-                 "Control only while the payload is within this horizontally; 0 = no limit, "
-                 "resting offset never valid (SLUP_DIST_MAX)",
-                 ardupilot_slung.dist_max);
-  SLUNG_BASELINE("ardupilot_slung.payload_rate", "Hz", open1000,
-                 "Rate of the payload position messages the law differences",
-                 ardupilot_slung.payload_rate);
-  SLUNG_BASELINE("ardupilot_slung.shaping_accel", "m/s^2", positive(),
-                 "AC_PosControl's acceleration limit when it shapes the offsets (WPNAV_ACCEL)",
-                 ardupilot_slung.shaping_accel);
-  SLUNG_BASELINE("ardupilot_slung.shaping_jerk", "m/s^3", positive(),
-                 "AC_PosControl's jerk limit when it shapes the offsets (PSC_JERK_XY)",
-                 ardupilot_slung.shaping_jerk);
-  SLUNG_BASELINE("geometric.load_frequency", "rad/s", positive(),
-                 "w_x of the load-position loop: k_x = M w_x^2", geometric.load_frequency);
-  SLUNG_BASELINE("geometric.load_damping", "-", positive(),
-                 "zeta_x of the load-position loop: k_v = 2 zeta_x M w_x", geometric.load_damping);
-  SLUNG_BASELINE("geometric.cable_frequency", "rad/s", positive(),
-                 "w_q of the cable-direction loop: k_q = m_c L w_q^2", geometric.cable_frequency);
-  SLUNG_BASELINE("geometric.cable_damping", "-", positive(),
-                 "zeta_q of the cable-direction loop: k_w = 2 zeta_q m_c L w_q",
-                 geometric.cable_damping);
-  SLUNG_BASELINE("geometric.integral_rate", "1/s", non_negative(),
-                 "w_i of the load-position integral, k_i = k_x w_i (0 = the paper's law)",
-                 geometric.integral_rate);
-  SLUNG_BASELINE("geometric.integral_limit", "N", non_negative(), "Cap on the integral force |I|",
-                 geometric.integral_limit);
-  SLUNG_BASELINE("lqr.position", "m", positive(), "Bryson's largest position error", lqr.position);
-  SLUNG_BASELINE("lqr.velocity", "m/s", positive(), "Bryson's largest velocity error",
-                 lqr.velocity);
-  SLUNG_BASELINE("lqr.angle_deg", "deg", angle, "Bryson's largest load angle", lqr.angle_deg);
-  SLUNG_BASELINE("lqr.rate_deg", "deg/s", positive(), "Bryson's largest load-angle rate",
-                 lqr.rate_deg);
-  SLUNG_BASELINE("lqr.integral", "m s", positive(),
-                 "Bryson's largest integral of the position error", lqr.integral);
-  SLUNG_BASELINE("lqr.force_fraction", "-", fraction,
-                 "Bryson's largest force deviation from hover, as a fraction of (m_c + m_L) g",
-                 lqr.force_fraction);
-  SLUNG_BASELINE("lqr.integral_limit", "m s", non_negative(),
-                 "Cap on the integral of the position error (anti-windup)", lqr.integral_limit);
-#undef SLUNG_BASELINE
-}
 
 // reference.*: the reference model (53)-(58)
 void reference_fields(std::vector<Field>& v) {
@@ -1016,93 +977,29 @@ void sensor_fields(std::vector<Field>& v) {
   v.push_back(scalar("sensors.imu.gyro_bias_drift", "rad/s/sqrt(s)", non_negative(),
                      "Gyro bias random walk",
                      [](Spec& s) -> double& { return s.s.sensors.imu.gyro_bias_drift; }));
+}
+
+// estimator.*: the type from the registered load estimators, then each part's own fields
+// (once for parts that share them)
+void estimator_fields(std::vector<Field>& v) {
+  std::vector<std::string> names;
+  std::string description = "Where the controller's load angles come from (docs/estimation.md): ";
+  for (const auto& p : load_estimator_parts()) {
+    description += (names.empty() ? "" : "; ") + p.name + ", " + p.description;
+    names.push_back(p.name);
+  }
+  description += ". One that reads the IMU needs sensors.imu.enabled, or sensors.enabled false";
   v.push_back(choice(
-      "estimator.type", {"encoders", "imu", "imu+encoders"},
-      "Where the controller's load angles come from: the encoders under the UAV (the paper's), "
-      "the swing estimator on the autopilot's IMU and attitude with no payload sensor, or the "
-      "estimator with the encoders fused in (docs/estimation.md; imu needs "
-      "sensors.imu.enabled, or sensors.enabled false)",
-      [](Spec& s, const std::string& c) {
-        s.s.sensors.estimator.source = c == "imu"            ? LoadAngleSource::kImu
-                                       : c == "imu+encoders" ? LoadAngleSource::kImuAndEncoders
-                                                             : LoadAngleSource::kEncoders;
-      },
-      [](const Spec& s) { return std::string(to_string(s.s.sensors.estimator.source)); }));
-  v.push_back(
-      boolean("estimator.identify",
-              "Swing estimator: identify the cable length and the payload mass in flight (from the "
-              "swing's frequency and the static tension), starting from controller.model",
-              [](Spec& s) -> bool& { return s.s.sensors.estimator.filter.identify; }));
-  v.push_back(
-      boolean("estimator.retune_damping",
-              "Retune the input shaper and the delayed feedback to the identified cable (with "
-              "estimator.identify)",
-              [](Spec& s) -> bool& { return s.s.sensors.estimator.retune_damping; }));
-  v.push_back(
-      boolean("estimator.use_thrust",
-              "Swing estimator: read the accelerometer's body z against the commanded thrust (the "
-              "payload mass from the static tension; needs a calibrated thrust map)",
-              [](Spec& s) -> bool& { return s.s.sensors.estimator.filter.use_thrust; }));
-  v.push_back(scalar("estimator.swing_noise", "1/s^2/sqrt(Hz)", non_negative(),
-                     "Swing estimator: process noise on the cable direction's acceleration",
-                     [](Spec& s) -> double& { return s.s.sensors.estimator.filter.swing_noise; }));
-  v.push_back(
-      scalar("estimator.bias_walk", "m/s^2/sqrt(s)", non_negative(),
-             "Swing estimator: random walk of the disturbance on the UAV (gusts on its drag, "
-             "the accelerometer's bias)",
-             [](Spec& s) -> double& { return s.s.sensors.estimator.filter.bias_walk; }));
-  v.push_back(scalar("estimator.accel_noise", "m/s^2", positive(),
-                     "Swing estimator: the accelerometer noise per sample it assumes",
-                     [](Spec& s) -> double& { return s.s.sensors.estimator.filter.accel_noise; }));
-  v.push_back(
-      scalar("estimator.thrust_noise", "m/s^2", positive(),
-             "Swing estimator: 1-sigma of body z against thrust / m_c (vertical gusts, motor lag)",
-             [](Spec& s) -> double& { return s.s.sensors.estimator.filter.thrust_noise; }));
-  v.push_back(scalar(
-      "estimator.thrust_map_error", "-", non_negative(),
-      "Swing estimator: 1-sigma of the thrust map's error, a fraction of the thrust (counted "
-      "in the identified payload mass's spread)",
-      [](Spec& s) -> double& { return s.s.sensors.estimator.filter.thrust_map_error; }));
-  v.push_back(
-      scalar("estimator.accel_bias", "m/s^2", non_negative(),
-             "Swing estimator: 1-sigma of the accelerometer's z bias it cannot separate from the "
-             "payload's weight (counted in the identified mass's spread)",
-             [](Spec& s) -> double& { return s.s.sensors.estimator.filter.accel_bias; }));
-  v.push_back(scalar("estimator.encoder_noise", "rad", positive(),
-                     "Swing estimator: 1-sigma of the encoder angles it fuses (imu+encoders)",
-                     [](Spec& s) -> double& { return s.s.sensors.estimator.encoder_noise; }));
-  v.push_back(scalar("estimator.identify_speed", "m/s", Range{0.0, kInf, false, true, true},
-                     "Swing estimator: identify L and m_L only while the nominal reference is "
-                     "slower than this (inf: always)",
-                     [](Spec& s) -> double& { return s.s.sensors.estimator.identify_speed; }));
-  v.push_back(scalar("estimator.identify_amplitude", "rad", non_negative(),
-                     "Swing estimator: identify L and m_L only while the swing's amplitude "
-                     "exceeds this",
-                     [](Spec& s) -> double& { return s.s.sensors.estimator.identify_amplitude; }));
-  v.push_back(
-      scalar("estimator.identify_bias_walk", "m/s^2/sqrt(s)", non_negative(),
-             "Swing estimator: the identifier's random walk of the disturbance on the UAV (slower "
-             "than estimator.bias_walk, so that the wind cannot take up the swing's pull)",
-             [](Spec& s) -> double& { return s.s.sensors.estimator.identify_bias_walk; }));
-  v.push_back(scalar("estimator.identify_first", "s", non_negative(),
-                     "Swing estimator: hold the damping off until the cable has been identified "
-                     "from this many seconds of swing, then retune it and blend it in (0: off; "
-                     "needs estimator.identify)",
-                     [](Spec& s) -> double& { return s.s.sensors.estimator.identify_first; }));
-  v.push_back(scalar("estimator.identify_first_max", "s", positive(),
-                     "Swing estimator: the longest flight time estimator.identify_first holds "
-                     "the damping off",
-                     [](Spec& s) -> double& { return s.s.sensors.estimator.identify_first_max; }));
-  v.push_back(
-      scalar("estimator.identify_first_sigma", "-", Range{0.0, 1.0, true, false},
-             "Swing estimator: at the end of estimator.identify_first the identified "
-             "cable is taken only when its 1-sigma is under this fraction of it",
-             [](Spec& s) -> double& { return s.s.sensors.estimator.identify_first_sigma; }));
-  v.push_back(
-      scalar("estimator.parameter_walk", "1/sqrt(s)", non_negative(),
-             "Swing estimator: random walk of the identified L and m_L, a fraction of "
-             "the configured values per sqrt(s)",
-             [](Spec& s) -> double& { return s.s.sensors.estimator.filter.parameter_walk; }));
+      "estimator.type", names, description,
+      [](Spec& s, const std::string& c) { s.s.estimator.type = c; },
+      [](const Spec& s) { return s.s.estimator.type; }));
+  PartFields sink(v, "estimator", [](Scenario& s) -> PartParams& { return s.estimator.params; });
+  std::vector<void (*)(ParamFieldSink&)> listed;
+  for (const auto& p : load_estimator_parts()) {
+    if (!p.fields || std::find(listed.begin(), listed.end(), p.fields) != listed.end()) continue;
+    listed.push_back(p.fields);
+    p.fields(sink);
+  }
 }
 
 // analysis.*: the windows of the metrics
@@ -1195,19 +1092,20 @@ void flight_fields(std::vector<Field>& v) {
                      [](Spec& s) -> double& { return s.s.flight.start_min_rate; }));
 }
 
-const std::vector<Field>& registry() {
-  static const std::vector<Field> fields = [] {
+std::vector<Field> build_registry() {
+  {
     std::vector<Field> v;
     identity_fields(v);
     plant_fields(v);
     system_fields(v);
     controller_fields(v);
-    baseline_fields(v);
+    part_fields(v);
     reference_fields(v);
     damping_fields(v);
     mission_fields(v);
     simulation_fields(v);
     sensor_fields(v);
+    estimator_fields(v);
     analysis_fields(v);
     flight_fields(v);
     // one field per path
@@ -1219,7 +1117,24 @@ const std::vector<Field>& registry() {
     const Spec defaults;
     for (auto& f : v) f.info.default_text = f.emit(defaults);
     return v;
-  }();
+  }
+}
+
+// changes with every registration of a part (both counts only grow)
+std::size_t parts_generation() { return load_estimator_generation() + controller_generation(); }
+
+// the fields, built again when a part is registered (register_load_estimator())
+const std::vector<Field>& registry() {
+  static std::mutex mutex;
+  static std::vector<Field> fields;
+  static std::size_t generation = 0;
+  static bool built = false;
+  const std::lock_guard<std::mutex> lock(mutex);
+  if (!built || generation != parts_generation()) {
+    fields = build_registry();
+    generation = parts_generation();
+    built = true;
+  }
   return fields;
 }
 
@@ -1353,27 +1268,32 @@ void check_cross_fields(Spec& spec) {
     fail("controller.attitude.hover_thrust = " + num_text(a.hover_thrust) +
          " is outside the allowed range (" + num_text(a.thrust_min) + ", " +
          num_text(a.thrust_max) + ") (between thrust_min and thrust_max)");
-  if (s.controller_type == ControllerType::kOpenLoop) {
+  if (s.controller_type == "open_loop") {
     if (spec.open_loop_file.empty())
       fail(
           "controller.open_loop_file is missing: controller.type = open_loop needs a force "
           "history");
     std::filesystem::path file(spec.open_loop_file);
     if (file.is_relative()) file = spec.base_dir / file;
-    s.open_loop = read_force_history(file, "controller.open_loop_file");
-    s.open_loop.source = std::filesystem::absolute(file).lexically_normal().string();
+    ForceHistory& history = s.controller_params.get<ForceHistory>(kOpenLoopKey);
+    history = read_force_history(file, "controller.open_loop_file");
+    history.source = std::filesystem::absolute(file).lexically_normal().string();
   }
-  if (s.sensors.estimator.source != LoadAngleSource::kEncoders && s.sensors.enabled &&
-      !s.sensors.imu.enabled)
-    fail("estimator.type = " + std::string(to_string(s.sensors.estimator.source)) +
+  const LoadEstimatorPart* estimator = find_load_estimator(s.estimator.type);
+  if (estimator && estimator->needs_imu && s.sensors.enabled && !s.sensors.imu.enabled)
+    fail("estimator.type = " + s.estimator.type +
          " needs the IMU: set sensors.imu.enabled = true (or sensors.enabled = false for the "
          "true specific force)");
-  if (s.sensors.estimator.identify_first > 0.0 &&
-      !(s.sensors.estimator.source != LoadAngleSource::kEncoders &&
-        s.sensors.estimator.filter.identify && s.sensors.estimator.retune_damping))
-    fail("estimator.identify_first = " + num_text(s.sensors.estimator.identify_first) +
-         " holds the damping until the cable is identified: it needs estimator.type = imu or "
-         "imu+encoders, estimator.identify = true and estimator.retune_damping = true");
+  // each parameter group's own check, once, against the chosen part
+  std::vector<void (*)(ParamFieldSink&)> checked;
+  for (const auto& part : load_estimator_parts()) {
+    if (!estimator || !part.check) continue;
+    if (part.fields && std::find(checked.begin(), checked.end(), part.fields) != checked.end())
+      continue;
+    checked.push_back(part.fields);
+    const std::string bad = part.check(s.estimator.params, *estimator);
+    if (!bad.empty()) fail(bad);
+  }
   const EncoderParams& enc = s.sensors.encoders;
   if (enc.dropout_start >= 0.0 && !(enc.dropout_end > enc.dropout_start))
     fail("sensors.encoders.dropout_end = " + num_text(enc.dropout_end) +
@@ -1412,11 +1332,15 @@ void check_cross_fields(Spec& spec) {
 }  // namespace
 
 const std::vector<FieldInfo>& scenario_fields() {
-  static const std::vector<FieldInfo> infos = [] {
-    std::vector<FieldInfo> out;
-    for (const auto& f : registry()) out.push_back(f.info);
-    return out;
-  }();
+  static std::vector<FieldInfo> infos;
+  static std::size_t count = 0, generation = 0;
+  const std::vector<Field>& fields = registry();
+  if (count == 0 || generation != parts_generation()) {
+    infos.clear();
+    for (const auto& f : fields) infos.push_back(f.info);
+    count = fields.size();
+    generation = parts_generation();
+  }
   return infos;
 }
 
@@ -1495,7 +1419,7 @@ std::string scenario_to_yaml(const Scenario& scenario) {
   spec.s = scenario;
   spec.mission_type = "waypoints";
   spec.waypoints = scenario.route.waypoints;
-  spec.open_loop_file = scenario.open_loop.source;
+  spec.open_loop_file = scenario.controller_params.value<ForceHistory>(kOpenLoopKey).source;
   std::string out = "# effective scenario written by slung " + std::string(SLUNG_VERSION) + "\n";
   std::string section;
   for (const auto& f : registry()) {

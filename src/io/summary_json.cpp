@@ -24,7 +24,7 @@ std::string summary_json(const Scenario& s, const RunMetrics& m) {
     j[info.name] = completed || !info.result ? finite_or_null(info.get(m)) : nlohmann::json();
   }
   j["damping_mode"] = to_string(s.damping.mode);
-  j["controller"] = to_string(s.controller_type);
+  j["controller"] = s.controller_type;
   j["duration_s"] = s.simulation.duration;
   j["control_rate_hz"] = s.simulation.control_rate;
   j["plant_rate_hz"] = s.simulation.plant_rate;

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "slung/core/math.hpp"
+#include "slung/model/params.hpp"
 
 namespace slung {
 
@@ -77,13 +78,17 @@ double swing_damping_ratio(double length, double load_mass, double damping, doub
 
 void swing_tuning(double length, double load_mass, double damping, double gravity, double& omega_n,
                   double& zeta) {
-  omega_n = std::sqrt(gravity / length);
+  omega_n = pendulum_frequency(gravity, length);
   zeta = swing_damping_ratio(length, load_mass, damping, omega_n);
 }
 
 double effective_feedback_delay(const SwingDampingParams& p) {
   if (p.feedback_delay > 0.0) return p.feedback_delay;
-  return default_feedback_delay(p.omega_n * std::sqrt(1.0 - p.zeta * p.zeta));  // (64)
+  return tuned_feedback_delay(p.omega_n, p.zeta);
+}
+
+double tuned_feedback_delay(double omega_n, double zeta) {
+  return default_feedback_delay(omega_n * std::sqrt(1.0 - zeta * zeta));  // (64)
 }
 
 Vec2 quasi_static_direction(const Vec3& a, double gravity) {
@@ -158,9 +163,9 @@ bool SwingDampingGenerator::retune(double length, double load_mass, bool blend) 
   SwingDampingParams p = params_;
   p.tuning_length = length;
   p.tuning_mass = load_mass;
-  p.omega_n = std::sqrt(p.gravity / length);
+  p.omega_n = pendulum_frequency(p.gravity, length);
   p.zeta = std::min(swing_damping_ratio(length, load_mass, p.cable_damping, p.omega_n), 0.9);
-  p.feedback_delay = default_feedback_delay(p.omega_n * std::sqrt(1.0 - p.zeta * p.zeta));
+  p.feedback_delay = tuned_feedback_delay(p.omega_n, p.zeta);
   p.feedback_length = length;
   const double blend_time = blend ? params_.switch_time : 0.0;
   InputShaper* shaper[kShapers] = {&shapers_[0], &shapers_[1], &shapers_[2]};

@@ -15,24 +15,21 @@ Vec3 mean_wind_force(const Scenario& s) {
 
 namespace {
 
-// the swing-damping tuning left at auto: the cable the controllers believe
-// (controller.model.*, auto = the plant's), w_n = sqrt(g / L), the pendulum's zeta
+// the swing-damping tuning left at auto: the cable the controllers believe (`believed`:
+// controller.model.*, auto = the plant's), w_n = sqrt(g / L), the pendulum's zeta
 // (docs/model.md), tau_d of eq. (64)
-SwingDampingParams resolve_damping(const Scenario& s) {
+SwingDampingParams resolve_damping(const Scenario& s, const SlungParams& believed) {
   const DampingSpec& d = s.damping;
   SwingDampingParams p;
   p.mode = d.mode;
-  // what the controllers believe of the load (controller.model.*, auto = the true load)
-  p.tuning_length = d.tuning_length.value_or(s.model.load_length.value_or(s.system.load.length));
-  const double mass = s.model.load_mass.value_or(s.system.load.mass);
+  p.tuning_length = d.tuning_length.value_or(believed.load.length);
+  const double mass = believed.load.mass;
   double omega_n = 0.0, zeta = 0.0;
   swing_tuning(p.tuning_length, mass, s.system.load.damping, s.system.gravity, omega_n, zeta);
   p.omega_n = d.omega_n.value_or(omega_n);
   p.zeta = d.zeta ? *d.zeta
                   : swing_damping_ratio(p.tuning_length, mass, s.system.load.damping, p.omega_n);
-  p.feedback_delay = d.feedback_delay
-                         ? *d.feedback_delay
-                         : default_feedback_delay(p.omega_n * std::sqrt(1.0 - p.zeta * p.zeta));
+  p.feedback_delay = d.feedback_delay ? *d.feedback_delay : tuned_feedback_delay(p.omega_n, p.zeta);
   p.feedback_length = d.feedback_length.value_or(p.tuning_length);
   p.tuning_mass = mass;
   p.cable_damping = s.system.load.damping;
@@ -80,11 +77,10 @@ Config resolve(const Scenario& s) {
   f.model.load.mass = s.model.load_mass.value_or(s.system.load.mass);
   f.gains = s.gains;
   f.type = s.controller_type;
-  f.open_loop = s.open_loop;
-  f.baselines = s.baselines;
+  f.params = s.controller_params;
   f.reference = s.reference;
   f.route = s.route;
-  f.damping = resolve_damping(s);
+  f.damping = resolve_damping(s, f.model);
   f.attitude.max_tilt = s.attitude.max_tilt;
   f.attitude.thrust_min = s.attitude.thrust_min;
   f.attitude.thrust_max = s.attitude.thrust_max;
@@ -109,17 +105,15 @@ Config resolve(const Scenario& s) {
   v.plant_period = c.control_period / substeps;
 
   c.sensors = s.sensors;
-  // the swing estimator runs in the flight controller and believes its model of the load
+  // the load estimator runs in the flight controller and believes its model of the load
   // (controller.model.*)
-  f.estimator = s.sensors.estimator;
-  SwingEstimatorParams& e = f.estimator.filter;
-  e.load_length = c.controller.model.load.length;
-  e.load_mass = c.controller.model.load.mass;
-  e.vehicle_mass = c.controller.model.vehicle.mass;
-  e.gravity = c.controller.model.gravity;
+  f.estimator = s.estimator;
+  LoadEstimatorContext& e = f.estimator.context;
+  e.model = f.model;
   e.drag_area = s.model.drag_area.value_or(s.wind_field.drag_area);
   e.load_drag_area = s.model.load_drag_area.value_or(s.wind_field.load_drag_area);
   e.air_density = s.wind_field.air_density;
+  e.control_period = c.control_period;
 
   AnalysisConfig& a = c.analysis;
   a.params = s.analysis;
@@ -136,7 +130,6 @@ Config resolve(const Scenario& s) {
   a.gravity = s.system.gravity;
   a.control_period = 1.0 / s.simulation.control_rate;
 
-  c.flight = s.flight;
   return c;
 }
 

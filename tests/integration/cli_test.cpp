@@ -280,8 +280,7 @@ TEST(Cli, AnalyzeReportsTheLoopItsMarginsAndItsMaps) {
 TEST(Cli, TuneWritesATunedScenarioThatRuns) {
   const std::string quad = std::string(SLUNG_SOURCE_DIR) + "/scenarios/small_quad_flight.yaml";
   const fs::path out = scratch("tune");
-  const Result ok =
-      run("tune " + quad + " --set damping.mode=zv+df+sigmoid --out " + out.string());
+  const Result ok = run("tune " + quad + " --set damping.mode=zv+df+sigmoid --out " + out.string());
   ASSERT_EQ(ok.code, 0) << ok.output;
   EXPECT_NE(ok.output.find("tuned:"), std::string::npos) << ok.output;
   std::ifstream js(out / "tune.json");

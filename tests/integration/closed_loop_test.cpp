@@ -6,6 +6,7 @@
 #include <cmath>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/analysis/run_loop.hpp"
 
 namespace slung {
 namespace {
@@ -120,26 +121,49 @@ TEST(OpenLoop, ReplayDrivesThePlantWithTheHistory) {
   // the simulator with a force history equals the plant driven by hand with the same
   // samples held over each control period
   Scenario s;
-  s.controller_type = ControllerType::kOpenLoop;
+  s.controller_type = "open_loop";
+  ForceHistory& history = s.controller_params.get<ForceHistory>(kOpenLoopKey);
   s.simulation.duration = 10.0;
   for (double t = 0.0; t <= 10.0 + 1e-9; t += 0.1) {
-    s.open_loop.t.push_back(t);
-    s.open_loop.force_N.emplace_back(std::sin(t), 0.5 * std::cos(0.3 * t), -26.0 - std::sin(2 * t));
+    history.t.push_back(t);
+    history.force_N.emplace_back(std::sin(t), 0.5 * std::cos(0.3 * t), -26.0 - std::sin(2 * t));
   }
   PlantState x = plant_state_from_angles(s.initial.position_N, Vec3::Zero(), LoadAngles{});
   std::size_t k = 0;
   run_scenario(s, [&](const StepRecord& r) {
     ASSERT_EQ(r.plant.p_N, x.p_N) << r.t;
-    ASSERT_EQ(r.control.force_N, s.open_loop.at(r.t));
+    ASSERT_EQ(r.control.force_N, history.at(r.t));
     for (int i = 0; i < 20; ++i)
-      plant_rk4_step(x, PlantInput{s.open_loop.at(r.t), Vec3::Zero()}, s.system, 1e-3);
+      plant_rk4_step(x, PlantInput{history.at(r.t), Vec3::Zero()}, s.system, 1e-3);
     ++k;
   });
   EXPECT_EQ(k, 501u);
   // linear interpolation between samples, held outside
-  EXPECT_NEAR(s.open_loop.at(0.05).x(), 0.5 * (std::sin(0.0) + std::sin(0.1)), 1e-15);
-  EXPECT_EQ(s.open_loop.at(-1.0), s.open_loop.force_N.front());
-  EXPECT_EQ(s.open_loop.at(99.0), s.open_loop.force_N.back());
+  EXPECT_NEAR(history.at(0.05).x(), 0.5 * (std::sin(0.0) + std::sin(0.1)), 1e-15);
+  EXPECT_EQ(history.at(-1.0), history.force_N.front());
+  EXPECT_EQ(history.at(99.0), history.force_N.back());
+}
+
+TEST(OpenLoop, AReplayThatLeavesTheReferenceIsNotCalledDiverged) {
+  // a hover force replayed for 40 s while the route steps 20 m north: the replay stays where
+  // it is, 20 m from the reference. Theorem 1 beside it reports that error; with its wind
+  // estimate on (rho = 1) w_hat' = rho z2 would pass the 10 (m_c + m_L) g = 270 N bound after
+  // about 14 s and end a valid replay as diverged
+  Scenario s;
+  s.controller_type = "open_loop";
+  ForceHistory& history = s.controller_params.get<ForceHistory>(kOpenLoopKey);
+  s.simulation.duration = 40.0;
+  history.t = {0.0, 40.0};
+  const Vec3 hover(0.0, 0.0, -s.system.total_mass() * s.system.gravity);
+  history.force_N = {hover, hover};
+  s.route.waypoints = {s.initial.position_N + Vec3(20.0, 0.0, 0.0)};
+  double max_error = 0.0;
+  const RunMetrics m = run_scenario(s, [&](const StepRecord& r) {
+    ASSERT_EQ(r.control.wind_estimate_N, Vec3::Zero()) << r.t;
+    max_error = std::max(max_error, r.control.position_error.norm());
+  });
+  EXPECT_EQ(m.status, RunStatus::kCompleted) << to_string(m.status);
+  EXPECT_GT(max_error, 19.0);  // the errors are still reported
 }
 
 TEST(AttitudeLoop, LimitsHoldForWhatThePlantReceives) {

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/analysis/run_loop.hpp"
 #include "slung/core/math.hpp"
 
 namespace slung {

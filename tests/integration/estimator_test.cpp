@@ -1,4 +1,4 @@
-// The swing estimator (control/swing_estimator.hpp) against the simulated truth: the load's
+// The swing estimator (estimation/swing_estimator.hpp) against the simulated truth: the load's
 // angles from the UAV's IMU and attitude alone, in the flight scenarios.
 
 #include <gtest/gtest.h>
@@ -8,8 +8,10 @@
 #include <limits>
 
 #include "slung/analysis/metrics.hpp"
-#include "slung/control/swing_estimator.hpp"
+#include "slung/analysis/run_loop.hpp"
 #include "slung/core/math.hpp"
+#include "slung/estimation/swing_estimator.hpp"
+#include "slung/estimation/swing_load_estimator.hpp"
 #include "slung/io/scenario_yaml.hpp"
 #include "slung/model/wind.hpp"
 #include "slung/sim/simulator.hpp"
@@ -29,7 +31,9 @@ Errors fly(const std::string& file, const std::vector<std::string>& sets = {}) {
   Simulator sim(c);
   // the filter as the scenario resolves it (the controllers' model, the drag areas), with
   // the accelerometer noise the IMU has
-  SwingEstimatorParams p = c.controller.estimator.filter;
+  SwingEstimatorParams p = SwingLoadEstimator::resolve(
+      c.controller.estimator.params.value<SwingLoadEstimatorParams>(kSwingEstimatorKey),
+      c.controller.estimator.context);
   p.accel_noise = std::max(c.sensors.imu.accel_noise, 0.01);
   SwingEstimator est(p);
   Errors e;

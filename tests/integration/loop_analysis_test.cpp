@@ -12,6 +12,7 @@
 #include <numbers>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/analysis/run_loop.hpp"
 #include "slung/io/scenario_yaml.hpp"
 #include "slung/sim/simulator.hpp"
 
@@ -192,7 +193,7 @@ TEST(LoopAnalysis, WithoutFeedbackTheSwingIsThePendulumHeldByTheController) {
 
 TEST(LoopAnalysis, OtherControllersAreRefusedSayingWhy) {
   Config c = flight_config("zv+df");
-  c.controller.type = ControllerType::kPid;
+  c.controller.type = "pid";
   const LoopModel m = linearize_loop(c);
   EXPECT_FALSE(m.valid);
   EXPECT_NE(m.why.find("backstepping"), std::string::npos) << m.why;

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/analysis/run_loop.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/io/scenario_yaml.hpp"
 

@@ -13,6 +13,7 @@
 #include <thread>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/analysis/run_loop.hpp"
 #include "slung/control/angle_rate_filter.hpp"
 #include "slung/control/flight_controller.hpp"
 #include "slung/flight/safety.hpp"
@@ -424,7 +425,7 @@ TEST(FlightSafety, SampleClockAgesSamplesByTheVehiclesStamps) {
   s.take(10.0, 10.0, lag);
   s.shift(10.0);
   ASSERT_EQ(s.take(1.0, 10.5, lag), V::kNew);  // stamped 0.5 s after, arriving 1 s after
-  EXPECT_NEAR(lag, 0.5, 2e-3);  // less the 1 ms forgotten over the 1 s between
+  EXPECT_NEAR(lag, 0.5, 2e-3);                 // less the 1 ms forgotten over the 1 s between
 }
 
 TEST(FlightSafety, RecentArrivalsCountsTheLastSecond) {

@@ -13,7 +13,12 @@
 #include <unsupported/Eigen/MatrixFunctions>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/analysis/run_loop.hpp"
+#include "slung/control/ardupilot_slung.hpp"
+#include "slung/control/cascade_pid.hpp"
 #include "slung/control/controllers.hpp"
+#include "slung/control/geometric.hpp"
+#include "slung/control/lqr.hpp"
 #include "slung/core/math.hpp"
 #include "slung/core/riccati.hpp"
 #include "slung/model/linearization.hpp"
@@ -104,7 +109,7 @@ TEST(Lqr, DesignOnTheSlungModelIsStabilizingAndSatisfiesTheRiccatiEquation) {
 
 TEST(Lqr, HoldsHoverAndRemovesAConstantWindWithItsIntegral) {
   Scenario s;
-  s.controller_type = ControllerType::kLqr;
+  s.controller_type = "lqr";
   s.route.waypoints = {s.initial.position_N};
   s.wind_N = Vec3(2.0, -1.0, 0.0);
   s.simulation.duration = 120.0;
@@ -217,7 +222,7 @@ TEST(CascadePid, DerivativeIsTheLowPassedRateOfTheVelocityError) {
 
 TEST(CascadePid, IntegralCancelsAConstantWind) {
   Scenario s;
-  s.controller_type = ControllerType::kPid;
+  s.controller_type = "pid";
   s.route.waypoints = {s.initial.position_N};
   s.wind_N = Vec3(1.5, 1.0, 0.0);
   s.simulation.duration = 90.0;
@@ -346,9 +351,9 @@ TEST(ArduPilotSlung, ReturnsSoThatTheRestingPayloadIsOverTheWaypoint) {
 
 TEST(ArduPilotSlung, DampsTheSwingOfTheIdealStepThatPidLeaves) {
   Scenario s;
-  s.controller_type = ControllerType::kPid;
+  s.controller_type = "pid";
   const RunMetrics pid = run(resolve(s));
-  s.controller_type = ControllerType::kArduPilotSlung;
+  s.controller_type = "ardupilot_slung";
   const RunMetrics ap = run(resolve(s));
   ASSERT_EQ(ap.status, RunStatus::kCompleted);
   EXPECT_LT(ap.swing_residual_rms_deg, 0.1 * pid.swing_residual_rms_deg);
@@ -372,8 +377,8 @@ TEST(Geometric, LoadPositionAndCableConvergeExponentially) {
   // load's position and of the cable direction decay exponentially (Sreenath et al.,
   // Prop. 1); their envelope over successive 10 s windows shrinks by a steady factor
   Scenario s;
-  s.controller_type = ControllerType::kGeometric;
-  s.baselines.geometric.integral_rate = 0.0;  // the paper's law
+  s.controller_type = "geometric";
+  s.controller_params.get<GeometricGains>("geometric").integral_rate = 0.0;  // the paper's law
   s.route.waypoints = {Vec3(1.0, 0.0, -10.0)};
   s.initial.load.theta = 20.0 * kDegToRad;
   s.simulation.duration = 40.0;
@@ -398,7 +403,7 @@ TEST(Geometric, TracksTheLoadAlongAMovingReference) {
   // the mean is 41 mm, without the flat rates of n_d too 165 mm (measured by removing
   // them): the bound of 5 mm keeps a 3x margin and fails either omission
   Scenario s;
-  s.controller_type = ControllerType::kGeometric;
+  s.controller_type = "geometric";
   s.route.waypoints = {Vec3(10, 10, -10), Vec3(20, 0, -10), Vec3(10, -10, -10), Vec3(0, 0, -10)};
   const RunMetrics m = run(resolve(s));
   ASSERT_EQ(m.status, RunStatus::kCompleted);
@@ -412,33 +417,36 @@ TEST(Baselines, RefuseBadInputAndHoldTheirLastForce) {
   const SlungParams model;
   const double nan = std::numeric_limits<double>::quiet_NaN();
   FlightControllerConfig fc;
-  for (ControllerType t : {ControllerType::kPid, ControllerType::kArduPilotSlung,
-                           ControllerType::kGeometric, ControllerType::kLqr}) {
+  for (const char* t : {"pid", "ardupilot_slung", "geometric", "lqr"}) {
     fc.type = t;
     auto law = make_controller(fc);
     ControllerInput in = hover_input();
     law->start(in);
     ControllerOutput out;
-    ASSERT_EQ(law->step(in, 0.02, out), ControlStatus::kOk) << to_string(t);
+    ASSERT_EQ(law->step(in, 0.02, out), ControlStatus::kOk) << t;
     const Vec3 held = out.force_N;
     ControllerInput bad = in;
     bad.nu(3) = nan;
-    EXPECT_EQ(law->step(bad, 0.02, out), ControlStatus::kInvalidInput) << to_string(t);
+    EXPECT_EQ(law->step(bad, 0.02, out), ControlStatus::kInvalidInput) << t;
     EXPECT_EQ(out.force_N, held);
-    EXPECT_EQ(law->step(in, 0.0, out), ControlStatus::kInvalidTimeStep) << to_string(t);
-    EXPECT_EQ(law->step(in, nan, out), ControlStatus::kInvalidTimeStep) << to_string(t);
+    EXPECT_EQ(law->step(in, 0.0, out), ControlStatus::kInvalidTimeStep) << t;
+    EXPECT_EQ(law->step(in, nan, out), ControlStatus::kInvalidTimeStep) << t;
     EXPECT_TRUE(out.force_N.allFinite());
-    EXPECT_STREQ(law->name(), to_string(t));
+    EXPECT_STREQ(law->name(), t);
   }
 }
 
 TEST(Baselines, NamesRoundTrip) {
+  // every registered name builds a controller of that name
   for (const auto& n : controller_type_names()) {
-    const auto t = parse_controller_type(n);
-    ASSERT_TRUE(t) << n;
-    EXPECT_EQ(n, to_string(*t));
+    ASSERT_TRUE(is_controller(n)) << n;
+    FlightControllerConfig fc;
+    fc.type = n;
+    EXPECT_STREQ(make_controller(fc)->name(), n.c_str());
   }
-  EXPECT_FALSE(parse_controller_type("PID"));
+  EXPECT_FALSE(is_controller("PID"));
+  EXPECT_FALSE(is_feedback_controller("open_loop"));
+  EXPECT_TRUE(is_feedback_controller("lqr"));
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/analysis/run_loop.hpp"
 #include "slung/model/attitude.hpp"
 #include "slung/model/wind.hpp"
 #include "slung/sim/config.hpp"

@@ -9,9 +9,11 @@
 #include <new>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/analysis/run_loop.hpp"
 #include "slung/control/backstepping.hpp"
 #include "slung/control/force_to_attitude.hpp"
-#include "slung/control/swing_estimator.hpp"
+#include "slung/estimation/swing_estimator.hpp"
+#include "slung/estimation/swing_load_estimator.hpp"
 #include "slung/model/plant.hpp"
 #include "slung/sim/simulator.hpp"
 
@@ -86,8 +88,7 @@ TEST(NoAllocation, AWholeRunAfterSetUp) {
 TEST(NoAllocation, EveryBaselineControllersRun) {
   // the baselines too: after set-up (the LQR designs its gain there), a whole as-flown run
   // with the payload GNSS on allocates nothing
-  for (ControllerType type : {ControllerType::kPid, ControllerType::kArduPilotSlung,
-                              ControllerType::kGeometric, ControllerType::kLqr}) {
+  for (const char* type : {"pid", "ardupilot_slung", "geometric", "lqr"}) {
     Scenario s;
     s.controller_type = type;
     s.plant_type = PlantType::kAttitudeLoop;
@@ -100,12 +101,12 @@ TEST(NoAllocation, EveryBaselineControllersRun) {
     Simulator sim(s);
     const long before = g_allocations.load();
     const RunMetrics m = run_loop(sim.loop(), sim.config().analysis, [](const StepRecord&) {});
-    EXPECT_EQ(g_allocations.load() - before, 0) << to_string(type);
+    EXPECT_EQ(g_allocations.load() - before, 0) << type;
     // to its end (ardupilot_slung's law swings beyond 60 deg in this gusty case: its status
     // says so, swing_exceeded, which is not what this test is about)
-    EXPECT_NE(m.status, RunStatus::kDiverged) << to_string(type);
-    EXPECT_NE(m.status, RunStatus::kStopped) << to_string(type);
-    EXPECT_EQ(m.samples, sim.config().steps + 1) << to_string(type);
+    EXPECT_NE(m.status, RunStatus::kDiverged) << type;
+    EXPECT_NE(m.status, RunStatus::kStopped) << type;
+    EXPECT_EQ(m.samples, sim.config().steps + 1) << type;
   }
 }
 
@@ -135,8 +136,9 @@ TEST(NoAllocation, AFlightOnTheEstimateWithIdentificationAndRetunes) {
   Scenario s;
   s.model.load_length = 5.04;
   s.model.load_mass = 0.3;
-  s.sensors.estimator.source = LoadAngleSource::kImu;
-  s.sensors.estimator.filter.identify = true;  // (the generator runs every part in any mode)
+  s.estimator.type = "imu";
+  s.estimator.params.get<SwingLoadEstimatorParams>(kSwingEstimatorKey).filter.identify =
+      true;  // (the generator runs every part in any mode)
   Simulator sim(s);
   const long before = g_allocations.load();
   std::size_t retunes = 0;

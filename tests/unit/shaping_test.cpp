@@ -7,6 +7,7 @@
 #include <numbers>
 
 #include "slung/analysis/metrics.hpp"
+#include "slung/analysis/run_loop.hpp"
 #include "slung/core/math.hpp"
 #include "slung/model/wind.hpp"
 #include "slung/shaping/swing_damping.hpp"

@@ -150,7 +150,7 @@ class Files(unittest.TestCase):
 
 
 # the layers, lowest first; a file may include its own layer and those below it
-LAYERS = ["core", "model", ("guidance", "shaping", "control"), "sim", "analysis",
+LAYERS = ["core", "model", "guidance", "shaping", "estimation", "control", "sim", "analysis",
           ("io",), ("campaign", "flight")]
 
 
@@ -182,6 +182,12 @@ class Layers(unittest.TestCase):
     def test_the_check_can_fail(self):
         self.assertGreater(layer_rank("io"), layer_rank("sim"))
         self.assertGreater(layer_rank("flight"), layer_rank("control"))
+        # guidance, shaping, estimation and control are layers of their own: the reference
+        # model knows nothing of the damping, the damping nothing of the estimators, and the
+        # estimators nothing of the controllers that read them
+        self.assertGreater(layer_rank("shaping"), layer_rank("guidance"))
+        self.assertGreater(layer_rank("estimation"), layer_rank("shaping"))
+        self.assertGreater(layer_rank("control"), layer_rank("estimation"))
 
 
 if __name__ == "__main__":

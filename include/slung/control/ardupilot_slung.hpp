@@ -73,4 +73,8 @@ class ArduPilotSlungLaw final : public Controller {
   Vec3 last_force_ = Vec3::Zero();
 };
 
+/// The registration of controller.type ardupilot_slung and its fields controller.ardupilot_slung.*
+/// (on controller.pid.*).
+ControllerPart ardupilot_slung_part();
+
 }  // namespace slung

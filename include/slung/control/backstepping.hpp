@@ -18,8 +18,8 @@
 #include <cstdint>
 #include <limits>
 
+#include "slung/control/controller.hpp"
 #include "slung/core/types.hpp"
-#include "slung/guidance/reference_model.hpp"
 #include "slung/model/params.hpp"
 
 namespace slung {
@@ -31,34 +31,6 @@ struct BacksteppingGains {
   double epsilon = 1e-3;  ///< singularity-avoidance epsilon of eqs. (18)-(19) [kg m^2]
   /// |F| cap [N]; +inf = none (the paper's ideal force actuation).
   double force_limit = std::numeric_limits<double>::infinity();
-};
-
-enum class ControlStatus : std::uint8_t {
-  kOk = 0,
-  kForceLimited,      ///< |F| was scaled to force_limit
-  kInvalidInput,      ///< a non-finite state or reference; output held, state not advanced
-  kInvalidTimeStep,   ///< dt not finite or not in (0, 1] s; output held, state not advanced
-  kNumericalFailure,  ///< the law produced a non-finite value; output held, state not advanced
-};
-const char* to_string(ControlStatus status);
-
-/// What the controller measures each step (the paper's full state) and the reference.
-struct ControllerInput {
-  Vec5 eta = Vec5::Zero();  ///< [p_N [m], phi_L [rad], theta_L [rad]]
-  Vec5 nu = Vec5::Zero();   ///< [v_N [m/s], dphi_L [rad/s], dtheta_L [rad/s]]
-  ReferenceSample reference;
-  double t = 0.0;  ///< time of the step [s] (used by time-dependent laws, e.g. a replay)
-  Vec3 payload_p_N = Vec3::Zero();  ///< payload position [m] (Measurement::payload_p_N)
-  Vec3 payload_v_N = Vec3::Zero();  ///< payload velocity [m/s]
-};
-
-struct ControllerOutput {
-  Vec3 force_N = Vec3::Zero();          ///< F, inertial control force [N]
-  Vec3 wind_estimate_N = Vec3::Zero();  ///< w_hat [N] (after this step)
-  Vec2 alpha45 = Vec2::Zero();          ///< alpha_4:5 [rad/s] (after this step)
-  Vec3 position_error = Vec3::Zero();   ///< z1 [m]
-  Vec5 velocity_error = Vec5::Zero();   ///< z2
-  ControlStatus status = ControlStatus::kOk;
 };
 
 class BacksteppingController {
@@ -85,5 +57,27 @@ class BacksteppingController {
   Vec2 alpha45_ = Vec2::Zero();
   Vec3 last_force_ = Vec3::Zero();
 };
+
+/// Theorem 1 behind the interface.
+class BacksteppingLaw final : public Controller {
+ public:
+  BacksteppingLaw(const SlungParams& model, const BacksteppingGains& gains) : law_(model, gains) {}
+  /// alpha_4:5 starts at the measured load rates, so that z2 = 0 at t = 0; w_hat at zero.
+  void start(const ControllerInput& initial) override {
+    law_.reset(Vec3::Zero(), initial.nu.tail<2>());
+  }
+  ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& output) override {
+    return law_.update(input, dt, output);
+  }
+  const char* name() const override { return "backstepping"; }
+  const BacksteppingController& law() const { return law_; }
+
+ private:
+  BacksteppingController law_;
+};
+
+/// The registration of Theorem 1 (controller.type backstepping; its gains are controller.K1, K2,
+/// ...).
+ControllerPart backstepping_part();
 
 }  // namespace slung

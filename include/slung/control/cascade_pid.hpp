@@ -76,4 +76,7 @@ class CascadePidLaw final : public Controller {
   Vec3 last_force_;
 };
 
+/// The registration of controller.type pid and its fields controller.pid.*.
+ControllerPart pid_part();
+
 }  // namespace slung

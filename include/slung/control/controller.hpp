@@ -1,24 +1,51 @@
 #pragma once
-// The interface every position controller implements: from the measured state and the
-// reference to the force F_N that the Appendix A mapping turns into an attitude set-point.
+// The controller role: every position controller turns the measured state and the
+// reference into the force F_N that the Appendix A mapping turns into an attitude set-point.
 // A step never throws, never allocates and never writes a non-finite number; bad input
-// holds the last valid force and says why (ControlStatus).
+// holds the last valid force and says why (ControlStatus). Controllers are registered by
+// name (controller.type); each part keeps its parameters, fields and factory beside its
+// class (controllers.cpp has the registration lines).
 
-#include "slung/control/backstepping.hpp"
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "slung/core/part_params.hpp"
+#include "slung/core/types.hpp"
+#include "slung/guidance/reference_model.hpp"
+#include "slung/model/params.hpp"
 
 namespace slung {
 
-/// Which controller a flight controller runs.
-enum class ControllerType : unsigned char {
-  kBackstepping,    ///< Theorem 1
-  kOpenLoop,        ///< replay a force history (no feedback)
-  kPid,             ///< load-unaware cascaded position control (cascade_pid.hpp)
-  kArduPilotSlung,  ///< the cascade with ArduPilot's slung-payload law (ardupilot_slung.hpp)
-  kGeometric,       ///< Sreenath-Lee-Kumar load-position control (geometric.hpp)
-  kLqr,             ///< LQR with integral action on the hover linearization (lqr.hpp)
+enum class ControlStatus : std::uint8_t {
+  kOk = 0,
+  kForceLimited,      ///< |F| was scaled to force_limit
+  kInvalidInput,      ///< a non-finite state or reference; output held, state not advanced
+  kInvalidTimeStep,   ///< dt not finite or not in (0, 1] s; output held, state not advanced
+  kNumericalFailure,  ///< the law produced a non-finite value; output held, state not advanced
 };
-/// controller.type's name of a type ("backstepping", "pid", ...).
-const char* to_string(ControllerType type);
+const char* to_string(ControlStatus status);
+
+/// What the controller measures each step (the paper's full state) and the reference.
+struct ControllerInput {
+  Vec5 eta = Vec5::Zero();  ///< [p_N [m], phi_L [rad], theta_L [rad]]
+  Vec5 nu = Vec5::Zero();   ///< [v_N [m/s], dphi_L [rad/s], dtheta_L [rad/s]]
+  ReferenceSample reference;
+  double t = 0.0;  ///< time of the step [s] (used by time-dependent laws, e.g. a replay)
+  Vec3 payload_p_N = Vec3::Zero();  ///< payload position [m] (Measurement::payload_p_N)
+  Vec3 payload_v_N = Vec3::Zero();  ///< payload velocity [m/s]
+};
+
+struct ControllerOutput {
+  Vec3 force_N = Vec3::Zero();          ///< F, inertial control force [N]
+  Vec3 wind_estimate_N = Vec3::Zero();  ///< w_hat [N] (after this step)
+  Vec2 alpha45 = Vec2::Zero();          ///< alpha_4:5 [rad/s] (after this step)
+  Vec3 position_error = Vec3::Zero();   ///< z1 [m]
+  Vec5 velocity_error = Vec5::Zero();   ///< z2
+  ControlStatus status = ControlStatus::kOk;
+};
 
 class Controller {
  public:
@@ -31,22 +58,29 @@ class Controller {
   virtual const char* name() const = 0;
 };
 
-/// Theorem 1 behind the interface.
-class BacksteppingLaw final : public Controller {
- public:
-  BacksteppingLaw(const SlungParams& model, const BacksteppingGains& gains) : law_(model, gains) {}
-  /// alpha_4:5 starts at the measured load rates, so that z2 = 0 at t = 0; w_hat at zero.
-  void start(const ControllerInput& initial) override {
-    law_.reset(Vec3::Zero(), initial.nu.tail<2>());
-  }
-  ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& output) override {
-    return law_.update(input, dt, output);
-  }
-  const char* name() const override { return "backstepping"; }
-  const BacksteppingController& law() const { return law_; }
+struct FlightControllerConfig;  // control/flight_controller.hpp
 
- private:
-  BacksteppingController law_;
+/// A registered controller: its name, its fields and its factory.
+struct ControllerPart {
+  std::string name;         ///< controller.type
+  std::string description;  ///< one line, for controller.type's documentation
+  bool feedback = true;     ///< false: not a feedback controller (open_loop: not compared)
+  /// its fields below controller.* ("pid.pos_p_xy"); parts that share a parameter struct
+  /// list them under one part only
+  void (*fields)(ParamFieldSink& sink) = nullptr;
+  /// builds the part from the controller's configuration (its model, control period and
+  /// FlightControllerConfig::params; allocates, call outside the loop)
+  std::function<std::unique_ptr<Controller>(const FlightControllerConfig& config)> make;
 };
+
+/// The registered controllers, the built-in ones first, in controller.type's order.
+const std::vector<ControllerPart>& controller_parts();
+/// Register another controller (before scenarios are loaded; not thread-safe against
+/// loading). Throws std::invalid_argument for an empty or taken name or no factory.
+void register_controller(ControllerPart part);
+/// The part of a name, or null.
+const ControllerPart* find_controller(const std::string& name);
+/// Bumped by each registration (the io layer's field registry follows it).
+std::size_t controller_generation();
 
 }  // namespace slung

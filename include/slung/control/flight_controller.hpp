@@ -9,13 +9,14 @@
 #include <cstddef>
 #include <memory>
 #include <optional>
+#include <string>
 
+#include "slung/control/backstepping.hpp"
 #include "slung/control/controller.hpp"
 #include "slung/control/controllers.hpp"
 #include "slung/control/force_to_attitude.hpp"
-#include "slung/control/measurement.hpp"
-#include "slung/control/open_loop.hpp"
-#include "slung/control/swing_estimator.hpp"
+#include "slung/estimation/load_estimator.hpp"
+#include "slung/estimation/measurement.hpp"
 #include "slung/guidance/reference_model.hpp"
 #include "slung/guidance/route.hpp"
 #include "slung/shaping/swing_damping.hpp"
@@ -26,9 +27,9 @@ namespace slung {
 struct FlightControllerConfig {
   SlungParams model;  ///< the vehicle and load the controller believes
   BacksteppingGains gains;
-  ControllerType type = ControllerType::kBackstepping;
-  ForceHistory open_loop;   ///< the force of kOpenLoop
-  BaselineGains baselines;  ///< the parameters of pid, ardupilot_slung, geometric, lqr
+  std::string type = "backstepping";  ///< controller.type: a registered ControllerPart
+  /// the controllers' parameters by part (controller.pid.*, ..., the open-loop history)
+  PartParams params;
   ReferenceModelParams reference;
   RouteParams route{{Vec3(20.0, 0.0, -10.0)}};
   SwingDampingParams damping;  ///< tuned (no "auto" left)
@@ -38,27 +39,9 @@ struct FlightControllerConfig {
   double control_period = 0.02;               ///< [s]
   Vec3 initial_position_N = Vec3(0, 0, -10);  ///< where the reference starts [m]
   LoadAngles initial_load;                    ///< the swing at t = 0
-  /// where the load angles come from: the measurement's (encoders), or the swing estimator
-  /// on the IMU and attitude (docs/estimation.md)
+  /// where the load angles come from (estimator.type: a registered LoadEstimator part) and
+  /// the parts' parameters (docs/estimation.md)
   LoadEstimatorConfig estimator;
-};
-
-/// The load as the controller and the damping used it in a step.
-struct LoadEstimate {
-  LoadAngles load;               ///< the angles and rates used (the estimate, or the encoders')
-  Vec2 sigma = Vec2::Zero();     ///< 1-sigma of phi_L, theta_L [rad] (0: the encoders alone)
-  double length = 0.0;           ///< cable length the estimator holds [m] (the configured one
-                                 ///< unless it identifies it)
-  double length_sigma = 0.0;     ///< its 1-sigma [m]
-  double load_mass = 0.0;        ///< payload mass the estimator holds [kg]
-  double load_mass_sigma = 0.0;  ///< its 1-sigma [kg]
-  double tuning_length = 0.0;    ///< cable length the damping is tuned for now [m]
-  bool identifying = false;      ///< the estimator corrected L and m_L in this step
-  double identify_time = 0.0;    ///< seconds of swing L was identified from so far [s]
-  std::size_t retunes = 0;       ///< damping retunes so far
-  /// estimator.identify_first: the damping is held off (mode none) while the cable is
-  /// identified
-  bool damping_held = false;
 };
 
 /// One control step's output: the reference and damping it used, the force and the
@@ -75,7 +58,8 @@ struct FlightCommand {
   LoadEstimate estimate;                  ///< the load angles used, and the estimator's view
 };
 
-/// The controller a configuration names (allocates; call outside the loop).
+/// The controller a configuration names (allocates; call outside the loop);
+/// std::invalid_argument for a type that is not registered.
 std::unique_ptr<Controller> make_controller(const FlightControllerConfig& config);
 
 class FlightController {
@@ -97,34 +81,26 @@ class FlightController {
   const WaypointRoute& route() const { return route_; }
   const SwingDampingGenerator& damping() const { return damping_; }
   const Controller& controller() const { return *controller_; }
-  /// The swing estimator (estimator.type imu or imu+encoders), or null.
-  const SwingEstimator* estimator() const { return estimator_ ? &*estimator_ : nullptr; }
+  /// The load estimator the configuration names (estimator.type).
+  const LoadEstimator& load_estimator() const { return *estimator_; }
   /// Change the swing-damping mode in flight (blended over damping.switch_time). While
   /// estimator.identify_first holds the damping off, the mode it hands over to.
   void set_damping_mode(const DampingMode& mode);
 
  private:
-  // the load angles the step uses: the measurement's, or the swing estimator's (which then
-  // replace them in m); fills command_.estimate and retunes the damping
+  // the load angles the step uses (the estimator's, which then replace them in m); fills
+  // command_.estimate and retunes the damping when the estimator asks
   void estimate_load(Measurement& m);
 
   FlightControllerConfig config_;
   ReferenceModel reference_;
   WaypointRoute route_;
   std::unique_ptr<Controller> controller_;
+  std::unique_ptr<LoadEstimator> estimator_;
   SwingDampingGenerator damping_;
-  std::optional<SwingEstimator> estimator_;
-  // with estimator.identify: a second filter that identifies L and m_L beside the one the
-  // loop flies on, so that its transients never reach the loop; once trusted they retune
-  // the loop's filter and the damping
-  std::optional<SwingEstimator> identifier_;
-  VerticalBiasEstimator vertical_;  // the accelerometer's vertical bias, for the identifier
   double previous_thrust_N_ = 0.0;  // the thrust commanded over the step the IMU measured
   std::size_t retunes_ = 0;
-  double identify_time_ = 0.0;  // seconds the identifier corrected L and m_L
-  bool mass_followed_ = false;  // the identified mass was trusted once: followed since
-  double mass_target_ = 0.0;
-  // estimator.identify_first: the damping flies mode none until the hand-over, then this one
+  // the estimator holds the damping off (mode none) until it releases it, then this mode
   DampingMode held_mode_;
   bool damping_held_ = false;
   double flight_time_ = 0.0;  // since reset() [s]

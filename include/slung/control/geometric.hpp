@@ -57,4 +57,7 @@ class GeometricLaw final : public Controller {
   Vec3 last_force_ = Vec3::Zero();
 };
 
+/// The registration of controller.type geometric and its fields controller.geometric.*.
+ControllerPart geometric_part();
+
 }  // namespace slung

@@ -56,4 +56,7 @@ class LqrLaw final : public Controller {
   Vec3 last_force_ = Vec3::Zero();
 };
 
+/// The registration of controller.type lqr and its fields controller.lqr.*.
+ControllerPart lqr_part();
+
 }  // namespace slung

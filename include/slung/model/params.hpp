@@ -1,6 +1,8 @@
 #pragma once
 // Physical parameters of the UAV + suspended-load system (paper Sec. 3, Table 1).
 
+#include <cmath>
+
 namespace slung {
 
 /// How the swing damping d acts in the simulated plant. Either way it is a torque at the
@@ -37,5 +39,16 @@ struct SlungParams {
 
   double total_mass() const { return vehicle.mass + load.mass; }
 };
+
+/// The pendulum's natural frequency w_n = sqrt(g / L) [rad/s] for gravity g [m/s^2] and a
+/// cable L [m] below a fixed point (after eq. (61)).
+inline double pendulum_frequency(double gravity, double length) {
+  return std::sqrt(gravity / length);
+}
+/// w^2 = g (1 + mu) / L [rad^2/s^2]: the swing's frequency squared at hover with the UAV free
+/// to move, mu = m_L / m_c (docs/model.md).
+inline double coupled_pendulum_frequency_squared(double gravity, double length, double mass_ratio) {
+  return gravity * (1.0 + mass_ratio) / length;
+}
 
 }  // namespace slung

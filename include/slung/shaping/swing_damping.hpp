@@ -94,6 +94,9 @@ void swing_tuning(double length, double load_mass, double damping, double gravit
 /// tau_d the generator's feedback uses before rounding [s]: feedback_delay, or eq. (64)
 /// from omega_n and zeta when it is 0.
 double effective_feedback_delay(const SwingDampingParams& params);
+/// tau_d of eq. (64) at the damped swing frequency w_n sqrt(1 - zeta^2): the one rule that
+/// resolve(), a retune and effective_feedback_delay() all use [s].
+double tuned_feedback_delay(double omega_n, double zeta);
 
 class SwingDampingGenerator {
  public:

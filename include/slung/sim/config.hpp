@@ -55,7 +55,6 @@ struct Config {
   VehicleConfig vehicle;
   SensorParams sensors;
   AnalysisConfig analysis;
-  FlightParams flight;
 };
 
 /// The mean wind force on the UAV at rest [N]: wind_N plus the drag of the mean wind.

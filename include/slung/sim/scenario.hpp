@@ -16,6 +16,7 @@
 #include "slung/control/controllers.hpp"
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/control/open_loop.hpp"
+#include "slung/estimation/load_estimator.hpp"
 #include "slung/guidance/reference_model.hpp"
 #include "slung/guidance/route.hpp"
 #include "slung/model/attitude.hpp"
@@ -148,9 +149,10 @@ struct Scenario {
   Vec3 wind_N = Vec3::Zero();  ///< w: constant wind force on the UAV [N], unknown to F
   WindSpec wind_field;         ///< wind velocity, gusts and drag (on top of wind_N)
   BacksteppingGains gains;
-  ControllerType controller_type = ControllerType::kBackstepping;
-  ForceHistory open_loop;   ///< the force of kOpenLoop
-  BaselineGains baselines;  ///< controller.{pid, ardupilot_slung, geometric, lqr}.*
+  std::string controller_type = "backstepping";  ///< controller.type (a registered part)
+  /// the controllers' parameters by part: controller.{pid, ardupilot_slung, geometric,
+  /// lqr}.*, the open-loop history (kOpenLoopKey)
+  PartParams controller_params;
   ReferenceModelParams reference;
   AttitudeInterfaceSpec attitude;
   AttitudeMapping attitude_mapping = AttitudeMapping::kExact;
@@ -161,6 +163,9 @@ struct Scenario {
   RotorParams rotors;                ///< the motors under an autopilot's PWM (slung physics)
   DampingSpec damping;               ///< Fig. 14 generator; mode none by default
   SensorParams sensors;              ///< what the controller measures (off: the true state)
+  /// estimator.*: where the flight controller's load angles come from (a registered
+  /// LoadEstimator part) and its parameters; resolve() gives it the model it believes
+  LoadEstimatorConfig estimator;
   InitialState initial;
   SimulationParams simulation;
   AnalysisParams analysis;

@@ -11,9 +11,8 @@
 #include <vector>
 
 #include "slung/control/angle_rate_filter.hpp"
-#include "slung/control/measurement.hpp"
-#include "slung/control/swing_estimator.hpp"
 #include "slung/core/types.hpp"
+#include "slung/estimation/measurement.hpp"
 #include "slung/model/plant.hpp"
 #include "slung/model/wind.hpp"
 
@@ -70,9 +69,6 @@ struct SensorParams {
   PayloadGnssParams payload;
   ImuParams imu;
   std::uint64_t seed = 1;
-  /// estimator.*: where the flight controller's load angles come from, and the swing
-  /// estimator's settings (the model it believes is resolved from controller.model)
-  LoadEstimatorConfig estimator;
 };
 
 /// What an ideal IMU would read at a sample: the period-averaged specific force and the

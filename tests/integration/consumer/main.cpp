@@ -1,6 +1,6 @@
 // A downstream project: a 5 s step through the installed library.
 #include <cstdio>
-#include <slung/analysis/metrics.hpp>
+#include <slung/analysis/run_loop.hpp>
 
 int main() {
   slung::Scenario s;

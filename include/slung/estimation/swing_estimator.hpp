@@ -23,9 +23,10 @@
 // unit disc is held.
 
 #include <limits>
+#include <string>
 
-#include "slung/control/measurement.hpp"
 #include "slung/core/types.hpp"
+#include "slung/estimation/measurement.hpp"
 
 namespace slung {
 
@@ -71,53 +72,6 @@ struct SwingEstimatorParams {
   double air_density = 1.225;
 };
 
-/// Where the flight controller's load angles come from (estimator.type).
-enum class LoadAngleSource : unsigned char {
-  kEncoders,        ///< the encoders under the UAV (the paper's)
-  kImu,             ///< SwingEstimator on the autopilot's IMU and attitude (no payload sensor)
-  kImuAndEncoders,  ///< SwingEstimator with the encoders' angles fused in when they deliver
-};
-const char* to_string(LoadAngleSource source);
-
-/// The estimator as the flight controller runs it.
-struct LoadEstimatorConfig {
-  LoadAngleSource source = LoadAngleSource::kEncoders;
-  SwingEstimatorParams filter;
-  double encoder_noise = 0.005;  ///< 1-sigma of the fused encoder angles [rad]
-  /// retune the input shaper and the delayed feedback to the identified cable and payload
-  /// (filter.identify) once they are known to within retune_sigma and differ from the
-  /// tuning by more than retune_threshold
-  bool retune_damping = true;
-  double retune_sigma = 0.03;      ///< 1-sigma of L, a fraction of L, below which L is trusted
-  double retune_threshold = 0.02;  ///< relative change of L that retunes [-]
-  /// the identified payload mass is trusted by the loop's filter below this 1-sigma (a
-  /// fraction of it, systematic errors included) once it differs significantly
-  double mass_sigma = 0.25;
-  double mass_significance = 3.0;  ///< ... by more than this many of its 1-sigma
-  /// identify only while the nominal reference is slower than this (|dr| [m/s]); by
-  /// default always: with the manoeuvre's change of drag predicted (set_velocity()) the
-  /// step's own large swing gives the cable best (docs/estimation.md)
-  double identify_speed = std::numeric_limits<double>::infinity();
-  /// ... and while the swing's amplitude sqrt(|n_h|^2 + |n_h'|^2 / w^2) exceeds this [rad]:
-  /// a small swing carries too little of the pendulum's frequency against the gusts
-  double identify_amplitude = 0.05;
-  /// the identifier's random walk of b [m/s^2/sqrt(s)]: slower than the loop's filter's, so
-  /// that the wind's force cannot take up part of the swing's pull (which biased L in gusts)
-  double identify_bias_walk = 0.1;
-  /// Identify first: the damping is held off (mode none, whatever damping.mode says) until
-  /// the identifier has this many seconds of swing [s], so that the swing lasts long enough
-  /// to carry the cable's frequency (with the damping on it does not: docs/estimation.md);
-  /// then the damping retunes to the identified cable and payload and blends in over
-  /// damping.switch_time. 0: off (the damping flies from the start).
-  double identify_first = 0.0;
-  /// ... but never held longer than this flight time [s]: a swing that never reaches the
-  /// identifier's gate (a hover in still air) engages the damping on what it has then
-  double identify_first_max = 60.0;
-  /// ... and the identified cable is taken at the hand-over only when its 1-sigma is under
-  /// this fraction of it [-] (else the damping keeps its configured tuning)
-  double identify_first_sigma = 0.1;
-};
-
 /// The vertical channel of an INS: the accelerometer's bias along the vertical from the
 /// GNSS/INS velocity. State (v_z, b): v_z' = f_N,z + g - b, b a slow random walk; the
 /// measured v_z corrects both. What the payload's weight from the static tension needs:
@@ -146,8 +100,12 @@ inline constexpr int kSwingStates = 8;
 using SwingState = Eigen::Matrix<double, kSwingStates, 1>;
 using SwingCovariance = Eigen::Matrix<double, kSwingStates, kSwingStates>;
 
+/// "" if the filter can fly on these parameters, else what is wrong (the first field).
+std::string check(const SwingEstimatorParams& params);
+
 class SwingEstimator {
  public:
+  /// std::invalid_argument if check(params) fails.
   explicit SwingEstimator(const SwingEstimatorParams& params);
   /// Start hanging straight and still (or at the given angles), with the initial spread.
   void reset(const LoadAngles& initial = {});

@@ -1,8 +1,11 @@
-#include "slung/control/swing_estimator.hpp"
+#include "slung/estimation/swing_estimator.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
+#include <string>
 
+#include "slung/core/rk4.hpp"
 #include "slung/model/attitude.hpp"
 
 namespace slung {
@@ -88,29 +91,25 @@ void SwingEstimator::set_vertical_bias(double bias, double sigma) {
   }
 }
 
-const char* to_string(LoadAngleSource source) {
-  switch (source) {
-    case LoadAngleSource::kImu:
-      return "imu";
-    case LoadAngleSource::kImuAndEncoders:
-      return "imu+encoders";
-    case LoadAngleSource::kEncoders:
-      break;
-  }
-  return "encoders";
+SwingEstimator::SwingEstimator(const SwingEstimatorParams& params) : p_(params) {
+  const std::string bad = check(p_);
+  if (!bad.empty()) throw std::invalid_argument("SwingEstimator: " + bad);
+  reset();
 }
 
-SwingEstimator::SwingEstimator(const SwingEstimatorParams& params) : p_(params) {
-  // a model that cannot be flown on falls back to the defaults' (the scenario's checks
-  // refuse such values before they get here; this guards the library's other callers)
-  const SwingEstimatorParams d;
-  if (!(p_.load_length > 0.0) || !std::isfinite(p_.load_length)) p_.load_length = d.load_length;
-  if (!(p_.vehicle_mass > 0.0) || !std::isfinite(p_.vehicle_mass)) p_.vehicle_mass = d.vehicle_mass;
-  if (!(p_.load_mass > 0.0) || !std::isfinite(p_.load_mass)) p_.load_mass = d.load_mass;
-  if (!(p_.gravity > 0.0) || !std::isfinite(p_.gravity)) p_.gravity = d.gravity;
-  if (!(p_.accel_noise > 0.0) || !std::isfinite(p_.accel_noise)) p_.accel_noise = d.accel_noise;
-  if (!(p_.air_density > 0.0) || !std::isfinite(p_.air_density)) p_.drag_area = 0.0;  // no drag
-  reset();
+std::string check(const SwingEstimatorParams& p) {
+  // the model the filter flies on: a positive, finite cable, masses, gravity and noise
+  const auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
+  const auto text = [](const char* name, double v) {
+    return std::string(name) + " = " + std::to_string(v) + " must be positive and finite";
+  };
+  if (!positive(p.load_length)) return text("load_length", p.load_length);
+  if (!positive(p.load_mass)) return text("load_mass", p.load_mass);
+  if (!positive(p.vehicle_mass)) return text("vehicle_mass", p.vehicle_mass);
+  if (!positive(p.gravity)) return text("gravity", p.gravity);
+  if (!positive(p.accel_noise)) return text("accel_noise", p.accel_noise);
+  if (!positive(p.air_density)) return text("air_density", p.air_density);
+  return {};
 }
 
 void SwingEstimator::reset(const LoadAngles& a) {
@@ -242,11 +241,8 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
 
   // predict: RK4 of the mean; F, the Jacobian of the RK4 step, by central differences
   auto rk4 = [&](const SwingState& x0) {
-    const SwingState k1 = derivative(x0, s);
-    const SwingState k2 = derivative(x0 + 0.5 * dt * k1, s);
-    const SwingState k3 = derivative(x0 + 0.5 * dt * k2, s);
-    const SwingState k4 = derivative(x0 + dt * k3, s);
-    SwingState x1 = x0 + dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    SwingState x1 =
+        rk4_step(x0, dt, [&](const SwingState& x) -> SwingState { return derivative(x, s); });
     // the UAV's drag after its velocity changed by dv: the air relative to it, read from b,
     // less dv (a steady wind), through the same quadratic law
     if (p_.drag_area > 0.0 && velocity_change_.squaredNorm() > 0.0) {
