@@ -58,6 +58,7 @@ add_library(slung
   src/control/controllers.cpp
   src/control/flight_controller.cpp
   src/sim/config.cpp
+  src/sim/validate.cpp
   src/sim/simulator.cpp
   src/sim/sensors.cpp
   src/shaping/input_shaper.cpp

@@ -1,9 +1,9 @@
 #include "slung/estimation/swing_load_estimator.hpp"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 
+#include "slung/core/number_text.hpp"
 #include "slung/model/attitude.hpp"
 
 namespace slung {
@@ -184,11 +184,7 @@ std::string SwingLoadEstimator::check(const PartParams& params, const LoadEstima
   const auto p = params.value<SwingLoadEstimatorParams>(kSwingEstimatorKey);
   if (p.identify_first > 0.0 &&
       !(chosen.fields == &SwingLoadEstimator::fields && p.filter.identify && p.retune_damping)) {
-    char value[32];
-    const auto end = std::to_chars(value, value + sizeof value, p.identify_first).ptr;
-    std::string text(value, end);
-    if (text.find_first_of(".eE") == std::string::npos) text += ".0";
-    return "estimator.identify_first = " + text +
+    return "estimator.identify_first = " + number_text(p.identify_first) +
            " holds the damping until the cable is identified: it needs estimator.type = imu or "
            "imu+encoders, estimator.identify = true and estimator.retune_damping = true";
   }

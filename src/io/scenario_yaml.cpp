@@ -17,7 +17,9 @@
 #include <type_traits>
 
 #include "slung/core/math.hpp"
+#include "slung/core/number_text.hpp"
 #include "slung/sim/safety_bounds.hpp"
+#include "slung/sim/validate.hpp"
 
 namespace slung::io {
 namespace {
@@ -142,15 +144,7 @@ void check_plain_in(const YAML::Node& node, const std::string& where) {
   }
 }
 
-std::string num_text(double v) {
-  if (std::isinf(v)) return v > 0 ? ".inf" : "-.inf";
-  if (std::isnan(v)) return ".nan";
-  char buf[32];
-  auto res = std::to_chars(buf, buf + sizeof buf, v);
-  std::string s(buf, res.ptr);
-  if (s.find_first_of(".eE") == std::string::npos) s += ".0";
-  return s;
-}
+std::string num_text(double v) { return number_text(v); }
 
 // shortest text of a number for messages: 0, 4.2, 1e+06
 std::string short_text(double v) {
@@ -1260,14 +1254,6 @@ ForceHistory read_force_history(const std::filesystem::path& file, const std::st
 
 void check_cross_fields(Spec& spec) {
   Scenario& s = spec.s;
-  const AttitudeInterfaceSpec& a = s.attitude;
-  if (!(a.thrust_min < a.thrust_max))
-    fail("controller.attitude.thrust_min = " + num_text(a.thrust_min) +
-         " must be below controller.attitude.thrust_max = " + num_text(a.thrust_max));
-  if (!(a.hover_thrust > a.thrust_min && a.hover_thrust < a.thrust_max))
-    fail("controller.attitude.hover_thrust = " + num_text(a.hover_thrust) +
-         " is outside the allowed range (" + num_text(a.thrust_min) + ", " +
-         num_text(a.thrust_max) + ") (between thrust_min and thrust_max)");
   if (s.controller_type == "open_loop") {
     if (spec.open_loop_file.empty())
       fail(
@@ -1279,54 +1265,23 @@ void check_cross_fields(Spec& spec) {
     history = read_force_history(file, "controller.open_loop_file");
     history.source = std::filesystem::absolute(file).lexically_normal().string();
   }
-  const LoadEstimatorPart* estimator = find_load_estimator(s.estimator.type);
-  if (estimator && estimator->needs_imu && s.sensors.enabled && !s.sensors.imu.enabled)
-    fail("estimator.type = " + s.estimator.type +
-         " needs the IMU: set sensors.imu.enabled = true (or sensors.enabled = false for the "
-         "true specific force)");
-  // each parameter group's own check, once, against the chosen part
-  std::vector<void (*)(ParamFieldSink&)> checked;
-  for (const auto& part : load_estimator_parts()) {
-    if (!estimator || !part.check) continue;
-    if (part.fields && std::find(checked.begin(), checked.end(), part.fields) != checked.end())
-      continue;
-    checked.push_back(part.fields);
-    const std::string bad = part.check(s.estimator.params, *estimator);
-    if (!bad.empty()) fail(bad);
-  }
-  const EncoderParams& enc = s.sensors.encoders;
-  if (enc.dropout_start >= 0.0 && !(enc.dropout_end > enc.dropout_start))
-    fail("sensors.encoders.dropout_end = " + num_text(enc.dropout_end) +
-         " must be after sensors.encoders.dropout_start = " + num_text(enc.dropout_start));
-  const SimulationParams& sim = s.simulation;
-  const double ratio = sim.plant_rate / sim.control_rate;
-  const double rounded = std::round(ratio);
-  if (rounded < 1.0 || std::abs(ratio - rounded) > 1e-9 * ratio)
-    fail("simulation.plant_rate = " + num_text(sim.plant_rate) +
-         " must be an integer multiple (1, 2, 3, ...) of simulation.control_rate = " +
-         num_text(sim.control_rate) + " Hz");
-  if (sim.duration * sim.control_rate < 1.0)
-    fail("simulation.duration = " + num_text(sim.duration) + " is outside the allowed range [" +
-         num_text(1.0 / sim.control_rate) + ", 1e6] s (at least one control period)");
   if (spec.mission_type == "step") {
     if (spec.waypoints_set)
       fail(
           "mission.waypoints is set but mission.type = step (use mission.type: waypoints, or "
           "mission.step)");
     s.route.waypoints = {s.initial.position_N + spec.step};
+    s.mission_step = spec.step;
   } else {
     if (spec.step_set)
       fail("mission.step is set but mission.type = waypoints (use mission.waypoints)");
     if (spec.waypoints.empty())
       fail("mission.waypoints is missing: mission.type = waypoints needs at least one waypoint");
     s.route.waypoints = spec.waypoints;
+    s.mission_step.reset();
   }
-  // what resolve() will derive must be usable: the pendulum's damping ratio below 1
-  const SwingDampingParams d = resolve(s).controller.damping;
-  if (!(d.zeta < 1.0) || !(d.feedback_delay > 0.0) || !std::isfinite(d.feedback_delay))
-    fail("load.damping = " + num_text(s.system.load.damping) +
-         " gives the swing a damping ratio zeta = " + num_text(d.zeta) +
-         " (auto): the damping tuning needs zeta in [0, 1); set damping.zeta");
+  // the scenario as a whole: the library's own checks (sim/validate.hpp)
+  if (const std::string bad = validate(s); !bad.empty()) fail(bad);
 }
 
 }  // namespace
@@ -1417,14 +1372,16 @@ Scenario load_scenario(const std::filesystem::path& file,
 std::string scenario_to_yaml(const Scenario& scenario) {
   Spec spec;
   spec.s = scenario;
-  spec.mission_type = "waypoints";
+  // a step as a step (it follows the start when re-run with another), a route as its points
+  spec.mission_type = scenario.mission_step ? "step" : "waypoints";
+  if (scenario.mission_step) spec.step = *scenario.mission_step;
   spec.waypoints = scenario.route.waypoints;
   spec.open_loop_file = scenario.controller_params.value<ForceHistory>(kOpenLoopKey).source;
   std::string out = "# effective scenario written by slung " + std::string(SLUNG_VERSION) + "\n";
   std::string section;
   for (const auto& f : registry()) {
     const std::string& path = f.info.path;
-    if (path == "mission.step") continue;
+    if (path == (scenario.mission_step ? "mission.waypoints" : "mission.step")) continue;
     const auto dot = path.rfind('.');
     const std::string sec = dot == std::string::npos ? "" : path.substr(0, dot);
     const std::string key = dot == std::string::npos ? path : path.substr(dot + 1);

@@ -2,6 +2,7 @@
 #include <nlohmann/json.hpp>
 
 #include "slung/io/run_job.hpp"
+#include "slung/sim/config.hpp"
 
 namespace slung::io {
 
@@ -28,8 +29,8 @@ std::string summary_json(const Scenario& s, const RunMetrics& m) {
   j["duration_s"] = s.simulation.duration;
   j["control_rate_hz"] = s.simulation.control_rate;
   j["plant_rate_hz"] = s.simulation.plant_rate;
-  j["final_waypoint_m"] = {s.route.waypoints.back().x(), s.route.waypoints.back().y(),
-                           s.route.waypoints.back().z()};
+  const Vec3 goal = mission_waypoints(s).back();
+  j["final_waypoint_m"] = {goal.x(), goal.y(), goal.z()};
   const Vec3 w = mean_wind_force(s);
   j["wind_mean_N"] = {w.x(), w.y(), w.z()};
   return j.dump(2) + "\n";

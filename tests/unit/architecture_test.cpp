@@ -20,6 +20,7 @@
 #include "slung/io/progress.hpp"
 #include "slung/sim/config.hpp"
 #include "slung/sim/simulator.hpp"
+#include "slung/sim/validate.hpp"
 
 namespace slung {
 namespace {
@@ -50,6 +51,31 @@ TEST(Resolve, AutoValuesFollowTheCableAndNothingWritesBack) {
   // the hover force follows the masses
   s.system.load.mass = 0.5;
   EXPECT_DOUBLE_EQ(resolve(s).controller.attitude.hover_force, 3.0 * 9.81);
+}
+
+TEST(Validate, AScenarioBuiltInCppIsCheckedByTheLibrary) {
+  // the YAML loader refuses these field by field; a C++ user gets the same names from
+  // validate() (resolve() itself does not check)
+  Scenario s;
+  EXPECT_EQ(validate(s), "");
+  s.system.load.length = 0.0;
+  EXPECT_EQ(validate(s), "load.length = 0.0 is outside the allowed range (0, inf) m");
+  s = Scenario{};
+  s.attitude.thrust_min = 0.96;
+  EXPECT_EQ(validate(s),
+            "controller.attitude.thrust_min = 0.96 must be below "
+            "controller.attitude.thrust_max = 0.95");
+  s = Scenario{};
+  s.controller_type = "nmpc";
+  EXPECT_NE(validate(s).find("controller.type = nmpc"), std::string::npos);
+  s = Scenario{};
+  s.estimator.type = "imu";
+  s.sensors.enabled = true;
+  EXPECT_NE(validate(s).find("estimator.type = imu needs the IMU"), std::string::npos);
+  s = Scenario{};
+  s.simulation.plant_rate = 1234.5;
+  EXPECT_NE(validate(s).find("simulation.plant_rate = 1234.5 must be an integer multiple"),
+            std::string::npos);
 }
 
 TEST(Resolve, IsPure) {

@@ -79,13 +79,31 @@ class Files(unittest.TestCase):
                     effective = flat(yaml.load(fh, Loader=StrictLoader))
                 # every field once, in one block per section, as `slung fields` lists them
                 fields = [line.split()[0] for line in slung("fields").stdout.splitlines()]
-                self.assertEqual(sorted(effective), sorted(set(fields) - {"mission.step"}))
+                # a step mission is written as its step, a route as its waypoints
+                unused = "mission.waypoints" if effective["mission.type"] == "step" else "mission.step"
+                self.assertEqual(sorted(effective), sorted(set(fields) - {unused}))
                 # slung reads its own effective scenario back to the same scenario
                 again = os.path.join(self.tmp, f[:-5] + "_again")
                 slung("run", os.path.join(out, "scenario.yaml"), "--out", again, "--no-log")
                 with open(os.path.join(out, "scenario.yaml")) as a, \
                         open(os.path.join(again, "scenario.yaml")) as b:
                     self.assertEqual(a.read(), b.read())
+
+    def test_the_effective_step_follows_a_changed_start(self):
+        # mission.step stays a step in scenario.yaml: re-run from another start, the goal
+        # moves with it (it once was written as the absolute waypoint, pinning the goal)
+        out = os.path.join(self.tmp, "step")
+        slung("run", os.path.join(SRC, "scenarios", "step.yaml"), "--out", out, "--no-log",
+              "--set", "simulation.duration=1")
+        again = os.path.join(self.tmp, "moved")
+        slung("run", os.path.join(out, "scenario.yaml"), "--out", again, "--no-log",
+              "--set", "simulation.initial.position=[5,3,-12]")
+        with open(os.path.join(out, "summary.json")) as fh:
+            first = json.load(fh)["final_waypoint_m"]
+        with open(os.path.join(again, "summary.json")) as fh:
+            moved = json.load(fh)["final_waypoint_m"]
+        self.assertEqual(first, [20.0, 0.0, -10.0])
+        self.assertEqual(moved, [25.0, 3.0, -12.0])
 
     def test_the_strict_reader_refuses_duplicate_keys(self):
         # the old effective scenario had two damping: blocks; PyYAML alone keeps the last

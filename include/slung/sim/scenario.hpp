@@ -158,6 +158,10 @@ struct Scenario {
   AttitudeMapping attitude_mapping = AttitudeMapping::kExact;
   double yaw = 0.0;                             ///< psi_d [rad], held constant
   RouteParams route{{Vec3(20.0, 0.0, -10.0)}};  ///< waypoints; default: the 20 m step of Sec. 5.2
+  /// mission.step as the loader read it (mission.type step): resolve() then puts the one
+  /// waypoint at initial.position + step, so that the step follows a changed start;
+  /// nullopt (the default in C++): route.waypoints as they are
+  std::optional<Vec3> mission_step;
   PlantType plant_type = PlantType::kIdealForce;
   AttitudeLoopParams attitude_loop;  ///< the rigid body and autopilot of kAttitudeLoop
   RotorParams rotors;                ///< the motors under an autopilot's PWM (slung physics)

@@ -1,0 +1,118 @@
+#include "slung/sim/validate.hpp"
+
+#include <cmath>
+
+#include "slung/control/controllers.hpp"
+#include "slung/core/number_text.hpp"
+#include "slung/sim/config.hpp"
+
+namespace slung {
+namespace {
+
+std::string positive(const char* field, double v, const char* unit) {
+  if (v > 0.0 && std::isfinite(v)) return {};
+  return std::string(field) + " = " + number_text(v) + " is outside the allowed range (0, inf) " +
+         unit;
+}
+
+std::string non_negative(const char* field, double v, const char* unit) {
+  if (v >= 0.0 && std::isfinite(v)) return {};
+  return std::string(field) + " = " + number_text(v) + " is outside the allowed range [0, inf) " +
+         unit;
+}
+
+// the physical values resolve() and the parts divide by or take roots of
+std::string physical(const Scenario& s) {
+  for (const std::string& bad :
+       {positive("vehicle.mass", s.system.vehicle.mass, "kg"),
+        positive("load.mass", s.system.load.mass, "kg"),
+        positive("load.length", s.system.load.length, "m"),
+        non_negative("load.damping", s.system.load.damping, "N m s/rad"),
+        positive("environment.gravity", s.system.gravity, "m/s^2"),
+        positive("simulation.control_rate", s.simulation.control_rate, "Hz"),
+        positive("simulation.plant_rate", s.simulation.plant_rate, "Hz"),
+        positive("simulation.duration", s.simulation.duration, "s"),
+        positive("wind.air_density", s.wind_field.air_density, "kg/m^3")})
+    if (!bad.empty()) return bad;
+  if (s.model.load_length)
+    if (auto bad = positive("controller.model.load_length", *s.model.load_length, "m");
+        !bad.empty())
+      return bad;
+  if (s.model.load_mass)
+    if (auto bad = positive("controller.model.load_mass", *s.model.load_mass, "kg"); !bad.empty())
+      return bad;
+  if (!s.initial.position_N.allFinite()) return "simulation.initial.position must be finite";
+  if (s.route.waypoints.empty())
+    return "the route has no waypoint (mission.step or mission.waypoints)";
+  for (const Vec3& w : s.route.waypoints)
+    if (!w.allFinite()) return "mission: every waypoint must be finite";
+  return {};
+}
+
+// the registered parts the scenario names, and their own checks
+std::string parts(const Scenario& s) {
+  if (!find_controller(s.controller_type))
+    return "controller.type = " + s.controller_type + ": expected one of " +
+           feedback_controller_list() + ", open_loop or a registered controller";
+  const LoadEstimatorPart* estimator = find_load_estimator(s.estimator.type);
+  if (!estimator) return "estimator.type = " + s.estimator.type + " is not a registered estimator";
+  if (estimator->needs_imu && s.sensors.enabled && !s.sensors.imu.enabled)
+    return "estimator.type = " + s.estimator.type +
+           " needs the IMU: set sensors.imu.enabled = true (or sensors.enabled = false for the "
+           "true specific force)";
+  // each parameter group's own check, once, against the chosen part
+  std::vector<void (*)(ParamFieldSink&)> checked;
+  for (const auto& part : load_estimator_parts()) {
+    if (!part.check) continue;
+    bool seen = false;
+    for (auto* f : checked) seen = seen || (part.fields && f == part.fields);
+    if (seen) continue;
+    checked.push_back(part.fields);
+    if (std::string bad = part.check(s.estimator.params, *estimator); !bad.empty()) return bad;
+  }
+  return {};
+}
+
+// one field against another
+std::string across(const Scenario& s) {
+  const AttitudeInterfaceSpec& a = s.attitude;
+  if (!(a.thrust_min < a.thrust_max))
+    return "controller.attitude.thrust_min = " + number_text(a.thrust_min) +
+           " must be below controller.attitude.thrust_max = " + number_text(a.thrust_max);
+  if (!(a.hover_thrust > a.thrust_min && a.hover_thrust < a.thrust_max))
+    return "controller.attitude.hover_thrust = " + number_text(a.hover_thrust) +
+           " is outside the allowed range (" + number_text(a.thrust_min) + ", " +
+           number_text(a.thrust_max) + ") (between thrust_min and thrust_max)";
+  const EncoderParams& enc = s.sensors.encoders;
+  if (enc.dropout_start >= 0.0 && !(enc.dropout_end > enc.dropout_start))
+    return "sensors.encoders.dropout_end = " + number_text(enc.dropout_end) +
+           " must be after sensors.encoders.dropout_start = " + number_text(enc.dropout_start);
+  const SimulationParams& sim = s.simulation;
+  const double ratio = sim.plant_rate / sim.control_rate;
+  const double rounded = std::round(ratio);
+  if (rounded < 1.0 || std::abs(ratio - rounded) > 1e-9 * ratio)
+    return "simulation.plant_rate = " + number_text(sim.plant_rate) +
+           " must be an integer multiple (1, 2, 3, ...) of simulation.control_rate = " +
+           number_text(sim.control_rate) + " Hz";
+  if (sim.duration * sim.control_rate < 1.0)
+    return "simulation.duration = " + number_text(sim.duration) +
+           " is outside the allowed range [" + number_text(1.0 / sim.control_rate) +
+           ", 1e6] s (at least one control period)";
+  return {};
+}
+
+}  // namespace
+
+std::string validate(const Scenario& s) {
+  for (auto check : {physical, parts, across})
+    if (std::string bad = check(s); !bad.empty()) return bad;
+  // what resolve() will derive must be usable: the pendulum's damping ratio below 1
+  const SwingDampingParams d = resolve(s).controller.damping;
+  if (!(d.zeta < 1.0) || !(d.feedback_delay > 0.0) || !std::isfinite(d.feedback_delay))
+    return "load.damping = " + number_text(s.system.load.damping) +
+           " gives the swing a damping ratio zeta = " + number_text(d.zeta) +
+           " (auto): the damping tuning needs zeta in [0, 1); set damping.zeta";
+  return {};
+}
+
+}  // namespace slung
