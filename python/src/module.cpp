@@ -433,44 +433,28 @@ class PySimulator {
   void reset_locked() {
     sim_->reset();
     if (python_) python_->clear();
-    acc_.emplace(config_.analysis);
-    status_ = RunStatus::kCompleted;
+    run_.emplace(config_.analysis);
     reason_.clear();
-    at_ = std::numeric_limits<double>::quiet_NaN();
     stepped_ = false;
   }
-  bool done_locked() const {
-    return sim_->done() || status_ == RunStatus::kDiverged || status_ == RunStatus::kStopped;
-  }
+  bool done_locked() const { return sim_->done() || run_->ended(); }
   // a Python controller that raised stops the run there: status stopped, with its message
   void stop_for_python(double t) {
-    if (status_ == RunStatus::kStopped) return;
-    status_ = RunStatus::kStopped;
+    if (run_->ended()) return;
     reason_ = python_->what();
-    at_ = t;
+    run_->stop(reason_.c_str(), t);
   }
   py::dict metrics_locked() const {
-    RunMetrics m = acc_->finish();
-    set_run_status(m, status_, reason_.c_str(), at_);
+    RunMetrics m = run_->finish();
     m.wall_time_s = m.realtime_factor = std::numeric_limits<double>::quiet_NaN();  // not timed
     return metrics_dict(m);
   }
-  void add(const StepRecord& r) {
-    acc_->add(r);
-    if (status_ != RunStatus::kCompleted) return;
-    if (const char* why = divergence_of(r, config_.analysis.divergence)) {
-      status_ = RunStatus::kDiverged;
-      reason_ = why;
-      at_ = r.t;
-    }
-  }
+  void add(const StepRecord& r) { (void)run_->add(r); }
   Config config_;
   std::unique_ptr<Simulator> sim_;
   PythonController* python_ = nullptr;
-  std::optional<MetricsAccumulator> acc_;
-  RunStatus status_ = RunStatus::kCompleted;
-  std::string reason_;
-  double at_ = 0.0;
+  std::optional<RunTracker> run_;  // the run's bookkeeping, as run_loop() keeps it
+  std::string reason_;             // a Python controller's error, the stopped run's reason
   bool stepped_ = false;
   std::mutex mutex_;
   std::atomic<std::thread::id> owner_{};

@@ -151,7 +151,7 @@ const char* divergence_of(const StepRecord& r, const DivergenceLimits& limits) {
     return "the tracking error beyond analysis.max_tracking_error";
   if (!(swing_angle(r.plant) * kRadToDeg <= limits.swing_deg))
     return "the swing beyond analysis.max_swing_deg";
-  if (!(r.control.wind_estimate_N.norm() <= limits.wind_estimate_N))
+  if (!(r.control.wind_estimate_N.norm() <= limits.wind_estimate))
     return "the wind estimate beyond analysis.max_wind_estimate (runaway)";
   return nullptr;
 }

@@ -49,7 +49,7 @@ void FlightController::reset() {
   route_.reset();
   retunes_ = 0;
   flight_time_ = 0.0;
-  previous_thrust_N_ = 0.0;
+  previous_thrust_ = 0.0;
   ControllerInput initial;
   initial.eta << config_.initial_position_N, load.phi, load.theta;
   initial.nu << Vec3::Zero(), load.phi_dot, load.theta_dot;
@@ -92,7 +92,7 @@ const FlightCommand& FlightController::update(double t, const Measurement& measu
 
   // the reference model on to the next control step
   reference_.update(c.target_N, dt);
-  previous_thrust_N_ = c.attitude.thrust_force;
+  previous_thrust_ = c.attitude.thrust_force;
   flight_time_ += dt;  // the time the next step's hold is judged at
   return c;
 }
@@ -104,7 +104,7 @@ void FlightController::estimate_load(Measurement& m) {
   step.dt = config_.control_period;
   step.flight_time = flight_time_;
   step.reference_speed = command_.nominal.dr.norm();  // the last step's nominal reference
-  step.previous_thrust_N = previous_thrust_N_;
+  step.previous_thrust = previous_thrust_;
   estimator_->update(step, m, e);
   // an identified cable the estimator trusts: the damping retunes to it, and the estimator
   // believes it only if it did

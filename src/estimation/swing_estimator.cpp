@@ -222,15 +222,15 @@ bool SwingEstimator::correct(SwingState& x, SwingCovariance& P, const Vec2& y, c
   return true;
 }
 
-void SwingEstimator::update(const Vec3& f_B, const Vec3& rpy, double dt, double thrust_N) {
-  step(f_B, rpy, dt, thrust_N, true);
+void SwingEstimator::update(const Vec3& f_B, const Vec3& rpy, double dt, double thrust) {
+  step(f_B, rpy, dt, thrust, true);
 }
 
 void SwingEstimator::predict(const Vec3& f_B, const Vec3& rpy, double dt) {
   step(f_B, rpy, dt, 0.0, false);
 }
 
-void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double thrust_N,
+void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double thrust,
                           bool correct_now) {
   if (!f_B.allFinite() || !rpy.allFinite() || !(dt > 0.0) || dt > 1.0) {
     ++skipped_;
@@ -294,8 +294,7 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
   // T n_z = m_c f_N,z + thrust (R_NB e_z)_z (the wind's vertical force neglected), and
   // T = m_L (n . s + L |n'|^2), so each sample gives mu; a scalar Kalman update of mu alone
   // (its cross-covariances dropped: the swing states never learn from it)
-  const bool thrust_known =
-      p_.use_thrust && std::isfinite(thrust_N) && thrust_N > 0.0 && thrust_N < 1e6;
+  const bool thrust_known = p_.use_thrust && std::isfinite(thrust) && thrust > 0.0 && thrust < 1e6;
   if (thrust_known && !parameters_held() && admissible(x)) {
     Vec3 f_N = R_NB * f_B;
     if (vertical_bias_sigma_ >= 0.0) f_N.z() -= vertical_bias_;  // the INS's vertical bias
@@ -303,7 +302,7 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
     const double per_mass = n.z() * (n.dot(effective_gravity(x, s)) + x(6) * nd.squaredNorm());
     if (per_mass > 0.5 * p_.gravity) {
       const double mu_obs =
-          (p_.vehicle_mass * f_N.z() + thrust_N * R_NB(2, 2)) / (p_.vehicle_mass * per_mass);
+          (p_.vehicle_mass * f_N.z() + thrust * R_NB(2, 2)) / (p_.vehicle_mass * per_mass);
       const double r = std::pow(p_.thrust_noise / p_.gravity, 2.0);
       const double k = P(7, 7) / (P(7, 7) + r);
       const double mu0 = p_.load_mass / p_.vehicle_mass;

@@ -113,7 +113,7 @@ void SwingLoadEstimator::identify(const LoadEstimatorStep& step, const Measureme
   id.set_velocity(m.v_N);
   if (m.imu_valid) {
     if (m.imu_new)
-      id.update(m.specific_force_B, m.attitude_rpy, step.dt, step.previous_thrust_N);
+      id.update(m.specific_force_B, m.attitude_rpy, step.dt, step.previous_thrust);
     else
       id.predict(m.specific_force_B, m.attitude_rpy, step.dt);
   }

@@ -1444,7 +1444,7 @@ std::string resolved_to_yaml(const Config& c) {
   out +=
       "    tracking_error: " + num_text(c.analysis.divergence.tracking_error_m) + "      # [m]\n";
   out += "    swing_deg: " + num_text(c.analysis.divergence.swing_deg) + "\n";
-  out += "    wind_estimate: " + num_text(c.analysis.divergence.wind_estimate_N) + "      # [N]\n";
+  out += "    wind_estimate: " + num_text(c.analysis.divergence.wind_estimate) + "      # [N]\n";
   out += "simulation:\n";
   out += "  control_period: " + num_text(c.control_period) + "      # [s]\n";
   out += "  plant_period: " + num_text(c.vehicle.plant_period) + "      # [s]\n";

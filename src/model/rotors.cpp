@@ -22,8 +22,8 @@ double rotor_thrust(double pwm_us, const RotorParams& p) {
   return p.max_thrust * ((1.0 - p.expo) * u + p.expo * u * u);
 }
 
-double rotor_pwm(double thrust_N, const RotorParams& p) {
-  const double f = std::clamp(thrust_N / p.max_thrust, 0.0, 1.0);
+double rotor_pwm(double thrust, const RotorParams& p) {
+  const double f = std::clamp(thrust / p.max_thrust, 0.0, 1.0);
   double u = f;         // the linear curve
   if (p.expo > 1e-9) {  // expo u^2 + (1 - expo) u - f = 0, the positive root
     const double b = 1.0 - p.expo;
@@ -32,29 +32,27 @@ double rotor_pwm(double thrust_N, const RotorParams& p) {
   return p.pwm_min + u * (p.pwm_max - p.pwm_min);
 }
 
-void rotor_wrench(const RotorArray& thrusts_N, const RotorParams& p, double& thrust_N,
-                  Vec3& torque_B) {
+void rotor_wrench(const RotorArray& thrusts, const RotorParams& p, double& thrust, Vec3& torque_B) {
   constexpr double kDeg = std::numbers::pi / 180.0;
-  thrust_N = 0.0;
+  thrust = 0.0;
   torque_B.setZero();
   for (int i = 0; i < kRotors; ++i) {
-    const double t = std::isfinite(thrusts_N[static_cast<std::size_t>(i)])
-                         ? std::max(thrusts_N[static_cast<std::size_t>(i)], 0.0)
+    const double t = std::isfinite(thrusts[static_cast<std::size_t>(i)])
+                         ? std::max(thrusts[static_cast<std::size_t>(i)], 0.0)
                          : 0.0;
     const double a = kAngleDeg[static_cast<std::size_t>(i)] * kDeg;
     const Vec3 r(p.arm_length * std::cos(a), p.arm_length * std::sin(a), 0.0);
-    thrust_N += t;
+    thrust += t;
     torque_B += r.cross(Vec3(0.0, 0.0, -t));
     torque_B.z() += kYawSense[static_cast<std::size_t>(i)] * p.yaw_moment * t;
   }
 }
 
-void rotor_update(RotorArray& thrusts_N, const RotorArray& pwm_us, const RotorParams& p,
-                  double dt) {
+void rotor_update(RotorArray& thrusts, const RotorArray& pwm_us, const RotorParams& p, double dt) {
   const double a = p.time_constant > 0.0 ? 1.0 - std::exp(-dt / p.time_constant) : 1.0;
-  for (std::size_t i = 0; i < thrusts_N.size(); ++i) {
+  for (std::size_t i = 0; i < thrusts.size(); ++i) {
     const double target = rotor_thrust(pwm_us[i], p);
-    thrusts_N[i] += a * (target - thrusts_N[i]);
+    thrusts[i] += a * (target - thrusts[i]);
   }
 }
 

@@ -125,7 +125,7 @@ Config resolve(const Scenario& s) {
   a.params = s.analysis;
   a.divergence.tracking_error_m = s.analysis.max_tracking_error;
   a.divergence.swing_deg = s.analysis.max_swing_deg;
-  a.divergence.wind_estimate_N =
+  a.divergence.wind_estimate =
       s.analysis.max_wind_estimate.value_or(10.0 * s.system.total_mass() * s.system.gravity);
   a.goal_N = f.route.waypoints.empty() ? s.initial.position_N : f.route.waypoints.back();
   a.waypoint_count = f.route.waypoints.size();

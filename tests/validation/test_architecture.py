@@ -91,7 +91,7 @@ class Files(unittest.TestCase):
 
     def test_the_effective_step_follows_a_changed_start(self):
         # mission.step stays a step in scenario.yaml: re-run from another start, the goal
-        # moves with it (it once was written as the absolute waypoint, pinning the goal)
+        # moves with it
         out = os.path.join(self.tmp, "step")
         slung("run", os.path.join(SRC, "scenarios", "step.yaml"), "--out", out, "--no-log",
               "--set", "simulation.duration=1")

@@ -44,6 +44,57 @@ inline void set_run_status(RunMetrics& m, RunStatus status, const char* reason, 
   m.status_time_s = at;
 }
 
+/// The bookkeeping of one run, record by record: the metrics of every record, the
+/// divergence watch and the status. run_loop() drives it over a whole loop; a caller that
+/// steps a loop itself (Python's Simulator) drives it the same way.
+class RunTracker {
+ public:
+  explicit RunTracker(const AnalysisConfig& analysis)
+      : limits_(analysis.divergence), acc_(analysis) {}
+  /// A record's metrics.
+  void add_metrics(const StepRecord& record) { acc_.add(record); }
+  /// The divergence watch on a record: false (and the run ended, diverged) if it shows
+  /// divergence, or if the run had already ended.
+  bool watch(const StepRecord& record) {
+    if (ended()) return false;
+    if (const char* why = divergence_of(record, limits_)) {
+      end(RunStatus::kDiverged, why, record.t);
+      return false;
+    }
+    return true;
+  }
+  /// Both, in that order.
+  bool add(const StepRecord& record) {
+    add_metrics(record);
+    return watch(record);
+  }
+  /// The run ends at t [s] for a reason of the caller's (status stopped); `reason` must
+  /// outlive the metrics finish() returns. A run that has ended already keeps its status.
+  void stop(const char* reason, double t) {
+    if (!ended()) end(RunStatus::kStopped, reason, t);
+  }
+  bool ended() const { return status_ != RunStatus::kCompleted; }
+  RunStatus status() const { return status_; }
+  /// The metrics of the records so far, with the run's status (not timed).
+  RunMetrics finish() const {
+    RunMetrics m = acc_.finish();
+    set_run_status(m, status_, reason_, at_);
+    return m;
+  }
+
+ private:
+  void end(RunStatus status, const char* reason, double t) {
+    status_ = status;
+    reason_ = reason;
+    at_ = t;
+  }
+  DivergenceLimits limits_;
+  MetricsAccumulator acc_;
+  RunStatus status_ = RunStatus::kCompleted;
+  const char* reason_ = "";
+  double at_ = std::numeric_limits<double>::quiet_NaN();
+};
+
 /// Run a loop to its end, calling observer(const StepRecord&) at every record: metrics of
 /// every record produced, the status (a diverged run stops at the first diverged record; a
 /// faulted one goes on), the wall time. An observer that returns bool stops the run when it
@@ -51,38 +102,25 @@ inline void set_run_status(RunMetrics& m, RunStatus status, const char* reason, 
 template <typename Observer>
 RunMetrics run_loop(ClosedLoop& loop, const AnalysisConfig& analysis, Observer&& observer) {
   const auto t0 = std::chrono::steady_clock::now();
-  MetricsAccumulator acc(analysis);
-  RunStatus status = RunStatus::kCompleted;
-  const char* reason = "";
-  double at = std::numeric_limits<double>::quiet_NaN();
+  RunTracker run(analysis);
   while (!loop.done()) {
     const StepRecord& rec = loop.step();
     if (loop.stopped()) {
-      status = RunStatus::kStopped;
-      reason = "the plant side stopped";
-      at = rec.t;
+      run.stop("the plant side stopped", rec.t);
       break;
     }
-    acc.add(rec);
+    run.add_metrics(rec);
     if constexpr (std::is_same_v<std::invoke_result_t<Observer&, const StepRecord&>, bool>) {
       if (!observer(rec)) {
-        status = RunStatus::kStopped;
-        reason = "interrupted";
-        at = rec.t;
+        run.stop("interrupted", rec.t);
         break;
       }
     } else {
       observer(rec);
     }
-    if (const char* why = divergence_of(rec, analysis.divergence)) {
-      status = RunStatus::kDiverged;
-      reason = why;
-      at = rec.t;
-      break;
-    }
+    if (!run.watch(rec)) break;
   }
-  RunMetrics m = acc.finish();
-  set_run_status(m, status, reason, at);
+  RunMetrics m = run.finish();
   stamp_wall_time(m, t0, analysis.duration);
   return m;
 }

@@ -98,7 +98,7 @@ class FlightController {
   std::unique_ptr<Controller> controller_;
   std::unique_ptr<LoadEstimator> estimator_;
   SwingDampingGenerator damping_;
-  double previous_thrust_N_ = 0.0;  // the thrust commanded over the step the IMU measured
+  double previous_thrust_ = 0.0;  // the thrust commanded over the step the IMU measured
   std::size_t retunes_ = 0;
   // the estimator holds the damping off (mode none) until it releases it, then this mode
   DampingMode held_mode_;

@@ -38,10 +38,10 @@ struct LoadEstimate {
 
 /// What a step gives the estimator besides the measurement.
 struct LoadEstimatorStep {
-  double dt = 0.02;                ///< the control period [s]
-  double flight_time = 0.0;        ///< since the flight controller's reset() [s]
-  double reference_speed = 0.0;    ///< |dr| of the last step's nominal reference [m/s]
-  double previous_thrust_N = 0.0;  ///< thrust commanded over the step the IMU measured [N]
+  double dt = 0.02;              ///< the control period [s]
+  double flight_time = 0.0;      ///< since the flight controller's reset() [s]
+  double reference_speed = 0.0;  ///< |dr| of the last step's nominal reference [m/s]
+  double previous_thrust = 0.0;  ///< thrust commanded over the step the IMU measured [N]
 };
 
 /// What the estimator believes of the vehicle and the air (controller.model.* and the wind's

@@ -53,7 +53,7 @@ struct SwingEstimatorParams {
   /// the range the identified values are held in, as a fraction of the configured ones
   double min_fraction = 0.5;
   double max_fraction = 2.0;
-  /// correct with the accelerometer's body z and the commanded thrust (update()'s thrust_N)
+  /// correct with the accelerometer's body z and the commanded thrust (update()'s thrust)
   bool use_thrust = true;
   /// 1-sigma of body z against thrust / m_c [m/s^2]: vertical gusts on the UAV, the motors'
   /// lag, the thrust map's error
@@ -115,7 +115,7 @@ class SwingEstimator {
   /// it reads the thrust less the cable's pull, which makes the payload mass observable at
   /// hover (the static tension).
   void update(const Vec3& specific_force_B, const Vec3& attitude_rpy, double dt,
-              double thrust_N = 0.0);
+              double thrust = 0.0);
   /// Believe another cable length [m] and payload mass [kg] from now on (the identified
   /// ones, once trusted), with no spread on them; the swing's state is kept.
   void set_model(double length, double load_mass);
@@ -157,7 +157,7 @@ class SwingEstimator {
   std::size_t skipped() const { return skipped_; }
 
  private:
-  void step(const Vec3& f_B, const Vec3& rpy, double dt, double thrust_N, bool correct_now);
+  void step(const Vec3& f_B, const Vec3& rpy, double dt, double thrust, bool correct_now);
   SwingState derivative(const SwingState& x, const Vec3& s) const;
   // s plus the load's modelled drag per unit mass (the pendulum's effective gravity)
   Vec3 effective_gravity(const SwingState& x, const Vec3& s) const;

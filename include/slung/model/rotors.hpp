@@ -38,14 +38,13 @@ double rotor_thrust(double pwm_us, const RotorParams& p);
 
 /// The PWM [us] that gives this steady thrust [N] (the inverse of rotor_thrust, within
 /// [pwm_min, pwm_max]).
-double rotor_pwm(double thrust_N, const RotorParams& p);
+double rotor_pwm(double thrust, const RotorParams& p);
 
 /// The total thrust [N] (along body -z) and the body torque [N m] of the motors' thrusts.
-void rotor_wrench(const RotorArray& thrusts_N, const RotorParams& p, double& thrust_N,
-                  Vec3& torque_B);
+void rotor_wrench(const RotorArray& thrusts, const RotorParams& p, double& thrust, Vec3& torque_B);
 
 /// The motors over dt towards their steady thrusts for the PWMs (the lag exact for a
 /// held input).
-void rotor_update(RotorArray& thrusts_N, const RotorArray& pwm_us, const RotorParams& p, double dt);
+void rotor_update(RotorArray& thrusts, const RotorArray& pwm_us, const RotorParams& p, double dt);
 
 }  // namespace slung

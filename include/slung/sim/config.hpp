@@ -31,7 +31,7 @@ struct VehicleConfig {
 struct DivergenceLimits {
   double tracking_error_m = 100.0;  ///< |p - r| [m]
   double swing_deg = 90.0;          ///< [deg]
-  double wind_estimate_N = 270.0;   ///< |w_hat| [N]
+  double wind_estimate = 270.0;     ///< |w_hat| [N]
 };
 
 /// What the metrics need beyond the records.
