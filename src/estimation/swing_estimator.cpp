@@ -126,6 +126,9 @@ void SwingEstimator::reset(const LoadAngles& a) {
   const double sm = p_.identify ? p_.initial_mass_spread * x_(7) : 0.0;
   P_.diagonal() << sa * sa, sa * sa, sr * sr, sr * sr, sb * sb, sb * sb, sl * sl, sm * sm;
   skipped_ = 0;
+  projected_ = 0;
+  restarts_ = 0;
+  inconsistent_time_ = 0.0;
   velocity_known_ = false;
   velocity_change_.setZero();
 }
@@ -210,15 +213,27 @@ bool SwingEstimator::correct(SwingState& x, SwingCovariance& P, const Vec2& y, c
   if (parameters_held()) K.row(6).setZero();
   SwingState xc = x + K * y;
   // the identified values stay in their stated range around the configured ones
+  const double unclamped_length = xc(6);
   xc(6) = std::clamp(xc(6), p_.min_fraction * p_.load_length, p_.max_fraction * p_.load_length);
   const double mu0 = p_.load_mass / p_.vehicle_mass;
   xc(7) = std::clamp(xc(7), p_.min_fraction * mu0, p_.max_fraction * mu0);
   // Joseph form: P stays symmetric positive semi-definite
   const SwingCovariance IKH = SwingCovariance::Identity() - K * H;
-  const SwingCovariance Pc = IKH * P * IKH.transpose() + K * R * K.transpose();
-  if (!admissible(xc) || !Pc.allFinite()) return false;
+  SwingCovariance Pc = IKH * P * IKH.transpose() + K * R * K.transpose();
+  if (xc(6) != unclamped_length) {
+    // a cable held at a bound of its range keeps its spread (it would collapse there and
+    // hold the identifier at the bound for good), without its cross-covariances
+    const double spread = P(6, 6);
+    Pc.row(6).setZero();
+    Pc.col(6).setZero();
+    Pc(6, 6) = spread;
+  }
+  if (!xc.allFinite() || !Pc.allFinite()) return false;
   x = xc;
   P = 0.5 * (Pc + Pc.transpose());
+  // a correction that would leave the admissible set is taken to its edge (dropped, a swing
+  // the samples contradict would go on unchecked)
+  if (!admissible(x)) project(x, P);
   return true;
 }
 
@@ -273,13 +288,7 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
   }
   SwingCovariance P = F * P_ * F.transpose() + Q;
   if (!correct_now) {  // no new sample: predicted on the last one, held
-    if (admissible(x) && P.allFinite()) {
-      x_ = x;
-      P_ = P;
-      velocity_change_.setZero();  // applied (a rejected step keeps it for the next)
-    } else {
-      ++skipped_;
-    }
+    accept(x, P);
     return;
   }
 
@@ -288,6 +297,12 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
       [&](const SwingState& xs) { return Vec2(measurement(xs, s, R_NB).head<2>()); }, x);
   const Vec2 y = f_B.head<2>() - measurement(x, s, R_NB).head<2>();
   const Mat2 R = Mat2::Identity() * (p_.accel_noise * p_.accel_noise);
+  // the samples' consistency with the estimate: the normalized innovation squared against
+  // the 2-dof chi-square's 1e-5 tail (23); a run of them for restart_after seconds means
+  // the estimate has left the swing the samples show
+  const Mat2 S = H * P * H.transpose() + R;
+  const double nis = y.dot(S.ldlt().solve(y));
+  inconsistent_time_ = std::isfinite(nis) && nis > 23.0 ? inconsistent_time_ + dt : 0.0;
   if (!correct(x, P, y, H, R)) ++skipped_;
 
   // the payload's weight from the static tension: the cable's pull along the vertical is
@@ -317,12 +332,63 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
       }
     }
   }
-  if (admissible(x) && P.allFinite()) {
-    x_ = x;
-    P_ = P;
-    velocity_change_.setZero();  // applied (a rejected step keeps it for the next)
-  } else {
-    ++skipped_;  // held: the last estimate stands
+  accept(x, P);
+  if (inconsistent_time_ >= kRestartAfter) restart();
+}
+
+void SwingEstimator::restart() {
+  // hanging straight and still with the initial spread; the cable and payload it holds are
+  // kept, their spread opened again to the initial one so that the identifier can move
+  const double length = x_(6), mass_ratio = x_(7);
+  const SwingCovariance before = P_;
+  const std::size_t skipped = skipped_, projected = projected_, restarts = restarts_ + 1;
+  reset();
+  skipped_ = skipped;
+  projected_ = projected;
+  restarts_ = restarts;
+  x_(6) = length;
+  x_(7) = mass_ratio;
+  P_(6, 6) = std::isfinite(before(6, 6)) ? std::max(before(6, 6), P_(6, 6)) : P_(6, 6);
+  P_(7, 7) = std::isfinite(before(7, 7)) ? std::max(before(7, 7), P_(7, 7)) : P_(7, 7);
+}
+
+void SwingEstimator::accept(SwingState& x, SwingCovariance& P) {
+  if (!x.allFinite() || !P.allFinite()) {
+    // a step that lost its numbers starts the swing again (held instead, the next step
+    // would start from the same state and fail the same way)
+    restart();
+    return;
+  }
+  // a state beyond the admissible set is brought back to its edge, not dropped (dropped, the
+  // next step starts from the same edge and is dropped too: the estimate froze there)
+  if (!admissible(x)) {
+    project(x, P);
+    ++projected_;
+  }
+  x_ = x;
+  P_ = P;
+  velocity_change_.setZero();  // applied
+}
+
+void SwingEstimator::project(SwingState& x, SwingCovariance& P) const {
+  // n_h inside the disc |n_h|^2 < 0.99 that admissible() asks, its outward rate removed
+  constexpr double kEdge = 0.98;
+  const double r2 = x.head<2>().squaredNorm();
+  if (!(r2 < kEdge)) {
+    x.head<2>() *= std::sqrt(kEdge / r2);
+    const Vec2 out = x.head<2>().normalized();
+    const double outward = x.segment<2>(2).dot(out);
+    if (outward > 0.0) x.segment<2>(2) -= outward * out;
+  }
+  const double mu0 = p_.load_mass / p_.vehicle_mass;
+  x(6) = std::clamp(x(6), p_.min_fraction * p_.load_length, p_.max_fraction * p_.load_length);
+  x(7) = std::clamp(x(7), p_.min_fraction * mu0, p_.max_fraction * mu0);
+  // the swing's spread at least its initial one again, so that the samples pull it back (a
+  // larger diagonal keeps P positive semi-definite)
+  const double sa = p_.initial_angle * p_.initial_angle, sr = p_.initial_rate * p_.initial_rate;
+  for (int i = 0; i < 2; ++i) {
+    P(i, i) = std::max(P(i, i), sa);
+    P(2 + i, 2 + i) = std::max(P(2 + i, 2 + i), sr);
   }
 }
 

@@ -159,6 +159,36 @@ TEST(SwingEstimator, BadInputIsSkippedAndTheEstimateStaysFinite) {
   EXPECT_TRUE(est.covariance().allFinite());
 }
 
+// A glitch that throws the estimate to the edge of the unit disc (the accelerometer reading
+// 3 g sideways for half a second, as a mis-timed log or a hard landing would) must not
+// freeze it there: once the readings are a still hover again (the load hanging, body x
+// and y reading 0), the estimate comes back to hanging within 10 s and the filter takes its
+// samples again. This froze for good when a step that would leave the disc was dropped
+// whole: every later step started from the same edge and was dropped too.
+TEST(SwingEstimator, AGlitchToTheEdgeOfTheDiscDoesNotFreezeIt) {
+  for (const bool identify : {false, true}) {
+    SwingEstimatorParams p;
+    p.identify = identify;
+    SwingEstimator est(p);
+    est.reset();
+    const Vec3 hover(0.0, 0.0, -9.81);
+    for (int k = 0; k < 250; ++k) est.update(hover, Vec3::Zero(), 0.02);
+    for (int k = 0; k < 25; ++k) est.update(Vec3(30.0, -30.0, -9.81), Vec3::Zero(), 0.02);
+    const std::size_t skipped_at_glitch = est.skipped();
+    for (int k = 0; k < 500; ++k) est.update(hover, Vec3::Zero(), 0.02);
+    const LoadAngles a = est.angles();
+    // hanging again: within 2 deg (the filter's own spread at hover is a fraction of that)
+    EXPECT_LT(std::abs(a.phi), 2.0 * kDegToRad) << "identify " << identify;
+    EXPECT_LT(std::abs(a.theta), 2.0 * kDegToRad) << "identify " << identify;
+    // and it takes its samples again: at most a second of the 10 s dropped
+    EXPECT_LE(est.skipped() - skipped_at_glitch, 50u) << "identify " << identify;
+    // an identified cable stays inside its stated range, and can still move
+    EXPECT_GE(est.length(), p.min_fraction * p.load_length);
+    EXPECT_LE(est.length(), p.max_fraction * p.load_length);
+    EXPECT_TRUE(est.covariance().allFinite());
+  }
+}
+
 // set_velocity: the UAV's change of velocity moves its drag through the quadratic law, as a
 // steady wind would (analytic): still air (b = 0), then the UAV at 1 m/s north: the air at
 // -1 m/s relative, b = -k_U / m_c; at 2 m/s, b = -4 k_U / m_c (k_U = rho CdA / 2). The

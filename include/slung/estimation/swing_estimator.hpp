@@ -20,7 +20,8 @@
 //
 // A step never allocates, never throws, and never returns a non-finite estimate: an input
 // that is not finite is skipped (the estimate predicted on), a state that would leave the
-// unit disc is held.
+// admissible set (the unit disc, the parameters' range) is brought back to its edge, and a
+// step that loses its numbers starts the swing again, hanging: never held at an edge.
 
 #include <limits>
 #include <string>
@@ -105,6 +106,9 @@ std::string check(const SwingEstimatorParams& params);
 
 class SwingEstimator {
  public:
+  /// Samples that contradict the estimate for this long [s] start the swing again.
+  static constexpr double kRestartAfter = 0.5;
+
   /// std::invalid_argument if check(params) fails.
   explicit SwingEstimator(const SwingEstimatorParams& params);
   /// Start hanging straight and still (or at the given angles), with the initial spread.
@@ -155,6 +159,13 @@ class SwingEstimator {
   /// Steps whose input was not finite (skipped), and corrections not applied (an
   /// ill-conditioned innovation).
   std::size_t skipped() const { return skipped_; }
+  /// Steps whose state would have left the admissible set (|n_h|^2 < 0.99, L and m_L in
+  /// their range), brought back to its edge with the swing's initial spread; and steps that
+  /// lost their numbers, or whose samples contradicted the estimate for kRestartAfter
+  /// seconds (a normalized innovation above 23 at every sample), and started the swing
+  /// again, hanging (cable and payload kept).
+  std::size_t projected() const { return projected_; }
+  std::size_t restarts() const { return restarts_; }
 
  private:
   void step(const Vec3& f_B, const Vec3& rpy, double dt, double thrust, bool correct_now);
@@ -167,6 +178,10 @@ class SwingEstimator {
   bool correct(SwingState& x, SwingCovariance& P, const Vec2& y,
                const Eigen::Matrix<double, 2, kSwingStates>& H, const Mat2& R) const;
   bool admissible(const SwingState& x) const;
+  // the step's result taken: finite, brought back to the admissible set if it left it
+  void accept(SwingState& x, SwingCovariance& P);
+  void project(SwingState& x, SwingCovariance& P) const;
+  void restart();
   SwingEstimatorParams p_;
   SwingState x_ = SwingState::Zero();
   SwingCovariance P_ = SwingCovariance::Identity();
@@ -174,7 +189,8 @@ class SwingEstimator {
   double vertical_bias_ = 0.0, vertical_bias_sigma_ = -1.0;        // < 0: not known
   Vec3 velocity_ = Vec3::Zero(), velocity_change_ = Vec3::Zero();  // set_velocity()'s
   bool velocity_known_ = false;
-  std::size_t skipped_ = 0;
+  std::size_t skipped_ = 0, projected_ = 0, restarts_ = 0;
+  double inconsistent_time_ = 0.0;  // how long the samples have contradicted the estimate [s]
 };
 
 }  // namespace slung
