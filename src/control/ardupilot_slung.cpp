@@ -93,55 +93,45 @@ ControlStatus ArduPilotSlungLaw::step(const ControllerInput& in, double dt, Cont
 
 namespace {
 void ardupilot_slung_fields(ParamFieldSink& f) {
-  f.number("ardupilot_slung.vel_p", "s", ParamRange{0.0, 10.0, false, false},
-           "Payload acceleration to velocity offset (SLUP_VEL_P)", [](PartParams& p) -> double& {
-             return p.get<ArduPilotSlungParams>("ardupilot_slung").vel_p;
-           });
-  f.number("ardupilot_slung.wp_pos_p", "1/s", ParamRange{0.0, 10.0, false, false},
-           "Return of the offset to the waypoint (SLUP_WP_POS_P)", [](PartParams& p) -> double& {
-             return p.get<ArduPilotSlungParams>("ardupilot_slung").wp_pos_p;
-           });
-  f.number(
-      "ardupilot_slung.rest_offset_tc", "s", ParamRange{0.0, 1000.0, true, false},
+  number_field<ArduPilotSlungParams>(
+      f, "ardupilot_slung", "ardupilot_slung.vel_p", "s", ParamRange{0.0, 10.0, false, false},
+      "Payload acceleration to velocity offset (SLUP_VEL_P)", &ArduPilotSlungParams::vel_p);
+  number_field<ArduPilotSlungParams>(
+      f, "ardupilot_slung", "ardupilot_slung.wp_pos_p", "1/s", ParamRange{0.0, 10.0, false, false},
+      "Return of the offset to the waypoint (SLUP_WP_POS_P)", &ArduPilotSlungParams::wp_pos_p);
+  number_field<ArduPilotSlungParams>(
+      f, "ardupilot_slung", "ardupilot_slung.rest_offset_tc", "s",
+      ParamRange{0.0, 1000.0, true, false},
       "Resting-offset filter constant; the filter's time constant is TC / (2 pi) (SLUP_RESTOFS_TC)",
-      [](PartParams& p) -> double& {
-        return p.get<ArduPilotSlungParams>("ardupilot_slung").rest_offset_tc;
-      });
-  f.number("ardupilot_slung.dist_max", "m", ParamRange{0.0, 1000.0, false, false},
-           "Control only while the payload is within this horizontally; 0 = no limit, resting "
-           "offset never valid (SLUP_DIST_MAX)",
-           [](PartParams& p) -> double& {
-             return p.get<ArduPilotSlungParams>("ardupilot_slung").dist_max;
-           });
-  f.number("ardupilot_slung.payload_rate", "Hz", ParamRange{0.0, 1000.0, true, false},
-           "Rate of the payload position messages the law differences",
-           [](PartParams& p) -> double& {
-             return p.get<ArduPilotSlungParams>("ardupilot_slung").payload_rate;
-           });
-  f.number("ardupilot_slung.shaping_accel", "m/s^2", positive_range(),
-           "AC_PosControl's acceleration limit when it shapes the offsets (WPNAV_ACCEL)",
-           [](PartParams& p) -> double& {
-             return p.get<ArduPilotSlungParams>("ardupilot_slung").shaping_accel;
-           });
-  f.number("ardupilot_slung.shaping_jerk", "m/s^3", positive_range(),
-           "AC_PosControl's jerk limit when it shapes the offsets (PSC_JERK_XY)",
-           [](PartParams& p) -> double& {
-             return p.get<ArduPilotSlungParams>("ardupilot_slung").shaping_jerk;
-           });
+      &ArduPilotSlungParams::rest_offset_tc);
+  number_field<ArduPilotSlungParams>(f, "ardupilot_slung", "ardupilot_slung.dist_max", "m",
+                                     ParamRange{0.0, 1000.0, false, false},
+                                     "Control only while the payload is within this horizontally; "
+                                     "0 = no limit, resting offset never valid (SLUP_DIST_MAX)",
+                                     &ArduPilotSlungParams::dist_max);
+  number_field<ArduPilotSlungParams>(f, "ardupilot_slung", "ardupilot_slung.payload_rate", "Hz",
+                                     ParamRange{0.0, 1000.0, true, false},
+                                     "Rate of the payload position messages the law differences",
+                                     &ArduPilotSlungParams::payload_rate);
+  number_field<ArduPilotSlungParams>(
+      f, "ardupilot_slung", "ardupilot_slung.shaping_accel", "m/s^2", positive_range(),
+      "AC_PosControl's acceleration limit when it shapes the offsets (WPNAV_ACCEL)",
+      &ArduPilotSlungParams::shaping_accel);
+  number_field<ArduPilotSlungParams>(
+      f, "ardupilot_slung", "ardupilot_slung.shaping_jerk", "m/s^3", positive_range(),
+      "AC_PosControl's jerk limit when it shapes the offsets (PSC_JERK_XY)",
+      &ArduPilotSlungParams::shaping_jerk);
 }
 }  // namespace
 
 ControllerPart ardupilot_slung_part() {
-  ControllerPart p;
-  p.name = "ardupilot_slung";
-  p.description = "pid with ArduPilot's slung-payload law";
-  p.fields = &ardupilot_slung_fields;
-  p.make = [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
-    return std::make_unique<ArduPilotSlungLaw>(
-        c.model, c.params.value<CascadeGains>("pid"),
-        c.params.value<ArduPilotSlungParams>("ardupilot_slung"));
-  };
-  return p;
+  return feedback_part("ardupilot_slung", "pid with ArduPilot's slung-payload law",
+                       &ardupilot_slung_fields,
+                       [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
+                         return std::make_unique<ArduPilotSlungLaw>(
+                             c.model, c.params.value<CascadeGains>("pid"),
+                             c.params.value<ArduPilotSlungParams>("ardupilot_slung"));
+                       });
 }
 
 }  // namespace slung

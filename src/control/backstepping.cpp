@@ -123,13 +123,10 @@ ControlStatus BacksteppingController::update(const ControllerInput& in, double d
 }
 
 ControllerPart backstepping_part() {
-  ControllerPart p;
-  p.name = "backstepping";
-  p.description = "Theorem 1";
-  p.make = [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
-    return std::make_unique<BacksteppingLaw>(c.model, c.gains);
-  };
-  return p;
+  return feedback_part("backstepping", "Theorem 1", nullptr,
+                       [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
+                         return std::make_unique<BacksteppingLaw>(c.model, c.gains);
+                       });
 }
 
 }  // namespace slung

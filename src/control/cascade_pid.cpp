@@ -87,57 +87,52 @@ ControlStatus CascadePidLaw::step(const ControllerInput& in, double dt, Controll
 
 namespace {
 void pid_fields(ParamFieldSink& f) {
-  f.number("pid.pos_p_xy", "1/s", positive_range(), "Position P, horizontal (PSC_POSXY_P)",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").pos_p_xy; });
-  f.number("pid.pos_p_z", "1/s", positive_range(), "Position P, vertical (PSC_POSZ_P)",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").pos_p_z; });
-  f.number("pid.vel_p_xy", "1/s", positive_range(), "Velocity P, horizontal (PSC_VELXY_P)",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").vel_p_xy; });
-  f.number("pid.vel_i_xy", "1/s^2", non_negative_range(), "Velocity I, horizontal (PSC_VELXY_I)",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").vel_i_xy; });
-  f.number("pid.vel_d_xy", "-", non_negative_range(), "Velocity D, horizontal (PSC_VELXY_D)",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").vel_d_xy; });
-  f.number("pid.vel_p_z", "1/s", positive_range(), "Velocity P, vertical (PSC_VELZ_P)",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").vel_p_z; });
-  f.number("pid.vel_i_z", "1/s^2", non_negative_range(), "Velocity I, vertical",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").vel_i_z; });
-  f.number("pid.vel_d_z", "-", non_negative_range(), "Velocity D, vertical",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").vel_d_z; });
-  f.number("pid.d_filter_hz", "Hz", positive_range(),
-           "Low-pass cut-off of the velocity-error derivative (PSC_VELXY_FLTD)",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").d_filter_hz; });
-  f.number("pid.i_max_xy", "m/s^2", non_negative_range(),
-           "Horizontal integrator limit (PSC_VELXY_IMAX)",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").i_max_xy; });
-  f.number("pid.i_max_z", "m/s^2", non_negative_range(), "Vertical integrator limit",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").i_max_z; });
-  f.number("pid.speed_max_xy", "m/s", ParamRange{0.0, 100.0, true, false},
-           "Horizontal speed limit (WPNAV_SPEED)",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").speed_max_xy; });
-  f.number("pid.speed_up", "m/s", ParamRange{0.0, 100.0, true, false},
-           "Climb-rate limit (WPNAV_SPEED_UP)",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").speed_up; });
-  f.number("pid.speed_down", "m/s", ParamRange{0.0, 100.0, true, false},
-           "Descent-rate limit (WPNAV_SPEED_DN)",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").speed_down; });
-  f.number("pid.accel_max_xy", "m/s^2", ParamRange{0.0, 100.0, true, false},
-           "Horizontal acceleration limit",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").accel_max_xy; });
-  f.number("pid.accel_max_z", "m/s^2", ParamRange{0.0, 100.0, true, false},
-           "Vertical acceleration limit",
-           [](PartParams& p) -> double& { return p.get<CascadeGains>("pid").accel_max_z; });
+  number_field<CascadeGains>(f, "pid", "pid.pos_p_xy", "1/s", positive_range(),
+                             "Position P, horizontal (PSC_POSXY_P)", &CascadeGains::pos_p_xy);
+  number_field<CascadeGains>(f, "pid", "pid.pos_p_z", "1/s", positive_range(),
+                             "Position P, vertical (PSC_POSZ_P)", &CascadeGains::pos_p_z);
+  number_field<CascadeGains>(f, "pid", "pid.vel_p_xy", "1/s", positive_range(),
+                             "Velocity P, horizontal (PSC_VELXY_P)", &CascadeGains::vel_p_xy);
+  number_field<CascadeGains>(f, "pid", "pid.vel_i_xy", "1/s^2", non_negative_range(),
+                             "Velocity I, horizontal (PSC_VELXY_I)", &CascadeGains::vel_i_xy);
+  number_field<CascadeGains>(f, "pid", "pid.vel_d_xy", "-", non_negative_range(),
+                             "Velocity D, horizontal (PSC_VELXY_D)", &CascadeGains::vel_d_xy);
+  number_field<CascadeGains>(f, "pid", "pid.vel_p_z", "1/s", positive_range(),
+                             "Velocity P, vertical (PSC_VELZ_P)", &CascadeGains::vel_p_z);
+  number_field<CascadeGains>(f, "pid", "pid.vel_i_z", "1/s^2", non_negative_range(),
+                             "Velocity I, vertical", &CascadeGains::vel_i_z);
+  number_field<CascadeGains>(f, "pid", "pid.vel_d_z", "-", non_negative_range(),
+                             "Velocity D, vertical", &CascadeGains::vel_d_z);
+  number_field<CascadeGains>(f, "pid", "pid.d_filter_hz", "Hz", positive_range(),
+                             "Low-pass cut-off of the velocity-error derivative (PSC_VELXY_FLTD)",
+                             &CascadeGains::d_filter_hz);
+  number_field<CascadeGains>(f, "pid", "pid.i_max_xy", "m/s^2", non_negative_range(),
+                             "Horizontal integrator limit (PSC_VELXY_IMAX)",
+                             &CascadeGains::i_max_xy);
+  number_field<CascadeGains>(f, "pid", "pid.i_max_z", "m/s^2", non_negative_range(),
+                             "Vertical integrator limit", &CascadeGains::i_max_z);
+  number_field<CascadeGains>(f, "pid", "pid.speed_max_xy", "m/s",
+                             ParamRange{0.0, 100.0, true, false},
+                             "Horizontal speed limit (WPNAV_SPEED)", &CascadeGains::speed_max_xy);
+  number_field<CascadeGains>(f, "pid", "pid.speed_up", "m/s", ParamRange{0.0, 100.0, true, false},
+                             "Climb-rate limit (WPNAV_SPEED_UP)", &CascadeGains::speed_up);
+  number_field<CascadeGains>(f, "pid", "pid.speed_down", "m/s", ParamRange{0.0, 100.0, true, false},
+                             "Descent-rate limit (WPNAV_SPEED_DN)", &CascadeGains::speed_down);
+  number_field<CascadeGains>(f, "pid", "pid.accel_max_xy", "m/s^2",
+                             ParamRange{0.0, 100.0, true, false}, "Horizontal acceleration limit",
+                             &CascadeGains::accel_max_xy);
+  number_field<CascadeGains>(f, "pid", "pid.accel_max_z", "m/s^2",
+                             ParamRange{0.0, 100.0, true, false}, "Vertical acceleration limit",
+                             &CascadeGains::accel_max_z);
 }
 }  // namespace
 
 ControllerPart pid_part() {
-  ControllerPart p;
-  p.name = "pid";
-  p.description = "load-unaware cascaded position control";
-  p.fields = &pid_fields;
-  p.make = [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
-    return std::make_unique<CascadePidLaw>(c.model, c.params.value<CascadeGains>("pid"));
-  };
-  return p;
+  return feedback_part("pid", "load-unaware cascaded position control", &pid_fields,
+                       [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
+                         return std::make_unique<CascadePidLaw>(
+                             c.model, c.params.value<CascadeGains>("pid"));
+                       });
 }
 
 }  // namespace slung

@@ -1,7 +1,5 @@
 #include "slung/control/controllers.hpp"
 
-#include <stdexcept>
-
 #include "slung/control/ardupilot_slung.hpp"
 #include "slung/control/backstepping.hpp"
 #include "slung/control/cascade_pid.hpp"
@@ -9,42 +7,25 @@
 #include "slung/control/geometric.hpp"
 #include "slung/control/lqr.hpp"
 #include "slung/control/open_loop.hpp"
+#include "slung/core/part_registry.hpp"
 
 namespace slung {
 namespace {
 
-struct Registry {
-  std::vector<ControllerPart> parts;
-  std::size_t generation = 0;
-};
-
-Registry& registry() {
+PartRegistry<ControllerPart>& registry() {
   // the registration lines: one a part, each part's own function beside its class
-  static Registry r{{backstepping_part(), open_loop_part(), pid_part(), ardupilot_slung_part(),
-                     geometric_part(), lqr_part()}};
+  static PartRegistry<ControllerPart> r(
+      "controller", {backstepping_part(), open_loop_part(), pid_part(), ardupilot_slung_part(),
+                     geometric_part(), lqr_part()});
   return r;
 }
 
 }  // namespace
 
-const std::vector<ControllerPart>& controller_parts() { return registry().parts; }
-
-void register_controller(ControllerPart part) {
-  if (part.name.empty()) throw std::invalid_argument("a controller needs a name");
-  if (find_controller(part.name))
-    throw std::invalid_argument("controller '" + part.name + "' is registered already");
-  if (!part.make) throw std::invalid_argument("controller '" + part.name + "' has no factory");
-  registry().parts.push_back(std::move(part));
-  ++registry().generation;
-}
-
-const ControllerPart* find_controller(const std::string& name) {
-  for (const auto& p : registry().parts)
-    if (p.name == name) return &p;
-  return nullptr;
-}
-
-std::size_t controller_generation() { return registry().generation; }
+const std::vector<ControllerPart>& controller_parts() { return registry().parts(); }
+void register_controller(ControllerPart part) { registry().add(std::move(part)); }
+const ControllerPart* find_controller(const std::string& name) { return registry().find(name); }
+std::size_t controller_generation() { return registry().generation(); }
 
 std::vector<std::string> controller_type_names() {
   std::vector<std::string> v;

@@ -86,41 +86,34 @@ ControlStatus GeometricLaw::step(const ControllerInput& in, double dt, Controlle
 
 namespace {
 void geometric_fields(ParamFieldSink& f) {
-  f.number("geometric.load_frequency", "rad/s", positive_range(),
-           "w_x of the load-position loop: k_x = M w_x^2", [](PartParams& p) -> double& {
-             return p.get<GeometricGains>("geometric").load_frequency;
-           });
-  f.number("geometric.load_damping", "-", positive_range(),
-           "zeta_x of the load-position loop: k_v = 2 zeta_x M w_x", [](PartParams& p) -> double& {
-             return p.get<GeometricGains>("geometric").load_damping;
-           });
-  f.number("geometric.cable_frequency", "rad/s", positive_range(),
-           "w_q of the cable-direction loop: k_q = m_c L w_q^2", [](PartParams& p) -> double& {
-             return p.get<GeometricGains>("geometric").cable_frequency;
-           });
-  f.number(
-      "geometric.cable_damping", "-", positive_range(),
-      "zeta_q of the cable-direction loop: k_w = 2 zeta_q m_c L w_q",
-      [](PartParams& p) -> double& { return p.get<GeometricGains>("geometric").cable_damping; });
-  f.number(
-      "geometric.integral_rate", "1/s", non_negative_range(),
+  number_field<GeometricGains>(f, "geometric", "geometric.load_frequency", "rad/s",
+                               positive_range(), "w_x of the load-position loop: k_x = M w_x^2",
+                               &GeometricGains::load_frequency);
+  number_field<GeometricGains>(f, "geometric", "geometric.load_damping", "-", positive_range(),
+                               "zeta_x of the load-position loop: k_v = 2 zeta_x M w_x",
+                               &GeometricGains::load_damping);
+  number_field<GeometricGains>(
+      f, "geometric", "geometric.cable_frequency", "rad/s", positive_range(),
+      "w_q of the cable-direction loop: k_q = m_c L w_q^2", &GeometricGains::cable_frequency);
+  number_field<GeometricGains>(f, "geometric", "geometric.cable_damping", "-", positive_range(),
+                               "zeta_q of the cable-direction loop: k_w = 2 zeta_q m_c L w_q",
+                               &GeometricGains::cable_damping);
+  number_field<GeometricGains>(
+      f, "geometric", "geometric.integral_rate", "1/s", non_negative_range(),
       "w_i of the load-position integral, k_i = k_x w_i (0 = the paper's law)",
-      [](PartParams& p) -> double& { return p.get<GeometricGains>("geometric").integral_rate; });
-  f.number(
-      "geometric.integral_limit", "N", non_negative_range(), "Cap on the integral force |I|",
-      [](PartParams& p) -> double& { return p.get<GeometricGains>("geometric").integral_limit; });
+      &GeometricGains::integral_rate);
+  number_field<GeometricGains>(f, "geometric", "geometric.integral_limit", "N",
+                               non_negative_range(), "Cap on the integral force |I|",
+                               &GeometricGains::integral_limit);
 }
 }  // namespace
 
 ControllerPart geometric_part() {
-  ControllerPart p;
-  p.name = "geometric";
-  p.description = "Sreenath-Lee-Kumar load-position control";
-  p.fields = &geometric_fields;
-  p.make = [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
-    return std::make_unique<GeometricLaw>(c.model, c.params.value<GeometricGains>("geometric"));
-  };
-  return p;
+  return feedback_part("geometric", "Sreenath-Lee-Kumar load-position control", &geometric_fields,
+                       [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
+                         return std::make_unique<GeometricLaw>(
+                             c.model, c.params.value<GeometricGains>("geometric"));
+                       });
 }
 
 }  // namespace slung

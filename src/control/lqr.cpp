@@ -64,36 +64,33 @@ ControlStatus LqrLaw::step(const ControllerInput& in, double dt, ControllerOutpu
 
 namespace {
 void lqr_fields(ParamFieldSink& f) {
-  f.number("lqr.position", "m", positive_range(), "Bryson's largest position error",
-           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").position; });
-  f.number("lqr.velocity", "m/s", positive_range(), "Bryson's largest velocity error",
-           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").velocity; });
-  f.number("lqr.angle_deg", "deg", ParamRange{0.0, 90.0, true, false},
-           "Bryson's largest load angle",
-           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").angle_deg; });
-  f.number("lqr.rate_deg", "deg/s", positive_range(), "Bryson's largest load-angle rate",
-           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").rate_deg; });
-  f.number("lqr.integral", "m s", positive_range(),
-           "Bryson's largest integral of the position error",
-           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").integral; });
-  f.number("lqr.force_fraction", "-", ParamRange{0.0, 10.0, true, false},
-           "Bryson's largest force deviation from hover, as a fraction of (m_c + m_L) g",
-           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").force_fraction; });
-  f.number("lqr.integral_limit", "m s", non_negative_range(),
-           "Cap on the integral of the position error (anti-windup)",
-           [](PartParams& p) -> double& { return p.get<LqrWeights>("lqr").integral_limit; });
+  number_field<LqrWeights>(f, "lqr", "lqr.position", "m", positive_range(),
+                           "Bryson's largest position error", &LqrWeights::position);
+  number_field<LqrWeights>(f, "lqr", "lqr.velocity", "m/s", positive_range(),
+                           "Bryson's largest velocity error", &LqrWeights::velocity);
+  number_field<LqrWeights>(f, "lqr", "lqr.angle_deg", "deg", ParamRange{0.0, 90.0, true, false},
+                           "Bryson's largest load angle", &LqrWeights::angle_deg);
+  number_field<LqrWeights>(f, "lqr", "lqr.rate_deg", "deg/s", positive_range(),
+                           "Bryson's largest load-angle rate", &LqrWeights::rate_deg);
+  number_field<LqrWeights>(f, "lqr", "lqr.integral", "m s", positive_range(),
+                           "Bryson's largest integral of the position error",
+                           &LqrWeights::integral);
+  number_field<LqrWeights>(
+      f, "lqr", "lqr.force_fraction", "-", ParamRange{0.0, 10.0, true, false},
+      "Bryson's largest force deviation from hover, as a fraction of (m_c + m_L) g",
+      &LqrWeights::force_fraction);
+  number_field<LqrWeights>(f, "lqr", "lqr.integral_limit", "m s", non_negative_range(),
+                           "Cap on the integral of the position error (anti-windup)",
+                           &LqrWeights::integral_limit);
 }
 }  // namespace
 
 ControllerPart lqr_part() {
-  ControllerPart p;
-  p.name = "lqr";
-  p.description = "LQR with integral action on the hover linearization";
-  p.fields = &lqr_fields;
-  p.make = [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
-    return std::make_unique<LqrLaw>(c.model, c.params.value<LqrWeights>("lqr"), c.control_period);
-  };
-  return p;
+  return feedback_part("lqr", "LQR with integral action on the hover linearization", &lqr_fields,
+                       [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
+                         return std::make_unique<LqrLaw>(c.model, c.params.value<LqrWeights>("lqr"),
+                                                         c.control_period);
+                       });
 }
 
 }  // namespace slung

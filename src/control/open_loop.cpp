@@ -26,16 +26,17 @@ ControlStatus OpenLoopReplay::step(const ControllerInput& input, double dt,
 }
 
 ControllerPart open_loop_part() {
-  ControllerPart p;
-  p.name = "open_loop";
-  p.description =
-      "replay controller.open_loop_file (Theorem 1 runs beside it, unapplied, for its errors)";
-  p.feedback = false;
-  p.make = [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
-    return std::make_unique<OpenLoopReplay>(c.model, c.gains,
-                                            c.params.value<ForceHistory>(kOpenLoopKey));
+  return ControllerPart{
+      .name = "open_loop",
+      .description =
+          "replay controller.open_loop_file (Theorem 1 runs beside it, unapplied, for its errors)",
+      .feedback = false,
+      .fields = nullptr,
+      .make = [](const FlightControllerConfig& c) -> std::unique_ptr<Controller> {
+        return std::make_unique<OpenLoopReplay>(c.model, c.gains,
+                                                c.params.value<ForceHistory>(kOpenLoopKey));
+      },
   };
-  return p;
 }
 
 }  // namespace slung

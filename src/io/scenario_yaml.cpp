@@ -305,17 +305,6 @@ Field scalar(std::string path, std::string unit, Range range, std::string descri
 }
 
 // a true | false field
-Field boolean(std::string path, std::string description, bool& (*get)(Spec&)) {
-  Field f;
-  f.info = {path, "bool", "-", "true | false", "", std::move(description)};
-  f.apply = [path, get](const YAML::Node& n, Spec& s) { get(s) = read_bool(n, path); };
-  f.emit = [get](const Spec& s) {
-    return std::string(get(const_cast<Spec&>(s)) ? "true" : "false");
-  };
-  return f;
-}
-
-// a true | false field through any accessor
 Field boolean_of(std::string path, std::string description, std::function<bool&(Spec&)> get) {
   Field f;
   f.info = {path, "bool", "-", "true | false", "", std::move(description)};
@@ -324,6 +313,9 @@ Field boolean_of(std::string path, std::string description, std::function<bool&(
     return std::string(get(const_cast<Spec&>(s)) ? "true" : "false");
   };
   return f;
+}
+Field boolean(std::string path, std::string description, bool& (*get)(Spec&)) {
+  return boolean_of(std::move(path), std::move(description), get);
 }
 
 // a whole number in [0, max] bound to an unsigned member (seeds, mode numbers)

@@ -73,6 +73,17 @@ struct ControllerPart {
   std::function<std::unique_ptr<Controller>(const FlightControllerConfig& config)> make;
 };
 
+/// A feedback controller's part from its name, description, fields and factory.
+inline ControllerPart feedback_part(
+    std::string name, std::string description, void (*fields)(ParamFieldSink&),
+    std::function<std::unique_ptr<Controller>(const FlightControllerConfig&)> make) {
+  return ControllerPart{.name = std::move(name),
+                        .description = std::move(description),
+                        .feedback = true,
+                        .fields = fields,
+                        .make = std::move(make)};
+}
+
 /// The registered controllers, the built-in ones first, in controller.type's order.
 const std::vector<ControllerPart>& controller_parts();
 /// Register another controller (before scenarios are loaded; not thread-safe against

@@ -58,4 +58,13 @@ class ParamFieldSink {
                     std::function<bool&(PartParams&)> value) = 0;
 };
 
+/// A number field of a member of P, the struct stored under `key`.
+template <typename P>
+void number_field(ParamFieldSink& sink, const std::string& key, const std::string& name,
+                  const std::string& unit, const ParamRange& range, const std::string& description,
+                  double P::*member) {
+  sink.number(name, unit, range, description,
+              [key, member](PartParams& p) -> double& { return p.get<P>(key).*member; });
+}
+
 }  // namespace slung
