@@ -69,10 +69,10 @@ void check_tune_request(const TuneRequest& r) {
                         ": allowed [0, 0.9)");
 }
 
-AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeRequest& request,
-                                    const std::filesystem::path& dir) {
-  check_analyze_request(request);
-  const Config config = resolve(scenario);
+namespace {
+
+// the leg the loop is analyzed on: hover, or --speed along the route's first leg
+LoopAnalysisOptions leg_options(const Config& config, const AnalyzeRequest& request) {
   LoopAnalysisOptions options;
   if (request.speed != 0.0) {
     if (config.controller.route.waypoints.empty())
@@ -86,21 +86,101 @@ AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeReque
                         "fly at that speed)");
     options.velocity_N = request.speed * horizontal.normalized();
   }
-  prepare_output_directory(dir);
-  // the cost, from one linearization timed: the margins search G_d by bisection (about 12)
-  // and tau_d period by period both ways (2 tau_d / T), each map is points^2 (+ points)
-  if (request.on_estimate) {
-    const auto t0 = std::chrono::steady_clock::now();
-    (void)linearize_loop(config, options);
-    const double one = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const double periods =
-        config.controller.damping.mode.feedback
-            ? 2.0 * effective_feedback_delay(config.controller.damping) / config.control_period
-            : 0.0;
-    const auto points = static_cast<double>(request.map_points);
-    const double n = 1.0 + 12.0 + periods + (request.map ? points * points + points : 0.0);
-    request.on_estimate(one * n, static_cast<std::size_t>(n));
+  return options;
+}
+
+// the cost, from one linearization timed: the margins search G_d by bisection (about 12)
+// and tau_d period by period both ways (2 tau_d / T), each map is points^2 (+ points)
+void announce_cost(const Config& config, const LoopAnalysisOptions& options,
+                   const AnalyzeRequest& request) {
+  const auto t0 = std::chrono::steady_clock::now();
+  (void)linearize_loop(config, options);
+  const double one = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double periods =
+      config.controller.damping.mode.feedback
+          ? 2.0 * effective_feedback_delay(config.controller.damping) / config.control_period
+          : 0.0;
+  const auto points = static_cast<double>(request.map_points);
+  const double n = 1.0 + 12.0 + periods + (request.map ? points * points + points : 0.0);
+  request.on_estimate(one * n, static_cast<std::size_t>(n));
+}
+
+// --map: the stability map over (G_d, tau_d) with df, and the map over the true cable
+void add_maps(const Config& config, const LoopAnalysis& a, const LoopAnalysisOptions& options,
+              const AnalyzeRequest& request, nlohmann::json& j, std::string& r) {
+  const SwingDampingParams& d = config.controller.damping;
+  const double L = config.vehicle.system.load.length;
+  if (d.mode.feedback) {
+    const double G = d.feedback_gain, tau = a.model.feedback_delay;
+    const std::vector<double> gains = linspace(0.0, 3.0 * G, request.map_points);
+    const std::vector<double> delays = linspace(0.25 * tau, 2.0 * tau, request.map_points);
+    const Eigen::MatrixXd rad = stability_map(config, gains, delays, options);
+    nlohmann::json rows = nlohmann::json::array();
+    for (int i = 0; i < rad.rows(); ++i) {
+      nlohmann::json row = nlohmann::json::array();
+      for (int k = 0; k < rad.cols(); ++k) row.push_back(number(rad(i, k)));
+      rows.push_back(row);
+    }
+    j["stability_map"] = {{"gains", gains}, {"delays_s", delays}, {"spectral_radius", rows}};
+    r += "  stability map over (G_d, tau_d): " + std::to_string(gains.size()) + " x " +
+         std::to_string(delays.size()) + " points in analysis.json\n";
   }
+  const std::vector<double> lengths = linspace(0.5 * L, 1.5 * L, request.map_points);
+  nlohmann::json rows = nlohmann::json::array();
+  for (const CablePoint& p : cable_map(config, lengths, options))
+    rows.push_back({{"length_m", p.length},
+                    {"spectral_radius", number(p.spectral_radius)},
+                    {"swing_frequency_rad_s", number(p.swing.frequency)},
+                    {"swing_damping_ratio", number(p.swing.damping_ratio)}});
+  j["cable_map"] = rows;
+  r += "  map over the true cable length " + text_of(0.5 * L, "%.2f") + ".." +
+       text_of(1.5 * L, "%.2f") + " m in analysis.json\n";
+}
+
+// --check: the critical gain at three delays, predicted and simulated
+void add_check(const Config& config, const LoopAnalysis& a, const LoopAnalysisOptions& options,
+               const AnalyzeRequest& request, nlohmann::json& j, std::string& r) {
+  const SwingDampingParams& d = config.controller.damping;
+  const double T = config.control_period;
+  char line[256];
+  if (request.speed != 0.0) {
+    r += "  check: by simulation at hover only (the leg is analyzed, not simulated)\n";
+  } else {
+    // the critical gain at three delays, predicted and simulated
+    nlohmann::json rows = nlohmann::json::array();
+    r += "  check against simulation (critical G_d, hover from a 2 deg swing):\n";
+    for (double f : {0.75, 1.0, 1.25}) {
+      LoopAnalysisOptions o = options;
+      o.extra_delay = std::round((f - 1.0) * a.model.feedback_delay / T) * T;
+      const LoopAnalysis b = analyze_loop(config, o);
+      const double predicted = b.gain_margin * b.model.feedback_gain;
+      // bisection on simulated runs about the prediction (half to twice it)
+      const bool bounded = std::isfinite(b.gain_margin) && b.gain_margin > 0.0;
+      const double simulated =
+          simulated_gain_margin(config, o, bounded ? 0.5 * b.gain_margin : 0.25,
+                                bounded ? 2.0 * b.gain_margin : 16.0, 0.0025) *
+          d.feedback_gain;
+      rows.push_back({{"delay_s", b.model.feedback_delay},
+                      {"predicted_critical_gain", number(predicted)},
+                      {"simulated_critical_gain", number(simulated)}});
+      std::snprintf(line, sizeof line, "    tau_d %.2f s: predicted %s, simulated %s\n",
+                    b.model.feedback_delay, text_of(predicted, "%.4f").c_str(),
+                    text_of(simulated, "%.4f").c_str());
+      r += line;
+    }
+    j["check"] = rows;
+  }
+}
+
+}  // namespace
+
+AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeRequest& request,
+                                    const std::filesystem::path& dir) {
+  check_analyze_request(request);
+  const Config config = resolve(scenario);
+  const LoopAnalysisOptions options = leg_options(config, request);
+  prepare_output_directory(dir);
+  if (request.on_estimate) announce_cost(config, options, request);
 
   const LoopAnalysis a = analyze_loop(config, options);
   const double T = config.control_period;
@@ -187,62 +267,8 @@ AnalyzeOutcome analyze_to_directory(const Scenario& scenario, const AnalyzeReque
   }
   for (const auto& n : a.model.notes) r += "  note: " + n + "\n";
 
-  if (request.map && d.mode.feedback) {
-    const double G = d.feedback_gain, tau = a.model.feedback_delay;
-    const std::vector<double> gains = linspace(0.0, 3.0 * G, request.map_points);
-    const std::vector<double> delays = linspace(0.25 * tau, 2.0 * tau, request.map_points);
-    const Eigen::MatrixXd rad = stability_map(config, gains, delays, options);
-    nlohmann::json rows = nlohmann::json::array();
-    for (int i = 0; i < rad.rows(); ++i) {
-      nlohmann::json row = nlohmann::json::array();
-      for (int k = 0; k < rad.cols(); ++k) row.push_back(number(rad(i, k)));
-      rows.push_back(row);
-    }
-    j["stability_map"] = {{"gains", gains}, {"delays_s", delays}, {"spectral_radius", rows}};
-    r += "  stability map over (G_d, tau_d): " + std::to_string(gains.size()) + " x " +
-         std::to_string(delays.size()) + " points in analysis.json\n";
-  }
-  if (request.map) {
-    const std::vector<double> lengths = linspace(0.5 * L, 1.5 * L, request.map_points);
-    nlohmann::json rows = nlohmann::json::array();
-    for (const CablePoint& p : cable_map(config, lengths, options))
-      rows.push_back({{"length_m", p.length},
-                      {"spectral_radius", number(p.spectral_radius)},
-                      {"swing_frequency_rad_s", number(p.swing.frequency)},
-                      {"swing_damping_ratio", number(p.swing.damping_ratio)}});
-    j["cable_map"] = rows;
-    r += "  map over the true cable length " + text_of(0.5 * L, "%.2f") + ".." +
-         text_of(1.5 * L, "%.2f") + " m in analysis.json\n";
-  }
-  if (request.check && d.mode.feedback) {
-    if (request.speed != 0.0) {
-      r += "  check: by simulation at hover only (the leg is analyzed, not simulated)\n";
-    } else {
-      // the critical gain at three delays, predicted and simulated
-      nlohmann::json rows = nlohmann::json::array();
-      r += "  check against simulation (critical G_d, hover from a 2 deg swing):\n";
-      for (double f : {0.75, 1.0, 1.25}) {
-        LoopAnalysisOptions o = options;
-        o.extra_delay = std::round((f - 1.0) * a.model.feedback_delay / T) * T;
-        const LoopAnalysis b = analyze_loop(config, o);
-        const double predicted = b.gain_margin * b.model.feedback_gain;
-        // bisection on simulated runs about the prediction (half to twice it)
-        const bool bounded = std::isfinite(b.gain_margin) && b.gain_margin > 0.0;
-        const double simulated =
-            simulated_gain_margin(config, o, bounded ? 0.5 * b.gain_margin : 0.25,
-                                  bounded ? 2.0 * b.gain_margin : 16.0, 0.0025) *
-            d.feedback_gain;
-        rows.push_back({{"delay_s", b.model.feedback_delay},
-                        {"predicted_critical_gain", number(predicted)},
-                        {"simulated_critical_gain", number(simulated)}});
-        std::snprintf(line, sizeof line, "    tau_d %.2f s: predicted %s, simulated %s\n",
-                      b.model.feedback_delay, text_of(predicted, "%.4f").c_str(),
-                      text_of(simulated, "%.4f").c_str());
-        r += line;
-      }
-      j["check"] = rows;
-    }
-  }
+  if (request.map) add_maps(config, a, options, request, j, r);
+  if (request.check && d.mode.feedback) add_check(config, a, options, request, j, r);
   write_file(dir / "analysis.json", j.dump(2) + "\n");
   out.report = r;
   return out;
