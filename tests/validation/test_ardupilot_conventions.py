@@ -165,7 +165,11 @@ class Conventions(unittest.TestCase):
             flown = fh.read()
         # (PARAM_VALUE is a float32: 0.45 reads 0.449999988)
         self.assertAlmostEqual(float(re.search(r"hover_thrust: (\S+)", flown).group(1)), 0.45, places=6)
-        self.assertIn("waypoints: [[23.0, -2.0, -7.0]]", flown)  # the step's goal, moved
+        # the mission moved with the start: the step kept as a step from the vehicle's position
+        self.assertIn("type: step\n  step: [20.0, 0.0, 0.0]", flown)
+        self.assertIn("position: [3.0, -2.0, -7.0]", flown)
+        with open(os.path.join(out, "summary.json")) as fh:
+            self.assertEqual(json.load(fh)["final_waypoint_m"], [23.0, -2.0, -7.0])
         self.assertIn("yaw_deg: 28.64", flown)  # the vehicle's heading, 0.5 rad
         r = subprocess.run([SLUNG, "plot", out, "--out", os.path.join(self.tmp, "plots")], capture_output=True,
                            text=True, timeout=300, env={**os.environ, "MPLBACKEND": "Agg"})
