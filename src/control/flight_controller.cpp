@@ -13,6 +13,13 @@ std::unique_ptr<Controller> make_controller(const FlightControllerConfig& c) {
 }
 
 namespace {
+// the estimator believes the controller's own model and period (one source for both)
+FlightControllerConfig with_own_model(FlightControllerConfig c) {
+  c.estimator.context.model = c.model;
+  c.estimator.context.control_period = c.control_period;
+  return c;
+}
+
 // what the damping generator starts with: the configured damping, or mode none while the
 // estimator holds it (it identifies the cable first)
 SwingDampingParams held_damping(const SwingDampingParams& configured,
@@ -28,7 +35,7 @@ FlightController::FlightController(const FlightControllerConfig& config)
 
 FlightController::FlightController(const FlightControllerConfig& config,
                                    std::unique_ptr<Controller> controller)
-    : config_(config),
+    : config_(with_own_model(config)),
       reference_(config_.reference),
       route_(config_.route),
       controller_(controller ? std::move(controller) : make_controller(config_)),

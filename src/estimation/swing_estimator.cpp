@@ -202,7 +202,7 @@ bool SwingEstimator::admissible(const SwingState& x) const {
 }
 
 bool SwingEstimator::correct(SwingState& x, SwingCovariance& P, const Vec2& y, const Jacobian2& H,
-                             const Mat2& R) const {
+                             const Mat2& R) {
   const Mat2 S = H * P * H.transpose() + R;
   const double det = S.determinant();
   if (!std::isfinite(det) || det <= 1e-300) return false;
@@ -233,7 +233,10 @@ bool SwingEstimator::correct(SwingState& x, SwingCovariance& P, const Vec2& y, c
   P = 0.5 * (Pc + Pc.transpose());
   // a correction that would leave the admissible set is taken to its edge (dropped, a swing
   // the samples contradict would go on unchecked)
-  if (!admissible(x)) project(x, P);
+  if (!admissible(x)) {
+    project(x, P);
+    ++projected_;
+  }
   return true;
 }
 
@@ -337,17 +340,21 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
 }
 
 void SwingEstimator::restart() {
-  // hanging straight and still with the initial spread; the cable and payload it holds are
-  // kept, their spread opened again to the initial one so that the identifier can move
-  const double length = x_(6), mass_ratio = x_(7);
-  const SwingCovariance before = P_;
+  // hanging straight and still with the initial spread; the disturbance, the cable and the
+  // payload it holds are kept, the latter two's spread opened again to the initial one so
+  // that the identifier can move
+  const SwingState kept = x_;
+  const SwingCovariance before = P_;  // L's and mu's spread
   const std::size_t skipped = skipped_, projected = projected_, restarts = restarts_ + 1;
   reset();
   skipped_ = skipped;
   projected_ = projected;
   restarts_ = restarts;
-  x_(6) = length;
-  x_(7) = mass_ratio;
+  // the disturbance b too (a steady wind read as swing would feed the damping), if finite,
+  // with its initial spread (what threw the estimate off may have thrown b off too)
+  if (kept.segment<2>(4).allFinite()) x_.segment<2>(4) = kept.segment<2>(4);
+  x_(6) = kept(6);
+  x_(7) = kept(7);
   P_(6, 6) = std::isfinite(before(6, 6)) ? std::max(before(6, 6), P_(6, 6)) : P_(6, 6);
   P_(7, 7) = std::isfinite(before(7, 7)) ? std::max(before(7, 7), P_(7, 7)) : P_(7, 7);
 }

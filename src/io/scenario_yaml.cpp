@@ -1100,7 +1100,7 @@ std::vector<Field> build_registry() {
         if (v[i].info.path == v[j].info.path)
           throw std::logic_error("scenario field " + v[i].info.path + " is registered twice");
     // defaults as text
-    const Spec defaults;
+    Spec defaults;  // a part's struct is created on its first read
     for (auto& f : v) f.info.default_text = f.emit(defaults);
     return v;
   }
@@ -1110,19 +1110,28 @@ std::vector<Field> build_registry() {
 std::size_t parts_generation() { return load_estimator_generation() + controller_generation(); }
 
 // the fields, built again when a part is registered (register_load_estimator())
-const std::vector<Field>& registry() {
+// the fields and their documentation, built together under one lock; register parts
+// before scenarios are loaded (a rebuild replaces what an earlier call returned)
+struct Registry {
+  std::vector<Field> fields;
+  std::vector<FieldInfo> infos;
+};
+const Registry& full_registry() {
   static std::mutex mutex;
-  static std::vector<Field> fields;
+  static Registry r;
   static std::size_t generation = 0;
   static bool built = false;
   const std::lock_guard<std::mutex> lock(mutex);
   if (!built || generation != parts_generation()) {
-    fields = build_registry();
+    r.fields = build_registry();
+    r.infos.clear();
+    for (const auto& f : r.fields) r.infos.push_back(f.info);
     generation = parts_generation();
     built = true;
   }
-  return fields;
+  return r;
 }
+const std::vector<Field>& registry() { return full_registry().fields; }
 
 const Field* find_field(const std::string& path) {
   for (const auto& f : registry())
@@ -1278,18 +1287,7 @@ void check_cross_fields(Spec& spec) {
 
 }  // namespace
 
-const std::vector<FieldInfo>& scenario_fields() {
-  static std::vector<FieldInfo> infos;
-  static std::size_t count = 0, generation = 0;
-  const std::vector<Field>& fields = registry();
-  if (count == 0 || generation != parts_generation()) {
-    infos.clear();
-    for (const auto& f : fields) infos.push_back(f.info);
-    count = fields.size();
-    generation = parts_generation();
-  }
-  return infos;
-}
+const std::vector<FieldInfo>& scenario_fields() { return full_registry().infos; }
 
 namespace {
 
@@ -1361,19 +1359,30 @@ Scenario load_scenario(const std::filesystem::path& file,
                   file.parent_path().empty() ? std::filesystem::path(".") : file.parent_path());
 }
 
+namespace {
+// the route is still the loader's one step from the start (the start and the goal may have
+// moved together, as fly --start-here moves them)
+bool written_as_step(const Scenario& s) {
+  if (!s.mission_step || s.route.waypoints.size() != 1) return false;
+  const Vec3 goal = s.initial.position_N + *s.mission_step;
+  return (s.route.waypoints[0] - goal).norm() <= 1e-9 * std::max(1.0, goal.norm());
+}
+}  // namespace
+
 std::string scenario_to_yaml(const Scenario& scenario) {
   Spec spec;
   spec.s = scenario;
   // a step as a step (it follows the start when re-run with another), a route as its points
-  spec.mission_type = scenario.mission_step ? "step" : "waypoints";
-  if (scenario.mission_step) spec.step = *scenario.mission_step;
+  const bool step = written_as_step(scenario);
+  spec.mission_type = step ? "step" : "waypoints";
+  if (step) spec.step = *scenario.mission_step;
   spec.waypoints = scenario.route.waypoints;
   spec.open_loop_file = scenario.controller_params.value<ForceHistory>(kOpenLoopKey).source;
   std::string out = "# effective scenario written by slung " + std::string(SLUNG_VERSION) + "\n";
   std::string section;
   for (const auto& f : registry()) {
     const std::string& path = f.info.path;
-    if (path == (scenario.mission_step ? "mission.waypoints" : "mission.step")) continue;
+    if (path == (step ? "mission.waypoints" : "mission.step")) continue;
     const auto dot = path.rfind('.');
     const std::string sec = dot == std::string::npos ? "" : path.substr(0, dot);
     const std::string key = dot == std::string::npos ? path : path.substr(dot + 1);

@@ -29,7 +29,7 @@ std::string summary_json(const Scenario& s, const RunMetrics& m) {
   j["duration_s"] = s.simulation.duration;
   j["control_rate_hz"] = s.simulation.control_rate;
   j["plant_rate_hz"] = s.simulation.plant_rate;
-  const Vec3 goal = mission_waypoints(s).back();
+  const Vec3 goal = s.route.waypoints.back();
   j["final_waypoint_m"] = {goal.x(), goal.y(), goal.z()};
   const Vec3 w = mean_wind_force(s);
   j["wind_mean_N"] = {w.x(), w.y(), w.z()};

@@ -13,11 +13,6 @@ Vec3 mean_wind_force(const Scenario& s) {
                                s.wind_field.air_density);
 }
 
-std::vector<Vec3> mission_waypoints(const Scenario& s) {
-  if (s.mission_step) return {s.initial.position_N + *s.mission_step};
-  return s.route.waypoints;
-}
-
 namespace {
 
 // the swing-damping tuning left at auto: the cable the controllers believe (`believed`:
@@ -85,7 +80,6 @@ Config resolve(const Scenario& s) {
   f.params = s.controller_params;
   f.reference = s.reference;
   f.route = s.route;
-  f.route.waypoints = mission_waypoints(s);
   f.damping = resolve_damping(s, f.model);
   f.attitude.max_tilt = s.attitude.max_tilt;
   f.attitude.thrust_min = s.attitude.thrust_min;
@@ -127,8 +121,8 @@ Config resolve(const Scenario& s) {
   a.divergence.swing_deg = s.analysis.max_swing_deg;
   a.divergence.wind_estimate =
       s.analysis.max_wind_estimate.value_or(10.0 * s.system.total_mass() * s.system.gravity);
-  a.goal_N = f.route.waypoints.empty() ? s.initial.position_N : f.route.waypoints.back();
-  a.waypoint_count = f.route.waypoints.size();
+  a.goal_N = s.route.waypoints.empty() ? s.initial.position_N : s.route.waypoints.back();
+  a.waypoint_count = s.route.waypoints.size();
   a.mean_wind_force_N = mean_wind_force(s);
   a.duration = s.simulation.duration;
   a.cable_length = s.system.load.length;

@@ -1,6 +1,9 @@
 #include "slung/sim/validate.hpp"
 
 #include <cmath>
+#include <functional>
+#include <string>
+#include <vector>
 
 #include "slung/control/controllers.hpp"
 #include "slung/core/number_text.hpp"
@@ -46,7 +49,65 @@ std::string physical(const Scenario& s) {
     return "the route has no waypoint (mission.step or mission.waypoints)";
   for (const Vec3& w : s.route.waypoints)
     if (!w.allFinite()) return "mission: every waypoint must be finite";
+  if (s.mission_step && !s.mission_step->allFinite()) return "mission.step must be finite";
   return {};
+}
+
+// a part's fields against their ranges (what the loader checks as it reads them)
+class RangeCheck final : public ParamFieldSink {
+ public:
+  RangeCheck(std::string section, PartParams params)
+      : section_(std::move(section)), params_(std::move(params)) {}
+  void number(const std::string& name, const std::string& unit, const ParamRange& r,
+              const std::string&, std::function<double&(PartParams&)> value) override {
+    const double v = value(params_);
+    const bool inside =
+        std::isinf(v) ? r.allow_inf && v > 0.0 && std::isinf(r.hi)
+                      : (r.lo_open ? v > r.lo : v >= r.lo) && (r.hi_open ? v < r.hi : v <= r.hi);
+    if (!bad.empty() || inside) return;
+    const auto end = [](double x) {
+      return std::isinf(x) ? std::string(x > 0 ? "inf" : "-inf") : short_number(x);
+    };
+    bad = section_ + "." + name + " = " + number_text(v) + " is outside the allowed range " +
+          (r.lo_open ? "(" : "[") + end(r.lo) + ", " + end(r.hi) + (r.hi_open ? ")" : "]") +
+          (unit == "-" ? "" : " " + unit);
+  }
+  void flag(const std::string&, const std::string&, std::function<bool&(PartParams&)>) override {}
+  std::string bad;
+
+ private:
+  static std::string short_number(double x) {
+    std::string t = number_text(x);
+    if (t.size() > 2 && t.compare(t.size() - 2, 2, ".0") == 0) t.resize(t.size() - 2);
+    return t;
+  }
+  std::string section_;
+  PartParams params_;
+};
+
+// every registered part's fields, each list once
+template <typename Part>
+std::string part_ranges(const std::vector<Part>& parts, const char* section,
+                        const PartParams& params) {
+  std::vector<void (*)(ParamFieldSink&)> listed;
+  for (const Part& p : parts) {
+    if (!p.fields) continue;
+    bool seen = false;
+    for (auto* f : listed) seen = seen || f == p.fields;
+    if (seen) continue;
+    listed.push_back(p.fields);
+    RangeCheck check(section, params);
+    p.fields(check);
+    if (!check.bad.empty()) return check.bad;
+  }
+  return {};
+}
+
+std::string ranges(const Scenario& s) {
+  if (std::string bad = part_ranges(controller_parts(), "controller", s.controller_params);
+      !bad.empty())
+    return bad;
+  return part_ranges(load_estimator_parts(), "estimator", s.estimator.params);
 }
 
 // the registered parts the scenario names, and their own checks
@@ -60,17 +121,11 @@ std::string parts(const Scenario& s) {
     return "estimator.type = " + s.estimator.type +
            " needs the IMU: set sensors.imu.enabled = true (or sensors.enabled = false for the "
            "true specific force)";
-  // each parameter group's own check, once, against the chosen part
-  std::vector<void (*)(ParamFieldSink&)> checked;
-  for (const auto& part : load_estimator_parts()) {
-    if (!part.check) continue;
-    bool seen = false;
-    for (auto* f : checked) seen = seen || (part.fields && f == part.fields);
-    if (seen) continue;
-    checked.push_back(part.fields);
-    if (std::string bad = part.check(s.estimator.params, *estimator); !bad.empty()) return bad;
-  }
-  return {};
+  // every part's own check of its parameters, against the chosen part
+  for (const auto& part : load_estimator_parts())
+    if (part.check)
+      if (std::string bad = part.check(s.estimator.params, *estimator); !bad.empty()) return bad;
+  return ranges(s);
 }
 
 // one field against another
@@ -108,6 +163,12 @@ std::string validate(const Scenario& s) {
     if (std::string bad = check(s); !bad.empty()) return bad;
   // what resolve() will derive must be usable: the pendulum's damping ratio below 1
   const SwingDampingParams d = resolve(s).controller.damping;
+  if (s.damping.zeta && !(*s.damping.zeta < 1.0))
+    return "damping.zeta = " + number_text(*s.damping.zeta) +
+           " is outside the allowed range [0, 1) (the damping tuning needs an underdamped swing)";
+  if (s.damping.feedback_delay && !(*s.damping.feedback_delay > 0.0))
+    return "damping.feedback_delay = " + number_text(*s.damping.feedback_delay) +
+           " is outside the allowed range (0, inf) s";
   if (!(d.zeta < 1.0) || !(d.feedback_delay > 0.0) || !std::isfinite(d.feedback_delay))
     return "load.damping = " + number_text(s.system.load.damping) +
            " gives the swing a damping ratio zeta = " + number_text(d.zeta) +

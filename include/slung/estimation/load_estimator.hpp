@@ -90,8 +90,9 @@ struct LoadEstimatorPart {
   /// its fields below estimator.* (parts that share a parameter struct share this function,
   /// and its fields are listed once)
   void (*fields)(ParamFieldSink& sink) = nullptr;
-  /// a check across its fields, run once for every distinct `fields` whatever the chosen
-  /// part (`chosen`): "" or a one-line message naming the fields
+  /// a check across its fields, run for every registered part whatever the chosen one
+  /// (`chosen`), so that a field set for a part not flown is refused: "" or a one-line
+  /// message naming the fields
   std::function<std::string(const PartParams& params, const LoadEstimatorPart& chosen)> check;
   /// builds the part (allocates; call outside the loop)
   std::function<std::unique_ptr<LoadEstimator>(const PartParams& params,

@@ -159,11 +159,12 @@ class SwingEstimator {
   /// Steps whose input was not finite (skipped), and corrections not applied (an
   /// ill-conditioned innovation).
   std::size_t skipped() const { return skipped_; }
-  /// Steps whose state would have left the admissible set (|n_h|^2 < 0.99, L and m_L in
-  /// their range), brought back to its edge with the swing's initial spread; and steps that
-  /// lost their numbers, or whose samples contradicted the estimate for kRestartAfter
-  /// seconds (a normalized innovation above 23 at every sample), and started the swing
-  /// again, hanging (cable and payload kept).
+  /// Steps and corrections whose state would have left the unit disc (|n_h|^2 < 0.99),
+  /// brought back to its edge with the swing's initial spread (L and m_L are clamped to
+  /// their range as they are corrected); and steps that lost their numbers, or whose
+  /// corrections contradicted the estimate for kRestartAfter seconds of corrections (a
+  /// normalized innovation above 23 at every one), and started the swing again, hanging
+  /// (the disturbance, cable and payload kept).
   std::size_t projected() const { return projected_; }
   std::size_t restarts() const { return restarts_; }
 
@@ -176,7 +177,7 @@ class SwingEstimator {
   Vec3 measurement(const SwingState& x, const Vec3& s, const Mat3& R_NB) const;
   // the Joseph-form correction with innovation y, Jacobian H and noise R; false if not applied
   bool correct(SwingState& x, SwingCovariance& P, const Vec2& y,
-               const Eigen::Matrix<double, 2, kSwingStates>& H, const Mat2& R) const;
+               const Eigen::Matrix<double, 2, kSwingStates>& H, const Mat2& R);
   bool admissible(const SwingState& x) const;
   // the step's result taken: finite, brought back to the admissible set if it left it
   void accept(SwingState& x, SwingCovariance& P);

@@ -58,9 +58,6 @@ struct Config {
   AnalysisConfig analysis;
 };
 
-/// The route's waypoints [m]: initial.position + mission_step for a step, else as given.
-std::vector<Vec3> mission_waypoints(const Scenario& scenario);
-
 /// The mean wind force on the UAV at rest [N]: wind_N plus the drag of the mean wind.
 Vec3 mean_wind_force(const Scenario& scenario);
 

@@ -158,9 +158,10 @@ struct Scenario {
   AttitudeMapping attitude_mapping = AttitudeMapping::kExact;
   double yaw = 0.0;                             ///< psi_d [rad], held constant
   RouteParams route{{Vec3(20.0, 0.0, -10.0)}};  ///< waypoints; default: the 20 m step of Sec. 5.2
-  /// mission.step as the loader read it (mission.type step): resolve() then puts the one
-  /// waypoint at initial.position + step, so that the step follows a changed start;
-  /// nullopt (the default in C++): route.waypoints as they are
+  /// mission.step as the loader read it (mission.type step; route.waypoints is then
+  /// initial.position + step): the effective scenario writes the step as a step while the
+  /// route is still that one waypoint from the start (so a re-run from another start moves
+  /// the goal), and the route's waypoints once they are not. The route is what flies.
   std::optional<Vec3> mission_step;
   PlantType plant_type = PlantType::kIdealForce;
   AttitudeLoopParams attitude_loop;  ///< the rigid body and autopilot of kAttitudeLoop
