@@ -51,7 +51,8 @@ class Flight(unittest.TestCase):
         (measured here: loop jitter p99 0.19 ms; seen on a loaded CI host: p99 130 ms and a
         stop for "link lost" after 2.9 s) says nothing of the bridge. A try counts as starved
         when fly woke late (loop jitter p99 over one control period of wall time, 20 ms /
-        SPEED) while its own steps stayed short (compute max under 5 periods; measured: 0.6
+        SPEED, or one stall of 5 periods that the deadline watchdog stopped as a loop
+        overrun: 10 ms at 10x, seen once on a fresh CI build) while its own steps stayed short (compute max under 5 periods; measured: 0.6
         ms unloaded, 0.13 ms beside six busy loops): a bridge that stalls in its own step is
         not starved, and fails. The third try is asserted
         whatever happened, so a failure that repeats still fails; each retry is printed"""
@@ -65,13 +66,16 @@ class Flight(unittest.TestCase):
                     report = json.load(fh)
                 p99 = report["loop_jitter_us"]["p99"]
                 compute = report["loop_compute_us"]["max"]
+                overrun = str(report.get("stop_reason", "")).startswith("loop overrun")
             except (OSError, KeyError, ValueError):
                 return r
-            if p99 <= period_us or compute >= 5 * period_us or attempt == 2:
+            woke_late = p99 > period_us or overrun  # late all along, or once for 5 periods
+            if not woke_late or compute >= 5 * period_us or attempt == 2:
                 return r
             self.procs[-1].kill()  # this try's vehicle
-            print(f"\nRETRY: the host starved try {attempt + 1} (loop jitter p99 {p99:.0f} us > {period_us:.0f} us, "
-                  f"compute max {compute:.0f} us); flying it again", file=sys.stderr)
+            print(f"\nRETRY: the host starved try {attempt + 1} (loop jitter p99 {p99:.0f} us, period "
+                  f"{period_us:.0f} us, overrun {overrun}, compute max {compute:.0f} us); flying it again",
+                  file=sys.stderr)
 
     def fly_scripted(self, scenario, port, peer, script, name):
         """fly in real time against a scripted autopilot (script runs on its own thread);
