@@ -42,6 +42,8 @@ add_library(slung
   src/core/riccati.cpp
   src/model/attitude.cpp
   src/model/rotors.cpp
+  src/model/plant_model.cpp
+  src/model/attitude_loop_plant.cpp
   src/guidance/reference_model.cpp
   src/guidance/route.cpp
   src/control/backstepping.cpp
@@ -50,6 +52,7 @@ add_library(slung
   src/estimation/swing_estimator.cpp
   src/estimation/load_estimator.cpp
   src/estimation/swing_load_estimator.cpp
+  src/estimation/log_estimate.cpp
   src/control/open_loop.cpp
   src/control/cascade_pid.cpp
   src/control/ardupilot_slung.cpp
@@ -94,6 +97,10 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/figure_data.cpp
     src/io/plot.cpp
     src/io/atomic_file.cpp
+    src/io/dataflash.cpp
+    src/io/mapped_file.cpp
+    src/io/flight_log.cpp
+    src/io/estimate_job.cpp
   )
   add_library(slung::io ALIAS slung_io)
   set_target_properties(slung_io PROPERTIES POSITION_INDEPENDENT_CODE ON)  # the Python module links it

@@ -182,7 +182,7 @@ BENCHMARK(BM_SwingEstimatorIdentify)->ComputeStatistics("max", max_of);
 // Dryden gusts) and the JSON state it answers with
 static void BM_PhysicsFrame(benchmark::State& state) {
   slung::Scenario s;
-  s.plant_type = slung::PlantType::kAttitudeLoop;
+  s.plant_type = slung::kAttitudeLoopPlant;
   s.wind_field.velocity_N = slung::Vec3(2.5, 2.5, 0.0);
   s.wind_field.drag_area = 0.1;
   s.wind_field.turbulence.wind_speed_20ft = 5.0;
@@ -296,8 +296,8 @@ BENCHMARK(BM_StepScenario60sWithCsvLog)
 Scenario step_flight_scenario() {
   Scenario s = step_scenario();
   s.wind_N.setZero();
-  s.plant_type = PlantType::kAttitudeLoop;
-  s.attitude_loop.motor_time_constant = 0.03;
+  s.plant_type = kAttitudeLoopPlant;
+  s.plant_params.get<AttitudeLoopParams>(kAttitudeLoopKey).motor_time_constant = 0.03;
   s.sensors.enabled = true;
   s.sensors.gnss = GnssInsParams{0.02, 0.02, 50.0, 0.04};
   s.sensors.encoders.noise = 0.1 * kDegToRad;

@@ -25,8 +25,12 @@
 #include "slung/flight/json_physics.hpp"
 #include "slung/io/analyze_job.hpp"
 #include "slung/io/compare_job.hpp"
+#include "slung/io/estimate_job.hpp"
+#include "slung/io/flight_log.hpp"
 #include "slung/io/log_csv.hpp"
+#include "slung/io/mapped_file.hpp"
 #include "slung/io/plot.hpp"
+#include "slung/io/printable.hpp"
 #include "slung/io/progress.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
@@ -555,13 +559,14 @@ int cmd_sitl(BridgeCli& c) {
 }
 
 constexpr const char* kAnalyzeFooter =
-    R"(The loop is the sampled-data system the simulator integrates: plant and attitude loop
-over one control period with the set-point held, the GNSS/INS delay, the encoders' rate
-filter, the delayed feedback's angle history and the controller's state (noise, quantization
-and gusts are disturbances and left out). Its Jacobian at the steady operating point gives
-the eigenvalues (stable when all |z| < 1), the swing modes' frequency and damping ratio, and
-the damping loop's margins: the factor on G_d and the delay added to (or cut from) tau_d at
-which stability is lost. Only controller.type = backstepping is analyzed. Writes
+    R"(The loop is the one the simulator flies, stepped as it is (plant and attitude loop with
+the set-point held, the sensors' delays, held samples and filters, the delayed feedback's
+angle history, the load estimator's filter and the controller's state; noise, quantization
+and gusts are disturbances and left out), over one control period or the common period of
+slower samplings. Its Jacobian at the steady operating point gives the eigenvalues (stable
+when all |z| < 1), the swing modes' frequency and damping ratio, and the damping loop's
+margins: the factor on G_d and the delay added to (or cut from) tau_d at which stability is
+lost. Every registered controller and estimator that can be copied is analyzed. Writes
 DIR/analysis.json; `slung plot DIR` draws it. Exit code 5 if the loop is unstable, 2 if it
 could not be analyzed. See docs/damping.md.
   slung analyze scenarios/step_flight.yaml --set damping.mode=zv+df+sigmoid --map --check --out r/a
@@ -583,6 +588,92 @@ int cmd_analyze(const std::string& file, const std::vector<std::string>& sets,
   std::printf("wrote %s/{analysis.json,scenario.yaml}\n", out.c_str());
   if (!r.valid) return 2;
   return r.stable ? 0 : kExitRunFailed;
+}
+
+constexpr const char* kEstimateFooter =
+    R"(Runs the swing estimator (docs/estimation.md) over a recorded flight on the log's own
+timestamps, forward (as it would have flown), with the scenario's cable, masses, drag and
+estimator.* settings (estimator.identify: the cable and the payload are identified too).
+Reads ArduPilot DataFlash logs (.bin): the first IMU's specific force with the attitude of
+ATT interpolated to it; SITL's slung payload (SLUP) is the load's truth where present.
+Repeated or backward stamps are skipped and gaps predicted across, each counted. Writes
+DIR/estimate.csv (per sample: angles, rates, sigma, cable, payload, truth) and
+DIR/estimate.json (counts, identified cable and payload, RMS error against the truth).
+Exit code 2 for a log it cannot read, naming the file, the offset and what was wrong.
+  slung estimate tests/data/arducopter_payload_step.bin --scenario scenarios/sitl_payload_step.yaml --out r/est
+)";
+
+int cmd_estimate(const std::string& log_path, const std::string& scenario_file,
+                 const std::vector<std::string>& sets, const std::string& out) {
+  const slung::Scenario scenario = slung::io::load_scenario(scenario_file, sets);
+  slung::io::prepare_output_directory(out);
+  slung::io::FlightLog log;
+  try {
+    log = slung::io::read_flight_log(log_path);
+  } catch (const std::runtime_error& e) {
+    std::fprintf(stderr, "slung: error: %s\n", slung::io::printable(e.what()).c_str());
+    return 2;
+  }
+  for (const std::string& n : log.notes) warn(slung::io::printable(log_path + ": " + n));
+  const slung::io::EstimateResult r = slung::io::estimate_log(log, scenario);
+  slung::io::write_estimate(out, log, r);
+  const slung::LogEstimate& e = r.estimate;
+  std::printf("%s: %s, %zu IMU samples over %.1f s (median period %.4f s)\n",
+              slung::io::printable(log_path).c_str(), log.format.c_str(), e.rows.size(),
+              e.rows.empty() ? 0.0 : e.rows.back().t - e.rows.front().t, e.median_period);
+  std::printf(
+      "  skipped: %zu repeated or backward stamps, %zu not finite; %zu gaps (longest "
+      "%.2f s); %zu restarts, %zu projected\n",
+      e.repeated_or_back, e.not_finite, e.gaps, e.longest_gap, e.restarts, e.projected);
+  if (!e.rows.empty())
+    std::printf("  cable %.3f +- %.3f m, payload %.3f +- %.3f kg%s\n", e.rows.back().length,
+                e.rows.back().length_sigma, e.rows.back().load_mass, e.rows.back().load_mass_sigma,
+                r.params.identify ? " (identified)" : " (as set)");
+  if (r.error)
+    std::printf(
+        "  against the log's truth (%zu samples): phi_L %.2f deg RMS (max %.2f), "
+        "theta_L %.2f deg RMS (max %.2f); truth cable %.3f m\n",
+        r.error->samples, r.error->phi_rms_deg, r.error->phi_max_deg, r.error->theta_rms_deg,
+        r.error->theta_max_deg, r.error->truth_length_m);
+  std::printf("wrote %s/{estimate.csv,estimate.json}\n", out.c_str());
+  return 0;
+}
+
+// slung dump: one message type of a DataFlash log as CSV on stdout (its FMT's columns)
+int cmd_dump(const std::string& log_path, const std::string& type) {
+  slung::io::DataFlashLog log;
+  try {
+    const slung::io::MappedFile file(log_path);
+    log = slung::io::parse_dataflash(file.bytes(), log_path, {type});
+  } catch (const std::runtime_error& e) {
+    std::fprintf(stderr, "slung: error: %s\n", slung::io::printable(e.what()).c_str());
+    return 2;
+  }
+  const auto f = log.formats.find(type);
+  if (f == log.formats.end()) {
+    std::fprintf(stderr, "slung: error: %s: no message type %s in the log\n",
+                 slung::io::printable(log_path).c_str(), slung::io::printable(type).c_str());
+    return 2;
+  }
+  for (const std::string& n : log.notes) warn(slung::io::printable(log_path + ": " + n));
+  const std::vector<std::string>& cols = f->second.columns;
+  for (std::size_t j = 0; j < cols.size(); ++j)
+    std::printf("%s%s", j ? "," : "", slung::io::printable(cols[j]).c_str());
+  std::printf("\n");
+  const auto m = log.messages.find(type);
+  if (m == log.messages.end()) return 0;
+  const slung::io::DataFlashMessages& msgs = m->second;
+  for (std::size_t i = 0; i < msgs.rows.size(); ++i) {
+    for (std::size_t j = 0; j < cols.size(); ++j) {
+      const auto text = msgs.text.find(cols[j]);
+      if (text != msgs.text.end())
+        std::printf("%s%s", j ? "," : "", slung::io::printable(text->second[i]).c_str());
+      else
+        std::printf("%s%.17g", j ? "," : "", msgs.rows[i][j]);
+    }
+    std::printf("\n");
+  }
+  return 0;
 }
 
 constexpr const char* kTuneFooter =
@@ -833,6 +924,29 @@ int run_main(int argc, char** argv) {
                     "predicted one");
   analyze->footer(kAnalyzeFooter);
 
+  std::string estimate_log, estimate_scenario;
+  auto* estimate = app.add_subcommand(
+      "estimate",
+      "Estimate the load's swing from a recorded flight log (ArduPilot DataFlash .bin)");
+  estimate->add_option("log", estimate_log, "Flight log (.bin)")->required();
+  estimate
+      ->add_option("--scenario", estimate_scenario,
+                   "Scenario YAML: the vehicle, cable, payload and estimator.* settings")
+      ->required();
+  estimate->add_option("--set", sets, "Override a field: --set path=value (repeatable)")
+      ->type_name("PATH=VALUE")
+      ->allow_extra_args(false);
+  estimate->add_option("--out", out, "Output directory (created if missing)")
+      ->required()
+      ->type_name("DIR");
+  estimate->footer(kEstimateFooter);
+
+  std::string dump_log, dump_type;
+  auto* dump = app.add_subcommand(
+      "dump", "Print one message type of a DataFlash log (.bin) as CSV (its FMT's columns)");
+  dump->add_option("log", dump_log, "Flight log (.bin)")->required();
+  dump->add_option("type", dump_type, "Message type (IMU, ATT, SLUP, ...)")->required();
+
   std::string tune_file;
   slung::io::TuneRequest tune_req;
   auto* tune = app.add_subcommand(
@@ -1060,6 +1174,8 @@ int run_main(int argc, char** argv) {
                          no_log);
     if (*analyze) return cmd_analyze(analyze_file, sets, out, analyze_req);
     if (*tune) return cmd_tune(tune_file, sets, out, tune_req);
+    if (*estimate) return cmd_estimate(estimate_log, estimate_scenario, sets, out);
+    if (*dump) return cmd_dump(dump_log, dump_type);
     if (*fields) return cmd_fields(md_fields);
     if (*cols) return cmd_columns(md_columns);
     if (*mets) return cmd_metrics(md_metrics);

@@ -543,9 +543,7 @@ class PyVehicle {
   double time() const { return static_cast<double>(k_) * config_.control_period; }
   double control_period() const { return config_.control_period; }
   double hover_force() const { return config_.controller.attitude.hover_force; }
-  std::string plant() const {
-    return config_.vehicle.plant == PlantType::kAttitudeLoop ? "attitude_loop" : "ideal_force";
-  }
+  std::string plant() const { return config_.vehicle.plant; }
 
  private:
   Config config_;

@@ -6,12 +6,8 @@
 #include <limits>
 #include <numbers>
 
-#include "slung/control/angle_rate_filter.hpp"
-#include "slung/control/backstepping.hpp"
-#include "slung/control/force_to_attitude.hpp"
-#include "slung/model/attitude.hpp"
+#include "slung/estimation/swing_load_estimator.hpp"
 #include "slung/shaping/delayed_feedback.hpp"
-#include "slung/shaping/sigmoid_schedule.hpp"
 #include "slung/shaping/swing_damping.hpp"
 #include "slung/sim/simulator.hpp"
 
@@ -22,328 +18,202 @@ namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-Vec3 rotation_vector(const Eigen::Quaterniond& q_in) {
-  Eigen::Quaterniond q = q_in.normalized();
-  if (q.w() < 0.0) q.coeffs() = -q.coeffs();
-  const double s = q.vec().norm();
-  if (s < 1e-12) return 2.0 * q.vec();
-  return 2.0 * std::atan2(s, q.w()) / s * q.vec();
-}
-
-Eigen::Quaterniond quaternion_of(const Vec3& r) {
-  const double a = r.norm();
-  const double half = 0.5 * a;
-  // sin(a/2)/a without the 0/0 at a = 0
-  const double k = a < 1e-8 ? 0.5 - a * a / 48.0 : std::sin(half) / a;
-  return Eigen::Quaterniond(std::cos(half), k * r.x(), k * r.y(), k * r.z());
-}
-
-// The loop's one-period map x_k -> x_{k+1} in a fixed layout.
-class SampledLoop {
+// the loop's state as numbers, positions relative to the reference's position (origin)
+class StateReader final : public StateVisitor {
  public:
-  SampledLoop(const Config& c, const LoopAnalysisOptions& o)
-      : c_(c), o_(o), vehicle_(quiet_air(c.vehicle)), rates_(1.0, c.control_period) {
-    T_ = c.control_period;
-    V_ = o.velocity_N;
-    r0_ = c.controller.initial_position_N;
-    // the body's attitude as a rotation from level at the set-point's yaw: small about the
-    // operating point whatever the yaw (a rotation vector of the attitude itself would wrap
-    // near 180 deg)
-    q_ref_ = quaternion_zyx(0.0, 0.0, c.controller.yaw);
-    attitude_loop_ = c.vehicle.plant == PlantType::kAttitudeLoop;
-    motors_ = attitude_loop_ && c.vehicle.attitude_loop.motor_time_constant > 0.0;
-    sensors_ = c.sensors.enabled;
-    const SwingDampingParams& d = c.controller.damping;
-    feedback_ = d.mode.feedback;
-    motion_ = d.mode.feedback && d.mode.motion;
-    washout_ = d.motion_washout > 0.0 ? d.motion_washout / (d.motion_washout + T_) : 0.0;
-    if (sensors_) {
-      gnss_delay_ = static_cast<int>(std::max(0.0, std::round(c.sensors.gnss.latency / T_)));
-      rates_ = AngleRateFilter(c.sensors.encoders.rate_filter_cutoff, T_);
+  StateReader(const Vec3& origin, bool with_names) : origin_(origin), names_(with_names) {}
+  void visit(const std::string& name, int index, double* data, int size, StateKind kind) override {
+    if (kind == StateKind::kHeld) {
+      held.insert(held.end(), data, data + size);
+      return;
     }
-    if (feedback_) {
-      // the generator's own delay (eq. (64) at auto), changed by the extra delay
-      const double tau = static_cast<double>(delay_steps_for(effective_feedback_delay(d), T_)) * T_;
-      const double steps = std::max(1.0, std::round((tau + o.extra_delay) / T_));
-      delay_ = steps * T_;
-      gain_ = d.feedback_gain * o.gain_scale;
-      const DelayedFeedback probe(gain_, delay_, d.feedback_length, T_, d.feedback_smoothing);
-      history_ = static_cast<int>(probe.delay_steps() + probe.half_window());
-      // the weight of xi_D in steady flight: the schedule sees |ddr| = 0
-      schedule_ = 1.0;
-      if (d.mode.sigmoid) {
-        SigmoidSchedule s(d.sigmoid, T_);
-        s.reset();
-        for (std::size_t i = 0; i <= s.window_samples() + 1; ++i) schedule_ = s.update(0.0);
-      }
+    for (int i = 0; i < size; ++i) {
+      values.push_back(kind == StateKind::kPositionN ? data[i] - origin_(i % 3) : data[i]);
+      if (!names_) continue;
+      std::string label = name;
+      if (index >= 0) label.append("(k-").append(std::to_string(index + 1)).append(")");
+      if (size > 1) label.append("[").append(std::to_string(i)).append("]");
+      names.push_back(std::move(label));
     }
-    layout();
   }
-
-  int size() const { return n_; }
-
-  // a state of this layout from another of the same configuration but for the feedback's
-  // gain and delay (the blocks before the angle history and the controller's at the end are
-  // the same): copied, the angle history filled with the current angles
-  Eigen::VectorXd adopt(const Eigen::VectorXd& y) const {
-    Eigen::VectorXd x = initial();
-    // plant, body, GNSS line and rate filter: the same blocks in every such layout
-    const int prefix = motion_ ? i_washout_ : i_history_or_law();
-    x.head(prefix) = y.head(prefix);
-    if (motion_) {  // dfm's washout input at steady flight: the cable direction itself
-      const Vec2 a = y.segment<2>(i_plant_ + 6);
-      x.segment<2>(i_washout_) = Vec2(std::sin(a(1)), -std::sin(a(0)));
-    }
-    // at steady flight df's history holds the angles, dfm's the washed-out oscillation (0)
-    for (int j = 0; j < (feedback_ ? history_ : 0); ++j)
-      x.segment<2>(i_history_ + 2 * j) = motion_ ? Vec2::Zero() : Vec2(y.segment<2>(i_plant_ + 6));
-    x.tail<5>() = y.tail<5>();
-    return x;
-  }
-
-  const std::vector<std::string>& names() const { return names_; }
-  double schedule_gain() const { return feedback_ ? schedule_ : 0.0; }
-  double gain() const { return feedback_ ? gain_ : 0.0; }
-  double delay() const { return feedback_ ? delay_ : 0.0; }
-  bool force_limited() const { return force_limited_; }
-  void clear_force_limited() { force_limited_ = false; }
-
-  // the state at rest on the reference: level, holding the weight
-  Eigen::VectorXd initial() const {
-    Eigen::VectorXd x = Eigen::VectorXd::Zero(n_);
-    x.segment<3>(i_plant_ + 3) = V_;
-    if (attitude_loop_) {
-      x.segment<3>(i_att_).setZero();  // level at the set-point's yaw
-      if (motors_) x(i_att_ + 6) = c_.vehicle.system.total_mass() * c_.vehicle.system.gravity;
-    }
-    for (int j = 0; j < gnss_delay_; ++j) x.segment<3>(i_gnss_ + 6 * j + 3) = V_;
-    return x;
-  }
-
-  // one control period; returns false if the step leaves finite numbers
-  bool step(const Eigen::VectorXd& x, Eigen::VectorXd& out, double feedback_scale = 1.0) {
-    out.resize(n_);
-    // the plant at t_k (reference at r0)
-    const Vec3 p = x.segment<3>(i_plant_) + r0_;
-    const Vec3 v = x.segment<3>(i_plant_ + 3);
-    const LoadAngles load{x(i_plant_ + 6), x(i_plant_ + 7), x(i_plant_ + 8), x(i_plant_ + 9)};
-    const PlantState plant = plant_state_from_angles(p, v, load);
-    AttitudeState att;
-    if (attitude_loop_) {
-      att.q_NB = q_ref_ * quaternion_of(x.segment<3>(i_att_));
-      att.omega_B = x.segment<3>(i_att_ + 3);
-      if (motors_) {
-        att.thrust = x(i_att_ + 6);
-        att.torque_B = x.segment<3>(i_att_ + 7);
-      }
-    }
-
-    // the measurement: the GNSS/INS delay line, encoders through the rate filter
-    Vec3 p_m = p, v_m = v;
-    Vec2 angles(load.phi, load.theta), rates(load.phi_dot, load.theta_dot);
-    if (sensors_) {
-      if (gnss_delay_ > 0) {
-        const int j = i_gnss_ + 6 * (gnss_delay_ - 1);
-        p_m = x.segment<3>(j) + r0_ - V_ * (gnss_delay_ * T_);
-        v_m = x.segment<3>(j + 3);
-      }
-      rates_.reset(x.segment<2>(i_filter_), x.segment<2>(i_filter_ + 2));
-      rates_.update(angles);
-      rates = rates_.rates();
-    }
-
-    // the reference: r0 moving at V, plus S xi_D from the measured angle history (63)-(65)
-    ReferenceSample ref;
-    ref.r = r0_;
-    ref.dr = V_;
-    // dfm's input: the oscillating part (the quasi-static direction of a steady leg is that
-    // of ddr = 0, straight down) through the washout
-    Vec2 o = Vec2::Zero(), w = Vec2::Zero();
-    if (motion_) {
-      o = Vec2(std::sin(angles(1)), -std::sin(angles(0))) -
-          quasi_static_direction(Vec3::Zero(), c_.controller.damping.gravity);
-      w = washout_ * (x.segment<2>(i_history_) + o - x.segment<2>(i_washout_));
-    }
-    if (feedback_ && feedback_scale != 0.0) {
-      const SwingDampingParams& d = c_.controller.damping;
-      DelayedFeedback df(gain_ * feedback_scale, delay_, d.feedback_length, T_,
-                         d.feedback_smoothing);
-      const int oldest = i_history_ + 2 * (history_ - 1);
-      const ReferenceSample* xi = nullptr;
-      if (motion_) {
-        df.reset_direction(x.segment<2>(oldest));
-        for (int j = history_ - 2; j >= 0; --j)
-          df.update_direction(x.segment<2>(i_history_ + 2 * j));
-        xi = &df.update_direction(w);
-      } else {
-        df.reset(x(oldest), x(oldest + 1));
-        for (int j = history_ - 2; j >= 0; --j)
-          df.update(x(i_history_ + 2 * j), x(i_history_ + 2 * j + 1));
-        xi = &df.update(angles(0), angles(1));
-      }
-      ref.r += schedule_ * xi->r;
-      ref.dr += schedule_ * xi->dr;
-      ref.ddr += schedule_ * xi->ddr;
-    }
-
-    // Theorem 1 from its state, then Appendix A
-    BacksteppingController law(c_.controller.model, c_.controller.gains);
-    law.reset(x.segment<3>(i_law_), x.segment<2>(i_law_ + 3));
-    ControllerInput in;
-    in.eta << p_m, angles;
-    in.nu << v_m, rates;
-    in.reference = ref;
-    ControllerOutput u;
-    const ControlStatus status = law.update(in, T_, u);
-    if (status != ControlStatus::kOk && status != ControlStatus::kForceLimited) return false;
-    force_limited_ = force_limited_ || status == ControlStatus::kForceLimited;
-    const AttitudeSetpoint sp = force_to_attitude(u.force_N, c_.controller.yaw,
-                                                  c_.controller.attitude, c_.controller.mapping);
-
-    // the vehicle over the period, the set-point held
-    vehicle_.set_state(plant, att);
-    vehicle_.advance(u.force_N, sp, c_.vehicle.substeps);
-    const PlantState& next = vehicle_.plant();
-    const LoadAngles a = load_angles(next);
-    out.segment<3>(i_plant_) = next.p_N - r0_ - V_ * T_;
-    out.segment<3>(i_plant_ + 3) = next.v_N;
-    out.segment<4>(i_plant_ + 6) << a.phi, a.theta, a.phi_dot, a.theta_dot;
-    if (attitude_loop_) {
-      const AttitudeState& b = vehicle_.attitude();
-      out.segment<3>(i_att_) = rotation_vector(q_ref_.conjugate() * b.q_NB);
-      out.segment<3>(i_att_ + 3) = b.omega_B;
-      if (motors_) {
-        out(i_att_ + 6) = b.thrust;
-        out.segment<3>(i_att_ + 7) = b.torque_B;
-      }
-    }
-    // the delay lines move on by one period (positions relative to their own reference)
-    if (gnss_delay_ > 0) {
-      for (int j = gnss_delay_ - 1; j >= 1; --j)
-        out.segment<6>(i_gnss_ + 6 * j) = x.segment<6>(i_gnss_ + 6 * (j - 1));
-      out.segment<3>(i_gnss_) = x.segment<3>(i_plant_);
-      out.segment<3>(i_gnss_ + 3) = v;
-    }
-    if (sensors_) {
-      out.segment<2>(i_filter_) = angles;
-      out.segment<2>(i_filter_ + 2) = rates;
-    }
-    if (motion_) out.segment<2>(i_washout_) = o;
-    if (feedback_) {
-      for (int j = history_ - 1; j >= 1; --j)
-        out.segment<2>(i_history_ + 2 * j) = x.segment<2>(i_history_ + 2 * (j - 1));
-      out.segment<2>(i_history_) = motion_ ? w : angles;
-    }
-    out.segment<3>(i_law_) = u.wind_estimate_N;
-    out.segment<2>(i_law_ + 3) = u.alpha45;
-    return out.allFinite();
-  }
+  bool writes() const override { return false; }
+  std::vector<double> values, held;
+  std::vector<std::string> names;
 
  private:
-  int i_history_or_law() const { return feedback_ ? i_history_ : i_law_; }
-
-  static VehicleConfig quiet_air(VehicleConfig v) {
-    v.wind.turbulence.wind_speed_20ft = 0.0;  // gusts are a disturbance, not the loop
-    return v;
-  }
-
-  void add(const char* name, int count) {
-    for (int i = 0; i < count; ++i)
-      names_.push_back(count == 1 ? std::string(name)
-                                  : std::string(name) + "[" + std::to_string(i) + "]");
-    n_ += count;
-  }
-
-  void layout() {
-    static const char* plant[] = {"p_n", "p_e",   "p_d",     "v_n",    "v_e",
-                                  "v_d", "phi_L", "theta_L", "dphi_L", "dtheta_L"};
-    i_plant_ = n_;
-    for (const char* s : plant) add(s, 1);
-    if (attitude_loop_) {
-      i_att_ = n_;
-      add("attitude_rotvec", 3);
-      add("omega_B", 3);
-      if (motors_) {
-        add("motor_thrust", 1);
-        add("motor_torque_B", 3);
-      }
-    }
-    i_gnss_ = n_;
-    for (int j = 0; j < gnss_delay_; ++j) {
-      add(("gnss_p_k-" + std::to_string(j + 1)).c_str(), 3);
-      add(("gnss_v_k-" + std::to_string(j + 1)).c_str(), 3);
-    }
-    if (sensors_) {
-      i_filter_ = n_;
-      add("rate_filter_previous", 2);
-      add("rate_filter_rates", 2);
-    }
-    if (motion_) {
-      i_washout_ = n_;
-      add("washout_previous_input", 2);
-    }
-    if (feedback_) {
-      i_history_ = n_;
-      const std::string what = motion_ ? "oscillation_k-" : "angles_k-";
-      for (int j = 0; j < history_; ++j) add((what + std::to_string(j + 1)).c_str(), 2);
-    }
-    i_law_ = n_;
-    add("w_hat", 3);
-    add("alpha45", 2);
-  }
-
-  const Config& c_;
-  LoopAnalysisOptions o_;
-  VehicleModel vehicle_;
-  AngleRateFilter rates_;
-  double T_ = 0.02;
-  Vec3 V_ = Vec3::Zero(), r0_ = Vec3::Zero();
-  Eigen::Quaterniond q_ref_ = Eigen::Quaterniond::Identity();
-  bool attitude_loop_ = false, motors_ = false, sensors_ = false, feedback_ = false;
-  bool motion_ = false;
-  double washout_ = 0.0;
-  int i_washout_ = 0;
-  bool force_limited_ = false;
-  int gnss_delay_ = 0, history_ = 0;
-  double delay_ = 0.0, gain_ = 0.0, schedule_ = 0.0;
-  int n_ = 0, i_plant_ = 0, i_att_ = 0, i_gnss_ = 0, i_filter_ = 0, i_history_ = 0, i_law_ = 0;
-  std::vector<std::string> names_;
+  Vec3 origin_;
+  bool names_;
 };
 
-bool jacobian(SampledLoop& loop, const Eigen::VectorXd& x, double eps, Eigen::MatrixXd& A) {
-  const int n = loop.size();
+class StateWriter final : public StateVisitor {
+ public:
+  StateWriter(const Eigen::VectorXd& x, const Vec3& origin) : x_(x), origin_(origin) {}
+  void visit(const std::string&, int, double* data, int size, StateKind kind) override {
+    if (kind == StateKind::kHeld) return;
+    for (int i = 0; i < size; ++i, ++next_) {
+      if (next_ >= x_.size()) {
+        ok_ = false;
+        return;
+      }
+      data[i] = kind == StateKind::kPositionN ? x_(next_) + origin_(i % 3) : x_(next_);
+    }
+  }
+  bool writes() const override { return true; }
+  bool ok() const { return ok_ && next_ == x_.size(); }
+
+ private:
+  const Eigen::VectorXd& x_;
+  Vec3 origin_;
+  Eigen::Index next_ = 0;
+  bool ok_ = true;
+};
+
+// The configuration as the analysis flies it: gusts, noise, quantization, dropouts and the
+// identify-first hold are disturbances or start-up, not the loop.
+Config quiet(Config c) {
+  c.vehicle.wind.turbulence.wind_speed_20ft = 0.0;
+  SensorParams& s = c.sensors;
+  s.gnss.position_noise = s.gnss.velocity_noise = 0.0;
+  s.encoders.noise = s.encoders.resolution = 0.0;
+  s.encoders.dropout_start = s.encoders.dropout_end = -1.0;
+  s.payload.position_noise = s.payload.velocity_noise = 0.0;
+  s.imu.accel_noise = s.imu.accel_bias = s.imu.accel_bias_drift = 0.0;
+  s.imu.gyro_noise = s.imu.gyro_bias = s.imu.gyro_bias_drift = 0.0;
+  SwingLoadEstimatorParams& e =
+      c.controller.estimator.params.get<SwingLoadEstimatorParams>(kSwingEstimatorKey);
+  e.identify_first = 0.0;
+  return c;
+}
+
+// control periods over which every slower sampling repeats (at most `longest` [s]); 0: none
+int common_period(const std::vector<double>& periods, double T, double longest) {
+  const int most = std::max(1, static_cast<int>(std::floor(longest / T + 1e-9)));
+  for (int M = 1; M <= most; ++M) {
+    bool whole = true;
+    for (double P : periods) {
+      const double n = M * T / P;  // samples in M periods
+      whole = whole && std::abs(n - std::round(n)) < 1e-6;
+    }
+    if (whole) return M;
+  }
+  return 0;
+}
+
+// The closed loop as the simulator flies it (the FlightController and the SimulatedVehicle
+// through a ClosedLoop) on the leg r(t) = r0 + V t, stepped `lift` control periods at a time.
+// Its state: what the parts' visit_state() name; everything else (the reference, shapers,
+// counters, covariances, identified parameters) is held as it is at the loop's instant.
+class AnalysisLoop {
+ public:
+  AnalysisLoop(const Config& config, const Vec3& velocity_N)
+      : config_(config),
+        controller_(std::make_unique<FlightController>(config_.controller)),
+        vehicle_(config_.vehicle, config_.sensors, config_.control_period),
+        T_(config_.control_period),
+        V_(velocity_N),
+        r0_(config_.controller.initial_position_N) {
+    controller_->fly_reference(r0_, V_, 0.0);
+  }
+  AnalysisLoop(const AnalysisLoop& o)
+      : config_(o.config_),
+        controller_(o.controller_->copy()),
+        vehicle_(o.vehicle_),
+        T_(o.T_),
+        V_(o.V_),
+        r0_(o.r0_),
+        k_(o.k_),
+        lift_(o.lift_) {}
+  AnalysisLoop& operator=(const AnalysisLoop&) = delete;
+
+  bool copyable() const { return controller_ && controller_->copy() != nullptr; }
+  FlightController& controller() { return *controller_; }
+  void set_lift(int lift) { lift_ = lift; }
+  int lift() const { return lift_; }
+  const Config& config() const { return config_; }
+
+  // held: what the state is linearized at (kHeld), appended after it
+  Eigen::VectorXd state(std::vector<std::string>* names = nullptr, bool held = false) {
+    StateReader r(origin(), names != nullptr);
+    visit(r);
+    if (names) *names = std::move(r.names);
+    if (held) r.values.insert(r.values.end(), r.held.begin(), r.held.end());
+    return Eigen::Map<const Eigen::VectorXd>(r.values.data(),
+                                             static_cast<Eigen::Index>(r.values.size()));
+  }
+  bool set_state(const Eigen::VectorXd& x) {
+    StateWriter w(x, origin());
+    visit(w);
+    return w.ok();
+  }
+  // `lift` control periods on; false if a step refused its input or left finite numbers
+  bool advance() {
+    ClosedLoop loop(*controller_, vehicle_, T_, std::numeric_limits<std::size_t>::max() / 2);
+    loop.start_at(k_);
+    for (int i = 0; i < lift_; ++i) {
+      const StepRecord& rec = loop.step();
+      const ControlStatus s = rec.control.status;
+      if (loop.stopped() || (s != ControlStatus::kOk && s != ControlStatus::kForceLimited))
+        return false;
+      force_limited_ = force_limited_ || s == ControlStatus::kForceLimited;
+      schedule_gain_ = rec.schedule_gain;
+    }
+    k_ += static_cast<std::size_t>(lift_);
+    return true;
+  }
+  // the map x -> x' over one lift from this loop's instant (the loop itself unchanged)
+  bool map(const Eigen::VectorXd& x, Eigen::VectorXd& out) {
+    AnalysisLoop work(*this);
+    if (!work.set_state(x) || !work.advance()) return false;
+    out = work.state();
+    force_limited_ = force_limited_ || work.force_limited_;
+    schedule_gain_ = work.schedule_gain_;
+    return out.size() == x.size() && out.allFinite();
+  }
+  bool force_limited() const { return force_limited_; }
+  void clear_force_limited() { force_limited_ = false; }
+  double schedule_gain() const { return schedule_gain_; }
+
+ private:
+  Vec3 origin() const { return r0_ + V_ * (static_cast<double>(k_) * T_); }
+  void visit(StateVisitor& v) {
+    vehicle_.visit_state(v);
+    controller_->visit_state(v);
+  }
+
+  Config config_;
+  std::unique_ptr<FlightController> controller_;
+  SimulatedVehicle vehicle_;
+  double T_;
+  Vec3 V_, r0_;
+  std::size_t k_ = 0;
+  int lift_ = 1;
+  bool force_limited_ = false;
+  double schedule_gain_ = 0.0;
+};
+
+bool jacobian(AnalysisLoop& loop, const Eigen::VectorXd& x, double eps, Eigen::MatrixXd& A) {
+  const Eigen::Index n = x.size();
   A.resize(n, n);
   Eigen::VectorXd xp = x, xm = x, fp, fm;
-  for (int i = 0; i < n; ++i) {
+  for (Eigen::Index i = 0; i < n; ++i) {
     const double h = eps * std::max(1.0, std::abs(x(i)));
     xp(i) = x(i) + h;
     xm(i) = x(i) - h;
-    if (!loop.step(xp, fp) || !loop.step(xm, fm)) return false;
+    if (!loop.map(xp, fp) || !loop.map(xm, fm)) return false;
     A.col(i) = (fp - fm) / (2.0 * h);
     xp(i) = xm(i) = x(i);
   }
   return true;
 }
 
-// the steady operating point: settle with the feedback off (the loop the feedback is added
-// to), then Newton's method on x = f(x) with it on, which converges also where the loop with
-// feedback is unstable
-bool operating_point(SampledLoop& loop, const LoopAnalysisOptions& o, Eigen::VectorXd& x,
-                     std::string& why, bool settle = true) {
-  if (settle) x = loop.initial();
+// Newton's method on x = f(x) from x (the operating point exists also where the loop is
+// unstable)
+bool newton(AnalysisLoop& loop, const LoopAnalysisOptions& o, Eigen::VectorXd& x,
+            std::string& why) {
   Eigen::VectorXd next;
-  for (int k = 0; settle && k < 6000; ++k) {  // 120 s at 50 Hz
-    if (!loop.step(x, next, 0.0)) {
-      why = "the loop without the delayed feedback left finite numbers while settling";
-      return false;
-    }
-    const double change = (next - x).lpNorm<Eigen::Infinity>();
-    x.swap(next);
-    if (change < 1e-11) break;
-  }
   Eigen::MatrixXd A;
   for (int it = 0; it < 8; ++it) {
-    if (!loop.step(x, next)) {
+    if (!loop.map(x, next)) {
       why = "the loop with the delayed feedback left finite numbers at its operating point";
       return false;
     }
@@ -356,55 +226,141 @@ bool operating_point(SampledLoop& loop, const LoopAnalysisOptions& o, Eigen::Vec
     const Eigen::MatrixXd M = A - Eigen::MatrixXd::Identity(x.size(), x.size());
     x -= M.colPivHouseholderQr().solve(r);
   }
-  if (!loop.step(x, next) || (next - x).lpNorm<Eigen::Infinity>() > 1e-8) {
+  if (!loop.map(x, next) || (next - x).lpNorm<Eigen::Infinity>() > 1e-8) {
     why = "no steady operating point (Newton's method did not converge)";
     return false;
   }
   return true;
 }
 
-// from: a model of the same configuration (but for the feedback's gain and delay) whose
-// operating point starts Newton's method, without settling
-LoopModel linearize(const Config& config, const LoopAnalysisOptions& o,
-                    const LoopModel* from = nullptr) {
-  LoopModel m;
-  m.period = config.control_period;
-  if (config.controller.type != "backstepping") {
-    m.why = "the loop analysis models controller.type = backstepping only (this is " +
-            config.controller.type + ")";
-    return m;
+// the steady operating point from rest: settle with the feedback off (the loop the feedback
+// is added to) for at least the time the reference-side parts take (blends, the schedule's
+// window), then Newton's method with it on
+bool settle(AnalysisLoop& loop, const LoopAnalysisOptions& o, Eigen::VectorXd& x,
+            std::string& why) {
+  const Config& c = loop.config();
+  const double T = c.control_period;
+  const SwingDampingParams& d = c.controller.damping;
+  const double at_least = std::max(o.settle_time, d.switch_time + d.sigmoid.window + 1.0);
+  loop.controller().scale_feedback(0.0);
+  Eigen::VectorXd all = loop.state(nullptr, true);
+  const int lift = loop.lift();
+  // until the state and what is held have stopped changing (a covariance may take minutes)
+  const int most = static_cast<int>(std::ceil(std::max(at_least, 600.0) / T));
+  for (int k = 0; k * lift < most; ++k) {
+    if (!loop.advance()) {
+      why = "the loop without the delayed feedback left finite numbers while settling";
+      return false;
+    }
+    Eigen::VectorXd next = loop.state(nullptr, true);
+    const double change = (next - all).lpNorm<Eigen::Infinity>();
+    all.swap(next);
+    if (change < 1e-11 && (k + 1) * lift * T >= at_least) break;
   }
-  SampledLoop loop(config, o);
-  m.state_names = loop.names();
-  m.schedule_gain = loop.schedule_gain();
-  m.feedback_gain = loop.gain();
-  m.feedback_delay = loop.delay();
+  x = loop.state();
+  loop.controller().scale_feedback(1.0);
+  return newton(loop, o, x, why);
+}
+
+// A linearized loop, with the loop at its operating point (the start of another
+// linearization of the same configuration but for the feedback's gain and delay).
+struct Linearized {
+  LoopModel model;
+  std::shared_ptr<AnalysisLoop> loop;
+};
+
+// the feedback's gain and delay in the loop: the configured ones, scaled and moved by the
+// options (delays in whole periods, at least one)
+void feedback_in_loop(const Config& config, const LoopAnalysisOptions& o, double& gain,
+                      double& delay) {
+  const double T = config.control_period;
+  const SwingDampingParams& d = config.controller.damping;
+  const double tau = static_cast<double>(delay_steps_for(effective_feedback_delay(d), T)) * T;
+  delay = std::max(1.0, std::round((tau + o.extra_delay) / T)) * T;
+  gain = d.feedback_gain * o.gain_scale;
+}
+
+// from: a linearization of the same configuration but for the feedback's gain and delay,
+// whose loop starts Newton's method
+Linearized linearize(const Config& configured, const LoopAnalysisOptions& o,
+                     const Linearized* from = nullptr) {
+  Linearized out;
+  LoopModel& m = out.model;
+  const Config config = quiet(configured);
+  const double T = config.control_period;
+  m.period = T;
+  const bool feedback = config.controller.damping.mode.feedback;
+  double gain = 0.0, delay = 0.0;
+  feedback_in_loop(config, o, gain, delay);
+  const bool warm = from && from->loop && from->model.valid;
+  try {
+    out.loop = warm ? std::make_shared<AnalysisLoop>(*from->loop)
+                    : std::make_shared<AnalysisLoop>(config, o.velocity_N);
+  } catch (const std::exception& e) {
+    m.why = e.what();
+    return out;
+  }
+  AnalysisLoop& loop = *out.loop;
+  if (!loop.copyable()) {
+    m.why = "controller.type " + config.controller.type + " or estimator.type " +
+            config.controller.estimator.type +
+            " cannot be copied (clone()), which the loop analysis needs";
+    return out;
+  }
+  if (feedback && !loop.controller().set_feedback(gain, delay)) {
+    m.why = "the delayed feedback refused G_d = " + std::to_string(gain) +
+            ", tau_d = " + std::to_string(delay) + " s";
+    return out;
+  }
+  // the slower samplings: the map spans a whole number of each
+  std::vector<double> periods;
   const SensorParams& s = config.sensors;
-  const double rate = 1.0 / config.control_period;
   if (s.enabled) {
+    for (double rate : {s.gnss.rate, s.encoders.rate, s.imu.enabled ? s.imu.rate : 0.0,
+                        s.payload.enabled ? s.payload.rate : 0.0})
+      if (rate > 0.0 && rate < 1.0 / T - 1e-9) periods.push_back(1.0 / rate);
+  }
+  const double sampled = loop.controller().controller().sample_period();
+  if (sampled > T + 1e-12) periods.push_back(sampled);
+  const int lift = common_period(periods, T, 0.5);
+  if (lift == 0) {
+    m.why =
+        "the sensors' and the controller's sample periods have no common multiple of at "
+        "most 0.5 s";
+    return out;
+  }
+  loop.set_lift(lift);
+  m.lift = lift;
+  m.period = lift * T;
+  m.feedback_gain = feedback ? gain : 0.0;
+  m.feedback_delay = feedback ? delay : 0.0;
+  if (s.enabled)
     m.notes.push_back("sensor noise and encoder quantization are disturbances: left out");
-    if (s.gnss.rate > 0.0 && s.gnss.rate < rate - 1e-9)
-      m.notes.push_back("GNSS/INS sampled below the control rate: modelled at the control rate");
-    if (s.encoders.rate > 0.0 && s.encoders.rate < rate - 1e-9)
-      m.notes.push_back("encoders sampled below the control rate: modelled at the control rate");
-  }
-  if (config.vehicle.wind.turbulence.wind_speed_20ft > 0.0)
+  if (lift > 1)
+    m.notes.push_back("sampled below the control rate: A spans " + std::to_string(lift) +
+                      " control periods");
+  if (configured.vehicle.wind.turbulence.wind_speed_20ft > 0.0)
     m.notes.push_back("gusts are a disturbance: linearized in the mean wind");
-  bool settle = true;
-  if (from && from->valid) {
-    m.x_star = loop.adopt(from->x_star);
-    settle = false;
+  if (warm) {
+    m.x_star = loop.state(&m.state_names);
+    if (!newton(loop, o, m.x_star, m.why)) return out;
+  } else {
+    if (!settle(loop, o, m.x_star, m.why)) return out;
+    (void)loop.state(&m.state_names);
   }
-  if (!operating_point(loop, o, m.x_star, m.why, settle)) return m;
   loop.clear_force_limited();
   if (!jacobian(loop, m.x_star, o.epsilon, m.A)) {
     m.why = "the loop left finite numbers while linearized";
-    return m;
+    return out;
   }
+  Eigen::VectorXd next;
+  (void)loop.map(m.x_star, next);
+  m.schedule_gain = feedback ? loop.schedule_gain() : 0.0;
   if (loop.force_limited())
     m.notes.push_back("the force is at its limit at the operating point (saturated)");
+  (void)loop.set_state(m.x_star);  // the next linearization starts here
   m.valid = true;
-  return m;
+  return out;
 }
 
 double radius_of(const Eigen::MatrixXd& A) {
@@ -428,15 +384,15 @@ double crossing(F&& stable, double lo, double hi, double tol) {
 
 namespace {
 LoopAnalysis analyze_from(const Config& config, const LoopAnalysisOptions& options, bool margins,
-                          const LoopModel* from);
+                          const Linearized* from, Linearized* linearized = nullptr);
 }  // namespace
 
 LoopModel linearize_loop(const Config& config, const LoopAnalysisOptions& options) {
-  return linearize(config, options);
+  return linearize(config, options).model;
 }
 
 double loop_spectral_radius(const Config& config, const LoopAnalysisOptions& options) {
-  const LoopModel m = linearize(config, options);
+  const LoopModel m = linearize(config, options).model;
   return m.valid ? radius_of(m.A) : kNaN;
 }
 
@@ -447,9 +403,10 @@ LoopAnalysis analyze_loop(const Config& config, const LoopAnalysisOptions& optio
 namespace {
 
 LoopAnalysis analyze_from(const Config& config, const LoopAnalysisOptions& options, bool margins,
-                          const LoopModel* from) {
+                          const Linearized* from, Linearized* linearized) {
   LoopAnalysis r;
-  r.model = linearize(config, options, from);
+  Linearized here = linearize(config, options, from);
+  r.model = here.model;
   r.gain_margin = r.delay_margin = r.delay_cut_margin = kNaN;
   if (!r.model.valid) return r;
   const Eigen::EigenSolver<Eigen::MatrixXd> es(r.model.A, true);
@@ -496,23 +453,24 @@ LoopAnalysis analyze_from(const Config& config, const LoopAnalysisOptions& optio
       LoopAnalysisOptions o = options;
       o.gain_scale = options.gain_scale * gain_scale;
       o.extra_delay = options.extra_delay + extra;
-      const LoopModel m = linearize(config, o, &r.model);
+      const LoopModel m = linearize(config, o, &here).model;
       return m.valid && radius_of(m.A) < 1.0;
     };
     if (r.stable) {
       r.gain_margin = crossing([&](double k) { return stable_at(k, 0.0); }, 1.0, 16.0, 0.005);
       // delays move in whole periods: search step by step up to one more tau_d
       const double tau = r.model.feedback_delay;
+      const double dt = config.control_period;
       r.delay_margin = kInf;
-      for (double e = T; e <= tau + 1e-9; e += T)
+      for (double e = dt; e <= tau + 1e-9; e += dt)
         if (!stable_at(1.0, e)) {
           r.delay_margin = e;
           break;
         }
-      r.delay_cut_margin = tau - T;  // stable down to one period unless found otherwise
-      for (double e = T; e <= tau - T + 1e-9; e += T)
+      r.delay_cut_margin = tau - dt;  // stable down to one period unless found otherwise
+      for (double e = dt; e <= tau - dt + 1e-9; e += dt)
         if (!stable_at(1.0, -e)) {
-          r.delay_cut_margin = e - T;
+          r.delay_cut_margin = e - dt;
           break;
         }
     } else {
@@ -524,6 +482,7 @@ LoopAnalysis analyze_from(const Config& config, const LoopAnalysisOptions& optio
       r.delay_cut_margin = 0.0;
     }
   }
+  if (linearized) *linearized = std::move(here);
   return r;
 }
 
@@ -533,15 +492,18 @@ Eigen::MatrixXd stability_map(const Config& config, const std::vector<double>& g
                               const std::vector<double>& delays,
                               const LoopAnalysisOptions& options) {
   Eigen::MatrixXd out(gains.size(), delays.size());
+  LoopAnalysisOptions o = options;
+  o.gain_scale = 1.0;
+  o.extra_delay = 0.0;
+  // every point from the configured loop's operating point (the same loop but for G_d, tau_d)
+  const Linearized base = linearize(config, o);
   for (std::size_t j = 0; j < delays.size(); ++j)
     for (std::size_t i = 0; i < gains.size(); ++i) {
       Config c = config;
       c.controller.damping.feedback_gain = gains[i];
       c.controller.damping.feedback_delay = delays[j];
-      LoopAnalysisOptions o = options;
-      o.gain_scale = 1.0;
-      o.extra_delay = 0.0;
-      out(i, j) = loop_spectral_radius(c, o);
+      const LoopModel m = linearize(c, o, &base).model;
+      out(i, j) = m.valid ? radius_of(m.A) : kNaN;
     }
   return out;
 }
@@ -630,11 +592,6 @@ double simulated_gain_margin(const Config& config, const LoopAnalysisOptions& op
 TuneResult tune_damping(const Config& config, const TuneOptions& options) {
   TuneResult t;
   const SwingDampingParams& d0 = config.controller.damping;
-  if (config.controller.type != "backstepping") {
-    t.why =
-        "tune models controller.type = backstepping only (this is " + config.controller.type + ")";
-    return t;
-  }
   // the loop without the feedback: its swing mode is what the shaper meets while the
   // schedule holds the feedback off (the reference moving)
   Config plain = config;
@@ -649,7 +606,8 @@ TuneResult tune_damping(const Config& config, const TuneOptions& options) {
   t.plain_swing = open.swing_modes.front();
   const double T = config.control_period;
   const double period = 2.0 * std::numbers::pi / t.plain_swing.frequency;
-  t.before = analyze_loop(config, {}, d0.mode.feedback);
+  Linearized base;  // the configured loop at its operating point: every candidate starts there
+  t.before = analyze_from(config, {}, d0.mode.feedback, nullptr, &base);
 
   if (d0.mode.feedback) {
     // every (G_d, tau_d) of the grid by the least damping of its swing modes
@@ -663,7 +621,7 @@ TuneResult tune_damping(const Config& config, const TuneOptions& options) {
         const double tau = std::max(T, std::round(f * period / T) * T);
         c.controller.damping.feedback_gain = g;
         c.controller.damping.feedback_delay = tau;
-        const LoopAnalysis a = analyze_from(c, {}, false, &open.model);
+        const LoopAnalysis a = analyze_from(c, {}, false, &base);
         ++t.evaluated;
         if (!a.model.valid || !a.stable || a.swing_modes.size() < 2) continue;
         grid.push_back({g, tau, a.swing_modes.front().damping_ratio});
@@ -675,8 +633,8 @@ TuneResult tune_damping(const Config& config, const TuneOptions& options) {
     for (const Candidate& k : grid) {
       c.controller.damping.feedback_gain = k.gain;
       c.controller.damping.feedback_delay = k.delay;
-      auto stable = [&](const Config& x, const LoopAnalysisOptions& o) {
-        const LoopAnalysis a = analyze_from(x, o, false, &open.model);
+      auto stable = [&](const Config& x, const LoopAnalysisOptions& o, bool same_cable) {
+        const LoopAnalysis a = analyze_from(x, o, false, same_cable ? &base : nullptr);
         ++t.evaluated;
         return a.model.valid && a.stable;
       };
@@ -686,8 +644,8 @@ TuneResult tune_damping(const Config& config, const TuneOptions& options) {
       Config shorter = c, longer = c;
       shorter.vehicle.system.load.length *= 1.0 - options.cable_tolerance;
       longer.vehicle.system.load.length *= 1.0 + options.cable_tolerance;
-      if (stable(c, more_gain) && stable(c, more_delay) && stable(shorter, {}) &&
-          stable(longer, {})) {
+      if (stable(c, more_gain, true) && stable(c, more_delay, true) && stable(shorter, {}, false) &&
+          stable(longer, {}, false)) {
         t.feedback_gain = k.gain;
         t.feedback_delay = k.delay;
         t.found = true;

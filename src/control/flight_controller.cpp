@@ -83,10 +83,19 @@ const FlightCommand& FlightController::update(double t, const Measurement& measu
   }
 
   // guidance: route target, then the reference sample at t through the damping generator
-  c.target_N = route_.update(m.p_N, dt);
-  c.waypoint_index = route_.active_index();
-  c.nominal = reference_.sample();
-  const Vec3 snap = reference_.snap(c.nominal, c.target_N);
+  Vec3 snap = Vec3::Zero();
+  if (fixed_leg_) {
+    c.nominal = ReferenceSample{};
+    c.nominal.r = leg_start_N_ + leg_velocity_N_ * (t - leg_t0_);
+    c.nominal.dr = leg_velocity_N_;
+    c.target_N = c.nominal.r;
+    c.waypoint_index = 0;
+  } else {
+    c.target_N = route_.update(m.p_N, dt);
+    c.waypoint_index = route_.active_index();
+    c.nominal = reference_.sample();
+    snap = reference_.snap(c.nominal, c.target_N);
+  }
   damping_.set_feedback_available(m.load_valid);
   in.reference = damping_.update(c.nominal, snap, m.load.phi, m.load.theta);
   c.reference = in.reference;
@@ -98,7 +107,7 @@ const FlightCommand& FlightController::update(double t, const Measurement& measu
   c.attitude = force_to_attitude(c.control.force_N, config_.yaw, config_.attitude, config_.mapping);
 
   // the reference model on to the next control step
-  reference_.update(c.target_N, dt);
+  if (!fixed_leg_) reference_.update(c.target_N, dt);
   previous_thrust_ = c.attitude.thrust_force;
   flight_time_ += dt;  // the time the next step's hold is judged at
   return c;
@@ -135,6 +144,54 @@ void FlightController::set_damping_mode(const DampingMode& mode) {
     held_mode_ = mode;
   else
     damping_.set_mode(mode);
+}
+
+void FlightController::fly_reference(const Vec3& start_N, const Vec3& velocity_N, double t0) {
+  fixed_leg_ = true;
+  leg_start_N_ = start_N;
+  leg_velocity_N_ = velocity_N;
+  leg_t0_ = t0;
+}
+
+void FlightController::visit_state(StateVisitor& v) {
+  v("previous_thrust", previous_thrust_);
+  {
+    const StateVisitor::Scope s(v, "damping.");
+    damping_.visit_state(v);
+  }
+  {
+    const StateVisitor::Scope s(v, "estimator.");
+    estimator_->visit_state(v);
+  }
+  const StateVisitor::Scope s(v, "controller.");
+  controller_->visit_state(v);
+}
+
+FlightController::FlightController(const FlightController& o,
+                                   std::unique_ptr<Controller> controller,
+                                   std::unique_ptr<LoadEstimator> estimator)
+    : config_(o.config_),
+      reference_(o.reference_),
+      route_(o.route_),
+      controller_(std::move(controller)),
+      estimator_(std::move(estimator)),
+      damping_(o.damping_),
+      previous_thrust_(o.previous_thrust_),
+      retunes_(o.retunes_),
+      held_mode_(o.held_mode_),
+      damping_held_(o.damping_held_),
+      flight_time_(o.flight_time_),
+      command_(o.command_),
+      fixed_leg_(o.fixed_leg_),
+      leg_start_N_(o.leg_start_N_),
+      leg_velocity_N_(o.leg_velocity_N_),
+      leg_t0_(o.leg_t0_) {}
+
+std::unique_ptr<FlightController> FlightController::copy() const {
+  std::unique_ptr<Controller> c = controller_->clone();
+  std::unique_ptr<LoadEstimator> e = estimator_->clone();
+  if (!c || !e) return nullptr;
+  return std::unique_ptr<FlightController>(new FlightController(*this, std::move(c), std::move(e)));
 }
 
 }  // namespace slung

@@ -173,7 +173,7 @@ int serve_physics(const Scenario& input, const PhysicsOptions& o, PhysicsReport&
   int port = 0;
   parse_udp_address(o.address, o.allow_remote, host, port);
   Scenario s = input;
-  s.plant_type = PlantType::kAttitudeLoop;  // the rigid body (its inertia); the rotors drive it
+  s.plant_type = kAttitudeLoopPlant;  // the rigid body (its inertia); the rotors drive it
   const Config config = resolve(s);
   // one plant step per frame: built at the first packet, with the frame's period (SITL's
   // SIM_RATE_HZ), so that the timestamps SITL's clock follows are its own frames'

@@ -120,7 +120,7 @@ int sitl(const Scenario& input, const BridgeOptions& o) {
   int port = 0;
   parse_udp_address(o.address, o.allow_remote, host, port);
   Scenario s = input;
-  s.plant_type = PlantType::kAttitudeLoop;  // set-points in, attitude loop out
+  s.plant_type = kAttitudeLoopPlant;  // set-points in, attitude loop out
   const Config config = resolve(s);
   Socket udp;
   if (!udp.open(host, port, true)) throw io::OutputError(o.address + ": cannot listen there");

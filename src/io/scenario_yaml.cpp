@@ -417,43 +417,62 @@ void identity_fields(std::vector<Field>& v) {
   }
 }
 
+// a part's fields below its role's section (estimator.*, controller.*), stored in the
+// scenario's PartParams of that role
+class PartFields final : public ParamFieldSink {
+ public:
+  PartFields(std::vector<Field>& v, std::string section, PartParams& (*params)(Scenario&))
+      : v_(v), section_(std::move(section)), params_(params) {}
+  void number(const std::string& name, const std::string& unit, const ParamRange& r,
+              const std::string& description, std::function<double&(PartParams&)> value) override {
+    const auto params = params_;
+    v_.push_back(scalar(section_ + "." + name, unit,
+                        Range{r.lo, r.hi, r.lo_open, r.hi_open, r.allow_inf}, description,
+                        [value, params](Spec& s) -> double& { return value(params(s.s)); }));
+  }
+  void flag(const std::string& name, const std::string& description,
+            std::function<bool&(PartParams&)> value) override {
+    const auto params = params_;
+    v_.push_back(boolean_of(section_ + "." + name, description,
+                            [value, params](Spec& s) -> bool& { return value(params(s.s)); }));
+  }
+  void scaled_number(const std::string& name, const std::string& unit, const ParamRange& r,
+                     const std::string& description, double scale,
+                     std::function<double&(PartParams&)> value) override {
+    const auto params = params_;
+    v_.push_back(scalar(
+        section_ + "." + name, unit, Range{r.lo, r.hi, r.lo_open, r.hi_open, r.allow_inf},
+        description, [value, params](Spec& s) -> double& { return value(params(s.s)); }, scale));
+  }
+  void vector3(const std::string& name, const std::string& unit, const ParamRange& r,
+               const std::string& description,
+               std::function<Eigen::Vector3d&(PartParams&)> value) override {
+    const auto params = params_;
+    v_.push_back(vector<3>(section_ + "." + name, unit,
+                           Range{r.lo, r.hi, r.lo_open, r.hi_open, r.allow_inf}, description,
+                           [value, params](Spec& s) -> Vec3& { return value(params(s.s)); }));
+  }
+
+ private:
+  std::vector<Field>& v_;
+  std::string section_;
+  PartParams& (*params_)(Scenario&);
+};
+
 // plant.*: what turns F into motion
 void plant_fields(std::vector<Field>& v) {
+  std::vector<std::string> names;
+  std::string description;
+  for (const auto& p : plant_parts()) {
+    description += (names.empty() ? "" : "; ") + p.name + ": " + p.description;
+    names.push_back(p.name);
+  }
   v.push_back(choice(
-      "plant.type", {"ideal_force", "attitude_loop"},
-      "ideal_force: F acts on the UAV (the paper's simulation); attitude_loop: F -> set-point -> "
-      "autopilot -> thrust along body -z",
-      [](Spec& s, const std::string& c) {
-        s.s.plant_type = c == "attitude_loop" ? PlantType::kAttitudeLoop : PlantType::kIdealForce;
-      },
-      [](const Spec& s) {
-        return std::string(s.s.plant_type == PlantType::kAttitudeLoop ? "attitude_loop"
-                                                                      : "ideal_force");
-      }));
-  v.push_back(vector<3>(
-      "plant.attitude.inertia", "kg m^2", positive(),
-      "Principal moments Ixx, Iyy, Izz of the UAV (a 2.5 kg hexacopter: 0.03, 0.03, 0.05)",
-      [](Spec& s) -> Vec3& { return s.s.attitude_loop.inertia; }));
-  v.push_back(scalar("plant.attitude.time_constant", "s", positive(),
-                     "Attitude loop: rate command = angle error / time_constant",
-                     [](Spec& s) -> double& { return s.s.attitude_loop.time_constant; }));
-  v.push_back(scalar(
-      "plant.attitude.max_rate_deg_s", "deg/s", positive(),
-      "Roll/pitch rate limit of the autopilot",
-      [](Spec& s) -> double& { return s.s.attitude_loop.max_rate; }, kDeg));
-  v.push_back(scalar(
-      "plant.attitude.max_yaw_rate_deg_s", "deg/s", positive(), "Yaw rate limit",
-      [](Spec& s) -> double& { return s.s.attitude_loop.max_yaw_rate; }, kDeg));
-  v.push_back(scalar("plant.attitude.rate_bandwidth", "rad/s", positive(),
-                     "Rate-loop bandwidth: torque = J bw (w_cmd - w) + w x J w",
-                     [](Spec& s) -> double& { return s.s.attitude_loop.rate_bandwidth; }));
-  v.push_back(scalar("plant.attitude.motor_time_constant", "s", non_negative(),
-                     "First-order motor lag of thrust and torque (0 = none)",
-                     [](Spec& s) -> double& { return s.s.attitude_loop.motor_time_constant; }));
-  v.push_back(scalar("plant.attitude.thrust_scale", "-", Range{0.5, 2.0, false, false},
-                     "Thrust the motors produce per newton the autopilot commands (1 = the "
-                     "thrust map k_f is exact; 1.03 = 3 % more than the controller believes)",
-                     [](Spec& s) -> double& { return s.s.attitude_loop.thrust_scale; }));
+      "plant.type", names, description, [](Spec& s, const std::string& c) { s.s.plant_type = c; },
+      [](const Spec& s) { return s.s.plant_type; }));
+  PartFields sink(v, "plant", [](Scenario& s) -> PartParams& { return s.plant_params; });
+  for (const auto& p : plant_parts())
+    if (p.fields) p.fields(sink);
   // the motors of `slung physics` (ArduPilot SITL's JSON physics: its mixer's PWM in)
   v.push_back(scalar("plant.rotors.arm_length", "m", positive(),
                      "slung physics: the quad X's motor distance from the centre of mass",
@@ -528,32 +547,6 @@ void system_fields(std::vector<Field>& v) {
                    "Seed of the gust noise (same seed, same gusts)",
                    [](Spec& s) -> std::uint64_t& { return s.s.wind_field.turbulence.seed; }));
 }
-
-// a part's fields below its role's section (estimator.*, controller.*), stored in the
-// scenario's PartParams of that role
-class PartFields final : public ParamFieldSink {
- public:
-  PartFields(std::vector<Field>& v, std::string section, PartParams& (*params)(Scenario&))
-      : v_(v), section_(std::move(section)), params_(params) {}
-  void number(const std::string& name, const std::string& unit, const ParamRange& r,
-              const std::string& description, std::function<double&(PartParams&)> value) override {
-    const auto params = params_;
-    v_.push_back(scalar(section_ + "." + name, unit,
-                        Range{r.lo, r.hi, r.lo_open, r.hi_open, r.allow_inf}, description,
-                        [value, params](Spec& s) -> double& { return value(params(s.s)); }));
-  }
-  void flag(const std::string& name, const std::string& description,
-            std::function<bool&(PartParams&)> value) override {
-    const auto params = params_;
-    v_.push_back(boolean_of(section_ + "." + name, description,
-                            [value, params](Spec& s) -> bool& { return value(params(s.s)); }));
-  }
-
- private:
-  std::vector<Field>& v_;
-  std::string section_;
-  PartParams& (*params_)(Scenario&);
-};
 
 // controller.type's documentation from the registered parts
 std::string controller_type_description() {
@@ -1107,7 +1100,9 @@ std::vector<Field> build_registry() {
 }
 
 // changes with every registration of a part (both counts only grow)
-std::size_t parts_generation() { return load_estimator_generation() + controller_generation(); }
+std::size_t parts_generation() {
+  return load_estimator_generation() + controller_generation() + plant_generation();
+}
 
 // the fields, built again when a part is registered (register_load_estimator())
 // the fields and their documentation, built together under one lock; register parts

@@ -18,6 +18,22 @@ Eigen::Quaterniond quaternion_zyx(double roll, double pitch, double yaw) {
          Eigen::AngleAxisd(roll, Vec3::UnitX());
 }
 
+Vec3 rotation_vector(const Eigen::Quaterniond& q_in) {
+  Eigen::Quaterniond q = q_in.normalized();
+  if (q.w() < 0.0) q.coeffs() = -q.coeffs();
+  const double s = q.vec().norm();
+  if (s < 1e-12) return 2.0 * q.vec();
+  return 2.0 * std::atan2(s, q.w()) / s * q.vec();
+}
+
+Eigen::Quaterniond quaternion_of(const Vec3& r) {
+  const double a = r.norm();
+  const double half = 0.5 * a;
+  // sin(a/2)/a without the 0/0 at a = 0
+  const double k = a < 1e-8 ? 0.5 - a * a / 48.0 : std::sin(half) / a;
+  return Eigen::Quaterniond(std::cos(half), k * r.x(), k * r.y(), k * r.z());
+}
+
 Vec3 thrust_force(const AttitudeState& s) { return s.q_NB * Vec3(0.0, 0.0, -s.thrust); }
 
 void attitude_command(const AttitudeState& s, const AttitudeSetpoint& sp,

@@ -19,6 +19,7 @@ DelayedFeedback::DelayedFeedback(double gain, double delay, double length, doubl
   previous_delay_steps_ = delay_steps_;
   previous_length_ = length_;
   m_ = static_cast<std::size_t>(std::max(1.0, std::round(smoothing / dt)));
+  window_ = m_;
   m_ = std::min(m_, delay_steps_);
   const std::size_t longest = std::max(delay_steps_, delay_steps_for(max_delay, dt));
   ring_.resize(longest + m_ + 1);
@@ -37,6 +38,26 @@ bool DelayedFeedback::retune(double delay, double length, double blend_time) {
   length_ = length;
   fade_ = blend_time > 0.0 ? 0.0 : 1.0;
   fade_step_ = blend_time > 0.0 ? dt_ / blend_time : 1.0;
+  return true;
+}
+
+bool DelayedFeedback::set_gain_and_delay(double gain, double delay) {
+  if (!std::isfinite(gain) || !(delay > 0.0) || !std::isfinite(delay)) return false;
+  const std::size_t steps = delay_steps_for(delay, dt_);
+  const std::size_t m = std::min(window_, steps);
+  const std::size_t n = ring_.size();
+  if (steps + m + 1 > n) {  // newest first into a longer ring, the oldest repeated
+    std::vector<Vec2> grown(steps + m + 1);
+    for (std::size_t j = 0; j < grown.size(); ++j)
+      grown[grown.size() - 1 - j] = ring_[(head_ + n - std::min(j, n - 1)) % n];
+    ring_.swap(grown);
+    head_ = ring_.size() - 1;
+  }
+  gain_ = gain;
+  m_ = m;
+  delay_steps_ = previous_delay_steps_ = steps;
+  previous_length_ = length_;
+  fade_ = fade_step_ = 1.0;
   return true;
 }
 
@@ -103,6 +124,15 @@ ReferenceSample DelayedFeedback::evaluate(std::size_t delay_steps, double length
   out.ddr << k * d2(0), k * d2(1), 0.0;
   out.dddr.setZero();
   return out;
+}
+
+void DelayedFeedback::visit_state(StateVisitor& v) {
+  const std::size_t n = ring_.size();
+  const std::size_t longest =
+      fade_ < 1.0 ? std::max(delay_steps_, previous_delay_steps_) : delay_steps_;
+  const std::size_t read = std::min(n, longest + m_);
+  for (std::size_t j = 0; j < read; ++j)
+    v("history", ring_[(head_ + n - j) % n], StateKind::kValue, static_cast<int>(j));
 }
 
 }  // namespace slung

@@ -262,7 +262,7 @@ const ReferenceSample& SwingDampingGenerator::update(const ReferenceSample& nomi
   feedback_ = feedback_filter_.update(phi, theta);
   const double S = schedule_.update(shaped_.ddr.norm());
   const double ws = smoothstep(blend_sigmoid_);
-  const double w_df = smoothstep(blend_feedback_) * (ws * S + (1.0 - ws));
+  const double w_df = feedback_scale_ * smoothstep(blend_feedback_) * (ws * S + (1.0 - ws));
   // dfm: the same feedback of the oscillating part, o_k = s_k - s_qs(ddr_k), washed out of
   // its drift by a first-order high-pass, w_k = a (w_{k-1} + o_k - o_{k-1}); always on
   const Vec2 o = std::isfinite(phi) && std::isfinite(theta)
@@ -272,13 +272,36 @@ const ReferenceSample& SwingDampingGenerator::update(const ReferenceSample& nomi
   washed_ = washout_alpha_ * (washed_ + o - osc_previous_);
   osc_previous_ = o;
   const ReferenceSample& motion = motion_filter_.update_direction(washed_);
-  const double w_dfm = smoothstep(blend_motion_);
+  const double w_dfm = feedback_scale_ * smoothstep(blend_motion_);
   gain_ = w_df + w_dfm;
   out_ = shaped_;
   add_offset(out_, w_df, feedback_);
   add_offset(out_, w_dfm, motion);
   if (w_dfm != 0.0 && w_df == 0.0) feedback_ = motion;  // xi_D as logged: what is fed back
   return out_;
+}
+
+bool SwingDampingGenerator::set_feedback(double gain, double delay) {
+  DelayedFeedback df = feedback_filter_, dfm = motion_filter_;
+  if (!df.set_gain_and_delay(gain, delay) || !dfm.set_gain_and_delay(gain, delay)) return false;
+  feedback_filter_ = std::move(df);
+  motion_filter_ = std::move(dfm);
+  params_.feedback_gain = gain;
+  params_.feedback_delay = delay;
+  return true;
+}
+
+void SwingDampingGenerator::visit_state(StateVisitor& v) {
+  if (blend_feedback_ > 0.0 || (mode_.feedback && !mode_.motion)) {
+    const StateVisitor::Scope df(v, "df.");
+    feedback_filter_.visit_state(v);
+  }
+  if (blend_motion_ > 0.0 || mode_.motion) {
+    const StateVisitor::Scope dfm(v, "dfm.");
+    v("washout_input", osc_previous_);
+    v("washout_output", washed_);
+    motion_filter_.visit_state(v);
+  }
 }
 
 }  // namespace slung

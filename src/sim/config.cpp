@@ -97,7 +97,7 @@ Config resolve(const Scenario& s) {
   v.wind_N = s.wind_N;
   v.wind = resolve_wind(s);
   v.plant = s.plant_type;
-  v.attitude_loop = s.attitude_loop;
+  v.plant_params = s.plant_params;
   v.rotors = s.rotors;
   v.initial = s.initial;
   v.yaw = s.yaw;

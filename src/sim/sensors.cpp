@@ -41,6 +41,17 @@ void PositionVelocitySensor::measure(const Vec3& p, const Vec3& v, double t, Nor
   v_line_[head_] = held_v_;
 }
 
+void PositionVelocitySensor::visit_state(StateVisitor& v) {
+  v("held_p_N", held_p_, StateKind::kPositionN);
+  v("held_v_N", held_v_);
+  const std::size_t n = p_line_.size();
+  for (std::size_t j = 0; j < n; ++j) {  // newest first
+    const std::size_t i = (head_ + n - j) % n;
+    v("p_N", p_line_[i], StateKind::kPositionN, static_cast<int>(j));
+    v("v_N", v_line_[i], StateKind::kValue, static_cast<int>(j));
+  }
+}
+
 namespace {
 constexpr std::uint64_t kPayloadStream = 0x9e3779b97f4a7c15ull;  // seed offset of its noise
 constexpr std::uint64_t kImuStream = 0xd1b54a32d192ed03ull;      // the IMU's own stream
@@ -191,6 +202,27 @@ const Measurement& SensorSuite::measure(const PlantState& x, double t) {
     out_.load_valid = false;
   }
   return out_;
+}
+
+void SensorSuite::visit_state(StateVisitor& v) {
+  if (!params_.enabled) return;
+  {
+    const StateVisitor::Scope s(v, "gnss.");
+    gnss_.visit_state(v);
+  }
+  if (params_.payload.enabled && length_ > 0.0) {
+    const StateVisitor::Scope s(v, "payload_gnss.");
+    payload_.visit_state(v);
+  }
+  {
+    const StateVisitor::Scope s(v, "encoders.");
+    v("held", held_angles_);
+    rates_.visit_state(v);
+  }
+  if (params_.imu.enabled) {
+    const StateVisitor::Scope s(v, "imu.");
+    imu_.visit_state(v);
+  }
 }
 
 }  // namespace slung

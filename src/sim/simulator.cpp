@@ -2,12 +2,17 @@
 
 #include <cmath>
 
+#include "slung/model/attitude_loop_plant.hpp"
+
 namespace slung {
 
 // ---- the vehicle side ------------------------------------------------------------------
 
 VehicleModel::VehicleModel(const VehicleConfig& config)
-    : config_(config), turbulence_(config_.wind.turbulence, config_.plant_period) {
+    : config_(config),
+      plant_model_(make_plant(config_.plant, config_.plant_params)),
+      rigid_(config_.plant_params.value<AttitudeLoopParams>(kAttitudeLoopKey)),
+      turbulence_(config_.wind.turbulence, config_.plant_period) {
   reset();
 }
 
@@ -27,13 +32,6 @@ void VehicleModel::reset() {
   supported_ = true;
 }
 
-// thrust and body together under the motors' thrust and torque now, in the wind
-void VehicleModel::step_rigid_body(double dt) {
-  const Vec3 torque_N = attitude_.q_NB * attitude_.torque_B;
-  plant_rk4_step(plant_, wind_input(thrust_force(attitude_)), config_.system, dt);
-  attitude_rk4_step(attitude_, torque_N, config_.attitude_loop, dt);
-}
-
 void VehicleModel::advance_rotors(const RotorArray& pwm_us, int substeps) {
   const VehicleConfig& c = config_;
   const double dt = c.plant_period;
@@ -44,7 +42,7 @@ void VehicleModel::advance_rotors(const RotorArray& pwm_us, int substeps) {
     rotor_update(rotor_thrusts_, pwm_us, c.rotors, dt);
     rotor_wrench(rotor_thrusts_, c.rotors, attitude_.thrust, attitude_.torque_B);
     if (supported_ && attitude_.thrust > weight) supported_ = false;  // lifted off
-    if (!supported_) step_rigid_body(dt);
+    if (!supported_) rigid_body_step(plant_, attitude_, *this, c.system, rigid_, dt);
     air_N_ = c.wind.velocity_N + turbulence_.update();
   }
 }
@@ -53,7 +51,7 @@ ImuTruth VehicleModel::imu_truth() const {
   const Vec3 g_N(0.0, 0.0, config_.system.gravity);
   const Vec3 f_N = advanced_ > 0.0 ? Vec3((plant_.v_N - v_before_) / advanced_ - g_N) : Vec3(-g_N);
   ImuTruth t;
-  if (config_.plant == PlantType::kAttitudeLoop) {
+  if (plant_model_->has_body()) {
     t.q_NB = attitude_.q_NB;
     t.rate_B = attitude_.omega_B;
   } else {
@@ -72,19 +70,40 @@ void VehicleModel::set_state(const PlantState& plant, const AttitudeState& attit
   attitude_ = attitude;
 }
 
-PlantInput VehicleModel::wind_input(const Vec3& force_N) const {
+void VehicleModel::visit_state(StateVisitor& v) {
+  const VehicleConfig& c = config_;
+  LoadAngles a = load_angles(plant_);
+  Eigen::Vector4d load(a.phi, a.theta, a.phi_dot, a.theta_dot);
+  v("p_N", plant_.p_N, StateKind::kPositionN);
+  v("v_N", plant_.v_N);
+  v("load", load);  // phi_L, theta_L, their rates
+  if (v.writes())
+    plant_ = plant_state_from_angles(plant_.p_N, plant_.v_N,
+                                     LoadAngles{load(0), load(1), load(2), load(3)});
+  const Eigen::Quaterniond level = quaternion_zyx(0.0, 0.0, c.yaw);
+  if (plant_model_->has_body()) {
+    plant_model_->visit_body(v, attitude_, level);
+  } else {
+    Vec3 r = rotation_vector(level.conjugate() * q_setpoint_);
+    v("setpoint_attitude", r);
+    if (v.writes()) q_setpoint_ = level * quaternion_of(r);
+  }
+  v("v_before_N", v_before_);
+}
+
+PlantInput VehicleModel::input(const PlantState& plant, const Vec3& force_N) const {
   const WindFieldParams& w = config_.wind;
   PlantInput u{force_N, config_.wind_N, Vec3::Zero()};
-  if (w.drag_area > 0.0) u.wind_N += drag_force(air_N_, plant_.v_N, w.drag_area, w.air_density);
+  if (w.drag_area > 0.0) u.wind_N += drag_force(air_N_, plant.v_N, w.drag_area, w.air_density);
   if (w.load_drag_area > 0.0) {
-    u.load_force_N = drag_force(air_N_, load_velocity(plant_, config_.system.load.length),
+    u.load_force_N = drag_force(air_N_, load_velocity(plant, config_.system.load.length),
                                 w.load_drag_area, w.air_density);
   }
   return u;
 }
 
 Vec3 VehicleModel::applied_force(const Vec3& force_N) const {
-  return config_.plant == PlantType::kAttitudeLoop ? thrust_force(attitude_) : force_N;
+  return plant_model_->applied_force(attitude_, force_N);
 }
 
 void VehicleModel::advance(const Vec3& force_N, const AttitudeSetpoint& sp, int substeps) {
@@ -92,21 +111,13 @@ void VehicleModel::advance(const Vec3& force_N, const AttitudeSetpoint& sp, int 
   const double dt = c.plant_period;
   v_before_ = plant_.v_N;
   advanced_ = dt * substeps;
-  if (c.plant == PlantType::kIdealForce) {  // its attitude is the set-point's (for the IMU)
+  if (!plant_model_->has_body()) {  // its attitude is the set-point's (for the IMU)
     q_setpoint_before_ = q_setpoint_;
     q_setpoint_ = quaternion_zyx(sp.roll, sp.pitch, sp.yaw);
   }
+  const PlantModel& model = *plant_model_;
   for (int i = 0; i < substeps; ++i) {
-    if (c.plant == PlantType::kAttitudeLoop) {
-      // the autopilot at the plant rate: command, motors, then thrust and body together
-      double thrust = 0.0;
-      Vec3 torque_B;
-      attitude_command(attitude_, sp, c.attitude_loop, thrust, torque_B);
-      motor_update(attitude_, thrust, torque_B, c.attitude_loop, dt);
-      step_rigid_body(dt);
-    } else {
-      plant_rk4_step(plant_, wind_input(force_N), c.system, dt);
-    }
+    model.step(plant_, attitude_, force_N, sp, *this, c.system, dt);
     air_N_ = c.wind.velocity_N + turbulence_.update();
   }
 }
@@ -139,7 +150,7 @@ void SimulatedVehicle::actuate(StepRecord& rec, bool last) {
   rec.air_N = vehicle_.air_N();
   rec.wind_force_N = vehicle_.wind_input(rec.control.force_N).wind_N;
   rec.applied_force_N = vehicle_.applied_force(rec.control.force_N);
-  rec.attitude_rpy = vehicle_.config().plant == PlantType::kAttitudeLoop
+  rec.attitude_rpy = vehicle_.has_body()
                          ? euler_zyx(vehicle_.attitude().q_NB)
                          : Vec3(rec.attitude.roll, rec.attitude.pitch, rec.attitude.yaw);
   // advance to t_{k+1}: F (or the set-point) held over the control period

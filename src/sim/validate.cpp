@@ -73,6 +73,22 @@ class RangeCheck final : public ParamFieldSink {
           (unit == "-" ? "" : " " + unit);
   }
   void flag(const std::string&, const std::string&, std::function<bool&(PartParams&)>) override {}
+  void scaled_number(const std::string& name, const std::string& unit, const ParamRange& r,
+                     const std::string& description, double scale,
+                     std::function<double&(PartParams&)> value) override {
+    double written = value(params_) / scale;
+    number(name, unit, r, description, [&written](PartParams&) -> double& { return written; });
+  }
+  void vector3(const std::string& name, const std::string& unit, const ParamRange& r,
+               const std::string& description,
+               std::function<Eigen::Vector3d&(PartParams&)> value) override {
+    const Eigen::Vector3d x = value(params_);
+    for (int i = 0; i < 3 && bad.empty(); ++i) {
+      double each = x(i);
+      number(name + "[" + std::to_string(i) + "]", unit, r, description,
+             [&each](PartParams&) -> double& { return each; });
+    }
+  }
   std::string bad;
 
  private:
@@ -104,6 +120,8 @@ std::string part_ranges(const std::vector<Part>& parts, const char* section,
 }
 
 std::string ranges(const Scenario& s) {
+  if (std::string bad = part_ranges(plant_parts(), "plant", s.plant_params); !bad.empty())
+    return bad;
   if (std::string bad = part_ranges(controller_parts(), "controller", s.controller_params);
       !bad.empty())
     return bad;
@@ -112,6 +130,8 @@ std::string ranges(const Scenario& s) {
 
 // the registered parts the scenario names, and their own checks
 std::string parts(const Scenario& s) {
+  if (!find_plant(s.plant_type))
+    return "plant.type = " + s.plant_type + " is not a registered plant";
   if (!find_controller(s.controller_type))
     return "controller.type = " + s.controller_type + ": expected one of " +
            feedback_controller_list() + ", open_loop or a registered controller";

@@ -252,11 +252,12 @@ TEST(Cli, AnalyzeReportsTheLoopItsMarginsAndItsMaps) {
                               bad.string());
   EXPECT_EQ(unstable.code, 5) << unstable.output;
   EXPECT_NE(unstable.output.find("UNSTABLE"), std::string::npos) << unstable.output;
-  // a controller it does not model: exit 2, saying so
+  // another controller is analyzed as well (the analysis steps the simulator's own loop)
   const Result pid =
       run("analyze " + flight + " --set controller.type=pid --out " + scratch("a_pid").string());
-  EXPECT_EQ(pid.code, 2) << pid.output;
-  EXPECT_NE(pid.output.find("backstepping only"), std::string::npos) << pid.output;
+  EXPECT_EQ(pid.code, 0) << pid.output;
+  EXPECT_NE(pid.output.find("step_flight: pid,"), std::string::npos) << pid.output;
+  EXPECT_NE(pid.output.find("swing mode:"), std::string::npos) << pid.output;
   // a leg at 2 m/s along the step (north): the load trails, still stable
   const fs::path leg = scratch("analyze_leg");
   const Result moving =
@@ -308,10 +309,10 @@ TEST(Cli, TuneWritesATunedScenarioThatRuns) {
   mt << ms.rdbuf();
   EXPECT_EQ(mt.str().find("motion_washout: auto"), std::string::npos) << mt.str();
   EXPECT_NE(mt.str().find("motion_washout: "), std::string::npos);
-  // refused: a margin factor below 1, and a controller it does not model
+  // refused: a margin factor below 1; another controller is tuned as well
   EXPECT_EQ(run("tune " + quad + " --gain-factor 0.5 --out " + scratch("t2").string()).code, 2);
-  const Result pid =
-      run("tune " + quad + " --set controller.type=pid --out " + scratch("t3").string());
-  EXPECT_EQ(pid.code, 2) << pid.output;
-  EXPECT_NE(pid.output.find("backstepping only"), std::string::npos) << pid.output;
+  const fs::path t3 = scratch("t3");
+  const Result pid = run("tune " + quad + " --set controller.type=pid --out " + t3.string());
+  EXPECT_EQ(pid.code, 0) << pid.output;
+  EXPECT_TRUE(fs::exists(t3 / "tuned.yaml")) << pid.output;
 }

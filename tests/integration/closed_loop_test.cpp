@@ -170,13 +170,13 @@ TEST(AttitudeLoop, LimitsHoldForWhatThePlantReceives) {
   // an aggressive step (7 m/s^2, 35 deg tilt limit) through the attitude loop with gusts:
   // the set-point's tilt and thrust stay within the limits, and so does the motors' thrust
   Scenario s;
-  s.plant_type = PlantType::kAttitudeLoop;
+  s.plant_type = kAttitudeLoopPlant;
   s.reference = ReferenceModelParams{2.0, 1.0, 8.0, 7.0, 20.0, true};
   s.route.waypoints = {Vec3(40, 10, -15)};
   s.wind_field.velocity_N = Vec3(3.5, 0, 0);
   s.wind_field.drag_area = 0.1;
   s.wind_field.turbulence.wind_speed_20ft = 4.5;
-  s.attitude_loop.motor_time_constant = 0.03;
+  s.plant_params.get<AttitudeLoopParams>(kAttitudeLoopKey).motor_time_constant = 0.03;
   const AttitudeLimits limits = resolve(s).controller.attitude;
   const double k_f = thrust_coefficient(limits);
   int tilt_limited = 0;

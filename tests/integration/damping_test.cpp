@@ -124,8 +124,8 @@ SensorParams flight_sensors(std::uint64_t seed) {
 TEST(FlightRealism, StepTargetsHoldWithSensorNoiseAndTheAttitudeLoop) {
   // measured: residual 0.222 vs 11.71 deg (1.9 %), peak 10.2 vs 24.1 deg (42 %)
   Scenario none = step("none");
-  none.plant_type = PlantType::kAttitudeLoop;
-  none.attitude_loop.motor_time_constant = 0.03;
+  none.plant_type = kAttitudeLoopPlant;
+  none.plant_params.get<AttitudeLoopParams>(kAttitudeLoopKey).motor_time_constant = 0.03;
   none.sensors = flight_sensors(5);
   Scenario full = none;
   full.damping.mode = *parse_damping_mode("zv+df+sigmoid");
@@ -140,7 +140,7 @@ TEST(FlightRealism, StepTargetsHoldWithSensorNoiseAndTheAttitudeLoop) {
 
 TEST(FlightRealism, Figure8ReducesTheSwingWithSensorNoiseAndTheAttitudeLoop) {
   Scenario s = figure8();
-  s.plant_type = PlantType::kAttitudeLoop;
+  s.plant_type = kAttitudeLoopPlant;
   s.sensors = flight_sensors(6);
   Scenario damped = s;
   damped.damping.mode = *parse_damping_mode("zv+df+sigmoid");
@@ -158,8 +158,8 @@ TEST(FlightRealism, StableUnderGustsOverTwentySeeds) {
   for (std::uint64_t seed = 1; seed <= 20; ++seed) {
     Scenario s = step("zv+df+sigmoid");
     s.wind_N.setZero();
-    s.plant_type = PlantType::kAttitudeLoop;
-    s.attitude_loop.motor_time_constant = 0.03;
+    s.plant_type = kAttitudeLoopPlant;
+    s.plant_params.get<AttitudeLoopParams>(kAttitudeLoopKey).motor_time_constant = 0.03;
     s.sensors = flight_sensors(100 + seed);
     s.wind_field.velocity_N = Vec3(2.5, 2.5, 0.0);
     s.wind_field.drag_area = 0.1;

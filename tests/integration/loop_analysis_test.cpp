@@ -30,14 +30,41 @@ int index_of(const LoopModel& m, const std::string& name) {
   return -1;
 }
 
-// the worst load-angle error of the linear model's prediction x* + A^k dx_0 of a 0.2 deg
-// swing against the Simulator, over 30 s (seven swing periods)
-double small_swing_error(const std::string& mode, bool with_drag) {
+// adds (phi, theta) to the plant's load angles (the loop's block "load"; core/loop_state.hpp)
+class PushLoad final : public StateVisitor {
+ public:
+  PushLoad(double phi, double theta) : phi_(phi), theta_(theta) {}
+  void visit(const std::string& name, int, double* data, int size, StateKind) override {
+    if (name != "load" || size != 4) return;
+    data[0] += phi_;
+    data[1] += theta_;
+    pushed = true;
+  }
+  bool writes() const override { return true; }
+  bool pushed = false;
+
+ private:
+  double phi_, theta_;
+};
+
+// the worst load-angle error of the linear model's prediction x* + A^k dx_0 of a 0.05 deg
+// push of the load against the Simulator, over 30 s (seven swing periods)
+double small_swing_error(const std::string& mode, bool with_drag,
+                         const std::string& controller = "backstepping",
+                         const std::string& estimator = "encoders", bool in_wind = false) {
   // the as-flown loop (attitude loop with motor lag, GNSS latency 40 ms, encoder rate
   // filter) in calm air without noise, holding its start
   Config c = flight_config(mode);
-  c.vehicle.wind.velocity_N.setZero();
-  c.vehicle.wind_N.setZero();
+  c.controller.type = controller;
+  c.controller.estimator.type = estimator;
+  c.sensors.payload.position_noise = c.sensors.payload.velocity_noise = 0.0;
+  c.sensors.imu.accel_noise = c.sensors.imu.gyro_noise = 0.0;
+  c.sensors.imu.accel_bias = c.sensors.imu.gyro_bias = 0.0;
+  c.sensors.imu.accel_bias_drift = c.sensors.imu.gyro_bias_drift = 0.0;
+  if (!in_wind) {
+    c.vehicle.wind.velocity_N.setZero();
+    c.vehicle.wind_N.setZero();
+  }
   c.vehicle.wind.turbulence.wind_speed_20ft = 0.0;
   c.sensors.gnss.position_noise = c.sensors.gnss.velocity_noise = 0.0;
   c.sensors.encoders.noise = c.sensors.encoders.resolution = 0.0;
@@ -46,36 +73,34 @@ double small_swing_error(const std::string& mode, bool with_drag) {
   // its damping, which grows with the amplitude (with it: 0.8 % error without df, where
   // the swing does not decay). Without drag, what is compared is the loop's structure
   if (!with_drag) c.vehicle.wind.drag_area = c.vehicle.wind.load_drag_area = 0.0;
-  const double a = 0.2 * std::numbers::pi / 180.0;
-  c.vehicle.initial.load = c.controller.initial_load = LoadAngles{a, -a, 0.0, 0.0};
-  c.steps = 1500;
+  const double a = 0.05 * std::numbers::pi / 180.0;
+  // 120 s to the steady hover (the analysis's settle_time: the IMU estimator's covariance
+  // converged alike), then 30 s
+  const std::size_t settle = 6000, compared = 1500;
+  c.steps = settle + compared;
   const LoopModel m = linearize_loop(c);
   EXPECT_TRUE(m.valid) << m.why;
   if (!m.valid) return 1.0;
-  // the start as the Simulator resets it: the swing in the plant and in the encoders'
-  // filter; df's history holds the initial angles, dfm's washout takes them as its drift
-  // (its history of washed-out oscillation starts at 0); alpha_4:5 at the (zero) rates
-  Eigen::VectorXd x = m.x_star;
-  const int phi = index_of(m, "phi_L"), theta = index_of(m, "theta_L");
-  x(phi) = a;
-  x(theta) = -a;
-  const int filter = index_of(m, "rate_filter_previous[0]");
-  x(filter) = a;
-  x(filter + 1) = -a;
-  const int washout = index_of(m, "washout_previous_input[0]");
-  if (washout >= 0) {
-    x(washout) = std::sin(-a);  // (sin theta, -sin phi)
-    x(washout + 1) = -std::sin(a);
-  }
-  for (std::size_t i = 0; i < m.state_names.size(); ++i) {
-    const std::string& name = m.state_names[i];
-    if (name.rfind("angles_k-", 0) == 0) x(static_cast<int>(i)) = name.ends_with("[0]") ? a : -a;
-  }
+  const int phi = index_of(m, "load[0]"), theta = index_of(m, "load[1]");
+  EXPECT_GE(phi, 0);
+  EXPECT_GE(theta, 0);
+  if (phi < 0 || theta < 0) return 1.0;
+  // the Simulator (through its route and reference model) settles in its hover, then the
+  // load alone is pushed by (a, -a) at a step where the analysis's map starts (settle is a
+  // multiple of m.lift: the slower samplings in the same phase)
+  EXPECT_EQ(settle % static_cast<std::size_t>(m.lift), 0u);
   Simulator sim(c);
-  Eigen::VectorXd dx = x - m.x_star;
+  for (std::size_t k = 0; k < settle; ++k) sim.step();
+  PushLoad push(a, -a);
+  sim.visit_state(push);
+  EXPECT_TRUE(push.pushed);
+  Eigen::VectorXd dx = Eigen::VectorXd::Zero(m.x_star.size());
+  dx(phi) = a;
+  dx(theta) = -a;
   double worst = 0.0;
-  while (!sim.done()) {
+  for (std::size_t k = 0; !sim.done(); ++k) {
     const StepRecord& rec = sim.step();
+    if (k % static_cast<std::size_t>(m.lift) != 0) continue;
     worst = std::max({worst, std::abs(rec.load.phi - (m.x_star(phi) + dx(phi))),
                       std::abs(rec.load.theta - (m.x_star(theta) + dx(theta)))});
     dx = m.A * dx;
@@ -84,11 +109,11 @@ double small_swing_error(const std::string& mode, bool with_drag) {
 }
 
 TEST(LoopAnalysis, LinearModelPredictsTheSimulatedSmallSwing) {
-  // the error of a linearization grows with the square of the amplitude: at 0.2 deg the
-  // neglected terms are ~ (0.0035 rad)^2 = 1.2e-5 relative, and the float rounding of 1500
-  // products with A is far below. Measured without drag: 1e-5 (zv+df+sigmoid, zv+dfm),
-  // 5e-5 (zv, whose swing does not decay); bound 1e-3. With drag (zv+df+sigmoid: 5e-4) the
-  // model misses the drag's amplitude-dependent damping; bound 1 %
+  // the error of a linearization grows with the square of the amplitude (measured: 1.5e-3
+  // at 0.2 deg, 1.5e-5 at 0.02 deg for zv+df+sigmoid, whose derivative fit turns the push
+  // into a brief commanded acceleration); at 0.05 deg the float rounding of 1500 products
+  // with A is far below. Bound 1e-3. With drag the model misses the drag's
+  // amplitude-dependent damping; bound 1 %
   for (const char* mode : {"zv+df+sigmoid", "zv+dfm", "zv"}) {
     const double e = small_swing_error(mode, false);
     RecordProperty(std::string("relative_error_") + mode, std::to_string(e));
@@ -191,12 +216,42 @@ TEST(LoopAnalysis, WithoutFeedbackTheSwingIsThePendulumHeldByTheController) {
   EXPECT_NEAR(map(1, 0), analyze_loop(flight_config("zv+df"), {}, false).spectral_radius, 1e-8);
 }
 
-TEST(LoopAnalysis, OtherControllersAreRefusedSayingWhy) {
+TEST(LoopAnalysis, EveryControllerAndEstimatorIsLinearized) {
+  // the analysis steps the simulator's own loop, so every registered controller and
+  // estimator that can be copied is linearized, and its model predicts the Simulator's
+  // (through its route and reference model) small swing after a push in its settled hover
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"pid", "encoders"},       {"lqr", "encoders"},
+      {"geometric", "encoders"}, {"ardupilot_slung", "encoders"},
+      {"backstepping", "imu"},   {"backstepping", "imu+encoders"}};
+  for (const auto& [controller, estimator] : cases) {
+    Config c = flight_config("zv");
+    c.controller.type = controller;
+    c.controller.estimator.type = estimator;
+    if (estimator != "encoders") c.sensors.imu.enabled = true;
+    const LoopAnalysis a = analyze_loop(c, {}, false);
+    ASSERT_TRUE(a.model.valid) << controller << "/" << estimator << ": " << a.model.why;
+    EXPECT_TRUE(a.stable) << controller << "/" << estimator << " radius " << a.spectral_radius;
+    ASSERT_FALSE(a.swing_modes.empty()) << controller << "/" << estimator;
+    const double e = small_swing_error("zv", true, controller, estimator, true);
+    // in the mean wind with drag, whose quadratic part the linear model leaves out: measured
+    // 1.1e-4 (lqr) to 1.0e-3 (imu) of the 0.05 deg push; bound 5e-3
+    RecordProperty("relative_error_" + controller + "_" + estimator, std::to_string(e));
+    EXPECT_LT(e, 5e-3) << controller << "/" << estimator;
+    if (controller == "ardupilot_slung") {
+      EXPECT_GT(a.model.lift, 1);  // its 10 Hz payload samples
+    }
+  }
+}
+
+TEST(LoopAnalysis, AControllerThatCannotBeCopiedIsRefusedSayingWhy) {
+  // open_loop is copyable; a part without clone() is refused (the registration test's toy
+  // controller has one, tests/unit/registration_test.cpp)
   Config c = flight_config("zv+df");
-  c.controller.type = "pid";
+  c.controller.type = "no_such_controller";
   const LoopModel m = linearize_loop(c);
   EXPECT_FALSE(m.valid);
-  EXPECT_NE(m.why.find("backstepping"), std::string::npos) << m.why;
+  EXPECT_NE(m.why.find("no_such_controller"), std::string::npos) << m.why;
   EXPECT_TRUE(std::isnan(loop_spectral_radius(c)));
 }
 

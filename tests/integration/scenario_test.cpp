@@ -138,7 +138,7 @@ TEST(Scenario, ShippedScenariosLoad) {
   EXPECT_NEAR(tuned.omega_n, std::sqrt(9.81 / 4.2), 1e-15);
   for (const char* f : {"step_flight.yaml", "figure8_flight.yaml"}) {
     const Scenario fl = load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/" + f);
-    EXPECT_EQ(fl.plant_type, PlantType::kAttitudeLoop) << f;
+    EXPECT_EQ(fl.plant_type, kAttitudeLoopPlant) << f;
     EXPECT_TRUE(fl.sensors.enabled) << f;
     EXPECT_GT(fl.wind_field.turbulence.wind_speed_20ft, 0.0) << f;
     const double speed = fl.wind_field.velocity_N.norm();

@@ -56,26 +56,40 @@ TEST(Resolve, AutoValuesFollowTheCableAndNothingWritesBack) {
 TEST(Validate, AScenarioBuiltInCppIsCheckedByTheLibrary) {
   // the YAML loader refuses these field by field; a C++ user gets the same names from
   // validate() (resolve() itself does not check)
+  const Scenario fresh;
   Scenario s;
   EXPECT_EQ(validate(s), "");
   s.system.load.length = 0.0;
   EXPECT_EQ(validate(s), "load.length = 0.0 is outside the allowed range (0, inf) m");
-  s = Scenario{};
+  s = fresh;
   s.attitude.thrust_min = 0.96;
   EXPECT_EQ(validate(s),
             "controller.attitude.thrust_min = 0.96 must be below "
             "controller.attitude.thrust_max = 0.95");
-  s = Scenario{};
+  s = fresh;
   s.controller_type = "nmpc";
   EXPECT_NE(validate(s).find("controller.type = nmpc"), std::string::npos);
-  s = Scenario{};
+  s = fresh;
   s.estimator.type = "imu";
   s.sensors.enabled = true;
   EXPECT_NE(validate(s).find("estimator.type = imu needs the IMU"), std::string::npos);
-  s = Scenario{};
+  s = fresh;
   s.simulation.plant_rate = 1234.5;
   EXPECT_NE(validate(s).find("simulation.plant_rate = 1234.5 must be an integer multiple"),
             std::string::npos);
+  // the plant role: a registered type, and its part's fields in their ranges
+  s = fresh;
+  s.plant_type = "rotor_wake";
+  EXPECT_EQ(validate(s), "plant.type = rotor_wake is not a registered plant");
+  s = fresh;
+  s.plant_type = kAttitudeLoopPlant;
+  s.plant_params.get<AttitudeLoopParams>(kAttitudeLoopKey).inertia.y() = -0.03;
+  EXPECT_EQ(validate(s),
+            "plant.attitude.inertia[1] = -0.03 is outside the allowed range (0, inf) kg m^2");
+  s.plant_params.get<AttitudeLoopParams>(kAttitudeLoopKey).inertia.y() = 0.03;
+  s.plant_params.get<AttitudeLoopParams>(kAttitudeLoopKey).max_rate = -1.0;  // [rad/s]
+  EXPECT_NE(validate(s).find("plant.attitude.max_rate_deg_s = -57.29"), std::string::npos)
+      << validate(s);
 }
 
 TEST(Resolve, IsPure) {

@@ -367,7 +367,7 @@ TEST(Imu, TheVehiclesAccelerometerReadsThePullOfTheCable) {
 
 TEST(Imu, TheAttitudeLoopsGyroAndAttitudeReachTheMeasurement) {
   Config cfg = resolve(Scenario{});
-  cfg.vehicle.plant = PlantType::kAttitudeLoop;
+  cfg.vehicle.plant = kAttitudeLoopPlant;
   cfg.sensors.enabled = true;
   cfg.sensors.imu.enabled = true;
   SimulatedVehicle sim(cfg.vehicle, cfg.sensors, cfg.control_period);

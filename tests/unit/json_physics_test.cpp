@@ -66,7 +66,7 @@ TEST(Rotors, TheLagIsFirstOrder) {
 
 VehicleConfig vehicle_config() {
   Scenario s;
-  s.plant_type = PlantType::kAttitudeLoop;
+  s.plant_type = kAttitudeLoopPlant;
   return resolve(s).vehicle;
 }
 

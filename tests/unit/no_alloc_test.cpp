@@ -62,8 +62,8 @@ TEST(NoAllocation, AWholeRunAfterSetUp) {
   // everything on: attitude loop, sensors, gusts and drag, full damping; after the
   // simulator is built, the whole 60 s time loop allocates nothing
   Scenario s;
-  s.plant_type = PlantType::kAttitudeLoop;
-  s.attitude_loop.motor_time_constant = 0.03;
+  s.plant_type = kAttitudeLoopPlant;
+  s.plant_params.get<AttitudeLoopParams>(kAttitudeLoopKey).motor_time_constant = 0.03;
   s.sensors.enabled = true;
   s.sensors.gnss = GnssInsParams{0.02, 0.02, 10.0, 0.04};
   s.sensors.encoders.noise = 0.002;
@@ -91,7 +91,7 @@ TEST(NoAllocation, EveryBaselineControllersRun) {
   for (const char* type : {"pid", "ardupilot_slung", "geometric", "lqr"}) {
     Scenario s;
     s.controller_type = type;
-    s.plant_type = PlantType::kAttitudeLoop;
+    s.plant_type = kAttitudeLoopPlant;
     s.sensors.enabled = true;
     s.sensors.gnss = GnssInsParams{0.02, 0.02, 10.0, 0.04};
     s.sensors.payload = PayloadGnssParams{true, 0.1, 0.05, 10.0, 0.1};

@@ -1,7 +1,7 @@
 // A controller and a load estimator added through their registration alone: each is one
 // class, its parameter struct, its fields and its factory, registered in one line; the
 // scenario loader then knows their fields, `--set` reaches them, the effective scenario
-// writes them, and they fly in the one loop.
+// writes them, and they fly, are analyzed and are tuned in the one loop.
 
 #include <gtest/gtest.h>
 
@@ -10,12 +10,14 @@
 #include <stdexcept>
 #include <string>
 
+#include "slung/analysis/loop_analysis.hpp"
 #include "slung/analysis/metrics.hpp"
 #include "slung/analysis/run_loop.hpp"
 #include "slung/control/controllers.hpp"
 #include "slung/control/flight_controller.hpp"
 #include "slung/estimation/load_estimator.hpp"
 #include "slung/io/scenario_yaml.hpp"
+#include "slung/model/plant_model.hpp"
 #include "slung/sim/config.hpp"
 #include "slung/sim/simulator.hpp"
 
@@ -28,7 +30,7 @@ struct ToyPdParams {
   double kd = 3.0;  ///< [1/s]
 };
 
-class ToyPd final : public Controller {
+class ToyPd final : public CopyableController<ToyPd> {
  public:
   ToyPd(const SlungParams& model, const ToyPdParams& p)
       : m_(model.total_mass()), g_(model.gravity), p_(p) {}
@@ -69,7 +71,7 @@ struct ToyLowPassParams {
   double alpha = 0.5;  ///< weight of the new sample [-]
 };
 
-class ToyLowPass final : public LoadEstimator {
+class ToyLowPass final : public CopyableLoadEstimator<ToyLowPass> {
  public:
   ToyLowPass(const ToyLowPassParams& p, const LoadEstimatorContext& c)
       : alpha_(p.alpha), length_(c.model.load.length) {}
@@ -86,6 +88,11 @@ class ToyLowPass final : public LoadEstimator {
     e.length = length_;
   }
   const char* name() const override { return "toy_low_pass"; }
+  // the low-pass's state, for the loop analysis (the rates pass through)
+  void visit_state(StateVisitor& v) override {
+    v("phi", held_.phi);
+    v("theta", held_.theta);
+  }
 
  private:
   double alpha_, length_;
@@ -110,11 +117,50 @@ LoadEstimatorPart toy_low_pass_part() {
   return part;
 }
 
+// ---- a toy plant: the ideal force through an actuator of gain k -------------------------
+struct ToyActuatorParams {
+  double gain = 1.0;  ///< force produced per newton commanded [-]
+};
+
+class ToyActuator final : public PlantModel {
+ public:
+  explicit ToyActuator(const ToyActuatorParams& p) : gain_(p.gain) {}
+  const char* name() const override { return "toy_actuator"; }
+  bool has_body() const override { return false; }
+  void step(PlantState& plant, AttitudeState&, const Vec3& force_N, const AttitudeSetpoint&,
+            const PlantEnvironment& environment, const SlungParams& system,
+            double dt) const override {
+    plant_rk4_step(plant, environment.input(plant, gain_ * force_N), system, dt);
+  }
+  Vec3 applied_force(const AttitudeState&, const Vec3& force_N) const override {
+    return gain_ * force_N;
+  }
+
+ private:
+  double gain_;
+};
+
+PlantPart toy_actuator_part() {
+  return PlantPart{
+      .name = "toy_actuator",
+      .description = "the ideal force through an actuator gain",
+      .fields =
+          [](ParamFieldSink& f) {
+            number_field<ToyActuatorParams>(
+                f, "toy_actuator", "toy_actuator.gain", "-", ParamRange{0.5, 2.0, false, false},
+                "Toy actuator: force per newton commanded", &ToyActuatorParams::gain);
+          },
+      .make = [](const PartParams& p) -> std::shared_ptr<const PlantModel> {
+        return std::make_shared<ToyActuator>(p.value<ToyActuatorParams>("toy_actuator"));
+      }};
+}
+
 // registered once for the whole test program, before any scenario is read
 void register_toys() {
   static const bool done = [] {
     register_controller(toy_pd_part());
     register_load_estimator(toy_low_pass_part());
+    register_plant(toy_actuator_part());
     return true;
   }();
   (void)done;
@@ -187,6 +233,77 @@ TEST(Registration, TheToysFlyFromAScenarioAndWriteBack) {
   EXPECT_EQ(worst, 0.0);  // the same arithmetic in the same order
   EXPECT_EQ(m.status, RunStatus::kCompleted) << to_string(m.status);
   EXPECT_LT(m.final_position_error_m, 0.1);  // a PD with kp 1.5 reaches the 20 m step
+}
+
+TEST(Registration, TheToysAreAnalyzedAndTuned) {
+  // the loop analysis steps the simulator's own loop: the toys need nothing more than their
+  // clone() (CopyableController / CopyableLoadEstimator) and, for the low-pass, its state
+  register_toys();
+  const Scenario s = io::parse_scenario(
+      "controller: {type: toy_pd}\nestimator: {type: toy_low_pass}\ndamping: {mode: zv+df}\n", {},
+      "test");
+  const Config c = resolve(s);
+  const LoopAnalysis a = analyze_loop(c);
+  ASSERT_TRUE(a.model.valid) << a.model.why;
+  // the low-pass's two states are in the loop, after the plant's
+  int toy_states = 0;
+  for (const std::string& n : a.model.state_names) toy_states += n.rfind("estimator.", 0) == 0;
+  EXPECT_EQ(toy_states, 2);
+  ASSERT_FALSE(a.swing_modes.empty());
+  EXPECT_TRUE(std::isfinite(a.gain_margin));
+  const TuneResult t = tune_damping(c);
+  EXPECT_TRUE(t.found) << t.why;
+  EXPECT_GT(t.evaluated, 1);
+  // what the tuning claims holds in the linear model it came from
+  EXPECT_TRUE(t.after.stable);
+  EXPECT_GE(t.after.swing_modes.front().damping_ratio, a.swing_modes.front().damping_ratio - 1e-9);
+}
+
+TEST(Registration, AToyPlantFliesAndIsAnalyzed) {
+  // a plant added through its registration alone: its field is a scenario field, the run
+  // flies it (the force the plant receives is the gain times F), and the loop analysis
+  // linearizes it (a stateless part: the vehicle keeps the state)
+  register_toys();
+  ASSERT_NE(field("plant.toy_actuator.gain"), nullptr);
+  EXPECT_NE(field("plant.type")->range.find("toy_actuator"), std::string::npos);
+  const Scenario s = io::parse_scenario("plant: {type: toy_actuator}\nsimulation: {duration: 30}\n",
+                                        {"plant.toy_actuator.gain=1.25"}, "test");
+  const Scenario back = io::parse_scenario(io::scenario_to_yaml(s), {}, "written");
+  EXPECT_EQ(back.plant_type, "toy_actuator");
+  EXPECT_EQ(back.plant_params.value<ToyActuatorParams>("toy_actuator").gain, 1.25);
+  const Config c = resolve(s);
+  Simulator sim(c);
+  EXPECT_STREQ(sim.vehicle_model().plant_model().name(), "toy_actuator");
+  double worst = 0.0;
+  const RunMetrics m = run_loop(sim.loop(), c.analysis, [&](const StepRecord& r) {
+    worst = std::max(worst, (r.applied_force_N - 1.25 * r.control.force_N).norm());
+  });
+  EXPECT_EQ(worst, 0.0);
+  // backstepping's wind estimate takes the actuator's 25 % as a disturbance and still arrives
+  EXPECT_EQ(m.status, RunStatus::kCompleted) << to_string(m.status);
+  EXPECT_LT(m.final_position_error_m, 0.1);
+  // at gain 1 the toy is the ideal force: the loop analysis gives the same model to the bit
+  Scenario one = s;
+  one.plant_params.get<ToyActuatorParams>("toy_actuator").gain = 1.0;
+  Scenario ideal = s;
+  ideal.plant_type = kIdealForcePlant;
+  const LoopModel toy = linearize_loop(resolve(one)), reference = linearize_loop(resolve(ideal));
+  ASSERT_TRUE(toy.valid) << toy.why;
+  ASSERT_TRUE(reference.valid) << reference.why;
+  EXPECT_EQ(toy.A, reference.A);
+  EXPECT_EQ(toy.x_star, reference.x_star);
+  // and at 1.25 another one, whose swing mode the analysis finds
+  const LoopAnalysis a = analyze_loop(c, {}, false);
+  ASSERT_TRUE(a.model.valid) << a.model.why;
+  EXPECT_FALSE(a.swing_modes.empty());
+  EXPECT_NE(a.model.A, reference.A);
+  try {
+    io::parse_scenario("plant: {type: toy_actuator, toy_actuator: {gain: 3}}\n", {}, "test");
+    FAIL() << "accepted gain 3";
+  } catch (const io::ScenarioError& e) {
+    EXPECT_NE(std::string(e.what()).find("plant.toy_actuator.gain = 3"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

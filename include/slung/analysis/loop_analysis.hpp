@@ -1,21 +1,25 @@
 #pragma once
 // The closed loop as the sampled-data system it is, linearized about hover or a
-// constant-velocity leg (docs/damping.md, "Analysis"). One control period maps the loop's
-// state x_k to x_{k+1}:
+// constant-velocity leg (docs/damping.md, "Analysis"). The loop is the one the simulator
+// flies: the FlightController (damping, load estimator, controller, force-to-attitude) and
+// the SimulatedVehicle (plant or attitude loop, sensors) stepped through a ClosedLoop, on a
+// reference r(t) = r0 + V t in place of the route and the reference model. Its state x_k is
+// what each part names in visit_state() (core/loop_state.hpp): the plant (p, v, phi_L,
+// theta_L and rates first; positions relative to the reference), the body and motors, the
+// sensors' delay lines, held samples and rate filter, the delayed feedback's angle history
+// (63)-(65), the load estimator's filter and the controller's own states (w_hat and
+// alpha_4:5 of Theorem 1, an integrator, ...). What moves with the reference alone (the
+// reference model, the input shapers, the schedule's window), counters, covariances and the
+// parameters an estimator identifies are held as they are at the operating point.
 //
-//   plant (p, v, phi_L, theta_L and rates; positions relative to the reference) and, with
-//   the attitude loop, the body (rotation vector, body rates, motor thrust and torque),
-//   the GNSS/INS delay line, the encoders' rate filter, the delayed feedback's angle history
-//   (63)-(65) and the controller's w_hat and alpha_4:5 (Theorem 1),
-//
-// through the library's own parts: the sensors' delays and filters (noise and quantization
-// off), the DelayedFeedback, the BacksteppingController, force_to_attitude() and the
-// VehicleModel over its RK4 substeps with the set-point held (zero-order hold). The
-// Jacobian A = df/dx at the steady operating point comes from central differences of that
-// map, so it is the linearization of exactly what the simulator integrates; its eigenvalues
-// z_i decide stability (|z_i| < 1), and s_i = ln(z_i) / T gives each mode's frequency and
-// damping ratio. The input shapers and the reference model act on the reference only, so
-// they are outside the loop and do not enter A.
+// One step of the map x_k -> x_{k+M} spans M control periods: one, or the smallest whole
+// number in which every slower sampling (GNSS, encoders, IMU, a payload receiver, a
+// controller's own sample_period()) repeats. The Jacobian A = df/dx at the steady operating
+// point comes from central differences of that map, so it is the linearization of exactly
+// what the simulator integrates, for every registered controller and estimator that can be
+// copied (clone()); its eigenvalues z_i decide stability (|z_i| < 1), and
+// s_i = ln(z_i) / (M T) gives each mode's frequency and damping ratio. Gusts, noise,
+// quantization, dropouts and identify_first's hold are left out (disturbances, start-up).
 //
 // Not a real-time path: it allocates, and it reports problems in `why` instead of throwing.
 
@@ -38,6 +42,10 @@ struct LoopAnalysisOptions {
   double extra_delay = 0.0;
   /// Relative step of the central differences.
   double epsilon = 1e-6;
+  /// The loop flies at least this long [s] from rest, the feedback off, before Newton's
+  /// method finds its operating point: what the analysis holds there (an estimator's
+  /// covariance, the schedule's window, blends) converges meanwhile.
+  double settle_time = 120.0;
 };
 
 /// A swing mode: a complex pair of A dominated by the load angles.
@@ -52,7 +60,8 @@ struct SwingMode {
 struct LoopModel {
   bool valid = false;
   std::string why;         ///< why not valid (no operating point, controller not supported)
-  double period = 0.02;    ///< T [s]
+  double period = 0.02;    ///< M T: the time one step of A spans [s]
+  int lift = 1;            ///< M: control periods one step of A spans
   Eigen::MatrixXd A;       ///< x_{k+1} - x* = A (x_k - x*)
   Eigen::VectorXd x_star;  ///< the operating point
   std::vector<std::string> state_names;
@@ -79,8 +88,7 @@ struct LoopAnalysis {
   double delay_cut_margin = 0.0;
 };
 
-/// The loop's linearization; only controller.type = backstepping is modelled (others:
-/// valid = false, saying so).
+/// The loop's linearization (valid = false, saying why, where it cannot be made).
 LoopModel linearize_loop(const Config& config, const LoopAnalysisOptions& options = {});
 
 /// Spectral radius of A (NaN if the model is not valid).

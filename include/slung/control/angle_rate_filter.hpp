@@ -7,6 +7,7 @@
 // and the flight bridge). A non-finite sample is refused and leaves the filter as it was, so
 // the filter never holds a NaN.
 
+#include "slung/core/loop_state.hpp"
 #include "slung/core/types.hpp"
 
 namespace slung {
@@ -25,6 +26,11 @@ class AngleRateFilter {
   bool update(const Vec2& angles, double dt);
 
   const Vec2& rates() const { return rates_; }  ///< [rad/s]
+  /// The last sample and the rates (core/loop_state.hpp).
+  void visit_state(StateVisitor& v) {
+    v("previous", previous_);
+    v("rates", rates_);
+  }
 
  private:
   bool step(const Vec2& angles, double a, double dt);  // the difference through the low-pass

@@ -38,13 +38,33 @@ struct ArduPilotSlungParams {
   double shaping_jerk = 5.0;     ///< offset shaping jerk limit [m/s^3] (PSC_JERK_XY)
 };
 
-class ArduPilotSlungLaw final : public Controller {
+class ArduPilotSlungLaw final : public CopyableController<ArduPilotSlungLaw> {
  public:
   ArduPilotSlungLaw(const SlungParams& model, const CascadeGains& gains,
                     const ArduPilotSlungParams& params);
   void start(const ControllerInput& initial) override;
   ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& output) override;
   const char* name() const override { return "ardupilot_slung"; }
+  double sample_period() const override { return 1.0 / params_.payload_rate; }
+  /// The cascade's state and the script's offsets, shaped offsets and payload filter
+  /// (core/loop_state.hpp).
+  void visit_state(StateVisitor& v) override {
+    pid_.visit_state(v);
+    // the offsets are horizontal (their z stays 0: not a state)
+    Vec2 p_off = s_.p_off.head<2>(), v_off = s_.v_off.head<2>();
+    v("p_off", p_off);
+    v("v_off", v_off);
+    if (v.writes()) {
+      s_.p_off.head<2>() = p_off;
+      s_.v_off.head<2>() = v_off;
+    }
+    v("p_fly", s_.p_fly);
+    v("v_fly", s_.v_fly);
+    v("a_fly", s_.a_fly);
+    v("a_L", s_.a_L);
+    v("last_v_L", s_.last_v_L);
+    v("rest", s_.rest);
+  }
   /// The horizontal position offset p_off and velocity offset v_off [m, m/s] (z = 0).
   const Vec3& position_offset() const { return s_.p_off; }
   const Vec3& velocity_offset() const { return s_.v_off; }

@@ -49,6 +49,11 @@ class BacksteppingController {
   const Vec2& alpha45() const { return alpha45_; }
   const SlungParams& model() const { return model_; }
   const BacksteppingGains& gains() const { return gains_; }
+  /// w_hat and alpha_4:5 (core/loop_state.hpp).
+  void visit_state(StateVisitor& v) {
+    v("w_hat", w_hat_);
+    v("alpha45", alpha45_);
+  }
 
  private:
   SlungParams model_;
@@ -59,7 +64,7 @@ class BacksteppingController {
 };
 
 /// Theorem 1 behind the interface.
-class BacksteppingLaw final : public Controller {
+class BacksteppingLaw final : public CopyableController<BacksteppingLaw> {
  public:
   BacksteppingLaw(const SlungParams& model, const BacksteppingGains& gains) : law_(model, gains) {}
   /// alpha_4:5 starts at the measured load rates, so that z2 = 0 at t = 0; w_hat at zero.
@@ -70,6 +75,7 @@ class BacksteppingLaw final : public Controller {
     return law_.update(input, dt, output);
   }
   const char* name() const override { return "backstepping"; }
+  void visit_state(StateVisitor& v) override { law_.visit_state(v); }
   const BacksteppingController& law() const { return law_; }
 
  private:

@@ -53,6 +53,12 @@ class CascadePid {
   Vec3 wind_estimate() const;
   const CascadeGains& gains() const { return gains_; }
   const SlungParams& model() const { return model_; }
+  /// The integrator, the derivative's filter and the last error (core/loop_state.hpp).
+  void visit_state(StateVisitor& v) {
+    v("integral", integral_);
+    v("derivative", d_state_);
+    v("last_error", last_error_);
+  }
 
  private:
   SlungParams model_;
@@ -64,12 +70,13 @@ class CascadePid {
 };
 
 /// The cascade behind the Controller interface.
-class CascadePidLaw final : public Controller {
+class CascadePidLaw final : public CopyableController<CascadePidLaw> {
  public:
   CascadePidLaw(const SlungParams& model, const CascadeGains& gains);
   void start(const ControllerInput& initial) override;
   ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& output) override;
   const char* name() const override { return "pid"; }
+  void visit_state(StateVisitor& v) override { pid_.visit_state(v); }
 
  private:
   CascadePid pid_;

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "slung/core/loop_state.hpp"
 #include "slung/core/part_params.hpp"
 #include "slung/core/types.hpp"
 #include "slung/guidance/reference_model.hpp"
@@ -56,6 +57,24 @@ class Controller {
   virtual ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& output) = 0;
   /// Lower-case name, as in controller.type.
   virtual const char* name() const = 0;
+  /// The state a step carries to the next (integrators, estimates, filtered differences),
+  /// for the loop analysis (core/loop_state.hpp); none by default.
+  virtual void visit_state(StateVisitor& visitor) { (void)visitor; }
+  /// A copy of this controller in its current state (allocates). The loop analysis needs
+  /// it; a controller that cannot be copied returns null and is not analyzed.
+  virtual std::unique_ptr<Controller> clone() const { return nullptr; }
+  /// The period [s] of anything the controller samples slower than the control rate (the
+  /// loop analysis maps the loop over a whole number of them); 0: none.
+  virtual double sample_period() const { return 0.0; }
+};
+
+/// clone() by the copy constructor: `class MyLaw final : public CopyableController<MyLaw>`.
+template <typename Derived>
+class CopyableController : public Controller {
+ public:
+  std::unique_ptr<Controller> clone() const override {
+    return std::make_unique<Derived>(static_cast<const Derived&>(*this));
+  }
 };
 
 struct FlightControllerConfig;  // control/flight_controller.hpp

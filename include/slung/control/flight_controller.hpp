@@ -87,7 +87,25 @@ class FlightController {
   /// estimator.identify_first holds the damping off, the mode it hands over to.
   void set_damping_mode(const DampingMode& mode);
 
+  /// Fly the reference r(t) = start + velocity (t - t0), dr = velocity, from the next update()
+  /// on, in place of the route and the reference model (the loop analysis linearizes the
+  /// loop on such a leg; the damping generator still shapes and feeds back).
+  void fly_reference(const Vec3& start_N, const Vec3& velocity_N, double t0);
+  /// Scale the swing damping's feedback (SwingDampingGenerator::scale_feedback).
+  void scale_feedback(double k) { damping_.scale_feedback(k); }
+  /// The swing damping's G_d and tau_d at once (SwingDampingGenerator::set_feedback).
+  bool set_feedback(double gain, double delay) { return damping_.set_feedback(gain, delay); }
+  /// The state a step carries to the next through the loop (core/loop_state.hpp): the
+  /// thrust the IMU's step was flown with, the damping's feedback history, the estimator's
+  /// and the controller's states.
+  void visit_state(StateVisitor& v);
+  /// A copy in the current state (allocates), or null if the controller or the estimator
+  /// cannot be copied (their clone()).
+  std::unique_ptr<FlightController> copy() const;
+
  private:
+  FlightController(const FlightController& other, std::unique_ptr<Controller> controller,
+                   std::unique_ptr<LoadEstimator> estimator);
   // the load angles the step uses (the estimator's, which then replace them in m); fills
   // command_.estimate and retunes the damping when the estimator asks
   void estimate_load(Measurement& m);
@@ -105,6 +123,10 @@ class FlightController {
   bool damping_held_ = false;
   double flight_time_ = 0.0;  // since reset() [s]
   FlightCommand command_;
+  // fly_reference()'s leg, when set
+  bool fixed_leg_ = false;
+  Vec3 leg_start_N_ = Vec3::Zero(), leg_velocity_N_ = Vec3::Zero();
+  double leg_t0_ = 0.0;
 };
 
 }  // namespace slung

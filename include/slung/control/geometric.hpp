@@ -37,12 +37,16 @@ struct GeometricGains {
   double integral_limit = 50.0;  ///< |I| cap [N]
 };
 
-class GeometricLaw final : public Controller {
+class GeometricLaw final : public CopyableController<GeometricLaw> {
  public:
   GeometricLaw(const SlungParams& model, const GeometricGains& gains);
   void start(const ControllerInput& initial) override;
   ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& output) override;
   const char* name() const override { return "geometric"; }
+  void visit_state(StateVisitor& v) override {
+    v("integral", integral_);
+    v("last_dn_d", last_dn_d_);
+  }
   /// The cable-direction command n_c of the last step.
   const Vec3& cable_command() const { return n_c_; }
 

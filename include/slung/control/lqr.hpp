@@ -39,13 +39,14 @@ struct LqrDesign {
 };
 LqrDesign design_lqr(const SlungParams& model, const LqrWeights& weights, double control_period);
 
-class LqrLaw final : public Controller {
+class LqrLaw final : public CopyableController<LqrLaw> {
  public:
   /// Designs the gain for the control period (allocates).
   LqrLaw(const SlungParams& model, const LqrWeights& weights, double control_period);
   void start(const ControllerInput& initial) override;
   ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& output) override;
   const char* name() const override { return "lqr"; }
+  void visit_state(StateVisitor& v) override { v("integral", xi_); }
   const LqrGain& gain() const { return K_; }
 
  private:

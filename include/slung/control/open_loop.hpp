@@ -23,7 +23,7 @@ struct ForceHistory {
   Vec3 at(double time) const;
 };
 
-class OpenLoopReplay final : public Controller {
+class OpenLoopReplay final : public CopyableController<OpenLoopReplay> {
  public:
   OpenLoopReplay(const SlungParams& model, const BacksteppingGains& gains,
                  const ForceHistory& history)
@@ -31,6 +31,7 @@ class OpenLoopReplay final : public Controller {
   void start(const ControllerInput& initial) override { shadow_.start(initial); }
   ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& output) override;
   const char* name() const override { return "open_loop"; }
+  void visit_state(StateVisitor& v) override { shadow_.visit_state(v); }
 
  private:
   static BacksteppingGains without_wind_estimate(BacksteppingGains gains) {

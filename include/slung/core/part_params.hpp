@@ -4,6 +4,7 @@
 // without knowing their types; the io layer turns each part's fields into scenario fields.
 // Used when a configuration is built, never in a control step.
 
+#include <Eigen/Core>
 #include <any>
 #include <functional>
 #include <limits>
@@ -56,6 +57,15 @@ class ParamFieldSink {
                       std::function<double&(PartParams&)> value) = 0;
   virtual void flag(const std::string& name, const std::string& description,
                     std::function<bool&(PartParams&)> value) = 0;
+  /// A number kept in SI but written in `unit`: the part holds file value x scale (degrees
+  /// written for radians kept: pi / 180); the range is in the written unit.
+  virtual void scaled_number(const std::string& name, const std::string& unit,
+                             const ParamRange& range, const std::string& description, double scale,
+                             std::function<double&(PartParams&)> value) = 0;
+  /// Three numbers [x, y, z], each in the range.
+  virtual void vector3(const std::string& name, const std::string& unit, const ParamRange& range,
+                       const std::string& description,
+                       std::function<Eigen::Vector3d&(PartParams&)> value) = 0;
 };
 
 /// A number field of a member of P, the struct stored under `key`.

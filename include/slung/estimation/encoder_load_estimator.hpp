@@ -6,7 +6,7 @@
 
 namespace slung {
 
-class EncoderLoadEstimator final : public LoadEstimator {
+class EncoderLoadEstimator final : public CopyableLoadEstimator<EncoderLoadEstimator> {
  public:
   explicit EncoderLoadEstimator(const LoadEstimatorContext& context)
       : length_(context.model.load.length), load_mass_(context.model.load.mass) {}

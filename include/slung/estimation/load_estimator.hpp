@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "slung/core/loop_state.hpp"
 #include "slung/core/part_params.hpp"
 #include "slung/estimation/measurement.hpp"
 #include "slung/model/params.hpp"
@@ -77,6 +78,21 @@ class LoadEstimator {
   virtual bool releases_damping() const { return false; }
   /// estimator.type's name.
   virtual const char* name() const = 0;
+  /// The filter's state a step carries to the next (the swing's, not the slow parameters it
+  /// identifies), for the loop analysis (core/loop_state.hpp); none by default.
+  virtual void visit_state(StateVisitor& visitor) { (void)visitor; }
+  /// A copy in its current state (allocates); null: cannot be copied, not analyzed.
+  virtual std::unique_ptr<LoadEstimator> clone() const { return nullptr; }
+};
+
+/// clone() by the copy constructor: `class MyFilter final : public
+/// CopyableLoadEstimator<MyFilter>`.
+template <typename Derived>
+class CopyableLoadEstimator : public LoadEstimator {
+ public:
+  std::unique_ptr<LoadEstimator> clone() const override {
+    return std::make_unique<Derived>(static_cast<const Derived&>(*this));
+  }
 };
 
 /// A registered load estimator: its name, what it needs, its fields and its factory.

@@ -26,6 +26,7 @@
 #include <limits>
 #include <string>
 
+#include "slung/core/loop_state.hpp"
 #include "slung/core/types.hpp"
 #include "slung/estimation/measurement.hpp"
 
@@ -146,6 +147,19 @@ class SwingEstimator {
   /// phi_L, theta_L and their rates from the estimate.
   LoadAngles angles() const;
   const SwingState& state() const { return x_; }
+  /// n_h, u and b, and the last velocity with its change not yet applied (the cable and
+  /// payload are parameters here, held by the loop analysis), and the covariance the loop
+  /// analysis holds (core/loop_state.hpp).
+  void visit_state(StateVisitor& v) {
+    Eigen::Matrix<double, 6, 1> swing = x_.head<6>();
+    v("swing", swing);
+    if (v.writes()) x_.head<6>() = swing;
+    if (velocity_known_) {  // only a filter given the velocity (set_velocity()) carries it
+      v("velocity", velocity_);
+      v("velocity_change", velocity_change_);
+    }
+    v("covariance", P_, StateKind::kHeld);
+  }
   const SwingCovariance& covariance() const { return P_; }
   /// 1-sigma of phi_L and theta_L [rad] (from P, to first order).
   Vec2 angle_sigma() const;

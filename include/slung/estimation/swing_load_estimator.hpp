@@ -58,7 +58,7 @@ struct SwingLoadEstimatorParams {
 /// The key of SwingLoadEstimatorParams in LoadEstimatorConfig::params.
 inline constexpr const char* kSwingEstimatorKey = "swing";
 
-class SwingLoadEstimator final : public LoadEstimator {
+class SwingLoadEstimator final : public CopyableLoadEstimator<SwingLoadEstimator> {
  public:
   /// fuse_encoders: imu+encoders. The model is the context's (controller.model.*).
   SwingLoadEstimator(const SwingLoadEstimatorParams& params, const LoadEstimatorContext& context,
@@ -70,6 +70,8 @@ class SwingLoadEstimator final : public LoadEstimator {
   bool holds_damping_at_start() const override { return holds_at_start_; }
   bool releases_damping() const override { return releases_; }
   const char* name() const override { return fuse_encoders_ ? "imu+encoders" : "imu"; }
+  /// The flown filter's swing and disturbance (the identifier acts through retunes only).
+  void visit_state(StateVisitor& v) override { loop_.visit_state(v); }
 
   /// The filter the loop flies on, and the identifier (estimator.identify) or null.
   const SwingEstimator& filter() const { return loop_; }

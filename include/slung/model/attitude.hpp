@@ -36,6 +36,9 @@ struct AttitudeState {
 /// zyx Euler angles (roll, pitch, yaw) [rad] of a rotation.
 Vec3 euler_zyx(const Eigen::Quaterniond& q_NB);
 Eigen::Quaterniond quaternion_zyx(double roll, double pitch, double yaw);
+/// The rotation vector (axis times angle [rad], angle in [0, pi]) of a rotation, and back.
+Vec3 rotation_vector(const Eigen::Quaterniond& q);
+Eigen::Quaterniond quaternion_of(const Vec3& rotation_vector);
 
 /// The inertial force of the thrust [N]: R_NB (0, 0, -T).
 Vec3 thrust_force(const AttitudeState& state);

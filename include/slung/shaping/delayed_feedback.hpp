@@ -17,6 +17,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "slung/core/loop_state.hpp"
 #include "slung/core/types.hpp"
 #include "slung/guidance/reference_model.hpp"
 
@@ -46,6 +47,11 @@ class DelayedFeedback {
   /// The shortest delay retune() accepts [s].
   double min_delay() const { return (static_cast<double>(m_) - 0.5) * dt_; }
 
+  /// A new gain [-] and delay [s] at once, for the loop analysis: the history grows (its
+  /// oldest sample repeated) if the delay needs more than it holds. Allocates then: not in a
+  /// control step. False, nothing changed, for a non-finite gain or a delay not > 0.
+  bool set_gain_and_delay(double gain, double delay);
+
   /// Fill the angle history with constant angles (the load as it hangs at the start).
   void reset(double phi, double theta);
 
@@ -63,6 +69,9 @@ class DelayedFeedback {
   std::size_t half_window() const { return m_; }
   double delay() const { return static_cast<double>(delay_steps_) * dt_; }
   /// The longest delay retune() accepts [s] (less half a step: it rounds to whole steps).
+  /// The part of the history the next steps read (core/loop_state.hpp): the last D + m
+  /// samples (with a retune fading, the longer of the two delays).
+  void visit_state(StateVisitor& v);
   double max_delay() const { return (static_cast<double>(ring_.size() - m_ - 1) - 0.5) * dt_; }
 
  private:
@@ -75,6 +84,7 @@ class DelayedFeedback {
   double previous_length_ = 0.0;
   double fade_ = 1.0, fade_step_ = 1.0;
   std::size_t m_ = 1;
+  std::size_t window_ = 1;  // m from the smoothing, before it is held to at most D
   std::vector<Vec2> ring_;  // (sin theta, -sin phi) history
   std::size_t head_ = 0;
   ReferenceSample out_;

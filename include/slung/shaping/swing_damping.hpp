@@ -139,6 +139,16 @@ class SwingDampingGenerator {
   const SwingDampingParams& params() const { return params_; }
   const ShaperImpulses& impulses(ShaperType type) const;
   double feedback_delay() const { return feedback_filter_.delay(); }
+  /// Scale the weight of xi_D (df and dfm) by k from now on (1 as built): the loop analysis
+  /// finds its operating point with the feedback off, at 0.
+  void scale_feedback(double k) { feedback_scale_ = k; }
+  /// G_d [-] and tau_d [s] of df and dfm at once (DelayedFeedback::set_gain_and_delay; for
+  /// the loop analysis, allocates). False, nothing changed, if refused.
+  bool set_feedback(double gain, double delay);
+  /// The state the loop carries through the feedback (core/loop_state.hpp): the angle
+  /// history of df, and dfm's washout and history, of those the mode uses (the shapers act
+  /// on the reference only).
+  void visit_state(StateVisitor& v);
 
  private:
   void finish_blends();  // every part at its mode's target weight
@@ -161,6 +171,7 @@ class SwingDampingGenerator {
   bool feedback_available_ = true;
   ReferenceSample shaped_, feedback_, out_;
   double gain_ = 0.0;
+  double feedback_scale_ = 1.0;
 };
 
 }  // namespace slung

@@ -18,8 +18,8 @@ struct VehicleConfig {
   SlungParams system;          ///< the true vehicle and load
   Vec3 wind_N = Vec3::Zero();  ///< constant wind force on the UAV [N]
   WindFieldParams wind;        ///< mean wind, drag and Dryden gusts (scale lengths resolved)
-  PlantType plant = PlantType::kIdealForce;
-  AttitudeLoopParams attitude_loop;
+  std::string plant = kIdealForcePlant;  ///< plant.type (model/plant_model.hpp)
+  PartParams plant_params;               ///< the plants' parameters by part
   RotorParams rotors;  ///< the motors, when the autopilot's PWM drives them (slung physics)
   InitialState initial;
   double yaw = 0.0;             ///< initial heading [rad]

@@ -20,8 +20,10 @@
 #include "slung/guidance/reference_model.hpp"
 #include "slung/guidance/route.hpp"
 #include "slung/model/attitude.hpp"
+#include "slung/model/attitude_loop_plant.hpp"
 #include "slung/model/params.hpp"
 #include "slung/model/plant.hpp"
+#include "slung/model/plant_model.hpp"
 #include "slung/model/rotors.hpp"
 #include "slung/model/wind.hpp"
 #include "slung/shaping/swing_damping.hpp"
@@ -65,12 +67,6 @@ struct AnalysisParams {
   /// ... or with the set-point at its tilt or thrust limit longer than this is saturated
   /// [s] (inf = never)
   double saturated_time_s = 10.0;
-};
-
-/// What turns the controller's force into motion.
-enum class PlantType : unsigned char {
-  kIdealForce,    ///< F acts on the UAV directly (the paper's simulation)
-  kAttitudeLoop,  ///< F -> Appendix A set-point -> autopilot attitude loop -> thrust along body -z
 };
 
 /// Autopilot conventions of the flight bridge (`slung fly` / `slung sitl`).
@@ -163,11 +159,13 @@ struct Scenario {
   /// route is still that one waypoint from the start (so a re-run from another start moves
   /// the goal), and the route's waypoints once they are not. The route is what flies.
   std::optional<Vec3> mission_step;
-  PlantType plant_type = PlantType::kIdealForce;
-  AttitudeLoopParams attitude_loop;  ///< the rigid body and autopilot of kAttitudeLoop
-  RotorParams rotors;                ///< the motors under an autopilot's PWM (slung physics)
-  DampingSpec damping;               ///< Fig. 14 generator; mode none by default
-  SensorParams sensors;              ///< what the controller measures (off: the true state)
+  /// plant.type: what turns the controller's force into motion (a registered PlantPart,
+  /// model/plant_model.hpp), and the plants' parameters by part (plant.attitude.*)
+  std::string plant_type = kIdealForcePlant;
+  PartParams plant_params;
+  RotorParams rotors;    ///< the motors under an autopilot's PWM (slung physics)
+  DampingSpec damping;   ///< Fig. 14 generator; mode none by default
+  SensorParams sensors;  ///< what the controller measures (off: the true state)
   /// estimator.*: where the flight controller's load angles come from (a registered
   /// LoadEstimator part) and its parameters; resolve() gives it the model it believes
   LoadEstimatorConfig estimator;

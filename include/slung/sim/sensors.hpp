@@ -87,6 +87,11 @@ class Imu {
   /// One control step at time t [s]: sample the truth if due and return what it reports;
   /// true if it sampled (false: the last sample held).
   bool measure(const ImuTruth& truth, double t, Vec3& specific_force_B, Vec3& rate_B);
+  /// The held sample (core/loop_state.hpp).
+  void visit_state(StateVisitor& v) {
+    v("specific_force_B", held_f_);
+    v("rate_B", held_w_);
+  }
   const Vec3& accel_bias() const { return accel_bias_; }
   const Vec3& gyro_bias() const { return gyro_bias_; }
 
@@ -113,6 +118,8 @@ class PositionVelocitySensor {
   const Vec3& position() const { return p_line_[(head_ + 1) % p_line_.size()]; }
   const Vec3& velocity() const { return v_line_[(head_ + 1) % v_line_.size()]; }
   std::size_t delay_steps() const { return p_line_.size() - 1; }
+  /// The held sample and the delay line (core/loop_state.hpp).
+  void visit_state(StateVisitor& v);
 
  private:
   GnssInsParams params_;
@@ -140,6 +147,9 @@ class SensorSuite {
 
   const Measurement& last() const { return out_; }
   std::size_t gnss_delay_steps() const { return gnss_.delay_steps(); }
+  /// The delay lines, held samples and the rate filter of the sensors in use
+  /// (core/loop_state.hpp); none with the sensors off.
+  void visit_state(StateVisitor& v);
 
  private:
   SensorParams params_;

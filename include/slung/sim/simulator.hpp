@@ -46,14 +46,16 @@ class LoopIo {
   virtual void actuate(StepRecord& record, bool last) = 0;
 };
 
-/// The vehicle side: the plant (ideal force or attitude loop) in the wind.
-class VehicleModel {
+/// The vehicle side: the plant (a registered PlantModel: ideal force, attitude loop, ...) in
+/// the wind. It is the plant's environment: the wind's drag on the UAV and the load.
+class VehicleModel final : public PlantEnvironment {
  public:
+  /// std::invalid_argument for a plant.type that is not registered.
   explicit VehicleModel(const VehicleConfig& config);
 
   void reset();
-  /// Advance by `substeps` plant steps with F (ideal force) or the set-point (attitude loop)
-  /// held, the wind updated every step.
+  /// Advance by `substeps` plant steps of the plant model with F and the set-point held (the
+  /// ideal force flies F, the attitude loop the set-point), the wind updated every step.
   void advance(const Vec3& force_N, const AttitudeSetpoint& setpoint, int substeps);
 
   /// Advance by `substeps` plant steps with the motors' PWMs [us] held (ArduPilot's motor
@@ -74,6 +76,12 @@ class VehicleModel {
 
   const PlantState& plant() const { return plant_; }
   const AttitudeState& attitude() const { return attitude_; }
+  /// The state a control period carries to the next (core/loop_state.hpp): position,
+  /// velocity, the load angles and rates, with the attitude loop the attitude (a rotation
+  /// vector from level at the configured yaw), body rates and, with a motor lag, the motors'
+  /// thrust and torque; the velocity before the last advance() and the ideal-force plant's
+  /// set-point attitude (what the IMU reads from).
+  void visit_state(StateVisitor& v);
   /// What an ideal IMU reads now: the specific force averaged over the last advance() and
   /// the body rates, in the body axes of the attitude now (the attitude loop's; with the
   /// ideal-force plant, the set-point's, and rates from its change). At rest before the first
@@ -82,13 +90,19 @@ class VehicleModel {
   const Vec3& air_N() const { return air_N_; }
   const VehicleConfig& config() const { return config_; }
   /// F plus the wind forces on UAV and load at the current state.
-  PlantInput wind_input(const Vec3& force_N) const;
+  PlantInput wind_input(const Vec3& force_N) const { return input(plant_, force_N); }
+  /// The same at a given state (PlantEnvironment: what the plant model steps with).
+  PlantInput input(const PlantState& plant, const Vec3& force_N) const override;
+  /// The plant model (plant.type), and whether it has a body of its own.
+  const PlantModel& plant_model() const { return *plant_model_; }
+  bool has_body() const { return plant_model_->has_body(); }
   /// The force the plant receives now for a commanded F [N].
   Vec3 applied_force(const Vec3& force_N) const;
 
  private:
-  void step_rigid_body(double dt);
   VehicleConfig config_;
+  std::shared_ptr<const PlantModel> plant_model_;
+  AttitudeLoopParams rigid_;  // the body under slung physics' rotors (plant.attitude.*)
   DrydenTurbulence turbulence_;
   PlantState plant_;
   AttitudeState attitude_;
@@ -113,6 +127,11 @@ class SimulatedVehicle final : public LoopIo {
   bool sense(StepRecord& record) override;
   void actuate(StepRecord& record, bool last) override;
   const VehicleModel& vehicle() const { return vehicle_; }
+  /// The vehicle's state, then the sensors' (core/loop_state.hpp).
+  void visit_state(StateVisitor& v) {
+    vehicle_.visit_state(v);
+    sensors_.visit_state(v);
+  }
 
  private:
   VehicleModel vehicle_;
@@ -138,6 +157,12 @@ class ClosedLoop {
   const StepRecord& step();
   const StepRecord& record() const { return record_; }
   std::size_t steps() const { return steps_; }
+  /// Go on from control step k (t_k = k * control_period): for a loop whose parts were set
+  /// to their state at t_k (the loop analysis steps copies of a loop from one instant).
+  void start_at(std::size_t k) {
+    k_ = k;
+    stopped_ = false;
+  }
 
  private:
   FlightController* controller_;
@@ -170,9 +195,17 @@ class Simulator {
   const SwingDampingGenerator& damping() const { return controller_.damping(); }
   FlightController& controller() { return controller_; }
   ClosedLoop& loop() { return loop_; }
+  /// The simulated vehicle's model (its plant part, state and wind).
+  const VehicleModel& vehicle_model() const { return vehicle_.vehicle(); }
   /// Change the swing-damping mode in flight (blended over damping.switch_time).
   void set_damping_mode(const DampingMode& mode) { controller_.set_damping_mode(mode); }
   std::size_t control_steps() const { return config_.steps; }
+  /// The loop's state as the loop analysis names it, the vehicle's then the flight
+  /// controller's (core/loop_state.hpp): read it, or change it between steps.
+  void visit_state(StateVisitor& v) {
+    vehicle_.visit_state(v);
+    controller_.visit_state(v);
+  }
   double control_period() const { return config_.control_period; }
 
  private:

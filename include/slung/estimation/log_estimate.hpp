@@ -1,0 +1,56 @@
+#pragma once
+// The swing estimator over a recorded flight: the IMU's samples on the log's own clock, each
+// with the attitude it is resolved in, run through the SwingEstimator forward (causal: what it
+// would have flown on). Irregular stamps are the steps' lengths; a stamp that repeats or goes
+// back is skipped and counted; a gap longer than `max_step` is predicted across on the last
+// sample held, in steps no longer than the log's median period, and counted (never filled with
+// made-up samples). Not a real-time path: it allocates its output.
+
+#include <cstddef>
+#include <vector>
+
+#include "slung/core/types.hpp"
+#include "slung/estimation/swing_estimator.hpp"
+#include "slung/model/plant.hpp"
+
+namespace slung {
+
+/// One IMU sample of a log: its time [s], the specific force [m/s^2] in body axes (FRD) and
+/// the attitude (roll, pitch, yaw [rad]) it is resolved in.
+struct RecordedImu {
+  double t = 0.0;
+  Vec3 specific_force_B = Vec3::Zero();
+  Vec3 attitude_rpy = Vec3::Zero();
+};
+
+struct LogEstimateOptions {
+  /// A step longer than this [s] is a gap: predicted across, not corrected over.
+  double max_step = 0.25;
+};
+
+/// The estimate after one sample.
+struct LogEstimateRow {
+  double t = 0.0;  ///< [s]
+  LoadAngles load;
+  Vec2 sigma = Vec2::Zero();                      ///< 1-sigma of phi_L, theta_L [rad]
+  double length = 0.0, length_sigma = 0.0;        ///< [m]
+  double load_mass = 0.0, load_mass_sigma = 0.0;  ///< [kg]
+  bool after_gap = false;                         ///< the step before this sample was a gap
+};
+
+struct LogEstimate {
+  std::vector<LogEstimateRow> rows;
+  std::size_t repeated_or_back = 0;         ///< samples skipped: a stamp not after the one before
+  std::size_t not_finite = 0;               ///< samples skipped: a non-finite value
+  std::size_t gaps = 0;                     ///< steps longer than max_step
+  double longest_gap = 0.0;                 ///< [s]
+  double median_period = 0.0;               ///< of the samples' stamps [s]
+  std::size_t restarts = 0, projected = 0;  ///< the estimator's recoveries (SwingEstimator)
+};
+
+/// Run the estimator over the samples (in the order given).
+LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
+                                    const SwingEstimatorParams& params,
+                                    const LogEstimateOptions& options = {});
+
+}  // namespace slung

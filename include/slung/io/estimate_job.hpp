@@ -1,0 +1,51 @@
+#pragma once
+// `slung estimate`: the swing estimator over a recorded flight (io/flight_log.hpp), with the
+// settings the scenario gives it (its cable, masses, drag and estimator.* noise; with
+// estimator.identify the cable and the payload are identified), compared with the load's
+// truth where the log has it. Writes DIR/estimate.csv (one row per IMU sample) and
+// DIR/estimate.json (the counts, the identified cable and payload, the error against the
+// truth).
+
+#include <optional>
+#include <string>
+
+#include "slung/estimation/log_estimate.hpp"
+#include "slung/io/flight_log.hpp"
+#include "slung/sim/scenario.hpp"
+
+namespace slung::io {
+
+struct EstimateOptions {
+  LogEstimateOptions log;
+  /// the error against the truth is taken from this long after the first sample [s] (the
+  /// estimator starts hanging still, not where the load is)
+  double settle = 5.0;
+};
+
+/// The error of the estimate against the log's truth.
+struct EstimateError {
+  std::size_t samples = 0;  ///< estimate rows with a truth around them
+  double phi_rms_deg = 0.0, theta_rms_deg = 0.0;
+  double phi_max_deg = 0.0, theta_max_deg = 0.0;
+  double truth_length_m = 0.0;  ///< the cable in the truth (mean |payload - vehicle|)
+};
+
+struct EstimateResult {
+  LogEstimate estimate;
+  SwingEstimatorParams params;  ///< what the filter ran with
+  std::optional<EstimateError> error;
+};
+
+/// The estimator's settings for a scenario (the resolved estimator.* over controller.model).
+SwingEstimatorParams estimator_params(const Scenario& scenario);
+
+EstimateResult estimate_log(const FlightLog& log, const Scenario& scenario,
+                            const EstimateOptions& options = {});
+
+/// Writes DIR/estimate.csv and DIR/estimate.json (atomically); throws WriteError.
+void write_estimate(const std::string& dir, const FlightLog& log, const EstimateResult& result);
+
+/// estimate.json's text.
+std::string estimate_json(const FlightLog& log, const EstimateResult& result);
+
+}  // namespace slung::io

@@ -1,0 +1,162 @@
+#include "slung/io/estimate_job.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <numbers>
+#include <sstream>
+
+#include "slung/estimation/swing_load_estimator.hpp"
+#include "slung/io/atomic_file.hpp"
+#include "slung/io/printable.hpp"
+#include "slung/sim/config.hpp"
+
+namespace slung::io {
+
+namespace {
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+nlohmann::json finite_or_null(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json();
+}
+
+std::string number(double v) {
+  if (!std::isfinite(v)) return "";
+  std::ostringstream s;
+  s.precision(9);
+  s << v;
+  return s.str();
+}
+}  // namespace
+
+SwingEstimatorParams estimator_params(const Scenario& scenario) {
+  const Config c = resolve(scenario);
+  LoadEstimatorContext context = c.controller.estimator.context;
+  context.model = c.controller.model;
+  context.control_period = c.control_period;
+  SwingEstimatorParams p = SwingLoadEstimator::resolve(
+      c.controller.estimator.params.value<SwingLoadEstimatorParams>(kSwingEstimatorKey), context);
+  return p;
+}
+
+EstimateResult estimate_log(const FlightLog& log, const Scenario& scenario,
+                            const EstimateOptions& options) {
+  EstimateResult r;
+  r.params = estimator_params(scenario);
+  r.estimate = estimate_recorded_swing(log.imu, r.params, options.log);
+  if (log.payload.empty() || r.estimate.rows.empty()) return r;
+  EstimateError e;
+  const double from = r.estimate.rows.front().t + options.settle;
+  double sp = 0.0, st = 0.0, length = 0.0;
+  for (const LogEstimateRow& row : r.estimate.rows) {
+    Vec3 rel;
+    if (row.t < from || !payload_at(log.payload, row.t, rel)) continue;
+    const LoadAngles truth = load_angles_of(rel);
+    const double dp = (row.load.phi - truth.phi) * kDeg, dt = (row.load.theta - truth.theta) * kDeg;
+    sp += dp * dp;
+    st += dt * dt;
+    e.phi_max_deg = std::max(e.phi_max_deg, std::abs(dp));
+    e.theta_max_deg = std::max(e.theta_max_deg, std::abs(dt));
+    length += rel.norm();
+    ++e.samples;
+  }
+  if (e.samples == 0) return r;
+  const double n = static_cast<double>(e.samples);
+  e.phi_rms_deg = std::sqrt(sp / n);
+  e.theta_rms_deg = std::sqrt(st / n);
+  e.truth_length_m = length / n;
+  r.error = e;
+  return r;
+}
+
+std::string estimate_json(const FlightLog& log, const EstimateResult& result) {
+  const LogEstimate& e = result.estimate;
+  nlohmann::json j;
+  j["log"] = printable(log.name);
+  j["format"] = log.format;
+  j["imu_samples"] = log.imu.size();
+  j["imu_without_attitude"] = log.imu_without_attitude;
+  j["estimated_samples"] = e.rows.size();
+  j["skipped_repeated_or_back"] = e.repeated_or_back;
+  j["skipped_not_finite"] = e.not_finite;
+  j["gaps"] = e.gaps;
+  j["longest_gap_s"] = e.longest_gap;
+  j["median_period_s"] = e.median_period;
+  j["restarts"] = e.restarts;
+  j["projected"] = e.projected;
+  nlohmann::json notes = nlohmann::json::array();
+  for (const std::string& n : log.notes) notes.push_back(printable(n));
+  j["notes"] = notes;
+  const SwingEstimatorParams& p = result.params;
+  j["estimator"] = {{"load_length_m", p.load_length},
+                    {"load_mass_kg", p.load_mass},
+                    {"vehicle_mass_kg", p.vehicle_mass},
+                    {"accel_noise", p.accel_noise},
+                    {"identify", p.identify}};
+  if (!e.rows.empty()) {
+    const LogEstimateRow& last = e.rows.back();
+    j["duration_s"] = last.t - e.rows.front().t;
+    j["length_m"] = finite_or_null(last.length);
+    j["length_sigma_m"] = finite_or_null(last.length_sigma);
+    j["load_mass_kg"] = finite_or_null(last.load_mass);
+    j["load_mass_sigma_kg"] = finite_or_null(last.load_mass_sigma);
+  }
+  if (result.error) {
+    const EstimateError& x = *result.error;
+    j["truth"] = {{"samples", x.samples},
+                  {"phi_rms_deg", x.phi_rms_deg},
+                  {"theta_rms_deg", x.theta_rms_deg},
+                  {"phi_max_deg", x.phi_max_deg},
+                  {"theta_max_deg", x.theta_max_deg},
+                  {"length_m", x.truth_length_m}};
+  } else {
+    j["truth"] = nullptr;
+  }
+  return j.dump(2) + "\n";
+}
+
+void write_estimate(const std::string& dir, const FlightLog& log, const EstimateResult& result) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw WriteError(dir + ": cannot create (" + ec.message() + ")");
+  {
+    AtomicFile csv(fs::path(dir) / "estimate.csv");
+    csv.write(
+        "t_s,phi_L_deg,theta_L_deg,dphi_L_degps,dtheta_L_degps,phi_L_sigma_deg,"
+        "theta_L_sigma_deg,length_m,length_sigma_m,load_mass_kg,load_mass_sigma_kg,after_gap,"
+        "truth_phi_L_deg,truth_theta_L_deg\n");
+    std::string line;
+    for (const LogEstimateRow& r : result.estimate.rows) {
+      line.clear();
+      const double values[] = {r.t,
+                               r.load.phi * kDeg,
+                               r.load.theta * kDeg,
+                               r.load.phi_dot * kDeg,
+                               r.load.theta_dot * kDeg,
+                               r.sigma(0) * kDeg,
+                               r.sigma(1) * kDeg,
+                               r.length,
+                               r.length_sigma,
+                               r.load_mass,
+                               r.load_mass_sigma};
+      for (double v : values) line += number(v) + ",";
+      line += r.after_gap ? "1," : "0,";
+      Vec3 rel;
+      if (!log.payload.empty() && payload_at(log.payload, r.t, rel)) {
+        const LoadAngles t = load_angles_of(rel);
+        line += number(t.phi * kDeg) + "," + number(t.theta * kDeg);
+      } else {
+        line += ",";
+      }
+      line += "\n";
+      csv.write(line);
+    }
+    csv.commit();
+  }
+  AtomicFile json(fs::path(dir) / "estimate.json");
+  json.write(estimate_json(log, result));
+  json.commit();
+}
+
+}  // namespace slung::io

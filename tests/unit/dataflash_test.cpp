@@ -1,0 +1,226 @@
+// The DataFlash reader (io/dataflash.hpp) against logs written here byte by byte from the
+// format's definition (an independent writer: the FMT layout, the scaled types), and against
+// hostile logs: truncated, bit-flipped, a FMT that lies, a type without a FMT, another
+// endianness, no log at all.
+#include "slung/io/dataflash.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "slung/io/flight_log.hpp"
+
+namespace slung::io {
+namespace {
+
+using Bytes = std::vector<std::uint8_t>;
+
+void put_text(Bytes& b, const std::string& s, std::size_t n) {
+  for (std::size_t i = 0; i < n; ++i)
+    b.push_back(i < s.size() ? static_cast<std::uint8_t>(s[i]) : 0);
+}
+template <typename T>
+void put(Bytes& b, T v) {
+  std::uint8_t raw[sizeof(T)];
+  std::memcpy(raw, &v, sizeof(T));
+  b.insert(b.end(), raw, raw + sizeof(T));
+}
+
+void fmt(Bytes& b, int type, int length, const std::string& name, const std::string& format,
+         const std::string& columns) {
+  b.push_back(0xA3);
+  b.push_back(0x95);
+  b.push_back(128);
+  b.push_back(static_cast<std::uint8_t>(type));
+  b.push_back(static_cast<std::uint8_t>(length));
+  put_text(b, name, 4);
+  put_text(b, format, 16);
+  put_text(b, columns, 64);
+}
+
+void head(Bytes& b, int type) {
+  b.push_back(0xA3);
+  b.push_back(0x95);
+  b.push_back(static_cast<std::uint8_t>(type));
+}
+
+// a log with the FMT of FMT, an IMU, an ATT and a PARM type, and n samples of each
+Bytes sample_log(int n) {
+  Bytes b;
+  fmt(b, 128, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns");
+  fmt(b, 10, 3 + 8 + 1 + 12, "IMU", "QBfff", "TimeUS,I,AccX,AccY,AccZ");
+  fmt(b, 11, 3 + 8 + 2 + 2 + 2, "ATT", "QccC", "TimeUS,Roll,Pitch,Yaw");
+  fmt(b, 12, 3 + 8 + 16 + 4, "PARM", "QNf", "TimeUS,Name,Value");
+  fmt(b, 13, 3 + 8 + 4 + 4 + 4, "TEST", "QLeE", "TimeUS,Lat,E,UE");
+  head(b, 12);
+  put<std::uint64_t>(b, 1000);
+  put_text(b, "SIM_SLUP_LINELEN", 16);
+  put<float>(b, 5.0f);
+  for (int k = 0; k < n; ++k) {
+    const std::uint64_t t = 2000000 + static_cast<std::uint64_t>(k) * 40000;  // 25 Hz
+    head(b, 10);
+    put<std::uint64_t>(b, t);
+    b.push_back(0);
+    put<float>(b, 0.1f * static_cast<float>(k));
+    put<float>(b, -0.2f);
+    put<float>(b, -9.8f);
+    head(b, 11);
+    put<std::uint64_t>(b, t);
+    put<std::int16_t>(b, 150);     // 1.50 deg
+    put<std::int16_t>(b, -250);    // -2.50 deg
+    put<std::uint16_t>(b, 35900);  // 359.00 deg (C)
+  }
+  head(b, 13);
+  put<std::uint64_t>(b, 3000);
+  put<std::int32_t>(b, -353632621);    // L: 1e-7 deg
+  put<std::int32_t>(b, -12345);        // e: 0.01
+  put<std::uint32_t>(b, 4000000000u);  // E: 0.01
+  return b;
+}
+
+DataFlashLog parse(const Bytes& b, const std::vector<std::string>& wanted = {}) {
+  return parse_dataflash(std::span<const std::uint8_t>(b.data(), b.size()), "test.bin", wanted);
+}
+
+std::string error_of(const Bytes& b) {
+  try {
+    parse(b);
+  } catch (const DataFlashError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(DataFlash, ReadsTheMessagesItsFmtsDescribe) {
+  const DataFlashLog log = parse(sample_log(3));
+  ASSERT_EQ(log.messages.count("IMU"), 1u);
+  const DataFlashMessages& imu = log.messages.at("IMU");
+  ASSERT_EQ(imu.rows.size(), 3u);
+  EXPECT_EQ(imu.rows[2][imu.column("TimeUS")], 2080000.0);
+  EXPECT_FLOAT_EQ(static_cast<float>(imu.rows[2][imu.column("AccX")]), 0.2f);
+  EXPECT_FLOAT_EQ(static_cast<float>(imu.rows[0][imu.column("AccZ")]), -9.8f);
+  const DataFlashMessages& att = log.messages.at("ATT");
+  EXPECT_DOUBLE_EQ(att.rows[0][att.column("Roll")], 1.5);  // c: hundredths
+  EXPECT_DOUBLE_EQ(att.rows[0][att.column("Pitch")], -2.5);
+  const DataFlashMessages& parm = log.messages.at("PARM");
+  EXPECT_EQ(parm.text.at("Name").front(), "SIM_SLUP_LINELEN");
+  EXPECT_DOUBLE_EQ(parm.rows[0][parm.column("Value")], 5.0);
+  EXPECT_TRUE(std::isnan(parm.rows[0][parm.column("Name")]));
+  const DataFlashMessages& test = log.messages.at("TEST");
+  EXPECT_NEAR(test.rows[0][1], -35.3632621, 1e-12);  // L
+  EXPECT_DOUBLE_EQ(test.rows[0][2], -123.45);        // e
+  EXPECT_DOUBLE_EQ(test.rows[0][3], 40000000.0);     // E
+  EXPECT_EQ(log.message_count, 5u + 1u + 3u * 2u + 1u);
+  EXPECT_TRUE(log.notes.empty());
+  // only what is asked for is kept
+  const DataFlashLog some = parse(sample_log(3), {"ATT"});
+  EXPECT_EQ(some.messages.size(), 1u);
+  EXPECT_EQ(some.formats.size(), 5u);
+}
+
+TEST(DataFlash, TheFlightOfALogHasItsAttitudeAtEachImuSample) {
+  Bytes b = sample_log(4);
+  const FlightLog f = flight_log_from_dataflash(parse(b, {"IMU", "ATT", "SLUP", "PARM"}));
+  ASSERT_EQ(f.imu.size(), 4u);
+  EXPECT_DOUBLE_EQ(f.imu[1].t, 2.04);
+  EXPECT_NEAR(f.imu[1].attitude_rpy.x(), 1.5 * M_PI / 180.0, 1e-12);
+  EXPECT_DOUBLE_EQ(f.parameters.at("SIM_SLUP_LINELEN"), 5.0);
+  EXPECT_TRUE(f.payload.empty());
+}
+
+TEST(DataFlash, ACutOffLastMessageIsLeftOutAndSaid) {
+  Bytes b = sample_log(3);
+  b.resize(b.size() - 5);  // into the TEST message
+  const DataFlashLog log = parse(b);
+  EXPECT_EQ(log.messages.count("TEST"), 0u);
+  EXPECT_EQ(log.messages.at("IMU").rows.size(), 3u);
+  ASSERT_EQ(log.notes.size(), 1u);
+  EXPECT_NE(log.notes[0].find("cut off"), std::string::npos) << log.notes[0];
+  // and cut in every place: a result or a clear error, never a crash
+  const Bytes whole = sample_log(3);
+  for (std::size_t n = 0; n < whole.size(); ++n) {
+    Bytes cut(whole.begin(), whole.begin() + static_cast<std::ptrdiff_t>(n));
+    try {
+      parse(cut);
+    } catch (const DataFlashError& e) {
+      EXPECT_NE(std::string(e.what()).find("test.bin: offset"), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(DataFlash, AFmtThatLiesIsRefusedNamingTheOffset) {
+  Bytes b;
+  fmt(b, 128, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns");
+  fmt(b, 10, 30, "IMU", "QBfff", "TimeUS,I,AccX,AccY,AccZ");  // 24 by its format
+  EXPECT_EQ(error_of(b),
+            "test.bin: offset 89: FMT of type 10 (IMU) says 30 bytes, its format QBfff makes 24");
+  b.clear();
+  fmt(b, 10, 24, "IMU", "QBffX", "TimeUS,I,AccX,AccY,AccZ");
+  EXPECT_NE(error_of(b).find("unknown format character 'X'"), std::string::npos);
+  b.clear();
+  fmt(b, 10, 24, "IMU", "QBfff", "TimeUS,I,AccX");
+  EXPECT_NE(error_of(b).find("has 5 fields and 3 column names"), std::string::npos);
+  b.clear();
+  fmt(b, 10, 24, "IMU", "QBfff", "TimeUS,I,AccX,AccY,AccZ");
+  fmt(b, 10, 15, "IMU", "Qf", "TimeUS,X");
+  EXPECT_NE(error_of(b).find("offset 89: FMT redefines type 10"), std::string::npos) << error_of(b);
+  b.clear();
+  fmt(b, 10, 24, "IMU", "QBfff", "TimeUS,I,AccX,AccY,AccZ");
+  head(b, 11);
+  put<std::uint64_t>(b, 5);
+  EXPECT_EQ(error_of(b), "test.bin: offset 89: message type 11 has no FMT before it");
+}
+
+TEST(DataFlash, WhatIsNotALogIsRefused) {
+  EXPECT_EQ(error_of({}), "test.bin: offset 0: not a DataFlash log (no FMT message)");
+  Bytes text(10000, 'x');
+  EXPECT_NE(error_of(text).find("not a DataFlash log"), std::string::npos);
+  // the other endianness: the header bytes swapped
+  Bytes swapped = sample_log(3);
+  for (std::size_t i = 0; i + 1 < swapped.size(); ++i)
+    if (swapped[i] == 0xA3 && swapped[i + 1] == 0x95) std::swap(swapped[i], swapped[i + 1]);
+  EXPECT_NE(error_of(swapped).find("not a DataFlash log"), std::string::npos);
+}
+
+TEST(DataFlash, FlippedBitsGiveAResultOrAClearErrorNeverACrash) {
+  const Bytes whole = sample_log(20);
+  std::uint64_t state = 12345;
+  int errors = 0, results = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    Bytes b = whole;
+    for (int k = 0; k < 3; ++k) {
+      state = state * 6364136223846793005ull + 1442695040888963407ull;
+      const std::size_t at = static_cast<std::size_t>(state >> 33) % b.size();
+      b[at] ^= static_cast<std::uint8_t>(1u << ((state >> 20) % 8));
+    }
+    try {
+      const DataFlashLog log = parse(b);
+      ++results;
+      for (const auto& [name, m] : log.messages)
+        for (const auto& row : m.rows) EXPECT_EQ(row.size(), m.format.format.size());
+    } catch (const DataFlashError& e) {
+      ++errors;
+      EXPECT_EQ(std::string(e.what()).rfind("test.bin: offset ", 0), 0u) << e.what();
+    }
+  }
+  EXPECT_GT(results, 0);
+  EXPECT_GT(errors, 0);
+}
+
+TEST(DataFlash, ManyTinyMessagesAreReadInBoundedWork) {
+  // a million 3-byte messages of a type with no fields, and one wanted type
+  Bytes b;
+  fmt(b, 128, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns");
+  fmt(b, 20, 3, "NIL", "", "");
+  b.reserve(b.size() + 3000000);
+  for (int i = 0; i < 1000000; ++i) head(b, 20);
+  const DataFlashLog log = parse(b, {"IMU"});
+  EXPECT_EQ(log.message_count, 1000002u);
+  EXPECT_TRUE(log.messages.empty());
+}
+
+}  // namespace
+}  // namespace slung::io
