@@ -101,6 +101,7 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/mapped_file.cpp
     src/io/flight_log.cpp
     src/io/estimate_job.cpp
+    src/io/csv_log.cpp
   )
   add_library(slung::io ALIAS slung_io)
   set_target_properties(slung_io PROPERTIES POSITION_INDEPENDENT_CODE ON)  # the Python module links it

@@ -25,7 +25,9 @@ slung_test(environment_test SOURCES unit/environment_test.cpp LIBS slung::slung)
 slung_test(damping_test SOURCES integration/damping_test.cpp LIBS slung::slung)
 slung_test(scenario_test SOURCES integration/scenario_test.cpp LIBS slung::io)
 slung_test(dataflash_test SOURCES unit/dataflash_test.cpp LIBS slung::io)
+slung_test(csv_log_test SOURCES unit/csv_log_test.cpp LIBS slung::io)
 slung_test(flight_log_test SOURCES integration/flight_log_test.cpp LIBS slung::io)
+slung_test(log_lockup_test SOURCES integration/log_lockup_test.cpp LIBS slung::io)
 slung_test(loop_analysis_test SOURCES integration/loop_analysis_test.cpp LIBS slung::io)
 slung_test(estimator_test SOURCES integration/estimator_test.cpp LIBS slung::io)
 slung_test(mavlink_test SOURCES unit/mavlink_test.cpp LIBS slung::flight)
@@ -106,6 +108,10 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   # the architecture from outside: YAML read back by PyYAML and slung, auto values
   # re-derived, fields listed once, one damping-mode grammar, no upward include
   slung_python_tests(architecture ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_architecture.py
+    ENVIRONMENT "${cli}" TIMEOUT 300)
+  # the DataFlash reader against a decoder of its own and (SLUNG_PYMAVLINK) pymavlink's
+  # DFReader on the real ArduCopter SITL log; slung estimate on it and on hostile copies
+  slung_python_tests(dataflash ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_dataflash.py
     ENVIRONMENT "${cli}" TIMEOUT 300)
   # hostile input, class by class: a clear error, a run that says it failed, a write error,
   # a safety stop, or a completed run

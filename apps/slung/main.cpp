@@ -25,6 +25,7 @@
 #include "slung/flight/json_physics.hpp"
 #include "slung/io/analyze_job.hpp"
 #include "slung/io/compare_job.hpp"
+#include "slung/io/csv_log.hpp"
 #include "slung/io/estimate_job.hpp"
 #include "slung/io/flight_log.hpp"
 #include "slung/io/log_csv.hpp"
@@ -592,24 +593,33 @@ int cmd_analyze(const std::string& file, const std::vector<std::string>& sets,
 
 constexpr const char* kEstimateFooter =
     R"(Runs the swing estimator (docs/estimation.md) over a recorded flight on the log's own
-timestamps, forward (as it would have flown), with the scenario's cable, masses, drag and
-estimator.* settings (estimator.identify: the cable and the payload are identified too).
-Reads ArduPilot DataFlash logs (.bin): the first IMU's specific force with the attitude of
-ATT interpolated to it; SITL's slung payload (SLUP) is the load's truth where present.
-Repeated or backward stamps are skipped and gaps predicted across, each counted. Writes
-DIR/estimate.csv (per sample: angles, rates, sigma, cable, payload, truth) and
-DIR/estimate.json (counts, identified cable and payload, RMS error against the truth).
+timestamps, forward (as it would have flown) and smoothed (a fixed-interval smoother over the
+whole log), with the scenario's cable, masses, drag and estimator.* settings
+(estimator.identify: the cable and the payload are identified too). Reads ArduPilot
+DataFlash logs (.bin): the first IMU's specific force, the attitude of the last ATT turned
+on by the IMU's gyro, the velocity of XKF1 (with wind.drag_area the estimator predicts the
+vehicle's change of drag from it); SITL's slung payload (SLUP) is the load's truth where
+present. With --map, a CSV log (any lab's export, slung's own log.csv) with a column map that
+names its time, frames (NED/ENU, FRD/FLU), attitude (quaternion or Euler), IMU or, without
+one, the position (a pseudo-IMU from it) and the payload's truth. Repeated or backward
+stamps are skipped and gaps predicted across, each counted.
+Writes DIR/estimate.csv (per sample: angles, rates, sigma, cable, payload, the smoothed
+angles, truth) and DIR/estimate.json (counts, identified cable and payload, RMS error of
+both against the truth).
 Exit code 2 for a log it cannot read, naming the file, the offset and what was wrong.
-  slung estimate tests/data/arducopter_payload_step.bin --scenario scenarios/sitl_payload_step.yaml --out r/est
+  slung estimate tests/data/arducopter_payload_step.bin --scenario scenarios/sitl_payload_step.yaml \
+    --set estimator.type=imu --set wind.drag_area=0.4 --out r/est
 )";
 
 int cmd_estimate(const std::string& log_path, const std::string& scenario_file,
-                 const std::vector<std::string>& sets, const std::string& out) {
+                 const std::string& map_path, const std::vector<std::string>& sets,
+                 const std::string& out) {
   const slung::Scenario scenario = slung::io::load_scenario(scenario_file, sets);
   slung::io::prepare_output_directory(out);
   slung::io::FlightLog log;
   try {
-    log = slung::io::read_flight_log(log_path);
+    log = map_path.empty() ? slung::io::read_flight_log(log_path)
+                           : slung::io::read_csv_log(log_path, map_path);
   } catch (const std::runtime_error& e) {
     std::fprintf(stderr, "slung: error: %s\n", slung::io::printable(e.what()).c_str());
     return 2;
@@ -629,12 +639,16 @@ int cmd_estimate(const std::string& log_path, const std::string& scenario_file,
     std::printf("  cable %.3f +- %.3f m, payload %.3f +- %.3f kg%s\n", e.rows.back().length,
                 e.rows.back().length_sigma, e.rows.back().load_mass, e.rows.back().load_mass_sigma,
                 r.params.identify ? " (identified)" : " (as set)");
-  if (r.error)
+  const auto against = [](const char* what, const slung::io::EstimateError& x) {
     std::printf(
-        "  against the log's truth (%zu samples): phi_L %.2f deg RMS (max %.2f), "
-        "theta_L %.2f deg RMS (max %.2f); truth cable %.3f m\n",
-        r.error->samples, r.error->phi_rms_deg, r.error->phi_max_deg, r.error->theta_rms_deg,
-        r.error->theta_max_deg, r.error->truth_length_m);
+        "  %s against the log's truth (%zu samples): phi_L %.2f deg RMS (max %.2f), "
+        "theta_L %.2f deg RMS (max %.2f)",
+        what, x.samples, x.phi_rms_deg, x.phi_max_deg, x.theta_rms_deg, x.theta_max_deg);
+    if (std::isfinite(x.truth_length_m)) std::printf("; truth cable %.3f m", x.truth_length_m);
+    std::printf("\n");
+  };
+  if (r.error) against("forward", *r.error);
+  if (r.smoothed_error) against("smoothed", *r.smoothed_error);
   std::printf("wrote %s/{estimate.csv,estimate.json}\n", out.c_str());
   return 0;
 }
@@ -924,11 +938,14 @@ int run_main(int argc, char** argv) {
                     "predicted one");
   analyze->footer(kAnalyzeFooter);
 
-  std::string estimate_log, estimate_scenario;
+  std::string estimate_log, estimate_scenario, estimate_map;
   auto* estimate = app.add_subcommand(
       "estimate",
       "Estimate the load's swing from a recorded flight log (ArduPilot DataFlash .bin)");
-  estimate->add_option("log", estimate_log, "Flight log (.bin)")->required();
+  estimate->add_option("log", estimate_log, "Flight log (.bin, or a CSV with --map)")->required();
+  estimate->add_option("--map", estimate_map,
+                       "Column map (YAML) of a CSV log: time, frames, attitude, IMU or position, "
+                       "payload truth (docs/estimation.md)");
   estimate
       ->add_option("--scenario", estimate_scenario,
                    "Scenario YAML: the vehicle, cable, payload and estimator.* settings")
@@ -1174,7 +1191,7 @@ int run_main(int argc, char** argv) {
                          no_log);
     if (*analyze) return cmd_analyze(analyze_file, sets, out, analyze_req);
     if (*tune) return cmd_tune(tune_file, sets, out, tune_req);
-    if (*estimate) return cmd_estimate(estimate_log, estimate_scenario, sets, out);
+    if (*estimate) return cmd_estimate(estimate_log, estimate_scenario, estimate_map, sets, out);
     if (*dump) return cmd_dump(dump_log, dump_type);
     if (*fields) return cmd_fields(md_fields);
     if (*cols) return cmd_columns(md_columns);

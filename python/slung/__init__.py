@@ -36,13 +36,16 @@ from . import _slung
 
 __all__ = [
     "Scenario", "Result", "run", "Simulator", "Vehicle", "compare", "sweep", "SweepResult", "columns",
-    "metrics_info", "fields", "ScenarioError", "OutputError", "WriteError", "version",
+    "metrics_info", "fields", "ScenarioError", "OutputError", "WriteError", "LogError", "version",
+    "estimate", "Estimate",
 ]
 
 ScenarioError = _slung.ScenarioError
 """A scenario or argument is invalid; the message names the field, the value and the range."""
 OutputError = _slung.OutputError
 """An output directory cannot be used."""
+LogError = _slung.LogError
+"""A flight log is malformed (the message names the file, the byte offset and what was wrong)."""
 WriteError = _slung.WriteError
 """An output file could not be written (the message names the file and the reason)."""
 version: str = _slung.version
@@ -326,6 +329,28 @@ class Vehicle:
 
 
 _ALL_MODES = ("none", "zv", "zvd", "ei", "df", "zv+df", "zv+df+sigmoid")
+
+
+@dataclass
+class Estimate:
+    """The swing estimator over a recorded flight (`slung estimate`): series (column ->
+    NumPy array, one element per IMU sample, the columns and units of estimate.csv: t_s,
+    phi_L_deg, theta_L_deg, their rates and sigma, length_m, load_mass_kg and their sigma,
+    after_gap, the smoothed_* ones, truth_phi_L_deg / truth_theta_L_deg (NaN without a
+    truth)) and summary (estimate.json: counts, the identified cable and payload, the error
+    against the truth forward and smoothed)."""
+    series: Dict[str, Any]
+    summary: Dict[str, Any]
+
+
+def estimate(log: PathLike, scenario: Union[Scenario, PathLike], smooth: bool = True) -> Estimate:
+    """Run the swing estimator over a flight log (an ArduPilot DataFlash .bin) with the
+    scenario's vehicle, cable and estimator.* settings, forward and (smooth) with the
+    fixed-interval smoother. LogError for a malformed DataFlash log; RuntimeError for a file
+    that cannot be read or is no log slung reads."""
+    d = _slung.estimate(_os.fspath(log), _scenario(scenario)._native, bool(smooth))
+    summary = _json.loads(d.pop("summary"))
+    return Estimate(dict(d), summary)
 
 
 def _count(name: str, value: int) -> int:

@@ -1,7 +1,9 @@
 #include "slung/estimation/log_estimate.hpp"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace slung {
 
@@ -22,6 +24,60 @@ bool finite(const RecordedImu& s) {
 }
 }  // namespace
 
+namespace {
+// one filter step as the smoother needs it: the posterior, and the prediction that led to it
+struct SmootherStep {
+  SwingState x_post, x_pred;
+  SwingCovariance P_post, P_pred, F;
+  bool restarted = false;  // the step started the swing again: nothing is smoothed across it
+};
+
+void record(std::vector<SmootherStep>& steps, const SwingEstimator& f,
+            std::size_t restarts_before) {
+  steps.push_back(SmootherStep{f.state(), f.predicted_state(), f.covariance(),
+                               f.predicted_covariance(), f.step_jacobian(),
+                               f.restarts() != restarts_before});
+}
+
+// Rauch-Tung-Striebel over the recorded steps, on the states with a spread (the cable and
+// payload only while identified): x_k|N = x_k|k + C (x_k+1|N - x_k+1|k),
+// C = P_k|k F' P_k+1|k^-1, P_k|N = P_k|k + C (P_k+1|N - P_k+1|k) C'
+void smooth(std::vector<SmootherStep>& steps, int n) {
+  if (steps.empty()) return;
+  for (std::size_t k = steps.size() - 1; k-- > 0;) {
+    SmootherStep& here = steps[k];
+    const SmootherStep& next = steps[k + 1];
+    if (next.restarted) continue;  // the posterior of k stays as filtered
+    const Eigen::MatrixXd Pp = next.P_pred.topLeftCorner(n, n);
+    const Eigen::MatrixXd FP = next.F.topLeftCorner(n, n) * here.P_post.topLeftCorner(n, n);
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(Pp);
+    if (ldlt.info() != Eigen::Success) continue;
+    const Eigen::MatrixXd C = ldlt.solve(FP).transpose();
+    if (!C.allFinite()) continue;
+    const Eigen::VectorXd dx = C * (next.x_post.head(n) - next.x_pred.head(n));
+    const Eigen::MatrixXd dP =
+        C * (next.P_post.topLeftCorner(n, n) - next.P_pred.topLeftCorner(n, n)) * C.transpose();
+    if (!dx.allFinite() || !dP.allFinite()) continue;
+    here.x_post.head(n) += dx;
+    here.P_post.topLeftCorner(n, n) += dP;
+  }
+}
+
+LogEstimateRow row_of(double t, const SwingState& x, const SwingCovariance& P, double vehicle_mass,
+                      bool gap) {
+  LogEstimateRow r;
+  r.t = t;
+  r.load = SwingEstimator::angles_of(x);
+  r.sigma = SwingEstimator::angle_sigma_of(x, P);
+  r.length = x(6);
+  r.length_sigma = std::sqrt(std::max(P(6, 6), 0.0));
+  r.load_mass = x(7) * vehicle_mass;
+  r.load_mass_sigma = std::sqrt(std::max(P(7, 7), 0.0)) * vehicle_mass;
+  r.after_gap = gap;
+  return r;
+}
+}  // namespace
+
 LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
                                     const SwingEstimatorParams& params,
                                     const LogEstimateOptions& options) {
@@ -30,54 +86,73 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
   SwingEstimator filter(params);
   filter.reset();
   out.rows.reserve(samples.size());
+  std::vector<SmootherStep> steps;
+  std::vector<std::size_t> step_of_row;  // the smoother step each row's sample ended
+  auto call = [&](bool correct, const Vec3& f, const Vec3& rpy, double dt) {
+    const std::size_t restarts = filter.restarts();
+    if (correct)
+      filter.update(f, rpy, dt);
+    else
+      filter.predict(f, rpy, dt);
+    if (options.smooth) record(steps, filter, restarts);
+  };
   const RecordedImu* last = nullptr;
   for (const RecordedImu& s : samples) {
     if (!finite(s)) {
       ++out.not_finite;
       continue;
     }
+    const double dt = last ? s.t - last->t : 0.0;
+    if (last && !(dt > 0.0)) {
+      ++out.repeated_or_back;
+      continue;
+    }
+    if (params.drag_area > 0.0) {
+      if (s.has_velocity)
+        filter.set_velocity(s.v_N);
+      else
+        filter.set_velocity(Vec3::Constant(std::numeric_limits<double>::quiet_NaN()));  // forget
+    }
     bool gap = false;
-    if (last) {
-      const double dt = s.t - last->t;
-      if (!(dt > 0.0)) {
-        ++out.repeated_or_back;
-        continue;
-      }
-      if (dt > options.max_step) {
-        // predicted across on the last sample, in steps of at most the median period
-        gap = true;
-        ++out.gaps;
-        out.longest_gap = std::max(out.longest_gap, dt);
-        const double h = out.median_period > 0.0 ? std::min(out.median_period, options.max_step)
-                                                 : options.max_step;
-        double left = dt;
-        while (left > h * (1.0 + 1e-9)) {
-          filter.predict(last->specific_force_B, last->attitude_rpy, h);
-          left -= h;
-        }
-        filter.update(s.specific_force_B, s.attitude_rpy, left);
-      } else {
-        filter.update(s.specific_force_B, s.attitude_rpy, dt);
-      }
-    } else {
+    if (!last) {
       // the first sample: the filter starts hanging still, corrected by it once
-      filter.update(s.specific_force_B, s.attitude_rpy,
-                    out.median_period > 0.0 ? out.median_period : 0.01);
+      call(true, s.specific_force_B, s.attitude_rpy,
+           out.median_period > 0.0 ? out.median_period : 0.01);
+    } else if (dt > options.max_step) {
+      // predicted across on the last sample, in steps of at most the median period
+      gap = true;
+      ++out.gaps;
+      out.longest_gap = std::max(out.longest_gap, dt);
+      const double h = out.median_period > 0.0 ? std::min(out.median_period, options.max_step)
+                                               : options.max_step;
+      double left = dt;
+      while (left > h * (1.0 + 1e-9)) {
+        call(false, last->specific_force_B, last->attitude_rpy, h);
+        left -= h;
+      }
+      call(true, s.specific_force_B, s.attitude_rpy, left);
+    } else {
+      call(true, s.specific_force_B, s.attitude_rpy, dt);
     }
     last = &s;
-    LogEstimateRow r;
-    r.t = s.t;
-    r.load = filter.angles();
+    LogEstimateRow r = row_of(s.t, filter.state(), filter.covariance(), params.vehicle_mass, gap);
     r.sigma = filter.angle_sigma();
-    r.length = filter.length();
     r.length_sigma = filter.length_sigma();
-    r.load_mass = filter.load_mass();
     r.load_mass_sigma = filter.load_mass_sigma();
-    r.after_gap = gap;
     out.rows.push_back(r);
+    if (options.smooth) step_of_row.push_back(steps.size() - 1);
   }
   out.restarts = filter.restarts();
   out.projected = filter.projected();
+  if (options.smooth) {
+    smooth(steps, params.identify ? kSwingStates : 6);
+    out.smoothed.reserve(out.rows.size());
+    for (std::size_t i = 0; i < out.rows.size(); ++i) {
+      const SmootherStep& st = steps[step_of_row[i]];
+      out.smoothed.push_back(
+          row_of(out.rows[i].t, st.x_post, st.P_post, params.vehicle_mass, out.rows[i].after_gap));
+    }
+  }
   return out;
 }
 

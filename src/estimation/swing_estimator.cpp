@@ -290,6 +290,9 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
     Q(7, 7) = wm * wm * dt;
   }
   SwingCovariance P = F * P_ * F.transpose() + Q;
+  F_ = F;  // the step's prediction, for a smoother
+  x_pred_ = x;
+  P_pred_ = P;
   if (!correct_now) {  // no new sample: predicted on the last one, held
     accept(x, P);
     return;
@@ -420,8 +423,12 @@ void SwingEstimator::correct_angles(const LoadAngles& a, double noise) {
   }
 }
 
-LoadAngles SwingEstimator::angles() const {
-  const Vec3 n = direction(x_), nd = direction_rate(x_);
+LoadAngles SwingEstimator::angles() const { return angles_of(x_); }
+
+Vec2 SwingEstimator::angle_sigma() const { return angle_sigma_of(x_, P_); }
+
+LoadAngles SwingEstimator::angles_of(const SwingState& x) {
+  const Vec3 n = direction(x), nd = direction_rate(x);
   // n = (sin th, -sin ph cos th, cos ph cos th)
   const double theta = std::asin(std::clamp(n.x(), -1.0, 1.0));
   const double phi = std::atan2(-n.y(), n.z());
@@ -432,10 +439,10 @@ LoadAngles SwingEstimator::angles() const {
   return LoadAngles{phi, theta, phi_dot, theta_dot};
 }
 
-Vec2 SwingEstimator::angle_sigma() const {
+Vec2 SwingEstimator::angle_sigma_of(const SwingState& x, const SwingCovariance& P) {
   // to first order at small angles: theta ~ n_x, phi ~ -n_y / n_z
-  const double nz = nz_of(x_);
-  return Vec2(std::sqrt(std::max(P_(1, 1), 0.0)) / nz, std::sqrt(std::max(P_(0, 0), 0.0)));
+  const double nz = nz_of(x);
+  return Vec2(std::sqrt(std::max(P(1, 1), 0.0)) / nz, std::sqrt(std::max(P(0, 0), 0.0)));
 }
 
 double SwingEstimator::length_sigma() const { return std::sqrt(std::max(P_(6, 6), 0.0)); }

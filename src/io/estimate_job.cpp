@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <numbers>
 #include <sstream>
@@ -39,16 +40,14 @@ SwingEstimatorParams estimator_params(const Scenario& scenario) {
   return p;
 }
 
-EstimateResult estimate_log(const FlightLog& log, const Scenario& scenario,
-                            const EstimateOptions& options) {
-  EstimateResult r;
-  r.params = estimator_params(scenario);
-  r.estimate = estimate_recorded_swing(log.imu, r.params, options.log);
-  if (log.payload.empty() || r.estimate.rows.empty()) return r;
+namespace {
+std::optional<EstimateError> error_of(const std::vector<LogEstimateRow>& rows, const FlightLog& log,
+                                      double settle) {
+  if (log.payload.empty() || rows.empty()) return std::nullopt;
   EstimateError e;
-  const double from = r.estimate.rows.front().t + options.settle;
+  const double from = rows.front().t + settle;
   double sp = 0.0, st = 0.0, length = 0.0;
-  for (const LogEstimateRow& row : r.estimate.rows) {
+  for (const LogEstimateRow& row : rows) {
     Vec3 rel;
     if (row.t < from || !payload_at(log.payload, row.t, rel)) continue;
     const LoadAngles truth = load_angles_of(rel);
@@ -60,12 +59,35 @@ EstimateResult estimate_log(const FlightLog& log, const Scenario& scenario,
     length += rel.norm();
     ++e.samples;
   }
-  if (e.samples == 0) return r;
+  if (e.samples == 0) return std::nullopt;
   const double n = static_cast<double>(e.samples);
   e.phi_rms_deg = std::sqrt(sp / n);
   e.theta_rms_deg = std::sqrt(st / n);
   e.truth_length_m = length / n;
-  r.error = e;
+  return e;
+}
+
+nlohmann::json error_json(const std::optional<EstimateError>& e) {
+  if (!e) return nullptr;
+  return {{"samples", e->samples},
+          {"phi_rms_deg", e->phi_rms_deg},
+          {"theta_rms_deg", e->theta_rms_deg},
+          {"phi_max_deg", e->phi_max_deg},
+          {"theta_max_deg", e->theta_max_deg},
+          {"length_m", finite_or_null(e->truth_length_m)}};
+}
+}  // namespace
+
+EstimateResult estimate_log(const FlightLog& log, const Scenario& scenario,
+                            const EstimateOptions& options) {
+  EstimateResult r;
+  r.params = estimator_params(scenario);
+  r.estimate = estimate_recorded_swing(log.imu, r.params, options.log);
+  r.error = error_of(r.estimate.rows, log, options.settle);
+  r.smoothed_error = error_of(r.estimate.smoothed, log, options.settle);
+  for (auto* e : {&r.error, &r.smoothed_error})
+    if (*e && !log.payload_has_length)
+      (*e)->truth_length_m = std::numeric_limits<double>::quiet_NaN();
   return r;
 }
 
@@ -101,16 +123,12 @@ std::string estimate_json(const FlightLog& log, const EstimateResult& result) {
     j["load_mass_kg"] = finite_or_null(last.load_mass);
     j["load_mass_sigma_kg"] = finite_or_null(last.load_mass_sigma);
   }
-  if (result.error) {
-    const EstimateError& x = *result.error;
-    j["truth"] = {{"samples", x.samples},
-                  {"phi_rms_deg", x.phi_rms_deg},
-                  {"theta_rms_deg", x.theta_rms_deg},
-                  {"phi_max_deg", x.phi_max_deg},
-                  {"theta_max_deg", x.theta_max_deg},
-                  {"length_m", x.truth_length_m}};
-  } else {
-    j["truth"] = nullptr;
+  j["truth"] = error_json(result.error);
+  j["truth_smoothed"] = error_json(result.smoothed_error);
+  if (!e.smoothed.empty()) {
+    const LogEstimateRow& last = e.smoothed.back();
+    j["smoothed_length_m"] = finite_or_null(last.length);
+    j["smoothed_load_mass_kg"] = finite_or_null(last.load_mass);
   }
   return j.dump(2) + "\n";
 }
@@ -125,9 +143,11 @@ void write_estimate(const std::string& dir, const FlightLog& log, const Estimate
     csv.write(
         "t_s,phi_L_deg,theta_L_deg,dphi_L_degps,dtheta_L_degps,phi_L_sigma_deg,"
         "theta_L_sigma_deg,length_m,length_sigma_m,load_mass_kg,load_mass_sigma_kg,after_gap,"
-        "truth_phi_L_deg,truth_theta_L_deg\n");
+        "smoothed_phi_L_deg,smoothed_theta_L_deg,smoothed_phi_L_sigma_deg,"
+        "smoothed_theta_L_sigma_deg,smoothed_length_m,truth_phi_L_deg,truth_theta_L_deg\n");
     std::string line;
-    for (const LogEstimateRow& r : result.estimate.rows) {
+    for (std::size_t i = 0; i < result.estimate.rows.size(); ++i) {
+      const LogEstimateRow& r = result.estimate.rows[i];
       line.clear();
       const double values[] = {r.t,
                                r.load.phi * kDeg,
@@ -142,6 +162,14 @@ void write_estimate(const std::string& dir, const FlightLog& log, const Estimate
                                r.load_mass_sigma};
       for (double v : values) line += number(v) + ",";
       line += r.after_gap ? "1," : "0,";
+      if (i < result.estimate.smoothed.size()) {
+        const LogEstimateRow& m = result.estimate.smoothed[i];
+        for (double v : {m.load.phi * kDeg, m.load.theta * kDeg, m.sigma(0) * kDeg,
+                         m.sigma(1) * kDeg, m.length})
+          line += number(v) + ",";
+      } else {
+        line += ",,,,,";
+      }
       Vec3 rel;
       if (!log.payload.empty() && payload_at(log.payload, r.t, rel)) {
         const LoadAngles t = load_angles_of(rel);

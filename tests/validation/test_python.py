@@ -351,6 +351,41 @@ class Campaigns(Base):
             res.best("swing_bogus")
 
 
+class Estimate(Base):
+    LOG = os.path.join(ROOT, "tests", "data", "arducopter_payload_step.bin")
+
+    def test_estimate_equals_slung_estimate(self):
+        sets = ["estimator.type=imu", "wind.drag_area=0.4"]
+        scenario = slung.Scenario.load(os.path.join(SC, "sitl_payload_step.yaml"), sets)
+        e = slung.estimate(self.LOG, scenario)
+        args = ["estimate", self.LOG, "--scenario", os.path.join(SC, "sitl_payload_step.yaml"),
+                "--out", self.tmp]
+        for x in sets:
+            args += ["--set", x]
+        p = cli(*args)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        columns = csv_columns(os.path.join(self.tmp, "estimate.csv"))
+        self.assertEqual(set(e.series), set(columns))
+        for name, values in columns.items():
+            # the CSV prints 9 significant digits
+            self.assertTrue(np.allclose(e.series[name], values, rtol=1e-8, atol=1e-9, equal_nan=True), name)
+        with open(os.path.join(self.tmp, "estimate.json")) as fh:
+            summary = json.load(fh)
+        self.assertEqual(e.summary, summary)
+        self.assertLess(e.summary["truth_smoothed"]["theta_rms_deg"], 1.0)
+
+    def test_a_malformed_log_is_a_log_error_naming_the_offset(self):
+        bad = os.path.join(self.tmp, "bad.bin")
+        with open(self.LOG, "rb") as fh:
+            data = bytearray(fh.read())
+        data[4] += 8  # the first FMT's length lies
+        with open(bad, "wb") as fh:
+            fh.write(bytes(data))
+        with self.assertRaises(slung.LogError) as cm:
+            slung.estimate(bad, os.path.join(SC, "sitl_payload_step.yaml"))
+        self.assertIn("bad.bin: offset 0", str(cm.exception))
+
+
 class Docs(unittest.TestCase):
     def test_help_documents_every_public_name(self):
         text = pydoc.render_doc(slung, renderer=pydoc.plaintext)

@@ -4,7 +4,10 @@
 // would have flown on). Irregular stamps are the steps' lengths; a stamp that repeats or goes
 // back is skipped and counted; a gap longer than `max_step` is predicted across on the last
 // sample held, in steps no longer than the log's median period, and counted (never filled with
-// made-up samples). Not a real-time path: it allocates its output.
+// made-up samples). With `smooth`, a Rauch-Tung-Striebel pass back through the filter's
+// steps gives each sample the estimate from the whole log (the cable and payload smoothed
+// only while identified; nothing smoothed across a restart). Not a real-time path: it
+// allocates its output.
 
 #include <cstddef>
 #include <vector>
@@ -21,11 +24,19 @@ struct RecordedImu {
   double t = 0.0;
   Vec3 specific_force_B = Vec3::Zero();
   Vec3 attitude_rpy = Vec3::Zero();
+  /// the vehicle's velocity [m/s, NED] at the sample, where the log has it (with the UAV's
+  /// drag modelled, SwingEstimator::set_velocity(): a manoeuvre's change of drag)
+  Vec3 v_N = Vec3::Zero();
+  bool has_velocity = false;
 };
 
 struct LogEstimateOptions {
   /// A step longer than this [s] is a gap: predicted across, not corrected over.
   double max_step = 0.25;
+  /// Also the fixed-interval (Rauch-Tung-Striebel) smoother over the whole log: each
+  /// sample's estimate from every sample, before and after it (offline; about 1 kB a step
+  /// held until the end).
+  bool smooth = false;
 };
 
 /// The estimate after one sample.
@@ -39,7 +50,8 @@ struct LogEstimateRow {
 };
 
 struct LogEstimate {
-  std::vector<LogEstimateRow> rows;
+  std::vector<LogEstimateRow> rows;         ///< forward (causal)
+  std::vector<LogEstimateRow> smoothed;     ///< with LogEstimateOptions::smooth, one a row
   std::size_t repeated_or_back = 0;         ///< samples skipped: a stamp not after the one before
   std::size_t not_finite = 0;               ///< samples skipped: a non-finite value
   std::size_t gaps = 0;                     ///< steps longer than max_step

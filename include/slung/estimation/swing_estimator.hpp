@@ -161,6 +161,14 @@ class SwingEstimator {
     v("covariance", P_, StateKind::kHeld);
   }
   const SwingCovariance& covariance() const { return P_; }
+  /// The last step's prediction, before its correction: the mean, its covariance and the
+  /// Jacobian of the step (what a fixed-interval smoother runs back through).
+  const SwingState& predicted_state() const { return x_pred_; }
+  const SwingCovariance& predicted_covariance() const { return P_pred_; }
+  const SwingCovariance& step_jacobian() const { return F_; }
+  /// angles() and angle_sigma() of any state and covariance.
+  static LoadAngles angles_of(const SwingState& x);
+  static Vec2 angle_sigma_of(const SwingState& x, const SwingCovariance& P);
   /// 1-sigma of phi_L and theta_L [rad] (from P, to first order).
   Vec2 angle_sigma() const;
   /// The cable length [m] and payload mass [kg] the filter holds (the configured ones
@@ -200,6 +208,8 @@ class SwingEstimator {
   SwingEstimatorParams p_;
   SwingState x_ = SwingState::Zero();
   SwingCovariance P_ = SwingCovariance::Identity();
+  SwingState x_pred_ = SwingState::Zero();
+  SwingCovariance P_pred_ = SwingCovariance::Identity(), F_ = SwingCovariance::Identity();
   bool held_ = false;
   double vertical_bias_ = 0.0, vertical_bias_sigma_ = -1.0;        // < 0: not known
   Vec3 velocity_ = Vec3::Zero(), velocity_change_ = Vec3::Zero();  // set_velocity()'s

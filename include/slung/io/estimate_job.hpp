@@ -4,7 +4,7 @@
 // estimator.identify the cable and the payload are identified), compared with the load's
 // truth where the log has it. Writes DIR/estimate.csv (one row per IMU sample) and
 // DIR/estimate.json (the counts, the identified cable and payload, the error against the
-// truth).
+// truth), forward (causal, as it would have flown) and smoothed (the whole log).
 
 #include <optional>
 #include <string>
@@ -16,7 +16,7 @@
 namespace slung::io {
 
 struct EstimateOptions {
-  LogEstimateOptions log;
+  LogEstimateOptions log = {.max_step = 0.25, .smooth = true};
   /// the error against the truth is taken from this long after the first sample [s] (the
   /// estimator starts hanging still, not where the load is)
   double settle = 5.0;
@@ -27,13 +27,15 @@ struct EstimateError {
   std::size_t samples = 0;  ///< estimate rows with a truth around them
   double phi_rms_deg = 0.0, theta_rms_deg = 0.0;
   double phi_max_deg = 0.0, theta_max_deg = 0.0;
-  double truth_length_m = 0.0;  ///< the cable in the truth (mean |payload - vehicle|)
+  /// the cable in the truth (mean |payload - vehicle|; NaN where the truth is angles only)
+  double truth_length_m = 0.0;
 };
 
 struct EstimateResult {
   LogEstimate estimate;
-  SwingEstimatorParams params;  ///< what the filter ran with
-  std::optional<EstimateError> error;
+  SwingEstimatorParams params;                  ///< what the filter ran with
+  std::optional<EstimateError> error;           ///< of the forward (causal) estimate
+  std::optional<EstimateError> smoothed_error;  ///< of the smoothed one
 };
 
 /// The estimator's settings for a scenario (the resolved estimator.* over controller.model).

@@ -2,9 +2,11 @@
 // A recorded flight in the form the swing estimator reads (estimation/log_estimate.hpp),
 // from the log formats slung reads: ArduPilot DataFlash (.bin; io/dataflash.hpp). From a
 // DataFlash log: the first IMU's samples (IMU, I = 0: AccX/Y/Z, the specific force in body
-// FRD axes), each with the attitude (ATT Roll, Pitch, Yaw) interpolated linearly between the
-// ATT samples around it (yaw across the wrap); a sample with no ATT within 0.5 s on both
-// sides is left out and counted. Where SITL's slung payload logged its truth (SLUP: the
+// FRD axes), each with the attitude it is resolved in: the last ATT sample's (Roll, Pitch,
+// Yaw) turned on by the IMU's gyro (GyrX/Y/Z) since, or without the gyro linear between the
+// ATT samples around it (yaw across the wrap); a sample with no ATT within 0.5 s before it
+// is left out and counted; the vehicle's velocity at each (XKF1 VN, VE, VD of the first EKF
+// core, linear between its samples). Where SITL's slung payload logged its truth (SLUP: the
 // payload relative to the vehicle, NED), the load angles it gives. The parameters (PARM).
 
 #include <cstddef>
@@ -29,6 +31,8 @@ struct FlightLog {
   std::string format;  ///< "ArduPilot DataFlash"
   std::vector<RecordedImu> imu;
   std::vector<RecordedPayload> payload;  ///< the load's truth, where the log has one
+  /// the truth holds the payload's position (false: only the cable's direction, unit length)
+  bool payload_has_length = true;
   std::map<std::string, double> parameters;
   std::size_t imu_without_attitude = 0;  ///< IMU samples left out (no ATT around them)
   std::vector<std::string> notes;        ///< what the reader skipped or left out
