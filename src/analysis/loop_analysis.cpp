@@ -175,8 +175,10 @@ class AnalysisLoop {
 
  private:
   Vec3 origin() const { return r0_ + V_ * (static_cast<double>(k_) * T_); }
+  // a payload receiver no part reads is held with the rest (on a leg its held sample would
+  // move with no fixed point between its samples)
   void visit(StateVisitor& v) {
-    vehicle_.visit_state(v);
+    vehicle_.visit_state(v, controller_->controller().reads_payload());
     controller_->visit_state(v);
   }
 
@@ -312,15 +314,17 @@ Linearized linearize(const Config& configured, const LoopAnalysisOptions& o,
             ", tau_d = " + std::to_string(delay) + " s";
     return out;
   }
-  // the slower samplings: the map spans a whole number of each
+  // the slower samplings the loop reads: the map spans a whole number of each (a payload
+  // receiver only for a controller that reads it; an unread one changes nothing in the loop)
   std::vector<double> periods;
   const SensorParams& s = config.sensors;
+  const Controller& law = loop.controller().controller();
   if (s.enabled) {
     for (double rate : {s.gnss.rate, s.encoders.rate, s.imu.enabled ? s.imu.rate : 0.0,
-                        s.payload.enabled ? s.payload.rate : 0.0})
+                        s.payload.enabled && law.reads_payload() ? s.payload.rate : 0.0})
       if (rate > 0.0 && rate < 1.0 / T - 1e-9) periods.push_back(1.0 / rate);
   }
-  const double sampled = loop.controller().controller().sample_period();
+  const double sampled = law.sample_period();
   if (sampled > T + 1e-12) periods.push_back(sampled);
   const int lift = common_period(periods, T, 0.5);
   if (lift == 0) {
@@ -356,9 +360,49 @@ Linearized linearize(const Config& configured, const LoopAnalysisOptions& o,
   Eigen::VectorXd next;
   (void)loop.map(m.x_star, next);
   m.schedule_gain = feedback ? loop.schedule_gain() : 0.0;
+  (void)loop.set_state(m.x_star);  // the next linearization starts here
+  // states that never reach the plant (a receiver's held sample and delay line that no part
+  // reads) are outside the loop: A is block triangular about them, so the rest keeps its
+  // eigenvalues, and they are left out. What reaches the plant: its own states (the first
+  // ten) and, back through A, every state that moves one that does.
+  const Eigen::Index n_all = m.A.cols();
+  std::vector<char> reaches(static_cast<std::size_t>(n_all), 0);
+  std::vector<Eigen::Index> todo;
+  for (Eigen::Index i = 0; i < std::min<Eigen::Index>(10, n_all); ++i) {
+    reaches[static_cast<std::size_t>(i)] = 1;
+    todo.push_back(i);
+  }
+  while (!todo.empty()) {
+    const Eigen::Index j = todo.back();
+    todo.pop_back();
+    for (Eigen::Index i = 0; i < n_all; ++i)
+      if (!reaches[static_cast<std::size_t>(i)] && std::abs(m.A(j, i)) > 1e-12) {
+        reaches[static_cast<std::size_t>(i)] = 1;
+        todo.push_back(i);
+      }
+  }
+  std::vector<Eigen::Index> keep;
+  for (Eigen::Index i = 0; i < n_all; ++i)
+    if (reaches[static_cast<std::size_t>(i)]) keep.push_back(i);
+  const auto dropped = static_cast<std::size_t>(m.A.cols()) - keep.size();
+  if (dropped > 0) {
+    Eigen::MatrixXd A(keep.size(), keep.size());
+    Eigen::VectorXd x(keep.size());
+    std::vector<std::string> names;
+    for (std::size_t a = 0; a < keep.size(); ++a) {
+      x(static_cast<Eigen::Index>(a)) = m.x_star(keep[a]);
+      names.push_back(m.state_names[static_cast<std::size_t>(keep[a])]);
+      for (std::size_t b = 0; b < keep.size(); ++b)
+        A(static_cast<Eigen::Index>(a), static_cast<Eigen::Index>(b)) = m.A(keep[a], keep[b]);
+    }
+    m.A = std::move(A);
+    m.x_star = std::move(x);
+    m.state_names = std::move(names);
+    m.notes.push_back(std::to_string(dropped) +
+                      " states that never reach the plant (read by no part): outside the loop");
+  }
   if (loop.force_limited())
     m.notes.push_back("the force is at its limit at the operating point (saturated)");
-  (void)loop.set_state(m.x_star);  // the next linearization starts here
   m.valid = true;
   return out;
 }

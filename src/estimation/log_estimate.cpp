@@ -32,11 +32,10 @@ struct SmootherStep {
   bool restarted = false;  // the step started the swing again: nothing is smoothed across it
 };
 
-void record(std::vector<SmootherStep>& steps, const SwingEstimator& f,
-            std::size_t restarts_before) {
+// a break: the step restarted the filter, or did not run (its prediction is not this step's)
+void record(std::vector<SmootherStep>& steps, const SwingEstimator& f, bool brk) {
   steps.push_back(SmootherStep{f.state(), f.predicted_state(), f.covariance(),
-                               f.predicted_covariance(), f.step_jacobian(),
-                               f.restarts() != restarts_before});
+                               f.predicted_covariance(), f.step_jacobian(), brk});
 }
 
 // Rauch-Tung-Striebel over the recorded steps, on the states with a spread (the cable and
@@ -89,23 +88,40 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
   std::vector<SmootherStep> steps;
   std::vector<std::size_t> step_of_row;  // the smoother step each row's sample ended
   auto call = [&](bool correct, const Vec3& f, const Vec3& rpy, double dt) {
-    const std::size_t restarts = filter.restarts();
+    const std::size_t restarts = filter.restarts(), skipped = filter.skipped();
     if (correct)
       filter.update(f, rpy, dt);
     else
       filter.predict(f, rpy, dt);
-    if (options.smooth) record(steps, filter, restarts);
+    if (options.smooth)
+      record(steps, filter, filter.restarts() != restarts || filter.skipped() != skipped);
   };
   const RecordedImu* last = nullptr;
-  for (const RecordedImu& s : samples) {
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const RecordedImu& s = samples[i];
     if (!finite(s)) {
       ++out.not_finite;
       continue;
     }
-    const double dt = last ? s.t - last->t : 0.0;
+    double dt = last ? s.t - last->t : 0.0;
     if (last && !(dt > 0.0)) {
       ++out.repeated_or_back;
       continue;
+    }
+    if (last && dt > options.max_gap) {
+      // a stamp far ahead that the next one comes back from is a bad stamp; else the log
+      // resumes after a long gap, and the filter starts again there (hanging still)
+      std::size_t j = i + 1;
+      while (j < samples.size() && !finite(samples[j])) ++j;
+      if (j < samples.size() && samples[j].t < s.t && samples[j].t > last->t) {
+        ++out.stamp_outliers;
+        continue;
+      }
+      ++out.long_gaps;
+      out.longest_gap = std::max(out.longest_gap, dt);
+      filter.reset();
+      last = nullptr;
+      dt = 0.0;
     }
     if (params.drag_area > 0.0) {
       if (s.has_velocity)
@@ -115,9 +131,11 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
     }
     bool gap = false;
     if (!last) {
-      // the first sample: the filter starts hanging still, corrected by it once
+      // the first sample (or the first after a long gap): the filter starts hanging still,
+      // corrected by it once
       call(true, s.specific_force_B, s.attitude_rpy,
-           out.median_period > 0.0 ? out.median_period : 0.01);
+           out.median_period > 0.0 ? std::min(out.median_period, 0.5) : 0.01);
+      gap = !out.rows.empty();
     } else if (dt > options.max_step) {
       // predicted across on the last sample, in steps of at most the median period
       gap = true;
@@ -144,6 +162,7 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
   }
   out.restarts = filter.restarts();
   out.projected = filter.projected();
+  out.accel_sigma = filter.accel_sigma();
   if (options.smooth) {
     smooth(steps, params.identify ? kSwingStates : 6);
     out.smoothed.reserve(out.rows.size());

@@ -108,6 +108,7 @@ std::string check(const SwingEstimatorParams& p) {
   if (!positive(p.vehicle_mass)) return text("vehicle_mass", p.vehicle_mass);
   if (!positive(p.gravity)) return text("gravity", p.gravity);
   if (!positive(p.accel_noise)) return text("accel_noise", p.accel_noise);
+  if (!positive(p.adaptive_time)) return text("adaptive_time", p.adaptive_time);
   if (!positive(p.air_density)) return text("air_density", p.air_density);
   return {};
 }
@@ -131,6 +132,7 @@ void SwingEstimator::reset(const LoadAngles& a) {
   inconsistent_time_ = 0.0;
   velocity_known_ = false;
   velocity_change_.setZero();
+  noise_var_ = p_.accel_noise * p_.accel_noise;
 }
 
 void SwingEstimator::set_velocity(const Vec3& v_N) {
@@ -278,7 +280,8 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
   SwingState x = rk4(x_);
   SwingCovariance Q = SwingCovariance::Zero();
   // white acceleration on u (and the accelerometer's noise through s / L), a walk on b
-  const double qu = p_.swing_noise * p_.swing_noise + std::pow(p_.accel_noise / x_(6), 2.0) * dt;
+  const double sigma_a = accel_sigma();
+  const double qu = p_.swing_noise * p_.swing_noise + std::pow(sigma_a / x_(6), 2.0) * dt;
   Q(2, 2) = Q(3, 3) = qu * dt;
   Q(0, 0) = Q(1, 1) = qu * dt * dt * dt / 3.0;
   Q(0, 2) = Q(2, 0) = Q(1, 3) = Q(3, 1) = qu * dt * dt / 2.0;
@@ -302,13 +305,22 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
   const Jacobian2 H = central_jacobian<2>(
       [&](const SwingState& xs) { return Vec2(measurement(xs, s, R_NB).head<2>()); }, x);
   const Vec2 y = f_B.head<2>() - measurement(x, s, R_NB).head<2>();
-  const Mat2 R = Mat2::Identity() * (p_.accel_noise * p_.accel_noise);
+  const Mat2 R = Mat2::Identity() * (sigma_a * sigma_a);
   // the samples' consistency with the estimate: the normalized innovation squared against
   // the 2-dof chi-square's 1e-5 tail (23); a run of them for restart_after seconds means
   // the estimate has left the swing the samples show
   const Mat2 S = H * P * H.transpose() + R;
   const double nis = y.dot(S.ldlt().solve(y));
   inconsistent_time_ = std::isfinite(nis) && nis > 23.0 ? inconsistent_time_ + dt : 0.0;
+  if (p_.adaptive_noise) {
+    // covariance matching: E[y y'] = H P H' + R, per axis, through a first-order filter
+    const double sample = 0.5 * (y.squaredNorm() - (H * P * H.transpose()).trace());
+    const double a = std::min(1.0, dt / p_.adaptive_time);
+    const double v = (1.0 - a) * noise_var_ + a * sample;
+    if (std::isfinite(v))
+      noise_var_ = std::clamp(v, kMinAdaptiveNoise * kMinAdaptiveNoise,
+                              kMaxAdaptiveNoise * kMaxAdaptiveNoise);
+  }
   if (!correct(x, P, y, H, R)) ++skipped_;
 
   // the payload's weight from the static tension: the cable's pull along the vertical is
@@ -349,7 +361,9 @@ void SwingEstimator::restart() {
   const SwingState kept = x_;
   const SwingCovariance before = P_;  // L's and mu's spread
   const std::size_t skipped = skipped_, projected = projected_, restarts = restarts_ + 1;
+  const double noise = noise_var_;  // the adapted noise is the sensor's, not the swing's
   reset();
+  noise_var_ = noise;
   skipped_ = skipped;
   projected_ = projected;
   restarts_ = restarts;

@@ -217,6 +217,13 @@ void SwingLoadEstimator::fields(ParamFieldSink& f) {
   f.number("accel_noise", "m/s^2", positive_range(),
            "Swing estimator: the accelerometer noise per sample it assumes",
            SLUNG_SWING(filter.accel_noise));
+  f.flag("adaptive_noise",
+         "Swing estimator: adapt accel_noise to the innovations (covariance matching over "
+         "adaptive_time; docs/estimation.md)",
+         SLUNG_SWING(filter.adaptive_noise));
+  f.number("adaptive_time", "s", positive_range(),
+           "Swing estimator: time constant of the adapted accelerometer noise",
+           SLUNG_SWING(filter.adaptive_time));
   f.number("thrust_noise", "m/s^2", positive_range(),
            "Swing estimator: 1-sigma of body z against thrust / m_c (vertical gusts, motor lag)",
            SLUNG_SWING(filter.thrust_noise));

@@ -315,13 +315,16 @@ FlightLog flight_log_from_csv(const std::string& text, const CsvColumnMap& m,
       // biasing the curvature): sums of tau^n tau^m and of tau^n p over the window
       Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
       Eigen::Matrix<double, 4, 3> B = Eigen::Matrix<double, 4, 3>::Zero();  // rows: n
+      // distinct times on each side (a repeated stamp adds no information to the fit)
       int before = 0, after = 0;
-      double earliest = 0.0, latest = 0.0;
+      double earliest = 0.0, latest = 0.0, last_tau = kNaN;
       for (std::size_t j = lo; j <= hi; ++j) {
         const double tau = good[j].t - r.t;
         if (!(std::abs(tau) <= w)) continue;
-        before += tau < 0.0;
-        after += tau > 0.0;
+        const bool distinct = !(std::abs(tau - last_tau) <= 1e-9 * std::max(1.0, std::abs(tau)));
+        last_tau = tau;
+        before += distinct && tau < 0.0;
+        after += distinct && tau > 0.0;
         earliest = std::min(earliest, tau);
         latest = std::max(latest, tau);
         const double p[4] = {1.0, tau, tau * tau, tau * tau * tau};
@@ -352,9 +355,10 @@ FlightLog flight_log_from_csv(const std::string& text, const CsvColumnMap& m,
     out.imu.push_back(s);
   }
   if (too_few > 0)
-    out.notes.push_back(std::to_string(too_few) +
-                        " samples without two positions or more on each side, reaching half "
-                        "of the pseudo-IMU's window, left out");
+    out.notes.push_back(
+        std::to_string(too_few) +
+        " samples without positions at two times or more on each side, reaching half "
+        "of the pseudo-IMU's window, left out");
   if (out.imu.empty()) fail("no sample with every value the flight needs");
   return out;
 }

@@ -214,6 +214,19 @@ DataFlashLog parse_dataflash(std::span<const std::uint8_t> bytes, const std::str
       continue;
     }
     const DataFlashFormat* f = by_type[static_cast<std::size_t>(type)];
+    if (!f && log.skipped_bytes > 0) {
+      // after bytes that were not messages, a header of an unknown type is more of them
+      log.skipped_bytes += 2;
+      if (skip_runs++ < kMostNotes)
+        log.notes.push_back("offset " + std::to_string(pos) + ": a header of type " +
+                            std::to_string(type) + ", which has no FMT, skipped");
+      if (log.skipped_bytes > skip_limit)
+        fail(name, pos,
+             "not a DataFlash log (" + std::to_string(log.skipped_bytes) + " of " +
+                 std::to_string(n) + " bytes are not messages)");
+      pos += 2;
+      continue;
+    }
     if (!f) fail(name, pos, "message type " + std::to_string(type) + " has no FMT before it");
     if (n - pos < static_cast<std::size_t>(f->length)) {
       log.notes.push_back("offset " + std::to_string(pos) + ": the last message (" + f->name +

@@ -102,6 +102,8 @@ std::string estimate_json(const FlightLog& log, const EstimateResult& result) {
   j["skipped_repeated_or_back"] = e.repeated_or_back;
   j["skipped_not_finite"] = e.not_finite;
   j["gaps"] = e.gaps;
+  j["long_gaps"] = e.long_gaps;
+  j["skipped_stamp_outliers"] = e.stamp_outliers;
   j["longest_gap_s"] = e.longest_gap;
   j["median_period_s"] = e.median_period;
   j["restarts"] = e.restarts;
@@ -110,11 +112,10 @@ std::string estimate_json(const FlightLog& log, const EstimateResult& result) {
   for (const std::string& n : log.notes) notes.push_back(printable(n));
   j["notes"] = notes;
   const SwingEstimatorParams& p = result.params;
-  j["estimator"] = {{"load_length_m", p.load_length},
-                    {"load_mass_kg", p.load_mass},
-                    {"vehicle_mass_kg", p.vehicle_mass},
-                    {"accel_noise", p.accel_noise},
-                    {"identify", p.identify}};
+  j["estimator"] = {{"load_length_m", p.load_length},     {"load_mass_kg", p.load_mass},
+                    {"vehicle_mass_kg", p.vehicle_mass},  {"accel_noise", p.accel_noise},
+                    {"adaptive_noise", p.adaptive_noise}, {"identify", p.identify}};
+  j["accel_noise_at_end"] = finite_or_null(e.accel_sigma);
   if (!e.rows.empty()) {
     const LogEstimateRow& last = e.rows.back();
     j["duration_s"] = last.t - e.rows.front().t;

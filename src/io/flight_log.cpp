@@ -105,7 +105,9 @@ FlightLog flight_log_from_dataflash(const DataFlashLog& log) {
     const auto after = std::upper_bound(att.begin(), att.end(), s.t,
                                         [](double x, const Att& a) { return x < a.t; });
     // after: the first ATT sample later than s.t; after - 1: the last at or before it
-    if (after == att.begin() || (after == att.end() && s.t - att.back().t > kMostApart)) {
+    // no ATT sample at or within kMostApart before it: left out (the gyro is not trusted
+    // alone for longer)
+    if (after == att.begin() || s.t - (after - 1)->t > kMostApart) {
       ++out.imu_without_attitude;
       continue;
     }
@@ -120,11 +122,11 @@ FlightLog flight_log_from_dataflash(const DataFlashLog& log) {
         w_last = w;
       }
       const double h = s.t - tq;
-      if (h > 0.0 && h <= kMostApart) {
+      if (h > 0.0) {  // (within kMostApart: tq is at or after the ATT sample)
         const Vec3 turn = 0.5 * (w_last + w) * h;  // body axes
         q = (q * quaternion_of(turn)).normalized();
+        tq = s.t;
       }
-      tq = s.t;
       w_last = w;
       s.attitude_rpy = euler_zyx(q);
     } else if (after == att.end() || a.t == s.t) {

@@ -204,13 +204,13 @@ const Measurement& SensorSuite::measure(const PlantState& x, double t) {
   return out_;
 }
 
-void SensorSuite::visit_state(StateVisitor& v) {
+void SensorSuite::visit_state(StateVisitor& v, bool payload) {
   if (!params_.enabled) return;
   {
     const StateVisitor::Scope s(v, "gnss.");
     gnss_.visit_state(v);
   }
-  if (params_.payload.enabled && length_ > 0.0) {
+  if (payload && params_.payload.enabled && length_ > 0.0) {
     const StateVisitor::Scope s(v, "payload_gnss.");
     payload_.visit_state(v);
   }

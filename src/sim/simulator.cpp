@@ -87,6 +87,9 @@ void VehicleModel::visit_state(StateVisitor& v) {
     Vec3 r = rotation_vector(level.conjugate() * q_setpoint_);
     v("setpoint_attitude", r);
     if (v.writes()) q_setpoint_ = level * quaternion_of(r);
+    Vec3 rb = rotation_vector(level.conjugate() * q_setpoint_before_);  // the IMU's rates
+    v("setpoint_attitude_before", rb);
+    if (v.writes()) q_setpoint_before_ = level * quaternion_of(rb);
   }
   v("v_before_N", v_before_);
 }

@@ -88,6 +88,26 @@ TEST(FlightLog, IrregularStampsRepeatsAndGapsAreCountedNotFilled) {
   }
 }
 
+TEST(FlightLog, AStampFarAheadIsABadStampOrAFreshStartNeverALongPrediction) {
+  // a stamp 1e12 s ahead in the middle (the next comes back: a bad stamp), and one 1e9 s
+  // ahead at the end (the log resumes there: the filter starts again); neither is predicted
+  // across (which would be 1e14 steps)
+  FlightLog f = read_flight_log(kLog);
+  std::vector<RecordedImu> s = f.imu;
+  s[500].t += 1e12;
+  RecordedImu late = s.back();
+  late.t += 1e9;
+  s.push_back(late);
+  LogEstimateOptions o;
+  o.smooth = true;
+  const LogEstimate e = estimate_recorded_swing(s, estimator_params(sitl_scenario({})), o);
+  EXPECT_EQ(e.stamp_outliers, 1u);
+  EXPECT_EQ(e.long_gaps, 1u);
+  EXPECT_EQ(e.rows.size(), s.size() - 1);
+  EXPECT_EQ(e.smoothed.size(), e.rows.size());
+  EXPECT_TRUE(e.rows.back().after_gap);
+}
+
 TEST(FlightLog, WhatIsNotALogIsRefusedNamingTheFile) {
   try {
     read_flight_log(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step.yaml");

@@ -37,7 +37,7 @@ struct Synthetic {
   std::vector<Truth> truth;
 };
 
-Synthetic synthetic_log(const Scenario& base, std::uint64_t seed) {
+Synthetic synthetic_log(const Scenario& base, std::uint64_t seed, double fixed_noise = 0.0) {
   std::mt19937_64 rng(seed);
   Scenario s = base;
   s.wind_field.turbulence.seed = seed;
@@ -51,7 +51,8 @@ Synthetic synthetic_log(const Scenario& base, std::uint64_t seed) {
   const Config c = resolve(s);
   Simulator sim(c);
   std::uniform_real_distribution<double> u01(0.0, 1.0);
-  const double noise = 0.02 * std::pow(0.5 / 0.02, u01(rng));  // log-uniform 0.02..0.5
+  const double drawn = 0.02 * std::pow(0.5 / 0.02, u01(rng));  // log-uniform 0.02..0.5
+  const double noise = fixed_noise > 0.0 ? fixed_noise : drawn;
   std::normal_distribution<double> n01(0.0, 1.0);
   // dropouts: up to three, each up to 2 s, anywhere after the first 5 s
   std::vector<std::pair<double, double>> gaps;
@@ -165,6 +166,52 @@ TEST(LogLockup, ThousandSyntheticLogsAndNoLockUp) {
   RecordProperty("restarts", static_cast<int>(restarts));
   RecordProperty("worst_error_deg", std::to_string(worst));
   EXPECT_EQ(locked, 0);
+}
+
+// the RMS of the estimate's error against the truth after 10 s [deg]
+double rms_error(const LogEstimate& e, const std::vector<Truth>& truth) {
+  std::size_t j = 0, n = 0;
+  double sum = 0.0;
+  for (const Truth& t : truth) {
+    while (j + 1 < e.rows.size() && e.rows[j + 1].t <= t.t) ++j;
+    if (e.rows.empty() || e.rows[j].t > t.t || t.t < 10.0) continue;
+    const double dp = (e.rows[j].load.phi - t.load.phi) * kDeg;
+    const double dt = (e.rows[j].load.theta - t.load.theta) * kDeg;
+    sum += dp * dp + dt * dt;
+    ++n;
+  }
+  return n ? std::sqrt(sum / static_cast<double>(2 * n)) : 0.0;
+}
+
+TEST(LogLockup, AdaptiveNoiseFollowsTheLogsOwnNoise) {
+  // 20 logs with 0.3 m/s^2 of accelerometer noise (six times the default accel_noise), the
+  // estimator with its default noise and with adaptive_noise from that default
+  const Scenario base =
+      io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml",
+                        {"estimator.type=imu", "simulation.duration=60"});
+  const SwingEstimatorParams fixed = io::estimator_params(base);
+  SwingEstimatorParams adaptive = fixed;
+  adaptive.adaptive_noise = true;
+  double e_fixed = 0.0, e_adaptive = 0.0, sigma = 0.0;
+  const int logs = 20;
+  for (int i = 0; i < logs; ++i) {
+    const Synthetic s = synthetic_log(base, 5000 + static_cast<std::uint64_t>(i), 0.3);
+    e_fixed += rms_error(estimate_recorded_swing(s.samples, fixed), s.truth) / logs;
+    const LogEstimate a = estimate_recorded_swing(s.samples, adaptive);
+    e_adaptive += rms_error(a, s.truth) / logs;
+    sigma += a.accel_sigma / logs;
+  }
+  std::printf(
+      "noise 0.3: RMS error %.3f deg (accel_noise 0.05), %.3f deg (adaptive, ending at "
+      "%.3f m/s^2)\n",
+      e_fixed, e_adaptive, sigma);
+  RecordProperty("rms_fixed_deg", std::to_string(e_fixed));
+  RecordProperty("rms_adaptive_deg", std::to_string(e_adaptive));
+  RecordProperty("adapted_sigma", std::to_string(sigma));
+  // the innovations hold the noise and what the model leaves out (gusts on the UAV): the
+  // adapted sigma is the noise's to within 30 %, and the error is smaller
+  EXPECT_NEAR(sigma, 0.3, 0.09);
+  EXPECT_LT(e_adaptive, e_fixed);
 }
 
 }  // namespace

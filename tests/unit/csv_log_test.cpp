@@ -123,6 +123,27 @@ TEST(CsvLog, UnitsAndFramesBecomeNedFrdSi) {
   }
 }
 
+TEST(CsvLog, RepeatedStampsDoNotMakeAPseudoImu) {
+  // stamps in pairs: two samples each side of every sample but at only one time each side,
+  // which a cubic cannot be fitted to: left out, not a made-up curvature
+  std::ostringstream c;
+  c << "t,x,y,z,r,p,yw\n";
+  for (int k = 0; k < 40; ++k) {
+    const double t = 0.02 * (k / 2);
+    c << t << "," << t * t << ",0,-10,0,0,0\n";
+  }
+  const CsvColumnMap m = parse_csv_map(
+      "time: {column: t}\nattitude: {euler: [r, p, yw]}\nposition: {columns: [x, y, z]}\n"
+      "pseudo_imu_window: 0.025\n",
+      "m.yaml");
+  try {
+    const FlightLog f = flight_log_from_csv(c.str(), m, "c.csv");
+    FAIL() << "made " << f.imu.size() << " samples";
+  } catch (const CsvLogError& e) {
+    EXPECT_NE(std::string(e.what()).find("no sample with every value"), std::string::npos);
+  }
+}
+
 TEST(CsvLog, ThePseudoImuOfAKnownMotion) {
   // level, circling at 2 rad/s on a 3 m radius, on stamps with 3 ms of jitter: the specific
   // force is the centripetal acceleration less gravity. A cubic fit over +-h = 0.05 s of a

@@ -131,6 +131,48 @@ TEST(DataFlash, TheFlightOfALogHasItsAttitudeAtEachImuSample) {
   EXPECT_TRUE(f.payload.empty());
 }
 
+TEST(DataFlash, TheGyroTurnsTheAttitudeOnlyCloseToAnAttSample) {
+  // IMU with its gyro at 25 Hz for 4 s, ATT at 10 Hz but for a hole from 1 s to 3 s: the
+  // samples more than 0.5 s after the last ATT sample are left out and counted
+  Bytes b;
+  fmt(b, 128, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns");
+  fmt(b, 10, 3 + 8 + 1 + 24, "IMU", "QBffffff", "TimeUS,I,GyrX,GyrY,GyrZ,AccX,AccY,AccZ");
+  fmt(b, 11, 3 + 8 + 12, "ATT", "Qfff", "TimeUS,Roll,Pitch,Yaw");
+  for (int k = 0; k < 100; ++k) {
+    const std::uint64_t t = static_cast<std::uint64_t>(k) * 40000;
+    if (k % 2 == 0 && (t < 1000000 || t >= 3000000)) {
+      head(b, 11);
+      put<std::uint64_t>(b, t);
+      put<float>(b, 0.0f);
+      put<float>(b, 0.0f);
+      put<float>(b, 0.0f);
+    }
+    head(b, 10);
+    put<std::uint64_t>(b, t);
+    b.push_back(0);
+    put<float>(b, 0.1f);  // rolling at 0.1 rad/s
+    put<float>(b, 0.0f);
+    put<float>(b, 0.0f);
+    put<float>(b, 0.0f);
+    put<float>(b, 0.0f);
+    put<float>(b, -9.8f);
+  }
+  const FlightLog f = flight_log_from_dataflash(parse(b, {"IMU", "ATT"}));
+  // the ATT samples: even k outside the hole; a sample more than 0.5 s after the last one
+  // before it is left out
+  std::size_t left_out = 0;
+  double last_att = -1.0;
+  for (int k = 0; k < 100; ++k) {
+    const std::uint64_t t = static_cast<std::uint64_t>(k) * 40000;
+    if (k % 2 == 0 && (t < 1000000 || t >= 3000000)) last_att = 0.04 * k;
+    left_out += 0.04 * k - last_att > 0.5 + 1e-9;
+  }
+  EXPECT_EQ(left_out, 39u);
+  EXPECT_EQ(f.imu_without_attitude, left_out);
+  EXPECT_EQ(f.imu.size(), 100u - left_out);
+  for (const RecordedImu& x : f.imu) EXPECT_LE(std::abs(x.attitude_rpy.x()), 0.1 * 0.5 + 1e-6);
+}
+
 TEST(DataFlash, ACutOffLastMessageIsLeftOutAndSaid) {
   Bytes b = sample_log(3);
   b.resize(b.size() - 5);  // into the TEST message

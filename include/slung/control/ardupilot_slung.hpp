@@ -46,6 +46,7 @@ class ArduPilotSlungLaw final : public CopyableController<ArduPilotSlungLaw> {
   ControlStatus step(const ControllerInput& input, double dt, ControllerOutput& output) override;
   const char* name() const override { return "ardupilot_slung"; }
   double sample_period() const override { return 1.0 / params_.payload_rate; }
+  bool reads_payload() const override { return true; }
   /// The cascade's state and the script's offsets, shaped offsets and payload filter
   /// (core/loop_state.hpp).
   void visit_state(StateVisitor& v) override {

@@ -66,6 +66,9 @@ class Controller {
   /// The period [s] of anything the controller samples slower than the control rate (the
   /// loop analysis maps the loop over a whole number of them); 0: none.
   virtual double sample_period() const { return 0.0; }
+  /// Whether the step reads ControllerInput::payload_p_N / payload_v_N (the loop analysis
+  /// then counts a payload receiver's sampling in its period); false by default.
+  virtual bool reads_payload() const { return false; }
 };
 
 /// clone() by the copy constructor: `class MyLaw final : public CopyableController<MyLaw>`.

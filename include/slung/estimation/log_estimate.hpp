@@ -4,10 +4,11 @@
 // would have flown on). Irregular stamps are the steps' lengths; a stamp that repeats or goes
 // back is skipped and counted; a gap longer than `max_step` is predicted across on the last
 // sample held, in steps no longer than the log's median period, and counted (never filled with
-// made-up samples). With `smooth`, a Rauch-Tung-Striebel pass back through the filter's
-// steps gives each sample the estimate from the whole log (the cable and payload smoothed
-// only while identified; nothing smoothed across a restart). Not a real-time path: it
-// allocates its output.
+// made-up samples); after one longer than `max_gap` the filter starts again, and a lone stamp
+// that far ahead (the next comes back) is skipped as a bad stamp, each counted. With `smooth`, a
+// Rauch-Tung-Striebel pass back through the filter's steps gives each sample the estimate from the
+// whole log (the cable and payload smoothed only while identified; nothing smoothed across a
+// restart). Not a real-time path: it allocates its output.
 
 #include <cstddef>
 #include <vector>
@@ -33,6 +34,9 @@ struct RecordedImu {
 struct LogEstimateOptions {
   /// A step longer than this [s] is a gap: predicted across, not corrected over.
   double max_step = 0.25;
+  /// ... up to this long [s]; after a longer one the filter starts again, hanging still
+  /// (and a single stamp this far ahead that the next comes back from is a bad stamp)
+  double max_gap = 10.0;
   /// Also the fixed-interval (Rauch-Tung-Striebel) smoother over the whole log: each
   /// sample's estimate from every sample, before and after it (offline; about 1 kB a step
   /// held until the end).
@@ -54,10 +58,13 @@ struct LogEstimate {
   std::vector<LogEstimateRow> smoothed;     ///< with LogEstimateOptions::smooth, one a row
   std::size_t repeated_or_back = 0;         ///< samples skipped: a stamp not after the one before
   std::size_t not_finite = 0;               ///< samples skipped: a non-finite value
-  std::size_t gaps = 0;                     ///< steps longer than max_step
+  std::size_t gaps = 0;                     ///< steps longer than max_step (predicted across)
+  std::size_t long_gaps = 0;                ///< steps longer than max_gap (filter started again)
+  std::size_t stamp_outliers = 0;           ///< samples skipped: a stamp far ahead, the next back
   double longest_gap = 0.0;                 ///< [s]
   double median_period = 0.0;               ///< of the samples' stamps [s]
   std::size_t restarts = 0, projected = 0;  ///< the estimator's recoveries (SwingEstimator)
+  double accel_sigma = 0.0;  ///< the accelerometer's 1-sigma at the end (adapted or as set)
 };
 
 /// Run the estimator over the samples (in the order given).

@@ -38,7 +38,13 @@ struct SwingEstimatorParams {
   double vehicle_mass = 2.5;  ///< m_c [kg]
   double gravity = 9.81;      ///< [m/s^2]
   double accel_noise = 0.05;  ///< 1-sigma of the accelerometer per sample [m/s^2] (R)
-  double swing_noise = 0.05;  ///< process noise on d(u)/dt [1/s^2 / sqrt(Hz)] (unmodelled)
+  /// Adapt the accelerometer's noise to the innovations (covariance matching): its variance
+  /// follows mean(y_i^2) - mean((H P H')_ii) through a first-order filter of adaptive_time,
+  /// held in [kMinAdaptiveNoise, kMaxAdaptiveNoise]^2, starting from accel_noise; a restart
+  /// keeps it. Off: accel_noise as set.
+  bool adaptive_noise = false;
+  double adaptive_time = 10.0;  ///< [s] (> 0)
+  double swing_noise = 0.05;    ///< process noise on d(u)/dt [1/s^2 / sqrt(Hz)] (unmodelled)
   /// random walk of b [m/s^2 / sqrt(s)]: gusts move the UAV's drag this fast (Dryden W20 =
   /// 5 m/s on 0.1 m^2 of drag area; docs/estimation.md)
   double bias_walk = 0.15;
@@ -109,6 +115,8 @@ class SwingEstimator {
  public:
   /// Samples that contradict the estimate for this long [s] start the swing again.
   static constexpr double kRestartAfter = 0.5;
+  /// The range adaptive_noise holds the accelerometer's 1-sigma in [m/s^2].
+  static constexpr double kMinAdaptiveNoise = 0.005, kMaxAdaptiveNoise = 5.0;
 
   /// std::invalid_argument if check(params) fails.
   explicit SwingEstimator(const SwingEstimatorParams& params);
@@ -178,6 +186,8 @@ class SwingEstimator {
   double length_sigma() const;
   double load_mass_sigma() const;
   const SwingEstimatorParams& params() const { return p_; }
+  /// The accelerometer's 1-sigma the filter uses now [m/s^2]: accel_noise, or as adapted.
+  double accel_sigma() const { return p_.adaptive_noise ? std::sqrt(noise_var_) : p_.accel_noise; }
   /// Steps whose input was not finite (skipped), and corrections not applied (an
   /// ill-conditioned innovation).
   std::size_t skipped() const { return skipped_; }
@@ -216,6 +226,7 @@ class SwingEstimator {
   bool velocity_known_ = false;
   std::size_t skipped_ = 0, projected_ = 0, restarts_ = 0;
   double inconsistent_time_ = 0.0;  // how long the samples have contradicted the estimate [s]
+  double noise_var_ = 0.0;          // adaptive_noise: the accelerometer's variance [m^2/s^4]
 };
 
 }  // namespace slung

@@ -9,7 +9,8 @@
 // disagrees with its format, an unknown format character, a message of a type with no FMT
 // before it, or a file that is not DataFlash is refused with a DataFlashError that names the
 // file, the byte offset and what was wrong. Bytes between messages that are not a header are
-// skipped to the next header and reported (counted, with the first offset); more than 1 % of
+// skipped to the next header and reported (counted, with the first offset), and once bytes
+// have been skipped a header of a type with no FMT is taken for more of them; more than 1 % of
 // the file skipped is refused. A last message cut off by the end of the file is left out and
 // reported. Memory is bounded by what is asked for: the message types not wanted are checked
 // and dropped.

@@ -148,8 +148,9 @@ class SensorSuite {
   const Measurement& last() const { return out_; }
   std::size_t gnss_delay_steps() const { return gnss_.delay_steps(); }
   /// The delay lines, held samples and the rate filter of the sensors in use
-  /// (core/loop_state.hpp); none with the sensors off.
-  void visit_state(StateVisitor& v);
+  /// (core/loop_state.hpp); none with the sensors off; the payload receiver's only with
+  /// `payload` (the loop analysis leaves out one that no part reads).
+  void visit_state(StateVisitor& v, bool payload = true);
 
  private:
   SensorParams params_;

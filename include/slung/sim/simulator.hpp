@@ -127,10 +127,10 @@ class SimulatedVehicle final : public LoopIo {
   bool sense(StepRecord& record) override;
   void actuate(StepRecord& record, bool last) override;
   const VehicleModel& vehicle() const { return vehicle_; }
-  /// The vehicle's state, then the sensors' (core/loop_state.hpp).
-  void visit_state(StateVisitor& v) {
+  /// The vehicle's state, then the sensors' (core/loop_state.hpp; SensorSuite::visit_state).
+  void visit_state(StateVisitor& v, bool payload = true) {
     vehicle_.visit_state(v);
-    sensors_.visit_state(v);
+    sensors_.visit_state(v, payload);
   }
 
  private:
