@@ -112,7 +112,7 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   # the DataFlash reader against a decoder of its own and (SLUNG_PYMAVLINK) pymavlink's
   # DFReader on the real ArduCopter SITL log; slung estimate on it and on hostile copies
   slung_python_tests(dataflash ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_dataflash.py
-    ENVIRONMENT "${cli}" TIMEOUT 300)
+    ENVIRONMENT "${cli};MPLBACKEND=Agg" TIMEOUT 300)
   # hostile input, class by class: a clear error, a run that says it failed, a write error,
   # a safety stop, or a completed run
   # (serial: the hostile-autopilot cases time their stops in real time)

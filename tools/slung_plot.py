@@ -8,6 +8,7 @@ Uses only Debian's python3-matplotlib and python3-numpy. Exit status 2 on unusab
 """
 import argparse
 import base64
+import csv
 import html
 import json
 import math
@@ -600,9 +601,55 @@ def draw(src, fig, *args):
         plt.close("all")
 
 
+def plot_estimate(src, out, pdf):
+    """`slung estimate`: the load angles forward and smoothed against the log's truth, and
+    their error."""
+    summary = load_json(os.path.join(src, "estimate.json"))
+    path = os.path.join(src, "estimate.csv")
+    with open(path, newline="") as fh:
+        rows = list(csv.reader(fh))
+    if len(rows) < 2:
+        raise InputError(f"{path}: no rows")
+    head = rows[0]
+    col = {}
+    for i, name in enumerate(head):
+        col[name] = np.array([float(r[i]) if i < len(r) and r[i] != "" else np.nan for r in rows[1:]])
+    written = []
+    t = col["t_s"]
+    have_truth = "truth_theta_L_deg" in col and np.isfinite(col["truth_theta_L_deg"]).any()
+    fig, axes = plt.subplots(2, 1, figsize=(8.0, 6.0), sharex=True)
+    for ax, angle in zip(axes, ("phi_L", "theta_L")):
+        if have_truth:
+            ax.plot(t, col[f"truth_{angle}_deg"], "k-", lw=1.2, label="truth")
+        ax.plot(t, col[f"{angle}_deg"], "C0-", lw=0.8, label="forward")
+        if f"smoothed_{angle}_deg" in col and np.isfinite(col[f"smoothed_{angle}_deg"]).any():
+            ax.plot(t, col[f"smoothed_{angle}_deg"], "C3--", lw=0.8, label="smoothed")
+        finish(ax, "t [s]" if angle == "theta_L" else "", f"{angle} [deg]")
+    axes[0].set_title(f'Swing estimate of {os.path.basename(str(summary.get("log", "")))}')
+    save(fig, out, "estimate_angles", pdf, written)
+    if have_truth:
+        fig, ax = plt.subplots(figsize=WIDE)
+        for angle, c in (("phi_L", "C0"), ("theta_L", "C1")):
+            ax.plot(t, col[f"{angle}_deg"] - col[f"truth_{angle}_deg"], c + "-", lw=0.8,
+                    label=f"{angle} forward")
+            if f"smoothed_{angle}_deg" in col:
+                ax.plot(t, col[f"smoothed_{angle}_deg"] - col[f"truth_{angle}_deg"], c + "--",
+                        lw=0.8, label=f"{angle} smoothed")
+        finish(ax, "t [s]", "estimate - truth [deg]", "Error of the swing estimate")
+        save(fig, out, "estimate_error", pdf, written)
+    truth = summary.get("truth") or {}
+    info = {"scenario": os.path.basename(str(summary.get("log", src))),
+            "format": summary.get("format"), "estimated_samples": summary.get("estimated_samples"),
+            "phi_rms_deg": truth.get("phi_rms_deg"), "theta_rms_deg": truth.get("theta_rms_deg"),
+            "length_m": summary.get("length_m"), "restarts": summary.get("restarts")}
+    return {"kind": "estimate", "info": info, "figures": written, "src": src}
+
+
 def plot_target(src, out, pdf):
     if os.path.isfile(os.path.join(src, "analysis.json")):
         return plot_analysis(src, out, pdf)
+    if os.path.isfile(os.path.join(src, "estimate.json")) and os.path.isfile(os.path.join(src, "estimate.csv")):
+        return plot_estimate(src, out, pdf)
     if os.path.isfile(os.path.join(src, "runs.csv")) and os.path.isfile(os.path.join(src, "aggregate.json")):
         return plot_sweep(src, out, pdf)
     fd = load_json(os.path.join(out, "figdata.json"))
@@ -708,6 +755,9 @@ def write_index(out_root, results, version):
         elif res["kind"] == "analysis":
             parts.append(table([res["info"]], list(res["info"].keys())))
             scen = os.path.join(res["src"], "scenario.yaml")
+        elif res["kind"] == "estimate":
+            parts.append(table([res["info"]], list(res["info"].keys())))
+            scen = ""
         elif res["kind"] == "compare":
             keys = ["label"] + [k for k in res["info"]["runs"][0].keys() if k != "label"]
             parts.append(table(res["info"]["runs"], keys))

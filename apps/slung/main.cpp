@@ -248,6 +248,8 @@ constexpr const char* kPlotFooter =
             sigmoid schedule (15)
   compare:  the same overlaid per run, and the metrics table; with several
             controllers, bars of the benchmark metrics (compare_benchmark)
+  estimate: `slung estimate`'s load angles forward and smoothed against the log's truth
+            (estimate_angles) and their error (estimate_error)
   static:   reference-model step with and without saturation (4), shaper impulses and
             sensitivity (9), shaped step (10), the sigmoid (13)
   replay:   replay.html, the flight in 3D (three.js inlined; runs of a comparison side by

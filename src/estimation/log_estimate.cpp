@@ -41,25 +41,38 @@ void record(std::vector<SmootherStep>& steps, const SwingEstimator& f, bool brk)
 // Rauch-Tung-Striebel over the recorded steps, on the states with a spread (the cable and
 // payload only while identified): x_k|N = x_k|k + C (x_k+1|N - x_k+1|k),
 // C = P_k|k F' P_k+1|k^-1, P_k|N = P_k|k + C (P_k+1|N - P_k+1|k) C'
-void smooth(std::vector<SmootherStep>& steps, int n) {
-  if (steps.empty()) return;
+template <int N>
+void smooth_block(std::vector<SmootherStep>& steps) {
+  using Mat = Eigen::Matrix<double, N, N>;
+  using Vec = Eigen::Matrix<double, N, 1>;
   for (std::size_t k = steps.size() - 1; k-- > 0;) {
     SmootherStep& here = steps[k];
     const SmootherStep& next = steps[k + 1];
     if (next.restarted) continue;  // the posterior of k stays as filtered
-    const Eigen::MatrixXd Pp = next.P_pred.topLeftCorner(n, n);
-    const Eigen::MatrixXd FP = next.F.topLeftCorner(n, n) * here.P_post.topLeftCorner(n, n);
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(Pp);
+    const Mat Pp = next.P_pred.template topLeftCorner<N, N>();
+    const Mat FP =
+        next.F.template topLeftCorner<N, N>() * here.P_post.template topLeftCorner<N, N>();
+    const Eigen::LDLT<Mat> ldlt(Pp);
     if (ldlt.info() != Eigen::Success) continue;
-    const Eigen::MatrixXd C = ldlt.solve(FP).transpose();
+    const Mat C = ldlt.solve(FP).transpose();
     if (!C.allFinite()) continue;
-    const Eigen::VectorXd dx = C * (next.x_post.head(n) - next.x_pred.head(n));
-    const Eigen::MatrixXd dP =
-        C * (next.P_post.topLeftCorner(n, n) - next.P_pred.topLeftCorner(n, n)) * C.transpose();
+    const Vec dx = C * (next.x_post.template head<N>() - next.x_pred.template head<N>());
+    const Mat dP =
+        C *
+        (next.P_post.template topLeftCorner<N, N>() - next.P_pred.template topLeftCorner<N, N>()) *
+        C.transpose();
     if (!dx.allFinite() || !dP.allFinite()) continue;
-    here.x_post.head(n) += dx;
-    here.P_post.topLeftCorner(n, n) += dP;
+    here.x_post.template head<N>() += dx;
+    here.P_post.template topLeftCorner<N, N>() += dP;
   }
+}
+
+void smooth(std::vector<SmootherStep>& steps, bool identify) {
+  if (steps.empty()) return;
+  if (identify)
+    smooth_block<kSwingStates>(steps);
+  else
+    smooth_block<6>(steps);
 }
 
 LogEstimateRow row_of(double t, const SwingState& x, const SwingCovariance& P, double vehicle_mass,
@@ -86,6 +99,7 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
   filter.reset();
   out.rows.reserve(samples.size());
   std::vector<SmootherStep> steps;
+  if (options.smooth) steps.reserve(samples.size() + 16);  // (gaps add a few more)
   std::vector<std::size_t> step_of_row;  // the smoother step each row's sample ended
   auto call = [&](bool correct, const Vec3& f, const Vec3& rpy, double dt) {
     const std::size_t restarts = filter.restarts(), skipped = filter.skipped();
@@ -164,7 +178,7 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
   out.projected = filter.projected();
   out.accel_sigma = filter.accel_sigma();
   if (options.smooth) {
-    smooth(steps, params.identify ? kSwingStates : 6);
+    smooth(steps, params.identify);
     out.smoothed.reserve(out.rows.size());
     for (std::size_t i = 0; i < out.rows.size(); ++i) {
       const SmootherStep& st = steps[step_of_row[i]];

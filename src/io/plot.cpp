@@ -27,8 +27,11 @@ bool is_sweep(const fs::path& d) {
   return fs::is_regular_file(d / "runs.csv") && fs::is_regular_file(d / "aggregate.json");
 }
 bool is_analysis(const fs::path& d) { return fs::is_regular_file(d / "analysis.json"); }
+bool is_estimate(const fs::path& d) {
+  return fs::is_regular_file(d / "estimate.json") && fs::is_regular_file(d / "estimate.csv");
+}
 bool is_output(const fs::path& d) {
-  return is_run(d) || is_compare(d) || is_sweep(d) || is_analysis(d);
+  return is_run(d) || is_compare(d) || is_sweep(d) || is_analysis(d) || is_estimate(d);
 }
 
 }  // namespace
@@ -50,11 +53,11 @@ std::vector<PlotTarget> find_plot_targets(const fs::path& dir, const fs::path& o
     throw OutputError(dir.string() +
                       ": no slung output found (expected summary.json + scenario.yaml of `slung "
                       "run`, compare.json of `slung compare`, analysis.json of `slung analyze`, "
-                      "or folders holding them)");
+                      "estimate.json of `slung estimate`, or folders holding them)");
   std::vector<PlotTarget> targets;
   for (const auto& d : found) {
     PlotTarget t{d, d / "scenario.yaml", out / fs::relative(d, dir) / "figures"};
-    if (is_sweep(d) || is_analysis(d)) {  // their figures need no run logs
+    if (is_sweep(d) || is_analysis(d) || is_estimate(d)) {  // their figures need no run logs
       t.scenario.clear();
       targets.push_back(t);
       continue;

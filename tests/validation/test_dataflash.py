@@ -155,6 +155,16 @@ class Estimate(unittest.TestCase):
         rms = math.sqrt(sum(e * e for e in err) / len(err))
         self.assertAlmostEqual(rms, j["truth"]["theta_rms_deg"], delta=0.05)
 
+    def test_slung_plot_draws_the_estimate_against_the_truth(self):
+        p, out = self.run_estimate(LOG)
+        self.assertEqual(p.returncode, 0, p.stderr)
+        report = tempfile.mkdtemp()
+        q = subprocess.run([CLI, "plot", out, "--out", report], capture_output=True, text=True)
+        self.assertEqual(q.returncode, 0, q.stderr)
+        for name in ("estimate_angles.png", "estimate_error.png"):
+            self.assertTrue(os.path.isfile(os.path.join(report, "figures", name)), q.stdout)
+        self.assertIn("estimate_angles.png", read(os.path.join(report, "index.html")))
+
     def test_hostile_copies_are_refused_with_the_offset_or_read(self):
         data = read(LOG, "rb")
         d = tempfile.mkdtemp()
