@@ -712,60 +712,12 @@ PYBIND11_MODULE(_slung, m) {
           r = io::estimate_log(log, s, o);
         }
         // the columns of estimate.csv, in its units
-        constexpr double kDeg = 180.0 / 3.14159265358979323846;
-        const auto column = [](const std::vector<LogEstimateRow>& rows, auto get) {
-          py::array_t<double> a(static_cast<py::ssize_t>(rows.size()));
-          auto w = a.mutable_unchecked<1>();
-          for (std::size_t i = 0; i < rows.size(); ++i)
-            w(static_cast<py::ssize_t>(i)) = get(rows[i]);
-          return a;
-        };
         py::dict d;
-        // all: the forward estimate's columns; else the smoothed ones estimate.csv has
-        const auto add = [&](const char* prefix, const std::vector<LogEstimateRow>& rows,
-                             bool all) {
-          const std::string p = prefix;
-          d[(p + "phi_L_deg").c_str()] =
-              column(rows, [&](const LogEstimateRow& x) { return x.load.phi * kDeg; });
-          d[(p + "theta_L_deg").c_str()] =
-              column(rows, [&](const LogEstimateRow& x) { return x.load.theta * kDeg; });
-          if (all) {
-            d[(p + "dphi_L_degps").c_str()] =
-                column(rows, [&](const LogEstimateRow& x) { return x.load.phi_dot * kDeg; });
-            d[(p + "dtheta_L_degps").c_str()] =
-                column(rows, [&](const LogEstimateRow& x) { return x.load.theta_dot * kDeg; });
-          }
-          d[(p + "phi_L_sigma_deg").c_str()] =
-              column(rows, [&](const LogEstimateRow& x) { return x.sigma(0) * kDeg; });
-          d[(p + "theta_L_sigma_deg").c_str()] =
-              column(rows, [&](const LogEstimateRow& x) { return x.sigma(1) * kDeg; });
-          d[(p + "length_m").c_str()] =
-              column(rows, [](const LogEstimateRow& x) { return x.length; });
-          if (!all) return;
-          d[(p + "length_sigma_m").c_str()] =
-              column(rows, [](const LogEstimateRow& x) { return x.length_sigma; });
-          d[(p + "load_mass_kg").c_str()] =
-              column(rows, [](const LogEstimateRow& x) { return x.load_mass; });
-          d[(p + "load_mass_sigma_kg").c_str()] =
-              column(rows, [](const LogEstimateRow& x) { return x.load_mass_sigma; });
-        };
-        const std::vector<LogEstimateRow>& rows = r.estimate.rows;
-        d["t_s"] = column(rows, [](const LogEstimateRow& x) { return x.t; });
-        add("", rows, true);
-        d["after_gap"] =
-            column(rows, [](const LogEstimateRow& x) { return x.after_gap ? 1.0 : 0.0; });
-        if (!r.estimate.smoothed.empty()) add("smoothed_", r.estimate.smoothed, false);
-        const auto truth = [&](bool theta) {
-          return column(rows, [&](const LogEstimateRow& x) {
-            Vec3 rel;
-            if (log.payload.empty() || !io::payload_at(log.payload, x.t, rel))
-              return std::numeric_limits<double>::quiet_NaN();
-            const LoadAngles a = io::load_angles_of(rel);
-            return (theta ? a.theta : a.phi) * kDeg;
-          });
-        };
-        d["truth_phi_L_deg"] = truth(false);
-        d["truth_theta_L_deg"] = truth(true);
+        for (const auto& [name, values] : io::estimate_columns(log, r)) {
+          py::array_t<double> a(static_cast<py::ssize_t>(values.size()));
+          std::copy(values.begin(), values.end(), a.mutable_data());
+          d[name.c_str()] = std::move(a);
+        }
         d["summary"] = io::estimate_json(log, r);
         return d;
       },

@@ -367,18 +367,18 @@ Linearized linearize(const Config& configured, const LoopAnalysisOptions& o,
   // ten) and, back through A, every state that moves one that does.
   const Eigen::Index n_all = m.A.cols();
   std::vector<char> reaches(static_cast<std::size_t>(n_all), 0);
-  std::vector<Eigen::Index> todo;
+  std::vector<Eigen::Index> frontier;
   for (Eigen::Index i = 0; i < std::min<Eigen::Index>(10, n_all); ++i) {
     reaches[static_cast<std::size_t>(i)] = 1;
-    todo.push_back(i);
+    frontier.push_back(i);
   }
-  while (!todo.empty()) {
-    const Eigen::Index j = todo.back();
-    todo.pop_back();
+  while (!frontier.empty()) {
+    const Eigen::Index j = frontier.back();
+    frontier.pop_back();
     for (Eigen::Index i = 0; i < n_all; ++i)
       if (!reaches[static_cast<std::size_t>(i)] && std::abs(m.A(j, i)) > 1e-12) {
         reaches[static_cast<std::size_t>(i)] = 1;
-        todo.push_back(i);
+        frontier.push_back(i);
       }
   }
   std::vector<Eigen::Index> keep;

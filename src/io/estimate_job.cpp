@@ -134,50 +134,72 @@ std::string estimate_json(const FlightLog& log, const EstimateResult& result) {
   return j.dump(2) + "\n";
 }
 
+EstimateColumns estimate_columns(const FlightLog& log, const EstimateResult& result) {
+  const std::vector<LogEstimateRow>& rows = result.estimate.rows;
+  const std::vector<LogEstimateRow>& smoothed = result.estimate.smoothed;
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EstimateColumns c;
+  const auto add = [&](const char* name, auto get) {
+    std::vector<double> v(rows.size());
+    for (std::size_t i = 0; i < rows.size(); ++i) v[i] = get(i);
+    c.emplace_back(name, std::move(v));
+  };
+  // the smoothed row i, when smoothed
+  const auto sm = [&](std::size_t i, auto get) {
+    return i < smoothed.size() ? get(smoothed[i]) : nan;
+  };
+  const auto truth = [&](std::size_t i, bool theta) {
+    Vec3 rel;
+    if (log.payload.empty() || !payload_at(log.payload, rows[i].t, rel)) return nan;
+    const LoadAngles a = load_angles_of(rel);
+    return (theta ? a.theta : a.phi) * kDeg;
+  };
+  add("t_s", [&](std::size_t i) { return rows[i].t; });
+  add("phi_L_deg", [&](std::size_t i) { return rows[i].load.phi * kDeg; });
+  add("theta_L_deg", [&](std::size_t i) { return rows[i].load.theta * kDeg; });
+  add("dphi_L_degps", [&](std::size_t i) { return rows[i].load.phi_dot * kDeg; });
+  add("dtheta_L_degps", [&](std::size_t i) { return rows[i].load.theta_dot * kDeg; });
+  add("phi_L_sigma_deg", [&](std::size_t i) { return rows[i].sigma(0) * kDeg; });
+  add("theta_L_sigma_deg", [&](std::size_t i) { return rows[i].sigma(1) * kDeg; });
+  add("length_m", [&](std::size_t i) { return rows[i].length; });
+  add("length_sigma_m", [&](std::size_t i) { return rows[i].length_sigma; });
+  add("load_mass_kg", [&](std::size_t i) { return rows[i].load_mass; });
+  add("load_mass_sigma_kg", [&](std::size_t i) { return rows[i].load_mass_sigma; });
+  add("after_gap", [&](std::size_t i) { return rows[i].after_gap ? 1.0 : 0.0; });
+  add("smoothed_phi_L_deg", [&](std::size_t i) {
+    return sm(i, [](const LogEstimateRow& m) { return m.load.phi * kDeg; });
+  });
+  add("smoothed_theta_L_deg", [&](std::size_t i) {
+    return sm(i, [](const LogEstimateRow& m) { return m.load.theta * kDeg; });
+  });
+  add("smoothed_phi_L_sigma_deg", [&](std::size_t i) {
+    return sm(i, [](const LogEstimateRow& m) { return m.sigma(0) * kDeg; });
+  });
+  add("smoothed_theta_L_sigma_deg", [&](std::size_t i) {
+    return sm(i, [](const LogEstimateRow& m) { return m.sigma(1) * kDeg; });
+  });
+  add("smoothed_length_m",
+      [&](std::size_t i) { return sm(i, [](const LogEstimateRow& m) { return m.length; }); });
+  add("truth_phi_L_deg", [&](std::size_t i) { return truth(i, false); });
+  add("truth_theta_L_deg", [&](std::size_t i) { return truth(i, true); });
+  return c;
+}
+
 void write_estimate(const std::string& dir, const FlightLog& log, const EstimateResult& result) {
   namespace fs = std::filesystem;
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) throw WriteError(dir + ": cannot create (" + ec.message() + ")");
   {
+    const EstimateColumns c = estimate_columns(log, result);
     AtomicFile csv(fs::path(dir) / "estimate.csv");
-    csv.write(
-        "t_s,phi_L_deg,theta_L_deg,dphi_L_degps,dtheta_L_degps,phi_L_sigma_deg,"
-        "theta_L_sigma_deg,length_m,length_sigma_m,load_mass_kg,load_mass_sigma_kg,after_gap,"
-        "smoothed_phi_L_deg,smoothed_theta_L_deg,smoothed_phi_L_sigma_deg,"
-        "smoothed_theta_L_sigma_deg,smoothed_length_m,truth_phi_L_deg,truth_theta_L_deg\n");
     std::string line;
+    for (std::size_t j = 0; j < c.size(); ++j) line.append(j ? "," : "").append(c[j].first);
+    csv.write(line + "\n");
     for (std::size_t i = 0; i < result.estimate.rows.size(); ++i) {
-      const LogEstimateRow& r = result.estimate.rows[i];
       line.clear();
-      const double values[] = {r.t,
-                               r.load.phi * kDeg,
-                               r.load.theta * kDeg,
-                               r.load.phi_dot * kDeg,
-                               r.load.theta_dot * kDeg,
-                               r.sigma(0) * kDeg,
-                               r.sigma(1) * kDeg,
-                               r.length,
-                               r.length_sigma,
-                               r.load_mass,
-                               r.load_mass_sigma};
-      for (double v : values) line += number(v) + ",";
-      line += r.after_gap ? "1," : "0,";
-      if (i < result.estimate.smoothed.size()) {
-        const LogEstimateRow& m = result.estimate.smoothed[i];
-        for (double v : {m.load.phi * kDeg, m.load.theta * kDeg, m.sigma(0) * kDeg,
-                         m.sigma(1) * kDeg, m.length})
-          line += number(v) + ",";
-      } else {
-        line += ",,,,,";
-      }
-      Vec3 rel;
-      if (!log.payload.empty() && payload_at(log.payload, r.t, rel)) {
-        const LoadAngles t = load_angles_of(rel);
-        line += number(t.phi * kDeg) + "," + number(t.theta * kDeg);
-      } else {
-        line += ",";
-      }
+      for (std::size_t j = 0; j < c.size(); ++j)
+        line.append(j ? "," : "").append(number(c[j].second[i]));
       line += "\n";
       csv.write(line);
     }

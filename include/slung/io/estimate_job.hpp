@@ -8,6 +8,8 @@
 
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include "slung/estimation/log_estimate.hpp"
 #include "slung/io/flight_log.hpp"
@@ -46,6 +48,11 @@ EstimateResult estimate_log(const FlightLog& log, const Scenario& scenario,
 
 /// Writes DIR/estimate.csv and DIR/estimate.json (atomically); throws WriteError.
 void write_estimate(const std::string& dir, const FlightLog& log, const EstimateResult& result);
+
+/// estimate.csv's columns, one value a row (NaN where there is none: no smoother, no truth):
+/// what the CSV writes and Python returns.
+using EstimateColumns = std::vector<std::pair<std::string, std::vector<double>>>;
+EstimateColumns estimate_columns(const FlightLog& log, const EstimateResult& result);
 
 /// estimate.json's text.
 std::string estimate_json(const FlightLog& log, const EstimateResult& result);
