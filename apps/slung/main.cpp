@@ -943,7 +943,8 @@ int run_main(int argc, char** argv) {
   std::string estimate_log, estimate_scenario, estimate_map;
   auto* estimate = app.add_subcommand(
       "estimate",
-      "Estimate the load's swing from a recorded flight log (ArduPilot DataFlash .bin)");
+      "Estimate the load's swing from a recorded flight log (ArduPilot DataFlash .bin, or a CSV "
+      "with a column map)");
   estimate->add_option("log", estimate_log, "Flight log (.bin, or a CSV with --map)")->required();
   estimate->add_option("--map", estimate_map,
                        "Column map (YAML) of a CSV log: time, frames, attitude, IMU or position, "
