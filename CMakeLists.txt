@@ -100,6 +100,7 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/dataflash.cpp
     src/io/mapped_file.cpp
     src/io/flight_log.cpp
+    src/io/flight_log_dataflash.cpp
     src/io/estimate_job.cpp
     src/io/csv_log.cpp
   )

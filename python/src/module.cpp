@@ -698,7 +698,7 @@ PYBIND11_MODULE(_slung, m) {
   py::class_<Scenario>(m, "NativeScenario")
       .def_readonly("name", &Scenario::name)
       .def_readonly("description", &Scenario::description);
-  py::register_exception<io::DataFlashError>(m, "LogError", PyExc_ValueError);
+  py::register_exception<io::LogError>(m, "LogError", PyExc_ValueError);
   m.def(
       "estimate",
       [](const std::string& path, const Scenario& s, bool smooth) {

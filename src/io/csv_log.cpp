@@ -245,21 +245,14 @@ FlightLog flight_log_from_csv(const std::string& text, const CsvColumnMap& m,
                     ia = take(m.accel.size()), ip = take(m.position.size()),
                     iv = take(m.velocity.size()), il = take(m.payload_position.size()),
                     ig = take(m.payload_angles.size());
-  struct Row {
-    double t;
-    Mat3 R;  // body FRD to NED
-    Vec3 f_B, p_N, v_N;
-    bool has_f, has_p, has_v;
-  };
-  std::vector<Row> good;
-  FlightLog out;
+  FlightSeries out;
   out.name = name;
   out.format = "CSV with a column map";
   out.payload_has_length = m.payload_angles.empty();
+  out.pseudo_imu_window = m.pseudo_imu_window;
   for (const std::vector<double>& v : rows) {
     const auto vec3 = [&](std::size_t i) { return Vec3(v[i], v[i + 1], v[i + 2]); };
-    Row r{};
-    r.t = v[0] * m.time_scale;
+    const double t = v[0] * m.time_scale;
     Mat3 R_wb;
     if (!m.quaternion.empty()) {
       const Eigen::Quaterniond q(v[iq], v[iq + 1], v[iq + 2], v[iq + 3]);
@@ -272,95 +265,35 @@ FlightLog flight_log_from_csv(const std::string& text, const CsvColumnMap& m,
       const Vec3 e = vec3(ie) * m.euler_scale;
       R_wb = quaternion_zyx(e.x(), e.y(), e.z()).toRotationMatrix();
     }
-    r.R = Tw * R_wb * Tb;
-    r.has_f = !m.accel.empty();
-    if (r.has_f) r.f_B = Tb * vec3(ia) * m.accel_scale;
-    r.has_p = !m.position.empty();
-    if (r.has_p) r.p_N = Tw * vec3(ip) * m.position_scale;
-    r.has_v = !m.velocity.empty();
-    if (r.has_v) r.v_N = Tw * vec3(iv);
-    const bool finite = std::isfinite(r.t) && r.R.allFinite() && (!r.has_f || r.f_B.allFinite()) &&
-                        (!r.has_p || r.p_N.allFinite()) && (!r.has_v || r.v_N.allFinite());
-    if (!finite) {
+    const Mat3 R = Tw * R_wb * Tb;  // body FRD to NED
+    const bool has_f = !m.accel.empty(), has_p = !m.position.empty(), has_v = !m.velocity.empty();
+    const Vec3 f_B = has_f ? Vec3(Tb * vec3(ia) * m.accel_scale) : Vec3::Zero();
+    const Vec3 p_N = has_p ? Vec3(Tw * vec3(ip) * m.position_scale) : Vec3::Zero();
+    const Vec3 v_N = has_v ? Vec3(Tw * vec3(iv)) : Vec3::Zero();
+    if (!std::isfinite(t) || !R.allFinite() || !f_B.allFinite() || !p_N.allFinite() ||
+        !v_N.allFinite()) {
       ++nan_rows;
       continue;
     }
-    if (!m.payload_position.empty() || !m.payload_angles.empty()) {
-      RecordedPayload p;
-      p.t = r.t;
-      if (!m.payload_position.empty())
-        p.relative_N = Tw * vec3(il) * m.payload_scale - r.p_N;
-      else
-        p.relative_N = cable_direction(v[ig] * m.payload_scale, v[ig + 1] * m.payload_scale);
-      if (p.relative_N.allFinite() && p.relative_N.norm() > 0.0 &&
-          (out.payload.empty() || p.t > out.payload.back().t))
-        out.payload.push_back(p);
-    }
-    good.push_back(r);
+    out.attitude.push_back({t, euler_zyx(Eigen::Quaterniond(R))});
+    if (has_f) out.imu.push_back({t, f_B, Vec3::Zero(), false});
+    if (has_p && !has_f) out.position_N.push_back({t, p_N});
+    if (has_v) out.velocity_N.push_back({t, v_N});
+    if (!m.payload_position.empty())
+      out.payload.push_back({t, Vec3(Tw * vec3(il) * m.payload_scale - p_N)});
+    else if (!m.payload_angles.empty())
+      out.payload.push_back(
+          {t, cable_direction(v[ig] * m.payload_scale, v[ig + 1] * m.payload_scale)});
   }
   if (nan_rows > 0)
     out.notes.push_back(std::to_string(nan_rows) +
                         " rows with an empty or NaN value in a column the flight needs left out");
-  // the pseudo-IMU: a quadratic fitted to the position over +-window around each sample
-  const bool pseudo = m.accel.empty();
-  const double w = m.pseudo_imu_window;
-  std::size_t lo = 0, hi = 0, too_few = 0;
-  for (std::size_t i = 0; i < good.size(); ++i) {
-    Row& r = good[i];
-    if (pseudo) {
-      while (lo < i && good[lo].t < r.t - w) ++lo;
-      while (hi + 1 < good.size() && good[hi + 1].t <= r.t + w) ++hi;
-      if (hi < i) hi = i;
-      // a cubic fitted by least squares (its third-order term keeps an uneven window from
-      // biasing the curvature): sums of tau^n tau^m and of tau^n p over the window
-      Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
-      Eigen::Matrix<double, 4, 3> B = Eigen::Matrix<double, 4, 3>::Zero();  // rows: n
-      // distinct times on each side (a repeated stamp adds no information to the fit)
-      int before = 0, after = 0;
-      double earliest = 0.0, latest = 0.0, last_tau = kNaN;
-      for (std::size_t j = lo; j <= hi; ++j) {
-        const double tau = good[j].t - r.t;
-        if (!(std::abs(tau) <= w)) continue;
-        const bool distinct = !(std::abs(tau - last_tau) <= 1e-9 * std::max(1.0, std::abs(tau)));
-        last_tau = tau;
-        before += distinct && tau < 0.0;
-        after += distinct && tau > 0.0;
-        earliest = std::min(earliest, tau);
-        latest = std::max(latest, tau);
-        const double p[4] = {1.0, tau, tau * tau, tau * tau * tau};
-        for (int a = 0; a < 4; ++a) {
-          for (int b = 0; b < 4; ++b) A(a, b) += p[a] * p[b];
-          B.row(a) += p[a] * good[j].p_N.transpose();
-        }
-      }
-      const Eigen::Matrix<double, 4, 3> c = A.ldlt().solve(B);  // c.row(n): of tau^n
-      // two samples or more on each side, reaching half of the window
-      if (before < 2 || after < 2 || earliest > -0.5 * w || latest < 0.5 * w || !c.allFinite()) {
-        ++too_few;
-        continue;
-      }
-      const Vec3 a_N = 2.0 * c.row(2).transpose();
-      r.f_B = r.R.transpose() * (a_N - Vec3(0.0, 0.0, kGravity));
-      if (!r.has_v) {
-        r.v_N = c.row(1).transpose();
-        r.has_v = true;
-      }
-    }
-    RecordedImu s;
-    s.t = r.t;
-    s.specific_force_B = r.f_B;
-    s.attitude_rpy = euler_zyx(Eigen::Quaterniond(r.R));
-    s.v_N = r.v_N;
-    s.has_velocity = r.has_v;
-    out.imu.push_back(s);
+  try {
+    return assemble_flight_log(std::move(out));
+  } catch (const LogError&) {
+    fail("no sample with every value the flight needs");
   }
-  if (too_few > 0)
-    out.notes.push_back(
-        std::to_string(too_few) +
-        " samples without positions at two times or more on each side, reaching half "
-        "of the pseudo-IMU's window, left out");
-  if (out.imu.empty()) fail("no sample with every value the flight needs");
-  return out;
+  return {};
 }
 
 FlightLog read_csv_log(const std::string& csv_path, const std::string& map_path) {

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 
@@ -12,30 +13,185 @@ namespace slung::io {
 
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kGravity = 9.81;   // slung's g [m/s^2], for the pseudo-IMU
 constexpr double kMostApart = 0.5;  // [s] interpolate only between samples this close
 
-struct Column {
-  const DataFlashMessages* m = nullptr;
-  int i = -1;
-  double at(std::size_t row) const { return m->rows[row][static_cast<std::size_t>(i)]; }
-};
-
-Column column(const DataFlashLog& log, const std::string& type, const std::string& name) {
-  const auto it = log.messages.find(type);
-  if (it == log.messages.end()) return {};
-  return Column{&it->second, it->second.column(name)};
-}
-
-Column need(const DataFlashLog& log, const std::string& type, const std::string& name) {
-  const Column c = column(log, type, name);
-  if (!c.m || c.i < 0)
-    throw DataFlashError(log.name + ": no " + type + "." + name +
-                         " in the log (the swing estimator needs IMU and ATT)");
-  return c;
-}
-
 double wrap(double a) { return std::remainder(a, 2.0 * std::numbers::pi); }
+
+// keep the finite samples whose stamps increase (the first of a repeated or backward stamp),
+// noting how many were dropped
+template <typename Sample, typename Finite>
+void keep_increasing(std::vector<Sample>& v, Finite finite, const char* what,
+                     std::vector<std::string>& notes) {
+  std::size_t bad = 0, back = 0, n = 0;
+  for (const Sample& x : v) {
+    if (!std::isfinite(x.t) || !finite(x)) {
+      ++bad;
+      continue;
+    }
+    if (n > 0 && !(x.t > v[n - 1].t)) {
+      ++back;
+      continue;
+    }
+    v[n++] = x;
+  }
+  v.resize(n);
+  if (bad > 0) notes.push_back(std::to_string(bad) + " " + what + " samples not finite left out");
+  if (back > 0)
+    notes.push_back(std::to_string(back) + " " + what +
+                    " samples with a repeated or backward stamp left out");
+}
+
+// the attitude at t: linear between the samples around it (yaw across the wrap), false when
+// none is within kMostApart on both sides (or exactly at t)
+bool attitude_between(const std::vector<LoggedAttitude>& att, double t, Vec3& rpy) {
+  const auto after = std::upper_bound(att.begin(), att.end(), t,
+                                      [](double x, const LoggedAttitude& a) { return x < a.t; });
+  if (after == att.begin()) return false;
+  const LoggedAttitude& a = *(after - 1);
+  if (a.t == t) {
+    rpy = a.rpy;
+    return true;
+  }
+  if (after == att.end()) return t - a.t <= kMostApart ? (rpy = a.rpy, true) : false;
+  const LoggedAttitude& b = *after;
+  if (b.t - a.t > kMostApart) return false;
+  const double w = (t - a.t) / (b.t - a.t);
+  Vec3 d = b.rpy - a.rpy;
+  d.z() = wrap(d.z());
+  rpy = a.rpy + w * d;
+  rpy.z() = wrap(rpy.z());
+  return true;
+}
+
+// the pseudo-IMU: at each position sample, a cubic fitted by least squares to the position
+// over +-w (its third-order term keeps an uneven window from biasing the curvature)
+void pseudo_imu(const FlightSeries& s, FlightLog& out) {
+  const std::vector<LoggedVector>& p = s.position_N;
+  const double w = s.pseudo_imu_window;
+  std::size_t lo = 0, hi = 0, too_few = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const double t = p[i].t;
+    while (lo < i && p[lo].t < t - w) ++lo;
+    while (hi + 1 < p.size() && p[hi + 1].t <= t + w) ++hi;
+    if (hi < i) hi = i;
+    // sums of tau^n tau^m and of tau^n p over the window
+    Eigen::Matrix4d A = Eigen::Matrix4d::Zero();
+    Eigen::Matrix<double, 4, 3> B = Eigen::Matrix<double, 4, 3>::Zero();  // rows: n
+    // distinct times on each side (a repeated stamp adds no information to the fit)
+    int before = 0, after = 0;
+    double earliest = 0.0, latest = 0.0, last_tau = kNaN;
+    for (std::size_t j = lo; j <= hi; ++j) {
+      const double tau = p[j].t - t;
+      if (!(std::abs(tau) <= w)) continue;
+      const bool distinct = !(std::abs(tau - last_tau) <= 1e-9 * std::max(1.0, std::abs(tau)));
+      last_tau = tau;
+      before += distinct && tau < 0.0;
+      after += distinct && tau > 0.0;
+      earliest = std::min(earliest, tau);
+      latest = std::max(latest, tau);
+      const double m[4] = {1.0, tau, tau * tau, tau * tau * tau};
+      for (int a = 0; a < 4; ++a) {
+        for (int b = 0; b < 4; ++b) A(a, b) += m[a] * m[b];
+        B.row(a) += m[a] * p[j].value.transpose();
+      }
+    }
+    const Eigen::Matrix<double, 4, 3> c = A.ldlt().solve(B);  // c.row(n): of tau^n
+    // two samples or more on each side, reaching half of the window
+    if (before < 2 || after < 2 || earliest > -0.5 * w || latest < 0.5 * w || !c.allFinite()) {
+      ++too_few;
+      continue;
+    }
+    RecordedImu r;
+    r.t = t;
+    if (!attitude_between(s.attitude, t, r.attitude_rpy)) {
+      ++out.imu_without_attitude;
+      continue;
+    }
+    const Mat3 R_NB = quaternion_zyx(r.attitude_rpy.x(), r.attitude_rpy.y(), r.attitude_rpy.z())
+                          .toRotationMatrix();
+    const Vec3 a_N = 2.0 * c.row(2).transpose();
+    r.specific_force_B = R_NB.transpose() * (a_N - Vec3(0.0, 0.0, kGravity));
+    r.v_N = c.row(1).transpose();
+    r.has_velocity = true;
+    out.imu.push_back(r);
+  }
+  if (too_few > 0)
+    out.notes.push_back(
+        std::to_string(too_few) +
+        " samples without positions at two times or more on each side, reaching half "
+        "of the pseudo-IMU's window, left out");
+}
+
+// each IMU sample with its attitude: the last attitude sample at or before it turned on by
+// the gyro's rates since (trapezoidal between IMU samples; the logged attitude comes slower
+// than the IMU, and between its samples the attitude turns fastest where the swing is pulled
+// hardest); without the gyro, linear between the attitude samples around it
+void imu_with_attitude(const FlightSeries& s, FlightLog& out) {
+  const std::vector<LoggedAttitude>& att = s.attitude;
+  std::size_t from = att.size();  // the attitude sample the propagation started at
+  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
+  double tq = 0.0;
+  Vec3 w_last = Vec3::Zero();
+  for (const LoggedImu& u : s.imu) {
+    RecordedImu r;
+    r.t = u.t;
+    r.specific_force_B = u.specific_force_B;
+    const auto after = std::upper_bound(att.begin(), att.end(), r.t,
+                                        [](double x, const LoggedAttitude& a) { return x < a.t; });
+    // after: the first attitude sample later than t; after - 1: the last at or before it. None
+    // at or within kMostApart before it: left out (the gyro is not trusted alone for longer)
+    if (after == att.begin() || r.t - (after - 1)->t > kMostApart) {
+      ++out.imu_without_attitude;
+      continue;
+    }
+    const LoggedAttitude& a = *(after - 1);
+    if (u.has_rate) {
+      const std::size_t ia = static_cast<std::size_t>(after - 1 - att.begin());
+      if (ia != from) {  // a new attitude sample: start from it
+        from = ia;
+        q = quaternion_zyx(a.rpy.x(), a.rpy.y(), a.rpy.z());
+        tq = a.t;
+        w_last = u.rate_B;
+      }
+      const double h = r.t - tq;
+      if (h > 0.0) {  // (within kMostApart: tq is at or after the attitude sample)
+        const Vec3 turn = 0.5 * (w_last + u.rate_B) * h;  // body axes
+        q = (q * quaternion_of(turn)).normalized();
+        tq = r.t;
+      }
+      w_last = u.rate_B;
+      r.attitude_rpy = euler_zyx(q);
+    } else if (!attitude_between(att, r.t, r.attitude_rpy)) {
+      ++out.imu_without_attitude;
+      continue;
+    }
+    out.imu.push_back(r);
+  }
+}
+
+// a vector series at t, linear between the samples around it (false: none within kMostApart)
+bool vector_at(const std::vector<LoggedVector>& v, double t, Vec3& x) {
+  const auto it = std::lower_bound(v.begin(), v.end(), t,
+                                   [](const LoggedVector& a, double y) { return a.t < y; });
+  if (it != v.end() && it->t == t) {
+    x = it->value;
+    return true;
+  }
+  if (it == v.end() || it == v.begin()) return false;
+  const LoggedVector& b = *it;
+  const LoggedVector& a = *(it - 1);
+  if (b.t - a.t > kMostApart) return false;
+  const double w = (t - a.t) / (b.t - a.t);
+  x = (1.0 - w) * a.value + w * b.value;
+  return true;
+}
+
+std::vector<LogReader>& readers() {
+  static std::vector<LogReader> f = {dataflash_log_reader()};
+  return f;
+}
 
 }  // namespace
 
@@ -64,139 +220,68 @@ bool payload_at(const std::vector<RecordedPayload>& p, double t, Vec3& r) {
   return true;
 }
 
-FlightLog flight_log_from_dataflash(const DataFlashLog& log) {
+FlightLog assemble_flight_log(FlightSeries s) {
   FlightLog out;
-  out.name = log.name;
-  out.format = "ArduPilot DataFlash";
-  out.notes = log.notes;
-  // the attitude, by time
-  const Column at = need(log, "ATT", "TimeUS"), roll = need(log, "ATT", "Roll"),
-               pitch = need(log, "ATT", "Pitch"), yaw = need(log, "ATT", "Yaw");
-  struct Att {
-    double t;
-    Vec3 rpy;
-  };
-  std::vector<Att> att;
-  for (std::size_t k = 0; k < at.m->rows.size(); ++k) {
-    const Att a{at.at(k) * 1e-6, Vec3(roll.at(k), pitch.at(k), yaw.at(k)) * kDeg};
-    if (!std::isfinite(a.t) || !a.rpy.allFinite()) continue;
-    if (!att.empty() && !(a.t > att.back().t)) continue;  // repeated or back: the first kept
-    att.push_back(a);
-  }
-  const Column it = need(log, "IMU", "TimeUS"), ax = need(log, "IMU", "AccX"),
-               ay = need(log, "IMU", "AccY"), az = need(log, "IMU", "AccZ");
-  const Column instance = column(log, "IMU", "I");
-  const Column gx = column(log, "IMU", "GyrX"), gy = column(log, "IMU", "GyrY"),
-               gz = column(log, "IMU", "GyrZ");
-  const bool gyro = gx.i >= 0 && gy.i >= 0 && gz.i >= 0;
-  // with the gyro: the attitude of the last ATT sample at or before each IMU sample, turned
-  // on by the gyro's rates since (trapezoidal between IMU samples; the logged ATT comes
-  // slower than the IMU, and between its samples the attitude turns fastest where the swing
-  // is pulled hardest); without it, linear between the ATT samples around it
-  std::size_t from = att.size();  // the ATT sample the propagation started at
-  Eigen::Quaterniond q = Eigen::Quaterniond::Identity();
-  double tq = 0.0;
-  Vec3 w_last = Vec3::Zero();
-  for (std::size_t k = 0; k < it.m->rows.size(); ++k) {
-    if (instance.m && instance.i >= 0 && instance.at(k) != 0.0) continue;  // the first IMU
-    RecordedImu s;
-    s.t = it.at(k) * 1e-6;
-    s.specific_force_B = Vec3(ax.at(k), ay.at(k), az.at(k));
-    const auto after = std::upper_bound(att.begin(), att.end(), s.t,
-                                        [](double x, const Att& a) { return x < a.t; });
-    // after: the first ATT sample later than s.t; after - 1: the last at or before it
-    // no ATT sample at or within kMostApart before it: left out (the gyro is not trusted
-    // alone for longer)
-    if (after == att.begin() || s.t - (after - 1)->t > kMostApart) {
-      ++out.imu_without_attitude;
-      continue;
-    }
-    const Att& a = *(after - 1);
-    const Vec3 w = gyro ? Vec3(gx.at(k), gy.at(k), gz.at(k)) : Vec3::Zero();
-    if (gyro && w.allFinite()) {
-      const std::size_t ia = static_cast<std::size_t>(after - 1 - att.begin());
-      if (ia != from) {  // a new ATT sample: start from it
-        from = ia;
-        q = quaternion_zyx(a.rpy.x(), a.rpy.y(), a.rpy.z());
-        tq = a.t;
-        w_last = w;
-      }
-      const double h = s.t - tq;
-      if (h > 0.0) {  // (within kMostApart: tq is at or after the ATT sample)
-        const Vec3 turn = 0.5 * (w_last + w) * h;  // body axes
-        q = (q * quaternion_of(turn)).normalized();
-        tq = s.t;
-      }
-      w_last = w;
-      s.attitude_rpy = euler_zyx(q);
-    } else if (after == att.end() || a.t == s.t) {
-      s.attitude_rpy = a.rpy;
-    } else {
-      const Att& b = *after;
-      if (b.t - a.t > kMostApart) {
-        ++out.imu_without_attitude;
-        continue;
-      }
-      const double wt = (s.t - a.t) / (b.t - a.t);
-      Vec3 d = b.rpy - a.rpy;
-      d.z() = wrap(d.z());
-      s.attitude_rpy = a.rpy + wt * d;
-      s.attitude_rpy.z() = wrap(s.attitude_rpy.z());
-    }
-    out.imu.push_back(s);
-  }
-  // the vehicle's velocity (XKF1, the first EKF core: VN, VE, VD), linear between its samples
-  const Column kt = column(log, "XKF1", "TimeUS"), kc = column(log, "XKF1", "C"),
-               vn = column(log, "XKF1", "VN"), ve = column(log, "XKF1", "VE"),
-               vd = column(log, "XKF1", "VD");
-  if (kt.m && kt.i >= 0 && vn.i >= 0 && ve.i >= 0 && vd.i >= 0) {
-    std::vector<RecordedPayload> v;  // (t, v_N): the same interpolation as the truth's
-    for (std::size_t k = 0; k < kt.m->rows.size(); ++k) {
-      if (kc.i >= 0 && kc.at(k) != 0.0) continue;
-      const RecordedPayload x{kt.at(k) * 1e-6, Vec3(vn.at(k), ve.at(k), vd.at(k))};
-      if (!std::isfinite(x.t) || !x.relative_N.allFinite()) continue;
-      if (!v.empty() && !(x.t > v.back().t)) continue;
-      v.push_back(x);
-    }
-    for (RecordedImu& s : out.imu) s.has_velocity = payload_at(v, s.t, s.v_N);
-  }
+  out.name = s.name;
+  out.format = s.format;
+  out.notes = std::move(s.notes);
+  out.parameters = std::move(s.parameters);
+  out.payload_has_length = s.payload_has_length;
+  const auto finite_rpy = [](const LoggedAttitude& a) { return a.rpy.allFinite(); };
+  const auto finite_vector = [](const LoggedVector& v) { return v.value.allFinite(); };
+  keep_increasing(s.attitude, finite_rpy, "attitude", out.notes);
+  keep_increasing(s.velocity_N, finite_vector, "velocity", out.notes);
+  keep_increasing(s.position_N, finite_vector, "position", out.notes);
+  keep_increasing(
+      s.payload,
+      [](const RecordedPayload& p) {
+        return p.relative_N.allFinite() && p.relative_N.norm() > 0.0;
+      },
+      "truth", out.notes);
+  out.payload = std::move(s.payload);
+  if (s.imu.empty())
+    pseudo_imu(s, out);
+  else
+    imu_with_attitude(s, out);
+  if (!s.velocity_N.empty())
+    for (RecordedImu& r : out.imu)
+      if (!r.has_velocity) r.has_velocity = vector_at(s.velocity_N, r.t, r.v_N);
   if (out.imu_without_attitude > 0)
-    out.notes.push_back(std::to_string(out.imu_without_attitude) +
-                        " IMU samples without an ATT sample within 0.5 s before them left out");
-  // SITL's slung payload: the truth
-  const Column pt = column(log, "SLUP", "TimeUS"), pn = column(log, "SLUP", "PN"),
-               pe = column(log, "SLUP", "PE"), pd = column(log, "SLUP", "PD");
-  if (pt.m && pt.i >= 0 && pn.i >= 0 && pe.i >= 0 && pd.i >= 0) {
-    for (std::size_t k = 0; k < pt.m->rows.size(); ++k) {
-      RecordedPayload p{pt.at(k) * 1e-6, Vec3(pn.at(k), pe.at(k), pd.at(k))};
-      if (!std::isfinite(p.t) || !p.relative_N.allFinite() || !(p.relative_N.norm() > 0.0))
-        continue;
-      if (!out.payload.empty() && !(p.t > out.payload.back().t)) continue;
-      out.payload.push_back(p);
-    }
-  }
-  const auto parm = log.messages.find("PARM");
-  if (parm != log.messages.end()) {
-    const int v = parm->second.column("Value");
-    const auto names = parm->second.text.find("Name");
-    if (v >= 0 && names != parm->second.text.end())
-      for (std::size_t k = 0; k < parm->second.rows.size() && k < names->second.size(); ++k)
-        out.parameters[names->second[k]] = parm->second.rows[k][static_cast<std::size_t>(v)];
-  }
+    out.notes.push_back(
+        std::to_string(out.imu_without_attitude) +
+        " IMU samples without an attitude sample within 0.5 s before them left out");
   if (out.imu.empty())
-    throw DataFlashError(log.name + ": no IMU sample with its attitude in the log");
+    throw LogError(out.name + (s.imu.empty() && !s.position_N.empty()
+                                   ? ": no position sample with its attitude and its fit in the log"
+                                   : ": no IMU sample with its attitude in the log"));
   return out;
+}
+
+const std::vector<LogReader>& log_readers() { return readers(); }
+
+void register_log_reader(LogReader f) {
+  if (f.name.empty()) throw std::invalid_argument("a log reader needs a name");
+  for (const LogReader& g : readers())
+    if (g.name == f.name)
+      throw std::invalid_argument("log reader '" + f.name + "' is registered already");
+  if (!f.recognizes || !f.read)
+    throw std::invalid_argument("log reader '" + f.name + "' has no reader");
+  readers().push_back(std::move(f));
 }
 
 FlightLog read_flight_log(const std::string& path) {
   const MappedFile file(path);
   const std::span<const std::uint8_t> bytes = file.bytes();
-  if (bytes.size() >= 2 && bytes[0] == 0xA3 && bytes[1] == 0x95)
-    return flight_log_from_dataflash(
-        parse_dataflash(bytes, path, {"IMU", "ATT", "XKF1", "SLUP", "PARM"}));
-  throw std::runtime_error(path +
-                           ": not a log slung reads (ArduPilot DataFlash .bin starts with "
-                           "0xA3 0x95)");
+  for (const LogReader& f : readers())
+    if (f.recognizes(bytes)) return f.read(bytes, path);
+  std::string known;
+  for (const LogReader& f : readers())
+    known.append(known.empty() ? "" : ", ")
+        .append(f.name)
+        .append(" (")
+        .append(f.extension)
+        .append(")");
+  throw std::runtime_error(path + ": not a log slung reads (" + known + "; a CSV needs --map)");
 }
 
 }  // namespace slung::io

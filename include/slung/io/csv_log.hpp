@@ -38,9 +38,9 @@ class CsvMapError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
-class CsvLogError : public std::runtime_error {
+class CsvLogError : public LogError {
  public:
-  using std::runtime_error::runtime_error;
+  using LogError::LogError;
 };
 
 struct CsvColumnMap {

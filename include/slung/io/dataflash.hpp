@@ -23,11 +23,13 @@
 #include <string>
 #include <vector>
 
+#include "slung/io/log_error.hpp"
+
 namespace slung::io {
 
-class DataFlashError : public std::runtime_error {
+class DataFlashError : public LogError {
  public:
-  using std::runtime_error::runtime_error;
+  using LogError::LogError;
 };
 
 /// One message type as its FMT defines it.

@@ -1,21 +1,34 @@
 #pragma once
-// A recorded flight in the form the swing estimator reads (estimation/log_estimate.hpp),
-// from the log formats slung reads: ArduPilot DataFlash (.bin; io/dataflash.hpp). From a
-// DataFlash log: the first IMU's samples (IMU, I = 0: AccX/Y/Z, the specific force in body
-// FRD axes), each with the attitude it is resolved in: the last ATT sample's (Roll, Pitch,
-// Yaw) turned on by the IMU's gyro (GyrX/Y/Z) since, or without the gyro linear between the
-// ATT samples around it (yaw across the wrap); a sample with no ATT within 0.5 s before it
-// is left out and counted; the vehicle's velocity at each (XKF1 VN, VE, VD of the first EKF
-// core, linear between its samples). Where SITL's slung payload logged its truth (SLUP: the
-// payload relative to the vehicle, NED), the load angles it gives. The parameters (PARM).
+// A recorded flight in the form the swing estimator reads (estimation/log_estimate.hpp), and
+// the log formats slung reads it from: a role (LogReader), one part per format, each beside
+// its reader (DataFlash: io/dataflash.hpp; the CSV with a column map: io/csv_log.hpp; ...).
+//
+// A format's reader takes out of its file the time series below (FlightSeries: NED, body FRD,
+// SI) and assemble_flight_log() puts them together the same way for every format:
+//  - each IMU sample (the specific force in body axes) gets the attitude it is resolved in:
+//    the last attitude sample at or before it turned on by the IMU's gyro since, or without a
+//    gyro linear between the attitude samples around it (yaw across the wrap). A sample with
+//    no attitude sample within 0.5 s before it is left out and counted;
+//  - without an IMU, a pseudo-IMU from the position: a cubic fitted by least squares to the
+//    position over +-pseudo_imu_window around each position sample (irregular stamps as they
+//    are; two distinct times or more on each side reaching half the window, else the sample is
+//    left out and counted), less gravity, in body axes; its slope is the velocity;
+//  - the vehicle's velocity at each sample, linear between its samples (0.5 s apart at most);
+//  - the attitude, velocity, position and truth series keep their first sample of a repeated
+//    or backward stamp and drop non-finite ones, each counted in the notes. The IMU samples
+//    stay in the order of the file: the estimator counts and skips their bad stamps.
 
 #include <cstddef>
+#include <cstdint>
+#include <functional>
 #include <map>
+#include <span>
 #include <string>
 #include <vector>
 
 #include "slung/estimation/log_estimate.hpp"
 #include "slung/io/dataflash.hpp"
+#include "slung/io/log_error.hpp"
 #include "slung/model/plant.hpp"
 
 namespace slung::io {
@@ -28,21 +41,76 @@ struct RecordedPayload {
 
 struct FlightLog {
   std::string name;    ///< the file
-  std::string format;  ///< "ArduPilot DataFlash"
+  std::string format;  ///< the LogReader's name ("ArduPilot DataFlash")
   std::vector<RecordedImu> imu;
   std::vector<RecordedPayload> payload;  ///< the load's truth, where the log has one
   /// the truth holds the payload's position (false: only the cable's direction, unit length)
   bool payload_has_length = true;
   std::map<std::string, double> parameters;
-  std::size_t imu_without_attitude = 0;  ///< IMU samples left out (no ATT around them)
+  std::size_t imu_without_attitude = 0;  ///< IMU samples left out (no attitude around them)
   std::vector<std::string> notes;        ///< what the reader skipped or left out
 };
 
+/// One IMU sample: the specific force and, where logged, the body rates.
+struct LoggedImu {
+  double t = 0.0;                        ///< [s]
+  Vec3 specific_force_B = Vec3::Zero();  ///< [m/s^2], body FRD
+  Vec3 rate_B = Vec3::Zero();            ///< [rad/s], body FRD
+  bool has_rate = false;
+};
+/// One attitude sample, body FRD to NED.
+struct LoggedAttitude {
+  double t = 0.0;           ///< [s]
+  Vec3 rpy = Vec3::Zero();  ///< roll, pitch, yaw (ZYX) [rad]
+};
+/// One sample of a vector series (a velocity or a position, NED).
+struct LoggedVector {
+  double t = 0.0;  ///< [s]
+  Vec3 value = Vec3::Zero();
+};
+
+/// What a format's reader takes out of its file, in slung's frames and units.
+struct FlightSeries {
+  std::string name;            ///< the file
+  std::string format;          ///< the format's name
+  std::vector<LoggedImu> imu;  ///< empty: a pseudo-IMU from position_N
+  std::vector<LoggedAttitude> attitude;
+  std::vector<LoggedVector> velocity_N;  ///< [m/s]
+  std::vector<LoggedVector> position_N;  ///< [m] (read for the pseudo-IMU)
+  double pseudo_imu_window = 0.1;        ///< [s] half-width of the pseudo-IMU's fit
+  std::vector<RecordedPayload> payload;  ///< the load's truth, where the log has one
+  bool payload_has_length = true;
+  std::map<std::string, double> parameters;
+  std::vector<std::string> notes;
+};
+
+/// The flight of a reader's series; LogError naming the file when no sample has an attitude
+/// (or, without an IMU, no position sample has its fit).
+FlightLog assemble_flight_log(FlightSeries series);
+
+/// A log format slung reads: a part of the log-format role.
+struct LogReader {
+  std::string name;         ///< "ArduPilot DataFlash"
+  std::string extension;    ///< ".bin"
+  std::string description;  ///< what it reads from the file, one paragraph
+  /// true when a file's first bytes are this format's (the file may be shorter than any header)
+  std::function<bool(std::span<const std::uint8_t> bytes)> recognizes;
+  /// the flight in a file's bytes (`name` names it in messages); LogError when malformed
+  std::function<FlightLog(std::span<const std::uint8_t> bytes, const std::string& name)> read;
+};
+
+/// The formats read_flight_log() tries, the built-in ones first.
+const std::vector<LogReader>& log_readers();
+/// Add a format (std::invalid_argument for an empty or taken name or a part without a reader).
+void register_log_reader(LogReader format);
+
 /// The flight in a parsed DataFlash log; DataFlashError if it has no IMU or no ATT messages.
 FlightLog flight_log_from_dataflash(const DataFlashLog& log);
+/// The DataFlash part (io/flight_log_dataflash.cpp).
+LogReader dataflash_log_reader();
 
-/// Read a flight log file (DataFlash, by its first bytes). Throws DataFlashError naming the
-/// file (a malformed log), std::runtime_error (unreadable, or a format slung does not read).
+/// Read a flight log file, its format recognized by its first bytes. Throws LogError naming
+/// the file (a malformed log), std::runtime_error (unreadable, or a format slung does not read).
 FlightLog read_flight_log(const std::string& path);
 
 /// The load angles of a payload position relative to the vehicle (NED).
