@@ -22,8 +22,8 @@ deps:
 	  echo "installing:$$missing"; \
 	  $(SUDO) apt-get update -qq && DEBIAN_FRONTEND=noninteractive $(SUDO) apt-get install -y -qq $$missing; \
 	fi
-	@# npm packages (tools/web/package-lock.json): three.js for the replay page, the tests' MCAP
-	@# reader and Chromium driver
+	@# npm packages (tools/web/package-lock.json): three.js for the replay page, the tests' MCAP, ULog and CDR
+	@# readers and Chromium driver
 	@cmp -s tools/web/package-lock.json tools/web/node_modules/.slung-installed || \
 	  { npm ci --prefix tools/web --no-audit --no-fund --loglevel=error && \
 	    cp tools/web/package-lock.json tools/web/node_modules/.slung-installed; }
