@@ -98,6 +98,9 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/plot.cpp
     src/io/atomic_file.cpp
     src/io/dataflash.cpp
+    src/io/mavlink.cpp
+    src/io/tlog.cpp
+    src/io/flight_log_tlog.cpp
     src/io/mapped_file.cpp
     src/io/flight_log.cpp
     src/io/flight_log_dataflash.cpp
@@ -146,9 +149,9 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     endif()
   endif()
 
-  # the flight link: MAVLink v2 codec, the safety logic, the bridge to an autopilot in parts
+  # the flight link: the safety logic, the bridge to an autopilot in parts
   # (transport, link, dialects, start-up, fly) and slung's own sitl
-  add_library(slung_flight src/flight/mavlink.cpp src/flight/safety.cpp
+  add_library(slung_flight src/flight/safety.cpp
     src/flight/transport.cpp src/flight/link.cpp src/flight/dialect.cpp
     src/flight/dialect_ardupilot.cpp src/flight/dialect_px4.cpp src/flight/startup.cpp
     src/flight/fly.cpp src/flight/sitl.cpp src/flight/json_physics.cpp src/flight/payload_fix.cpp)

@@ -19,7 +19,7 @@
 #include "slung/estimation/swing_estimator.hpp"
 #include "slung/estimation/swing_load_estimator.hpp"
 #include "slung/flight/json_physics.hpp"
-#include "slung/flight/mavlink.hpp"
+#include "slung/io/mavlink.hpp"
 #include "slung/io/log_csv.hpp"
 #include "slung/model/kane.hpp"
 #include "slung/model/plant.hpp"

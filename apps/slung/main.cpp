@@ -35,6 +35,7 @@
 #include "slung/io/progress.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
+#include "slung/io/tlog.hpp"
 #include "slung/shaping/swing_damping.hpp"
 #include "slung/sim/safety_bounds.hpp"
 
@@ -655,11 +656,47 @@ int cmd_estimate(const std::string& log_path, const std::string& scenario_file,
   return 0;
 }
 
-// slung dump: one message type of a DataFlash log as CSV on stdout (its FMT's columns)
+// slung dump: one message type of a DataFlash log as CSV on stdout (its FMT's columns), or of
+// a tlog (the recorder's time, the sender, the message's fields)
+int cmd_dump_tlog(const std::string& log_path, std::span<const std::uint8_t> bytes,
+                  const std::string& type) {
+  std::vector<std::string> lines;
+  std::size_t of_type = 0;
+  const slung::io::TlogCounts c =
+      slung::io::parse_tlog(bytes, log_path, [&](const slung::io::TlogRecord& r) {
+        const slung::mavlink::MessageInfo* info = slung::mavlink::message_info(r.frame.msgid);
+        if (!info || type != info->name) return;
+        const auto fields = slung::io::frame_fields(r.frame);
+        if (fields.empty()) return;
+        if (of_type++ == 0) {
+          std::string head = "time_us,sysid,compid";
+          for (const auto& [name, v] : fields) head.append(",").append(name);
+          std::printf("%s\n", head.c_str());
+        }
+        std::printf("%llu,%u,%u", static_cast<unsigned long long>(r.time_us), r.frame.sysid,
+                    r.frame.compid);
+        for (const auto& [name, v] : fields) std::printf(",%.17g", v);
+        std::printf("\n");
+      });
+  for (const std::string& n : c.notes()) warn(slung::io::printable(log_path + ": " + n));
+  if (of_type == 0) {
+    std::fprintf(stderr,
+                 "slung: error: %s: no %s message in the log (the tlog messages slung "
+                 "prints: HEARTBEAT, ATTITUDE, ATTITUDE_QUATERNION, ATTITUDE_TARGET, "
+                 "LOCAL_POSITION_NED, GLOBAL_POSITION_INT, HIGHRES_IMU, SCALED_IMU, SCALED_IMU2, "
+                 "SCALED_IMU3, DEBUG_VECT, PARAM_VALUE)\n",
+                 slung::io::printable(log_path).c_str(), slung::io::printable(type).c_str());
+    return 2;
+  }
+  return 0;
+}
+
 int cmd_dump(const std::string& log_path, const std::string& type) {
   slung::io::DataFlashLog log;
   try {
     const slung::io::MappedFile file(log_path);
+    if (slung::io::looks_like_tlog(file.bytes()))
+      return cmd_dump_tlog(log_path, file.bytes(), type);
     log = slung::io::parse_dataflash(file.bytes(), log_path, {type});
   } catch (const std::runtime_error& e) {
     std::fprintf(stderr, "slung: error: %s\n", slung::io::printable(e.what()).c_str());
@@ -963,9 +1000,13 @@ int run_main(int argc, char** argv) {
 
   std::string dump_log, dump_type;
   auto* dump = app.add_subcommand(
-      "dump", "Print one message type of a DataFlash log (.bin) as CSV (its FMT's columns)");
-  dump->add_option("log", dump_log, "Flight log (.bin)")->required();
-  dump->add_option("type", dump_type, "Message type (IMU, ATT, SLUP, ...)")->required();
+      "dump",
+      "Print one message type of a DataFlash log (.bin: its FMT's columns) or a MAVLink "
+      "telemetry log (.tlog: the recorder's time, sysid, compid and the message's fields) as CSV");
+  dump->add_option("log", dump_log, "Flight log (.bin, .tlog)")->required();
+  dump->add_option("type", dump_type,
+                   "Message type (IMU, ATT, SLUP, ...; ATTITUDE, HIGHRES_IMU, ...)")
+      ->required();
 
   std::string tune_file;
   slung::io::TuneRequest tune_req;

@@ -51,6 +51,7 @@ struct Flight {
   Socket udp;
   std::uint8_t seq = 0;
   mv::Parser parser;
+  TelemetryRecorder tlog;  ///< flight.tlog: every frame sent and received
   std::optional<AutopilotLink> link;
   std::optional<Startup> startup;
   std::size_t prestart_setpoints = 0;  ///< the level hover set-points before the start
@@ -124,6 +125,7 @@ void write_fly_json(const Flight& f) {
   j["speedup"] = o.speedup;
   j["link"] = f.tcp ? "tcp" : "udp";
   if (f.tcp) j["tcp_frames_dropped"] = f.udp.dropped;
+  j["tlog"] = {{"file", "flight.tlog"}, {"frames", f.tlog.frames}, {"left_out", f.tlog.left_out}};
   // a refusal flew nothing: no run status to report
   j["run_status"] = report.started ? json(to_string(report.metrics.status)) : json("not started");
   j["vehicle"] = {{"sysid", link.vehicle_sysid()}, {"compid", link.vehicle_compid()}};
@@ -160,11 +162,18 @@ void write_fly_json(const Flight& f) {
   io::write_file(f.dir / "fly.json", j.dump(2) + "\n");
 }
 
+// flight.tlog: the frames as they went and came (a tlog any ground station reads)
+void write_tlog(const Flight& f) {
+  const std::vector<std::uint8_t>& b = f.tlog.bytes;
+  io::write_file(f.dir / "flight.tlog", std::string(b.begin(), b.end()));
+}
+
 int refuse(Flight& f, StopReason why, const std::string& text) {
   f.report.stop = why;
   f.report.stop_reason = text;
   f.report.stopped_at = now_s(f.t_start, f.o.speedup) / f.o.speedup;  // the time waited [s]
   write_fly_json(f);
+  write_tlog(f);
   return exit_code(why);
 }
 
@@ -371,6 +380,7 @@ void write_outputs(const Flight& f, const Config& flown, const std::vector<StepR
   io::write_file(f.dir / "scenario.yaml", io::scenario_to_yaml(f.s));
   io::write_file(f.dir / "resolved.yaml", io::resolved_to_yaml(flown));
   write_fly_json(f);
+  write_tlog(f);
 }
 
 }  // namespace
@@ -386,11 +396,17 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   f.config.steps = static_cast<std::size_t>(std::llround(f.duration / f.config.control_period));
   f.config.analysis.duration = f.duration;
   io::prepare_output_directory(dir);
-  io::remove_owned(dir, {"log.csv", "summary.json", "fly.json", "scenario.yaml", "resolved.yaml"});
+  io::remove_owned(dir, {"log.csv", "summary.json", "fly.json", "scenario.yaml", "resolved.yaml",
+                         "flight.tlog"});
   catch_signals();
   f.e = effective(f.s, o);
   if (o.sitl_takeoff > 0.0 && o.start_timeout < 0.0)
     f.e.start_timeout = std::max(f.e.start_timeout, 180.0);  // SITL arms about 40 s after start
+  // the telemetry log's memory, for the start and the flight at 40 kB/s (the streams slung
+  // asks for, both ways, come to about 15 kB/s), 64 MB at most
+  f.tlog.bytes.reserve(static_cast<std::size_t>(
+      std::min(64e6, (f.e.start_timeout + f.duration / o.speedup + 60.0) * 40e3)));
+  f.udp.recorder = &f.tlog;
   // the start phase's clock: the start timeout counts from here, the connection included
   f.t_start = Clock::now();
   if (const int refused = connect(f); refused >= 0) return refused;

@@ -102,6 +102,7 @@ void AutopilotLink::drain(double t) {
     for (ssize_t i = 0; i < n; ++i) {
       bool got = parser_.push(rx_[i]);
       while (got) {
+        if (udp_.recorder) udp_.recorder->add(parser_.raw(), parser_.raw_length());
         take(parser_.frame(), t);
         got = parser_.poll();
       }

@@ -14,7 +14,7 @@
 #include "slung/control/angle_rate_filter.hpp"
 #include "slung/flight/bridge.hpp"
 #include "slung/flight/dialect.hpp"
-#include "slung/flight/mavlink.hpp"
+#include "slung/io/mavlink.hpp"
 #include "slung/flight/payload_fix.hpp"
 #include "slung/flight/safety.hpp"
 #include "slung/flight/startup.hpp"

@@ -11,7 +11,7 @@
 #include "slung/core/math.hpp"
 #include "slung/flight/bridge.hpp"
 #include "slung/flight/dialect.hpp"
-#include "slung/flight/mavlink.hpp"
+#include "slung/io/mavlink.hpp"
 #include "slung/io/run_job.hpp"
 #include "slung/io/scenario_yaml.hpp"
 #include "slung/sim/simulator.hpp"

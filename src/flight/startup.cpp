@@ -3,7 +3,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "slung/flight/mavlink.hpp"
+#include "slung/io/mavlink.hpp"
 
 namespace slung::flight {
 namespace {

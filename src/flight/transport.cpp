@@ -14,6 +14,7 @@
 #include "signals.hpp"
 #include "slung/flight/bridge.hpp"
 #include "slung/io/scenario_yaml.hpp"
+#include "slung/io/tlog.hpp"
 
 namespace slung::flight {
 
@@ -66,8 +67,22 @@ bool Socket::connect_tcp(const std::string& host, int port, Clock::time_point un
   return true;
 }
 
+void TelemetryRecorder::add(const std::uint8_t* p, std::size_t n) {
+  if (bytes.size() + 8 + n > bytes.capacity()) {
+    ++left_out;
+    return;
+  }
+  const auto now = std::chrono::system_clock::now().time_since_epoch();
+  io::append_tlog_record(bytes,
+                         static_cast<std::uint64_t>(
+                             std::chrono::duration_cast<std::chrono::microseconds>(now).count()),
+                         {p, n});
+  ++frames;
+}
+
 void Socket::send(const std::uint8_t* p, std::size_t n) {
   if (!has_peer || closed) return;
+  if (recorder) recorder->add(p, n);
   if (!tcp) {
     sendto(fd, p, n, 0, reinterpret_cast<const sockaddr*>(&peer), sizeof peer);
     return;

@@ -11,12 +11,22 @@
 #include <cstddef>
 #include <cstdint>
 #include <string>
+#include <vector>
 
-#include "slung/flight/mavlink.hpp"
+#include "slung/io/mavlink.hpp"
 
 namespace slung::flight {
 
 using Clock = std::chrono::steady_clock;
+
+/// The flight's telemetry log (io/tlog.hpp): every frame sent and received, stamped with the
+/// wall clock, into memory reserved before the flight; when that is full the frames after are
+/// left out and counted (no allocation while flying).
+struct TelemetryRecorder {
+  std::vector<std::uint8_t> bytes;
+  std::size_t frames = 0, left_out = 0;
+  void add(const std::uint8_t* p, std::size_t n);
+};
 
 struct Socket {
   int fd = -1;
@@ -26,6 +36,7 @@ struct Socket {
   bool has_peer = false;
   std::size_t dropped = 0;  ///< TCP: frames dropped because the socket would not take them
   std::size_t ignored = 0;  ///< datagrams from another address than the peer
+  TelemetryRecorder* recorder = nullptr;  ///< records each frame sent, where set
   static constexpr int kForeignPerCall = 64;
 
   Socket() = default;

@@ -11,7 +11,7 @@
 #include <string>
 
 #include "slung/flight/dialect.hpp"
-#include "slung/flight/mavlink.hpp"
+#include "slung/io/mavlink.hpp"
 #include "slung/flight/safety.hpp"
 #include "slung/flight/startup.hpp"
 

@@ -1,7 +1,7 @@
 // The MAVLink v2 codec: CRC, CRC_EXTRA from the message definitions, golden frames, round
 // trips, truncation, and a seeded mutation fuzz of the parser.
 
-#include "slung/flight/mavlink.hpp"
+#include "slung/io/mavlink.hpp"
 
 #include <gtest/gtest.h>
 

@@ -12,7 +12,7 @@
 #include <cstring>
 #include <string>
 
-#include "slung/flight/mavlink.hpp"
+#include "slung/io/mavlink.hpp"
 
 using namespace slung::mavlink;
 

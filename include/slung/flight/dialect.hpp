@@ -9,7 +9,7 @@
 #include <memory>
 #include <string>
 
-#include "slung/flight/mavlink.hpp"
+#include "slung/io/mavlink.hpp"
 #include "slung/sim/safety_bounds.hpp"
 #include "slung/sim/scenario.hpp"
 

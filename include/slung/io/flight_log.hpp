@@ -109,6 +109,11 @@ FlightLog flight_log_from_dataflash(const DataFlashLog& log);
 /// The DataFlash part (io/flight_log_dataflash.cpp).
 LogReader dataflash_log_reader();
 
+/// The flight in a MAVLink telemetry log's bytes; TlogError (io/tlog.hpp).
+FlightLog flight_log_from_tlog(std::span<const std::uint8_t> bytes, const std::string& name);
+/// The tlog part (io/flight_log_tlog.cpp).
+LogReader tlog_log_reader();
+
 /// Read a flight log file, its format recognized by its first bytes. Throws LogError naming
 /// the file (a malformed log), std::runtime_error (unreadable, or a format slung does not read).
 FlightLog read_flight_log(const std::string& path);

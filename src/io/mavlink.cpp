@@ -1,4 +1,4 @@
-#include "slung/flight/mavlink.hpp"
+#include "slung/io/mavlink.hpp"
 
 #include <cstring>
 
@@ -33,6 +33,10 @@ constexpr MessageInfo kMessages[] = {
     {83, 22, 37, 37, "ATTITUDE_TARGET"},
     {84, 143, 53, 53, "SET_POSITION_TARGET_LOCAL_NED"},
     {105, 93, 62, 63, "HIGHRES_IMU"},
+    {26, 170, 22, 24, "SCALED_IMU"},
+    {116, 76, 22, 24, "SCALED_IMU2"},
+    {129, 46, 22, 24, "SCALED_IMU3"},
+    {31, 246, 32, 48, "ATTITUDE_QUATERNION"},
     {250, 49, 30, 30, "DEBUG_VECT"},
     {251, 170, 18, 18, "NAMED_VALUE_FLOAT"},
     {253, 83, 51, 54, "STATUSTEXT"},
@@ -249,6 +253,36 @@ void unpack(const std::uint8_t* p, HighresImu& m) {
   r.get(m.id);
 }
 
+std::size_t pack(const ScaledImu& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.time_boot_ms);
+  for (std::int16_t v :
+       {m.xacc, m.yacc, m.zacc, m.xgyro, m.ygyro, m.zgyro, m.xmag, m.ymag, m.zmag, m.temperature})
+    w.put(v);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, ScaledImu& m) {
+  Reader r{p};
+  r.get(m.time_boot_ms);
+  for (std::int16_t* v : {&m.xacc, &m.yacc, &m.zacc, &m.xgyro, &m.ygyro, &m.zgyro, &m.xmag, &m.ymag,
+                          &m.zmag, &m.temperature})
+    r.get(*v);
+}
+
+std::size_t pack(const AttitudeQuaternion& m, std::uint8_t* out) {
+  Writer w{out};
+  w.put(m.time_boot_ms);
+  for (float v : {m.q1, m.q2, m.q3, m.q4, m.rollspeed, m.pitchspeed, m.yawspeed}) w.put(v);
+  w.put(m.repr_offset_q);
+  return w.n;
+}
+void unpack(const std::uint8_t* p, AttitudeQuaternion& m) {
+  Reader r{p};
+  r.get(m.time_boot_ms);
+  for (float* v : {&m.q1, &m.q2, &m.q3, &m.q4, &m.rollspeed, &m.pitchspeed, &m.yawspeed}) r.get(*v);
+  r.get(m.repr_offset_q);
+}
+
 std::size_t pack(const StatusText& m, std::uint8_t* out) {
   Writer w{out};
   w.put(m.severity);
@@ -420,6 +454,10 @@ template std::size_t encode(const StatusText&, std::uint8_t, std::uint8_t, std::
                             std::uint8_t*);
 template std::size_t encode(const HighresImu&, std::uint8_t, std::uint8_t, std::uint8_t,
                             std::uint8_t*);
+template std::size_t encode(const ScaledImu&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
+template std::size_t encode(const AttitudeQuaternion&, std::uint8_t, std::uint8_t, std::uint8_t,
+                            std::uint8_t*);
 template std::size_t encode(const ParamRequestRead&, std::uint8_t, std::uint8_t, std::uint8_t,
                             std::uint8_t*);
 template std::size_t encode(const ParamValue&, std::uint8_t, std::uint8_t, std::uint8_t,
@@ -523,6 +561,7 @@ bool Parser::step(std::uint8_t byte) {
     return false;
   }
   if (buf_[2] & 0x01) return false;  // signed: slung does not check signatures, so skips them
+  raw_n_ = need_;
   frame_.seq = buf_[4];
   frame_.sysid = buf_[5];
   frame_.compid = buf_[6];

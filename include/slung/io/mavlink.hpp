@@ -99,6 +99,23 @@ struct HighresImu {
   std::uint16_t fields_updated = 0;  ///< bit 0..5: xacc..zgyro
   std::uint8_t id = 0;               // extension
 };
+/// SCALED_IMU (26), SCALED_IMU2 (116) and SCALED_IMU3 (129): one layout, three ids.
+struct ScaledImu {
+  static constexpr std::uint32_t kId = 26;
+  static constexpr std::uint32_t kId2 = 116, kId3 = 129;
+  std::uint32_t time_boot_ms = 0;
+  std::int16_t xacc = 0, yacc = 0, zacc = 0;     ///< [mG], body FRD
+  std::int16_t xgyro = 0, ygyro = 0, zgyro = 0;  ///< [mrad/s]
+  std::int16_t xmag = 0, ymag = 0, zmag = 0;     ///< [mgauss]
+  std::int16_t temperature = 0;                  ///< [cdegC] (0: unknown), extension
+};
+struct AttitudeQuaternion {
+  static constexpr std::uint32_t kId = 31;
+  std::uint32_t time_boot_ms = 0;
+  float q1 = 1, q2 = 0, q3 = 0, q4 = 0;  ///< w, x, y, z (body FRD to NED)
+  float rollspeed = 0, pitchspeed = 0, yawspeed = 0;
+  std::array<float, 4> repr_offset_q{};  // extension
+};
 struct NamedValueFloat {
   static constexpr std::uint32_t kId = 251;
   std::uint32_t time_boot_ms = 0;
@@ -168,6 +185,8 @@ std::size_t pack(const AttitudeTarget& m, std::uint8_t* out);
 std::size_t pack(const DebugVect& m, std::uint8_t* out);
 std::size_t pack(const NamedValueFloat& m, std::uint8_t* out);
 std::size_t pack(const HighresImu& m, std::uint8_t* out);
+std::size_t pack(const ScaledImu& m, std::uint8_t* out);
+std::size_t pack(const AttitudeQuaternion& m, std::uint8_t* out);
 std::size_t pack(const StatusText& m, std::uint8_t* out);
 std::size_t pack(const ParamRequestRead& m, std::uint8_t* out);
 std::size_t pack(const ParamValue& m, std::uint8_t* out);
@@ -187,6 +206,8 @@ void unpack(const std::uint8_t* p, AttitudeTarget& m);
 void unpack(const std::uint8_t* p, DebugVect& m);
 void unpack(const std::uint8_t* p, NamedValueFloat& m);
 void unpack(const std::uint8_t* p, HighresImu& m);
+void unpack(const std::uint8_t* p, ScaledImu& m);
+void unpack(const std::uint8_t* p, AttitudeQuaternion& m);
 void unpack(const std::uint8_t* p, StatusText& m);
 void unpack(const std::uint8_t* p, ParamRequestRead& m);
 void unpack(const std::uint8_t* p, ParamValue& m);
@@ -220,6 +241,9 @@ class Parser {
   /// Continue with bytes held back for re-scanning; true when another frame completed.
   bool poll();
   const Frame& frame() const { return frame_; }
+  /// the last completed frame's bytes as received (valid until the next push or poll)
+  const std::uint8_t* raw() const { return buf_.data(); }
+  std::size_t raw_length() const { return raw_n_; }
 
   std::size_t frames_ok() const { return ok_; }
   std::size_t crc_errors() const { return crc_errors_; }
@@ -236,7 +260,7 @@ class Parser {
 
   enum class State { kIdle, kInHeader, kInBody } state_ = State::kIdle;
   std::array<std::uint8_t, kMaxFrame + kSignature> buf_{};
-  std::size_t n_ = 0, need_ = 0;
+  std::size_t n_ = 0, need_ = 0, raw_n_ = 0;
   Frame frame_;
   std::array<std::uint8_t, 2 * kMaxFrame> queue_{};
   std::size_t qn_ = 0, qi_ = 0;
