@@ -336,7 +336,7 @@ class Estimate:
     """The swing estimator over a recorded flight (`slung estimate`): series (column ->
     NumPy array, one element per IMU sample, the columns and units of estimate.csv: t_s,
     phi_L_deg, theta_L_deg, their rates and sigma, length_m, load_mass_kg and their sigma,
-    after_gap, the smoothed_* ones, truth_phi_L_deg / truth_theta_L_deg (NaN without a
+    after_gap, restarted, the smoothed_* ones, truth_phi_L_deg / truth_theta_L_deg (NaN without a
     truth)) and summary (estimate.json: counts, the identified cable and payload, the error
     against the truth forward and smoothed)."""
     series: Dict[str, Any]

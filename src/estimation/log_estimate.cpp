@@ -101,12 +101,16 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
   std::vector<SmootherStep> steps;
   if (options.smooth) steps.reserve(samples.size() + 16);  // (gaps add a few more)
   std::vector<std::size_t> step_of_row;  // the smoother step each row's sample ended
+  // the filter's counts from before a long gap's fresh start
+  std::size_t restarts_before = 0, projected_before = 0, quasi_static_before = 0;
+  bool restarted = false;  // the filter restarted within this sample's steps
   auto call = [&](bool correct, const Vec3& f, const Vec3& rpy, double dt) {
     const std::size_t restarts = filter.restarts(), skipped = filter.skipped();
     if (correct)
       filter.update(f, rpy, dt);
     else
       filter.predict(f, rpy, dt);
+    restarted |= filter.restarts() != restarts;
     if (options.smooth)
       record(steps, filter, filter.restarts() != restarts || filter.skipped() != skipped);
   };
@@ -133,6 +137,9 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
       }
       ++out.long_gaps;
       out.longest_gap = std::max(out.longest_gap, dt);
+      restarts_before += filter.restarts();
+      projected_before += filter.projected();
+      quasi_static_before += filter.quasi_static_restarts();
       filter.reset();
       last = nullptr;
       dt = 0.0;
@@ -144,6 +151,7 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
         filter.set_velocity(Vec3::Constant(std::numeric_limits<double>::quiet_NaN()));  // forget
     }
     bool gap = false;
+    restarted = false;
     if (!last) {
       // the first sample (or the first after a long gap): the filter starts hanging still,
       // corrected by it once
@@ -171,11 +179,14 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
     r.sigma = filter.angle_sigma();
     r.length_sigma = filter.length_sigma();
     r.load_mass_sigma = filter.load_mass_sigma();
+    r.restarted = restarted;
+    if (restarted) out.restart_times.push_back(s.t);
     out.rows.push_back(r);
     if (options.smooth) step_of_row.push_back(steps.size() - 1);
   }
-  out.restarts = filter.restarts();
-  out.projected = filter.projected();
+  out.restarts = restarts_before + filter.restarts();
+  out.projected = projected_before + filter.projected();
+  out.quasi_static_restarts = quasi_static_before + filter.quasi_static_restarts();
   out.accel_sigma = filter.accel_sigma();
   if (options.smooth) {
     smooth(steps, params.identify);
@@ -184,6 +195,7 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
       const SmootherStep& st = steps[step_of_row[i]];
       out.smoothed.push_back(
           row_of(out.rows[i].t, st.x_post, st.P_post, params.vehicle_mass, out.rows[i].after_gap));
+      out.smoothed.back().restarted = out.rows[i].restarted;
     }
   }
   return out;

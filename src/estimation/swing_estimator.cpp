@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -129,6 +130,8 @@ void SwingEstimator::reset(const LoadAngles& a) {
   skipped_ = 0;
   projected_ = 0;
   restarts_ = 0;
+  quasi_static_restarts_ = 0;
+  have_s_mean_ = false;
   inconsistent_time_ = 0.0;
   velocity_known_ = false;
   velocity_change_.setZero();
@@ -258,6 +261,14 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
   }
   const Mat3 R_NB = quaternion_zyx(rpy.x(), rpy.y(), rpy.z()).toRotationMatrix();
   const Vec3 s = -(R_NB * f_B);  // g e_z - a_p: the effective gravity at the suspension point
+  // its mean over about a swing period (first order), where a restart finds the cable
+  const double period = 2.0 * std::numbers::pi * std::sqrt(x_(6) / p_.gravity);
+  if (!have_s_mean_ || !s_mean_.allFinite()) {
+    s_mean_ = s;
+    have_s_mean_ = true;
+  } else if (std::isfinite(period)) {
+    s_mean_ += (dt / (period + dt)) * (s - s_mean_);
+  }
 
   // predict: RK4 of the mean; F, the Jacobian of the RK4 step, by central differences
   auto rk4 = [&](const SwingState& x0) {
@@ -360,13 +371,19 @@ void SwingEstimator::restart() {
   // that the identifier can move
   const SwingState kept = x_;
   const SwingCovariance before = P_;  // L's and mu's spread
-  const std::size_t skipped = skipped_, projected = projected_, restarts = restarts_ + 1;
+  const std::size_t skipped = skipped_, projected = projected_, restarts = restarts_ + 1,
+                    quasi_static = quasi_static_restarts_;
   const double noise = noise_var_;  // the adapted noise is the sensor's, not the swing's
+  const Vec3 s_mean = s_mean_;
+  const bool have_s_mean = have_s_mean_;
   reset();
   noise_var_ = noise;
   skipped_ = skipped;
   projected_ = projected;
   restarts_ = restarts;
+  quasi_static_restarts_ = quasi_static;
+  s_mean_ = s_mean;
+  have_s_mean_ = have_s_mean;
   // the disturbance b too (a steady wind read as swing would feed the damping), if finite,
   // with its initial spread (what threw the estimate off may have thrown b off too)
   if (kept.segment<2>(4).allFinite()) x_.segment<2>(4) = kept.segment<2>(4);
@@ -374,6 +391,17 @@ void SwingEstimator::restart() {
   x_(7) = kept(7);
   P_(6, 6) = std::isfinite(before(6, 6)) ? std::max(before(6, 6), P_(6, 6)) : P_(6, 6);
   P_(7, 7) = std::isfinite(before(7, 7)) ? std::max(before(7, 7), P_(7, 7)) : P_(7, 7);
+  // the cable along the mean effective gravity (with the load's drag at rest relative to the
+  // vehicle), where it is within 60 deg of the vertical: the quasi-static direction
+  if (have_s_mean_ && x_.allFinite()) {
+    const Vec3 g = effective_gravity(x_, s_mean_);
+    const double n = g.norm();
+    if (std::isfinite(n) && n > 0.0 && g.z() / n > 0.5) {
+      x_(0) = g.x() / n;
+      x_(1) = g.y() / n;
+      ++quasi_static_restarts_;
+    }
+  }
 }
 
 void SwingEstimator::accept(SwingState& x, SwingCovariance& P) {

@@ -107,6 +107,8 @@ std::string estimate_json(const FlightLog& log, const EstimateResult& result) {
   j["longest_gap_s"] = e.longest_gap;
   j["median_period_s"] = e.median_period;
   j["restarts"] = e.restarts;
+  j["quasi_static_restarts"] = e.quasi_static_restarts;
+  j["restart_times_s"] = e.restart_times;
   j["projected"] = e.projected;
   nlohmann::json notes = nlohmann::json::array();
   for (const std::string& n : log.notes) notes.push_back(printable(n));
@@ -166,6 +168,7 @@ EstimateColumns estimate_columns(const FlightLog& log, const EstimateResult& res
   add("load_mass_kg", [&](std::size_t i) { return rows[i].load_mass; });
   add("load_mass_sigma_kg", [&](std::size_t i) { return rows[i].load_mass_sigma; });
   add("after_gap", [&](std::size_t i) { return rows[i].after_gap ? 1.0 : 0.0; });
+  add("restarted", [&](std::size_t i) { return rows[i].restarted ? 1.0 : 0.0; });
   add("smoothed_phi_L_deg", [&](std::size_t i) {
     return sm(i, [](const LogEstimateRow& m) { return m.load.phi * kDeg; });
   });

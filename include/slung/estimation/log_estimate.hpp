@@ -51,6 +51,7 @@ struct LogEstimateRow {
   double length = 0.0, length_sigma = 0.0;        ///< [m]
   double load_mass = 0.0, load_mass_sigma = 0.0;  ///< [kg]
   bool after_gap = false;                         ///< the step before this sample was a gap
+  bool restarted = false;  ///< the filter started again at this sample (SwingEstimator::restarts)
 };
 
 struct LogEstimate {
@@ -64,6 +65,8 @@ struct LogEstimate {
   double longest_gap = 0.0;                 ///< [s]
   double median_period = 0.0;               ///< of the samples' stamps [s]
   std::size_t restarts = 0, projected = 0;  ///< the estimator's recoveries (SwingEstimator)
+  std::size_t quasi_static_restarts = 0;    ///< restarts from the quasi-static cable direction
+  std::vector<double> restart_times;        ///< [s] the samples the filter restarted at
   double accel_sigma = 0.0;  ///< the accelerometer's 1-sigma at the end (adapted or as set)
 };
 

@@ -199,6 +199,11 @@ class SwingEstimator {
   /// (the disturbance, cable and payload kept).
   std::size_t projected() const { return projected_; }
   std::size_t restarts() const { return restarts_; }
+  /// Of the restarts, those that started from the quasi-static cable direction: the effective
+  /// gravity at the suspension point averaged over about a swing period (the cable lies along
+  /// it when the load moves with the vehicle), where that is within 60 deg of the vertical;
+  /// the others start hanging straight.
+  std::size_t quasi_static_restarts() const { return quasi_static_restarts_; }
 
  private:
   void step(const Vec3& f_B, const Vec3& rpy, double dt, double thrust, bool correct_now);
@@ -224,7 +229,9 @@ class SwingEstimator {
   double vertical_bias_ = 0.0, vertical_bias_sigma_ = -1.0;        // < 0: not known
   Vec3 velocity_ = Vec3::Zero(), velocity_change_ = Vec3::Zero();  // set_velocity()'s
   bool velocity_known_ = false;
-  std::size_t skipped_ = 0, projected_ = 0, restarts_ = 0;
+  std::size_t skipped_ = 0, projected_ = 0, restarts_ = 0, quasi_static_restarts_ = 0;
+  Vec3 s_mean_ = Vec3::Zero();  // the effective gravity over about a swing period [m/s^2]
+  bool have_s_mean_ = false;
   double inconsistent_time_ = 0.0;  // how long the samples have contradicted the estimate [s]
   double noise_var_ = 0.0;          // adaptive_noise: the accelerometer's variance [m^2/s^4]
 };

@@ -1,0 +1,128 @@
+#include "slung/estimation/swing_modes.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <limits>
+#include <numbers>
+
+namespace slung {
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// the period the zero crossings of x - mean show over the samples (NaN: fewer than two)
+double crossing_period(const std::vector<double>& t, const std::vector<double>& x) {
+  double mean = 0.0;
+  for (double v : x) mean += v;
+  mean /= static_cast<double>(x.size());
+  std::vector<double> up;
+  for (std::size_t i = 1; i < x.size(); ++i)
+    if (x[i - 1] - mean < 0.0 && x[i] - mean >= 0.0) {
+      const double w = (mean - x[i - 1]) / (x[i] - x[i - 1]);
+      up.push_back(t[i - 1] + w * (t[i] - t[i - 1]));
+    }
+  if (up.size() < 2) return kNaN;
+  return (up.back() - up.front()) / static_cast<double>(up.size() - 1);
+}
+
+std::vector<double> resample(const std::vector<double>& t, const std::vector<double>& x, double h) {
+  std::vector<double> out;
+  std::size_t j = 0;
+  for (double s = t.front(); s <= t.back(); s += h) {
+    while (j + 1 < t.size() && t[j + 1] < s) ++j;
+    if (j + 1 >= t.size()) {
+      out.push_back(x.back());
+      break;
+    }
+    const double w = t[j + 1] > t[j] ? (s - t[j]) / (t[j + 1] - t[j]) : 0.0;
+    out.push_back(x[j] + std::clamp(w, 0.0, 1.0) * (x[j + 1] - x[j]));
+  }
+  return out;
+}
+
+double median_step(const std::vector<double>& t) {
+  std::vector<double> d;
+  for (std::size_t i = 1; i < t.size(); ++i)
+    if (t[i] > t[i - 1]) d.push_back(t[i] - t[i - 1]);
+  if (d.empty()) return kNaN;
+  std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(d.size() / 2), d.end());
+  return d[d.size() / 2];
+}
+
+}  // namespace
+
+SwingSegment fit_swing(const std::vector<double>& x, double h, double min_amplitude) {
+  SwingSegment s;
+  s.samples = x.size();
+  s.frequency_hz = s.natural_frequency_hz = s.damping_ratio = kNaN;
+  if (x.size() < 8 || !(h > 0.0)) return s;
+  double mean = 0.0;
+  for (double v : x) mean += v;
+  mean /= static_cast<double>(x.size());
+  double var = 0.0;
+  for (double v : x) var += (v - mean) * (v - mean);
+  s.amplitude_rms = std::sqrt(var / static_cast<double>(x.size()));
+  if (!(s.amplitude_rms >= min_amplitude)) return s;
+  // least squares of x_k on (x_k-1, x_k-2, 1), about the mean (better conditioned)
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b = Eigen::Vector3d::Zero();
+  for (std::size_t k = 2; k < x.size(); ++k) {
+    const Eigen::Vector3d r(x[k - 1] - mean, x[k - 2] - mean, 1.0);
+    A += r * r.transpose();
+    b += r * (x[k] - mean);
+  }
+  const Eigen::Vector3d a = A.ldlt().solve(b);
+  if (!a.allFinite()) return s;
+  const double disc = a(0) * a(0) + 4.0 * a(1);
+  if (disc >= 0.0 || a(1) >= 0.0) return s;  // real poles: no swing
+  const std::complex<double> z(0.5 * a(0), 0.5 * std::sqrt(-disc));
+  const std::complex<double> p = std::log(z) / h;
+  const double wn = std::abs(p);
+  if (!(wn > 0.0) || !std::isfinite(wn)) return s;
+  s.oscillatory = true;
+  s.natural_frequency_hz = wn / (2.0 * std::numbers::pi);
+  s.damping_ratio = -p.real() / wn;
+  s.frequency_hz = std::abs(p.imag()) / (2.0 * std::numbers::pi);
+  return s;
+}
+
+std::vector<SwingSegment> swing_segments(const std::vector<LogEstimateRow>& rows,
+                                         const SwingModeOptions& o) {
+  std::vector<SwingSegment> out;
+  const auto window_done = [&](std::size_t from, std::size_t to) {  // rows [from, to)
+    if (to - from < 8) return;
+    std::vector<double> t, ang[2];
+    for (std::size_t i = from; i < to; ++i) {
+      if (!std::isfinite(rows[i].load.phi) || !std::isfinite(rows[i].load.theta)) continue;
+      if (!t.empty() && !(rows[i].t > t.back())) continue;
+      t.push_back(rows[i].t);
+      ang[0].push_back(rows[i].load.phi);
+      ang[1].push_back(rows[i].load.theta);
+    }
+    if (t.size() < 8) return;
+    for (int axis = 0; axis < 2; ++axis) {
+      double h = crossing_period(t, ang[axis]) / 16.0;
+      if (!(h > 0.0) || !std::isfinite(h)) h = median_step(t);
+      h = std::max(h, median_step(t));  // never finer than the samples
+      SwingSegment s = fit_swing(resample(t, ang[axis], h), h, o.min_amplitude);
+      s.t_begin = t.front();
+      s.t_end = t.back();
+      s.axis = axis;
+      out.push_back(s);
+    }
+  };
+  std::size_t begin = 0;
+  for (std::size_t i = 0; i <= rows.size(); ++i) {
+    const bool breaks = i == rows.size() || (i > begin && (rows[i].after_gap || rows[i].restarted));
+    const bool full = i < rows.size() && i > begin && rows[i].t - rows[begin].t >= o.window;
+    if (!breaks && !full) continue;
+    if (i > begin && rows[i - 1].t - rows[begin].t >= 0.5 * o.window) window_done(begin, i);
+    begin = i;
+  }
+  return out;
+}
+
+}  // namespace slung
