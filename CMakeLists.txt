@@ -98,6 +98,8 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/plot.cpp
     src/io/atomic_file.cpp
     src/io/dataflash.cpp
+    src/io/ulog.cpp
+    src/io/flight_log_ulog.cpp
     src/io/mapped_file.cpp
     src/io/flight_log.cpp
     src/io/flight_log_dataflash.cpp

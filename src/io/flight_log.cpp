@@ -191,6 +191,7 @@ bool vector_at(const std::vector<LoggedVector>& v, double t, Vec3& x) {
 std::vector<LogReader>& readers() {
   static std::vector<LogReader> f = {
       dataflash_log_reader(),
+      ulog_log_reader(),
   };
   return f;
 }

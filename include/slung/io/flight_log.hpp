@@ -29,6 +29,7 @@
 #include "slung/estimation/log_estimate.hpp"
 #include "slung/io/dataflash.hpp"
 #include "slung/io/log_error.hpp"
+#include "slung/io/ulog.hpp"
 #include "slung/model/plant.hpp"
 
 namespace slung::io {
@@ -108,6 +109,11 @@ void register_log_reader(LogReader format);
 FlightLog flight_log_from_dataflash(const DataFlashLog& log);
 /// The DataFlash part (io/flight_log_dataflash.cpp).
 LogReader dataflash_log_reader();
+/// The flight in a parsed ULog log (instance 0 of each topic); UlogError if it has no
+/// vehicle_attitude, or no IMU and no position to make one from.
+FlightLog flight_log_from_ulog(const UlogLog& log);
+/// The ULog part (io/flight_log_ulog.cpp).
+LogReader ulog_log_reader();
 
 /// Read a flight log file, its format recognized by its first bytes. Throws LogError naming
 /// the file (a malformed log), std::runtime_error (unreadable, or a format slung does not read).

@@ -1,0 +1,184 @@
+// The ULog part of the log-format role: the series of a PX4 .ulg log.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "slung/io/flight_log.hpp"
+#include "slung/io/ulog.hpp"
+
+namespace slung::io {
+
+namespace {
+
+constexpr std::int32_t kRelativeInvalid = INT32_MIN;  // PX4's RELATIVE_TIMESTAMP_INVALID
+
+struct Column {
+  const UlogTopic* t = nullptr;
+  int i = -1;
+  bool ok() const { return t && i >= 0; }
+  double at(std::size_t row) const { return t->at(row, static_cast<std::size_t>(i)); }
+};
+
+Column column(const UlogTopic* t, const std::string& name) {
+  if (!t) return {};
+  return Column{t, t->column(name)};
+}
+
+bool columns(const UlogTopic* t, const std::string& base, Column (&c)[3]) {
+  for (int k = 0; k < 3; ++k) {
+    c[k] = column(t, std::string(base).append("[").append(std::to_string(k)).append("]"));
+    if (!c[k].ok()) return false;
+  }
+  return true;
+}
+
+// the sample's time [s]: timestamp_sample where the topic has it (non-zero), else timestamp
+double sample_time(const Column& ts, const Column& sample, std::size_t row) {
+  if (sample.ok() && sample.at(row) > 0.0) return sample.at(row) * 1e-6;
+  return ts.at(row) * 1e-6;
+}
+
+UlogError missing(const UlogLog& log, const std::string& what) {
+  return UlogError(std::string(log.name).append(": ").append(what));
+}
+
+}  // namespace
+
+FlightLog flight_log_from_ulog(const UlogLog& log) {
+  FlightSeries s;
+  s.name = log.name;
+  s.format = "PX4 ULog";
+  s.notes = log.notes;
+  // the attitude: vehicle_attitude's q (w, x, y, z: body FRD to NED) as ZYX angles
+  const UlogTopic* att = log.topic("vehicle_attitude");
+  Column q[4];
+  for (int k = 0; k < 4; ++k)
+    q[k] = column(att, std::string("q[").append(std::to_string(k)).append("]"));
+  const Column at = column(att, "timestamp"), at_sample = column(att, "timestamp_sample");
+  if (!at.ok() || !q[0].ok() || !q[1].ok() || !q[2].ok() || !q[3].ok())
+    throw missing(log,
+                  "no vehicle_attitude (timestamp, q[4]) in the log (the swing estimator "
+                  "needs the attitude)");
+  std::size_t bad_q = 0;
+  for (std::size_t r = 0; r < att->rows(); ++r) {
+    double w = q[0].at(r), x = q[1].at(r), y = q[2].at(r), z = q[3].at(r);
+    const double n = std::sqrt(w * w + x * x + y * y + z * z);
+    if (!std::isfinite(n) || n < 1e-6) {
+      ++bad_q;
+      continue;
+    }
+    w /= n, x /= n, y /= n, z /= n;
+    const double roll = std::atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
+    const double pitch = std::asin(std::clamp(2.0 * (w * y - z * x), -1.0, 1.0));
+    const double yaw = std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
+    s.attitude.push_back({sample_time(at, at_sample, r), Vec3(roll, pitch, yaw)});
+  }
+  if (bad_q)
+    s.notes.push_back(std::to_string(bad_q) +
+                      " vehicle_attitude sample(s) with no quaternion (zero or not finite) left "
+                      "out");
+  // the IMU: sensor_combined, or else vehicle_acceleration with vehicle_angular_velocity
+  const UlogTopic* sc = log.topic("sensor_combined");
+  Column acc[3], gyr[3];
+  const Column st = column(sc, "timestamp"), rel = column(sc, "accelerometer_timestamp_relative");
+  if (st.ok() && columns(sc, "accelerometer_m_s2", acc)) {
+    const bool gyro = columns(sc, "gyro_rad", gyr);
+    for (std::size_t r = 0; r < sc->rows(); ++r) {
+      LoggedImu u;
+      double t = st.at(r);
+      if (rel.ok() && rel.at(r) != static_cast<double>(kRelativeInvalid)) t += rel.at(r);
+      u.t = t * 1e-6;
+      u.specific_force_B = Vec3(acc[0].at(r), acc[1].at(r), acc[2].at(r));
+      if (gyro) u.rate_B = Vec3(gyr[0].at(r), gyr[1].at(r), gyr[2].at(r));
+      u.has_rate = gyro && u.rate_B.allFinite();
+      s.imu.push_back(u);
+    }
+  } else {
+    const UlogTopic* va = log.topic("vehicle_acceleration");
+    const UlogTopic* vw = log.topic("vehicle_angular_velocity");
+    const Column vt = column(va, "timestamp"), vs = column(va, "timestamp_sample");
+    const Column wt = column(vw, "timestamp"), ws = column(vw, "timestamp_sample");
+    if (vt.ok() && columns(va, "xyz", acc)) {
+      const bool gyro = wt.ok() && columns(vw, "xyz", gyr);
+      std::size_t g = 0;
+      for (std::size_t r = 0; r < va->rows(); ++r) {
+        LoggedImu u;
+        u.t = sample_time(vt, vs, r);
+        u.specific_force_B = Vec3(acc[0].at(r), acc[1].at(r), acc[2].at(r));
+        if (gyro) {
+          // the last angular velocity at or before the sample, within 20 ms
+          while (g + 1 < vw->rows() && sample_time(wt, ws, g + 1) <= u.t) ++g;
+          if (g < vw->rows() && std::abs(sample_time(wt, ws, g) - u.t) <= 0.02) {
+            u.rate_B = Vec3(gyr[0].at(g), gyr[1].at(g), gyr[2].at(g));
+            u.has_rate = u.rate_B.allFinite();
+          }
+        }
+        s.imu.push_back(u);
+      }
+    }
+  }
+  // the velocity and position: vehicle_local_position, where its valid flags say so
+  const UlogTopic* lp = log.topic("vehicle_local_position");
+  const Column lt = column(lp, "timestamp"), ls = column(lp, "timestamp_sample");
+  const Column vx = column(lp, "vx"), vy = column(lp, "vy"), vz = column(lp, "vz");
+  const Column px = column(lp, "x"), py = column(lp, "y"), pz = column(lp, "z");
+  const Column vxy_ok = column(lp, "v_xy_valid"), vz_ok = column(lp, "v_z_valid");
+  const Column xy_ok = column(lp, "xy_valid"), z_ok = column(lp, "z_valid");
+  std::size_t invalid = 0;
+  if (lt.ok())
+    for (std::size_t r = 0; r < lp->rows(); ++r) {
+      const double t = sample_time(lt, ls, r);
+      if (vx.ok() && vy.ok() && vz.ok()) {
+        if ((!vxy_ok.ok() || vxy_ok.at(r) != 0.0) && (!vz_ok.ok() || vz_ok.at(r) != 0.0))
+          s.velocity_N.push_back({t, Vec3(vx.at(r), vy.at(r), vz.at(r))});
+        else
+          ++invalid;
+      }
+      if (px.ok() && py.ok() && pz.ok() && (!xy_ok.ok() || xy_ok.at(r) != 0.0) &&
+          (!z_ok.ok() || z_ok.at(r) != 0.0))
+        s.position_N.push_back({t, Vec3(px.at(r), py.at(r), pz.at(r))});
+    }
+  if (invalid)
+    s.notes.push_back(std::to_string(invalid) +
+                      " vehicle_local_position sample(s) with an invalid velocity left out");
+  // the load's truth: payload_position (slung's convention: x, y, z the payload relative to
+  // the vehicle, NED [m])
+  const UlogTopic* pp = log.topic("payload_position");
+  const Column pt = column(pp, "timestamp"), pxr = column(pp, "x"), pyr = column(pp, "y"),
+               pzr = column(pp, "z");
+  if (pt.ok() && pxr.ok() && pyr.ok() && pzr.ok())
+    for (std::size_t r = 0; r < pp->rows(); ++r)
+      s.payload.push_back({pt.at(r) * 1e-6, Vec3(pxr.at(r), pyr.at(r), pzr.at(r))});
+  s.parameters = log.parameters;
+  try {
+    return assemble_flight_log(std::move(s));
+  } catch (const UlogError&) {
+    throw;
+  } catch (const LogError& e) {
+    throw UlogError(e.what());
+  }
+}
+
+LogReader ulog_log_reader() {
+  LogReader f;
+  f.name = "PX4 ULog";
+  f.extension = ".ulg";
+  f.description =
+      "the IMU's specific force and gyro (sensor_combined, or else vehicle_acceleration and "
+      "vehicle_angular_velocity), the attitude (vehicle_attitude q), the velocity and "
+      "position where valid (vehicle_local_position), the load's truth (payload_position: "
+      "the payload relative to the vehicle, NED), the parameters (P); instance 0 of each";
+  f.recognizes = [](std::span<const std::uint8_t> b) { return is_ulog(b); };
+  f.read = [](std::span<const std::uint8_t> b, const std::string& name) {
+    return flight_log_from_ulog(parse_ulog(b, name,
+                                           {{"sensor_combined", 0},
+                                            {"vehicle_acceleration", 0},
+                                            {"vehicle_angular_velocity", 0},
+                                            {"vehicle_attitude", 0},
+                                            {"vehicle_local_position", 0},
+                                            {"payload_position", 0}}));
+  };
+  return f;
+}
+
+}  // namespace slung::io
