@@ -25,6 +25,7 @@ slung_test(environment_test SOURCES unit/environment_test.cpp LIBS slung::slung)
 slung_test(damping_test SOURCES integration/damping_test.cpp LIBS slung::slung)
 slung_test(scenario_test SOURCES integration/scenario_test.cpp LIBS slung::io)
 slung_test(dataflash_test SOURCES unit/dataflash_test.cpp LIBS slung::io)
+slung_test(ulog_test SOURCES unit/ulog_test.cpp LIBS slung::io)
 slung_test(csv_log_test SOURCES unit/csv_log_test.cpp LIBS slung::io)
 slung_test(flight_log_test SOURCES integration/flight_log_test.cpp LIBS slung::io)
 slung_test(log_lockup_test SOURCES integration/log_lockup_test.cpp LIBS slung::io)
@@ -173,6 +174,16 @@ if(SLUNG_DEBIAN_PYTHON AND SLUNG_NODE AND SLUNG_NPM)
     RESOURCE_LOCK node_install TIMEOUT 600)
 else()
   message(WARNING "node/npm not found: the node-mavlink peer test is not run")
+endif()
+
+# the ULog reader against Foxglove's @foxglove/ulog (npm: tools/web) on flights written as
+# .ulg by tools/ulog_write.py; slung estimate on them and on hostile copies
+add_executable(ulog_dump validation/ulog_dump.cpp)
+target_link_libraries(ulog_dump PRIVATE slung::io nlohmann_json::nlohmann_json slung_warnings)
+if(SLUNG_DEBIAN_PYTHON AND SLUNG_NODE AND TARGET slung_cli)
+  slung_python_tests(ulog ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_ulog.py
+    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>;ULOG_DUMP=$<TARGET_FILE:ulog_dump>;NODE=${SLUNG_NODE};WEB_DIR=${PROJECT_SOURCE_DIR}/tools/web"
+    TIMEOUT 300)
 endif()
 
 # the flight bridge end to end: slung fly against slung sitl over UDP loopback, 10x real
