@@ -179,7 +179,7 @@ Bytes sample_log(int n) {
   return w.b;
 }
 
-TEST(Ulog, ReadsEveryFieldType) {
+TEST(ulog, ReadsEveryFieldType) {
   const UlogLog log = parse(sample_log(3));
   EXPECT_EQ(log.version, 1);
   EXPECT_EQ(log.start_us, 123456789u);
@@ -211,7 +211,7 @@ TEST(Ulog, ReadsEveryFieldType) {
   EXPECT_EQ(log.subscriptions.size(), 3u);
 }
 
-TEST(Ulog, FlattensNestedFormatsAndKeepsInstancesApart) {
+TEST(ulog, FlattensNestedFormatsAndKeepsInstancesApart) {
   const UlogLog log = parse(sample_log(4));
   const UlogTopic* o = log.topic("outer", 0);
   const UlogTopic* o1 = log.topic("outer", 1);
@@ -233,7 +233,7 @@ TEST(Ulog, FlattensNestedFormatsAndKeepsInstancesApart) {
   EXPECT_EQ(parse(sample_log(4), {{"nothing", 0}}).topics.size(), 0u);
 }
 
-TEST(Ulog, CountsDropoutsWithTheirDurations) {
+TEST(ulog, CountsDropoutsWithTheirDurations) {
   Writer w;
   w.format("t:uint64_t timestamp;float x;");
   w.add(0, 0, "t");
@@ -256,7 +256,7 @@ TEST(Ulog, CountsDropoutsWithTheirDurations) {
   EXPECT_TRUE(said);
 }
 
-TEST(Ulog, SkipsUnknownMessageTypesBySize) {
+TEST(ulog, SkipsUnknownMessageTypesBySize) {
   Writer w;
   w.format("t:uint64_t timestamp;");
   w.add(0, 0, "t");
@@ -271,7 +271,7 @@ TEST(Ulog, SkipsUnknownMessageTypesBySize) {
   EXPECT_NE(log.notes[0].find("unknown type 88"), std::string::npos) << log.notes[0];
 }
 
-TEST(Ulog, RefusesWhatItCannotTrust) {
+TEST(ulog, RefusesWhatItCannotTrust) {
   {  // a format that lies about its size
     Writer w;
     w.format("t:uint64_t timestamp;float x;");
@@ -369,7 +369,7 @@ TEST(Ulog, RefusesWhatItCannotTrust) {
   }
 }
 
-TEST(Ulog, ReadsAppendedData) {
+TEST(ulog, ReadsAppendedData) {
   Writer w;
   const std::size_t flags_at = w.b.size();
   w.flags(0x01, 0);
@@ -396,7 +396,7 @@ TEST(Ulog, ReadsAppendedData) {
 }
 
 // every prefix: a clean error or the rows of the whole log's first messages, never a crash
-TEST(Ulog, TruncatedAtEveryByte) {
+TEST(ulog, TruncatedAtEveryByte) {
   const Bytes full = sample_log(6);
   const UlogLog whole = parse(full);
   std::size_t errors = 0, prefixes = 0;
@@ -425,7 +425,7 @@ TEST(Ulog, TruncatedAtEveryByte) {
   std::printf("%zu prefixes: %zu read, %zu refused\n", full.size(), prefixes, errors);
 }
 
-TEST(Ulog, SurvivesRandomBitFlips) {
+TEST(ulog, SurvivesRandomBitFlips) {
   const Bytes full = sample_log(6);
   std::mt19937 rng(20240611);
   std::uniform_int_distribution<std::size_t> byte(0, full.size() - 1);
@@ -449,7 +449,7 @@ TEST(Ulog, SurvivesRandomBitFlips) {
 }
 
 // ten million tiny messages: constant work each, memory only for what is asked for
-TEST(Ulog, TenMillionTinyMessages) {
+TEST(ulog, TenMillionTinyMessages) {
   Writer w;
   w.format("tiny:uint8_t x;");
   w.add(0, 0, "tiny");
@@ -478,7 +478,7 @@ TEST(Ulog, TenMillionTinyMessages) {
 }
 
 // the flight of a ULog log: attitude from the quaternion, the IMU, velocity, the truth
-TEST(Ulog, FlightLogFromTheStandardTopics) {
+TEST(ulog, FlightLogFromTheStandardTopics) {
   Writer w;
   w.format(
       "sensor_combined:uint64_t timestamp;float[3] gyro_rad;uint32_t gyro_integral_dt;"
