@@ -192,6 +192,7 @@ class Parser {
   double last_t_ = 0.0;
   std::map<int, std::pair<std::size_t, std::size_t>> unknown_;  // type -> (count, first)
   std::size_t bad_sync_ = 0;
+  std::size_t odd_info_ = 0, odd_info_at_ = 0;  // information of a type it does not know
 };
 
 void Parser::flag_bits(std::size_t at, const std::uint8_t* p, std::size_t n) {
@@ -375,8 +376,8 @@ void Parser::info(std::size_t at, const std::uint8_t* p, std::size_t n, bool mul
   const auto [base, count] = split_array(type);
   const Primitive* prim = count >= 0 ? primitive(base) : nullptr;
   std::string value;
-  if (!prim) {
-    note(at, "information '" + name + "' of the unknown type '" + type + "': skipped");
+  if (!prim) {  // counted, said once at the end
+    if (odd_info_++ == 0) odd_info_at_ = at;
     return;
   }
   const std::size_t want =
@@ -599,6 +600,9 @@ UlogLog Parser::run() {
   for (const auto& [type, u] : unknown_)
     note(u.second, std::to_string(u.first) + " message(s) of the unknown type " +
                        std::to_string(type) + " skipped");
+  if (odd_info_)
+    note(odd_info_at_,
+         std::to_string(odd_info_) + " information message(s) of a type it does not know skipped");
   if (bad_sync_)
     log_.notes.push_back(std::to_string(bad_sync_) + " sync message(s) without the sync magic");
   if (log_.dropout_count)

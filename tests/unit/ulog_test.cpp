@@ -269,6 +269,13 @@ TEST(ulog, SkipsUnknownMessageTypesBySize) {
   EXPECT_EQ(log.topic("t")->at(1, 0), 6.0);
   EXPECT_EQ(log.notes.size(), 2u);
   EXPECT_NE(log.notes[0].find("unknown type 88"), std::string::npos) << log.notes[0];
+  // information of a type it does not know: skipped, counted, said once
+  Writer v;
+  for (int k = 0; k < 3; ++k) v.keyed('I', {}, "vec3 origin", Bytes(12, 0));
+  const UlogLog info = parse(v.b);
+  ASSERT_EQ(info.notes.size(), 1u);
+  EXPECT_NE(info.notes[0].find("3 information message(s)"), std::string::npos);
+  EXPECT_TRUE(info.info.empty());
 }
 
 TEST(ulog, RefusesWhatItCannotTrust) {
