@@ -102,6 +102,8 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/mavlink.cpp
     src/io/tlog.cpp
     src/io/flight_log_tlog.cpp
+    src/io/ulog.cpp
+    src/io/flight_log_ulog.cpp
     src/io/mapped_file.cpp
     src/io/flight_log.cpp
     src/io/flight_log_dataflash.cpp

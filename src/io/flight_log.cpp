@@ -192,6 +192,7 @@ std::vector<LogReader>& readers() {
   static std::vector<LogReader> f = {
       dataflash_log_reader(),
       tlog_log_reader(),
+      ulog_log_reader(),
   };
   return f;
 }
