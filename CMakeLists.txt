@@ -87,6 +87,9 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
     src/io/scenario_yaml.cpp
     src/io/log_csv.cpp
     src/io/log_mcap.cpp
+    src/io/mcap_read.cpp
+    src/io/ros2_cdr.cpp
+    src/io/flight_log_ros2.cpp
     src/io/progress.cpp
     src/io/summary_json.cpp
     src/io/run_job.cpp
@@ -112,6 +115,10 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
   target_link_libraries(slung_io PUBLIC slung PRIVATE yaml-cpp nlohmann_json::nlohmann_json
                         $<BUILD_INTERFACE:slung_warnings>)
   target_compile_definitions(slung_io PRIVATE SLUNG_VERSION="${PROJECT_VERSION}")
+  # zstd-compressed MCAP chunks (rosbag2's default) through Debian's libzstd-dev
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+  target_link_libraries(slung_io PRIVATE PkgConfig::ZSTD)
   # MATLAB export through Debian's libmatio (optional)
   option(SLUNG_WITH_MATIO "Build the .mat log export (libmatio)" ON)
   if(SLUNG_WITH_MATIO)

@@ -6,6 +6,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "slung/io/flight_log_mcap.hpp"
 #include "slung/io/mapped_file.hpp"
 #include "slung/model/attitude.hpp"
 
@@ -191,6 +192,7 @@ bool vector_at(const std::vector<LoggedVector>& v, double t, Vec3& x) {
 std::vector<LogReader>& readers() {
   static std::vector<LogReader> f = {
       dataflash_log_reader(),
+      mcap_log_reader(),
   };
   return f;
 }

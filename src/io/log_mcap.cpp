@@ -6,46 +6,18 @@
 #include <nlohmann/json.hpp>
 
 #include "slung/io/log_csv.hpp"
+#include "slung/io/mcap_format.hpp"
 #include "slung/model/plant.hpp"
 
 namespace slung::io {
 namespace {
 
-// MCAP record opcodes (spec: "Records")
-enum Op : std::uint8_t {
-  kHeader = 0x01,
-  kFooter = 0x02,
-  kSchema = 0x03,
-  kChannel = 0x04,
-  kMessage = 0x05,
-  kChunk = 0x06,
-  kMessageIndex = 0x07,
-  kChunkIndex = 0x08,
-  kStatistics = 0x0B,
-  kSummaryOffset = 0x0E,
-  kDataEnd = 0x0F,
-};
-constexpr char kMagic[] = "\x89MCAP0\r\n";     // 8 bytes
+using namespace mcap;  // the opcodes, the magic and the CRC (io/mcap_format.hpp)
 constexpr std::size_t kChunkTarget = 1 << 20;  // bytes of records per chunk
 
-// CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320), as zlib's crc32()
-const std::array<std::uint32_t, 256>& crc_table() {
-  static const std::array<std::uint32_t, 256> t = [] {
-    std::array<std::uint32_t, 256> table{};
-    for (std::uint32_t i = 0; i < 256; ++i) {
-      std::uint32_t c = i;
-      for (int k = 0; k < 8; ++k) c = (c & 1U) ? 0xEDB88320U ^ (c >> 1) : c >> 1;
-      table[i] = c;
-    }
-    return table;
-  }();
-  return t;
-}
-// running form: start at 0xFFFFFFFF, finish with ~
+// running CRC-32 of a string (start at 0xFFFFFFFF, finish with ~)
 std::uint32_t crc_update(std::uint32_t c, const std::string& bytes) {
-  const auto& t = crc_table();
-  for (unsigned char b : bytes) c = t[(c ^ b) & 0xFFU] ^ (c >> 8);
-  return c;
+  return mcap::crc_update(c, reinterpret_cast<const unsigned char*>(bytes.data()), bytes.size());
 }
 std::uint32_t crc32(const std::string& bytes) { return ~crc_update(0xFFFFFFFFU, bytes); }
 
