@@ -26,6 +26,7 @@ slung_test(damping_test SOURCES integration/damping_test.cpp LIBS slung::slung)
 slung_test(scenario_test SOURCES integration/scenario_test.cpp LIBS slung::io)
 slung_test(dataflash_test SOURCES unit/dataflash_test.cpp LIBS slung::io)
 slung_test(csv_log_test SOURCES unit/csv_log_test.cpp LIBS slung::io)
+slung_test(mcap_read_test SOURCES unit/mcap_read_test.cpp LIBS slung::io)
 slung_test(flight_log_test SOURCES integration/flight_log_test.cpp LIBS slung::io)
 slung_test(log_lockup_test SOURCES integration/log_lockup_test.cpp LIBS slung::io)
 slung_test(loop_analysis_test SOURCES integration/loop_analysis_test.cpp LIBS slung::io)
@@ -204,4 +205,15 @@ endif()
 if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   slung_python_tests(arducopter ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_arducopter.py
     ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>" RUN_SERIAL TIMEOUT 1800)
+endif()
+
+# ROS 2 bags (MCAP, CDR) and slung's log.mcap: what slung reads of a bag against @mcap/core and
+# @foxglove/cdr (npm, tools/web), slung estimate on bags of a flight written by
+# tools/ros2_bag_write.py and on log.mcap, hostile copies (tests/validation/test_ros2_bag.py)
+add_executable(ros2_bag_dump validation/ros2_bag_dump.cpp)
+target_link_libraries(ros2_bag_dump PRIVATE slung::io slung_warnings)
+if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli AND SLUNG_NODE)
+  slung_python_tests(ros2_bag ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_ros2_bag.py
+    ENVIRONMENT "SLUNG_CLI=$<TARGET_FILE:slung_cli>;ROS2_BAG_DUMP=$<TARGET_FILE:ros2_bag_dump>;WEB_DIR=${PROJECT_SOURCE_DIR}/tools/web"
+    TIMEOUT 600)
 endif()
