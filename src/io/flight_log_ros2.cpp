@@ -199,6 +199,7 @@ FlightSeries flight_series_from_mcap(std::span<const std::uint8_t> bytes, const 
   if (!want.imu.empty()) imu = find(want.imu, "IMU");
   for (std::uint16_t id : order) {
     Track& t = tracks[id];
+    if (t.poses.empty() && t.imu.empty()) continue;  // a channel without messages
     if (t.type == ros2::Type::kImu) {
       if (!imu && want.imu.empty()) imu = &t;
       continue;

@@ -37,7 +37,8 @@ class Ros2Bag(unittest.TestCase):
         r = run([SLUNG, "run", SCENARIO, "--format", "csv,mcap", "--out", cls.run_dir])
         assert r.returncode == 0, r.stdout + r.stderr
         cls.bags = {}
-        for key, extra in {"pose": [], "imu": ["--imu", "--zstd"],
+        # the defaults: 0.5 ms stamp jitter, 0.2 mm position noise, 2 % dropped frames
+        for key, extra in {"pose": [], "pose_steady": ["--jitter", "0"], "imu": ["--imu", "--zstd"],
                            "big": ["--imu", "--big-endian", "--unchunked", "--seed", "2"]}.items():
             path = os.path.join(cls.tmp, key + ".mcap")
             w = run([PY, WRITER, cls.run_dir, path] + extra)
@@ -71,21 +72,26 @@ class Ros2Bag(unittest.TestCase):
             for x, y in zip(a, b):
                 self.assertEqual(x, y, key)  # exact: every double bit for bit (17 digits)
                 total += sum(isinstance(v, float) for v in x)
-            if key != "pose":
+            if not key.startswith("pose"):
                 self.assertIn("/imu", {x[0] for x in a})
         print(f"\n{total} decoded doubles equal to @mcap/core + @foxglove/cdr")
         self.assertGreater(total, 50000)
 
     def test_pose_only_bag_motion_capture(self):
-        j = self.estimate(self.bags["pose"], "pose")
-        self.assertEqual(j["format"], "MCAP (ROS 2 bag)")
-        self.assertTrue(any("pseudo-IMU" in n for n in j["notes"]), j["notes"])
-        t = j["truth"]
-        print(f"\npose only: phi rms {t['phi_rms_deg']:.3f} deg, theta rms {t['theta_rms_deg']:.3f} deg, "
-              f"{t['samples']} samples")
-        self.assertGreater(t["samples"], 500)
-        self.assertLess(t["phi_rms_deg"], 2.0)
-        self.assertLess(t["theta_rms_deg"], 2.0)
+        # the pseudo-IMU differentiates the position twice: a stamp off by dt at speed v is a
+        # position off by v dt, so the stamps' jitter, not the position noise or the dropped
+        # frames, sets the error (measured: 0.36 deg theta rms without any, 0.41 with the 0.2 mm
+        # noise, 0.37 with the drops, 1.86 with the 0.5 ms jitter)
+        for key, bound in (("pose_steady", 1.0), ("pose", 3.0)):
+            j = self.estimate(self.bags[key], key)
+            self.assertEqual(j["format"], "MCAP (ROS 2 bag)")
+            self.assertTrue(any("pseudo-IMU" in n for n in j["notes"]), j["notes"])
+            t = j["truth"]
+            print(f"\n{key}: phi rms {t['phi_rms_deg']:.3f} deg, theta rms {t['theta_rms_deg']:.3f} deg, "
+                  f"{t['samples']} samples")
+            self.assertGreater(t["samples"], 500)
+            self.assertLess(t["phi_rms_deg"], bound)
+            self.assertLess(t["theta_rms_deg"], bound)
 
     def test_pose_and_imu_bag_zstd(self):
         for key in ("imu", "big"):
@@ -95,8 +101,8 @@ class Ros2Bag(unittest.TestCase):
             print(f"\n{key}: phi rms {t['phi_rms_deg']:.3f} deg, theta rms {t['theta_rms_deg']:.3f} deg, "
                   f"{t['samples']} samples")
             self.assertGreater(t["samples"], 500)
-            self.assertLess(t["phi_rms_deg"], 2.0)
-            self.assertLess(t["theta_rms_deg"], 2.0)
+            self.assertLess(t["phi_rms_deg"], 1.0)
+            self.assertLess(t["theta_rms_deg"], 1.0)
 
     def test_slung_own_log_mcap(self):
         j = self.estimate(os.path.join(self.run_dir, "log.mcap"), "own")
@@ -104,8 +110,8 @@ class Ros2Bag(unittest.TestCase):
         t = j["truth"]
         print(f"\nlog.mcap: phi rms {t['phi_rms_deg']:.3f} deg, theta rms {t['theta_rms_deg']:.3f} deg")
         self.assertGreater(t["samples"], 500)
-        self.assertLess(t["phi_rms_deg"], 2.0)
-        self.assertLess(t["theta_rms_deg"], 2.0)
+        self.assertLess(t["phi_rms_deg"], 1.0)
+        self.assertLess(t["theta_rms_deg"], 1.0)
 
     def test_hostile_copies_exit_2_with_one_line_or_a_result(self):
         rng = random.Random(7)
@@ -122,6 +128,7 @@ class Ros2Bag(unittest.TestCase):
         b = bytearray(data)
         b[9 + 8:9 + 16] = (2**63).to_bytes(8, "little")  # the Header's length lies
         copies.append(bytes(b))
+        refused = 0
         for i, c in enumerate(copies):
             path = os.path.join(self.tmp, f"hostile_{i}.mcap")
             with open(path, "wb") as fh:
@@ -130,11 +137,14 @@ class Ros2Bag(unittest.TestCase):
             r = run([SLUNG, "estimate", path, "--scenario", SCENARIO, "--out", out])
             self.assertIn(r.returncode, (0, 2), f"copy {i}: {r.stdout}{r.stderr}")
             if r.returncode == 2:
+                refused += 1
                 lines = r.stderr.strip().splitlines()
                 self.assertEqual(len(lines), 1, f"copy {i}: {r.stderr}")
                 self.assertIn(path, lines[0])
             else:
                 self.assertTrue(os.path.exists(os.path.join(out, "estimate.json")))
+        print(f"\n{len(copies)} hostile copies: {refused} refused (exit 2, one line), the rest read")
+        self.assertGreater(refused, 3)
 
 
 if __name__ == "__main__":

@@ -10,7 +10,8 @@
 //  - the payload's truth: a second pose-like topic or a geometry_msgs/PointStamped.
 // Topics: those named in Ros2Topics, else by convention: the payload is the first pose-like
 // channel whose topic contains "payload" or "load" (any case), the vehicle the first other
-// pose-like channel, the IMU the first sensor_msgs/Imu channel. Stamps: the message's header
+// pose-like channel, the IMU the first sensor_msgs/Imu channel (channels without messages
+// passed over). Stamps: the message's header
 // stamp; a zero stamp falls back to the record's log time (counted in the notes); times count
 // from the first sample's stamp.
 // slung's log.mcap: its /slung/log channel (every log.csv column of the step): the attitude,
