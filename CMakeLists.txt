@@ -115,10 +115,12 @@ if(SLUNG_BUILD_APPS OR SLUNG_BUILD_TESTS)
   target_link_libraries(slung_io PUBLIC slung PRIVATE yaml-cpp nlohmann_json::nlohmann_json
                         $<BUILD_INTERFACE:slung_warnings>)
   target_compile_definitions(slung_io PRIVATE SLUNG_VERSION="${PROJECT_VERSION}")
-  # zstd-compressed MCAP chunks (rosbag2's default) through Debian's libzstd-dev
+  # zstd- and lz4-compressed MCAP chunks (rosbag2 writes zstd by default) through Debian's
+  # libzstd-dev and liblz4-dev
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
-  target_link_libraries(slung_io PRIVATE PkgConfig::ZSTD)
+  pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
+  target_link_libraries(slung_io PRIVATE PkgConfig::ZSTD PkgConfig::LZ4)
   # MATLAB export through Debian's libmatio (optional)
   option(SLUNG_WITH_MATIO "Build the .mat log export (libmatio)" ON)
   if(SLUNG_WITH_MATIO)

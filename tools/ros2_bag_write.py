@@ -6,7 +6,7 @@ geometry_msgs/PoseStamped, world ENU, body FLU) with stamp jitter, position nois
 frames, optionally the IMU (/imu, sensor_msgs/Imu, FLU) and the payload's pose (/payload/pose,
 the truth). Reads DIR/log.csv and DIR/scenario.yaml of `slung run ... --out DIR`.
 
-    tools/ros2_bag_write.py DIR bag.mcap [--imu] [--zstd] [--big-endian] [--unchunked]
+    tools/ros2_bag_write.py DIR bag.mcap [--imu] [--zstd | --lz4] [--big-endian] [--unchunked]
         [--rate HZ] [--jitter S] [--noise M] [--drop P] [--seed N]
 """
 import argparse
@@ -105,7 +105,8 @@ def main():
     ap.add_argument("run_dir")
     ap.add_argument("out")
     ap.add_argument("--imu", action="store_true")
-    ap.add_argument("--zstd", action="store_true")
+    ap.add_argument("--zstd", action="store_true", help="zstd chunks (python3-zstandard)")
+    ap.add_argument("--lz4", action="store_true", help="lz4 chunks, an LZ4 frame (python3-lz4)")
     ap.add_argument("--big-endian", action="store_true")
     ap.add_argument("--unchunked", action="store_true")
     ap.add_argument("--rate", type=float, default=100.0, help="motion capture [Hz]")
@@ -178,6 +179,9 @@ def main():
             if a.zstd:
                 import zstandard
                 comp, name = zstandard.ZstdCompressor().compress(raw), "zstd"
+            elif a.lz4:
+                import lz4.frame
+                comp, name = lz4.frame.compress(raw), "lz4"
             else:
                 comp, name = raw, ""
             out.extend(record(0x06, struct.pack("<QQQI", start, end, len(raw), crc(raw)) + s(name) +

@@ -1,5 +1,6 @@
 #include "slung/io/mcap_read.hpp"
 
+#include <lz4frame.h>
 #include <zstd.h>
 
 #include <cstring>
@@ -453,8 +454,10 @@ class Reader {
         c.bad("the zstd data decompresses to " + std::to_string(got) + " bytes, not the declared " +
               std::to_string(size));
       data = std::span<const std::uint8_t>(buffer_.data(), got);
+    } else if (compression == "lz4") {
+      data = lz4(c, records_bytes, size);
     } else {
-      c.bad("compression '" + compression + "' is not read (only none and zstd are)");
+      c.bad("compression '" + compression + "' is not read (only none, zstd and lz4 are)");
     }
     if (o_.check_crcs && crc != 0) {
       const std::uint32_t got = ~crc_update(0xFFFFFFFFU, data.data(), data.size());
@@ -463,6 +466,37 @@ class Reader {
               std::to_string(crc));
     }
     records(data, Where{&name_, true, offset});
+  }
+
+  // an LZ4 frame (or frames) into the buffer, never past the declared size
+  std::span<const std::uint8_t> lz4(Cursor& c, std::span<const std::uint8_t> in,
+                                    std::uint64_t size) {
+    buffer_.resize(static_cast<std::size_t>(size));
+    LZ4F_dctx* ctx = nullptr;
+    if (LZ4F_isError(LZ4F_createDecompressionContext(&ctx, LZ4F_VERSION)))
+      c.bad("lz4: no decompression context");
+    struct Free {
+      LZ4F_dctx* ctx;
+      ~Free() { LZ4F_freeDecompressionContext(ctx); }
+    } free_ctx{ctx};
+    std::size_t read = 0, written = 0, hint = in.empty() ? 0 : 1;
+    while (read < in.size()) {
+      std::size_t src = in.size() - read, dst = buffer_.size() - written;
+      hint = LZ4F_decompress(ctx, buffer_.data() + written, &dst, in.data() + read, &src, nullptr);
+      if (LZ4F_isError(hint))
+        c.bad(std::string("lz4: ") + LZ4F_getErrorName(hint) + " (declared " +
+              std::to_string(size) + " bytes uncompressed)");
+      read += src;
+      written += dst;
+      if (src == 0 && dst == 0)  // no progress: the output is full
+        c.bad("the lz4 data decompresses to more than the declared " + std::to_string(size) +
+              " bytes");
+    }
+    if (hint != 0) c.bad("the lz4 data ends inside its frame");
+    if (written != size)
+      c.bad("the lz4 data decompresses to " + std::to_string(written) +
+            " bytes, not the declared " + std::to_string(size));
+    return {buffer_.data(), written};
   }
 
   struct Known {

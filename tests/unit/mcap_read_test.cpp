@@ -6,6 +6,7 @@
 #include "slung/io/mcap_read.hpp"
 
 #include <gtest/gtest.h>
+#include <lz4frame.h>
 #include <zstd.h>
 
 #include <cmath>
@@ -130,18 +131,24 @@ struct Bag {
     put(c, t, 8);
     return rec(mcap::kMessage, c + data);
   }
-  static Bytes chunk(const Bytes& records, bool zstd = false, std::int64_t lie = 0) {
+  // compression: 0 none, 1 zstd, 2 lz4
+  static Bytes chunk(const Bytes& records, int compression = 0, std::int64_t lie = 0) {
+    const bool zstd = compression == 1, lz4 = compression == 2;
     Bytes data = records;
     if (zstd) {
       data.resize(ZSTD_compressBound(records.size()));
       data.resize(ZSTD_compress(data.data(), data.size(), records.data(), records.size(), 3));
+    } else if (lz4) {
+      data.resize(LZ4F_compressFrameBound(records.size(), nullptr));
+      data.resize(
+          LZ4F_compressFrame(data.data(), data.size(), records.data(), records.size(), nullptr));
     }
     Bytes c;
     put(c, 0, 8);
     put(c, 0, 8);
     put(c, static_cast<std::uint64_t>(static_cast<std::int64_t>(records.size()) + lie), 8);
     put(c, crc(records), 4);
-    c += str(zstd ? "zstd" : "");
+    c += str(zstd ? "zstd" : lz4 ? "lz4" : "");
     put(c, data.size(), 8);
     return rec(mcap::kChunk, c + data);
   }
@@ -161,7 +168,7 @@ struct Bag {
 };
 
 // a bag: the vehicle's pose, an IMU, the payload's pose; `chunked` puts the messages in chunks
-Bytes sample_bag(bool chunked, bool zstd = false, int n = 40) {
+Bytes sample_bag(bool chunked, int compression = 0, int n = 40) {
   Bag g;
   Bytes defs = Bag::schema(1, "geometry_msgs/msg/PoseStamped") +
                Bag::schema(2, "sensor_msgs/msg/Imu") + Bag::channel(1, 1, "/mocap/pose") +
@@ -176,8 +183,8 @@ Bytes sample_bag(bool chunked, bool zstd = false, int n = 40) {
         Bag::message(3, 100 + i, pose_stamped(false, "world", Vec3(1, 2, -1), 0, 0, 0, 1, 5, ns));
   }
   if (chunked) {
-    g.b += Bag::chunk(defs + msgs.substr(0, msgs.size() / 2), zstd);
-    g.b += Bag::chunk(msgs.substr(msgs.size() / 2), zstd);
+    g.b += Bag::chunk(defs + msgs.substr(0, msgs.size() / 2), compression);
+    g.b += Bag::chunk(msgs.substr(msgs.size() / 2), compression);
   } else {
     g.b += defs + msgs;
   }
@@ -269,9 +276,9 @@ TEST(Cdr, RefusesWithTheOffset) {
     EXPECT_THROW(ros2::decode_imu(span(u.substr(0, n)), "x"), McapError);
 }
 
-TEST(McapRead, ChunkedUnchunkedAndZstdReadTheSame) {
-  for (int mode = 0; mode < 3; ++mode) {
-    const Bytes b = sample_bag(mode > 0, mode == 2);
+TEST(McapRead, ChunkedUnchunkedZstdAndLz4ReadTheSame) {
+  for (int mode = 0; mode < 4; ++mode) {
+    const Bytes b = sample_bag(mode > 0, mode - 1);
     std::vector<std::string> topics;
     std::vector<double> z;
     McapVisitor v;
@@ -295,7 +302,7 @@ TEST(McapRead, ChunkedUnchunkedAndZstdReadTheSame) {
 
 TEST(McapRead, TruncationAtEveryByteReadsUpToTheCutOrRefuses) {
   for (bool chunked : {false, true}) {
-    const Bytes b = sample_bag(chunked, false, 8);
+    const Bytes b = sample_bag(chunked, 0, 8);
     for (std::size_t n = 0; n < b.size(); ++n) {
       const Bytes cut = b.substr(0, n);
       try {
@@ -317,7 +324,7 @@ TEST(McapRead, RandomBitFlipsRefuseOrRead) {
   std::mt19937 rng(2024);
   int refused = 0;
   for (int k = 0; k < 2000; ++k) {
-    Bytes b = sample_bag(k % 2 == 0, k % 4 == 2, 6);
+    Bytes b = sample_bag(k % 2 == 0, (k / 2) % 3, 6);
     const int flips = 1 + static_cast<int>(rng() % 3);
     for (int f = 0; f < flips; ++f) b[rng() % b.size()] ^= static_cast<char>(1U << (rng() % 8));
     try {
@@ -349,13 +356,31 @@ TEST(McapRead, LyingLengthsAndCrcsAreRefusedWithTheOffset) {
     g.b += Bag::chunk(inner);
     EXPECT_NE(error_of(g.finish()).find("runs past the chunk's end"), std::string::npos);
   }
-  // a chunk whose declared uncompressed size lies (uncompressed and zstd, both ways)
-  for (bool zstd : {false, true})
+  // a chunk whose declared uncompressed size lies (uncompressed, zstd, lz4; both ways)
+  for (int compression : {0, 1, 2})
     for (int lie : {-1, 1}) {
       Bag g;
-      g.b += Bag::chunk(Bag::channel(1, 0, "/x"), zstd, lie);
-      EXPECT_NE(error_of(g.finish()), "") << zstd << lie;
+      g.b += Bag::chunk(Bag::channel(1, 0, "/x"), compression, lie);
+      const std::string e = error_of(g.finish());
+      EXPECT_EQ(e.rfind("t.mcap: byte ", 0), 0U) << e;
+      EXPECT_NE(e.find(": Chunk record: "), std::string::npos) << compression << lie << e;
     }
+  // a cut lz4 frame
+  {
+    Bytes lz = Bag::chunk(Bag::channel(1, 0, "/x"), 2);
+    Bag g;
+    const std::size_t cut = 5;
+    lz = lz.substr(0, lz.size() - cut);
+    // the record's and the records' lengths told the cut
+    Bytes len;
+    put(len, lz.size() - 9, 8);
+    lz.replace(1, 8, len);
+    Bytes rl;
+    put(rl, lz.size() - 9 - 43, 8);  // after 8 + 8 + 8 + 4 + (4 + 3 "lz4") + 8 bytes
+    lz.replace(9 + 35, 8, rl);
+    g.b += lz;
+    EXPECT_NE(error_of(g.finish()).find("lz4"), std::string::npos);
+  }
   // a bad chunk CRC, a bad data section CRC
   {
     Bag g;
@@ -420,16 +445,19 @@ TEST(McapRead, AMessageOnAnUndeclaredChannelIsRefused) {
 }
 
 TEST(McapRead, ADecompressionBombIsRefusedSayingSo) {
-  // 64 MiB of zeros in a few KB of zstd, against a cap of 1 MiB; and a declared size past any
+  // 64 MiB of zeros in a few KB of zstd or lz4, against a cap of 1 MiB; and a declared size
+  // past any
   Bytes zeros(64U << 20, '\0');
-  Bag g;
-  g.b += Bag::chunk(zeros, true);
-  McapOptions o;
-  o.max_chunk_bytes = 1U << 20;
-  const Bytes b = g.finish();
-  EXPECT_LT(b.size(), 100000U);
-  EXPECT_NE(error_of(b, o).find("more than the cap of 1048576 (a decompression bomb?)"),
-            std::string::npos);
+  for (int compression : {1, 2}) {
+    Bag g;
+    g.b += Bag::chunk(zeros, compression);
+    McapOptions o;
+    o.max_chunk_bytes = 1U << 20;
+    const Bytes b = g.finish();
+    EXPECT_LT(b.size(), 400000U);
+    EXPECT_NE(error_of(b, o).find("more than the cap of 1048576 (a decompression bomb?)"),
+              std::string::npos);
+  }
   Bag h;
   Bytes c;
   put(c, 0, 8);
@@ -441,17 +469,17 @@ TEST(McapRead, ADecompressionBombIsRefusedSayingSo) {
   c += "abcd";
   h.b += rec(mcap::kChunk, c);
   EXPECT_NE(error_of(h.finish()).find("decompression bomb"), std::string::npos);
-  Bag l;  // lz4 is refused, saying so
+  Bag l;  // a compression not read is refused, saying so
   Bytes d;
   put(d, 0, 8);
   put(d, 0, 8);
   put(d, 4, 8);
   put(d, 0, 4);
-  d += str("lz4");
+  d += str("brotli");
   put(d, 4, 8);
   d += "abcd";
   l.b += rec(mcap::kChunk, d);
-  EXPECT_NE(error_of(l.finish()).find("compression 'lz4' is not read"), std::string::npos);
+  EXPECT_NE(error_of(l.finish()).find("compression 'brotli' is not read"), std::string::npos);
 }
 
 TEST(McapRead, TenMillionTinyMessages) {
@@ -461,7 +489,7 @@ TEST(McapRead, TenMillionTinyMessages) {
   for (int i = 0; i < 1000000; ++i) one += Bag::message(1, static_cast<std::uint64_t>(i), "");
   Bag g;
   g.b += Bag::channel(1, 0, "/tiny");
-  const Bytes chunk = Bag::chunk(one, true);
+  const Bytes chunk = Bag::chunk(one, 1);
   for (int k = 0; k < 10; ++k) g.b += chunk;
   const Bytes b = g.finish();
   std::uint64_t n = 0, sum = 0;

@@ -1,6 +1,7 @@
 // Independent reader of a ROS 2 bag (MCAP, CDR): the official MCAP TypeScript library
 // (@mcap/core: McapStreamReader, every record in the order of the file, CRCs validated; zstd
-// chunks through Debian's zstd program) and Foxglove's CDR reader (@foxglove/cdr: CdrReader).
+// and lz4 chunks through Debian's zstd and lz4 programs) and Foxglove's CDR reader
+// (@foxglove/cdr: CdrReader).
 // Prints one JSON line per message of the types slung reads:
 //   [topic, sec, nanosec, frame_id, child_frame_id, values...]
 // Usage: node ros2_bag_reader.cjs NODE_DIR FILE
@@ -15,6 +16,12 @@ const { CdrReader } = require(path.resolve(nodeDir, "node_modules", "@foxglove",
 const zstd = (buffer, size) => {
   const out = execFileSync("zstd", ["-d", "-c", "-q"], { input: buffer, maxBuffer: 1 << 30 });
   if (BigInt(out.length) !== size) throw new Error("zstd: size mismatch");
+  return new Uint8Array(out.buffer, out.byteOffset, out.length);
+};
+
+const lz4 = (buffer, size) => {
+  const out = execFileSync("lz4", ["-d", "-c", "-q"], { input: buffer, maxBuffer: 1 << 30 });
+  if (BigInt(out.length) !== size) throw new Error("lz4: size mismatch");
   return new Uint8Array(out.buffer, out.byteOffset, out.length);
 };
 
@@ -45,7 +52,7 @@ const decoders = {
 };
 
 const bytes = fs.readFileSync(file);
-const stream = new mcap.McapStreamReader({ validateCrcs: true, decompressHandlers: { zstd } });
+const stream = new mcap.McapStreamReader({ validateCrcs: true, decompressHandlers: { zstd, lz4 } });
 stream.append(bytes);
 const schemas = new Map();
 const channels = new Map();

@@ -2,9 +2,9 @@
 """ROS 2 bags (MCAP, CDR) and slung's log.mcap read by `slung estimate`: (a) every value
 slung's MCAP reader and CDR decoder take out of a bag equals what the official MCAP library
 (@mcap/core) and Foxglove's CDR reader (@foxglove/cdr) take out of it; (b) the swing estimator
-over a motion-capture bag (pose only: the pseudo-IMU) and a pose+IMU bag (zstd chunks)
-against the payload's truth; (c) over slung's own log.mcap; (d) hostile copies: exit 2 with
-one line naming the file, or a result.
+over a motion-capture bag (pose only: the pseudo-IMU) and pose+IMU bags (zstd chunks, lz4
+chunks, big-endian unchunked) against the payload's truth; (c) over slung's own log.mcap;
+(d) hostile copies: exit 2 with one line naming the file, or a result.
 Needs SLUNG_CLI, ROS2_BAG_DUMP (tests/validation/ros2_bag_dump.cpp), WEB_DIR (tools/web)."""
 import json
 import os
@@ -39,6 +39,7 @@ class Ros2Bag(unittest.TestCase):
         cls.bags = {}
         # the defaults: 0.5 ms stamp jitter, 0.2 mm position noise, 2 % dropped frames
         for key, extra in {"pose": [], "pose_steady": ["--jitter", "0"], "imu": ["--imu", "--zstd"],
+                           "lz4": ["--imu", "--lz4", "--chunk", "20000"],
                            "big": ["--imu", "--big-endian", "--unchunked", "--seed", "2"]}.items():
             path = os.path.join(cls.tmp, key + ".mcap")
             w = run([PY, WRITER, cls.run_dir, path] + extra)
@@ -94,7 +95,7 @@ class Ros2Bag(unittest.TestCase):
             self.assertLess(t["theta_rms_deg"], bound)
 
     def test_pose_and_imu_bag_zstd(self):
-        for key in ("imu", "big"):
+        for key in ("imu", "lz4", "big"):
             j = self.estimate(self.bags[key], key)
             self.assertTrue(any("IMU /imu" in n for n in j["notes"]), j["notes"])
             t = j["truth"]

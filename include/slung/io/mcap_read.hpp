@@ -2,7 +2,7 @@
 // An MCAP reader (https://mcap.dev/spec, major version 0) over a file's bytes: every record
 // read in the order of the file, not through the summary, so a file cut short reads up to
 // the cut. Chunks are checked (their CRC where non-zero, their sizes) and opened one at a
-// time, uncompressed or zstd (lz4: refused, saying so), into one buffer of at most
+// time, uncompressed, zstd or lz4 (an LZ4 frame), into one buffer of at most
 // McapOptions::max_chunk_bytes. Nothing in the file is trusted: a record running past its
 // chunk or past the end of a record it sits in, a chunk whose data is not its declared
 // size, a bad CRC, a message on a channel not declared before it, a schema or channel
