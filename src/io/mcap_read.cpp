@@ -130,6 +130,9 @@ class Reader {
 
   McapSummary run() {
     const Where top{&name_};
+    if (!file_.empty() && file_.size() < kMagicSize &&
+        std::memcmp(file_.data(), kMagic, file_.size()) == 0)
+      fail(top, file_.size(), "the file is cut short inside its magic");
     if (!is_mcap(file_)) fail(top, 0, "not an MCAP file (no magic \\x89MCAP0\\r\\n at its start)");
     std::size_t pos = kMagicSize;
     bool first = true;

@@ -9,8 +9,10 @@
 #include <lz4frame.h>
 #include <zstd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstring>
+#include <iostream>
 #include <numbers>
 #include <random>
 #include <string>
@@ -498,7 +500,11 @@ TEST(McapRead, TenMillionTinyMessages) {
     ++n;
     sum += m.log_time;
   };
+  const auto start = std::chrono::steady_clock::now();
   const McapSummary s = read_mcap(span(b), "tiny.mcap", v);
+  const std::chrono::duration<double> took = std::chrono::steady_clock::now() - start;
+  std::cout << "10^7 messages (" << b.size() << " bytes of zstd chunks) read in " << took.count()
+            << " s\n";  // said, not asserted
   EXPECT_EQ(n, 10000000U);
   EXPECT_EQ(s.messages, 10000000U);
   EXPECT_EQ(sum, 10ULL * (999999ULL * 1000000ULL / 2));
