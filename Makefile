@@ -8,7 +8,7 @@ PACKAGES  := build-essential cmake ninja-build libeigen3-dev libyaml-cpp-dev lib
              nlohmann-json3-dev libgtest-dev libbenchmark-dev python3-sympy python3-numpy python3-scipy \
              python3-matplotlib python3-yaml libmatio-dev chromium libmujoco-dev \
              libopenmpi-dev openmpi-bin nodejs valgrind pybind11-dev python3-dev \
-             libzstd-dev liblz4-dev python3-zstandard python3-lz4
+             libzstd-dev liblz4-dev python3-zstandard python3-lz4 zstd lz4
 SUDO      := $(shell [ "$$(id -u)" = 0 ] || echo sudo)
 
 .PHONY: all deps configure build demo figures test bench clean
