@@ -6,6 +6,7 @@
 #include <numbers>
 #include <stdexcept>
 
+#include "slung/io/flight_log_mcap.hpp"
 #include "slung/io/mapped_file.hpp"
 #include "slung/model/attitude.hpp"
 
@@ -193,6 +194,7 @@ std::vector<LogReader>& readers() {
       dataflash_log_reader(),
       tlog_log_reader(),
       ulog_log_reader(),
+      mcap_log_reader(),
   };
   return f;
 }
