@@ -116,6 +116,10 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   # DFReader on the real ArduCopter SITL log; slung estimate on it and on hostile copies
   slung_python_tests(dataflash ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_dataflash.py
     ENVIRONMENT "${cli};MPLBACKEND=Agg" TIMEOUT 300)
+  # the tlog reader against a decoder of its own and (SLUNG_PYMAVLINK) pymavlink on the tlog
+  # slung fly recorded of the real ArduCopter SITL; slung estimate on it and on hostile copies
+  slung_python_tests(tlog ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_tlog.py
+    ENVIRONMENT "${cli}" TIMEOUT 300)
   # hostile input, class by class: a clear error, a run that says it failed, a write error,
   # a safety stop, or a completed run
   # (serial: the hostile-autopilot cases time their stops in real time)

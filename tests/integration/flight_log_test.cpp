@@ -67,6 +67,37 @@ TEST(FlightLog, TheCableIsIdentifiedFromTheRealFlight) {
   EXPECT_LT(r.error->theta_rms_deg, 1.0);
 }
 
+// the same step flown again (SIM_SlungPayload, damping none, --payload-sysid 2, the imu
+// estimator), as the tlog slung fly recorded of it (docs/estimation.md has the commands): the
+// autopilot's HIGHRES_IMU at 50 Hz, ATTITUDE, LOCAL_POSITION_NED, and the payload's
+// GLOBAL_POSITION_INT (system 2) less the vehicle's as the truth
+const std::string kTlog =
+    std::string(SLUNG_SOURCE_DIR) + "/tests/data/arducopter_payload_step.tlog";
+
+TEST(FlightLog, TheArduCopterTlogIsReadWithItsTruth) {
+  const FlightLog f = read_flight_log(kTlog);
+  EXPECT_EQ(f.format, "MAVLink telemetry log");
+  EXPECT_GT(f.imu.size(), 5000u);
+  std::size_t with_velocity = 0;
+  for (const RecordedImu& u : f.imu) with_velocity += u.has_velocity;
+  // LOCAL_POSITION_NED at 50 Hz from the flight's start (the take-off before it has none)
+  EXPECT_GT(with_velocity, 4000u);
+  EXPECT_EQ(f.parameters.count("MOT_THST_HOVER"), 1u);  // the PARAM_VALUE fly read
+  ASSERT_GT(f.payload.size(), 900u);
+  // 1e-7 deg of latitude is 1.1 cm: the cable's length within a few centimetres
+  EXPECT_NEAR(f.payload.front().relative_N.norm(), 5.0, 0.05);
+  // measured 0.14 / 0.57 deg RMS causal, 0.14 / 0.55 smoothed (targets 1.5 and 1.0)
+  EstimateOptions o;
+  o.log.smooth = true;
+  const EstimateResult r = estimate_log(f, sitl_scenario({}), o);
+  ASSERT_TRUE(r.error.has_value() && r.smoothed_error.has_value());
+  EXPECT_NEAR(r.estimate.median_period, 0.02, 0.001);  // HIGHRES_IMU at 50 Hz
+  EXPECT_LT(r.error->phi_rms_deg, 1.0);
+  EXPECT_LT(r.error->theta_rms_deg, 1.0);
+  EXPECT_LT(r.smoothed_error->theta_rms_deg, 1.0);
+  EXPECT_EQ(r.estimate.restarts, 0u);
+}
+
 TEST(FlightLog, IrregularStampsRepeatsAndGapsAreCountedNotFilled) {
   // the real log's samples with a repeated stamp, one that goes back and a 2 s gap cut in
   FlightLog f = read_flight_log(kLog);
