@@ -652,6 +652,30 @@ int cmd_estimate(const std::string& log_path, const std::string& scenario_file,
   };
   if (r.error) against("forward", *r.error);
   if (r.smoothed_error) against("smoothed", *r.smoothed_error);
+  // the swing window by window: the median of the windows that swung
+  const auto swing = [](const char* what, const std::vector<slung::SwingSegment>& segments) {
+    std::string line;
+    for (int axis = 0; axis < 2; ++axis) {
+      std::vector<double> f, z;
+      for (const slung::SwingSegment& s : segments)
+        if (s.axis == axis && s.oscillatory) {
+          f.push_back(s.frequency_hz);
+          z.push_back(s.damping_ratio);
+        }
+      if (f.empty()) continue;
+      std::sort(f.begin(), f.end());
+      std::sort(z.begin(), z.end());
+      char buf[160];
+      std::snprintf(buf, sizeof buf, "%s%s %.3f Hz, damping ratio %.3f (%zu windows)",
+                    line.empty() ? "" : "; ", axis == 0 ? "phi_L" : "theta_L", f[f.size() / 2],
+                    z[z.size() / 2], f.size());
+      line.append(buf);
+    }
+    if (!line.empty())
+      std::printf("  swing of the %s, median of 20 s windows: %s\n", what, line.c_str());
+  };
+  swing("estimate", r.segments);
+  swing("truth", r.truth_segments);
   std::printf("wrote %s/{estimate.csv,estimate.json}\n", out.c_str());
   return 0;
 }

@@ -13,17 +13,25 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// the period the zero crossings of x - mean show over the samples (NaN: fewer than two)
+// the period the upward crossings of x - mean show over the samples (NaN: fewer than two),
+// with a hysteresis of a third of the RMS about the mean, so that noise makes no crossings: a
+// crossing of +band counts once the signal has been below -band
 double crossing_period(const std::vector<double>& t, const std::vector<double>& x) {
-  double mean = 0.0;
+  double mean = 0.0, var = 0.0;
   for (double v : x) mean += v;
   mean /= static_cast<double>(x.size());
+  for (double v : x) var += (v - mean) * (v - mean);
+  const double band = std::sqrt(var / static_cast<double>(x.size())) / 3.0;
   std::vector<double> up;
-  for (std::size_t i = 1; i < x.size(); ++i)
-    if (x[i - 1] - mean < 0.0 && x[i] - mean >= 0.0) {
-      const double w = (mean - x[i - 1]) / (x[i] - x[i - 1]);
+  bool armed = false;
+  for (std::size_t i = 1; i < x.size(); ++i) {
+    if (x[i] - mean < -band) armed = true;
+    if (armed && x[i - 1] - mean < band && x[i] - mean >= band) {
+      const double w = (mean + band - x[i - 1]) / (x[i] - x[i - 1]);
       up.push_back(t[i - 1] + w * (t[i] - t[i - 1]));
+      armed = false;
     }
+  }
   if (up.size() < 2) return kNaN;
   return (up.back() - up.front()) / static_cast<double>(up.size() - 1);
 }
@@ -66,15 +74,19 @@ SwingSegment fit_swing(const std::vector<double>& x, double h, double min_amplit
   for (double v : x) var += (v - mean) * (v - mean);
   s.amplitude_rms = std::sqrt(var / static_cast<double>(x.size()));
   if (!(s.amplitude_rms >= min_amplitude)) return s;
-  // least squares of x_k on (x_k-1, x_k-2, 1), about the mean (better conditioned)
+  // x_k on (x_k-1, x_k-2, 1), about the mean, by instrumental variables (x_k-3, x_k-4, 1):
+  // noise on the samples, white at the resampled step, is in x_k-1 and x_k-2 but not in the
+  // instruments, so the fit is not biased by it (least squares would damp the swing more, the
+  // more noise: by 0.1 at a signal-to-noise ratio of 12, measured)
   Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
   Eigen::Vector3d b = Eigen::Vector3d::Zero();
-  for (std::size_t k = 2; k < x.size(); ++k) {
+  for (std::size_t k = 4; k < x.size(); ++k) {
     const Eigen::Vector3d r(x[k - 1] - mean, x[k - 2] - mean, 1.0);
-    A += r * r.transpose();
-    b += r * (x[k] - mean);
+    const Eigen::Vector3d z(x[k - 3] - mean, x[k - 4] - mean, 1.0);
+    A += z * r.transpose();
+    b += z * (x[k] - mean);
   }
-  const Eigen::Vector3d a = A.ldlt().solve(b);
+  const Eigen::Vector3d a = A.colPivHouseholderQr().solve(b);
   if (!a.allFinite()) return s;
   const double disc = a(0) * a(0) + 4.0 * a(1);
   if (disc >= 0.0 || a(1) >= 0.0) return s;  // real poles: no swing
@@ -117,7 +129,9 @@ std::vector<SwingSegment> swing_segments(const std::vector<LogEstimateRow>& rows
   std::size_t begin = 0;
   for (std::size_t i = 0; i <= rows.size(); ++i) {
     const bool breaks = i == rows.size() || (i > begin && (rows[i].after_gap || rows[i].restarted));
-    const bool full = i < rows.size() && i > begin && rows[i].t - rows[begin].t >= o.window;
+    // windows on the clock's multiples of `window`, so that two series of one log line up
+    const bool full = i < rows.size() && i > begin &&
+                      std::floor(rows[i].t / o.window) != std::floor(rows[begin].t / o.window);
     if (!breaks && !full) continue;
     if (i > begin && rows[i - 1].t - rows[begin].t >= 0.5 * o.window) window_done(begin, i);
     begin = i;

@@ -88,8 +88,38 @@ EstimateResult estimate_log(const FlightLog& log, const Scenario& scenario,
   for (auto* e : {&r.error, &r.smoothed_error})
     if (*e && !log.payload_has_length)
       (*e)->truth_length_m = std::numeric_limits<double>::quiet_NaN();
+  r.segments = swing_segments(r.estimate.smoothed.empty() ? r.estimate.rows : r.estimate.smoothed);
+  if (!log.payload.empty()) {
+    std::vector<LogEstimateRow> truth;
+    truth.reserve(log.payload.size());
+    for (const RecordedPayload& p : log.payload) {
+      LogEstimateRow row;
+      row.t = p.t;
+      row.load = load_angles_of(p.relative_N);
+      // a break where the truth has a hole longer than the estimate's gaps
+      row.after_gap = !truth.empty() && p.t - truth.back().t > options.log.max_step;
+      truth.push_back(row);
+    }
+    r.truth_segments = swing_segments(truth);
+  }
   return r;
 }
+
+namespace {
+nlohmann::json segments_json(const std::vector<SwingSegment>& segments) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const SwingSegment& s : segments)
+    a.push_back({{"t_begin_s", s.t_begin},
+                 {"t_end_s", s.t_end},
+                 {"angle", s.axis == 0 ? "phi_L" : "theta_L"},
+                 {"oscillatory", s.oscillatory},
+                 {"frequency_hz", finite_or_null(s.frequency_hz)},
+                 {"natural_frequency_hz", finite_or_null(s.natural_frequency_hz)},
+                 {"damping_ratio", finite_or_null(s.damping_ratio)},
+                 {"amplitude_rms_deg", finite_or_null(s.amplitude_rms * kDeg)}});
+  return a;
+}
+}  // namespace
 
 std::string estimate_json(const FlightLog& log, const EstimateResult& result) {
   const LogEstimate& e = result.estimate;
@@ -126,6 +156,8 @@ std::string estimate_json(const FlightLog& log, const EstimateResult& result) {
     j["load_mass_kg"] = finite_or_null(last.load_mass);
     j["load_mass_sigma_kg"] = finite_or_null(last.load_mass_sigma);
   }
+  j["segments"] = segments_json(result.segments);
+  j["truth_segments"] = segments_json(result.truth_segments);
   j["truth"] = error_json(result.error);
   j["truth_smoothed"] = error_json(result.smoothed_error);
   if (!e.smoothed.empty()) {

@@ -4,12 +4,14 @@
 // what the model predicts (slung analyze's swing modes).
 //
 // The series is cut where it breaks (a gap, a restart of the filter) and into windows of
-// `window` seconds (one shorter than half of that, a stretch's tail or a short stretch, is left
-// out). In each window and
+// `window` seconds on its clock's multiples of `window`, so that two series of one log (the
+// estimate, the truth) share their windows; one shorter than half of that (a stretch's ends, a
+// short stretch) is left out. In each window and
 // for each angle, a second-order autoregression with an intercept, x_k = a1 x_k-1 + a2 x_k-2
 // + c, is fitted by least squares to the angle resampled (linear between the samples) at a
-// step of a sixteenth of the period its zero crossings show (two crossings at least, else
-// the window's step is its median); a complex pole pair z gives s = ln(z) / h, the natural
+// step of a sixteenth of the period its crossings of the mean show (with a hysteresis of a
+// third of its RMS, so that noise makes none; two crossings at least, else the samples' median
+// step); a complex pole pair z gives s = ln(z) / h, the natural
 // frequency |s|, the damping ratio -Re(s) / |s| and the damped frequency Im(s) / (2 pi). A
 // window whose angle moves less than min_amplitude RMS about its mean, or whose poles are
 // real, is not a swing (oscillatory false, the frequencies NaN).

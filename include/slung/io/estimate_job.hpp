@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "slung/estimation/log_estimate.hpp"
+#include "slung/estimation/swing_modes.hpp"
 #include "slung/io/flight_log.hpp"
 #include "slung/sim/scenario.hpp"
 
@@ -38,6 +39,9 @@ struct EstimateResult {
   SwingEstimatorParams params;                  ///< what the filter ran with
   std::optional<EstimateError> error;           ///< of the forward (causal) estimate
   std::optional<EstimateError> smoothed_error;  ///< of the smoothed one
+  /// the swing's frequency and damping window by window (estimation/swing_modes.hpp): of the
+  /// smoothed estimate where smoothed, else the forward one; and of the log's truth
+  std::vector<SwingSegment> segments, truth_segments;
 };
 
 /// The estimator's settings for a scenario (the resolved estimator.* over controller.model).
