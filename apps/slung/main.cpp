@@ -594,25 +594,50 @@ int cmd_analyze(const std::string& file, const std::vector<std::string>& sets,
   return r.stable ? 0 : kExitRunFailed;
 }
 
-constexpr const char* kEstimateFooter =
-    R"(Runs the swing estimator (docs/estimation.md) over a recorded flight on the log's own
+// the footer of slung estimate --help: the formats read_flight_log() reads, from their parts
+std::string estimate_footer() {
+  std::string t =
+      R"(Runs the swing estimator (docs/estimation.md) over a recorded flight on the log's own
 timestamps, forward (as it would have flown) and smoothed (a fixed-interval smoother over the
 whole log), with the scenario's cable, masses, drag and estimator.* settings
-(estimator.identify: the cable and the payload are identified too). Reads ArduPilot
-DataFlash logs (.bin): the first IMU's specific force, the attitude of the last ATT turned
-on by the IMU's gyro, the velocity of XKF1 (with wind.drag_area the estimator predicts the
-vehicle's change of drag from it); SITL's slung payload (SLUP) is the load's truth where
-present. With --map, a CSV log (any lab's export, slung's own log.csv) with a column map that
-names its time, frames (NED/ENU, FRD/FLU), attitude (quaternion or Euler), IMU or, without
-one, the position (a pseudo-IMU from it) and the payload's truth. Repeated or backward
-stamps are skipped and gaps predicted across, each counted.
-Writes DIR/estimate.csv (per sample: angles, rates, sigma, cable, payload, the smoothed
-angles, truth) and DIR/estimate.json (counts, identified cable and payload, RMS error of
-both against the truth).
-Exit code 2 for a log it cannot read, naming the file, the offset and what was wrong.
-  slung estimate tests/data/arducopter_payload_step.bin --scenario scenarios/sitl_payload_step.yaml \
-    --set estimator.type=imu --set wind.drag_area=0.4 --out r/est
+(estimator.identify: the cable and the payload are identified too). The log's format is
+known by its first bytes:
 )";
+  // each format's paragraph, wrapped at 92 columns
+  for (const slung::io::LogReader& f : slung::io::log_readers()) {
+    std::string line = "  ";
+    line.append(f.name).append(" (").append(f.extension).append("):");
+    const std::string words = f.description + ".";
+    std::size_t at = 0;
+    while (at < words.size()) {
+      const std::size_t end = std::min(words.find(' ', at), words.size());
+      const std::string word = words.substr(at, end - at);
+      if (line.size() + 1 + word.size() > 92) {
+        t.append(line).append("\n");
+        line = "   ";
+      }
+      line.append(" ").append(word);
+      at = end + 1;
+    }
+    t.append(line).append("\n");
+  }
+  t.append(R"(  With --map, a CSV log (any lab's export, slung's own log.csv) with a column map that
+  names its time, frames (NED/ENU, FRD/FLU), attitude (quaternion or Euler), IMU or, without
+  one, the position (a pseudo-IMU from it) and the payload's truth.
+Each IMU sample is resolved in the attitude of the last attitude sample turned on by the
+gyro; with wind.drag_area the estimator predicts the vehicle's change of drag from the logged
+velocity. Repeated or backward stamps are skipped and gaps predicted across, each counted; a
+filter that contradicts the samples for long restarts from the quasi-static cable direction.
+Writes DIR/estimate.csv (per sample: angles, rates, sigma, cable, payload, the smoothed
+angles, truth) and DIR/estimate.json (counts, restarts, identified cable and payload, RMS
+error of both against the truth, the swing's frequency and damping ratio by 20 s window of
+the estimate and of the truth).
+Exit code 2 for a log it cannot read, naming the file, the offset and what was wrong.
+  slung estimate tests/data/arducopter_payload_step.tlog --scenario scenarios/sitl_payload_step.yaml \
+    --set estimator.type=imu --set wind.drag_area=0.4 --out r/est
+)");
+  return t;
+}
 
 int cmd_estimate(const std::string& log_path, const std::string& scenario_file,
                  const std::string& map_path, const std::vector<std::string>& sets,
@@ -1004,9 +1029,12 @@ int run_main(int argc, char** argv) {
   std::string estimate_log, estimate_scenario, estimate_map;
   auto* estimate = app.add_subcommand(
       "estimate",
-      "Estimate the load's swing from a recorded flight log (ArduPilot DataFlash .bin, or a CSV "
-      "with a column map)");
-  estimate->add_option("log", estimate_log, "Flight log (.bin, or a CSV with --map)")->required();
+      "Estimate the load's swing from a recorded flight log (ArduPilot DataFlash .bin, MAVLink "
+      ".tlog, PX4 .ulg, ROS 2 bag or slung log .mcap, or a CSV with a column map)");
+  estimate
+      ->add_option("log", estimate_log,
+                   "Flight log (.bin, .tlog, .ulg, .mcap, or a CSV with --map)")
+      ->required();
   estimate->add_option("--map", estimate_map,
                        "Column map (YAML) of a CSV log: time, frames, attitude, IMU or position, "
                        "payload truth (docs/estimation.md)");
@@ -1020,7 +1048,7 @@ int run_main(int argc, char** argv) {
   estimate->add_option("--out", out, "Output directory (created if missing)")
       ->required()
       ->type_name("DIR");
-  estimate->footer(kEstimateFooter);
+  estimate->footer(estimate_footer());
 
   std::string dump_log, dump_type;
   auto* dump = app.add_subcommand(

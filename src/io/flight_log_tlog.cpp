@@ -326,8 +326,8 @@ LogReader tlog_log_reader() {
       "ATTITUDE or else ATTITUDE_QUATERNION, LOCAL_POSITION_NED (the velocity; without an "
       "IMU the position for a pseudo-IMU), PARAM_VALUE; another system's GLOBAL_POSITION_INT "
       "(a payload's GNSS, SITL's slung payload) less the vehicle's as the truth, or else a "
-      "load-angle sensor (DEBUG_VECT LOAD_ANG); each sender's clock mapped to the recorder's "
-      "by the least offset seen";
+      "load-angle sensor (DEBUG_VECT LOAD_ANG); another sender's clock moved onto the "
+      "vehicle's by their median offset at the recorded times";
   f.recognizes = [](std::span<const std::uint8_t> b) { return looks_like_tlog(b); };
   f.read = [](std::span<const std::uint8_t> b, const std::string& name) {
     return flight_log_from_tlog(b, name);
