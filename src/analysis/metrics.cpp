@@ -114,6 +114,14 @@ constexpr MetricInfo kMetrics[] = {
                  m.controller_faults = v >= 0.0 && v < 1e18 ? static_cast<std::size_t>(v) : 0;
                },
                true, false},
+    MetricInfo{"estimator_restarts", "est_restarts", "-",
+               "the swing estimator's restarts (each from the quasi-static cable direction where "
+               "it lies within 60 deg of the vertical; 0 without the estimator)",
+               [](const RunMetrics& m) { return static_cast<double>(m.estimator_restarts); },
+               [](RunMetrics& m, double v) {
+                 m.estimator_restarts = v >= 0.0 && v < 1e18 ? static_cast<std::size_t>(v) : 0;
+               },
+               true, false},
     MetricInfo{"samples", "samples", "-", "control steps in the log",
                [](const RunMetrics& m) { return static_cast<double>(m.samples); },
                [](RunMetrics& m, double v) {
@@ -303,6 +311,7 @@ void MetricsAccumulator::add(const StepRecord& rec) {
       kRadToDeg;
   tilt_sq_ += tilt * tilt;
   tilt_max_ = std::max(tilt_max_, tilt);
+  estimator_restarts_ = std::max(estimator_restarts_, rec.estimate.restarts);
   // the swing estimator against the truth (it reports a spread only when it runs)
   if (rec.has_truth && rec.estimate.sigma.x() > 0.0 && rec.t >= 5.0 - 1e-9) {
     const LoadAngles truth = load_angles(rec.plant);
@@ -333,6 +342,7 @@ RunMetrics MetricsAccumulator::finish() const {
   RunMetrics m;
   m.samples = n_;
   m.controller_faults = faults_;
+  m.estimator_restarts = estimator_restarts_;
   if (n_ == 0) return m;
   const double n = static_cast<double>(n_);
   m.tracking_error_mean_m = err_sum_ / n;

@@ -261,13 +261,17 @@ void SwingEstimator::step(const Vec3& f_B, const Vec3& rpy, double dt, double th
   }
   const Mat3 R_NB = quaternion_zyx(rpy.x(), rpy.y(), rpy.z()).toRotationMatrix();
   const Vec3 s = -(R_NB * f_B);  // g e_z - a_p: the effective gravity at the suspension point
-  // its mean over about a swing period (first order), where a restart finds the cable
+  // its mean over about a swing period (first order), where a restart finds the cable; of
+  // samples between 0.3 g and 3 g (a wild one is left out of it)
   const double period = 2.0 * std::numbers::pi * std::sqrt(x_(6) / p_.gravity);
-  if (!have_s_mean_ || !s_mean_.allFinite()) {
-    s_mean_ = s;
-    have_s_mean_ = true;
-  } else if (std::isfinite(period)) {
-    s_mean_ += (dt / (period + dt)) * (s - s_mean_);
+  const double s_norm = s.norm();
+  if (s_norm > 0.3 * p_.gravity && s_norm < 3.0 * p_.gravity) {
+    if (!have_s_mean_) {
+      s_mean_ = s;
+      have_s_mean_ = true;
+    } else if (std::isfinite(period)) {
+      s_mean_ += (dt / (period + dt)) * (s - s_mean_);
+    }
   }
 
   // predict: RK4 of the mean; F, the Jacobian of the RK4 step, by central differences

@@ -86,6 +86,7 @@ void SwingLoadEstimator::update(const LoadEstimatorStep& step, Measurement& m, L
   e.length_sigma = view.length_sigma();
   e.load_mass = view.load_mass();
   e.load_mass_sigma = view.load_mass_sigma();
+  e.restarts = loop_.restarts() + (identifier_ ? identifier_->restarts() : 0);
   if (identifier_) decide(step, e);
 }
 

@@ -159,6 +159,32 @@ TEST(SwingEstimator, BadInputIsSkippedAndTheEstimateStaysFinite) {
   EXPECT_TRUE(est.covariance().allFinite());
 }
 
+// A restart starts from the quasi-static cable direction, not hanging straight: under a
+// steady 1 m/s^2 pull north (the effective gravity s = g e_z - a leaning 5.8 deg back), a
+// reading that loses the step's numbers restarts the filter, and right after it the cable
+// lies along the mean of s (theta_L = asin(-1 / |s|) = -5.82 deg), where a start hanging
+// straight would put it at 0 and leave it to swing back over a period.
+TEST(SwingEstimator, ARestartStartsFromTheQuasiStaticDirection) {
+  SwingEstimator est(SwingEstimatorParams{});
+  est.reset();
+  const Vec3 f_B(1.0, 0.0, -9.81);  // level, accelerating north at 1 m/s^2
+  for (int k = 0; k < 2000; ++k) est.update(f_B, Vec3::Zero(), 0.02);
+  EXPECT_EQ(est.restarts(), 0u);
+  est.update(Vec3(1e200, 0.0, -9.81), Vec3::Zero(), 0.02);  // finite, but the step overflows
+  ASSERT_EQ(est.restarts(), 1u);
+  EXPECT_EQ(est.quasi_static_restarts(), 1u);
+  const double theta = std::asin(-1.0 / std::hypot(1.0, 9.81));
+  EXPECT_NEAR(est.angles().theta, theta, 1e-3);  // the mean of s over 40 s of the same s
+  EXPECT_NEAR(est.angles().phi, 0.0, 1e-6);
+  EXPECT_NEAR(est.angles().theta_dot, 0.0, 1e-12);
+  // a fresh start (reset) forgets the mean: the first restart after it hangs straight
+  est.reset();
+  est.update(Vec3(1e200, 0.0, -9.81), Vec3::Zero(), 0.02);
+  EXPECT_EQ(est.restarts(), 1u);
+  EXPECT_EQ(est.quasi_static_restarts(), 0u);
+  EXPECT_NEAR(est.angles().theta, 0.0, 1e-12);
+}
+
 // A glitch that throws the estimate to the edge of the unit disc (the accelerometer reading
 // 3 g sideways for half a second, as a mis-timed log or a hard landing would) must not
 // freeze it there: once the readings are a still hover again (the load hanging, body x

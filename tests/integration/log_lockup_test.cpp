@@ -127,7 +127,7 @@ TEST(LogLockup, ThousandSyntheticLogsAndNoLockUp) {
   // on two threads, each its own logs (the simulator and the estimator share nothing)
   struct Tally {
     int locked = 0;
-    std::size_t restarts = 0, projected = 0, gaps = 0, repeated = 0;
+    std::size_t restarts = 0, quasi_static = 0, projected = 0, gaps = 0, repeated = 0;
     double worst = 0.0;
     std::vector<int> locked_logs;
   };
@@ -142,6 +142,7 @@ TEST(LogLockup, ThousandSyntheticLogsAndNoLockUp) {
       if (v.locked) t.locked_logs.push_back(i);
       t.worst = std::max(t.worst, v.worst_deg);
       t.restarts += e.restarts;
+      t.quasi_static += e.quasi_static_restarts;
       t.projected += e.projected;
       t.gaps += e.gaps;
       t.repeated += e.repeated_or_back;
@@ -152,6 +153,7 @@ TEST(LogLockup, ThousandSyntheticLogsAndNoLockUp) {
   other.join();
   const int locked = part[0].locked + part[1].locked;
   const std::size_t restarts = part[0].restarts + part[1].restarts,
+                    quasi_static = part[0].quasi_static + part[1].quasi_static,
                     projected = part[0].projected + part[1].projected,
                     gaps = part[0].gaps + part[1].gaps,
                     repeated = part[0].repeated + part[1].repeated;
@@ -159,9 +161,9 @@ TEST(LogLockup, ThousandSyntheticLogsAndNoLockUp) {
   for (const Tally& t : part)
     for (int i : t.locked_logs) ADD_FAILURE() << "log " << i << " locked up";
   std::printf(
-      "%d logs: %d locked up; %zu restarts, %zu projected, %zu gaps, %zu stamps "
-      "repeated or back; worst error %.1f deg\n",
-      logs, locked, restarts, projected, gaps, repeated, worst);
+      "%d logs: %d locked up; %zu restarts (%zu from the quasi-static direction), %zu "
+      "projected, %zu gaps, %zu stamps repeated or back; worst error %.1f deg\n",
+      logs, locked, restarts, quasi_static, projected, gaps, repeated, worst);
   RecordProperty("locked", locked);
   RecordProperty("restarts", static_cast<int>(restarts));
   RecordProperty("worst_error_deg", std::to_string(worst));

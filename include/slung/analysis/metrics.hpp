@@ -112,10 +112,11 @@ struct RunMetrics {
   double swing_exceeded_at_s = std::numeric_limits<double>::quiet_NaN();
   double saturated_at_s = std::numeric_limits<double>::quiet_NaN();
   double swing_growing_at_s = std::numeric_limits<double>::quiet_NaN();  ///< that window's end
-  std::size_t samples = 0;            ///< control steps in the log
-  std::size_t controller_faults = 0;  ///< steps whose status was not ok / force_limited
-  double wall_time_s = 0.0;           ///< time spent simulating [s]
-  double realtime_factor = 0.0;       ///< simulated time / wall time
+  std::size_t samples = 0;             ///< control steps in the log
+  std::size_t controller_faults = 0;   ///< steps whose status was not ok / force_limited
+  std::size_t estimator_restarts = 0;  ///< the swing estimator's restarts (0 without it)
+  double wall_time_s = 0.0;            ///< time spent simulating [s]
+  double realtime_factor = 0.0;        ///< simulated time / wall time
   RunStatus status = RunStatus::kCompleted;
   const char* status_reason = "";  ///< why, when not completed (a static string)
   double status_time_s = std::numeric_limits<double>::quiet_NaN();  ///< when [s]
@@ -164,7 +165,7 @@ class MetricsAccumulator {
   double speed_peak_ = 0.0;
   double departure_t_ = -1.0;
   double arrival_nominal_t_ = -1.0, arrival_reference_t_ = -1.0;
-  std::size_t faults_ = 0;
+  std::size_t faults_ = 0, estimator_restarts_ = 0;
   double length_ = 4.2, hover_force_ = 1.0;
   double nom_sum_ = 0.0, nom_max_ = 0.0, load_sum_ = 0.0, load_max_ = 0.0;
   double outside_goal_t_ = 0.0;  // last time beyond 0.5 m of the goal (-1: never)

@@ -33,6 +33,7 @@ struct LoadEstimate {
   bool identifying = false;      ///< the estimator corrected L and m_L in this step
   double identify_time = 0.0;    ///< seconds of swing L was identified from so far [s]
   std::size_t retunes = 0;       ///< damping retunes so far
+  std::size_t restarts = 0;      ///< the estimator's restarts so far (SwingEstimator::restarts)
   /// the damping is held off (mode none) while the estimator identifies the cable
   bool damping_held = false;
 };
