@@ -19,8 +19,10 @@
 #include "slung/estimation/swing_estimator.hpp"
 #include "slung/estimation/swing_load_estimator.hpp"
 #include "slung/flight/json_physics.hpp"
-#include "slung/io/mavlink.hpp"
+#include "slung/io/estimate_job.hpp"
 #include "slung/io/log_csv.hpp"
+#include "slung/io/mavlink.hpp"
+#include "slung/io/tlog.hpp"
 #include "slung/model/kane.hpp"
 #include "slung/model/plant.hpp"
 #include "slung/shaping/swing_damping.hpp"
@@ -354,6 +356,66 @@ BENCHMARK(BM_AnalyzeLoopStepFlight)
     ->Arg(0)
     ->Arg(1)
     ->Unit(benchmark::kMillisecond)
+    ->ComputeStatistics("max", max_of);
+
+// a 10-minute MAVLink telemetry log at 400 Hz: HIGHRES_IMU at 400 Hz, ATTITUDE at 100 Hz,
+// LOCAL_POSITION_NED at 50 Hz, a 5 deg swing at the pendulum's 0.22 Hz read in the IMU
+std::vector<std::uint8_t> ten_minute_tlog() {
+  namespace mv = mavlink;
+  std::vector<std::uint8_t> b;
+  b.reserve(40'000'000);
+  std::uint8_t buf[mv::kMaxFrame];
+  const auto add = [&](std::uint64_t t_us, const auto& m) {
+    const std::size_t n = mv::encode(m, 0, 1, 1, buf);
+    io::append_tlog_record(b, 1766400000ULL * 1000000ULL + t_us, {buf, n});
+  };
+  mv::Heartbeat h;
+  h.type = 2;
+  h.autopilot = 3;
+  add(0, h);
+  const double w = 2.0 * 3.14159265358979 * 0.22;
+  for (std::uint64_t k = 0; k < 240000; ++k) {
+    const std::uint64_t t_us = k * 2500;
+    const double t = static_cast<double>(t_us) * 1e-6;
+    mv::HighresImu u;
+    u.time_usec = t_us + 1000000;
+    u.xacc = static_cast<float>(0.8 * std::sin(w * t));
+    u.zacc = -9.81f;
+    u.fields_updated = 0x3F;
+    add(t_us + 300, u);
+    if (k % 4 == 0) {
+      mv::Attitude a;
+      a.time_boot_ms = static_cast<std::uint32_t>(u.time_usec / 1000);
+      add(t_us + 400, a);
+    }
+    if (k % 8 == 0) {
+      mv::LocalPositionNed p;
+      p.time_boot_ms = static_cast<std::uint32_t>(u.time_usec / 1000);
+      add(t_us + 500, p);
+    }
+  }
+  return b;
+}
+
+void BM_EstimateTenMinuteLog400Hz(benchmark::State& state) {
+  // slung estimate's work on a 10-minute log at 400 Hz (issue 26's target: under 5 s): the
+  // tlog parsed and put together, the estimator forward and (range(0) = 1) the smoother back
+  static const std::vector<std::uint8_t> log = ten_minute_tlog();
+  Scenario s = step_flight_scenario();
+  s.estimator.type = "imu";
+  io::EstimateOptions o;
+  o.log.smooth = state.range(0) != 0;
+  for (auto _ : state) {
+    const io::FlightLog f = io::flight_log_from_tlog(log, "ten_minutes.tlog");
+    benchmark::DoNotOptimize(io::estimate_log(f, s, o));
+  }
+  state.counters["samples"] = 240000;
+}
+BENCHMARK(BM_EstimateTenMinuteLog400Hz)
+    ->Arg(0)
+    ->Arg(1)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
     ->ComputeStatistics("max", max_of);
 
 void BM_SweepRunsPerSecond(benchmark::State& state) {

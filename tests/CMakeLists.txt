@@ -121,6 +121,10 @@ if(SLUNG_DEBIAN_PYTHON AND TARGET slung_cli)
   # slung fly recorded of the real ArduCopter SITL; slung estimate on it and on hostile copies
   slung_python_tests(tlog ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_tlog.py
     ENVIRONMENT "${cli}" TIMEOUT 300)
+  # every log reader on a 2 GB sparse file behind its format's first bytes: a clear error,
+  # and memory that does not follow the file
+  slung_python_tests(log_limits ${CMAKE_CURRENT_SOURCE_DIR}/validation/test_log_limits.py
+    ENVIRONMENT "${cli}" TIMEOUT 300)
   # hostile input, class by class: a clear error, a run that says it failed, a write error,
   # a safety stop, or a completed run
   # (serial: the hostile-autopilot cases time their stops in real time)

@@ -146,8 +146,10 @@ DataFlashLog parse_dataflash(std::span<const std::uint8_t> bytes, const std::str
         break;
       }
       // to the next header
+      // (no further than the 1 % the file may skip: noise is not scanned to its end)
       std::size_t next = pos + 1;
-      while (next + 1 < n && !(b[next] == kHead1 && b[next + 1] == kHead2)) ++next;
+      const std::size_t stop = pos + (skip_limit - std::min(skip_limit, log.skipped_bytes)) + 1;
+      while (next + 1 < n && next <= stop && !(b[next] == kHead1 && b[next + 1] == kHead2)) ++next;
       if (next + 1 >= n) next = n;
       log.skipped_bytes += next - pos;
       if (skip_runs++ < kMostNotes)
@@ -155,7 +157,7 @@ DataFlashLog parse_dataflash(std::span<const std::uint8_t> bytes, const std::str
                             " bytes that are not a message skipped");
       if (log.skipped_bytes > skip_limit)
         fail(name, pos,
-             "not a DataFlash log (" + std::to_string(log.skipped_bytes) + " of " +
+             "not a DataFlash log (more than " + std::to_string(skip_limit) + " of " +
                  std::to_string(n) + " bytes are not messages; a log starts with 0xA3 0x95)");
       pos = next;
       continue;

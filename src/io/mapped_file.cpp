@@ -27,6 +27,8 @@ MappedFile::MappedFile(const std::string& path) {
       ::close(fd);
       throw std::runtime_error(path + ": cannot map (" + std::strerror(e) + ")");
     }
+    // read front to back: the kernel reads ahead and may drop the pages behind
+    ::madvise(p, size_, MADV_SEQUENTIAL);
     data_ = static_cast<const std::uint8_t*>(p);
   }
   ::close(fd);

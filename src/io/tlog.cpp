@@ -76,15 +76,25 @@ TlogCounts parse_tlog(std::span<const std::uint8_t> b, const std::string& name,
     throw TlogError(name +
                     ": not a MAVLink telemetry log (byte 0: no time in 2000-2100 followed by a "
                     "MAVLink frame)");
+  const auto too_much_skipped = [&] {
+    throw TlogError(name + ": byte " + std::to_string(c.first_skipped_at) + ": " +
+                    std::to_string(c.skipped_bytes) +
+                    " bytes are not MAVLink records (more than 1 % of the file): not a "
+                    "telemetry log");
+  };
   TlogRecord rec;
   std::size_t i = 0;
   const auto skip_to_next = [&](std::size_t from) {
+    // (no further than the 1 % the file may skip: noise is not scanned to its end)
+    const std::size_t limit = b.size() / 100 + 1;
     std::size_t j = from;
-    while (j < b.size() && !scan.plausible(j)) ++j;
+    while (j < b.size() && !scan.plausible(j) && c.skipped_bytes + (j - i) <= limit) ++j;
     if (j + kStamp + 3 > b.size()) j = b.size();  // no record can start in the last bytes
     if (c.skipped_bytes == 0) c.first_skipped_at = i;
     c.skipped_bytes += j - i;
     i = j;
+    // more than 1 % of the file: refused at once (a file of noise is not read to its end)
+    if (c.skipped_bytes * 100 > b.size()) too_much_skipped();
   };
   while (i < b.size()) {
     if (!scan.plausible(i)) {
@@ -154,11 +164,7 @@ TlogCounts parse_tlog(std::span<const std::uint8_t> b, const std::string& name,
       skip_to_next(i + 1);
     }
   }
-  if (c.skipped_bytes * 100 > b.size())
-    throw TlogError(
-        name + ": byte " + std::to_string(c.first_skipped_at) + ": " +
-        std::to_string(c.skipped_bytes) +
-        " bytes are not MAVLink records (more than 1 % of the file): not a telemetry log");
+  if (c.skipped_bytes * 100 > b.size()) too_much_skipped();
   return c;
 }
 
