@@ -32,6 +32,7 @@ sensors:
         gyro_noise: 0.005, gyro_bias: 0.002, gyro_bias_drift: 0.0001}
 estimator:
   type: imu
+  accel_noise: 0.05  # the simulated IMU's
   identify: true
   identify_first: 20.0
 controller:

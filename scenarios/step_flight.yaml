@@ -29,6 +29,8 @@ sensors:
   # calibration bias and its drift, for a small autopilot (docs/validation.md)
   imu: {enabled: true, rate: 50.0, accel_noise: 0.05, accel_bias: 0.05, accel_bias_drift: 0.002,
         gyro_noise: 0.005, gyro_bias: 0.002, gyro_bias_drift: 0.0001}
+# the swing estimator (estimator.type imu) assumes the simulated IMU's noise
+estimator: {accel_noise: 0.05}
 mission:
   type: step
   step: [20.0, 0.0, 0.0]

@@ -122,7 +122,10 @@ TEST(LogLockup, ThousandSyntheticLogsAndNoLockUp) {
   const Scenario base =
       io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml",
                         {"estimator.type=imu", "simulation.duration=60"});
-  const SwingEstimatorParams params = io::estimator_params(base);
+  // the estimator's defaults (step_flight sets its simulated IMU's 0.05 m/s^2; a log's noise
+  // is not known: the default, 0.2)
+  SwingEstimatorParams params = io::estimator_params(base);
+  params.accel_noise = SwingEstimatorParams{}.accel_noise;
   const int logs = 1000;
   // on two threads, each its own logs (the simulator and the estimator share nothing)
   struct Tally {
@@ -186,34 +189,39 @@ double rms_error(const LogEstimate& e, const std::vector<Truth>& truth) {
 }
 
 TEST(LogLockup, AdaptiveNoiseFollowsTheLogsOwnNoise) {
-  // 20 logs with 0.3 m/s^2 of accelerometer noise (six times the default accel_noise), the
-  // estimator with its default noise and with adaptive_noise from that default
+  // 20 logs with 0.3 m/s^2 of accelerometer noise (six times step_flight's accel_noise), the
+  // estimator with that noise assumed, with the default (0.2), and with adaptive_noise from
+  // step_flight's
   const Scenario base =
       io::load_scenario(std::string(SLUNG_SOURCE_DIR) + "/scenarios/step_flight.yaml",
                         {"estimator.type=imu", "simulation.duration=60"});
   const SwingEstimatorParams fixed = io::estimator_params(base);
-  SwingEstimatorParams adaptive = fixed;
+  SwingEstimatorParams adaptive = fixed, by_default = fixed;
   adaptive.adaptive_noise = true;
-  double e_fixed = 0.0, e_adaptive = 0.0, sigma = 0.0;
+  by_default.accel_noise = SwingEstimatorParams{}.accel_noise;
+  double e_fixed = 0.0, e_adaptive = 0.0, e_default = 0.0, sigma = 0.0;
   const int logs = 20;
   for (int i = 0; i < logs; ++i) {
     const Synthetic s = synthetic_log(base, 5000 + static_cast<std::uint64_t>(i), 0.3);
     e_fixed += rms_error(estimate_recorded_swing(s.samples, fixed), s.truth) / logs;
+    e_default += rms_error(estimate_recorded_swing(s.samples, by_default), s.truth) / logs;
     const LogEstimate a = estimate_recorded_swing(s.samples, adaptive);
     e_adaptive += rms_error(a, s.truth) / logs;
     sigma += a.accel_sigma / logs;
   }
   std::printf(
-      "noise 0.3: RMS error %.3f deg (accel_noise 0.05), %.3f deg (adaptive, ending at "
-      "%.3f m/s^2)\n",
-      e_fixed, e_adaptive, sigma);
+      "noise 0.3: RMS error %.3f deg (accel_noise 0.05), %.3f deg (the default 0.2), %.3f deg "
+      "(adaptive, ending at %.3f m/s^2)\n",
+      e_fixed, e_default, e_adaptive, sigma);
   RecordProperty("rms_fixed_deg", std::to_string(e_fixed));
   RecordProperty("rms_adaptive_deg", std::to_string(e_adaptive));
+  RecordProperty("rms_default_deg", std::to_string(e_default));
   RecordProperty("adapted_sigma", std::to_string(sigma));
   // the innovations hold the noise and what the model leaves out (gusts on the UAV): the
   // adapted sigma is the noise's to within 30 %, and the error is smaller
   EXPECT_NEAR(sigma, 0.3, 0.09);
   EXPECT_LT(e_adaptive, e_fixed);
+  EXPECT_LT(e_default, e_fixed);  // the default is nearer a real IMU's noise than 0.05
 }
 
 }  // namespace

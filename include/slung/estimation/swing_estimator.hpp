@@ -37,7 +37,10 @@ struct SwingEstimatorParams {
   double load_mass = 0.25;    ///< m_L [kg]
   double vehicle_mass = 2.5;  ///< m_c [kg]
   double gravity = 9.81;      ///< [m/s^2]
-  double accel_noise = 0.05;  ///< 1-sigma of the accelerometer per sample [m/s^2] (R)
+  /// 1-sigma of the accelerometer per sample [m/s^2] (R). 0.2: real IMUs as logged read
+  /// 0.08-0.26 (vibration, the pseudo-IMU of motion capture); a simulated IMU's own noise is
+  /// set in its scenario (the flight scenarios: 0.05, as their sensors.imu.accel_noise)
+  double accel_noise = 0.2;
   /// Adapt the accelerometer's noise to the innovations (covariance matching): its variance
   /// follows mean(y_i^2) - mean((H P H')_ii) through a first-order filter of adaptive_time,
   /// held in [kMinAdaptiveNoise, kMaxAdaptiveNoise]^2, starting from accel_noise; a restart
