@@ -499,6 +499,9 @@ int cmd_fly(BridgeCli& c) {
       r.stop_reason.c_str(), r.stopped_at, r.setpoints_sent, status.c_str(), r.loop_jitter_mean_us,
       r.loop_jitter_p99_us, r.loop_jitter_max_us);
   if (r.started) std::fputs(slung::io::metrics_table({{s.name, r.metrics}}).c_str(), stdout);
+  if (r.tlog_left_out > 0)
+    warn(std::to_string(r.tlog_left_out) +
+         " frames left out of flight.tlog: its memory (reserved before the flight) was full");
   return rc;
 }
 

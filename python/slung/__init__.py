@@ -343,12 +343,16 @@ class Estimate:
     summary: Dict[str, Any]
 
 
-def estimate(log: PathLike, scenario: Union[Scenario, PathLike], smooth: bool = True) -> Estimate:
-    """Run the swing estimator over a flight log (an ArduPilot DataFlash .bin) with the
-    scenario's vehicle, cable and estimator.* settings, forward and (smooth) with the
-    fixed-interval smoother. LogError for a malformed DataFlash log; RuntimeError for a file
-    that cannot be read or is no log slung reads."""
-    d = _slung.estimate(_os.fspath(log), _scenario(scenario)._native, bool(smooth))
+def estimate(log: PathLike, scenario: Union[Scenario, PathLike], smooth: bool = True,
+             map: Optional[PathLike] = None) -> Estimate:
+    """Run the swing estimator over a flight log (ArduPilot DataFlash .bin, MAVLink .tlog, PX4
+    .ulg, a ROS 2 bag or slung's log .mcap: known by its first bytes; or, with map, a CSV and
+    its column map) with the scenario's vehicle, cable and estimator.* settings, forward and
+    (smooth) with the fixed-interval smoother. LogError for a malformed log; RuntimeError for
+    a file that cannot be read or is no log slung reads, or a column map that is wrong (its
+    message names the field)."""
+    d = _slung.estimate(_os.fspath(log), _scenario(scenario)._native, bool(smooth),
+                        "" if map is None else _os.fspath(map))
     summary = _json.loads(d.pop("summary"))
     return Estimate(dict(d), summary)
 

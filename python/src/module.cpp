@@ -26,6 +26,7 @@
 #include "slung/control/force_to_attitude.hpp"
 #include "slung/io/atomic_file.hpp"
 #include "slung/io/compare_job.hpp"
+#include "slung/io/csv_log.hpp"
 #include "slung/io/estimate_job.hpp"
 #include "slung/io/flight_log.hpp"
 #include "slung/io/log_csv.hpp"
@@ -701,12 +702,12 @@ PYBIND11_MODULE(_slung, m) {
   py::register_exception<io::LogError>(m, "LogError", PyExc_ValueError);
   m.def(
       "estimate",
-      [](const std::string& path, const Scenario& s, bool smooth) {
+      [](const std::string& path, const Scenario& s, bool smooth, const std::string& map) {
         io::FlightLog log;
         io::EstimateResult r;
         {
           py::gil_scoped_release release;
-          log = io::read_flight_log(path);
+          log = map.empty() ? io::read_flight_log(path) : io::read_csv_log(path, map);
           io::EstimateOptions o;
           o.log.smooth = smooth;
           r = io::estimate_log(log, s, o);
@@ -721,7 +722,7 @@ PYBIND11_MODULE(_slung, m) {
         d["summary"] = io::estimate_json(log, r);
         return d;
       },
-      py::arg("log"), py::arg("scenario"), py::arg("smooth"));
+      py::arg("log"), py::arg("scenario"), py::arg("smooth"), py::arg("map"));
   m.def("load_scenario", &io::load_scenario, py::arg("file"), py::arg("overrides"));
   m.def(
       "parse_scenario",

@@ -12,6 +12,7 @@ namespace slung {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr std::size_t kMaxSamples = 4096;  // of a window's resampled angle
 
 // the period the upward crossings of x - mean show over the samples (NaN: fewer than two),
 // with a hysteresis of a third of the RMS about the mean, so that noise makes no crossings: a
@@ -36,10 +37,15 @@ double crossing_period(const std::vector<double>& t, const std::vector<double>& 
   return (up.back() - up.front()) / static_cast<double>(up.size() - 1);
 }
 
+// at t0 + k h (k counted: a step below the time's resolution cannot stall it)
 std::vector<double> resample(const std::vector<double>& t, const std::vector<double>& x, double h) {
   std::vector<double> out;
+  const double span = t.back() - t.front();
+  const auto n = static_cast<std::size_t>(std::floor(span / h)) + 1;
+  out.reserve(n);
   std::size_t j = 0;
-  for (double s = t.front(); s <= t.back(); s += h) {
+  for (std::size_t k = 0; k < n; ++k) {
+    const double s = t.front() + static_cast<double>(k) * h;
     while (j + 1 < t.size() && t[j + 1] < s) ++j;
     if (j + 1 >= t.size()) {
       out.push_back(x.back());
@@ -119,6 +125,9 @@ std::vector<SwingSegment> swing_segments(const std::vector<LogEstimateRow>& rows
       double h = crossing_period(t, ang[axis]) / 16.0;
       if (!(h > 0.0) || !std::isfinite(h)) h = median_step(t);
       h = std::max(h, median_step(t));  // never finer than the samples
+      // and at most kMaxSamples over the window (stamps microseconds apart: bounded work)
+      h = std::max(h, (t.back() - t.front()) / static_cast<double>(kMaxSamples));
+      if (!(h > 0.0) || !std::isfinite(h)) continue;
       SwingSegment s = fit_swing(resample(t, ang[axis], h), h, o.min_amplitude);
       s.t_begin = t.front();
       s.t_end = t.back();

@@ -164,6 +164,7 @@ void write_fly_json(const Flight& f) {
 
 // flight.tlog: the frames as they went and came (a tlog any ground station reads)
 void write_tlog(const Flight& f) {
+  f.report.tlog_left_out = f.tlog.left_out;
   const std::vector<std::uint8_t>& b = f.tlog.bytes;
   io::write_file(f.dir / "flight.tlog", std::string(b.begin(), b.end()));
 }
@@ -402,10 +403,11 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   f.e = effective(f.s, o);
   if (o.sitl_takeoff > 0.0 && o.start_timeout < 0.0)
     f.e.start_timeout = std::max(f.e.start_timeout, 180.0);  // SITL arms about 40 s after start
-  // the telemetry log's memory, for the start and the flight at 40 kB/s (the streams slung
-  // asks for, both ways, come to about 15 kB/s), 64 MB at most
+  // the telemetry log's memory, for the start and the flight at 40 kB per second of the
+  // vehicle's time (the streams slung asks for, both ways, come to about 15 kB/s; SITL's
+  // speed-up sends them faster), 64 MB at most
   f.tlog.bytes.reserve(static_cast<std::size_t>(
-      std::min(64e6, (f.e.start_timeout + f.duration / o.speedup + 60.0) * 40e3)));
+      std::min(64e6, (f.e.start_timeout * std::max(o.speedup, 1.0) + f.duration + 60.0) * 40e3)));
   f.udp.recorder = &f.tlog;
   // the start phase's clock: the start timeout counts from here, the connection included
   f.t_start = Clock::now();

@@ -19,8 +19,9 @@ namespace slung::flight {
 
 using Clock = std::chrono::steady_clock;
 
-/// The flight's telemetry log (io/tlog.hpp): every frame sent and received, stamped with the
-/// wall clock, into memory reserved before the flight; when that is full the frames after are
+/// The flight's telemetry log (io/tlog.hpp): every frame sent and every frame received that
+/// the parser took (known, its checksum good), stamped with the wall clock, into memory
+/// reserved before the flight; when that is full the frames after are
 /// left out and counted (no allocation while flying).
 struct TelemetryRecorder {
   std::vector<std::uint8_t> bytes;

@@ -103,9 +103,7 @@ FlightSeries slung_series(const std::vector<SlungRow>& rows, const std::string& 
     else
       s.position_N.push_back({r.t, r.p});
     s.velocity_N.push_back({r.t, r.v});
-    const double ct = std::cos(r.theta);
-    s.payload.push_back(
-        {r.t, Vec3(std::sin(r.theta), -std::sin(r.phi) * ct, std::cos(r.phi) * ct)});
+    s.payload.push_back({r.t, cable_direction(r.phi, r.theta)});
   }
   s.payload_has_length = false;
   s.notes.push_back(imu ? "slung's log.mcap: the IMU of sensors.imu (imu_f, imu_w)"
@@ -132,11 +130,18 @@ FlightSeries flight_series_from_mcap(std::span<const std::uint8_t> bytes, const 
     order.push_back(c.id);
   };
   // the stamp: the header's, or the log time where the header's is zero
+  // (a stamp before 1970 or after 2100 is a message that does not decode: the times' arithmetic
+  // stays within 64 bits)
   const auto stamp = [&](const ros2::Header& h, const McapMessage& m) -> std::int64_t {
+    constexpr std::uint64_t kLatest = 4102444800ULL * 1000000000ULL;  // [ns] 2100
     if (h.sec == 0 && h.nanosec == 0) {
+      if (m.log_time > kLatest)
+        throw McapError(where_of(name, m) + ": log time after the year 2100");
       ++log_time_stamps;
       return static_cast<std::int64_t>(m.log_time);
     }
+    if (h.sec < 0 || h.nanosec >= 1000000000U)
+      throw McapError(where_of(name, m) + ": header stamp before 1970 or nanosec >= 1e9");
     return static_cast<std::int64_t>(h.sec) * 1000000000LL + h.nanosec;
   };
   v.message = [&](const McapChannel& c, const McapMessage& m) {

@@ -99,8 +99,10 @@ struct Fix {  // a GLOBAL_POSITION_INT
 };
 
 struct Collected {
-  std::optional<int> vehicle;  // the autopilot's system id (first heartbeat of one)
+  std::map<int, bool> autopilots;             // systems whose HEARTBEAT is an autopilot's
+  std::map<int, std::size_t> attitude_count;  // ATTITUDE and ATTITUDE_QUATERNION by system
   std::optional<int> first_attitude_sysid;
+  std::size_t bad_stamps = 0;  // a sender's own time beyond 2100: left out
   std::vector<std::pair<int, Stamped>> highres, scaled, attitude, quaternion, local;
   std::vector<mv::HighresImu> highres_m;
   std::vector<mv::ScaledImu> scaled_m;
@@ -111,8 +113,9 @@ struct Collected {
   std::vector<std::pair<int, Stamped>> load;  // DEBUG_VECT "LOAD_ANG": a load-angle sensor
   std::vector<Vec3> load_m;                   // (phi_L, theta_L, -) [rad]
   std::map<std::string, double> parameters;
-  std::map<int, std::size_t> heartbeats;
 };
+
+constexpr std::uint64_t kLatestOwn = 4102444800ULL * 1000000ULL;  // [us] 2100
 
 void collect(Collected& c, const TlogRecord& r) {
   const mv::Frame& f = r.frame;
@@ -122,12 +125,16 @@ void collect(Collected& c, const TlogRecord& r) {
     case mv::Heartbeat::kId: {
       mv::Heartbeat h;
       mv::unpack(f.payload.data(), h);
-      if (!c.vehicle && h.autopilot != kAutopilotInvalid && h.type != kTypeGcs) c.vehicle = sys;
+      if (h.autopilot != kAutopilotInvalid && h.type != kTypeGcs) c.autopilots[sys] = true;
       break;
     }
     case mv::HighresImu::kId: {
       mv::HighresImu m;
       mv::unpack(f.payload.data(), m);
+      if (m.time_usec > kLatestOwn) {  // (the clocks' arithmetic stays within 64 bits)
+        ++c.bad_stamps;
+        break;
+      }
       c.highres.push_back({sys, stamped(m.time_usec)});
       c.highres_m.push_back(m);
       break;
@@ -143,6 +150,7 @@ void collect(Collected& c, const TlogRecord& r) {
       mv::Attitude m;
       mv::unpack(f.payload.data(), m);
       if (!c.first_attitude_sysid) c.first_attitude_sysid = sys;
+      ++c.attitude_count[sys];
       c.attitude.push_back({sys, stamped(std::uint64_t{m.time_boot_ms} * 1000)});
       c.attitude_m.push_back(m);
       break;
@@ -150,6 +158,8 @@ void collect(Collected& c, const TlogRecord& r) {
     case mv::AttitudeQuaternion::kId: {
       mv::AttitudeQuaternion m;
       mv::unpack(f.payload.data(), m);
+      if (!c.first_attitude_sysid) c.first_attitude_sysid = sys;
+      ++c.attitude_count[sys];
       c.quaternion.push_back({sys, stamped(std::uint64_t{m.time_boot_ms} * 1000)});
       c.quaternion_m.push_back(m);
       break;
@@ -171,6 +181,10 @@ void collect(Collected& c, const TlogRecord& r) {
     case mv::DebugVect::kId: {
       mv::DebugVect m;
       mv::unpack(f.payload.data(), m);
+      if (m.time_usec > kLatestOwn) {
+        ++c.bad_stamps;
+        break;
+      }
       if (std::string_view(m.name.data(), 8) == "LOAD_ANG" && m.name[8] == '\0') {
         c.load.push_back({sys, stamped(m.time_usec)});
         c.load_m.push_back(Vec3(m.x, m.y, m.z));
@@ -199,7 +213,23 @@ FlightLog flight_log_from_tlog(std::span<const std::uint8_t> bytes, const std::s
   s.name = name;
   s.format = "MAVLink telemetry log";
   s.notes = counts.notes();
-  const int vehicle = c.vehicle ? *c.vehicle : c.first_attitude_sysid.value_or(-1);
+  // the vehicle: of the systems whose heartbeat is an autopilot's, the one that sends the most
+  // attitude messages (a companion's or a payload's heartbeat may come first); else the first
+  // sender of an attitude
+  int vehicle = -1;
+  std::size_t most = 0;
+  for (const auto& [sys, is] : c.autopilots) {
+    const auto it = c.attitude_count.find(sys);
+    const std::size_t n = it == c.attitude_count.end() ? 0 : it->second;
+    if (vehicle < 0 || n > most) {
+      vehicle = sys;
+      most = n;
+    }
+  }
+  if (most == 0 && c.first_attitude_sysid) vehicle = *c.first_attitude_sysid;
+  if (c.bad_stamps > 0)
+    s.notes.push_back(std::to_string(c.bad_stamps) +
+                      " messages stamped by their sender beyond the year 2100 left out");
   if (vehicle < 0)
     throw TlogError(name + ": no autopilot's HEARTBEAT and no ATTITUDE in the log (" +
                     std::to_string(counts.records) + " frames slung reads)");
@@ -223,12 +253,15 @@ FlightLog flight_log_from_tlog(std::span<const std::uint8_t> bytes, const std::s
                       " senders' clocks moved onto the vehicle's by their median offset");
   const auto t_of = [&](int sys, const Stamped& st) { return clocks.at(sys, st.own_us); };
   // the IMU: HIGHRES_IMU where the vehicle sends it, else SCALED_IMU (the first IMU)
-  std::size_t highres = 0;
+  std::size_t highres = 0, no_accel = 0, bad_q = 0;
   for (std::size_t k = 0; k < c.highres.size(); ++k) {
     if (c.highres[k].first != vehicle) continue;
     const mv::HighresImu& m = c.highres_m[k];
     // fields_updated: bits 0-2 the accelerometer (else the sample is left out), 3-5 the gyro
-    if ((m.fields_updated & 0x7) != 0x7) continue;
+    if ((m.fields_updated & 0x7) != 0x7) {
+      ++no_accel;
+      continue;
+    }
     LoggedImu u;
     u.t = t_of(vehicle, c.highres[k].second);
     u.specific_force_B = Vec3(m.xacc, m.yacc, m.zacc);
@@ -259,9 +292,18 @@ FlightLog flight_log_from_tlog(std::span<const std::uint8_t> bytes, const std::s
       if (c.quaternion[k].first == vehicle) {
         const mv::AttitudeQuaternion& m = c.quaternion_m[k];
         const Eigen::Quaterniond q(m.q1, m.q2, m.q3, m.q4);
-        if (!q.coeffs().allFinite() || !(q.norm() > 0.5)) continue;
+        if (!q.coeffs().allFinite() || !(q.norm() > 0.5)) {
+          ++bad_q;
+          continue;
+        }
         s.attitude.push_back({t_of(vehicle, c.quaternion[k].second), euler_zyx(q.normalized())});
       }
+  if (no_accel > 0)
+    s.notes.push_back(std::to_string(no_accel) +
+                      " HIGHRES_IMU without the accelerometer (fields_updated bits 0-2) left out");
+  if (bad_q > 0)
+    s.notes.push_back(std::to_string(bad_q) +
+                      " ATTITUDE_QUATERNION not finite or far from unit length left out");
   // the velocity and (for a pseudo-IMU without an IMU) the position: LOCAL_POSITION_NED
   for (std::size_t k = 0; k < c.local.size(); ++k)
     if (c.local[k].first == vehicle) {

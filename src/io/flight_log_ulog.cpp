@@ -5,6 +5,7 @@
 
 #include "slung/io/flight_log.hpp"
 #include "slung/io/ulog.hpp"
+#include "slung/model/attitude.hpp"
 
 namespace slung::io {
 
@@ -61,17 +62,13 @@ FlightLog flight_log_from_ulog(const UlogLog& log) {
                   "needs the attitude)");
   std::size_t bad_q = 0;
   for (std::size_t r = 0; r < att->rows(); ++r) {
-    double w = q[0].at(r), x = q[1].at(r), y = q[2].at(r), z = q[3].at(r);
-    const double n = std::sqrt(w * w + x * x + y * y + z * z);
+    const Eigen::Quaterniond qr(q[0].at(r), q[1].at(r), q[2].at(r), q[3].at(r));  // w x y z
+    const double n = qr.norm();
     if (!std::isfinite(n) || n < 1e-6) {
       ++bad_q;
       continue;
     }
-    w /= n, x /= n, y /= n, z /= n;
-    const double roll = std::atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y));
-    const double pitch = std::asin(std::clamp(2.0 * (w * y - z * x), -1.0, 1.0));
-    const double yaw = std::atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z));
-    s.attitude.push_back({sample_time(at, at_sample, r), Vec3(roll, pitch, yaw)});
+    s.attitude.push_back({sample_time(at, at_sample, r), euler_zyx(qr.normalized())});
   }
   if (bad_q)
     s.notes.push_back(std::to_string(bad_q) +

@@ -440,6 +440,14 @@ class Reader {
       c.bad("the chunk declares " + std::to_string(size) +
             " bytes uncompressed, more than the cap of " + std::to_string(o_.max_chunk_bytes) +
             " (a decompression bomb?)");
+    if (!compression.empty()) {
+      expanded_ += size;
+      const std::uint64_t cap =
+          std::max<std::uint64_t>(o_.max_chunk_bytes, o_.max_expansion * file_.size());
+      if (expanded_ > cap)
+        c.bad("the chunks decompress to more than " + std::to_string(cap) + " bytes, " +
+              std::to_string(o_.max_expansion) + " times the file's size (a decompression bomb?)");
+    }
     std::span<const std::uint8_t> data;
     if (compression.empty()) {
       if (size != stored)
@@ -447,6 +455,13 @@ class Reader {
               std::to_string(size));
       data = records_bytes;
     } else if (compression == "zstd") {
+      // the first frame's own content size, where it says one, before any memory is taken: a
+      // first frame larger than the whole declared size is a lie
+      const unsigned long long framed =
+          ZSTD_getFrameContentSize(records_bytes.data(), records_bytes.size());
+      if (framed != ZSTD_CONTENTSIZE_UNKNOWN && framed != ZSTD_CONTENTSIZE_ERROR && framed > size)
+        c.bad("the zstd frame holds " + std::to_string(framed) + " bytes, more than the declared " +
+              std::to_string(size));
       buffer_.resize(static_cast<std::size_t>(size));
       const std::size_t got = ZSTD_decompress(buffer_.data(), buffer_.size(), records_bytes.data(),
                                               records_bytes.size());
@@ -515,6 +530,7 @@ class Reader {
   std::vector<int> channel_slot_;
   std::vector<McapChannel> channels_;
   std::vector<std::uint8_t> buffer_;  // one decompressed chunk
+  std::uint64_t expanded_ = 0;        // what the compressed chunks declared so far [bytes]
 };
 
 }  // namespace

@@ -29,17 +29,35 @@ std::size_t frame_length(std::span<const std::uint8_t> b, std::size_t j) {
   return 0;
 }
 
+// the frame at j is of a message slung knows, whole, its checksum good
+bool checks(std::span<const std::uint8_t> b, std::size_t j) {
+  const std::size_t L = frame_length(b, j);
+  if (L == 0 || j + L > b.size()) return false;
+  const bool v1 = b[j] == kStxV1;
+  const std::size_t head = v1 ? 6 : mavlink::kHeader, len = b[j + 1];
+  const std::uint32_t id = v1 ? b[j + 5]
+                              : (b[j + 7] | (static_cast<std::uint32_t>(b[j + 8]) << 8) |
+                                 (static_cast<std::uint32_t>(b[j + 9]) << 16));
+  const mavlink::MessageInfo* info = mavlink::message_info(id);
+  if (!info || len < 1 || len > info->max_length) return false;
+  std::uint16_t crc = mavlink::crc16(b.data() + j + 1, head - 1 + len);
+  crc = mavlink::crc_accumulate(info->crc_extra, crc);
+  return crc == static_cast<std::uint16_t>(b[j + head + len] | (b[j + head + len + 1] << 8));
+}
+
 struct Scan {
   std::span<const std::uint8_t> b;
   bool have_last = false;
   std::uint64_t last = 0;
-  // a record plausibly starts at i: a time in range (within a day of the last) and a frame
+  // a record plausibly starts at i: a time in range and a frame; a time more than a day from
+  // the last (a log appended to in another session) only with a frame whose checksum is good
   bool plausible(std::size_t i) const {
     if (i + kStamp + 3 > b.size()) return false;
     const std::uint64_t t = stamp_at(b, i);
     if (t < kYear2000 || t > kYear2100) return false;
-    if (have_last && (t > last + kDay || t + kDay < last)) return false;
-    return frame_length(b, i + kStamp) != 0;
+    if (frame_length(b, i + kStamp) == 0) return false;
+    if (have_last && (t > last + kDay || t + kDay < last)) return checks(b, i + kStamp);
+    return true;
   }
   // the record after one of length L at i starts where it says (or the file ends there)
   bool next_fits(std::size_t i, std::size_t L) const {

@@ -446,6 +446,25 @@ TEST(McapRead, AMessageOnAnUndeclaredChannelIsRefused) {
   EXPECT_NE(error_of(r.finish()).find("redefined differently"), std::string::npos);
 }
 
+TEST(McapRead, ManySmallBombsAreRefusedByTheirSum) {
+  // chunks of about 1 MiB each (under the chunk cap) of empty records of an unknown opcode
+  // (each skipped, as the spec says), 40 of them in a few hundred KB: the file may decompress
+  // to 32 times its size (at least the chunk cap), not more
+  Bytes records;
+  while (records.size() < (1U << 20)) records += Bytes("\x80", 1) + Bytes(8, '\0');
+  for (int compression : {1, 2}) {
+    Bag g;
+    for (int i = 0; i < 40; ++i) g.b += Bag::chunk(records, compression);
+    McapOptions o;
+    o.max_chunk_bytes = 2U << 20;
+    const Bytes b = g.finish();
+    ASSERT_LT(b.size() * 32, 40U << 20);  // the sum is past 32 times the file
+    const std::string e = error_of(b, o);
+    EXPECT_NE(e.find("times the file's size (a decompression bomb?)"), std::string::npos)
+        << compression << ": " << e;
+  }
+}
+
 TEST(McapRead, ADecompressionBombIsRefusedSayingSo) {
   // 64 MiB of zeros in a few KB of zstd or lz4, against a cap of 1 MiB; and a declared size
   // past any

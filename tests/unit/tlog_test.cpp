@@ -210,6 +210,18 @@ TEST(Tlog, GarbageBetweenRecordsIsSkippedAndReported) {
   EXPECT_GE(r.size(), n_good - 2);
 }
 
+TEST(Tlog, ALogAppendedToDaysLaterIsReadOn) {
+  // MAVProxy's --append-log: a second session three days after the first
+  Bytes b;
+  for (int i = 0; i < 50; ++i) add(b, kT0 + static_cast<std::uint64_t>(i) * 20000, mv::Attitude{});
+  const std::uint64_t later = kT0 + 3ULL * 86400ULL * 1000000ULL;
+  for (int i = 0; i < 50; ++i)
+    add(b, later + static_cast<std::uint64_t>(i) * 20000, mv::Attitude{});
+  TlogCounts c;
+  EXPECT_EQ(records(b, &c).size(), 100U);
+  EXPECT_EQ(c.skipped_bytes, 0U);
+}
+
 TEST(Tlog, WhatIsNotATlogIsRefusedNamingTheFile) {
   const Bytes text = {'t', 'i', 'm', 'e', ',', 'x', '\n', '1', ',', '2', '\n', '3', ',', '4'};
   try {
@@ -356,6 +368,31 @@ TEST(TlogFlight, ASendersOwnClockIsMovedOntoTheVehicles) {
   bool said = false;
   for (const std::string& n : f.notes) said |= n.find("median offset") != std::string::npos;
   EXPECT_TRUE(said);
+}
+
+TEST(TlogFlight, AStampBeyondTheYear2100IsLeftOutAndSaid) {
+  // a HIGHRES_IMU whose checksum is good but whose time_usec is 2^63: left out, counted
+  Bytes b = swing_flight(2.0);
+  mv::HighresImu u;
+  u.time_usec = 1ULL << 63;
+  u.zacc = -9.81f;
+  u.fields_updated = 0x3F;
+  add(b, kT0 + 2000000, u);
+  const FlightLog f = flight_log_from_tlog(b, "late.tlog");
+  EXPECT_EQ(f.imu.size(), 100U);
+  bool said = false;
+  for (const std::string& n : f.notes) said |= n.find("beyond the year 2100") != std::string::npos;
+  EXPECT_TRUE(said);
+}
+
+TEST(TlogFlight, TheVehicleIsTheAutopilotThatSendsItsAttitude) {
+  // a companion's autopilot-like heartbeat (system 7) first, then the vehicle's (system 1)
+  Bytes b;
+  add(b, kT0 - 1000, autopilot_heartbeat(), 7, 1);
+  const Bytes flight = swing_flight(2.0);
+  b.insert(b.end(), flight.begin(), flight.end());
+  const FlightLog f = flight_log_from_tlog(b, "two.tlog");
+  EXPECT_EQ(f.imu.size(), 100U);
 }
 
 TEST(TlogFlight, ALogWithoutTheVehicleIsRefused) {

@@ -374,6 +374,38 @@ class Estimate(Base):
         self.assertEqual(e.summary, summary)
         self.assertLess(e.summary["truth_smoothed"]["theta_rms_deg"], 1.0)
 
+    def test_every_format_reads_through_the_same_call(self):
+        # the tlog slung fly recorded of the same kind of flight: its format found by its first
+        # bytes, its truth the payload's fixes; a tlog of noise is a LogError naming the file
+        tlog = os.path.join(ROOT, "tests", "data", "arducopter_payload_step.tlog")
+        scenario = slung.Scenario.load(os.path.join(SC, "sitl_payload_step.yaml"),
+                                       ["estimator.type=imu", "wind.drag_area=0.4"])
+        e = slung.estimate(tlog, scenario)
+        self.assertEqual(e.summary["format"], "MAVLink telemetry log")
+        self.assertLess(e.summary["truth_smoothed"]["theta_rms_deg"], 1.0)
+        self.assertGreater(int(np.isfinite(e.series["truth_theta_L_deg"]).sum()), 5000)
+        noise = os.path.join(self.tmp, "noise.tlog")
+        with open(tlog, "rb") as fh:
+            head = fh.read(29)
+        with open(noise, "wb") as fh:
+            fh.write(head + bytes(range(256)) * 400)
+        with self.assertRaises(slung.LogError) as cm:
+            slung.estimate(noise, scenario)
+        self.assertIn("noise.tlog: byte 29", str(cm.exception))
+
+    def test_a_csv_with_its_column_map(self):
+        # slung's own log.csv through tests/data/slung_log_map.yaml, as slung estimate --map
+        flight = os.path.join(SC, "step_flight.yaml")
+        p = cli("run", flight, "--out", self.tmp, "-q")
+        self.assertEqual(p.returncode, 0, p.stderr)
+        e = slung.estimate(os.path.join(self.tmp, "log.csv"), slung.Scenario.load(flight, ["estimator.type=imu"]),
+                           map=os.path.join(ROOT, "tests", "data", "slung_log_map.yaml"))
+        self.assertEqual(e.summary["format"], "CSV with a column map")
+        self.assertLess(e.summary["truth"]["theta_rms_deg"], 1.0)
+        with self.assertRaises(slung.LogError):
+            slung.estimate(os.path.join(ROOT, "README.md"), flight,
+                           map=os.path.join(ROOT, "tests", "data", "slung_log_map.yaml"))
+
     def test_a_malformed_log_is_a_log_error_naming_the_offset(self):
         bad = os.path.join(self.tmp, "bad.bin")
         with open(self.LOG, "rb") as fh:

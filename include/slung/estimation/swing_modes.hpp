@@ -8,12 +8,13 @@
 // estimate, the truth) share their windows; one shorter than half of that (a stretch's ends, a
 // short stretch) is left out. In each window and
 // for each angle, a second-order autoregression with an intercept, x_k = a1 x_k-1 + a2 x_k-2
-// + c, is fitted by least squares to the angle resampled (linear between the samples) at a
-// step of a sixteenth of the period its crossings of the mean show (with a hysteresis of a
-// third of its RMS, so that noise makes none; two crossings at least, else the samples' median
-// step); a complex pole pair z gives s = ln(z) / h, the natural
-// frequency |s|, the damping ratio -Re(s) / |s| and the damped frequency Im(s) / (2 pi). A
-// window whose angle moves less than min_amplitude RMS about its mean, or whose poles are
+// + c, is fitted by instrumental variables (x_k-3, x_k-4, 1: unbiased by white noise on the
+// samples, where least squares would damp the swing) to the angle resampled (linear between
+// the samples) at a step of a sixteenth of the period its crossings of the mean show (with a
+// hysteresis of a third of its RMS, so that noise makes none; two crossings at least, else the
+// samples' median step; at most 4096 samples a window); a complex pole pair z gives s = ln(z) / h,
+// the natural frequency |s|, the damping ratio -Re(s) / |s| and the damped frequency Im(s) / (2
+// pi). A window whose angle moves less than min_amplitude RMS about its mean, or whose poles are
 // real, is not a swing (oscillatory false, the frequencies NaN).
 
 #include <vector>

@@ -85,7 +85,8 @@ struct FlyReport {
   bool started = false;  ///< the flight began (false: refused or interrupted before it)
   double loop_jitter_mean_us = 0.0, loop_jitter_p99_us = 0.0, loop_jitter_max_us = 0.0;
   double loop_compute_mean_us = 0.0, loop_compute_max_us = 0.0;
-  RunMetrics metrics;  ///< from the measured state
+  std::size_t tlog_left_out = 0;  ///< frames flight.tlog had no room for (its memory was full)
+  RunMetrics metrics;             ///< from the measured state
 };
 
 /// Fly the scenario's mission; writes DIR/log.csv and DIR/summary.json. Returns the exit

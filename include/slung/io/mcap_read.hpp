@@ -57,6 +57,10 @@ struct McapMessage {
 struct McapOptions {
   /// the most a chunk may declare uncompressed [bytes] (a decompression bomb is refused)
   std::uint64_t max_chunk_bytes = 256ULL << 20;
+  /// the most all the compressed chunks may decompress to together, as a multiple of the
+  /// file's size (at least max_chunk_bytes): what a small file can make the reader decode and
+  /// hold is bounded (zstd and lz4 reach 3-10x on a robot's logs)
+  std::uint64_t max_expansion = 32;
   /// check each chunk's CRC (where non-zero) and the data section's (DataEnd, where non-zero)
   bool check_crcs = true;
 };

@@ -11,7 +11,9 @@
 // slung knows (io/mavlink.hpp) is checked against its CRC and length; a bad one is skipped and
 // counted. A frame of another message is stepped over by its length when the next record
 // starts where it says, else it is a bad frame. Bytes that are not a record are skipped to the
-// next place a record plausibly starts (a time within a day of the last one and a frame start)
+// next place a record plausibly starts (a time in 2000-2100 and a frame start; a time more than
+// a day from the last one, as in a log appended to in another session, only with a frame of a
+// known message whose checksum is good)
 // and reported (counted, with the first offset); more than 1 % of the file skipped, or no
 // record at the start, is refused with a TlogError naming the file, the byte offset and what
 // was wrong. A last record cut off by the end of the file is left out and reported. Records
