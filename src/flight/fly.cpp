@@ -125,7 +125,9 @@ void write_fly_json(const Flight& f) {
   j["speedup"] = o.speedup;
   j["link"] = f.tcp ? "tcp" : "udp";
   if (f.tcp) j["tcp_frames_dropped"] = f.udp.dropped;
-  j["tlog"] = {{"file", "flight.tlog"}, {"frames", f.tlog.frames}, {"left_out", f.tlog.left_out}};
+  j["tlog"] = {{"file", "flight.tlog"},
+               {"frames", f.tlog.tlog.frames()},
+               {"left_out", f.tlog.tlog.left_out()}};
   // a refusal flew nothing: no run status to report
   j["run_status"] = report.started ? json(to_string(report.metrics.status)) : json("not started");
   j["vehicle"] = {{"sysid", link.vehicle_sysid()}, {"compid", link.vehicle_compid()}};
@@ -164,8 +166,8 @@ void write_fly_json(const Flight& f) {
 
 // flight.tlog: the frames as they went and came (a tlog any ground station reads)
 void write_tlog(const Flight& f) {
-  f.report.tlog_left_out = f.tlog.left_out;
-  const std::vector<std::uint8_t>& b = f.tlog.bytes;
+  f.report.tlog_left_out = f.tlog.tlog.left_out();
+  const std::vector<std::uint8_t>& b = f.tlog.tlog.bytes();
   io::write_file(f.dir / "flight.tlog", std::string(b.begin(), b.end()));
 }
 
@@ -406,7 +408,7 @@ int fly(const Scenario& input, const BridgeOptions& o, const std::filesystem::pa
   // the telemetry log's memory, for the start and the flight at 40 kB per second of the
   // vehicle's time (the streams slung asks for, both ways, come to about 15 kB/s; SITL's
   // speed-up sends them faster), 64 MB at most
-  f.tlog.bytes.reserve(static_cast<std::size_t>(
+  f.tlog.tlog.reserve(static_cast<std::size_t>(
       std::min(64e6, (f.e.start_timeout * std::max(o.speedup, 1.0) + f.duration + 60.0) * 40e3)));
   f.udp.recorder = &f.tlog;
   // the start phase's clock: the start timeout counts from here, the connection included

@@ -68,16 +68,10 @@ bool Socket::connect_tcp(const std::string& host, int port, Clock::time_point un
 }
 
 void TelemetryRecorder::add(const std::uint8_t* p, std::size_t n) {
-  if (bytes.size() + 8 + n > bytes.capacity()) {
-    ++left_out;
-    return;
-  }
   const auto now = std::chrono::system_clock::now().time_since_epoch();
-  io::append_tlog_record(bytes,
-                         static_cast<std::uint64_t>(
-                             std::chrono::duration_cast<std::chrono::microseconds>(now).count()),
-                         {p, n});
-  ++frames;
+  tlog.add(static_cast<std::uint64_t>(
+               std::chrono::duration_cast<std::chrono::microseconds>(now).count()),
+           {p, n});
 }
 
 void Socket::send(const std::uint8_t* p, std::size_t n) {

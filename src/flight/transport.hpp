@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "slung/io/mavlink.hpp"
+#include "slung/io/tlog.hpp"
 
 namespace slung::flight {
 
@@ -21,11 +22,10 @@ using Clock = std::chrono::steady_clock;
 
 /// The flight's telemetry log (io/tlog.hpp): every frame sent and every frame received that
 /// the parser took (known, its checksum good), stamped with the wall clock, into memory
-/// reserved before the flight; when that is full the frames after are
-/// left out and counted (no allocation while flying).
+/// reserved before the flight; when that is full the frames after are left out and counted
+/// (no allocation while flying).
 struct TelemetryRecorder {
-  std::vector<std::uint8_t> bytes;
-  std::size_t frames = 0, left_out = 0;
+  io::TlogRecorder tlog;
   void add(const std::uint8_t* p, std::size_t n);
 };
 

@@ -329,6 +329,16 @@ std::vector<std::pair<std::string, double>> frame_fields(const mavlink::Frame& f
   return out;
 }
 
+bool TlogRecorder::add(std::uint64_t time_us, std::span<const std::uint8_t> frame) {
+  if (bytes_.size() + 8 + frame.size() > bytes_.capacity()) {
+    ++left_out_;
+    return false;
+  }
+  append_tlog_record(bytes_, time_us, frame);  // within the capacity: no allocation
+  ++frames_;
+  return true;
+}
+
 void append_tlog_record(std::vector<std::uint8_t>& out, std::uint64_t time_us,
                         std::span<const std::uint8_t> frame) {
   for (int k = 7; k >= 0; --k) out.push_back(static_cast<std::uint8_t>(time_us >> (8 * k)));

@@ -299,6 +299,29 @@ TEST(Tlog, AMillionTinyRecordsAreReadInBoundedWork) {
   EXPECT_EQ(c.records, 1'000'000U);
 }
 
+TEST(Tlog, TheRecorderKeepsWhatFitsAndCountsTheRest) {
+  // fly's flight.tlog: memory reserved before the flight, never grown; what it holds reads back
+  TlogRecorder r;
+  r.reserve(1000);
+  const std::uint8_t* before = nullptr;
+  std::uint8_t buf[mv::kMaxFrame];
+  mv::Attitude a;
+  a.yawspeed = 1.0f;  // its last field: nothing truncated, 28 bytes of payload, a 40-byte frame
+  const std::size_t n = mv::encode(a, 0, 1, 1, buf);
+  ASSERT_EQ(n, 40U);
+  for (int i = 0; i < 30; ++i) {
+    r.add(kT0 + static_cast<std::uint64_t>(i), {buf, n});
+    if (i == 0) before = r.bytes().data();
+  }
+  EXPECT_EQ(r.bytes().data(), before);  // never reallocated
+  EXPECT_LE(r.bytes().size(), 1000U);
+  EXPECT_EQ(r.frames(), r.bytes().capacity() / (8 + n));
+  EXPECT_EQ(r.frames() + r.left_out(), 30U);
+  TlogCounts c;
+  EXPECT_EQ(records(r.bytes(), &c).size(), r.frames());
+  EXPECT_FALSE(c.truncated);
+}
+
 TEST(TlogFlight, ThePayloadsFixLessTheVehiclesIsTheTruth) {
   const Bytes b = swing_flight(20.0, 0.1);
   const FlightLog f = flight_log_from_tlog(b, "swing.tlog");

@@ -149,6 +149,21 @@ class Flight(unittest.TestCase):
             fly = json.load(fh)
         self.assertEqual(fly["rejected_samples"]["imu"], 0)
         self.assertEqual(fly["setpoints_sent"], flown["samples"])
+        # flight.tlog: every frame both ways, nothing left out; read back by slung dump (fly's
+        # own heartbeats, system 255, and the vehicle's, system 1; one SET_ATTITUDE_TARGET per
+        # set-point is not among the messages dump prints, its HIGHRES_IMU are) and estimated
+        self.assertEqual(fly["tlog"]["left_out"], 0)
+        tlog = os.path.join(out, "flight.tlog")
+        dump = subprocess.run([SLUNG, "dump", tlog, "HEARTBEAT"], capture_output=True, text=True)
+        self.assertEqual(dump.returncode, 0, dump.stderr)
+        systems = {line.split(",")[1] for line in dump.stdout.splitlines()[1:]}
+        self.assertEqual(systems, {"1", "255"})
+        imu = subprocess.run([SLUNG, "dump", tlog, "HIGHRES_IMU"], capture_output=True, text=True)
+        self.assertGreater(len(imu.stdout.splitlines()), flown["samples"] // 2)
+        est = subprocess.run([SLUNG, "estimate", tlog, "--scenario", scenario, *sets, "--out",
+                              os.path.join(self.tmp, "est_imu")], capture_output=True, text=True)
+        self.assertEqual(est.returncode, 0, est.stderr)
+        self.assertIn("MAVLink telemetry log", est.stdout)
         # the paper's encoders are what the default needs: against this vehicle fly refuses
         port = free_port()
         self.sitl(scenario, port, "--no-load-sensor")

@@ -72,6 +72,22 @@ TlogCounts parse_tlog(std::span<const std::uint8_t> bytes, const std::string& na
 /// SCALED_IMU2, SCALED_IMU3, DEBUG_VECT, PARAM_VALUE, ATTITUDE_TARGET); empty for another.
 std::vector<std::pair<std::string, double>> frame_fields(const mavlink::Frame& frame);
 
+/// A tlog being recorded into memory reserved at the start (slung fly's flight.tlog): add()
+/// never allocates; once the memory is full the frames after are left out and counted.
+class TlogRecorder {
+ public:
+  void reserve(std::size_t capacity_bytes) { bytes_.reserve(capacity_bytes); }
+  /// Record one frame at time_us [us since the Unix epoch]; false (counted) when full.
+  bool add(std::uint64_t time_us, std::span<const std::uint8_t> frame);
+  const std::vector<std::uint8_t>& bytes() const { return bytes_; }
+  std::size_t frames() const { return frames_; }
+  std::size_t left_out() const { return left_out_; }
+
+ private:
+  std::vector<std::uint8_t> bytes_;
+  std::size_t frames_ = 0, left_out_ = 0;
+};
+
 /// Append one record (the time, then the frame's bytes) to out.
 void append_tlog_record(std::vector<std::uint8_t>& out, std::uint64_t time_us,
                         std::span<const std::uint8_t> frame);
