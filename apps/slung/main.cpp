@@ -678,6 +678,11 @@ int cmd_estimate(const std::string& log_path, const std::string& scenario_file,
     if (std::isfinite(x.truth_length_m)) std::printf("; truth cable %.3f m", x.truth_length_m);
     std::printf("\n");
   };
+  if (std::isfinite(r.thrust_median))
+    std::printf(
+        "  thrust: median %.3f in the log, controller.attitude.hover_thrust %.3f (the payload's "
+        "mass is read through k_f = %.1f N per unit)\n",
+        r.thrust_median, r.hover_thrust, r.thrust_coefficient);
   if (r.error) against("forward", *r.error);
   if (r.smoothed_error) against("smoothed", *r.smoothed_error);
   // the swing window by window: the median of the windows that swung

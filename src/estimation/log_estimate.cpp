@@ -104,10 +104,14 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
   // the filter's counts from before a long gap's fresh start
   std::size_t restarts_before = 0, projected_before = 0, quasi_static_before = 0;
   bool restarted = false;  // the filter restarted within this sample's steps
-  auto call = [&](bool correct, const Vec3& f, const Vec3& rpy, double dt) {
+  auto call = [&](bool correct, const Vec3& f, const Vec3& rpy, double dt, double thrust) {
     const std::size_t restarts = filter.restarts(), skipped = filter.skipped();
+    // the commanded thrust [N], where known (0: not used)
+    const double k = options.thrust_coefficient;
+    const double thrust_N =
+        k > 0.0 && std::isfinite(thrust) && thrust > 0.0 && thrust <= 1.0 ? k * thrust : 0.0;
     if (correct)
-      filter.update(f, rpy, dt);
+      filter.update(f, rpy, dt, thrust_N);
     else
       filter.predict(f, rpy, dt);
     restarted |= filter.restarts() != restarts;
@@ -156,7 +160,7 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
       // the first sample (or the first after a long gap): the filter starts hanging still,
       // corrected by it once
       call(true, s.specific_force_B, s.attitude_rpy,
-           out.median_period > 0.0 ? std::min(out.median_period, 0.5) : 0.01);
+           out.median_period > 0.0 ? std::min(out.median_period, 0.5) : 0.01, s.thrust);
       gap = !out.rows.empty();
     } else if (dt > options.max_step) {
       // predicted across on the last sample, in steps of at most the median period
@@ -167,12 +171,12 @@ LogEstimate estimate_recorded_swing(const std::vector<RecordedImu>& samples,
                                                : options.max_step;
       double left = dt;
       while (left > h * (1.0 + 1e-9)) {
-        call(false, last->specific_force_B, last->attitude_rpy, h);
+        call(false, last->specific_force_B, last->attitude_rpy, h, last->thrust);
         left -= h;
       }
-      call(true, s.specific_force_B, s.attitude_rpy, left);
+      call(true, s.specific_force_B, s.attitude_rpy, left, s.thrust);
     } else {
-      call(true, s.specific_force_B, s.attitude_rpy, dt);
+      call(true, s.specific_force_B, s.attitude_rpy, dt, s.thrust);
     }
     last = &s;
     LogEstimateRow r = row_of(s.t, filter.state(), filter.covariance(), params.vehicle_mass, gap);

@@ -1,5 +1,6 @@
 #include "slung/io/estimate_job.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <limits>
@@ -7,6 +8,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "slung/control/force_to_attitude.hpp"
 #include "slung/estimation/swing_load_estimator.hpp"
 #include "slung/io/atomic_file.hpp"
 #include "slung/io/printable.hpp"
@@ -82,7 +84,20 @@ EstimateResult estimate_log(const FlightLog& log, const Scenario& scenario,
                             const EstimateOptions& options) {
   EstimateResult r;
   r.params = estimator_params(scenario);
-  r.estimate = estimate_recorded_swing(log.imu, r.params, options.log);
+  LogEstimateOptions o = options.log;
+  const AttitudeLimits limits = resolve(scenario).controller.attitude;
+  if (o.thrust_coefficient == 0.0) o.thrust_coefficient = thrust_coefficient(limits);
+  r.thrust_coefficient = o.thrust_coefficient;
+  r.hover_thrust = limits.hover_thrust;
+  std::vector<double> thrust;
+  for (const RecordedImu& u : log.imu)
+    if (std::isfinite(u.thrust)) thrust.push_back(u.thrust);
+  if (!thrust.empty()) {
+    std::nth_element(thrust.begin(),
+                     thrust.begin() + static_cast<std::ptrdiff_t>(thrust.size() / 2), thrust.end());
+    r.thrust_median = thrust[thrust.size() / 2];
+  }
+  r.estimate = estimate_recorded_swing(log.imu, r.params, o);
   r.error = error_of(r.estimate.rows, log, options.settle);
   r.smoothed_error = error_of(r.estimate.smoothed, log, options.settle);
   for (auto* e : {&r.error, &r.smoothed_error})
@@ -148,6 +163,9 @@ std::string estimate_json(const FlightLog& log, const EstimateResult& result) {
                     {"vehicle_mass_kg", p.vehicle_mass},  {"accel_noise", p.accel_noise},
                     {"adaptive_noise", p.adaptive_noise}, {"identify", p.identify}};
   j["accel_noise_at_end"] = finite_or_null(e.accel_sigma);
+  j["thrust"] = {{"median", finite_or_null(result.thrust_median)},
+                 {"hover_thrust", result.hover_thrust},
+                 {"coefficient_N", result.thrust_coefficient}};
   if (!e.rows.empty()) {
     const LogEstimateRow& last = e.rows.back();
     j["duration_s"] = last.t - e.rows.front().t;

@@ -238,6 +238,7 @@ FlightLog assemble_flight_log(FlightSeries s) {
   keep_increasing(s.attitude, finite_rpy, "attitude", out.notes);
   keep_increasing(s.velocity_N, finite_vector, "velocity", out.notes);
   keep_increasing(s.position_N, finite_vector, "position", out.notes);
+  keep_increasing(s.thrust, finite_vector, "thrust", out.notes);
   keep_increasing(
       s.payload,
       [](const RecordedPayload& p) {
@@ -252,6 +253,14 @@ FlightLog assemble_flight_log(FlightSeries s) {
   if (!s.velocity_N.empty())
     for (RecordedImu& r : out.imu)
       if (!r.has_velocity) r.has_velocity = vector_at(s.velocity_N, r.t, r.v_N);
+  // the thrust commanded over the step to each sample: the last command at or before it
+  if (!s.thrust.empty())
+    for (RecordedImu& r : out.imu) {
+      const auto after = std::upper_bound(s.thrust.begin(), s.thrust.end(), r.t,
+                                          [](double x, const LoggedVector& a) { return x < a.t; });
+      if (after != s.thrust.begin() && r.t - (after - 1)->t <= kMostApart)
+        r.thrust = (after - 1)->value.x();
+    }
   if (out.imu_without_attitude > 0)
     out.notes.push_back(
         std::to_string(out.imu_without_attitude) +

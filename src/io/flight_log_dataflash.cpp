@@ -68,6 +68,11 @@ FlightLog flight_log_from_dataflash(const DataFlashLog& log) {
       if (kc.ok() && kc.at(k) != 0.0) continue;
       s.velocity_N.push_back({kt.at(k) * 1e-6, Vec3(vn.at(k), ve.at(k), vd.at(k))});
     }
+  // the commanded thrust (CTUN.ThO, the throttle out [0, 1])
+  const Column ct = column(log, "CTUN", "TimeUS"), tho = column(log, "CTUN", "ThO");
+  if (ct.ok() && tho.ok())
+    for (std::size_t k = 0; k < ct.m->rows.size(); ++k)
+      s.thrust.push_back({ct.at(k) * 1e-6, Vec3(tho.at(k), 0.0, 0.0)});
   // SITL's slung payload: the truth (SLUP: PN, PE, PD relative to the vehicle)
   const Column pt = column(log, "SLUP", "TimeUS"), pn = column(log, "SLUP", "PN"),
                pe = column(log, "SLUP", "PE"), pd = column(log, "SLUP", "PD");
@@ -95,14 +100,14 @@ LogReader dataflash_log_reader() {
   f.extension = ".bin";
   f.description =
       "the first IMU's specific force and gyro (IMU, I = 0), the attitude (ATT), the velocity "
-      "of the first EKF core (XKF1), SITL's slung payload as the truth (SLUP), the "
-      "parameters (PARM)";
+      "of the first EKF core (XKF1), the throttle out (CTUN ThO), SITL's slung payload as the "
+      "truth (SLUP), the parameters (PARM)";
   f.recognizes = [](std::span<const std::uint8_t> b) {
     return b.size() >= 2 && b[0] == 0xA3 && b[1] == 0x95;
   };
   f.read = [](std::span<const std::uint8_t> b, const std::string& name) {
     return flight_log_from_dataflash(
-        parse_dataflash(b, name, {"IMU", "ATT", "XKF1", "SLUP", "PARM"}));
+        parse_dataflash(b, name, {"IMU", "ATT", "XKF1", "CTUN", "SLUP", "PARM"}));
   };
   return f;
 }

@@ -109,6 +109,8 @@ struct Collected {
   std::vector<mv::Attitude> attitude_m;
   std::vector<mv::AttitudeQuaternion> quaternion_m;
   std::vector<mv::LocalPositionNed> local_m;
+  std::vector<std::pair<int, Stamped>> target;  // ATTITUDE_TARGET: the thrust commanded
+  std::vector<float> target_thrust;
   std::vector<Fix> fixes;
   std::vector<std::pair<int, Stamped>> load;  // DEBUG_VECT "LOAD_ANG": a load-angle sensor
   std::vector<Vec3> load_m;                   // (phi_L, theta_L, -) [rad]
@@ -169,6 +171,13 @@ void collect(Collected& c, const TlogRecord& r) {
       mv::unpack(f.payload.data(), m);
       c.local.push_back({sys, stamped(std::uint64_t{m.time_boot_ms} * 1000)});
       c.local_m.push_back(m);
+      break;
+    }
+    case mv::AttitudeTarget::kId: {
+      mv::AttitudeTarget m;
+      mv::unpack(f.payload.data(), m);
+      c.target.push_back({sys, stamped(std::uint64_t{m.time_boot_ms} * 1000)});
+      c.target_thrust.push_back(m.thrust);
       break;
     }
     case mv::GlobalPositionInt::kId: {
@@ -235,7 +244,7 @@ FlightLog flight_log_from_tlog(std::span<const std::uint8_t> bytes, const std::s
                     std::to_string(counts.records) + " frames slung reads)");
   // every sender's clock mapped to the recorder's by the least offset seen
   ClockMap clocks;
-  for (const auto* v : {&c.highres, &c.scaled, &c.attitude, &c.quaternion, &c.local})
+  for (const auto* v : {&c.highres, &c.scaled, &c.attitude, &c.quaternion, &c.local, &c.target})
     for (const auto& [sys, st] : *v) clocks.see(sys, st);
   for (const Fix& x : c.fixes) clocks.see(x.sysid, x.s);
   for (const auto& [sys, st] : c.load) clocks.see(sys, st);
@@ -312,6 +321,10 @@ FlightLog flight_log_from_tlog(std::span<const std::uint8_t> bytes, const std::s
       s.velocity_N.push_back({t, Vec3(m.vx, m.vy, m.vz)});
       if (s.imu.empty()) s.position_N.push_back({t, Vec3(m.x, m.y, m.z)});
     }
+  // the thrust the vehicle holds as its target (ATTITUDE_TARGET thrust, normalized [0, 1])
+  for (std::size_t k = 0; k < c.target.size(); ++k)
+    if (c.target[k].first == vehicle)
+      s.thrust.push_back({t_of(vehicle, c.target[k].second), Vec3(c.target_thrust[k], 0.0, 0.0)});
   // the truth: the first other system's GLOBAL_POSITION_INT (a payload's GNSS; SITL's slung
   // payload) less the vehicle's at the same time, in a flat NED frame about the first fix
   std::optional<int> payload;
@@ -366,7 +379,8 @@ LogReader tlog_log_reader() {
   f.description =
       "the autopilot's (the first HEARTBEAT of an autopilot) HIGHRES_IMU or else SCALED_IMU, "
       "ATTITUDE or else ATTITUDE_QUATERNION, LOCAL_POSITION_NED (the velocity; without an "
-      "IMU the position for a pseudo-IMU), PARAM_VALUE; another system's GLOBAL_POSITION_INT "
+      "IMU the position for a pseudo-IMU), ATTITUDE_TARGET (the thrust), PARAM_VALUE; another "
+      "system's GLOBAL_POSITION_INT "
       "(a payload's GNSS, SITL's slung payload) less the vehicle's as the truth, or else a "
       "load-angle sensor (DEBUG_VECT LOAD_ANG); another sender's clock moved onto the "
       "vehicle's by their median offset at the recorded times";

@@ -138,6 +138,13 @@ FlightLog flight_log_from_ulog(const UlogLog& log) {
   if (invalid)
     s.notes.push_back(std::to_string(invalid) +
                       " vehicle_local_position sample(s) with an invalid velocity left out");
+  // the thrust commanded: vehicle_thrust_setpoint, -xyz[2] (body z, normalized [-1, 0])
+  const UlogTopic* ts = log.topic("vehicle_thrust_setpoint");
+  const Column tt = column(ts, "timestamp"), tss = column(ts, "timestamp_sample"),
+               tz = column(ts, "xyz[2]");
+  if (tt.ok() && tz.ok())
+    for (std::size_t r = 0; r < ts->rows(); ++r)
+      s.thrust.push_back({sample_time(tt, tss, r), Vec3(-tz.at(r), 0.0, 0.0)});
   // the load's truth: payload_position (slung's convention: x, y, z the payload relative to
   // the vehicle, NED [m])
   const UlogTopic* pp = log.topic("payload_position");
@@ -163,7 +170,8 @@ LogReader ulog_log_reader() {
   f.description =
       "the IMU's specific force and gyro (sensor_combined, or else vehicle_acceleration and "
       "vehicle_angular_velocity), the attitude (vehicle_attitude q), the velocity and "
-      "position where valid (vehicle_local_position), the load's truth (payload_position: "
+      "position where valid (vehicle_local_position), the thrust (vehicle_thrust_setpoint "
+      "-xyz[2]), the load's truth (payload_position: "
       "the payload relative to the vehicle, NED), the parameters (P); instance 0 of each";
   f.recognizes = [](std::span<const std::uint8_t> b) { return is_ulog(b); };
   f.read = [](std::span<const std::uint8_t> b, const std::string& name) {
@@ -173,6 +181,7 @@ LogReader ulog_log_reader() {
                                             {"vehicle_angular_velocity", 0},
                                             {"vehicle_attitude", 0},
                                             {"vehicle_local_position", 0},
+                                            {"vehicle_thrust_setpoint", 0},
                                             {"payload_position", 0}}));
   };
   return f;

@@ -98,6 +98,27 @@ TEST(FlightLog, TheArduCopterTlogIsReadWithItsTruth) {
   EXPECT_EQ(r.estimate.restarts, 0u);
 }
 
+// the payload's mass from the static tension: body z against the commanded thrust (CTUN ThO
+// in the .bin, ATTITUDE_TARGET's thrust in the .tlog) through the thrust map k_f = (m_c +
+// m_L) g / hover_thrust. With the hover throttle the logs show (0.484: ThO's median in the
+// flight, and what slung fly measured) the 1 kg payload comes out at 0.993 / 0.991 +- 0.043 kg;
+// with the scenario's 0.5 (a map 3.4 % too strong) at 0.866 kg: the map's error times the
+// total mass (0.034 x 4 kg) is what the mass is off by
+TEST(FlightLog, ThePayloadMassIsIdentifiedFromTheThrust) {
+  for (const std::string& log : {kLog, kTlog}) {
+    const FlightLog f = read_flight_log(log);
+    std::size_t with_thrust = 0;
+    for (const RecordedImu& u : f.imu) with_thrust += std::isfinite(u.thrust);
+    EXPECT_GT(with_thrust, f.imu.size() / 2) << log;
+    const EstimateResult r = estimate_log(
+        f, sitl_scenario({"estimator.identify=true", "controller.attitude.hover_thrust=0.484"}));
+    ASSERT_FALSE(r.estimate.rows.empty());
+    EXPECT_NEAR(r.estimate.rows.back().load_mass, 1.0, 0.03) << log;  // SIM_SLUP_WEIGHT 1
+    EXPECT_LT(r.estimate.rows.back().load_mass_sigma, 0.1) << log;
+    EXPECT_NEAR(r.estimate.rows.back().length, 5.0, 0.05) << log;
+  }
+}
+
 TEST(FlightLog, IrregularStampsRepeatsAndGapsAreCountedNotFilled) {
   // the real log's samples with a repeated stamp, one that goes back and a 2 s gap cut in
   FlightLog f = read_flight_log(kLog);

@@ -11,6 +11,7 @@
 // restart). Not a real-time path: it allocates its output.
 
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "slung/core/types.hpp"
@@ -29,6 +30,10 @@ struct RecordedImu {
   /// drag modelled, SwingEstimator::set_velocity(): a manoeuvre's change of drag)
   Vec3 v_N = Vec3::Zero();
   bool has_velocity = false;
+  /// the collective thrust the autopilot was commanded, normalized [0, 1] (its throttle out),
+  /// the last before the sample; NaN where the log has none
+  /// (LogEstimateOptions::thrust_coefficient)
+  double thrust = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct LogEstimateOptions {
@@ -41,6 +46,10 @@ struct LogEstimateOptions {
   /// sample's estimate from every sample, before and after it (offline; about 1 kB a step
   /// held until the end).
   bool smooth = false;
+  /// k_f [N per unit of normalized thrust] (control/force_to_attitude.hpp): with it, the
+  /// samples' thrust is given to the estimator (its body z against the thrust: the payload's
+  /// weight, with estimator.identify and use_thrust); 0: the thrust is not used
+  double thrust_coefficient = 0.0;
 };
 
 /// The estimate after one sample.

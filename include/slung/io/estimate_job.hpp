@@ -6,6 +6,7 @@
 // DIR/estimate.json (the counts, the identified cable and payload, the error against the
 // truth), forward (causal, as it would have flown) and smoothed (the whole log).
 
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -42,6 +43,13 @@ struct EstimateResult {
   /// the swing's frequency and damping window by window (estimation/swing_modes.hpp): of the
   /// smoothed estimate where smoothed, else the forward one; and of the log's truth
   std::vector<SwingSegment> segments, truth_segments;
+  /// the thrust map the estimator read the log's thrust through, k_f [N per unit], and the
+  /// median of the log's normalized thrust (NaN without one): in a flight that is mostly
+  /// hover, its hover throttle, which controller.attitude.hover_thrust should match for the
+  /// payload's mass to come out right
+  double thrust_coefficient = 0.0;
+  double thrust_median = std::numeric_limits<double>::quiet_NaN();
+  double hover_thrust = 0.0;  ///< the scenario's controller.attitude.hover_thrust
 };
 
 /// The estimator's settings for a scenario (the resolved estimator.* over controller.model).

@@ -14,6 +14,7 @@
 //    are; two distinct times or more on each side reaching half the window, else the sample is
 //    left out and counted), less gravity, in body axes; its slope is the velocity;
 //  - the vehicle's velocity at each sample, linear between its samples (0.5 s apart at most);
+//  - the commanded thrust at each sample: the last at or before it, within 0.5 s;
 //  - the attitude, velocity, position and truth series keep their first sample of a repeated
 //    or backward stamp and drop non-finite ones, each counted in the notes. The IMU samples
 //    stay in the order of the file: the estimator counts and skips their bad stamps.
@@ -78,6 +79,9 @@ struct FlightSeries {
   std::vector<LoggedAttitude> attitude;
   std::vector<LoggedVector> velocity_N;  ///< [m/s]
   std::vector<LoggedVector> position_N;  ///< [m] (read for the pseudo-IMU)
+  /// the commanded collective thrust, normalized [0, 1] (value.x(); the autopilot's throttle
+  /// out), held from each sample to the next (0.5 s at most)
+  std::vector<LoggedVector> thrust;
   double pseudo_imu_window = 0.1;        ///< [s] half-width of the pseudo-IMU's fit
   std::vector<RecordedPayload> payload;  ///< the load's truth, where the log has one
   bool payload_has_length = true;
