@@ -36,6 +36,9 @@ MESSAGES = {
     "GLOBAL_POSITION_INT": (33, [("uint32_t", "time_boot_ms"), ("int32_t", "lat"), ("int32_t", "lon"),
                                  ("int32_t", "alt"), ("int32_t", "relative_alt"), ("int16_t", "vx"),
                                  ("int16_t", "vy"), ("int16_t", "vz"), ("uint16_t", "hdg")]),
+    "ATTITUDE_TARGET": (83, [("uint32_t", "time_boot_ms"), ("uint8_t", "type_mask"), ("float", "q", 4),
+                             ("float", "body_roll_rate"), ("float", "body_pitch_rate"),
+                             ("float", "body_yaw_rate"), ("float", "thrust")]),
     "HIGHRES_IMU": (105, [("uint64_t", "time_usec")] +
                     [("float", n) for n in ("xacc", "yacc", "zacc", "xgyro", "ygyro", "zgyro", "xmag",
                                             "ymag", "zmag", "abs_pressure", "diff_pressure",
@@ -67,16 +70,26 @@ def crc(data, crc_value=0xFFFF):
 
 
 def wire_order(fields):
-    """base fields sorted by type size, largest first (stable)"""
+    """base fields sorted by type size, largest first (stable); (type, name[, array length])"""
     return sorted(fields, key=lambda f: -SIZE[f[0]])
 
 
 def crc_extra(name, fields):
     c = crc((name + " ").encode())
-    for t, n in wire_order(fields):
-        c = crc((t + " ").encode(), c)
-        c = crc((n + " ").encode(), c)
+    for f in wire_order(fields):
+        c = crc((f[0] + " ").encode(), c)
+        c = crc((f[1] + " ").encode(), c)
+        if len(f) > 2:
+            c = crc_accumulate(f[2], c)
     return (c & 0xFF) ^ (c >> 8)
+
+
+def columns(order):
+    """each field's columns: name, or name[i] for an array"""
+    out = []
+    for f in order:
+        out += [f[1]] if len(f) == 2 else ["%s[%d]" % (f[1], i) for i in range(f[2])]
+    return out
 
 
 BY_ID = {mid: (name, fields, crc_extra(name, fields)) for name, (mid, fields) in MESSAGES.items()}
@@ -105,11 +118,12 @@ def decode_tlog(path):
             name, fields, extra = BY_ID[mid]
             got = struct.unpack("<H", data[f + head + n:f + head + n + 2])[0]
             if crc(data[f + 1:f + head + n] + bytes([extra])) == got:
-                full = sum(SIZE[t] for t, _ in fields + EXTENSIONS.get(name, []))
-                payload = data[f + head:f + head + n] + bytes(max(0, full - n))  # zero-filled
                 order = wire_order(fields) + EXTENSIONS.get(name, [])
-                values = struct.unpack("<" + "".join(CODE[t] for t, _ in order), payload[:full])
-                out.append((t, sysid, compid, name, dict(zip([n for _, n in order], values))))
+                full = sum(SIZE[x[0]] * (x[2] if len(x) > 2 else 1) for x in order)
+                payload = data[f + head:f + head + n] + bytes(max(0, full - n))  # zero-filled
+                code = "".join(CODE[x[0]] * (x[2] if len(x) > 2 else 1) for x in order)
+                values = struct.unpack("<" + code, payload[:full])
+                out.append((t, sysid, compid, name, dict(zip(columns(order), values))))
         pos = f + size
     return out
 
@@ -168,9 +182,12 @@ class AgainstPymavlink(unittest.TestCase):
                 # pymavlink's _timestamp is the record's time in seconds (a float)
                 self.assertAlmostEqual(int(row["time_us"]) * 1e-6, msg._timestamp, delta=1e-6)
                 self.assertEqual(int(row["sysid"]), msg.get_srcSystem())
-                for _, field in MESSAGES[name][1]:
-                    self.assertEqual(float(row[field]), float(getattr(msg, field)), (name, field))
-                    compared += 1
+                for f in MESSAGES[name][1]:
+                    theirs_v = getattr(msg, f[1])
+                    for i, column in enumerate(columns([f])):
+                        v = theirs_v[i] if len(f) > 2 else theirs_v
+                        self.assertEqual(float(row[column]), float(v), (name, column))
+                        compared += 1
         self.assertGreater(compared, 100000)
 
 
