@@ -6,9 +6,8 @@ framing, CRC-16/MCRF4XX with CRC_EXTRA derived from the message definitions, the
 wire order), always; and ArduPilot's pymavlink where SLUNG_PYMAVLINK names a directory that
 holds it (an ArduPilot checkout's modules/mavlink), skipped otherwise. Every value of
 HEARTBEAT, ATTITUDE, ATTITUDE_TARGET, HIGHRES_IMU, LOCAL_POSITION_NED and GLOBAL_POSITION_INT
-that `slung dump`
-prints must be the same number. Then `slung estimate` on it against the payload's truth (SITL's
-SIM_SlungPayload, system 2), the cable identified, and hostile copies."""
+that `slung dump` prints must be the same number. Then `slung estimate` on it against the
+payload's truth (SITL's SIM_SlungPayload, system 2), the cable identified, and hostile copies."""
 
 import csv
 import io
