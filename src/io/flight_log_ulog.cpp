@@ -175,14 +175,27 @@ LogReader ulog_log_reader() {
       "the payload relative to the vehicle, NED), the parameters (P); instance 0 of each";
   f.recognizes = [](std::span<const std::uint8_t> b) { return is_ulog(b); };
   f.read = [](std::span<const std::uint8_t> b, const std::string& name) {
-    return flight_log_from_ulog(parse_ulog(b, name,
-                                           {{"sensor_combined", 0},
-                                            {"vehicle_acceleration", 0},
-                                            {"vehicle_angular_velocity", 0},
-                                            {"vehicle_attitude", 0},
-                                            {"vehicle_local_position", 0},
-                                            {"vehicle_thrust_setpoint", 0},
-                                            {"payload_position", 0}}));
+    // instance 0 of each topic, only the columns read (what a topic costs is bounded by
+    // these, whatever its format declares)
+    const std::vector<std::string> ts = {"timestamp", "timestamp_sample"};
+    const auto with = [&](std::vector<std::string> more) {
+      more.insert(more.end(), ts.begin(), ts.end());
+      return more;
+    };
+    return flight_log_from_ulog(
+        parse_ulog(b, name,
+                   {{"sensor_combined", 0,
+                     with({"accelerometer_timestamp_relative", "accelerometer_m_s2[0]",
+                           "accelerometer_m_s2[1]", "accelerometer_m_s2[2]", "gyro_rad[0]",
+                           "gyro_rad[1]", "gyro_rad[2]"})},
+                    {"vehicle_acceleration", 0, with({"xyz[0]", "xyz[1]", "xyz[2]"})},
+                    {"vehicle_angular_velocity", 0, with({"xyz[0]", "xyz[1]", "xyz[2]"})},
+                    {"vehicle_attitude", 0, with({"q[0]", "q[1]", "q[2]", "q[3]"})},
+                    {"vehicle_local_position", 0,
+                     with({"x", "y", "z", "vx", "vy", "vz", "xy_valid", "z_valid", "v_xy_valid",
+                           "v_z_valid"})},
+                    {"vehicle_thrust_setpoint", 0, with({"xyz[2]"})},
+                    {"payload_position", 0, with({"x", "y", "z"})}}));
   };
   return f;
 }

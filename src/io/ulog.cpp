@@ -120,6 +120,7 @@ struct Active {
   int layout = -1;  // index into layouts
   int topic = -1;   // index into log.topics; -1: not wanted
   bool removed = false;
+  std::vector<std::uint32_t> leaves, text_leaves;  // the layout's leaves the topic keeps
 };
 
 class Parser {
@@ -144,11 +145,13 @@ class Parser {
     log_.notes.push_back(
         std::string("byte ").append(std::to_string(offset)).append(": ").append(what));
   }
-  bool wanted(const std::string& name, int multi_id) const {
-    if (wanted_.empty()) return true;
+  // the request for a topic and instance (nullptr: not wanted; an empty request: all of it)
+  const UlogWanted* wanted(const std::string& name, int multi_id) const {
+    static const UlogWanted kAll;
+    if (wanted_.empty()) return &kAll;
     for (const UlogWanted& w : wanted_)
-      if (w.name == name && (w.multi_id < 0 || w.multi_id == multi_id)) return true;
-    return false;
+      if (w.name == name && (w.multi_id < 0 || w.multi_id == multi_id)) return &w;
+    return nullptr;
   }
 
   void message(char type, std::size_t at, const std::uint8_t* p, std::size_t n);
@@ -446,19 +449,38 @@ void Parser::subscribe(std::size_t at, const std::uint8_t* p, std::size_t n) {
     fail(at, "a subscription of '" + s.name + "', a format never defined");
   a = Active{};
   a.layout = layout_of(at, s.name);
-  if (wanted(s.name, s.multi_id)) {
+  if (const UlogWanted* w = wanted(s.name, s.multi_id)) {
+    // the leaves kept: those asked for (all where none are named)
+    const Layout& l = layouts_[static_cast<std::size_t>(a.layout)];
+    const auto asked = [&](const std::string& c) {
+      return w->columns.empty() ||
+             std::find(w->columns.begin(), w->columns.end(), c) != w->columns.end();
+    };
+    std::vector<std::string> columns, text_columns;
+    for (std::size_t i = 0; i < l.columns.size(); ++i)
+      if (asked(l.columns[i])) {
+        a.leaves.push_back(static_cast<std::uint32_t>(i));
+        columns.push_back(l.columns[i]);
+      }
+    for (std::size_t i = 0; i < l.text_columns.size(); ++i)
+      if (asked(l.text_columns[i])) {
+        a.text_leaves.push_back(static_cast<std::uint32_t>(i));
+        text_columns.push_back(l.text_columns[i]);
+      }
     // a re-subscription of the same topic and instance goes on in the same series
     for (std::size_t k = 0; k < log_.topics.size(); ++k)
-      if (log_.topics[k].name == s.name && log_.topics[k].multi_id == s.multi_id)
+      if (log_.topics[k].name == s.name && log_.topics[k].multi_id == s.multi_id) {
+        if (log_.topics[k].columns != columns || log_.topics[k].text_columns != text_columns)
+          fail(at, "'" + s.name + "' subscribed again with another format");
         a.topic = static_cast<int>(k);
+      }
     if (a.topic < 0) {
-      const Layout& l = layouts_[static_cast<std::size_t>(a.layout)];
       UlogTopic t;
       t.name = s.name;
       t.multi_id = s.multi_id;
-      t.columns = l.columns;
-      t.text_columns = l.text_columns;
-      t.text.resize(l.text_columns.size());
+      t.columns = std::move(columns);
+      t.text_columns = std::move(text_columns);
+      t.text.resize(t.text_columns.size());
       log_.topics.push_back(std::move(t));
       a.topic = static_cast<int>(log_.topics.size() - 1);
     }
@@ -483,9 +505,14 @@ void Parser::data(std::size_t at, const std::uint8_t* p, std::size_t n) {
     last_t_ = static_cast<double>(get<std::uint64_t>(d + l.timestamp)) * 1e-6;
   if (a.topic < 0) return;
   UlogTopic& t = log_.topics[static_cast<std::size_t>(a.topic)];
-  for (const Leaf& leaf : l.leaves) t.values.push_back(number(leaf.kind, d + leaf.offset));
-  for (std::size_t k = 0; k < l.text_leaves.size(); ++k)
-    t.text[k].push_back(text_of(d + l.text_leaves[k].offset, l.text_leaves[k].length));
+  for (const std::uint32_t i : a.leaves) {
+    const Leaf& leaf = l.leaves[i];
+    t.values.push_back(number(leaf.kind, d + leaf.offset));
+  }
+  for (std::size_t k = 0; k < a.text_leaves.size(); ++k) {
+    const TextLeaf& leaf = l.text_leaves[a.text_leaves[k]];
+    t.text[k].push_back(text_of(d + leaf.offset, leaf.length));
+  }
 }
 
 void Parser::message(char type, std::size_t at, const std::uint8_t* p, std::size_t n) {

@@ -226,11 +226,17 @@ TEST(ulog, FlattensNestedFormatsAndKeepsInstancesApart) {
   EXPECT_EQ(o->at(2, o->column("b[1].y[0]")), -2.0);
   EXPECT_EQ(o->at(2, o->column("b[1].y[1]")), 2.0);
   // only what is asked for: instance 0 by default, every instance with -1
-  const UlogLog zero = parse(sample_log(4), {{"outer", 0}});
+  const UlogLog zero = parse(sample_log(4), {{"outer", 0, {}}});
   ASSERT_EQ(zero.topics.size(), 1u);
   EXPECT_EQ(zero.topics[0].multi_id, 0);
-  EXPECT_EQ(parse(sample_log(4), {{"outer", -1}}).topics.size(), 2u);
-  EXPECT_EQ(parse(sample_log(4), {{"nothing", 0}}).topics.size(), 0u);
+  EXPECT_EQ(parse(sample_log(4), {{"outer", -1, {}}}).topics.size(), 2u);
+  EXPECT_EQ(parse(sample_log(4), {{"nothing", 0, {}}}).topics.size(), 0u);
+  // and only the columns asked for: the others are not kept
+  const UlogLog some = parse(sample_log(4), {{"outer", 0, {"timestamp", "b[1].y[1]"}}});
+  ASSERT_EQ(some.topics.size(), 1u);
+  EXPECT_EQ(some.topics[0].columns, (std::vector<std::string>{"timestamp", "b[1].y[1]"}));
+  EXPECT_EQ(some.topics[0].at(2, 1), 2.0);
+  EXPECT_EQ(some.topics[0].rows(), o->rows());
 }
 
 TEST(ulog, CountsDropoutsWithTheirDurations) {
@@ -472,7 +478,7 @@ TEST(ulog, TenMillionTinyMessages) {
     w.b.insert(w.b.end(), {3, 0, 'D', id, 0, static_cast<std::uint8_t>(k)});
   }
   const auto start = std::chrono::steady_clock::now();
-  const UlogLog log = parse(w.b, {{"tiny", 0}});
+  const UlogLog log = parse(w.b, {{"tiny", 0, {}}});
   std::printf("%zu messages (%zu bytes) parsed in %.3f s\n", log.message_count, w.b.size(),
               std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
   EXPECT_EQ(log.message_count, n + 3);

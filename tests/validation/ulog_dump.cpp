@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::vector<slung::io::UlogWanted> wanted;
-  for (int i = 2; i < argc; ++i) wanted.push_back({argv[i], -1});
+  for (int i = 2; i < argc; ++i) wanted.push_back({argv[i], -1, {}});
   try {
     const slung::io::MappedFile file(argv[1]);
     const slung::io::UlogLog log = slung::io::parse_ulog(file.bytes(), argv[1], wanted);

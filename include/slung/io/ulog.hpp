@@ -95,6 +95,9 @@ struct UlogSubscription {
 struct UlogWanted {
   std::string name;
   int multi_id = 0;
+  /// the columns to keep ("timestamp", "q[0]", ...; text fields too); empty: every one. What
+  /// a topic costs is then what the reader uses, not what the file's format declares
+  std::vector<std::string> columns;
 };
 
 struct UlogLog {
