@@ -172,21 +172,27 @@ void imu_with_attitude(const FlightSeries& s, FlightLog& out) {
   }
 }
 
-// a vector series at t, linear between the samples around it (false: none within kMostApart)
-bool vector_at(const std::vector<LoggedVector>& v, double t, Vec3& x) {
-  const auto it = std::lower_bound(v.begin(), v.end(), t,
-                                   [](const LoggedVector& a, double y) { return a.t < y; });
+// a vector series at t, linear between the samples around it, sorted by t (false: none
+// within kMostApart on both sides, or exactly at t); value(sample) is the sample's vector
+template <typename Sample, typename Value>
+bool linear_at(const std::vector<Sample>& v, double t, Vec3& x, Value value) {
+  const auto it =
+      std::lower_bound(v.begin(), v.end(), t, [](const Sample& a, double y) { return a.t < y; });
   if (it != v.end() && it->t == t) {
-    x = it->value;
+    x = value(*it);
     return true;
   }
   if (it == v.end() || it == v.begin()) return false;
-  const LoggedVector& b = *it;
-  const LoggedVector& a = *(it - 1);
-  if (b.t - a.t > kMostApart) return false;
+  const Sample& b = *it;
+  const Sample& a = *(it - 1);
+  if (b.t - a.t > kMostApart || !(b.t > a.t)) return false;
   const double w = (t - a.t) / (b.t - a.t);
-  x = (1.0 - w) * a.value + w * b.value;
+  x = (1.0 - w) * value(a) + w * value(b);
   return true;
+}
+
+bool vector_at(const std::vector<LoggedVector>& v, double t, Vec3& x) {
+  return linear_at(v, t, x, [](const LoggedVector& a) { return a.value; });
 }
 
 std::vector<LogReader>& readers() {
@@ -209,21 +215,7 @@ LoadAngles load_angles_of(const Vec3& r) {
 }
 
 bool payload_at(const std::vector<RecordedPayload>& p, double t, Vec3& r) {
-  const auto it = std::lower_bound(p.begin(), p.end(), t,
-                                   [](const RecordedPayload& a, double x) { return a.t < x; });
-  if (it == p.end() || it == p.begin()) {
-    if (it != p.end() && it->t == t) {
-      r = it->relative_N;
-      return true;
-    }
-    return false;
-  }
-  const RecordedPayload& b = *it;
-  const RecordedPayload& a = *(it - 1);
-  if (b.t - a.t > kMostApart || !(b.t > a.t)) return false;
-  const double w = (t - a.t) / (b.t - a.t);
-  r = (1.0 - w) * a.relative_N + w * b.relative_N;
-  return true;
+  return linear_at(p, t, r, [](const RecordedPayload& a) { return a.relative_N; });
 }
 
 FlightLog assemble_flight_log(FlightSeries s) {
