@@ -47,7 +47,7 @@ TEST(FlightLog, TheSwingEstimatorFollowsTheRealFlightsPayload) {
   ASSERT_TRUE(r.error.has_value());
   RecordProperty("phi_rms_deg", std::to_string(r.error->phi_rms_deg));
   RecordProperty("theta_rms_deg", std::to_string(r.error->theta_rms_deg));
-  // measured 0.16 / 0.39 deg RMS (causal) over the 20 m step's 12 deg swing; the issue's
+  // measured 0.15 / 0.37 deg RMS (causal) over the 20 m step's 12 deg swing; the issue's
   // target for a causal estimate is 1.5 deg
   EXPECT_LT(r.error->phi_rms_deg, 1.0);
   EXPECT_LT(r.error->theta_rms_deg, 1.0);
@@ -58,7 +58,7 @@ TEST(FlightLog, TheSwingEstimatorFollowsTheRealFlightsPayload) {
 }
 
 TEST(FlightLog, TheCableIsIdentifiedFromTheRealFlight) {
-  // measured 4.978 m against SIM_SLUP_LINELEN 5 (0.4 %); the target is 3 %
+  // measured 5.004 m against SIM_SLUP_LINELEN 5 (0.1 %); the target is 3 %
   const FlightLog f = read_flight_log(kLog);
   const EstimateResult r = estimate_log(f, sitl_scenario({"estimator.identify=true"}));
   ASSERT_FALSE(r.estimate.rows.empty());
@@ -86,7 +86,7 @@ TEST(FlightLog, TheArduCopterTlogIsReadWithItsTruth) {
   ASSERT_GT(f.payload.size(), 900u);
   // 1e-7 deg of latitude is 1.1 cm: the cable's length within a few centimetres
   EXPECT_NEAR(f.payload.front().relative_N.norm(), 5.0, 0.05);
-  // measured 0.14 / 0.57 deg RMS causal, 0.14 / 0.55 smoothed (targets 1.5 and 1.0)
+  // measured 0.13 / 0.56 deg RMS causal, 0.13 / 0.55 smoothed (targets 1.5 and 1.0)
   EstimateOptions o;
   o.log.smooth = true;
   const EstimateResult r = estimate_log(f, sitl_scenario({}), o);
