@@ -253,14 +253,14 @@ TEST(DataFlash, FlippedBitsGiveAResultOrAClearErrorNeverACrash) {
 }
 
 TEST(DataFlash, ManyTinyMessagesAreReadInBoundedWork) {
-  // a million 3-byte messages of a type with no fields, and one wanted type
+  // ten million 3-byte messages of a type with no fields (30 MB), and one wanted type
   Bytes b;
   fmt(b, 128, 89, "FMT", "BBnNZ", "Type,Length,Name,Format,Columns");
   fmt(b, 20, 3, "NIL", "", "");
-  b.reserve(b.size() + 3000000);
-  for (int i = 0; i < 1000000; ++i) head(b, 20);
+  b.reserve(b.size() + 30000000);
+  for (int i = 0; i < 10000000; ++i) head(b, 20);
   const DataFlashLog log = parse(b, {"IMU"});
-  EXPECT_EQ(log.message_count, 1000002u);
+  EXPECT_EQ(log.message_count, 10000002u);
   EXPECT_TRUE(log.messages.empty());
 }
 
