@@ -717,7 +717,6 @@ int cmd_estimate(const std::string& log_path, const std::string& scenario_file,
 // a tlog (the recorder's time, the sender, the message's fields)
 int cmd_dump_tlog(const std::string& log_path, std::span<const std::uint8_t> bytes,
                   const std::string& type) {
-  std::vector<std::string> lines;
   std::size_t of_type = 0;
   const slung::io::TlogCounts c =
       slung::io::parse_tlog(bytes, log_path, [&](const slung::io::TlogRecord& r) {

@@ -32,14 +32,19 @@ std::string number(double v) {
 }
 }  // namespace
 
-SwingEstimatorParams estimator_params(const Scenario& scenario) {
-  const Config c = resolve(scenario);
+namespace {
+SwingEstimatorParams estimator_params_of(const Config& c) {
   LoadEstimatorContext context = c.controller.estimator.context;
   context.model = c.controller.model;
   context.control_period = c.control_period;
   SwingEstimatorParams p = SwingLoadEstimator::resolve(
       c.controller.estimator.params.value<SwingLoadEstimatorParams>(kSwingEstimatorKey), context);
   return p;
+}
+}  // namespace
+
+SwingEstimatorParams estimator_params(const Scenario& scenario) {
+  return estimator_params_of(resolve(scenario));
 }
 
 namespace {
@@ -83,9 +88,10 @@ nlohmann::json error_json(const std::optional<EstimateError>& e) {
 EstimateResult estimate_log(const FlightLog& log, const Scenario& scenario,
                             const EstimateOptions& options) {
   EstimateResult r;
-  r.params = estimator_params(scenario);
+  const Config c = resolve(scenario);
+  r.params = estimator_params_of(c);
   LogEstimateOptions o = options.log;
-  const AttitudeLimits limits = resolve(scenario).controller.attitude;
+  const AttitudeLimits& limits = c.controller.attitude;
   if (o.thrust_coefficient == 0.0) o.thrust_coefficient = thrust_coefficient(limits);
   r.thrust_coefficient = o.thrust_coefficient;
   r.hover_thrust = limits.hover_thrust;

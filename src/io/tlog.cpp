@@ -29,20 +29,34 @@ std::size_t frame_length(std::span<const std::uint8_t> b, std::size_t j) {
   return 0;
 }
 
-// the frame at j is of a message slung knows, whole, its checksum good
-bool checks(std::span<const std::uint8_t> b, std::size_t j) {
-  const std::size_t L = frame_length(b, j);
-  if (L == 0 || j + L > b.size()) return false;
-  const bool v1 = b[j] == kStxV1;
-  const std::size_t head = v1 ? 6 : mavlink::kHeader, len = b[j + 1];
-  const std::uint32_t id = v1 ? b[j + 5]
-                              : (b[j + 7] | (static_cast<std::uint32_t>(b[j + 8]) << 8) |
-                                 (static_cast<std::uint32_t>(b[j + 9]) << 16));
-  const mavlink::MessageInfo* info = mavlink::message_info(id);
-  if (!info || len < 1 || len > info->max_length) return false;
-  std::uint16_t crc = mavlink::crc16(b.data() + j + 1, head - 1 + len);
-  crc = mavlink::crc_accumulate(info->crc_extra, crc);
-  return crc == static_cast<std::uint16_t>(b[j + head + len] | (b[j + head + len + 1] << 8));
+// the frame at j as its header tells it (length 0: not a frame start; good: of a message
+// slung knows, whole, its length allowed and its checksum right)
+struct FrameAt {
+  std::size_t length = 0;  // the whole frame [bytes]
+  bool v1 = false;
+  std::size_t head = 0, len = 0;  // header and payload [bytes]
+  std::uint32_t id = 0;
+  const mavlink::MessageInfo* info = nullptr;
+  bool good = false;
+};
+
+FrameAt frame_at(std::span<const std::uint8_t> b, std::size_t j) {
+  FrameAt f;
+  f.length = frame_length(b, j);
+  if (f.length == 0 || j + f.length > b.size()) return f;
+  f.v1 = b[j] == kStxV1;
+  f.head = f.v1 ? 6 : mavlink::kHeader;
+  f.len = b[j + 1];
+  f.id = f.v1 ? b[j + 5]
+              : (b[j + 7] | (static_cast<std::uint32_t>(b[j + 8]) << 8) |
+                 (static_cast<std::uint32_t>(b[j + 9]) << 16));
+  f.info = mavlink::message_info(f.id);
+  if (!f.info || f.len < 1 || f.len > f.info->max_length) return f;
+  std::uint16_t crc = mavlink::crc16(b.data() + j + 1, f.head - 1 + f.len);
+  crc = mavlink::crc_accumulate(f.info->crc_extra, crc);
+  f.good =
+      crc == static_cast<std::uint16_t>(b[j + f.head + f.len] | (b[j + f.head + f.len + 1] << 8));
+  return f;
 }
 
 struct Scan {
@@ -56,7 +70,7 @@ struct Scan {
     const std::uint64_t t = stamp_at(b, i);
     if (t < kYear2000 || t > kYear2100) return false;
     if (frame_length(b, i + kStamp) == 0) return false;
-    if (have_last && (t > last + kDay || t + kDay < last)) return checks(b, i + kStamp);
+    if (have_last && (t > last + kDay || t + kDay < last)) return frame_at(b, i + kStamp).good;
     return true;
   }
   // the record after one of length L at i starts where it says (or the file ends there)
@@ -129,21 +143,11 @@ TlogCounts parse_tlog(std::span<const std::uint8_t> b, const std::string& name,
       c.truncated = true;
       break;
     }
-    const bool v1 = b[f] == kStxV1;
-    const std::size_t head = v1 ? 6 : mavlink::kHeader;
-    const std::size_t len = b[f + 1];
-    const std::uint32_t id = v1 ? b[f + 5]
-                                : (b[f + 7] | (static_cast<std::uint32_t>(b[f + 8]) << 8) |
-                                   (static_cast<std::uint32_t>(b[f + 9]) << 16));
-    const mavlink::MessageInfo* info = mavlink::message_info(id);
-    bool good = false;
-    if (info) {
-      std::uint16_t crc = mavlink::crc16(b.data() + f + 1, head - 1 + len);
-      crc = mavlink::crc_accumulate(info->crc_extra, crc);
-      const std::uint16_t got =
-          static_cast<std::uint16_t>(b[f + head + len] | (b[f + head + len + 1] << 8));
-      good = crc == got && len >= 1 && len <= info->max_length;
-    }
+    const FrameAt fa = frame_at(b, f);
+    const bool v1 = fa.v1, good = fa.good;
+    const std::size_t head = fa.head, len = fa.len;
+    const std::uint32_t id = fa.id;
+    const mavlink::MessageInfo* info = fa.info;
     const std::uint64_t t = stamp_at(b, i);
     if (good) {
       if (scan.have_last && t < scan.last) ++c.time_went_back;
